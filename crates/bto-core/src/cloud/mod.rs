@@ -1,0 +1,1 @@
+//! Point clouds: readers, writers, local frame, filters and density analysis.

@@ -1,0 +1,56 @@
+//! Bidirectional RRT: two trees, each aiming at the other's root with
+//! probability `goal_bias` and at a uniform sample otherwise; they join when
+//! a new node comes within the threshold of the other tree.
+
+use rand::Rng;
+
+use super::{Control, PlanOutput, PlanParams, PlannerKind, StopReason, Tree, join_trees, random_sample};
+use crate::geom::{Point, steer};
+use crate::world::CollisionWorld;
+
+pub(super) fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(
+    world: &W,
+    start: Point,
+    goal: Point,
+    params: &PlanParams,
+    rng: &mut R,
+    control: &Control<'_>,
+) -> PlanOutput {
+    let mut trees = [Tree::new(start), Tree::new(goal)];
+    let mut stop = StopReason::IterationBudget;
+    let mut path = None;
+    let mut iterations = 0;
+    'outer: for it in 1..=params.max_iters {
+        if let Some(reason) = control.should_stop() {
+            stop = reason;
+            break;
+        }
+        iterations = it;
+        for side in 0..2 {
+            let other_root = trees[1 - side].nodes[0];
+            let sample = if rng.random::<f64>() < params.goal_bias { other_root } else { random_sample(world, rng) };
+            let tree = &mut trees[side];
+            let near = tree.nearest(&sample);
+            let x_near = tree.nodes[near];
+            let x_new = steer(&x_near, &sample, params.step);
+            if x_new == x_near || !world.segment_free(&x_near, &x_new) {
+                continue;
+            }
+            let i = tree.push(x_new, near);
+            let other = &trees[1 - side];
+            let j = other.nearest(&x_new);
+            if (other.nodes[j] - x_new).norm() <= params.threshold && world.segment_free(&x_new, &other.nodes[j]) {
+                path = Some(if side == 0 {
+                    join_trees(&trees[0], i, &trees[1], j)
+                } else {
+                    join_trees(&trees[0], j, &trees[1], i)
+                });
+                stop = StopReason::Found;
+                break 'outer;
+            }
+        }
+        control.report(it, &trees[0], &trees[1]);
+    }
+    let [start_tree, goal_tree] = trees;
+    PlanOutput { planner: PlannerKind::Birrt, path, start_tree, goal_tree, iterations, stop }
+}

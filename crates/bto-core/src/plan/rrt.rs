@@ -1,0 +1,59 @@
+//! Plain RRT with goal bias: the simplest baseline.
+
+use rand::Rng;
+
+use super::{Control, PlanOutput, PlanParams, PlannerKind, StopReason, Tree, random_sample};
+use crate::geom::{Point, steer};
+use crate::world::CollisionWorld;
+
+pub(super) fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(
+    world: &W,
+    start: Point,
+    goal: Point,
+    params: &PlanParams,
+    rng: &mut R,
+    control: &Control<'_>,
+) -> PlanOutput {
+    let mut tree = Tree::new(start);
+    let empty = Tree::default();
+    let mut out = PlanOutput {
+        planner: PlannerKind::Rrt,
+        path: None,
+        start_tree: Tree::default(),
+        goal_tree: Tree::default(),
+        iterations: 0,
+        stop: StopReason::IterationBudget,
+    };
+    if world.segment_free(&start, &goal) {
+        out.path = Some(vec![start, goal]);
+        out.stop = StopReason::Found;
+    }
+    for it in 1..=params.max_iters {
+        if out.path.is_some() {
+            break;
+        }
+        if let Some(reason) = control.should_stop() {
+            out.stop = reason;
+            break;
+        }
+        out.iterations = it;
+        let sample = if rng.random::<f64>() < params.goal_bias { goal } else { random_sample(world, rng) };
+        let near = tree.nearest(&sample);
+        let x_near = tree.nodes[near];
+        let x_new = steer(&x_near, &sample, params.step);
+        if x_new == x_near || !world.segment_free(&x_near, &x_new) {
+            continue;
+        }
+        let i = tree.push(x_new, near);
+        if (x_new - goal).norm() <= params.threshold && world.segment_free(&x_new, &goal) {
+            let mut path = tree.branch(i);
+            path.reverse();
+            path.push(goal);
+            out.path = Some(path);
+            out.stop = StopReason::Found;
+        }
+        control.report(it, &tree, &empty);
+    }
+    out.start_tree = tree;
+    out
+}

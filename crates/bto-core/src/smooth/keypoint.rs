@@ -1,0 +1,108 @@
+//! Key-point cubic-spline smoother with collision-driven key-point insertion.
+
+use serde::{Deserialize, Serialize};
+
+use super::spline::NaturalSpline;
+use crate::geom::Point;
+use crate::world::CollisionWorld;
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SmoothParams {
+    /// Spacing of the spline samples that are collision checked (the
+    /// original: 0.1 unit of arc length). Consecutive samples are joined by
+    /// segments that pass the world's exact segment test.
+    pub sample_spacing: f64,
+    /// Bound on refit passes; hitting it is an error, never a hang.
+    pub max_passes: usize,
+    /// Bound on the number of key points.
+    pub max_key_points: usize,
+}
+
+impl Default for SmoothParams {
+    fn default() -> Self {
+        Self { sample_spacing: 0.1, max_passes: 64, max_key_points: 200_000 }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SmoothError {
+    #[error("the key-point polyline itself is not collision free; cannot smooth it")]
+    PolylineBlocked,
+    #[error(
+        "smoothing did not converge within {passes} passes ({key_points} key points); the up-sampled path is still valid"
+    )]
+    NoConvergence { passes: usize, key_points: usize },
+    #[error("invalid smoothing parameter: {0}")]
+    BadParam(String),
+}
+
+/// The smoothed path: a C2 spline through the key points, and the dense
+/// collision-checked samples that a vehicle follows.
+#[derive(Debug, Clone)]
+pub struct SmoothedPath {
+    pub spline: NaturalSpline,
+    pub key_points: Vec<Point>,
+    pub samples: Vec<Point>,
+    /// Refit passes that needed key-point insertion.
+    pub passes: usize,
+    pub inserted: usize,
+}
+
+/// Fit a natural cubic spline through `key_points`; while any part of it
+/// collides, insert the midpoint between the two key points that bound the
+/// colliding piece (the key point nearest the collision and its
+/// predecessor) and refit.
+///
+/// This terminates because inserted points lie on the collision-free key
+/// polyline: once key points are closer than the sample spacing, the checked
+/// samples *are* key points. The loop is bounded anyway.
+pub fn keypoint_smooth<W: CollisionWorld + ?Sized>(
+    world: &W,
+    key_points: &[Point],
+    params: &SmoothParams,
+) -> Result<SmoothedPath, SmoothError> {
+    if !(params.sample_spacing.is_finite() && params.sample_spacing > 0.0) {
+        return Err(SmoothError::BadParam(format!(
+            "sample spacing must be positive and finite, got {}",
+            params.sample_spacing
+        )));
+    }
+    let mut keys = key_points.to_vec();
+    crate::geom::dedup_path(&mut keys, 1e-9);
+    if !world.path_free(&keys) {
+        return Err(SmoothError::PolylineBlocked);
+    }
+    if keys.len() < 2 {
+        return Err(SmoothError::BadParam("a path needs two distinct end points".into()));
+    }
+    let mut inserted = 0;
+    for pass in 0..=params.max_passes {
+        let spline = NaturalSpline::fit(&keys);
+        let (samples, interval) = spline.sample(params.sample_spacing);
+        let mut bad = vec![false; keys.len() - 1];
+        let mut any = false;
+        for k in 1..samples.len() {
+            if !world.segment_free(&samples[k - 1], &samples[k]) {
+                bad[interval[k]] = true;
+                any = true;
+            }
+        }
+        if !any {
+            return Ok(SmoothedPath { spline, key_points: keys, samples, passes: pass, inserted });
+        }
+        if pass == params.max_passes || keys.len() >= params.max_key_points {
+            return Err(SmoothError::NoConvergence { passes: pass, key_points: keys.len() });
+        }
+        let mut next = Vec::with_capacity(keys.len() * 2);
+        for j in 0..keys.len() - 1 {
+            next.push(keys[j]);
+            if bad[j] {
+                next.push((keys[j] + keys[j + 1]) * 0.5);
+                inserted += 1;
+            }
+        }
+        next.push(keys[keys.len() - 1]);
+        keys = next;
+    }
+    unreachable!("the loop returns on its last pass")
+}

@@ -1,0 +1,247 @@
+//! 2D occupancy grid loaded from an image (white free, black obstacle).
+//!
+//! Coordinates are image pixels: `x` = column, `y` = row, origin at the
+//! top-left corner. Points are continuous; `(x, y)` lies in pixel
+//! `(floor x, floor y)`. One pixel is one unit of length.
+
+use std::path::Path;
+
+use crate::geom::{Aabb, Point};
+use crate::world::CollisionWorld;
+
+#[derive(Debug, thiserror::Error)]
+pub enum GridError {
+    #[error("cannot read map {path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot decode map {path} as an image: {source}")]
+    Decode {
+        path: String,
+        #[source]
+        source: image::ImageError,
+    },
+    #[error("map {path} is empty (0 x 0 pixels)")]
+    Empty { path: String },
+    #[error("grid data has {got} cells, expected {width} x {height}")]
+    Size { width: usize, height: usize, got: usize },
+}
+
+/// A planar occupancy grid.
+#[derive(Debug, Clone)]
+pub struct GridWorld {
+    width: usize,
+    height: usize,
+    /// Row-major, `true` = obstacle.
+    blocked: Vec<bool>,
+}
+
+impl GridWorld {
+    /// Build from row-major occupancy (`true` = obstacle).
+    pub fn from_cells(width: usize, height: usize, blocked: Vec<bool>) -> Result<Self, GridError> {
+        if blocked.len() != width * height {
+            return Err(GridError::Size { width, height, got: blocked.len() });
+        }
+        if width == 0 || height == 0 {
+            return Err(GridError::Empty { path: "<memory>".into() });
+        }
+        Ok(Self { width, height, blocked })
+    }
+
+    /// Decode an image (BMP, PNG): pixels darker than mid-grey are obstacles.
+    pub fn from_image_bytes(bytes: &[u8], name: &str) -> Result<Self, GridError> {
+        let img =
+            image::load_from_memory(bytes).map_err(|source| GridError::Decode { path: name.to_string(), source })?;
+        let luma = img.to_luma8();
+        let (w, h) = (luma.width() as usize, luma.height() as usize);
+        if w == 0 || h == 0 {
+            return Err(GridError::Empty { path: name.to_string() });
+        }
+        let blocked = luma.pixels().map(|p| p.0[0] < 128).collect();
+        Ok(Self { width: w, height: h, blocked })
+    }
+
+    /// Load a map file.
+    pub fn load(path: &Path) -> Result<Self, GridError> {
+        let name = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|source| GridError::Io { path: name.clone(), source })?;
+        Self::from_image_bytes(&bytes, &name)
+    }
+
+    pub fn width(&self) -> usize {
+        self.width
+    }
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Is pixel `(cx, cy)` an obstacle? Pixels outside the image are.
+    pub fn cell_blocked(&self, cx: i64, cy: i64) -> bool {
+        if cx < 0 || cy < 0 || cx >= self.width as i64 || cy >= self.height as i64 {
+            return true;
+        }
+        self.blocked[cy as usize * self.width + cx as usize]
+    }
+
+    /// Fraction of pixels that are obstacles.
+    pub fn obstacle_fraction(&self) -> f64 {
+        self.blocked.iter().filter(|b| **b).count() as f64 / self.blocked.len() as f64
+    }
+}
+
+impl CollisionWorld for GridWorld {
+    fn bounds(&self) -> Aabb {
+        Aabb::new(Point::zeros(), Point::new(self.width as f64, self.height as f64, 0.0))
+    }
+
+    fn dim(&self) -> usize {
+        2
+    }
+
+    fn is_free(&self, p: &Point) -> bool {
+        p.x.is_finite() && p.y.is_finite() && !self.cell_blocked(p.x.floor() as i64, p.y.floor() as i64)
+    }
+
+    /// Exact grid traversal (Amanatides & Woo): every pixel the segment
+    /// passes through is visited. Where the segment passes exactly through a
+    /// pixel corner, both pixels beside the corner are checked too, so a path
+    /// never squeezes diagonally between two obstacle pixels.
+    fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
+        if !(a.x.is_finite() && a.y.is_finite() && b.x.is_finite() && b.y.is_finite()) {
+            return Some(0.0);
+        }
+        let (mut cx, mut cy) = (a.x.floor() as i64, a.y.floor() as i64);
+        let (ex, ey) = (b.x.floor() as i64, b.y.floor() as i64);
+        if self.cell_blocked(cx, cy) {
+            return Some(0.0);
+        }
+        let dx = b.x - a.x;
+        let dy = b.y - a.y;
+        let step_x: i64 = if dx > 0.0 {
+            1
+        } else if dx < 0.0 {
+            -1
+        } else {
+            0
+        };
+        let step_y: i64 = if dy > 0.0 {
+            1
+        } else if dy < 0.0 {
+            -1
+        } else {
+            0
+        };
+        let t_delta_x = if step_x != 0 { 1.0 / dx.abs() } else { f64::INFINITY };
+        let t_delta_y = if step_y != 0 { 1.0 / dy.abs() } else { f64::INFINITY };
+        let mut t_max_x = match step_x {
+            1 => ((cx + 1) as f64 - a.x) / dx,
+            -1 => (cx as f64 - a.x) / dx,
+            _ => f64::INFINITY,
+        };
+        let mut t_max_y = match step_y {
+            1 => ((cy + 1) as f64 - a.y) / dy,
+            -1 => (cy as f64 - a.y) / dy,
+            _ => f64::INFINITY,
+        };
+        // Bounded: each step moves one cell closer to the end cell.
+        let max_steps = (ex - cx).unsigned_abs() + (ey - cy).unsigned_abs() + 2;
+        for _ in 0..max_steps {
+            if cx == ex && cy == ey {
+                return None;
+            }
+            let t;
+            if (t_max_x - t_max_y).abs() <= 1e-12 {
+                // Through a corner: the two side pixels are touched too.
+                t = t_max_x;
+                if t > 1.0 {
+                    return None;
+                }
+                if self.cell_blocked(cx + step_x, cy) || self.cell_blocked(cx, cy + step_y) {
+                    return Some(t.clamp(0.0, 1.0));
+                }
+                cx += step_x;
+                cy += step_y;
+                t_max_x += t_delta_x;
+                t_max_y += t_delta_y;
+            } else if t_max_x < t_max_y {
+                t = t_max_x;
+                if t > 1.0 {
+                    return None;
+                }
+                cx += step_x;
+                t_max_x += t_delta_x;
+            } else {
+                t = t_max_y;
+                if t > 1.0 {
+                    return None;
+                }
+                cy += step_y;
+                t_max_y += t_delta_y;
+            }
+            if self.cell_blocked(cx, cy) {
+                return Some(t.clamp(0.0, 1.0));
+            }
+        }
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn world(rows: &[&str]) -> GridWorld {
+        let h = rows.len();
+        let w = rows[0].len();
+        let cells = rows.iter().flat_map(|r| r.chars().map(|c| c == '#')).collect();
+        GridWorld::from_cells(w, h, cells).unwrap()
+    }
+
+    fn p(x: f64, y: f64) -> Point {
+        Point::new(x, y, 0.0)
+    }
+
+    #[test]
+    fn thin_wall_is_never_jumped() {
+        let w = world(&["..#..", "..#..", "..#.."]);
+        assert!(!w.segment_free(&p(0.5, 1.5), &p(4.5, 1.5)));
+        assert!(w.segment_free(&p(0.5, 1.5), &p(1.9, 0.2)));
+        let t = w.first_hit(&p(0.5, 1.5), &p(4.5, 1.5)).unwrap();
+        assert!((t - 1.5 / 4.0).abs() < 1e-9, "t = {t}");
+    }
+
+    #[test]
+    fn diagonal_corner_squeeze_is_blocked() {
+        // Two obstacle pixels touching at a corner: the diagonal through the
+        // corner point is blocked.
+        let w = world(&["#.", ".#"]);
+        assert!(!w.segment_free(&p(1.5, 0.5), &p(0.5, 1.5)));
+        let w2 = world(&[".#", "#."]);
+        assert!(!w2.segment_free(&p(0.5, 0.5), &p(1.5, 1.5)));
+    }
+
+    #[test]
+    fn out_of_bounds_is_blocked() {
+        let w = world(&["...", "..."]);
+        assert!(!w.is_free(&p(3.0, 0.5)));
+        assert!(!w.is_free(&p(-0.1, 0.5)));
+        assert!(!w.segment_free(&p(0.5, 0.5), &p(3.5, 0.5)));
+        assert!(w.segment_free(&p(0.5, 0.5), &p(2.5, 1.5)));
+    }
+
+    #[test]
+    fn vertical_and_reverse_segments() {
+        let w = world(&["...", ".#.", "..."]);
+        assert!(!w.segment_free(&p(1.5, 2.5), &p(1.5, 0.5)));
+        assert!(w.segment_free(&p(0.5, 2.5), &p(0.5, 0.5)));
+        assert!(!w.segment_free(&p(2.5, 1.5), &p(0.5, 1.5)));
+    }
+
+    #[test]
+    fn garbage_bytes_are_a_decode_error() {
+        let err = GridWorld::from_image_bytes(b"not an image", "x.bmp").unwrap_err();
+        assert!(err.to_string().contains("x.bmp"), "{err}");
+    }
+}

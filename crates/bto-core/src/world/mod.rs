@@ -1,0 +1,88 @@
+//! Collision worlds: one trait for every kind of obstacle model.
+//!
+//! Planners and all three optimisation steps only talk to [`CollisionWorld`],
+//! so they run unchanged on a 2D occupancy grid, a 3D point cloud, or a
+//! point cloud with solid building columns.
+
+mod grid;
+
+pub use grid::{GridError, GridWorld};
+
+use crate::geom::{Aabb, Point};
+
+/// What a planner needs to know about obstacles.
+pub trait CollisionWorld: Send + Sync {
+    /// The planning volume. Random samples are drawn inside it and every
+    /// valid position lies inside it.
+    fn bounds(&self) -> Aabb;
+
+    /// 2 for planar worlds (z is always 0), 3 otherwise.
+    fn dim(&self) -> usize;
+
+    /// True when `p` is inside the bounds and collision free.
+    fn is_free(&self, p: &Point) -> bool;
+
+    /// Where the straight segment `a → b` first becomes blocked, as the
+    /// fraction `t ∈ [0, 1]` of the way from `a` to `b`; `None` when the
+    /// whole segment is free. Must be exact for the world's obstacle model
+    /// (no fixed-count sampling that can jump over a thin wall).
+    fn first_hit(&self, a: &Point, b: &Point) -> Option<f64>;
+
+    /// True when every point of the segment `a → b` is free.
+    fn segment_free(&self, a: &Point, b: &Point) -> bool {
+        self.first_hit(a, b).is_none()
+    }
+
+    /// Why `p` is not a valid start or goal, or `None` when it is.
+    fn why_invalid(&self, p: &Point) -> Option<String> {
+        if !crate::geom::is_finite(p) {
+            return Some("has a non-finite coordinate".into());
+        }
+        if !self.bounds().contains(p) {
+            let b = self.bounds();
+            return Some(format!(
+                "is outside the planning volume [{:.3}, {:.3}] x [{:.3}, {:.3}] x [{:.3}, {:.3}]",
+                b.min[0], b.max[0], b.min[1], b.max[1], b.min[2], b.max[2]
+            ));
+        }
+        if !self.is_free(p) {
+            return Some("is inside an obstacle".into());
+        }
+        None
+    }
+
+    /// True when every segment of the polyline is free.
+    fn path_free(&self, path: &[Point]) -> bool {
+        path.iter().all(|p| self.is_free(p)) && path.windows(2).all(|w| self.segment_free(&w[0], &w[1]))
+    }
+}
+
+impl<W: CollisionWorld + ?Sized> CollisionWorld for &W {
+    fn bounds(&self) -> Aabb {
+        (**self).bounds()
+    }
+    fn dim(&self) -> usize {
+        (**self).dim()
+    }
+    fn is_free(&self, p: &Point) -> bool {
+        (**self).is_free(p)
+    }
+    fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
+        (**self).first_hit(a, b)
+    }
+}
+
+impl<W: CollisionWorld + ?Sized> CollisionWorld for Box<W> {
+    fn bounds(&self) -> Aabb {
+        (**self).bounds()
+    }
+    fn dim(&self) -> usize {
+        (**self).dim()
+    }
+    fn is_free(&self, p: &Point) -> bool {
+        (**self).is_free(p)
+    }
+    fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
+        (**self).first_hit(a, b)
+    }
+}

@@ -1,0 +1,136 @@
+//! Command-line interface (clap derive). Exit codes: 0 = success (a path
+//! was found), 1 = no path within the budget, 2 = bad input.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+
+use crate::commands;
+
+#[derive(Parser, Debug)]
+#[command(name = "bto-sim", version, about = "BTO-RRT path planning on 2D maps and 3D point clouds")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Plan a path on a 2D map (BMP/PNG) or a point cloud (LAS/LAZ/PLY).
+    Plan(PlanArgs),
+    /// Reproduce the paper's 2D experiments on all maps against the baselines.
+    Bench(BenchArgs),
+}
+
+/// Options shared by everything that plans.
+#[derive(Args, Debug, Clone)]
+pub struct PlanOptions {
+    /// Planner: bto, rrt, birrt, rrt-connect, rrt-star.
+    #[arg(long, default_value = "bto")]
+    pub planner: bto_core::PlannerKind,
+    /// Seed of the random number generator (same seed, same path).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Step size (maximum tree edge length).
+    #[arg(long)]
+    pub step: Option<f64>,
+    /// Tree-connection threshold.
+    #[arg(long)]
+    pub threshold: Option<f64>,
+    /// Iteration budget of the core planner (RRT* runs exactly this many).
+    #[arg(long)]
+    pub max_iters: Option<usize>,
+    /// Wall-clock budget of the core planner, in seconds.
+    #[arg(long)]
+    pub time_limit: Option<f64>,
+    /// Up-sample iterations.
+    #[arg(long, default_value_t = 1000)]
+    pub upsample_iters: usize,
+    /// BTO-RRT: probability of a random sample even when unblocked.
+    #[arg(long, default_value_t = 0.0)]
+    pub random_prob: f64,
+    /// Baselines: goal-bias probability.
+    #[arg(long, default_value_t = 0.05)]
+    pub goal_bias: f64,
+    /// Run the three optimisation steps for the baselines as well.
+    #[arg(long)]
+    pub optimize: bool,
+    /// Spacing of the collision-checked spline samples (default: 0.1 on
+    /// 2D maps).
+    #[arg(long)]
+    pub spline_spacing: Option<f64>,
+}
+
+#[derive(Args, Debug)]
+pub struct PlanArgs {
+    /// Map image (.bmp, .png) or point cloud (.las, .laz, .ply).
+    #[arg(long)]
+    pub map: PathBuf,
+    /// Start: x,y on a 2D map (pixels: x = column, y = row from the top).
+    #[arg(long, allow_hyphen_values = true)]
+    pub start: String,
+    /// Goal, as the start.
+    #[arg(long, allow_hyphen_values = true)]
+    pub goal: String,
+    #[command(flatten)]
+    pub opts: PlanOptions,
+    /// Write the result as JSON to this file.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Folder with map1.bmp … map8.bmp.
+    #[arg(long, default_value = "assets/maps2d")]
+    pub maps: PathBuf,
+    /// Runs per map and planner.
+    #[arg(long, default_value_t = 100)]
+    pub runs: usize,
+    /// Output folder for CSV, markdown, plots and the OMPL log.
+    #[arg(long, default_value = "bench-out")]
+    pub out: PathBuf,
+    /// Only these maps (e.g. --only map1,map3).
+    #[arg(long, value_delimiter = ',')]
+    pub only: Vec<String>,
+    /// Only these planners.
+    #[arg(long, value_delimiter = ',')]
+    pub planners: Vec<bto_core::PlannerKind>,
+    /// First seed; run k uses seed + k.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Hide the progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Errors a command reports with exit code 2 (bad input) — one line on stderr.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    #[error("{0}")]
+    BadInput(String),
+    #[error("cannot write {path}: {reason}")]
+    Output { path: String, reason: String },
+}
+
+impl CliError {
+    pub fn bad(msg: impl std::fmt::Display) -> Self {
+        CliError::BadInput(msg.to_string())
+    }
+}
+
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Plan(a) => commands::plan::run(&a),
+        Command::Bench(a) => commands::bench::run(&a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

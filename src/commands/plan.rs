@@ -1,0 +1,152 @@
+//! `bto-sim plan`: one query, one report.
+
+use std::path::Path;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use bto_core::{CollisionWorld, Control, GridWorld, Pipeline, PipelineParams, PipelineResult, PlanParams, Point};
+
+use crate::cli::{CliError, PlanArgs, PlanOptions};
+use crate::report::{Pixels, PlanReport};
+
+/// What kind of map a path names.
+pub enum MapKind {
+    Image,
+    Cloud,
+}
+
+pub fn map_kind(path: &Path) -> Result<MapKind, CliError> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    match ext.as_str() {
+        "bmp" | "png" => Ok(MapKind::Image),
+        "las" | "laz" | "ply" => Ok(MapKind::Cloud),
+        _ => Err(CliError::bad(format!(
+            "{}: unsupported map type '.{ext}' (expected .bmp, .png, .las, .laz or .ply)",
+            path.display()
+        ))),
+    }
+}
+
+/// Parse "x,y" (2D) or "x,y,z" (3D).
+pub fn parse_point(what: &str, text: &str, dim: usize) -> Result<Point, CliError> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    if parts.len() != dim {
+        let form = if dim == 2 { "x,y" } else { "x,y,z" };
+        return Err(CliError::bad(format!("--{what} '{text}': expected {dim} comma-separated numbers ({form})")));
+    }
+    let mut v = [0.0; 3];
+    for (i, s) in parts.iter().enumerate() {
+        let x: f64 = s.parse().map_err(|_| CliError::bad(format!("--{what} '{text}': '{s}' is not a number")))?;
+        if !x.is_finite() {
+            return Err(CliError::bad(format!("--{what} '{text}': coordinates must be finite")));
+        }
+        v[i] = x;
+    }
+    Ok(Point::from(v))
+}
+
+/// Pipeline parameters from the command line, with world-specific defaults.
+pub fn pipeline_params(
+    opts: &PlanOptions,
+    default_step: f64,
+    default_spacing: f64,
+) -> Result<PipelineParams, CliError> {
+    let step = opts.step.unwrap_or(default_step);
+    let threshold = opts.threshold.unwrap_or(step / 2.0);
+    let defaults = PlanParams::default();
+    let plan = PlanParams {
+        step,
+        threshold,
+        max_iters: opts.max_iters.unwrap_or(if opts.planner == bto_core::PlannerKind::RrtStar {
+            4000
+        } else {
+            defaults.max_iters
+        }),
+        random_prob: opts.random_prob,
+        goal_bias: opts.goal_bias,
+        rrt_star_gamma: 0.0,
+    };
+    plan.validate().map_err(CliError::bad)?;
+    let spacing = opts.spline_spacing.unwrap_or(default_spacing);
+    if !(spacing.is_finite() && spacing > 0.0) {
+        return Err(CliError::bad(format!("--spline-spacing must be positive, got {spacing}")));
+    }
+    Ok(PipelineParams {
+        planner: opts.planner,
+        plan,
+        optimize: opts.planner == bto_core::PlannerKind::Bto || opts.optimize,
+        upsample_iters: opts.upsample_iters,
+        smooth: bto_core::smooth::SmoothParams { sample_spacing: spacing, ..Default::default() },
+        seed: opts.seed,
+    })
+}
+
+pub fn time_budget(opts: &PlanOptions) -> Result<Option<Duration>, CliError> {
+    match opts.time_limit {
+        None => Ok(None),
+        Some(t) if t.is_finite() && t > 0.0 => Ok(Some(Duration::from_secs_f64(t))),
+        Some(t) => Err(CliError::bad(format!("--time-limit must be a positive number of seconds, got {t}"))),
+    }
+}
+
+/// Run the pipeline and translate planner input errors into CLI errors.
+pub fn run_pipeline<W: CollisionWorld + ?Sized>(
+    world: &W,
+    start: Point,
+    goal: Point,
+    params: &PipelineParams,
+    budget: Option<Duration>,
+) -> Result<PipelineResult, CliError> {
+    let mut control = Control::default();
+    if let Some(b) = budget {
+        control = control.with_time_budget(b);
+    }
+    Pipeline::run(world, start, goal, params, &control).map_err(CliError::bad)
+}
+
+/// A human-readable summary on stdout, and the exit code.
+pub fn finish(report: &PlanReport, json: Option<&Path>) -> Result<ExitCode, CliError> {
+    if let Some(path) = json {
+        report.write(path)?;
+    }
+    if report.success {
+        println!(
+            "path found by {} in {:.1} ms ({} iterations, trees {} + {} nodes)",
+            report.planner, report.total_time_ms, report.iterations, report.trees.start.nodes, report.trees.goal.nodes
+        );
+        for s in &report.stages {
+            println!("  {:<12} {:>6} points  length {:>10.3}  {:>8.2} ms", s.name, s.points.len(), s.length, s.time_ms);
+        }
+        if let Some(e) = &report.smoothing_error {
+            eprintln!("warning: {e}");
+        }
+        for n in &report.notes {
+            println!("  note: {n}");
+        }
+        Ok(ExitCode::SUCCESS)
+    } else {
+        eprintln!(
+            "no path found by {} ({:?} after {} iterations, trees {} + {} nodes)",
+            report.planner, report.stop, report.iterations, report.trees.start.nodes, report.trees.goal.nodes
+        );
+        Ok(ExitCode::from(1))
+    }
+}
+
+pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
+    match map_kind(&args.map)? {
+        MapKind::Image => run_2d(args),
+        MapKind::Cloud => crate::commands::plan3d::run(args),
+    }
+}
+
+fn run_2d(args: &PlanArgs) -> Result<ExitCode, CliError> {
+    let world = GridWorld::load(&args.map).map_err(CliError::bad)?;
+    let start = parse_point("start", &args.start, 2)?;
+    let goal = parse_point("goal", &args.goal, 2)?;
+    let params = pipeline_params(&args.opts, 20.0, 0.1)?;
+    let budget = time_budget(&args.opts)?;
+    let result = run_pipeline(&world, start, goal, &params, budget)?;
+    let report = PlanReport::new(&args.map.display().to_string(), &start, &goal, &params, &result, &Pixels);
+    finish(&report, args.json.as_deref())
+}

@@ -1,0 +1,3 @@
+fn main() -> std::process::ExitCode {
+    bto_sim::cli::main()
+}

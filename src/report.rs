@@ -1,0 +1,134 @@
+//! JSON reports written by `plan` (the contract checked from outside).
+
+use serde::Serialize;
+
+use bto_core::{PipelineParams, PipelineResult, Point, StopReason};
+
+#[derive(Debug, Serialize)]
+pub struct PlanReport {
+    pub success: bool,
+    pub planner: String,
+    pub seed: u64,
+    pub stop: StopReason,
+    pub iterations: usize,
+    pub map: String,
+    pub start: Vec<f64>,
+    pub goal: Vec<f64>,
+    pub stages: Vec<StageReport>,
+    pub trees: TreesReport,
+    pub total_time_ms: f64,
+    pub params: ParamsReport,
+    /// Set when the smoother failed (the earlier stages remain valid).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub smoothing_error: Option<String>,
+    /// Anything the user should know about how the result was obtained.
+    pub notes: Vec<String>,
+}
+
+#[derive(Debug, Serialize)]
+pub struct StageReport {
+    pub name: &'static str,
+    pub points: Vec<Vec<f64>>,
+    pub length: f64,
+    pub time_ms: f64,
+}
+
+#[derive(Debug, Serialize)]
+pub struct TreesReport {
+    pub start: TreeReport,
+    pub goal: TreeReport,
+}
+
+#[derive(Debug, Serialize)]
+pub struct TreeReport {
+    pub nodes: usize,
+}
+
+#[derive(Debug, Serialize)]
+pub struct ParamsReport {
+    pub step: f64,
+    pub threshold: f64,
+    pub upsample_iters: usize,
+    pub max_iters: usize,
+    pub random_prob: f64,
+    pub goal_bias: f64,
+    pub spline_spacing: f64,
+    pub optimize: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub safe_distance: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub obstacles: Option<String>,
+}
+
+/// Converts planning-frame points into the user's coordinates.
+pub trait UserFrame {
+    fn to_user(&self, p: &Point) -> Vec<f64>;
+}
+
+/// 2D maps: pixels, `[x, y]`.
+pub struct Pixels;
+
+impl UserFrame for Pixels {
+    fn to_user(&self, p: &Point) -> Vec<f64> {
+        vec![p.x, p.y]
+    }
+}
+
+impl PlanReport {
+    pub fn new(
+        map: &str,
+        start: &Point,
+        goal: &Point,
+        params: &PipelineParams,
+        result: &PipelineResult,
+        frame: &dyn UserFrame,
+    ) -> Self {
+        let stages = result
+            .stages
+            .iter()
+            .map(|s| StageReport {
+                name: s.name.as_str(),
+                points: s.points.iter().map(|p| frame.to_user(p)).collect(),
+                length: s.length,
+                time_ms: s.time_ms,
+            })
+            .collect();
+        PlanReport {
+            success: result.success(),
+            planner: params.planner.name().to_string(),
+            seed: params.seed,
+            stop: result.plan.stop,
+            iterations: result.plan.iterations,
+            map: map.to_string(),
+            start: frame.to_user(start),
+            goal: frame.to_user(goal),
+            stages,
+            trees: TreesReport {
+                start: TreeReport { nodes: result.plan.start_tree.len() },
+                goal: TreeReport { nodes: result.plan.goal_tree.len() },
+            },
+            total_time_ms: result.total_time_ms,
+            params: ParamsReport {
+                step: params.plan.step,
+                threshold: params.plan.threshold,
+                upsample_iters: params.upsample_iters,
+                max_iters: params.plan.max_iters,
+                random_prob: params.plan.random_prob,
+                goal_bias: params.plan.goal_bias,
+                spline_spacing: params.smooth.sample_spacing,
+                optimize: params.optimize,
+                safe_distance: None,
+                obstacles: None,
+            },
+            smoothing_error: result.smooth_error.as_ref().map(|e| e.to_string()),
+            notes: Vec::new(),
+        }
+    }
+
+    pub fn write(&self, path: &std::path::Path) -> Result<(), crate::cli::CliError> {
+        let text = serde_json::to_string_pretty(self)
+            .map_err(|e| crate::cli::CliError::Output { path: path.display().to_string(), reason: e.to_string() })?;
+        std::fs::write(path, text)
+            .map_err(|e| crate::cli::CliError::Output { path: path.display().to_string(), reason: e.to_string() })
+    }
+}
