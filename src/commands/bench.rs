@@ -1,5 +1,426 @@
-use crate::cli::{BenchArgs, CliError};
+//! `bto-sim bench`: the paper's 2D evaluation on all eight maps.
+//!
+//! Writes `runs.csv` (every run), `summary.csv`, `summary.md`, PNG plots and
+//! one OMPL benchmark log per map (`ompl/<map>.log`, loadable by
+//! `ompl_benchmark_statistics.py` and Planner Arena).
+
+use std::fmt::Write as _;
+use std::path::Path;
 use std::process::ExitCode;
-pub fn run(_args: &BenchArgs) -> Result<ExitCode, CliError> {
-    Err(CliError::bad("bench: not yet"))
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+use bto_core::experiments::{MapQuery, PAPER_MAPS, RunRecord, Stats, UPSAMPLE_ITERS, measure_run, slope_profile};
+use bto_core::{GridWorld, PlanParams, PlannerKind, StageName};
+
+use crate::cli::{BenchArgs, CliError};
+use crate::plots::{self, Series};
+
+/// Parameters of the comparison: the paper's step 20 px and threshold 10 px
+/// for every planner; RRT* capped at 4000 iterations as in the paper.
+pub fn bench_params(planner: PlannerKind) -> PlanParams {
+    let mut p = PlanParams::paper_2d();
+    if planner == PlannerKind::RrtStar {
+        p.max_iters = 4000;
+    }
+    p
+}
+
+pub fn run(args: &BenchArgs) -> Result<ExitCode, CliError> {
+    if args.runs == 0 {
+        return Err(CliError::bad("--runs must be at least 1"));
+    }
+    let planners: Vec<PlannerKind> = if args.planners.is_empty() { PlannerKind::ALL.to_vec() } else { args.planners.clone() };
+    let queries: Vec<&MapQuery> =
+        PAPER_MAPS.iter().filter(|q| args.only.is_empty() || args.only.iter().any(|o| o == q.name)).collect();
+    if queries.is_empty() {
+        return Err(CliError::bad(format!("--only {:?} names none of map1 … map8", args.only)));
+    }
+    let mut worlds = Vec::new();
+    for q in &queries {
+        let path = args.maps.join(format!("{}.bmp", q.name));
+        worlds.push(GridWorld::load(&path).map_err(CliError::bad)?);
+    }
+    let out = &args.out;
+    let mkdir = |p: &Path| {
+        std::fs::create_dir_all(p).map_err(|e| CliError::Output { path: p.display().to_string(), reason: e.to_string() })
+    };
+    mkdir(out)?;
+    mkdir(&out.join("ompl"))?;
+    mkdir(&out.join("plots"))?;
+
+    let total = (queries.len() * planners.len() * args.runs) as u64;
+    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(total) };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} runs  {msg}  [{elapsed_precise} < {eta}]")
+            .expect("valid template"),
+    );
+    let started = Instant::now();
+    let mut records: Vec<RunRecord> = Vec::new();
+    for (q, world) in queries.iter().zip(&worlds) {
+        let verify = |path: &[bto_core::Point]| world.sampled_path_free(path, 0.01);
+        for &planner in &planners {
+            bar.set_message(format!("{} {}", q.name, planner));
+            let params = bench_params(planner);
+            for k in 0..args.runs {
+                let seed = args.seed + k as u64;
+                let (rec, result) = measure_run(world, q, planner, &params, seed, &verify);
+                if k == 0
+                    && let Some(result) = &result
+                    && result.success()
+                {
+                    let file = out.join("plots").join(format!("paths_{}_{}.png", q.name, planner));
+                    let title = format!("{} {} seed {}", q.name, planner, seed);
+                    plots::draw_paths(&file, world, result, &title).map_err(|e| output_err(&file, e))?;
+                    if planner == PlannerKind::Bto
+                        && let (Some(up), Some(sm)) = (result.stage(StageName::Upsampled), result.stage(StageName::Smoothed))
+                    {
+                        let file = out.join("plots").join(format!("slope_{}.png", q.name));
+                        let title = format!("{}: dy/dx along the up-sampled vs the smoothed path", q.name);
+                        plots::slopes(&file, &title, &slope_profile(&up.points), &slope_profile(&sm.points))
+                            .map_err(|e| output_err(&file, e))?;
+                    }
+                }
+                records.push(rec);
+                bar.inc(1);
+            }
+        }
+    }
+    bar.finish_and_clear();
+    let elapsed = started.elapsed().as_secs_f64();
+
+    write_runs_csv(&out.join("runs.csv"), &records)?;
+    let summary = summarize(&queries, &planners, &records);
+    write_summary_csv(&out.join("summary.csv"), &summary)?;
+    let md = summary_markdown(&queries, &planners, &records, &summary, args, elapsed);
+    write(&out.join("summary.md"), &md)?;
+    for q in &queries {
+        let log = ompl_log(q, &planners, &records, args, elapsed);
+        write(&out.join("ompl").join(format!("{}.log", q.name)), &log)?;
+    }
+    draw_summary_plots(out, &queries, &planners, &summary, &records)?;
+    let unverified = records.iter().filter(|r| r.success && !r.verified).count();
+    println!("{md}");
+    println!("wrote {}", out.display());
+    if unverified > 0 {
+        eprintln!("error: {unverified} successful runs returned a path that failed the independent fine check");
+        return Ok(ExitCode::from(1));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn output_err(path: &Path, e: impl std::fmt::Display) -> CliError {
+    CliError::Output { path: path.display().to_string(), reason: e.to_string() }
+}
+
+fn write(path: &Path, text: &str) -> Result<(), CliError> {
+    std::fs::write(path, text).map_err(|e| output_err(path, e))
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or(String::new(), |x| format!("{x:.4}"))
+}
+
+fn write_runs_csv(path: &Path, records: &[RunRecord]) -> Result<(), CliError> {
+    let mut w = csv::Writer::from_path(path).map_err(|e| output_err(path, e))?;
+    let header = [
+        "map", "planner", "seed", "success", "verified", "plan_ms", "total_ms", "nodes", "iterations", "cost", "raw",
+        "downsampled", "upsampled", "smoothed", "up10", "up100", "up1000", "heading_jump_up_deg",
+        "heading_jump_smooth_deg",
+    ];
+    w.write_record(header).map_err(|e| output_err(path, e))?;
+    for r in records {
+        let row = vec![
+            r.map.clone(),
+            r.planner.clone(),
+            r.seed.to_string(),
+            r.success.to_string(),
+            r.verified.to_string(),
+            format!("{:.4}", r.plan_ms),
+            format!("{:.4}", r.total_ms),
+            r.nodes.to_string(),
+            r.iterations.to_string(),
+            opt(r.cost),
+            opt(r.raw),
+            opt(r.downsampled),
+            opt(r.upsampled),
+            opt(r.smoothed),
+            opt(r.up_iters[0]),
+            opt(r.up_iters[1]),
+            opt(r.up_iters[2]),
+            opt(r.heading_jump_upsampled),
+            opt(r.heading_jump_smoothed),
+        ];
+        w.write_record(&row).map_err(|e| output_err(path, e))?;
+    }
+    w.flush().map_err(|e| output_err(path, e))
+}
+
+/// Per map and planner.
+pub struct SummaryRow {
+    pub map: String,
+    pub planner: PlannerKind,
+    pub runs: usize,
+    pub success_rate: f64,
+    pub plan_ms: Stats,
+    pub total_ms: Stats,
+    pub nodes: Stats,
+    pub cost: Stats,
+}
+
+pub fn summarize(queries: &[&MapQuery], planners: &[PlannerKind], records: &[RunRecord]) -> Vec<SummaryRow> {
+    let mut rows = Vec::new();
+    for q in queries {
+        for &p in planners {
+            let rs: Vec<&RunRecord> = records.iter().filter(|r| r.map == q.name && r.planner == p.name()).collect();
+            let ok: Vec<&&RunRecord> = rs.iter().filter(|r| r.success).collect();
+            rows.push(SummaryRow {
+                map: q.name.to_string(),
+                planner: p,
+                runs: rs.len(),
+                success_rate: ok.len() as f64 / rs.len().max(1) as f64,
+                plan_ms: Stats::of(ok.iter().map(|r| r.plan_ms)),
+                total_ms: Stats::of(ok.iter().map(|r| r.total_ms)),
+                nodes: Stats::of(ok.iter().map(|r| r.nodes as f64)),
+                cost: Stats::of(ok.iter().filter_map(|r| r.cost)),
+            });
+        }
+    }
+    rows
+}
+
+fn write_summary_csv(path: &Path, rows: &[SummaryRow]) -> Result<(), CliError> {
+    let mut w = csv::Writer::from_path(path).map_err(|e| output_err(path, e))?;
+    w.write_record([
+        "map", "planner", "runs", "success_rate", "plan_ms_mean", "plan_ms_std", "plan_ms_median", "total_ms_mean",
+        "total_ms_median", "nodes_mean", "nodes_std", "nodes_median", "cost_mean", "cost_std", "cost_median",
+    ])
+    .map_err(|e| output_err(path, e))?;
+    for r in rows {
+        let f = |x: f64| format!("{x:.4}");
+        w.write_record([
+            r.map.clone(),
+            r.planner.name().to_string(),
+            r.runs.to_string(),
+            f(r.success_rate),
+            f(r.plan_ms.mean),
+            f(r.plan_ms.std),
+            f(r.plan_ms.median),
+            f(r.total_ms.mean),
+            f(r.total_ms.median),
+            f(r.nodes.mean),
+            f(r.nodes.std),
+            f(r.nodes.median),
+            f(r.cost.mean),
+            f(r.cost.std),
+            f(r.cost.median),
+        ])
+        .map_err(|e| output_err(path, e))?;
+    }
+    w.flush().map_err(|e| output_err(path, e))
+}
+
+fn bto_runs<'a>(records: &'a [RunRecord], map: &str) -> Vec<&'a RunRecord> {
+    records.iter().filter(|r| r.map == map && r.planner == "bto" && r.success).collect()
+}
+
+pub fn summary_markdown(
+    queries: &[&MapQuery],
+    planners: &[PlannerKind],
+    records: &[RunRecord],
+    rows: &[SummaryRow],
+    args: &BenchArgs,
+    elapsed: f64,
+) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "## 2D benchmark: {} runs per map and planner, seeds {}..{}, step 20 px, threshold 10 px ({elapsed:.1} s)\n",
+        args.runs,
+        args.seed,
+        args.seed + args.runs as u64 - 1
+    );
+    let _ = writeln!(
+        s,
+        "Cost = path length in px (BTO-RRT: up-sampled path, 1000 iterations; baselines: their raw path). \
+         Time = core planner (ms); BTO-RRT's whole pipeline in brackets. Medians over successful runs.\n"
+    );
+    let _ = writeln!(s, "| map | planner | success | time ms | nodes | cost mean ± std | cost median | ref |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+    for r in rows {
+        let q = queries.iter().find(|q| q.name == r.map).expect("row map is a query");
+        let time = if r.planner == PlannerKind::Bto {
+            format!("{:.2} ({:.2})", r.plan_ms.median, r.total_ms.median)
+        } else {
+            format!("{:.2}", r.plan_ms.median)
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.0} % | {} | {:.0} | {:.1} ± {:.1} | {:.1} | {:.0} |",
+            r.map,
+            r.planner,
+            r.success_rate * 100.0,
+            time,
+            r.nodes.median,
+            r.cost.mean,
+            r.cost.std,
+            r.cost.median,
+            q.reference_length
+        );
+    }
+    if planners.contains(&PlannerKind::Bto) {
+        let _ = writeln!(s, "\n### BTO-RRT stages (medians)\n");
+        let _ = writeln!(
+            s,
+            "| map | raw | down-sampled | reduction | up 10 | up 100 | up 1000 | smoothed | up-sampled vs ref | max heading jump up-sampled → smoothed |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+        for q in queries {
+            let rs = bto_runs(records, q.name);
+            let med = |f: &dyn Fn(&RunRecord) -> Option<f64>| Stats::of(rs.iter().filter_map(|r| f(r))).median;
+            let reduction = Stats::of(rs.iter().filter_map(|r| Some(100.0 * (1.0 - r.downsampled? / r.raw?)))).median;
+            let up = med(&|r| r.upsampled);
+            let _ = writeln!(
+                s,
+                "| {} | {:.1} | {:.1} | −{:.1} % | {:.1} | {:.1} | {:.1} | {:.1} | {:+.1} % | {:.1}° → {:.2}° |",
+                q.name,
+                med(&|r| r.raw),
+                med(&|r| r.downsampled),
+                reduction,
+                med(&|r| r.up_iters[0]),
+                med(&|r| r.up_iters[1]),
+                med(&|r| r.up_iters[2]),
+                med(&|r| r.smoothed),
+                100.0 * (up / q.reference_length - 1.0),
+                med(&|r| r.heading_jump_upsampled),
+                med(&|r| r.heading_jump_smoothed),
+            );
+        }
+    }
+    let checked = records.iter().filter(|r| r.success).count();
+    let verified = records.iter().filter(|r| r.verified).count();
+    let _ = writeln!(s, "\nIndependent fine check (0.01 px sampling) of every stage of every successful run: {verified}/{checked} passed.");
+    s
+}
+
+/// One OMPL benchmark log (EBNF in OMPL's docs, "The benchmark logfile format").
+pub fn ompl_log(q: &MapQuery, planners: &[PlannerKind], records: &[RunRecord], args: &BenchArgs, elapsed: f64) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "BTO-SIM version {}", env!("CARGO_PKG_VERSION"));
+    let _ = writeln!(s, "Experiment {}", q.name);
+    let _ = writeln!(s, "Running on bto-sim");
+    let _ = writeln!(s, "Starting at 1970-01-01 00:00:00");
+    let _ = writeln!(s, "<<<|");
+    let _ = writeln!(
+        s,
+        "2D grid map {}.bmp, start ({}, {}), goal ({}, {}), step 20, threshold 10",
+        q.name, q.start.0, q.start.1, q.goal.0, q.goal.1
+    );
+    let _ = writeln!(s, "|>>>");
+    let _ = writeln!(s, "<<<|");
+    let _ = writeln!(s, "bto-sim bench");
+    let _ = writeln!(s, "|>>>");
+    let _ = writeln!(s, "{} is the random seed", args.seed);
+    let _ = writeln!(s, "0 seconds per run");
+    let _ = writeln!(s, "0 MB per run");
+    let _ = writeln!(s, "{} runs per planner", args.runs);
+    let _ = writeln!(s, "{elapsed:.3} seconds spent to collect the data");
+    let _ = writeln!(s, "0 enum types");
+    let _ = writeln!(s, "{} planners", planners.len());
+    let props = [
+        "time REAL",
+        "solved BOOLEAN",
+        "correct solution BOOLEAN",
+        "solution length REAL",
+        "graph states INTEGER",
+        "iterations INTEGER",
+        "simplification time REAL",
+        "simplified solution length REAL",
+        "smoothed solution length REAL",
+    ];
+    for &p in planners {
+        let rs: Vec<&RunRecord> = records.iter().filter(|r| r.map == q.name && r.planner == p.name()).collect();
+        let _ = writeln!(s, "bto_{}", p.name().replace('-', "_"));
+        let _ = writeln!(s, "2 common properties");
+        let _ = writeln!(s, "step = 20");
+        let _ = writeln!(s, "threshold = 10");
+        let _ = writeln!(s, "{} properties for each run", props.len());
+        for prop in props {
+            let _ = writeln!(s, "{prop}");
+        }
+        let _ = writeln!(s, "{} runs", rs.len());
+        for r in rs {
+            let o = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
+            let b = |v: bool| if v { "1" } else { "0" };
+            let simplify_s = (r.total_ms - r.plan_ms).max(0.0) / 1e3;
+            let _ = writeln!(
+                s,
+                "{}; {}; {}; {}; {}; {}; {}; {}; {}; ",
+                r.plan_ms / 1e3,
+                b(r.success),
+                b(r.verified),
+                o(r.raw),
+                r.nodes,
+                r.iterations,
+                if r.upsampled.is_some() { simplify_s.to_string() } else { String::new() },
+                o(r.upsampled),
+                o(r.smoothed),
+            );
+        }
+        let _ = writeln!(s, ".");
+    }
+    s
+}
+
+fn draw_summary_plots(
+    out: &Path,
+    queries: &[&MapQuery],
+    planners: &[PlannerKind],
+    rows: &[SummaryRow],
+    records: &[RunRecord],
+) -> Result<(), CliError> {
+    let maps: Vec<String> = queries.iter().map(|q| q.name.to_string()).collect();
+    let series = |f: &dyn Fn(&SummaryRow) -> f64| -> Vec<Series> {
+        planners
+            .iter()
+            .map(|&p| Series {
+                name: p.name().to_string(),
+                values: maps
+                    .iter()
+                    .map(|m| rows.iter().find(|r| &r.map == m && r.planner == p).map_or(f64::NAN, f))
+                    .collect(),
+            })
+            .collect()
+    };
+    let dir = out.join("plots");
+    let f = dir.join("cost.png");
+    plots::grouped_bars(&f, "Median path cost", "length (px)", &maps, &series(&|r| r.cost.median), false)
+        .map_err(|e| output_err(&f, e))?;
+    let f = dir.join("time.png");
+    plots::grouped_bars(&f, "Median planning time", "ms (log)", &maps, &series(&|r| r.plan_ms.median), true)
+        .map_err(|e| output_err(&f, e))?;
+    let f = dir.join("nodes.png");
+    plots::grouped_bars(&f, "Median tree nodes", "nodes (log)", &maps, &series(&|r| r.nodes.median), true)
+        .map_err(|e| output_err(&f, e))?;
+    let f = dir.join("success.png");
+    plots::grouped_bars(&f, "Success rate", "%", &maps, &series(&|r| 100.0 * r.success_rate), false)
+        .map_err(|e| output_err(&f, e))?;
+    if planners.contains(&PlannerKind::Bto) {
+        let xs: Vec<f64> = UPSAMPLE_ITERS.iter().map(|&i| i as f64).collect();
+        let series: Vec<Series> = queries
+            .iter()
+            .map(|q| {
+                let rs = bto_runs(records, q.name);
+                Series {
+                    name: q.name.to_string(),
+                    values: (0..3).map(|k| Stats::of(rs.iter().filter_map(|r| r.up_iters[k])).median).collect(),
+                }
+            })
+            .collect();
+        let f = dir.join("upsample_iterations.png");
+        plots::lines(&f, "Up-sample cost vs iterations (median)", "iterations", "length (px)", &xs, &series, true)
+            .map_err(|e| output_err(&f, e))?;
+    }
+    Ok(())
 }

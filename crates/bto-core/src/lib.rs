@@ -12,6 +12,7 @@
 //! honours the caller's [`plan::Control`] (cancel flag, time budget).
 
 pub mod cloud;
+pub mod experiments;
 pub mod geom;
 pub mod pipeline;
 pub mod plan;

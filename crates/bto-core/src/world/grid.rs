@@ -85,6 +85,20 @@ impl GridWorld {
         self.blocked[cy as usize * self.width + cx as usize]
     }
 
+    /// An independent check, for verification: sample every segment of
+    /// `path` at `spacing` pixels and test each sample's pixel. Slower than
+    /// the exact traversal and shares no code with it.
+    pub fn sampled_path_free(&self, path: &[Point], spacing: f64) -> bool {
+        path.windows(2).all(|w| {
+            let d = w[1] - w[0];
+            let n = (d.norm() / spacing).ceil().max(1.0) as usize;
+            (0..=n).all(|k| {
+                let p = w[0] + d * (k as f64 / n as f64);
+                !self.cell_blocked(p.x.floor() as i64, p.y.floor() as i64)
+            })
+        }) && path.iter().all(|p| !self.cell_blocked(p.x.floor() as i64, p.y.floor() as i64))
+    }
+
     /// Fraction of pixels that are obstacles.
     pub fn obstacle_fraction(&self) -> f64 {
         self.blocked.iter().filter(|b| **b).count() as f64 / self.blocked.len() as f64

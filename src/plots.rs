@@ -1,0 +1,242 @@
+//! PNG figures like the paper's (plotters, bitmap backend, embedded font).
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::prelude::*;
+
+use bto_core::{GridWorld, PipelineResult, Point, StageName};
+
+static FONT: Once = Once::new();
+static FONT_BYTES: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+
+fn ensure_font() {
+    FONT.call_once(|| {
+        // The embedded font is valid; a failure would only lose the labels.
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT_BYTES);
+    });
+}
+
+type PlotResult = Result<(), Box<dyn std::error::Error>>;
+
+/// The paper's colours: start tree blue, goal tree red; raw red,
+/// down-sampled yellow, up-sampled green, smoothed blue.
+pub fn stage_colour(name: StageName) -> RGBColor {
+    match name {
+        StageName::Raw => RGBColor(220, 30, 30),
+        StageName::Downsampled => RGBColor(230, 190, 0),
+        StageName::Upsampled => RGBColor(0, 170, 0),
+        StageName::Smoothed => RGBColor(20, 60, 230),
+    }
+}
+
+/// Draw the map with both trees and every path stage.
+pub fn draw_paths(path: &Path, world: &GridWorld, result: &PipelineResult, title: &str) -> PlotResult {
+    ensure_font();
+    let (w, h) = (world.width() as u32, world.height() as u32);
+    let header = 30u32;
+    let mut buf = vec![255u8; (w * (h + header) * 3) as usize];
+    for y in 0..h {
+        for x in 0..w {
+            if world.cell_blocked(x as i64, y as i64) {
+                let i = (((y + header) * w + x) * 3) as usize;
+                buf[i..i + 3].copy_from_slice(&[40, 40, 40]);
+            }
+        }
+    }
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h + header)).into_drawing_area();
+        root.draw(&Text::new(title.to_string(), (6, 6), ("sans-serif", 16).into_font()))?;
+        let area = root.margin(header, 0, 0, 0);
+        let px = |p: &Point| (p.x.round() as i32, p.y.round() as i32);
+        let light_blue = RGBColor(120, 160, 255);
+        let light_red = RGBColor(255, 140, 140);
+        for (tree, colour) in [(&result.plan.start_tree, light_blue), (&result.plan.goal_tree, light_red)] {
+            for (a, b) in tree.edges() {
+                area.draw(&PathElement::new(vec![px(&a), px(&b)], colour))?;
+            }
+        }
+        for s in &result.stages {
+            let pts: Vec<(i32, i32)> = s.points.iter().map(px).collect();
+            area.draw(&PathElement::new(pts, stage_colour(s.name).stroke_width(2)))?;
+        }
+        if let Some(first) = result.stages.first() {
+            let (a, b) = (first.points[0], *first.points.last().expect("non-empty path"));
+            area.draw(&Circle::new(px(&a), 5, RGBColor(0, 0, 255).filled()))?;
+            area.draw(&Circle::new(px(&b), 5, RGBColor(255, 0, 0).filled()))?;
+        }
+        let mut y = 4;
+        for s in &result.stages {
+            let label = format!("{} {:.1}", s.name.as_str(), s.length);
+            root.draw(&Text::new(label, (w as i32 - 150, y), ("sans-serif", 11).into_font().color(&stage_colour(s.name))))?;
+            y += 12;
+        }
+        root.present()?;
+    }
+    image_save(path, &buf, w, h + header)
+}
+
+fn image_save(path: &Path, buf: &[u8], w: u32, h: u32) -> PlotResult {
+    let mut root = BitMapBackend::new(path, (w, h));
+    for y in 0..h {
+        for x in 0..w {
+            let i = ((y * w + x) * 3) as usize;
+            root.draw_pixel((x as i32, y as i32), RGBColor(buf[i], buf[i + 1], buf[i + 2]).to_backend_color())?;
+        }
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// One series of a grouped bar chart: planner name and one value per map.
+pub struct Series {
+    pub name: String,
+    pub values: Vec<f64>,
+}
+
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(20, 60, 230),
+    RGBColor(220, 30, 30),
+    RGBColor(0, 150, 0),
+    RGBColor(230, 150, 0),
+    RGBColor(140, 0, 170),
+    RGBColor(0, 160, 170),
+];
+
+/// Grouped bars: one group per map, one bar per series.
+pub fn grouped_bars(path: &Path, title: &str, y_label: &str, maps: &[String], series: &[Series], log: bool) -> PlotResult {
+    ensure_font();
+    let root = BitMapBackend::new(path, (1000, 520)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let finite = series.iter().flat_map(|s| s.values.iter().copied()).filter(|v| v.is_finite() && *v > 0.0);
+    let max = finite.clone().fold(0.0f64, f64::max).max(1e-6) * 1.15;
+    let min = finite.fold(f64::INFINITY, f64::min).min(max / 10.0);
+    let n = series.len().max(1) as f64;
+    let groups = maps.len() as f64;
+    let mut builder = ChartBuilder::on(&root);
+    builder.caption(title, ("sans-serif", 22)).margin(12).x_label_area_size(40).y_label_area_size(70);
+    let x_fmt = |x: &f64| {
+        let i = x.floor() as usize;
+        if (x - x.floor() - 0.5).abs() < 1e-6 && i < maps.len() { maps[i].clone() } else { String::new() }
+    };
+    let bar = |chart_x: f64, k: usize| (chart_x + 0.1 + 0.8 * k as f64 / n, chart_x + 0.1 + 0.8 * (k + 1) as f64 / n);
+    if log {
+        let mut chart = builder.build_cartesian_2d(0.0..groups, (min * 0.8..max).log_scale())?;
+        chart
+            .configure_mesh()
+            .x_labels(maps.len() * 2 + 1)
+            .x_label_formatter(&x_fmt)
+            .y_desc(y_label)
+            .disable_x_mesh()
+            .draw()?;
+        for (k, s) in series.iter().enumerate() {
+            let c = PALETTE[k % PALETTE.len()];
+            chart
+                .draw_series(s.values.iter().enumerate().filter(|(_, v)| v.is_finite() && **v > 0.0).map(|(i, v)| {
+                    let (x0, x1) = bar(i as f64, k);
+                    Rectangle::new([(x0, min * 0.8), (x1, *v)], c.filled())
+                }))?
+                .label(s.name.clone())
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], c.filled()));
+        }
+        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+    } else {
+        let mut chart = builder.build_cartesian_2d(0.0..groups, 0.0..max)?;
+        chart
+            .configure_mesh()
+            .x_labels(maps.len() * 2 + 1)
+            .x_label_formatter(&x_fmt)
+            .y_desc(y_label)
+            .disable_x_mesh()
+            .draw()?;
+        for (k, s) in series.iter().enumerate() {
+            let c = PALETTE[k % PALETTE.len()];
+            chart
+                .draw_series(s.values.iter().enumerate().filter(|(_, v)| v.is_finite()).map(|(i, v)| {
+                    let (x0, x1) = bar(i as f64, k);
+                    Rectangle::new([(x0, 0.0), (x1, *v)], c.filled())
+                }))?
+                .label(s.name.clone())
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], c.filled()));
+        }
+        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// Lines: x values shared, one line per series (e.g. cost vs iterations).
+pub fn lines(path: &Path, title: &str, x_label: &str, y_label: &str, xs: &[f64], series: &[Series], log_x: bool) -> PlotResult {
+    ensure_font();
+    let root = BitMapBackend::new(path, (900, 520)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let ys = series.iter().flat_map(|s| s.values.iter().copied()).filter(|v| v.is_finite());
+    let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let (lo, hi) = if lo.is_finite() { (lo * 0.95, hi * 1.05) } else { (0.0, 1.0) };
+    let (x0, x1) = (xs.iter().copied().fold(f64::INFINITY, f64::min), xs.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+    let mut builder = ChartBuilder::on(&root);
+    builder.caption(title, ("sans-serif", 22)).margin(12).x_label_area_size(40).y_label_area_size(70);
+    macro_rules! body {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            chart.configure_mesh().x_desc(x_label).y_desc(y_label).draw()?;
+            for (k, s) in series.iter().enumerate() {
+                let c = PALETTE[k % PALETTE.len()];
+                let pts: Vec<(f64, f64)> =
+                    xs.iter().copied().zip(s.values.iter().copied()).filter(|(_, y)| y.is_finite()).collect();
+                chart
+                    .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))?
+                    .label(s.name.clone())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], c.stroke_width(2)));
+                chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, c.filled())))?;
+            }
+            chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+        }};
+    }
+    if log_x {
+        body!(builder.build_cartesian_2d((x0..x1).log_scale(), lo..hi)?);
+    } else {
+        body!(builder.build_cartesian_2d(x0..x1, lo..hi)?);
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// dy/dx along the up-sampled and the smoothed path (the paper's derivative figure).
+pub fn slopes(path: &Path, title: &str, up: &[(f64, f64)], smooth: &[(f64, f64)]) -> PlotResult {
+    ensure_font();
+    let root = BitMapBackend::new(path, (900, 480)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let clip = |v: f64| v.clamp(-5.0, 5.0);
+    let s_max = up.iter().chain(smooth).map(|p| p.0).fold(1.0, f64::max);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..s_max, -5.2..5.2)?;
+    chart.configure_mesh().x_desc("arc length (px)").y_desc("dy/dx (clipped to ±5)").draw()?;
+    let green = stage_colour(StageName::Upsampled);
+    let blue = stage_colour(StageName::Smoothed);
+    // Up-sampled: piecewise constant, so draw it as steps.
+    let mut steps = Vec::new();
+    for w in up.windows(2) {
+        steps.push((w[0].0, clip(w[0].1)));
+        steps.push(((w[0].0 + w[1].0) / 2.0, clip(w[0].1)));
+        steps.push(((w[0].0 + w[1].0) / 2.0, clip(w[1].1)));
+    }
+    if let Some(l) = up.last() {
+        steps.push((l.0, clip(l.1)));
+    }
+    chart
+        .draw_series(LineSeries::new(steps, green.stroke_width(2)))?
+        .label("up-sampled")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], green.stroke_width(2)));
+    chart
+        .draw_series(LineSeries::new(smooth.iter().map(|&(s, v)| (s, clip(v))), blue.stroke_width(2)))?
+        .label("smoothed")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], blue.stroke_width(2)));
+    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+    root.present()?;
+    Ok(())
+}
