@@ -21,6 +21,92 @@ pub enum Command {
     Plan(PlanArgs),
     /// Reproduce the paper's 2D experiments on all maps against the baselines.
     Bench(BenchArgs),
+    /// Point count, bounds, attributes, density and suggested parameters of a cloud.
+    Analyze(AnalyzeArgs),
+    /// Generate a procedural city cloud (LAS, LAZ or PLY) for tests and scale runs.
+    GenCity(GenCityArgs),
+}
+
+/// Cloud loading, filtering and obstacle-model options (plan and analyze).
+#[derive(Args, Debug, Clone, Default)]
+pub struct CloudOptions {
+    /// Safe distance in metres (default: from the density analysis).
+    #[arg(long)]
+    pub safe: Option<f64>,
+    /// Vehicle radius in metres, added to the safe distance.
+    #[arg(long, default_value_t = 0.0)]
+    pub vehicle_radius: f64,
+    /// Planning volume above the highest point, metres.
+    #[arg(long, default_value_t = 10.0)]
+    pub headroom: f64,
+    /// Obstacle model: points, solid (buildings as solid columns) or auto.
+    #[arg(long, default_value = "auto")]
+    pub obstacles: bto_core::scene::ObstacleChoice,
+    /// Surface-model cell size in metres (default: half the safe distance).
+    #[arg(long)]
+    pub solid_resolution: Option<f64>,
+    /// Unclassified clouds: height above ground that makes a cell a roof.
+    #[arg(long, default_value_t = 2.5)]
+    pub height_threshold: f64,
+    /// Crop to a box in file coordinates: xmin,ymin,zmin,xmax,ymax,zmax.
+    #[arg(long, allow_hyphen_values = true)]
+    pub crop: Option<String>,
+    /// Voxel-grid downsample to this voxel size (metres).
+    #[arg(long)]
+    pub voxel: Option<f64>,
+    /// Drop points of these classes before planning (e.g. 7,18 noise).
+    #[arg(long, value_delimiter = ',')]
+    pub drop_class: Vec<u8>,
+    /// Statistical outlier removal: k,std_factor (e.g. 8,3).
+    #[arg(long)]
+    pub outliers: Option<String>,
+}
+
+#[derive(Args, Debug)]
+pub struct AnalyzeArgs {
+    /// The cloud (.las, .laz, .ply).
+    pub cloud: PathBuf,
+    #[command(flatten)]
+    pub cloud_opts: CloudOptions,
+    /// Write the report as JSON to this file.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Hide the progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Draw a top view (height colours, solid columns darkened) as PNG.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+pub struct GenCityArgs {
+    /// Output file (.las, .laz or .ply).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Extent in metres: x,y (at least 168,168).
+    #[arg(long, default_value = "168,168")]
+    pub size: String,
+    /// Point spacing on ground and roofs, metres.
+    #[arg(long)]
+    pub spacing: Option<f64>,
+    /// Aim for about this many points (sets the spacing).
+    #[arg(long)]
+    pub points: Option<usize>,
+    /// Sample facades too (otherwise buildings are hollow, like airborne scans).
+    #[arg(long)]
+    pub facades: bool,
+    /// Width of the narrow street, metres.
+    #[arg(long, default_value_t = 4.0)]
+    pub narrow_street: f64,
+    /// Width of the covered passage (tunnel), metres.
+    #[arg(long, default_value_t = 6.0)]
+    pub tunnel_width: f64,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Also write the layout (buildings, street, tunnel) as JSON.
+    #[arg(long)]
+    pub layout: Option<PathBuf>,
 }
 
 /// Options shared by everything that plans.
@@ -67,7 +153,8 @@ pub struct PlanArgs {
     /// Map image (.bmp, .png) or point cloud (.las, .laz, .ply).
     #[arg(long)]
     pub map: PathBuf,
-    /// Start: x,y on a 2D map (pixels: x = column, y = row from the top).
+    /// Start: x,y on a 2D map (pixels: x = column, y = row from the top);
+    /// x,y,z in a cloud's own coordinates.
     #[arg(long, allow_hyphen_values = true)]
     pub start: String,
     /// Goal, as the start.
@@ -75,9 +162,23 @@ pub struct PlanArgs {
     pub goal: String,
     #[command(flatten)]
     pub opts: PlanOptions,
+    #[command(flatten)]
+    pub cloud_opts: CloudOptions,
     /// Write the result as JSON to this file.
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Export a path stage (.csv, .ply polyline, .las/.laz points) in the map's coordinates.
+    #[arg(long)]
+    pub export: Option<PathBuf>,
+    /// Which stage --export writes: raw, downsampled, upsampled, smoothed (default: the last).
+    #[arg(long)]
+    pub export_stage: Option<String>,
+    /// Hide the progress bar while loading a cloud.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Draw the map (a cloud: top view) with both trees and every stage as PNG.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -125,6 +226,8 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Plan(a) => commands::plan::run(&a),
         Command::Bench(a) => commands::bench::run(&a),
+        Command::Analyze(a) => commands::analyze::run(&a),
+        Command::GenCity(a) => commands::gen_city::run(&a),
     };
     match result {
         Ok(code) => code,

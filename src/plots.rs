@@ -68,7 +68,11 @@ pub fn draw_paths(path: &Path, world: &GridWorld, result: &PipelineResult, title
         let mut y = 4;
         for s in &result.stages {
             let label = format!("{} {:.1}", s.name.as_str(), s.length);
-            root.draw(&Text::new(label, (w as i32 - 150, y), ("sans-serif", 11).into_font().color(&stage_colour(s.name))))?;
+            root.draw(&Text::new(
+                label,
+                (w as i32 - 150, y),
+                ("sans-serif", 11).into_font().color(&stage_colour(s.name)),
+            ))?;
             y += 12;
         }
         root.present()?;
@@ -104,7 +108,14 @@ const PALETTE: [RGBColor; 6] = [
 ];
 
 /// Grouped bars: one group per map, one bar per series.
-pub fn grouped_bars(path: &Path, title: &str, y_label: &str, maps: &[String], series: &[Series], log: bool) -> PlotResult {
+pub fn grouped_bars(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    maps: &[String],
+    series: &[Series],
+    log: bool,
+) -> PlotResult {
     ensure_font();
     let root = BitMapBackend::new(path, (1000, 520)).into_drawing_area();
     root.fill(&WHITE)?;
@@ -166,14 +177,23 @@ pub fn grouped_bars(path: &Path, title: &str, y_label: &str, maps: &[String], se
 }
 
 /// Lines: x values shared, one line per series (e.g. cost vs iterations).
-pub fn lines(path: &Path, title: &str, x_label: &str, y_label: &str, xs: &[f64], series: &[Series], log_x: bool) -> PlotResult {
+pub fn lines(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    xs: &[f64],
+    series: &[Series],
+    log_x: bool,
+) -> PlotResult {
     ensure_font();
     let root = BitMapBackend::new(path, (900, 520)).into_drawing_area();
     root.fill(&WHITE)?;
     let ys = series.iter().flat_map(|s| s.values.iter().copied()).filter(|v| v.is_finite());
     let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
     let (lo, hi) = if lo.is_finite() { (lo * 0.95, hi * 1.05) } else { (0.0, 1.0) };
-    let (x0, x1) = (xs.iter().copied().fold(f64::INFINITY, f64::min), xs.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+    let (x0, x1) =
+        (xs.iter().copied().fold(f64::INFINITY, f64::min), xs.iter().copied().fold(f64::NEG_INFINITY, f64::max));
     let mut builder = ChartBuilder::on(&root);
     builder.caption(title, ("sans-serif", 22)).margin(12).x_label_area_size(40).y_label_area_size(70);
     macro_rules! body {
@@ -239,4 +259,98 @@ pub fn slopes(path: &Path, title: &str, up: &[(f64, f64)], smooth: &[(f64, f64)]
     chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
     root.present()?;
     Ok(())
+}
+
+/// Top view of a cloud (highest point per pixel, coloured by height), with
+/// the solid columns outlined, both trees and every path stage.
+pub fn draw_cloud_top(
+    path: &Path,
+    cloud: &bto_core::cloud::PointCloud,
+    solid: Option<&bto_core::world::ColumnGrid>,
+    result: Option<&PipelineResult>,
+    title: &str,
+) -> PlotResult {
+    ensure_font();
+    let b = cloud.local_bounds();
+    let extent = (b.max[0] - b.min[0]).max(b.max[1] - b.min[1]).max(1e-6);
+    let px = (extent / 900.0).max(0.2);
+    let w = ((b.max[0] - b.min[0]) / px).ceil() as u32 + 1;
+    let h = ((b.max[1] - b.min[1]) / px).ceil() as u32 + 1;
+    let header = 30u32;
+    let mut top = vec![f32::NAN; (w * h) as usize];
+    for p in &cloud.points {
+        let x = ((p[0] as f64 - b.min[0]) / px) as u32;
+        let y = h - 1 - ((p[1] as f64 - b.min[1]) / px) as u32; // north up
+        let t = &mut top[(y * w + x) as usize];
+        if t.is_nan() || p[2] > *t {
+            *t = p[2];
+        }
+    }
+    let (zmin, zmax) = (b.min[2] as f32, b.max[2].max(b.min[2] + 1e-3) as f32);
+    let mut buf = vec![255u8; (w * (h + header) * 3) as usize];
+    for y in 0..h {
+        for x in 0..w {
+            let t = top[(y * w + x) as usize];
+            if t.is_nan() {
+                continue;
+            }
+            let u = ((t - zmin) / (zmax - zmin)).clamp(0.0, 1.0) as f64;
+            let c = plotters::style::colors::colormaps::ViridisRGB::get_color(u);
+            let i = (((y + header) * w + x) * 3) as usize;
+            buf[i..i + 3].copy_from_slice(&[c.0, c.1, c.2]);
+        }
+    }
+    if let Some(g) = solid {
+        // Darken solid cells.
+        for y in 0..h {
+            for x in 0..w {
+                let wx = b.min[0] + (x as f64 + 0.5) * px;
+                let wy = b.min[1] + ((h - 1 - y) as f64 + 0.5) * px;
+                let cx = ((wx - g.origin[0]) / g.cell).floor();
+                let cy = ((wy - g.origin[1]) / g.cell).floor();
+                if cx >= 0.0
+                    && cy >= 0.0
+                    && (cx as usize) < g.nx
+                    && (cy as usize) < g.ny
+                    && g.solid[cy as usize * g.nx + cx as usize]
+                {
+                    let i = (((y + header) * w + x) * 3) as usize;
+                    // Blend towards dark red: solid building columns.
+                    let tint = [120u16, 20, 20];
+                    for k in 0..3 {
+                        buf[i + k] = ((buf[i + k] as u16 + tint[k]) / 2) as u8;
+                    }
+                }
+            }
+        }
+    }
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h + header)).into_drawing_area();
+        root.draw(&Text::new(title.to_string(), (6, 6), ("sans-serif", 16).into_font()))?;
+        let area = root.margin(header, 0, 0, 0);
+        let to_px = |p: &Point| (((p.x - b.min[0]) / px) as i32, (h as i32 - 1) - ((p.y - b.min[1]) / px) as i32);
+        if let Some(r) = result {
+            for (tree, colour) in
+                [(&r.plan.start_tree, RGBColor(120, 160, 255)), (&r.plan.goal_tree, RGBColor(255, 140, 140))]
+            {
+                for (a, c) in tree.edges() {
+                    area.draw(&PathElement::new(vec![to_px(&a), to_px(&c)], colour))?;
+                }
+            }
+            for s in &r.stages {
+                let pts: Vec<(i32, i32)> = s.points.iter().map(to_px).collect();
+                area.draw(&PathElement::new(pts, stage_colour(s.name).stroke_width(2)))?;
+            }
+            if let Some(first) = r.stages.first() {
+                area.draw(&Circle::new(to_px(&first.points[0]), 5, RGBColor(0, 0, 255).filled()))?;
+                area.draw(&Circle::new(
+                    to_px(first.points.last().expect("non-empty")),
+                    5,
+                    RGBColor(255, 0, 0).filled(),
+                ))?;
+            }
+        }
+        root.present()?;
+    }
+    image_save(path, &buf, w, h + header)
 }

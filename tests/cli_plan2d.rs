@@ -52,7 +52,17 @@ fn every_planner_runs_from_the_command_line() {
     for planner in ["bto", "rrt", "birrt", "rrt-connect", "rrt-star"] {
         let json = tmp(&format!("map7-{planner}.json"));
         let out = bin()
-            .args(["plan", "--map", "assets/maps2d/map7.bmp", "--start", "490,10", "--goal", "10,490", "--planner", planner])
+            .args([
+                "plan",
+                "--map",
+                "assets/maps2d/map7.bmp",
+                "--start",
+                "490,10",
+                "--goal",
+                "10,490",
+                "--planner",
+                planner,
+            ])
             .arg("--json")
             .arg(&json)
             .output()
@@ -107,11 +117,8 @@ fn bad_input_exits_2_with_one_line() {
 #[test]
 fn bench_writes_csv_markdown_plots_and_ompl_logs() {
     let dir = tmp("bench");
-    let out = bin()
-        .args(["bench", "--runs", "2", "--only", "map1,map7", "--quiet", "--out"])
-        .arg(&dir)
-        .output()
-        .unwrap();
+    let out =
+        bin().args(["bench", "--runs", "2", "--only", "map1,map7", "--quiet", "--out"]).arg(&dir).output().unwrap();
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let runs = std::fs::read_to_string(dir.join("runs.csv")).unwrap();
     assert_eq!(runs.lines().count(), 1 + 2 * 5 * 2, "header + maps x planners x runs");

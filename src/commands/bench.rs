@@ -31,7 +31,8 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode, CliError> {
     if args.runs == 0 {
         return Err(CliError::bad("--runs must be at least 1"));
     }
-    let planners: Vec<PlannerKind> = if args.planners.is_empty() { PlannerKind::ALL.to_vec() } else { args.planners.clone() };
+    let planners: Vec<PlannerKind> =
+        if args.planners.is_empty() { PlannerKind::ALL.to_vec() } else { args.planners.clone() };
     let queries: Vec<&MapQuery> =
         PAPER_MAPS.iter().filter(|q| args.only.is_empty() || args.only.iter().any(|o| o == q.name)).collect();
     if queries.is_empty() {
@@ -44,7 +45,8 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode, CliError> {
     }
     let out = &args.out;
     let mkdir = |p: &Path| {
-        std::fs::create_dir_all(p).map_err(|e| CliError::Output { path: p.display().to_string(), reason: e.to_string() })
+        std::fs::create_dir_all(p)
+            .map_err(|e| CliError::Output { path: p.display().to_string(), reason: e.to_string() })
     };
     mkdir(out)?;
     mkdir(&out.join("ompl"))?;
@@ -74,7 +76,8 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode, CliError> {
                     let title = format!("{} {} seed {}", q.name, planner, seed);
                     plots::draw_paths(&file, world, result, &title).map_err(|e| output_err(&file, e))?;
                     if planner == PlannerKind::Bto
-                        && let (Some(up), Some(sm)) = (result.stage(StageName::Upsampled), result.stage(StageName::Smoothed))
+                        && let (Some(up), Some(sm)) =
+                            (result.stage(StageName::Upsampled), result.stage(StageName::Smoothed))
                     {
                         let file = out.join("plots").join(format!("slope_{}.png", q.name));
                         let title = format!("{}: dy/dx along the up-sampled vs the smoothed path", q.name);
@@ -125,8 +128,24 @@ fn opt(v: Option<f64>) -> String {
 fn write_runs_csv(path: &Path, records: &[RunRecord]) -> Result<(), CliError> {
     let mut w = csv::Writer::from_path(path).map_err(|e| output_err(path, e))?;
     let header = [
-        "map", "planner", "seed", "success", "verified", "plan_ms", "total_ms", "nodes", "iterations", "cost", "raw",
-        "downsampled", "upsampled", "smoothed", "up10", "up100", "up1000", "heading_jump_up_deg",
+        "map",
+        "planner",
+        "seed",
+        "success",
+        "verified",
+        "plan_ms",
+        "total_ms",
+        "nodes",
+        "iterations",
+        "cost",
+        "raw",
+        "downsampled",
+        "upsampled",
+        "smoothed",
+        "up10",
+        "up100",
+        "up1000",
+        "heading_jump_up_deg",
         "heading_jump_smooth_deg",
     ];
     w.write_record(header).map_err(|e| output_err(path, e))?;
@@ -193,8 +212,21 @@ pub fn summarize(queries: &[&MapQuery], planners: &[PlannerKind], records: &[Run
 fn write_summary_csv(path: &Path, rows: &[SummaryRow]) -> Result<(), CliError> {
     let mut w = csv::Writer::from_path(path).map_err(|e| output_err(path, e))?;
     w.write_record([
-        "map", "planner", "runs", "success_rate", "plan_ms_mean", "plan_ms_std", "plan_ms_median", "total_ms_mean",
-        "total_ms_median", "nodes_mean", "nodes_std", "nodes_median", "cost_mean", "cost_std", "cost_median",
+        "map",
+        "planner",
+        "runs",
+        "success_rate",
+        "plan_ms_mean",
+        "plan_ms_std",
+        "plan_ms_median",
+        "total_ms_mean",
+        "total_ms_median",
+        "nodes_mean",
+        "nodes_std",
+        "nodes_median",
+        "cost_mean",
+        "cost_std",
+        "cost_median",
     ])
     .map_err(|e| output_err(path, e))?;
     for r in rows {
@@ -300,12 +332,21 @@ pub fn summary_markdown(
     }
     let checked = records.iter().filter(|r| r.success).count();
     let verified = records.iter().filter(|r| r.verified).count();
-    let _ = writeln!(s, "\nIndependent fine check (0.01 px sampling) of every stage of every successful run: {verified}/{checked} passed.");
+    let _ = writeln!(
+        s,
+        "\nIndependent fine check (0.01 px sampling) of every stage of every successful run: {verified}/{checked} passed."
+    );
     s
 }
 
 /// One OMPL benchmark log (EBNF in OMPL's docs, "The benchmark logfile format").
-pub fn ompl_log(q: &MapQuery, planners: &[PlannerKind], records: &[RunRecord], args: &BenchArgs, elapsed: f64) -> String {
+pub fn ompl_log(
+    q: &MapQuery,
+    planners: &[PlannerKind],
+    records: &[RunRecord],
+    args: &BenchArgs,
+    elapsed: f64,
+) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "BTO-SIM version {}", env!("CARGO_PKG_VERSION"));
     let _ = writeln!(s, "Experiment {}", q.name);

@@ -1,5 +1,102 @@
-use crate::cli::{CliError, PlanArgs};
+//! `bto-sim plan` on a point cloud: coordinates in the file's own system.
+
+use std::path::Path;
 use std::process::ExitCode;
+
+use bto_core::cloud::PointCloud;
+use bto_core::{Point, StageName};
+
+use crate::cli::{CliError, PlanArgs};
+use crate::commands::{cloud, plan};
+use crate::report::{PlanReport, UserFrame};
+
+/// Cloud file coordinates, `[x, y, z]`.
+pub struct FileFrame<'a>(pub &'a PointCloud);
+
+impl UserFrame for FileFrame<'_> {
+    fn to_user(&self, p: &Point) -> Vec<f64> {
+        let q = self.0.to_file(p);
+        vec![q.x, q.y, q.z]
+    }
+}
+
 pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
-    Err(CliError::bad(format!("{}: point clouds are not supported yet", args.map.display())))
+    let start_file = plan::parse_point("start", &args.start, 3)?;
+    let goal_file = plan::parse_point("goal", &args.goal, 3)?;
+    let loaded = cloud::load(&args.map, &args.cloud_opts, args.quiet)?;
+    let c = &loaded.cloud;
+    let scene = cloud::scene(c, &args.cloud_opts, args.opts.step)?;
+    let start = c.to_local(&start_file);
+    let goal = c.to_local(&goal_file);
+    let mut opts = args.opts.clone();
+    opts.step = Some(scene.step);
+    let params = plan::pipeline_params(&opts, scene.step, scene.safe / 5.0)?;
+    let budget = plan::time_budget(&args.opts)?;
+    let result = plan::run_pipeline(&scene.world, start, goal, &params, budget).map_err(|e| {
+        // Name the points as the user gave them.
+        CliError::bad(e.to_string().replace(&fmt3(&start), &fmt3(&start_file)).replace(&fmt3(&goal), &fmt3(&goal_file)))
+    })?;
+    let frame = FileFrame(c);
+    let mut report = PlanReport::new(&args.map.display().to_string(), &start, &goal, &params, &result, &frame);
+    report.params.safe_distance = Some(scene.safe);
+    report.params.obstacles = Some(scene.world.mode().name().to_string());
+    report.notes.extend(scene.notes.iter().cloned());
+    if args.cloud_opts.obstacles == bto_core::scene::ObstacleChoice::Auto {
+        report.notes.push(format!("obstacles: auto chose {} ({})", scene.auto.mode.name(), scene.auto.reason));
+    }
+    if let Some(path) = &args.export {
+        export(path, args.export_stage.as_deref(), &result, c)?;
+    }
+    if let Some(png) = &args.plot {
+        let title = format!("{} ({}), {}", args.map.display(), scene.world.mode().name(), report.planner);
+        let solid = (scene.world.mode() == bto_core::world::ObstacleMode::Solid).then(|| scene.world.columns());
+        crate::plots::draw_cloud_top(png, c, solid, Some(&result), &title)
+            .map_err(|e| CliError::Output { path: png.display().to_string(), reason: e.to_string() })?;
+    }
+    plan::finish(&report, args.json.as_deref())
+}
+
+fn fmt3(p: &Point) -> String {
+    format!("({}, {}, {})", p.x, p.y, p.z)
+}
+
+/// Write one stage as CSV, PLY polyline or LAS/LAZ points, in file coordinates.
+pub fn export(
+    path: &Path,
+    stage: Option<&str>,
+    result: &bto_core::PipelineResult,
+    c: &PointCloud,
+) -> Result<(), CliError> {
+    let stage = match stage {
+        None => result.best(),
+        Some(name) => {
+            let n = StageName::ALL.into_iter().find(|s| s.as_str() == name).ok_or_else(|| {
+                CliError::bad(format!("--export-stage '{name}': expected raw, downsampled, upsampled or smoothed"))
+            })?;
+            result.stage(n)
+        }
+    };
+    let Some(stage) = stage else {
+        return Err(CliError::bad("--export: there is no path to export"));
+    };
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let out_err =
+        |e: &dyn std::fmt::Display| CliError::Output { path: path.display().to_string(), reason: e.to_string() };
+    match ext.as_str() {
+        "csv" => {
+            let mut w = csv::Writer::from_path(path).map_err(|e| out_err(&e))?;
+            w.write_record(["x", "y", "z"]).map_err(|e| out_err(&e))?;
+            for p in &stage.points {
+                let q = c.to_file(p);
+                w.write_record([format!("{:.4}", q.x), format!("{:.4}", q.y), format!("{:.4}", q.z)])
+                    .map_err(|e| out_err(&e))?;
+            }
+            w.flush().map_err(|e| out_err(&e))
+        }
+        "ply" => bto_core::cloud::write_ply_polyline(path, &stage.points, c.origin).map_err(CliError::bad),
+        "las" | "laz" => {
+            bto_core::cloud::write_las_points(path, &stage.points, c.origin, None, None).map_err(CliError::bad)
+        }
+        _ => Err(CliError::bad(format!("--export {}: expected .csv, .ply, .las or .laz", path.display()))),
+    }
 }

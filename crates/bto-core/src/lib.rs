@@ -16,6 +16,7 @@ pub mod experiments;
 pub mod geom;
 pub mod pipeline;
 pub mod plan;
+pub mod scene;
 pub mod smooth;
 pub mod world;
 

@@ -35,7 +35,11 @@ fn all_eight_maps_solved_with_every_stage_collision_free() {
             }
             let len = |n| r.stage(n).unwrap().length;
             assert!(len(StageName::Downsampled) <= len(StageName::Raw) + 1e-9, "{}: down-sample lengthened", q.name);
-            assert!(len(StageName::Upsampled) <= len(StageName::Downsampled) + 1e-9, "{}: up-sample lengthened", q.name);
+            assert!(
+                len(StageName::Upsampled) <= len(StageName::Downsampled) + 1e-9,
+                "{}: up-sample lengthened",
+                q.name
+            );
             // The trees really are trees rooted at start and goal.
             assert_eq!(r.plan.start_tree.nodes[0], q.start());
             assert_eq!(r.plan.goal_tree.nodes[0], q.goal());
@@ -61,7 +65,11 @@ fn up_sampled_length_close_to_the_shortest_on_open_maps() {
             .collect();
         lens.sort_by(f64::total_cmp);
         let median = lens[4];
-        assert!(median <= q.reference_length * 1.03, "{name}: median up-sampled {median:.1} vs reference {}", q.reference_length);
+        assert!(
+            median <= q.reference_length * 1.03,
+            "{name}: median up-sampled {median:.1} vs reference {}",
+            q.reference_length
+        );
         assert!(median >= q.reference_length * 0.98, "{name}: shorter than the optimum? {median:.1}");
     }
 }

@@ -118,87 +118,15 @@ impl CollisionWorld for GridWorld {
         p.x.is_finite() && p.y.is_finite() && !self.cell_blocked(p.x.floor() as i64, p.y.floor() as i64)
     }
 
-    /// Exact grid traversal (Amanatides & Woo): every pixel the segment
-    /// passes through is visited. Where the segment passes exactly through a
-    /// pixel corner, both pixels beside the corner are checked too, so a path
-    /// never squeezes diagonally between two obstacle pixels.
+    /// Exact grid traversal: every pixel the segment passes through is
+    /// visited; where it passes exactly through a pixel corner, both pixels
+    /// beside the corner are checked too, so a path never squeezes
+    /// diagonally between two obstacle pixels.
     fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
         if !(a.x.is_finite() && a.y.is_finite() && b.x.is_finite() && b.y.is_finite()) {
             return Some(0.0);
         }
-        let (mut cx, mut cy) = (a.x.floor() as i64, a.y.floor() as i64);
-        let (ex, ey) = (b.x.floor() as i64, b.y.floor() as i64);
-        if self.cell_blocked(cx, cy) {
-            return Some(0.0);
-        }
-        let dx = b.x - a.x;
-        let dy = b.y - a.y;
-        let step_x: i64 = if dx > 0.0 {
-            1
-        } else if dx < 0.0 {
-            -1
-        } else {
-            0
-        };
-        let step_y: i64 = if dy > 0.0 {
-            1
-        } else if dy < 0.0 {
-            -1
-        } else {
-            0
-        };
-        let t_delta_x = if step_x != 0 { 1.0 / dx.abs() } else { f64::INFINITY };
-        let t_delta_y = if step_y != 0 { 1.0 / dy.abs() } else { f64::INFINITY };
-        let mut t_max_x = match step_x {
-            1 => ((cx + 1) as f64 - a.x) / dx,
-            -1 => (cx as f64 - a.x) / dx,
-            _ => f64::INFINITY,
-        };
-        let mut t_max_y = match step_y {
-            1 => ((cy + 1) as f64 - a.y) / dy,
-            -1 => (cy as f64 - a.y) / dy,
-            _ => f64::INFINITY,
-        };
-        // Bounded: each step moves one cell closer to the end cell.
-        let max_steps = (ex - cx).unsigned_abs() + (ey - cy).unsigned_abs() + 2;
-        for _ in 0..max_steps {
-            if cx == ex && cy == ey {
-                return None;
-            }
-            let t;
-            if (t_max_x - t_max_y).abs() <= 1e-12 {
-                // Through a corner: the two side pixels are touched too.
-                t = t_max_x;
-                if t > 1.0 {
-                    return None;
-                }
-                if self.cell_blocked(cx + step_x, cy) || self.cell_blocked(cx, cy + step_y) {
-                    return Some(t.clamp(0.0, 1.0));
-                }
-                cx += step_x;
-                cy += step_y;
-                t_max_x += t_delta_x;
-                t_max_y += t_delta_y;
-            } else if t_max_x < t_max_y {
-                t = t_max_x;
-                if t > 1.0 {
-                    return None;
-                }
-                cx += step_x;
-                t_max_x += t_delta_x;
-            } else {
-                t = t_max_y;
-                if t > 1.0 {
-                    return None;
-                }
-                cy += step_y;
-                t_max_y += t_delta_y;
-            }
-            if self.cell_blocked(cx, cy) {
-                return Some(t.clamp(0.0, 1.0));
-            }
-        }
-        None
+        super::traverse::traverse([a.x, a.y], [b.x, b.y], |cx, cy, t0, _| self.cell_blocked(cx, cy).then_some(t0))
     }
 }
 

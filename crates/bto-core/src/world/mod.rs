@@ -4,9 +4,17 @@
 //! so they run unchanged on a 2D occupancy grid, a 3D point cloud, or a
 //! point cloud with solid building columns.
 
+mod cloud_world;
 mod grid;
+pub mod kd;
+pub mod surface;
+pub mod traverse;
+pub mod verify;
 
+pub use cloud_world::{CloudWorld, ObstacleMode};
 pub use grid::{GridError, GridWorld};
+pub use kd::KdIndex;
+pub use surface::{ColumnGrid, SurfaceModel, SurfaceParams};
 
 use crate::geom::{Aabb, Point};
 

@@ -1,0 +1,72 @@
+//! Density analysis (paper §4): k-NN distance statistics on a sample of the
+//! cloud → suggested step size and safe distance.
+
+use serde::Serialize;
+
+use super::PointCloud;
+use crate::world::KdIndex;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct HistogramBin {
+    pub lo: f64,
+    pub hi: f64,
+    pub count: usize,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct DensityReport {
+    pub sample_size: usize,
+    pub k: usize,
+    /// Mean and standard deviation of the k-th nearest-neighbour distance.
+    pub mean: f64,
+    pub std: f64,
+    pub min: f64,
+    pub max: f64,
+    pub histogram: Vec<HistogramBin>,
+    /// `mean + 3·std + vehicle_radius`.
+    pub safe_distance: f64,
+    /// `2·(mean + 3·std)`.
+    pub step: f64,
+    pub vehicle_radius: f64,
+}
+
+/// Analyse ~1 % of the points (at least 2 000 when the cloud has them, at
+/// most 100 000), evenly strided so the result needs no RNG. For each, the
+/// distance to its k-th nearest neighbour (itself excluded) — the original
+/// uses k = 3.
+pub fn analyze_density(cloud: &PointCloud, index: &KdIndex, k: usize, vehicle_radius: f64) -> DensityReport {
+    let n = cloud.len();
+    let k = k.max(1);
+    let sample = (n / 100).max(2000.min(n)).min(100_000).max(1);
+    let stride = (n / sample).max(1);
+    let mut d: Vec<f64> =
+        cloud.points.iter().step_by(stride).filter_map(|p| index.knn_distances(p, k + 1).get(k).copied()).collect();
+    d.sort_by(f64::total_cmp);
+    let m = d.len().max(1) as f64;
+    let mean = d.iter().sum::<f64>() / m;
+    let std = (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / m).sqrt();
+    let (min, max) = (d.first().copied().unwrap_or(0.0), d.last().copied().unwrap_or(0.0));
+    let bins = 20;
+    let hi = (mean + 5.0 * std).min(max).max(min + 1e-9);
+    let width = (hi - min) / bins as f64;
+    let mut histogram: Vec<HistogramBin> = (0..bins)
+        .map(|b| HistogramBin { lo: min + b as f64 * width, hi: min + (b + 1) as f64 * width, count: 0 })
+        .collect();
+    for &x in &d {
+        let b = (((x - min) / width) as usize).min(bins - 1);
+        histogram[b].count += 1;
+    }
+    let base = mean + 3.0 * std;
+    DensityReport {
+        sample_size: d.len(),
+        k,
+        mean,
+        std,
+        min,
+        max,
+        histogram,
+        safe_distance: base + vehicle_radius,
+        step: 2.0 * base,
+        vehicle_radius,
+    }
+}

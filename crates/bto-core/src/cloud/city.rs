@@ -1,0 +1,278 @@
+//! Procedural city generator for test fixtures and scale tests.
+//!
+//! A grid of 40 m blocks with 12 m streets on flat ground (z = 0). Block
+//! (1, 1) holds a 60 m tower; block (0, 0) two row houses split by a narrow
+//! street; block (2, 0) a covered passage (a tunnel under a bridge deck,
+//! class 17) between two long buildings; the other blocks hold buildings of
+//! seeded random heights, or parks with trees. Surfaces are sampled on a
+//! jittered grid. Facades are sampled only when asked (airborne scans barely
+//! see them).
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use super::{Attributes, PointCloud};
+use crate::geom::Point;
+
+pub const BLOCK: f64 = 40.0;
+pub const STREET: f64 = 12.0;
+pub const PITCH: f64 = BLOCK + STREET;
+
+#[derive(Debug, Clone)]
+pub struct CityParams {
+    /// Extent in x and y (metres); at least 3 blocks (156 m) each way.
+    pub size: [f64; 2],
+    /// Point spacing on ground and roofs (metres).
+    pub spacing: f64,
+    /// Point spacing on facades; `None` = hollow buildings (airborne-like).
+    pub facade_spacing: Option<f64>,
+    /// Width of the narrow street in block (0, 0).
+    pub narrow_street: f64,
+    /// Width and clear height of the covered passage in block (2, 0).
+    pub tunnel_width: f64,
+    pub tunnel_height: f64,
+    pub tower_height: f64,
+    pub seed: u64,
+    /// File coordinates of the local origin (large, like a real CRS).
+    pub origin: [f64; 3],
+}
+
+impl Default for CityParams {
+    fn default() -> Self {
+        Self {
+            size: [3.0 * PITCH + STREET, 3.0 * PITCH + STREET],
+            spacing: 0.5,
+            facade_spacing: Some(0.5),
+            narrow_street: 4.0,
+            tunnel_width: 6.0,
+            tunnel_height: 6.0,
+            tower_height: 60.0,
+            seed: 1,
+            origin: [100_000.0, 400_000.0, 0.0],
+        }
+    }
+}
+
+/// An axis-aligned building (local frame).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Building {
+    pub min: [f64; 2],
+    pub max: [f64; 2],
+    pub height: f64,
+}
+
+/// Where the generator put its features (local frame), for tests and demos.
+#[derive(Debug, Clone, Serialize)]
+pub struct CityLayout {
+    pub buildings: Vec<Building>,
+    pub tower: Building,
+    /// x range and y range of the narrow street.
+    pub narrow_street: ([f64; 2], [f64; 2]),
+    /// x range, y range and clear height of the covered passage.
+    pub tunnel: ([f64; 2], [f64; 2], f64),
+    pub trees: Vec<[f64; 3]>,
+}
+
+struct Sampler {
+    rng: ChaCha8Rng,
+    xyz: Vec<[f64; 3]>,
+    class: Vec<u8>,
+}
+
+impl Sampler {
+    /// Jittered grid on the rectangle spanned by `o + u·a + v·b`, u, v ∈ [0, 1].
+    fn rect(&mut self, o: Point, a: Point, b: Point, spacing: f64, class: u8) {
+        let (la, lb) = (a.norm(), b.norm());
+        let (na, nb) = ((la / spacing).ceil().max(1.0) as usize, (lb / spacing).ceil().max(1.0) as usize);
+        for i in 0..na {
+            for j in 0..nb {
+                let u = (i as f64 + 0.5 + self.rng.random_range(-0.3..0.3)) / na as f64;
+                let v = (j as f64 + 0.5 + self.rng.random_range(-0.3..0.3)) / nb as f64;
+                let p = o + a * u + b * v;
+                self.xyz.push([p.x, p.y, p.z]);
+                self.class.push(class);
+            }
+        }
+    }
+
+    fn roof(&mut self, b: &Building, spacing: f64, class: u8) {
+        let o = Point::new(b.min[0], b.min[1], b.height);
+        self.rect(
+            o,
+            Point::new(b.max[0] - b.min[0], 0.0, 0.0),
+            Point::new(0.0, b.max[1] - b.min[1], 0.0),
+            spacing,
+            class,
+        );
+    }
+
+    fn walls(&mut self, b: &Building, z0: f64, spacing: f64, class: u8) {
+        let h = Point::new(0.0, 0.0, b.height - z0);
+        let c = [[b.min[0], b.min[1]], [b.max[0], b.min[1]], [b.max[0], b.max[1]], [b.min[0], b.max[1]]];
+        for k in 0..4 {
+            let (p, q) = (c[k], c[(k + 1) % 4]);
+            self.rect(Point::new(p[0], p[1], z0), Point::new(q[0] - p[0], q[1] - p[1], 0.0), h, spacing, class);
+        }
+    }
+
+    fn tree(&mut self, at: [f64; 2], spacing: f64) -> [f64; 3] {
+        let crown = [at[0], at[1], 7.0];
+        let r = 3.0;
+        let n = (4.0 * std::f64::consts::PI * r * r / (spacing * spacing)) as usize;
+        for _ in 0..n {
+            // Uniform on the sphere, slightly inside (leaves).
+            let z: f64 = self.rng.random_range(-1.0..1.0);
+            let t: f64 = self.rng.random_range(0.0..std::f64::consts::TAU);
+            let rr = r * self.rng.random_range(0.85..1.0);
+            let s = (1.0 - z * z).sqrt();
+            self.xyz.push([crown[0] + rr * s * t.cos(), crown[1] + rr * s * t.sin(), crown[2] + rr * z]);
+            self.class.push(1);
+        }
+        let trunk = ((crown[2] - r) / spacing) as usize;
+        for k in 0..trunk {
+            self.xyz.push([at[0], at[1], k as f64 * spacing]);
+            self.class.push(1);
+        }
+        crown
+    }
+}
+
+/// Generate the city: the cloud (classified) and where its features are.
+pub fn generate(p: &CityParams) -> (PointCloud, CityLayout) {
+    let nbx = (((p.size[0] - STREET) / PITCH).floor() as usize).max(3);
+    let nby = (((p.size[1] - STREET) / PITCH).floor() as usize).max(3);
+    let size = [p.size[0].max(nbx as f64 * PITCH + STREET), p.size[1].max(nby as f64 * PITCH + STREET)];
+    let mut rng = ChaCha8Rng::seed_from_u64(p.seed);
+    let block = |i: usize, j: usize| {
+        let x0 = STREET + i as f64 * PITCH;
+        let y0 = STREET + j as f64 * PITCH;
+        ([x0, y0], [x0 + BLOCK, y0 + BLOCK])
+    };
+    let mut buildings = Vec::new();
+    let mut decks = Vec::new();
+    let mut park_blocks = Vec::new();
+    // Tower.
+    let (lo, hi) = block(1, 1);
+    let tower = Building { min: lo, max: hi, height: p.tower_height };
+    buildings.push(tower);
+    // Narrow street: two row houses split along y at the block's middle.
+    let (lo, hi) = block(0, 0);
+    let mid = (lo[0] + hi[0]) / 2.0;
+    let w = p.narrow_street / 2.0;
+    buildings.push(Building { min: lo, max: [mid - w, hi[1]], height: 18.0 });
+    buildings.push(Building { min: [mid + w, lo[1]], max: hi, height: 20.0 });
+    let narrow = ([mid - w, mid + w], [lo[1], hi[1]]);
+    // Covered passage: two long buildings along x, a deck over the gap.
+    let (lo, hi) = block(2, 0);
+    let mid = (lo[1] + hi[1]) / 2.0;
+    let w = p.tunnel_width / 2.0;
+    buildings.push(Building { min: lo, max: [hi[0], mid - w], height: 22.0 });
+    buildings.push(Building { min: [lo[0], mid + w], max: hi, height: 24.0 });
+    decks.push(Building { min: [lo[0], mid - w], max: [hi[0], mid + w], height: p.tunnel_height });
+    let tunnel = ([lo[0], hi[0]], [mid - w, mid + w], p.tunnel_height);
+    for i in 0..nbx {
+        for j in 0..nby {
+            if (i, j) == (1, 1) || (i, j) == (0, 0) || (i, j) == (2, 0) {
+                continue;
+            }
+            let (lo, hi) = block(i, j);
+            if (i, j) == (0, 1) || rng.random::<f64>() < 0.2 {
+                park_blocks.push((lo, hi));
+            } else {
+                let h = rng.random_range(8.0..30.0f64).round();
+                buildings.push(Building {
+                    min: [lo[0] + 2.0, lo[1] + 2.0],
+                    max: [hi[0] - 2.0, hi[1] - 2.0],
+                    height: h,
+                });
+            }
+        }
+    }
+    let mut s = Sampler { rng, xyz: Vec::new(), class: Vec::new() };
+    // Ground, except under roofs and decks (airborne LiDAR cannot see there).
+    let covered = |x: f64, y: f64| {
+        buildings.iter().chain(&decks).any(|b| x >= b.min[0] && x < b.max[0] && y >= b.min[1] && y < b.max[1])
+    };
+    let tile = 4.0;
+    let (ntx, nty) = ((size[0] / tile).ceil() as usize, (size[1] / tile).ceil() as usize);
+    for i in 0..ntx {
+        for j in 0..nty {
+            let (x0, y0) = (i as f64 * tile, j as f64 * tile);
+            let (tw, th) = ((size[0] - x0).min(tile), (size[1] - y0).min(tile));
+            let start = s.xyz.len();
+            s.rect(Point::new(x0, y0, 0.0), Point::new(tw, 0.0, 0.0), Point::new(0.0, th, 0.0), p.spacing, 2);
+            // Drop the samples that fall under a roof.
+            let mut k = start;
+            while k < s.xyz.len() {
+                if covered(s.xyz[k][0], s.xyz[k][1]) {
+                    s.xyz.swap_remove(k);
+                    s.class.swap_remove(k);
+                } else {
+                    k += 1;
+                }
+            }
+        }
+    }
+    for b in &buildings {
+        s.roof(b, p.spacing, 6);
+        if let Some(fs) = p.facade_spacing {
+            s.walls(b, 0.0, fs, 6);
+        }
+    }
+    for d in &decks {
+        // Deck: top and underside (1 m thick), class 17 (bridge).
+        s.roof(&Building { height: d.height + 1.0, ..*d }, p.spacing, 17);
+        s.roof(d, p.spacing, 17);
+    }
+    let mut trees = Vec::new();
+    for (lo, hi) in &park_blocks {
+        for a in 0..3 {
+            for b in 0..3 {
+                let at = [lo[0] + 8.0 + a as f64 * 12.0, lo[1] + 8.0 + b as f64 * 12.0];
+                if (hi[0] - at[0]) > 4.0 && (hi[1] - at[1]) > 4.0 {
+                    trees.push(s.tree(at, p.spacing));
+                }
+            }
+        }
+    }
+    let n = s.xyz.len();
+    let attributes = Attributes {
+        classification: Some(s.class),
+        intensity: Some(vec![1000; n]),
+        rgb: None,
+        return_number: Some(vec![1; n]),
+    };
+    let xyz = s.xyz.into_iter().map(|q| [q[0] + p.origin[0], q[1] + p.origin[1], q[2] + p.origin[2]]);
+    let cloud = PointCloud::from_file_coords("<generated city>", xyz, n, attributes)
+        .expect("the generated city has finite points");
+    // Report the layout in the cloud's local frame.
+    let shift = [p.origin[0] - cloud.origin[0], p.origin[1] - cloud.origin[1]];
+    let mv = |b: &Building| Building {
+        min: [b.min[0] + shift[0], b.min[1] + shift[1]],
+        max: [b.max[0] + shift[0], b.max[1] + shift[1]],
+        height: b.height + p.origin[2] - cloud.origin[2],
+    };
+    let layout = CityLayout {
+        buildings: buildings.iter().map(mv).collect(),
+        tower: mv(&tower),
+        narrow_street: (
+            [narrow.0[0] + shift[0], narrow.0[1] + shift[0]],
+            [narrow.1[0] + shift[1], narrow.1[1] + shift[1]],
+        ),
+        tunnel: (
+            [tunnel.0[0] + shift[0], tunnel.0[1] + shift[0]],
+            [tunnel.1[0] + shift[1], tunnel.1[1] + shift[1]],
+            tunnel.2 + p.origin[2] - cloud.origin[2],
+        ),
+        trees: trees.iter().map(|t| [t[0] + shift[0], t[1] + shift[1], t[2] + p.origin[2] - cloud.origin[2]]).collect(),
+    };
+    (cloud, layout)
+}
+
+/// Spacing that yields about `n` points for `params` (ground and roofs dominate).
+pub fn spacing_for_points(params: &CityParams, n: usize) -> f64 {
+    let area = params.size[0] * params.size[1];
+    let facade_factor = if params.facade_spacing.is_some() { 1.6 } else { 1.0 };
+    (area * facade_factor / n.max(1) as f64).sqrt()
+}

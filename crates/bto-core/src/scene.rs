@@ -1,0 +1,213 @@
+//! From a loaded cloud to a collision world: k-d tree, density analysis,
+//! surface model, obstacle mode and planning volume, built once.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::cloud::{DensityReport, PointCloud, analyze_density};
+use crate::geom::Aabb;
+use crate::world::surface::{CLASS_BUILDING, CLASS_GROUND, SurfaceError, SurfaceModel, SurfaceParams};
+use crate::world::{CloudWorld, KdIndex, ObstacleMode, kd::IndexError};
+
+/// `--obstacles points|solid|auto`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ObstacleChoice {
+    Points,
+    Solid,
+    #[default]
+    Auto,
+}
+
+impl std::str::FromStr for ObstacleChoice {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "points" => Ok(Self::Points),
+            "solid" => Ok(Self::Solid),
+            "auto" => Ok(Self::Auto),
+            _ => Err(format!("unknown obstacle mode '{s}' (expected points, solid or auto)")),
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct SceneOptions {
+    /// Safe distance; `None` = from the density analysis.
+    pub safe: Option<f64>,
+    /// Step size; `None` = from the density analysis.
+    pub step: Option<f64>,
+    /// Added to the safe distance.
+    pub vehicle_radius: f64,
+    /// Planning volume above the highest point (a drone may fly over roofs).
+    pub headroom: f64,
+    pub obstacles: ObstacleChoice,
+    /// Surface grid resolution; `None` = half the safe distance.
+    pub resolution: Option<f64>,
+    /// Unclassified clouds: roof height above ground.
+    pub height_threshold: f64,
+    /// k of the k-NN density analysis (the original: 3).
+    pub k: usize,
+}
+
+impl Default for SceneOptions {
+    fn default() -> Self {
+        Self {
+            safe: None,
+            step: None,
+            vehicle_radius: 0.0,
+            headroom: 10.0,
+            obstacles: ObstacleChoice::Auto,
+            resolution: None,
+            height_threshold: 2.5,
+            k: 3,
+        }
+    }
+}
+
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum SceneError {
+    #[error("{0}")]
+    Index(#[from] IndexError),
+    #[error("{0}")]
+    Surface(#[from] SurfaceError),
+    #[error("invalid setting: {0}")]
+    BadSetting(String),
+}
+
+/// What `auto` picks and why.
+#[derive(Debug, Clone, Serialize)]
+pub struct AutoDecision {
+    pub mode: ObstacleMode,
+    pub reason: String,
+}
+
+/// Timings of the scene build (ms).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct SceneTimings {
+    pub kd_tree_ms: f64,
+    pub analysis_ms: f64,
+    pub surface_ms: f64,
+}
+
+pub struct Scene {
+    pub world: CloudWorld,
+    pub density: DensityReport,
+    pub surface: SurfaceModel,
+    pub auto: AutoDecision,
+    pub step: f64,
+    pub safe: f64,
+    pub timings: SceneTimings,
+    /// Notes a user should read (e.g. conservative solid columns).
+    pub notes: Vec<String>,
+}
+
+/// Airborne scans see surfaces from above: when the file is classified
+/// (ground/building classes, as ALS deliveries are) or nearly all points lie
+/// on their cell's top surface, buildings are hollow shells → solid.
+pub fn decide_mode(cloud: &PointCloud, surface: &SurfaceModel) -> AutoDecision {
+    let classified = cloud
+        .attributes
+        .classification
+        .as_ref()
+        .is_some_and(|c| c.iter().any(|&k| k == CLASS_GROUND || k == CLASS_BUILDING));
+    if classified {
+        return AutoDecision {
+            mode: ObstacleMode::Solid,
+            reason: "classified cloud (ground/building classes present), as airborne deliveries are".into(),
+        };
+    }
+    let top = surface.top_surface_fraction(cloud, 1.0);
+    if top >= 0.8 {
+        AutoDecision {
+            mode: ObstacleMode::Solid,
+            reason: format!(
+                "{:.0} % of the points lie within 1 m of their cell's top surface: looks airborne (roofs, hardly any facades)",
+                top * 100.0
+            ),
+        }
+    } else {
+        AutoDecision {
+            mode: ObstacleMode::Points,
+            reason: format!(
+                "only {:.0} % of the points lie on their cell's top surface: facades are sampled (terrestrial or mobile scan)",
+                top * 100.0
+            ),
+        }
+    }
+}
+
+pub fn build_scene(cloud: &PointCloud, opts: &SceneOptions) -> Result<Scene, SceneError> {
+    let positive = |what: &str, v: f64| {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(SceneError::BadSetting(format!("{what} must be a positive number, got {v}")))
+        }
+    };
+    if !(opts.vehicle_radius.is_finite() && opts.vehicle_radius >= 0.0) {
+        return Err(SceneError::BadSetting(format!("vehicle radius must be ≥ 0, got {}", opts.vehicle_radius)));
+    }
+    if !(opts.headroom.is_finite() && opts.headroom >= 0.0) {
+        return Err(SceneError::BadSetting(format!("headroom must be ≥ 0, got {}", opts.headroom)));
+    }
+    let t = Instant::now();
+    let index = KdIndex::build(&cloud.points)?;
+    let kd_tree_ms = t.elapsed().as_secs_f64() * 1e3;
+    let t = Instant::now();
+    let density = analyze_density(cloud, &index, opts.k, opts.vehicle_radius);
+    let analysis_ms = t.elapsed().as_secs_f64() * 1e3;
+    let safe = match opts.safe {
+        Some(s) => positive("safe distance", s)? + opts.vehicle_radius,
+        None => density.safe_distance,
+    };
+    let step = match opts.step {
+        Some(s) => positive("step", s)?,
+        None => density.step,
+    };
+    if !(safe > 0.0 && step > 0.0) {
+        return Err(SceneError::BadSetting(format!(
+            "the density analysis gave a zero safe distance or step (all sampled points coincide?); give --safe and --step (got safe {safe}, step {step})"
+        )));
+    }
+    let t = Instant::now();
+    let mut sp = SurfaceParams::for_safe_distance(safe);
+    if let Some(r) = opts.resolution {
+        sp.resolution = r;
+    }
+    sp.height_threshold = opts.height_threshold;
+    // Keep the grid manageable on huge extents.
+    let b = cloud.local_bounds();
+    let extent = (b.max[0] - b.min[0]).max(b.max[1] - b.min[1]);
+    if opts.resolution.is_none() {
+        sp.resolution = sp.resolution.max(extent / 8192.0);
+    }
+    let surface = SurfaceModel::build(cloud, &sp)?;
+    let surface_ms = t.elapsed().as_secs_f64() * 1e3;
+    let auto = decide_mode(cloud, &surface);
+    let mode = match opts.obstacles {
+        ObstacleChoice::Points => ObstacleMode::Points,
+        ObstacleChoice::Solid => ObstacleMode::Solid,
+        ObstacleChoice::Auto => auto.mode,
+    };
+    let mut notes = Vec::new();
+    if mode == ObstacleMode::Solid && surface.roof_source == crate::world::surface::RoofSource::HeightAboveGround {
+        notes.push(format!(
+            "the cloud is not classified: every cell more than {} m above the ground is solid, so trees and bridges are solid too (conservative)",
+            opts.height_threshold
+        ));
+    }
+    let bounds = Aabb { min: b.min, max: [b.max[0], b.max[1], b.max[2] + opts.headroom] };
+    let world = CloudWorld::new(index, &surface, safe, bounds, mode);
+    Ok(Scene {
+        world,
+        density,
+        surface,
+        auto,
+        step,
+        safe,
+        timings: SceneTimings { kd_tree_ms, analysis_ms, surface_ms },
+        notes,
+    })
+}

@@ -1,0 +1,155 @@
+//! The point-cloud collision world: point obstacles (k-d tree, safe
+//! distance) AND the column layer (terrain floor, optionally solid
+//! buildings), behind the same [`CollisionWorld`] trait as the 2D grid.
+
+use serde::Serialize;
+
+use super::kd::KdIndex;
+use super::surface::{ColumnGrid, SurfaceModel};
+use crate::geom::{Aabb, Point};
+use crate::world::CollisionWorld;
+
+/// Which obstacle model to plan against.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObstacleMode {
+    /// Points only: a position is free when the nearest point is farther
+    /// than the safe distance (plus the terrain floor).
+    Points,
+    /// Points and solid building columns.
+    Solid,
+}
+
+impl ObstacleMode {
+    pub fn name(self) -> &'static str {
+        match self {
+            ObstacleMode::Points => "points",
+            ObstacleMode::Solid => "solid",
+        }
+    }
+}
+
+/// Sphere tracing stops (and reports a hit) when the clearance falls below
+/// this fraction of the safe distance: conservative by at most 0.1 %.
+const TRACE_TOLERANCE: f64 = 1e-3;
+const MAX_TRACE_STEPS: usize = 200_000;
+
+pub struct CloudWorld {
+    index: KdIndex,
+    safe: f64,
+    tol: f64,
+    bounds: Aabb,
+    columns: ColumnGrid,
+    mode: ObstacleMode,
+}
+
+impl CloudWorld {
+    /// `bounds` is the planning volume in the local frame.
+    pub fn new(index: KdIndex, surface: &SurfaceModel, safe: f64, bounds: Aabb, mode: ObstacleMode) -> Self {
+        let columns = ColumnGrid::new(surface, safe, mode == ObstacleMode::Solid);
+        Self { index, safe, tol: TRACE_TOLERANCE * safe, bounds, columns, mode }
+    }
+
+    pub fn safe_distance(&self) -> f64 {
+        self.safe
+    }
+    pub fn mode(&self) -> ObstacleMode {
+        self.mode
+    }
+    pub fn columns(&self) -> &ColumnGrid {
+        &self.columns
+    }
+    pub fn index(&self) -> &KdIndex {
+        &self.index
+    }
+
+    /// Distance from `p` to the nearest cloud point.
+    pub fn clearance(&self, p: &Point) -> f64 {
+        self.index.nearest(p).0
+    }
+
+    /// Sphere tracing against the points: advance by (nearest distance −
+    /// safe distance), which is exact for the point model — no fixed sample
+    /// count that could jump over a thin wall.
+    fn points_first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
+        let d = b - a;
+        let len = d.norm();
+        let mut s = 0.0;
+        for _ in 0..MAX_TRACE_STEPS {
+            let p = if len > 0.0 { a + d * (s / len) } else { *a };
+            let clearance = self.index.nearest(&p).0 - self.safe;
+            if clearance <= self.tol {
+                return Some(if len > 0.0 { s / len } else { 0.0 });
+            }
+            s += clearance;
+            if s >= len {
+                return None;
+            }
+        }
+        Some(s / len) // pathological grazing: report blocked (conservative)
+    }
+}
+
+impl CollisionWorld for CloudWorld {
+    fn bounds(&self) -> Aabb {
+        self.bounds
+    }
+
+    fn dim(&self) -> usize {
+        3
+    }
+
+    fn is_free(&self, p: &Point) -> bool {
+        crate::geom::is_finite(p)
+            && self.bounds.contains(p)
+            && self.columns.is_free(p)
+            && self.index.nearest(p).0 > self.safe + self.tol
+    }
+
+    fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
+        if !(self.bounds.contains(a) && self.bounds.contains(b)) {
+            return Some(0.0);
+        }
+        let c = self.columns.first_hit(a, b);
+        // Points are only traced up to the column hit, if any.
+        match c {
+            Some(0.0) => Some(0.0),
+            Some(tc) => {
+                let cut = a + (b - a) * tc;
+                Some(self.points_first_hit(a, &cut).map_or(tc, |tp| tp * tc))
+            }
+            None => self.points_first_hit(a, b),
+        }
+    }
+
+    fn why_invalid(&self, p: &Point) -> Option<String> {
+        if !crate::geom::is_finite(p) {
+            return Some("has a non-finite coordinate".into());
+        }
+        if !self.bounds.contains(p) {
+            return Some("is outside the cloud's planning volume".into());
+        }
+        let top = self.columns.top_at(p.x, p.y);
+        if p.z < top {
+            return Some(if self.columns.solid[self.column_index(p)] {
+                format!("is inside a solid building column (top {top:.2} m in the local frame, safe distance included)")
+            } else {
+                format!("is below the terrain floor (ground + safe distance = {top:.2} m in the local frame)")
+            });
+        }
+        let (d, _) = self.index.nearest(p);
+        if d <= self.safe + self.tol {
+            return Some(format!("is {d:.2} m from the nearest point, inside the safe distance {:.2} m", self.safe));
+        }
+        None
+    }
+}
+
+impl CloudWorld {
+    fn column_index(&self, p: &Point) -> usize {
+        let g = &self.columns;
+        let cx = (((p.x - g.origin[0]) / g.cell).floor().max(0.0) as usize).min(g.nx - 1);
+        let cy = (((p.y - g.origin[1]) / g.cell).floor().max(0.0) as usize).min(g.ny - 1);
+        cy * g.nx + cx
+    }
+}

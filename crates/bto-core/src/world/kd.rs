@@ -1,0 +1,63 @@
+//! The k-d tree over the cloud's points (kiddo's `ImmutableKdTree`).
+
+use std::num::NonZeroUsize;
+
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
+
+use crate::geom::Point;
+
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum IndexError {
+    #[error("cannot build the k-d tree: the cloud is empty")]
+    Empty,
+    #[error("cannot build the k-d tree: {0}")]
+    Build(String),
+}
+
+/// Nearest-neighbour index over local f32 points.
+pub struct KdIndex {
+    tree: ImmutableKdTree<f32, 3>,
+    len: usize,
+}
+
+impl KdIndex {
+    pub fn build(points: &[[f32; 3]]) -> Result<Self, IndexError> {
+        if points.is_empty() {
+            return Err(IndexError::Empty);
+        }
+        let tree = ImmutableKdTree::new_from_slice(points).map_err(|e| IndexError::Build(format!("{e:?}")))?;
+        Ok(Self { tree, len: points.len() })
+    }
+
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    fn q(p: &Point) -> [f32; 3] {
+        [p.x as f32, p.y as f32, p.z as f32]
+    }
+
+    /// Distance to the nearest point, and that point's index.
+    pub fn nearest(&self, p: &Point) -> (f64, usize) {
+        let nn = self.tree.query(&Self::q(p)).nearest_one::<SquaredEuclidean<f32>>().execute();
+        ((nn.distance as f64).max(0.0).sqrt(), nn.item as usize)
+    }
+
+    /// Distances to the `k` nearest points, ascending.
+    pub fn knn_distances(&self, p: &[f32; 3], k: usize) -> Vec<f64> {
+        let Some(k) = NonZeroUsize::new(k) else {
+            return Vec::new();
+        };
+        self.tree
+            .query(p)
+            .nearest_n::<SquaredEuclidean<f32>>(k)
+            .execute()
+            .into_iter()
+            .map(|n| (n.distance as f64).max(0.0).sqrt())
+            .collect()
+    }
+}

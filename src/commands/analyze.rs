@@ -1,0 +1,126 @@
+//! `bto-sim analyze`: what is in a cloud and which parameters it suggests.
+
+use std::process::ExitCode;
+
+use serde::Serialize;
+
+use bto_core::cloud::DensityReport;
+use bto_core::scene::{AutoDecision, SceneTimings};
+
+use crate::cli::{AnalyzeArgs, CliError};
+use crate::commands::cloud;
+
+#[derive(Serialize)]
+struct Bounds {
+    min: [f64; 3],
+    max: [f64; 3],
+}
+
+#[derive(Serialize)]
+struct Suggested {
+    step: f64,
+    safe_distance: f64,
+}
+
+#[derive(Serialize)]
+struct Obstacles {
+    auto: AutoDecision,
+    solid_area_fraction: f64,
+    roof_source: bto_core::world::surface::RoofSource,
+    surface_resolution: f64,
+}
+
+#[derive(Serialize)]
+struct AnalyzeReport {
+    file: String,
+    points: usize,
+    points_in_file: usize,
+    origin: [f64; 3],
+    bounds: Bounds,
+    attributes: Vec<&'static str>,
+    classes: Vec<(u8, usize)>,
+    density: DensityReport,
+    suggested: Suggested,
+    obstacles: Obstacles,
+    load_ms: f64,
+    timings: SceneTimings,
+    notes: Vec<String>,
+}
+
+pub fn run(args: &AnalyzeArgs) -> Result<ExitCode, CliError> {
+    let loaded = cloud::load(&args.cloud, &args.cloud_opts, args.quiet)?;
+    let c = &loaded.cloud;
+    let scene = cloud::scene(c, &args.cloud_opts, None)?;
+    let b = c.file_bounds();
+    let mut classes = Vec::new();
+    if let Some(cl) = &c.attributes.classification {
+        let mut counts = [0usize; 256];
+        for &k in cl {
+            counts[k as usize] += 1;
+        }
+        classes = (0..=255u8).filter(|&k| counts[k as usize] > 0).map(|k| (k, counts[k as usize])).collect();
+    }
+    let solid = bto_core::world::ColumnGrid::new(&scene.surface, scene.safe, true);
+    let report = AnalyzeReport {
+        file: args.cloud.display().to_string(),
+        points: c.len(),
+        points_in_file: loaded.points_in_file,
+        origin: c.origin,
+        bounds: Bounds { min: b.min, max: b.max },
+        attributes: c.attributes.names(),
+        classes,
+        suggested: Suggested { step: scene.density.step, safe_distance: scene.density.safe_distance },
+        density: scene.density.clone(),
+        obstacles: Obstacles {
+            auto: scene.auto.clone(),
+            solid_area_fraction: solid.solid_fraction(),
+            roof_source: scene.surface.roof_source,
+            surface_resolution: scene.surface.cell,
+        },
+        load_ms: loaded.load_ms,
+        timings: scene.timings.clone(),
+        notes: scene.notes.clone(),
+    };
+    println!("{}", report.file);
+    println!("  points        {} ({} in the file)", report.points, report.points_in_file);
+    println!(
+        "  bounds        [{:.3}, {:.3}, {:.3}] .. [{:.3}, {:.3}, {:.3}]",
+        b.min[0], b.min[1], b.min[2], b.max[0], b.max[1], b.max[2]
+    );
+    let size = [b.max[0] - b.min[0], b.max[1] - b.min[1], b.max[2] - b.min[2]];
+    println!("  extent        {:.1} x {:.1} x {:.1} m", size[0], size[1], size[2]);
+    println!("  attributes    {}", report.attributes.join(", "));
+    if !report.classes.is_empty() {
+        let cl: Vec<String> = report.classes.iter().map(|(k, n)| format!("{k}: {n}")).collect();
+        println!("  classes       {}", cl.join(", "));
+    }
+    let d = &report.density;
+    println!(
+        "  density       k = {} nearest-neighbour distance {:.3} ± {:.3} m (sample of {})",
+        d.k, d.mean, d.std, d.sample_size
+    );
+    println!("  suggested     step {:.3} m, safe distance {:.3} m", d.step, d.safe_distance);
+    println!("  obstacles     auto → {} ({})", report.obstacles.auto.mode.name(), report.obstacles.auto.reason);
+    println!(
+        "  solid area    {:.1} % of the cells at {:.2} m",
+        100.0 * report.obstacles.solid_area_fraction,
+        scene.surface.cell
+    );
+    println!(
+        "  time          load {:.0} ms, k-d tree {:.0} ms, analysis {:.0} ms, surface {:.0} ms",
+        report.load_ms, report.timings.kd_tree_ms, report.timings.analysis_ms, report.timings.surface_ms
+    );
+    for n in &report.notes {
+        println!("  note: {n}");
+    }
+    if let Some(png) = &args.plot {
+        crate::plots::draw_cloud_top(png, c, Some(&solid), None, &report.file)
+            .map_err(|e| CliError::Output { path: png.display().to_string(), reason: e.to_string() })?;
+    }
+    if let Some(path) = &args.json {
+        let text = serde_json::to_string_pretty(&report).map_err(|e| CliError::bad(e.to_string()))?;
+        std::fs::write(path, text)
+            .map_err(|e| CliError::Output { path: path.display().to_string(), reason: e.to_string() })?;
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,88 @@
+//! Loading, filtering and scene building shared by `plan` and `analyze`.
+
+use std::path::Path;
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+use bto_core::cloud::{PointCloud, filters};
+use bto_core::geom::Aabb;
+use bto_core::scene::{Scene, SceneOptions, build_scene};
+
+use crate::cli::{CliError, CloudOptions};
+
+/// A cloud with its filters applied, and how long loading took.
+pub struct Loaded {
+    pub cloud: PointCloud,
+    pub points_in_file: usize,
+    pub load_ms: f64,
+}
+
+/// Parse "a,b,c,…" into exactly `n` finite numbers.
+pub fn parse_numbers(flag: &str, text: &str, n: usize) -> Result<Vec<f64>, CliError> {
+    let v: Result<Vec<f64>, _> = text.split(',').map(|s| s.trim().parse::<f64>()).collect();
+    match v {
+        Ok(v) if v.len() == n && v.iter().all(|x| x.is_finite()) => Ok(v),
+        _ => Err(CliError::bad(format!("--{flag} '{text}': expected {n} comma-separated finite numbers"))),
+    }
+}
+
+pub fn load(path: &Path, opts: &CloudOptions, quiet: bool) -> Result<Loaded, CliError> {
+    let t = Instant::now();
+    let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(1000) };
+    bar.set_style(ProgressStyle::with_template("loading {msg} {bar:40} {percent}%").expect("valid template"));
+    bar.set_message(path.display().to_string());
+    let progress = |f: f64| bar.set_position((f * 1000.0) as u64);
+    let cloud = PointCloud::load(path, Some(&progress)).map_err(CliError::bad)?;
+    bar.finish_and_clear();
+    let points_in_file = cloud.len();
+    let cloud = apply_filters(cloud, opts)?;
+    if cloud.is_empty() {
+        return Err(CliError::bad(format!("{}: no points left after filtering", path.display())));
+    }
+    Ok(Loaded { cloud, points_in_file, load_ms: t.elapsed().as_secs_f64() * 1e3 })
+}
+
+fn apply_filters(mut cloud: PointCloud, opts: &CloudOptions) -> Result<PointCloud, CliError> {
+    if let Some(c) = &opts.crop {
+        let v = parse_numbers("crop", c, 6)?;
+        let lo = cloud.to_local(&bto_core::Point::new(v[0], v[1], v[2]));
+        let hi = cloud.to_local(&bto_core::Point::new(v[3], v[4], v[5]));
+        if !(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z) {
+            return Err(CliError::bad("--crop: the minimum corner must be below the maximum corner"));
+        }
+        cloud = filters::crop(&cloud, &Aabb::new(lo, hi));
+    }
+    if !opts.drop_class.is_empty() {
+        cloud = filters::drop_classes(&cloud, &opts.drop_class);
+    }
+    if let Some(v) = opts.voxel {
+        cloud = filters::voxel_downsample(&cloud, v).map_err(CliError::bad)?;
+    }
+    if let Some(o) = &opts.outliers {
+        let v = parse_numbers("outliers", o, 2)?;
+        if cloud.is_empty() {
+            return Ok(cloud);
+        }
+        let index = bto_core::world::KdIndex::build(&cloud.points).map_err(CliError::bad)?;
+        cloud = filters::remove_outliers(&cloud, &index, v[0] as usize, v[1]).map_err(CliError::bad)?;
+    }
+    Ok(cloud)
+}
+
+pub fn scene_options(opts: &CloudOptions, step: Option<f64>) -> SceneOptions {
+    SceneOptions {
+        safe: opts.safe,
+        step,
+        vehicle_radius: opts.vehicle_radius,
+        headroom: opts.headroom,
+        obstacles: opts.obstacles,
+        resolution: opts.solid_resolution,
+        height_threshold: opts.height_threshold,
+        k: 3,
+    }
+}
+
+pub fn scene(cloud: &PointCloud, opts: &CloudOptions, step: Option<f64>) -> Result<Scene, CliError> {
+    build_scene(cloud, &scene_options(opts, step)).map_err(CliError::bad)
+}

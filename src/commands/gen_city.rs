@@ -1,0 +1,73 @@
+//! `bto-sim gen-city`: a procedural city cloud.
+
+use std::process::ExitCode;
+
+use bto_core::Point;
+use bto_core::cloud::city::{CityParams, generate, spacing_for_points};
+
+use crate::cli::{CliError, GenCityArgs};
+use crate::commands::cloud::parse_numbers;
+
+pub fn run(args: &GenCityArgs) -> Result<ExitCode, CliError> {
+    let size = parse_numbers("size", &args.size, 2)?;
+    if size.iter().any(|s| *s < 168.0) {
+        return Err(CliError::bad("--size: the city needs at least 168 x 168 m (3 x 3 blocks)"));
+    }
+    let mut p = CityParams { size: [size[0], size[1]], seed: args.seed, ..Default::default() };
+    p.facade_spacing = None;
+    p.narrow_street = args.narrow_street;
+    p.tunnel_width = args.tunnel_width;
+    for (flag, v) in [("narrow-street", p.narrow_street), ("tunnel-width", p.tunnel_width)] {
+        if !(v.is_finite() && v > 0.0 && v < 30.0) {
+            return Err(CliError::bad(format!("--{flag} must be between 0 and 30 m, got {v}")));
+        }
+    }
+    p.spacing = match (args.spacing, args.points) {
+        (Some(s), _) => s,
+        (None, Some(n)) => spacing_for_points(&p, n),
+        (None, None) => 0.5,
+    };
+    if !(p.spacing.is_finite() && p.spacing >= 0.01) {
+        return Err(CliError::bad(format!("--spacing must be at least 0.01 m, got {}", p.spacing)));
+    }
+    if args.facades {
+        p.facade_spacing = Some(p.spacing);
+    }
+    let ext = args.out.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let (cloud, layout) = generate(&p);
+    let origin = cloud.origin;
+    match ext.as_str() {
+        "las" | "laz" => {
+            let pts: Vec<Point> =
+                cloud.points.iter().map(|q| Point::new(q[0] as f64, q[1] as f64, q[2] as f64)).collect();
+            bto_core::cloud::write_las_points(
+                &args.out,
+                &pts,
+                origin,
+                cloud.attributes.classification.as_deref(),
+                None,
+            )
+            .map_err(CliError::bad)?;
+        }
+        "ply" => bto_core::cloud::write_ply_cloud(&args.out, &cloud).map_err(CliError::bad)?,
+        _ => return Err(CliError::bad(format!("--out {}: expected .las, .laz or .ply", args.out.display()))),
+    }
+    if let Some(path) = &args.layout {
+        let file_layout = serde_json::json!({
+            "origin": origin,
+            "frame": "local: add origin for file coordinates",
+            "layout": layout,
+        });
+        std::fs::write(path, serde_json::to_string_pretty(&file_layout).map_err(|e| CliError::bad(e.to_string()))?)
+            .map_err(|e| CliError::Output { path: path.display().to_string(), reason: e.to_string() })?;
+    }
+    println!(
+        "wrote {} points to {} (spacing {:.3} m, {}, origin {:?})",
+        cloud.len(),
+        args.out.display(),
+        p.spacing,
+        if args.facades { "with facades" } else { "hollow buildings" },
+        origin
+    );
+    Ok(ExitCode::SUCCESS)
+}
