@@ -11,20 +11,47 @@ use crate::commands;
 #[derive(Parser, Debug)]
 #[command(name = "bto-sim", version, about = "BTO-RRT path planning on 2D maps and 3D point clouds")]
 pub struct Cli {
+    /// Without a subcommand, the desktop app opens the default scene.
     #[command(subcommand)]
-    pub command: Command,
+    pub command: Option<Command>,
 }
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Plan a path on a 2D map (BMP/PNG) or a point cloud (LAS/LAZ/PLY).
-    Plan(PlanArgs),
+    Plan(Box<PlanArgs>),
     /// Reproduce the paper's 2D experiments on all maps against the baselines.
     Bench(BenchArgs),
     /// Point count, bounds, attributes, density and suggested parameters of a cloud.
     Analyze(AnalyzeArgs),
     /// Generate a procedural city cloud (LAS, LAZ or PLY) for tests and scale runs.
     GenCity(GenCityArgs),
+    /// Open the desktop app (the default without a subcommand).
+    Gui(GuiArgs),
+}
+
+#[derive(Args, Debug, Default, Clone)]
+pub struct GuiArgs {
+    /// Scenario file (TOML); default: the built-in Delft scene.
+    pub scenario: Option<PathBuf>,
+    /// Use this cloud instead of the scenario's.
+    #[arg(long)]
+    pub cloud: Option<PathBuf>,
+    /// Save a screenshot here once the scene has loaded and planning ended, then exit.
+    #[arg(long)]
+    pub screenshot: Option<PathBuf>,
+    /// Frames to render after that before the screenshot.
+    #[arg(long, default_value_t = 10)]
+    pub after_frames: u32,
+    /// Measure frames per second over this many frames, print, exit.
+    #[arg(long)]
+    pub fps_frames: Option<u32>,
+    /// Window size, e.g. 1280x720.
+    #[arg(long, default_value = "1280x720")]
+    pub size: String,
+    /// With --screenshot/--fps-frames: give up after this many seconds.
+    #[arg(long, default_value_t = 600.0)]
+    pub timeout: f64,
 }
 
 /// Cloud loading, filtering and obstacle-model options (plan and analyze).
@@ -39,6 +66,9 @@ pub struct CloudOptions {
     /// Planning volume above the highest point, metres.
     #[arg(long, default_value_t = 10.0)]
     pub headroom: f64,
+    /// Upper limit of the planning volume, in the file's z (e.g. street-level flight).
+    #[arg(long)]
+    pub max_altitude: Option<f64>,
     /// Obstacle model: points, solid (buildings as solid columns) or auto.
     #[arg(long, default_value = "auto")]
     pub obstacles: bto_core::scene::ObstacleChoice,
@@ -63,6 +93,7 @@ pub struct CloudOptions {
 }
 
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct AnalyzeArgs {
     /// The cloud (.las, .laz, .ply).
     pub cloud: PathBuf,
@@ -80,6 +111,7 @@ pub struct AnalyzeArgs {
 }
 
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct GenCityArgs {
     /// Output file (.las, .laz or .ply).
     #[arg(long)]
@@ -149,6 +181,7 @@ pub struct PlanOptions {
 }
 
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct PlanArgs {
     /// Map image (.bmp, .png) or point cloud (.las, .laz, .ply).
     #[arg(long)]
@@ -182,6 +215,7 @@ pub struct PlanArgs {
 }
 
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct BenchArgs {
     /// Folder with map1.bmp … map8.bmp.
     #[arg(long, default_value = "assets/maps2d")]
@@ -223,7 +257,13 @@ impl CliError {
 
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
+    let result = match cli.command.unwrap_or(Command::Gui(GuiArgs {
+        after_frames: 10,
+        size: "1280x720".into(),
+        timeout: 600.0,
+        ..Default::default()
+    })) {
+        Command::Gui(a) => commands::gui::run(&a),
         Command::Plan(a) => commands::plan::run(&a),
         Command::Bench(a) => commands::bench::run(&a),
         Command::Analyze(a) => commands::analyze::run(&a),

@@ -1,6 +1,7 @@
-//! `bto-sim`: the command-line front end (and, later, the Bevy app) over the
-//! [`bto_core`] planner library.
+//! `bto-sim`: the command line and the Bevy app over the [`bto_core`]
+//! planner library.
 
+pub mod app;
 pub mod cli;
 pub mod commands;
 pub mod plots;

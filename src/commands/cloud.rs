@@ -27,13 +27,17 @@ pub fn parse_numbers(flag: &str, text: &str, n: usize) -> Result<Vec<f64>, CliEr
     }
 }
 
-pub fn load(path: &Path, opts: &CloudOptions, quiet: bool) -> Result<Loaded, CliError> {
+/// `planning_only` drops the attributes planning does not use (memory).
+pub fn load(path: &Path, opts: &CloudOptions, quiet: bool, planning_only: bool) -> Result<Loaded, CliError> {
     let t = Instant::now();
     let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(1000) };
     bar.set_style(ProgressStyle::with_template("loading {msg} {bar:40} {percent}%").expect("valid template"));
     bar.set_message(path.display().to_string());
     let progress = |f: f64| bar.set_position((f * 1000.0) as u64);
-    let cloud = PointCloud::load(path, Some(&progress)).map_err(CliError::bad)?;
+    let mut cloud = PointCloud::load(path, Some(&progress)).map_err(CliError::bad)?;
+    if planning_only {
+        cloud.keep_planning_attributes_only();
+    }
     bar.finish_and_clear();
     let points_in_file = cloud.len();
     let cloud = apply_filters(cloud, opts)?;
@@ -70,8 +74,9 @@ fn apply_filters(mut cloud: PointCloud, opts: &CloudOptions) -> Result<PointClou
     Ok(cloud)
 }
 
-pub fn scene_options(opts: &CloudOptions, step: Option<f64>) -> SceneOptions {
+pub fn scene_options(cloud: &PointCloud, opts: &CloudOptions, step: Option<f64>) -> SceneOptions {
     SceneOptions {
+        max_z: opts.max_altitude.map(|z| z - cloud.origin[2]),
         safe: opts.safe,
         step,
         vehicle_radius: opts.vehicle_radius,
@@ -84,5 +89,5 @@ pub fn scene_options(opts: &CloudOptions, step: Option<f64>) -> SceneOptions {
 }
 
 pub fn scene(cloud: &PointCloud, opts: &CloudOptions, step: Option<f64>) -> Result<Scene, CliError> {
-    build_scene(cloud, &scene_options(opts, step)).map_err(CliError::bad)
+    build_scene(cloud, &scene_options(cloud, opts, step)).map_err(CliError::bad)
 }

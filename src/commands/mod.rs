@@ -4,5 +4,6 @@ pub mod analyze;
 pub mod bench;
 pub mod cloud;
 pub mod gen_city;
+pub mod gui;
 pub mod plan;
 pub mod plan3d;

@@ -23,7 +23,7 @@ impl UserFrame for FileFrame<'_> {
 pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
     let start_file = plan::parse_point("start", &args.start, 3)?;
     let goal_file = plan::parse_point("goal", &args.goal, 3)?;
-    let loaded = cloud::load(&args.map, &args.cloud_opts, args.quiet)?;
+    let loaded = cloud::load(&args.map, &args.cloud_opts, args.quiet, true)?;
     let c = &loaded.cloud;
     let scene = cloud::scene(c, &args.cloud_opts, args.opts.step)?;
     let start = c.to_local(&start_file);

@@ -42,6 +42,9 @@ pub struct SceneOptions {
     pub vehicle_radius: f64,
     /// Planning volume above the highest point (a drone may fly over roofs).
     pub headroom: f64,
+    /// Upper limit of the planning volume in the local frame (e.g. a
+    /// street-level flight or a rover); `None`: highest point + headroom.
+    pub max_z: Option<f64>,
     pub obstacles: ObstacleChoice,
     /// Surface grid resolution; `None` = half the safe distance.
     pub resolution: Option<f64>,
@@ -58,6 +61,7 @@ impl Default for SceneOptions {
             step: None,
             vehicle_radius: 0.0,
             headroom: 10.0,
+            max_z: None,
             obstacles: ObstacleChoice::Auto,
             resolution: None,
             height_threshold: 2.5,
@@ -181,7 +185,9 @@ pub fn build_scene(cloud: &PointCloud, opts: &SceneOptions) -> Result<Scene, Sce
     let b = cloud.local_bounds();
     let extent = (b.max[0] - b.min[0]).max(b.max[1] - b.min[1]);
     if opts.resolution.is_none() {
-        sp.resolution = sp.resolution.max(extent / 8192.0);
+        // At most ~2 M cells: the layer stays a few bytes per point.
+        let area = (b.max[0] - b.min[0]).max(1.0) * (b.max[1] - b.min[1]).max(1.0);
+        sp.resolution = sp.resolution.max((area / 2.0e6).sqrt()).max(extent / 8192.0);
     }
     let surface = SurfaceModel::build(cloud, &sp)?;
     let surface_ms = t.elapsed().as_secs_f64() * 1e3;
@@ -198,7 +204,17 @@ pub fn build_scene(cloud: &PointCloud, opts: &SceneOptions) -> Result<Scene, Sce
             opts.height_threshold
         ));
     }
-    let bounds = Aabb { min: b.min, max: [b.max[0], b.max[1], b.max[2] + opts.headroom] };
+    let mut top = b.max[2] + opts.headroom;
+    if let Some(z) = opts.max_z {
+        if !z.is_finite() || z <= b.min[2] {
+            return Err(SceneError::BadSetting(format!(
+                "the maximum altitude must lie above the lowest point of the cloud (local {:.2} m), got local {z}",
+                b.min[2]
+            )));
+        }
+        top = top.min(z);
+    }
+    let bounds = Aabb { min: b.min, max: [b.max[0], b.max[1], top] };
     let world = CloudWorld::new(index, &surface, safe, bounds, mode);
     Ok(Scene {
         world,

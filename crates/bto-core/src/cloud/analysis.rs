@@ -37,7 +37,7 @@ pub struct DensityReport {
 pub fn analyze_density(cloud: &PointCloud, index: &KdIndex, k: usize, vehicle_radius: f64) -> DensityReport {
     let n = cloud.len();
     let k = k.max(1);
-    let sample = (n / 100).max(2000.min(n)).min(100_000).max(1);
+    let sample = (n / 100).max(2000.min(n)).clamp(1, 100_000);
     let stride = (n / sample).max(1);
     let mut d: Vec<f64> =
         cloud.points.iter().step_by(stride).filter_map(|p| index.knn_distances(p, k + 1).get(k).copied()).collect();

@@ -28,9 +28,15 @@ pub(crate) fn read_las_from<R: Read + Seek + Send + Sync + 'static>(
         return Err(CloudError::Empty { path: name.to_string() });
     }
     let has_rgb = reader.header().point_format().has_color;
+    // The local origin: the header's minimum corner (whole metres), so
+    // points go straight to f32 without an f64 copy of the cloud. A header
+    // with garbage bounds falls back to the first point.
+    let hb = reader.header().bounds();
+    let mut origin = [hb.min.x, hb.min.y, hb.min.z].map(f64::floor);
+    let mut origin_set = origin.iter().all(|v| v.is_finite() && v.abs() < 1e12);
     // Never trust the header for allocation: grow as points really arrive.
     let hint = claimed.min(BATCH * 8) as usize;
-    let mut xyz: Vec<[f64; 3]> = Vec::with_capacity(hint);
+    let mut points: Vec<[f32; 3]> = Vec::with_capacity(hint);
     let mut class = Vec::with_capacity(hint);
     let mut intensity = Vec::with_capacity(hint);
     let mut ret = Vec::with_capacity(hint);
@@ -56,9 +62,13 @@ pub(crate) fn read_las_from<R: Read + Seek + Send + Sync + 'static>(
         }
         for ((x, y), z) in batch.x().zip(batch.y()).zip(batch.z()) {
             if !(x.is_finite() && y.is_finite() && z.is_finite()) {
-                return Err(CloudError::NonFinite { path: name.to_string(), index: xyz.len() as u64, x, y, z });
+                return Err(CloudError::NonFinite { path: name.to_string(), index: points.len() as u64, x, y, z });
             }
-            xyz.push([x, y, z]);
+            if !origin_set {
+                origin = [x, y, z].map(f64::floor);
+                origin_set = true;
+            }
+            points.push([(x - origin[0]) as f32, (y - origin[1]) as f32, (z - origin[2]) as f32]);
         }
         class.extend(batch.classification());
         intensity.extend(batch.intensity());
@@ -76,8 +86,7 @@ pub(crate) fn read_las_from<R: Read + Seek + Send + Sync + 'static>(
     }
     let attributes =
         Attributes { classification: Some(class), intensity: Some(intensity), rgb, return_number: Some(ret) };
-    let len = xyz.len();
-    PointCloud::from_file_coords(name, xyz.into_iter(), len, attributes)
+    Ok(PointCloud { origin, points, attributes })
 }
 
 /// Write points given in the planning frame as LAS/LAZ (by extension) in

@@ -147,6 +147,13 @@ impl PointCloud {
         self.points.len()
     }
 
+    /// Drop the attributes planning does not use (keeps classification).
+    pub fn keep_planning_attributes_only(&mut self) {
+        self.attributes.intensity = None;
+        self.attributes.rgb = None;
+        self.attributes.return_number = None;
+    }
+
     pub fn is_empty(&self) -> bool {
         self.points.is_empty()
     }

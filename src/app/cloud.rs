@@ -1,0 +1,269 @@
+//! Point clouds as Bevy assets, and the collision scene built from them.
+//!
+//! The loader decodes LAS/LAZ/PLY with the core readers on Bevy's asset
+//! threads; the k-d tree, density analysis and surface model are then
+//! built on the async compute pool. Failures show in the UI and the log
+//! with the file name and the reason, never a panic.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use bevy::asset::io::Reader;
+use bevy::asset::{AssetLoadFailedEvent, AssetLoader, LoadContext};
+use bevy::prelude::*;
+use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
+
+use bto_core::cloud::{CloudError, PointCloud};
+use bto_core::scene::{Scene, SceneOptions, build_scene};
+
+use super::SimSystems;
+use super::scenario::Scenario;
+
+/// A decoded cloud.
+#[derive(Asset, TypePath, Debug, Clone)]
+pub struct CloudAsset(pub Arc<PointCloud>);
+
+#[derive(Default, TypePath)]
+pub struct CloudLoader;
+
+#[derive(Debug, thiserror::Error)]
+pub enum CloudLoadError {
+    #[error("cannot read the file: {0}")]
+    Io(#[from] std::io::Error),
+    #[error("{0}")]
+    Cloud(#[from] CloudError),
+}
+
+impl AssetLoader for CloudLoader {
+    type Asset = CloudAsset;
+    type Settings = ();
+    type Error = CloudLoadError;
+
+    async fn load(
+        &self,
+        reader: &mut dyn Reader,
+        _settings: &(),
+        load_context: &mut LoadContext<'_>,
+    ) -> Result<Self::Asset, Self::Error> {
+        let mut bytes = Vec::new();
+        reader.read_to_end(&mut bytes).await?;
+        let name = load_context.path().to_string();
+        Ok(CloudAsset(Arc::new(PointCloud::from_bytes(bytes, &name)?)))
+    }
+
+    fn extensions(&self) -> &[&str] {
+        &["las", "laz", "ply"]
+    }
+}
+
+/// Where the cloud and its scene are.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CloudStatus {
+    Idle,
+    Loading,
+    BuildingScene,
+    Ready,
+    Failed(String),
+}
+
+/// The loaded cloud and its collision scene.
+#[derive(Resource)]
+pub struct CloudState {
+    pub path: Option<PathBuf>,
+    pub handle: Option<Handle<CloudAsset>>,
+    pub status: CloudStatus,
+    pub cloud: Option<Arc<PointCloud>>,
+    pub scene: Option<Arc<Scene>>,
+    /// Bumped whenever `cloud` changes (for redraws).
+    pub cloud_version: u64,
+    /// Bumped whenever `scene` changes.
+    pub scene_version: u64,
+    scene_options: Option<SceneKey>,
+    task: Option<Task<Result<Scene, String>>>,
+}
+
+impl Default for CloudState {
+    fn default() -> Self {
+        Self {
+            path: None,
+            handle: None,
+            status: CloudStatus::Idle,
+            cloud: None,
+            scene: None,
+            cloud_version: 0,
+            scene_version: 0,
+            scene_options: None,
+            task: None,
+        }
+    }
+}
+
+/// The scenario settings the scene depends on.
+#[derive(Debug, Clone, PartialEq)]
+struct SceneKey {
+    safe: Option<f64>,
+    step: Option<f64>,
+    vehicle_radius: f64,
+    headroom: f64,
+    max_altitude: Option<f64>,
+    obstacles: bto_core::scene::ObstacleChoice,
+}
+
+impl SceneKey {
+    fn of(s: &Scenario) -> Self {
+        Self {
+            safe: s.params.safe_distance,
+            step: s.params.step,
+            vehicle_radius: s.params.vehicle_radius,
+            headroom: s.params.headroom,
+            max_altitude: s.params.max_altitude,
+            obstacles: s.params.obstacles,
+        }
+    }
+    fn options(&self, cloud: &PointCloud) -> SceneOptions {
+        SceneOptions {
+            safe: self.safe,
+            step: self.step,
+            vehicle_radius: self.vehicle_radius,
+            headroom: self.headroom,
+            max_z: self.max_altitude.map(|z| z - cloud.origin[2]),
+            obstacles: self.obstacles,
+            ..Default::default()
+        }
+    }
+}
+
+/// Sent when a scene is ready to plan in.
+#[derive(Message, Debug, Clone)]
+pub struct SceneReady;
+
+pub struct CloudPlugin;
+
+impl Plugin for CloudPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_asset::<CloudAsset>()
+            .init_asset_loader::<CloudLoader>()
+            .init_resource::<CloudState>()
+            .add_message::<SceneReady>()
+            .add_systems(
+                Update,
+                (request_cloud, watch_cloud, request_scene, poll_scene).chain().in_set(SimSystems::Load),
+            );
+    }
+}
+
+/// Asset path for a cloud file: relative paths under the asset root load
+/// from the default source; anything else through the `fs` source (the
+/// whole file system, registered by the app).
+pub fn asset_path_for(path: &Path, asset_root: &Path) -> String {
+    if path.is_relative() && !path.starts_with("..") {
+        return path.to_string_lossy().replace('\\', "/");
+    }
+    let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    if let Ok(rel) = abs.strip_prefix(std::path::absolute(asset_root).unwrap_or_else(|_| asset_root.to_path_buf())) {
+        return rel.to_string_lossy().replace('\\', "/");
+    }
+    format!("fs://{}", abs.to_string_lossy().trim_start_matches('/'))
+}
+
+/// The asset root the app was configured with (for [`asset_path_for`]).
+#[derive(Resource, Clone, Debug)]
+pub struct AssetRoot(pub PathBuf);
+
+fn request_cloud(
+    scenario: Res<Scenario>,
+    root: Option<Res<AssetRoot>>,
+    mut state: ResMut<CloudState>,
+    server: Res<AssetServer>,
+) {
+    if state.path.as_ref() == Some(&scenario.cloud) {
+        return;
+    }
+    let root = root.map(|r| r.0.clone()).unwrap_or_else(|| PathBuf::from("assets"));
+    let asset_path = asset_path_for(&scenario.cloud, &root);
+    info!("loading cloud {}", scenario.cloud.display());
+    state.handle = Some(server.load::<CloudAsset>(asset_path));
+    state.path = Some(scenario.cloud.clone());
+    state.status = CloudStatus::Loading;
+    state.cloud = None;
+    state.scene = None;
+    state.task = None;
+    state.scene_options = None;
+}
+
+fn watch_cloud(
+    mut state: ResMut<CloudState>,
+    assets: Res<Assets<CloudAsset>>,
+    mut failures: MessageReader<AssetLoadFailedEvent<CloudAsset>>,
+) {
+    for f in failures.read() {
+        if state.handle.as_ref().is_some_and(|h| h.id() == f.id) {
+            let msg = format!("cannot load {}: {}", f.path, f.error);
+            error!("{msg}");
+            state.status = CloudStatus::Failed(msg);
+        }
+    }
+    if state.status != CloudStatus::Loading {
+        return;
+    }
+    let Some(handle) = state.handle.clone() else { return };
+    if let Some(asset) = assets.get(&handle) {
+        info!("cloud loaded: {} points", asset.0.len());
+        state.cloud = Some(asset.0.clone());
+        state.cloud_version += 1;
+        state.status = CloudStatus::BuildingScene;
+    }
+}
+
+/// (Re)build the scene when the cloud arrives or a scene setting changes.
+fn request_scene(scenario: Res<Scenario>, mut state: ResMut<CloudState>) {
+    let Some(cloud) = state.cloud.clone() else { return };
+    let key = SceneKey::of(&scenario);
+    if state.scene_options.as_ref() == Some(&key) {
+        return;
+    }
+    let options = key.options(&cloud);
+    state.scene_options = Some(key);
+    state.status = CloudStatus::BuildingScene;
+    state.task = Some(
+        AsyncComputeTaskPool::get().spawn(async move { build_scene(&cloud, &options).map_err(|e| e.to_string()) }),
+    );
+}
+
+fn poll_scene(mut state: ResMut<CloudState>, mut ready: MessageWriter<SceneReady>) {
+    let Some(task) = state.task.as_mut() else { return };
+    let Some(result) = check_ready(task) else { return };
+    state.task = None;
+    match result {
+        Ok(scene) => {
+            info!(
+                "scene ready: {} obstacles, step {:.2} m, safe distance {:.2} m",
+                scene.world.mode().name(),
+                scene.step,
+                scene.safe
+            );
+            state.scene = Some(Arc::new(scene));
+            state.scene_version += 1;
+            state.status = CloudStatus::Ready;
+            ready.write(SceneReady);
+        }
+        Err(e) => {
+            let msg = format!("cannot build the collision scene: {e}");
+            error!("{msg}");
+            state.status = CloudStatus::Failed(msg);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn asset_paths_inside_and_outside_the_root() {
+        let root = Path::new("/data/assets");
+        assert_eq!(asset_path_for(Path::new("clouds/a.laz"), root), "clouds/a.laz");
+        assert_eq!(asset_path_for(Path::new("/data/assets/clouds/a.laz"), root), "clouds/a.laz");
+        assert_eq!(asset_path_for(Path::new("/tmp/b.ply"), root), "fs://tmp/b.ply");
+    }
+}

@@ -1,0 +1,101 @@
+//! `gui --screenshot out.png --after-frames N`: render, save, exit — and
+//! `gui --fps-frames N`: measure frames per second, print, exit. Both wait
+//! until the cloud is loaded and planning has finished (or failed), then
+//! count frames, so the image shows what a user sees.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use bevy::prelude::*;
+use bevy::render::view::screenshot::{Capturing, Screenshot, save_to_disk};
+
+use super::cloud::{CloudState, CloudStatus};
+use super::planning::{PlanState, PlanStatus};
+
+/// What the run should do before exiting on its own.
+#[derive(Resource, Debug, Clone, Default)]
+pub struct AutoExit {
+    pub screenshot: Option<PathBuf>,
+    pub after_frames: u32,
+    pub fps_frames: Option<u32>,
+    /// Give up waiting for the scene after this long.
+    pub timeout: Option<Duration>,
+}
+
+#[derive(Resource, Default)]
+struct Progress {
+    settled_frames: u32,
+    fps_start: Option<Instant>,
+    fps_count: u32,
+    requested: bool,
+    started: Option<Instant>,
+}
+
+pub struct ScreenshotPlugin;
+
+impl Plugin for ScreenshotPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<Progress>().add_systems(Last, drive.run_if(resource_exists::<AutoExit>));
+    }
+}
+
+fn settled(clouds: &CloudState, plan: &PlanState) -> bool {
+    let cloud_done = matches!(clouds.status, CloudStatus::Ready | CloudStatus::Failed(_));
+    let plan_done = !matches!(plan.status, PlanStatus::Queued | PlanStatus::Running | PlanStatus::Cancelling);
+    cloud_done && plan_done
+}
+
+fn drive(
+    mut commands: Commands,
+    auto: Res<AutoExit>,
+    clouds: Res<CloudState>,
+    plan: Res<PlanState>,
+    mut p: ResMut<Progress>,
+    capturing: Query<(), With<Capturing>>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    let started = *p.started.get_or_insert_with(Instant::now);
+    let timed_out = auto.timeout.is_some_and(|t| started.elapsed() > t);
+    if !settled(&clouds, &plan) && !timed_out {
+        return;
+    }
+    p.settled_frames += 1;
+    if let Some(n) = auto.fps_frames {
+        // Warm up for a few frames, then time n frames.
+        if p.settled_frames == 10 {
+            p.fps_start = Some(Instant::now());
+            p.fps_count = 0;
+        } else if let Some(t0) = p.fps_start {
+            p.fps_count += 1;
+            if p.fps_count == n {
+                let s = t0.elapsed().as_secs_f64();
+                let points = clouds.cloud.as_ref().map_or(0, |c| c.len());
+                println!(
+                    "fps: {:.2} over {n} frames ({:.1} ms per frame, {points} points)",
+                    n as f64 / s,
+                    1e3 * s / n as f64
+                );
+                p.fps_start = None;
+                if auto.screenshot.is_none() {
+                    exit.write(AppExit::Success);
+                }
+            }
+            return;
+        }
+    }
+    let Some(path) = &auto.screenshot else { return };
+    if !p.requested && p.settled_frames >= auto.after_frames.max(1) {
+        p.requested = true;
+        info!("saving screenshot to {}", path.display());
+        commands.spawn(Screenshot::primary_window()).observe(save_to_disk(path.clone()));
+        return;
+    }
+    if p.requested && capturing.is_empty() && path.exists() {
+        if timed_out {
+            error!("gave up waiting for the scene; the screenshot shows the state at the time-out");
+            exit.write(AppExit::error());
+        } else {
+            exit.write(AppExit::Success);
+        }
+    }
+}

@@ -1,0 +1,242 @@
+//! The egui panel: status and progress, scenario fields, plan / cancel,
+//! layers, and scenario save / load. It only reads state and sends
+//! messages or edits the scenario; the other plugins do the work.
+
+use std::path::PathBuf;
+
+use bevy::prelude::*;
+use bevy_egui::{EguiContexts, EguiPlugin, EguiPrimaryContextPass, egui};
+
+use bto_core::StageName;
+use bto_core::scene::ObstacleChoice;
+
+use super::camera::FrameCloud;
+use super::cloud::{CloudState, CloudStatus};
+use super::planning::{CancelPlan, PlanRequest, PlanState, PlanStatus};
+use super::points::ColorMode;
+use super::scenario::{PlannerChoice, Scenario};
+use super::viz::Layers;
+
+#[derive(Resource)]
+struct UiState {
+    scenario_path: String,
+    message: Option<String>,
+}
+
+impl Default for UiState {
+    fn default() -> Self {
+        Self { scenario_path: "scenario.toml".into(), message: None }
+    }
+}
+
+pub struct UiPlugin;
+
+impl Plugin for UiPlugin {
+    fn build(&self, app: &mut App) {
+        if !app.is_plugin_added::<EguiPlugin>() {
+            app.add_plugins(EguiPlugin::default());
+        }
+        app.init_resource::<UiState>()
+            .add_systems(EguiPrimaryContextPass, panel)
+            .add_systems(Update, shortcuts.in_set(super::SimSystems::Input));
+    }
+}
+
+fn shortcuts(
+    keys: Res<ButtonInput<KeyCode>>,
+    mut plan: MessageWriter<PlanRequest>,
+    mut cancel: MessageWriter<CancelPlan>,
+    mut layers: ResMut<Layers>,
+) {
+    if keys.just_pressed(KeyCode::KeyP) {
+        plan.write(PlanRequest);
+    }
+    if keys.just_pressed(KeyCode::Escape) {
+        cancel.write(CancelPlan);
+    }
+    if keys.just_pressed(KeyCode::KeyT) {
+        let on = !(layers.start_tree && layers.goal_tree);
+        layers.start_tree = on;
+        layers.goal_tree = on;
+    }
+    if keys.just_pressed(KeyCode::KeyB) {
+        layers.solid = !layers.solid;
+    }
+}
+
+fn planner_label(p: PlannerChoice) -> &'static str {
+    match p {
+        PlannerChoice::Bto => "BTO-RRT",
+        PlannerChoice::Rrt => "RRT",
+        PlannerChoice::Birrt => "bidirectional RRT",
+        PlannerChoice::RrtConnect => "RRT-Connect",
+        PlannerChoice::RrtStar => "RRT*",
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn panel(
+    mut contexts: EguiContexts,
+    mut scenario: ResMut<Scenario>,
+    clouds: Res<CloudState>,
+    plan: Res<PlanState>,
+    mut layers: ResMut<Layers>,
+    mut ui_state: ResMut<UiState>,
+    mut plan_tx: MessageWriter<PlanRequest>,
+    mut cancel_tx: MessageWriter<CancelPlan>,
+    mut frame_tx: MessageWriter<FrameCloud>,
+) -> Result {
+    let ctx = contexts.ctx_mut()?;
+    egui::Window::new("BTO-RRT").default_pos([8.0, 8.0]).default_width(310.0).show(ctx, |ui| {
+        egui::ScrollArea::vertical().show(ui, |ui| {
+            ui.heading("Cloud");
+            ui.label(clouds.path.as_ref().map_or("—".into(), |p| p.display().to_string()));
+            match &clouds.status {
+                CloudStatus::Failed(e) => {
+                    ui.colored_label(egui::Color32::LIGHT_RED, e);
+                }
+                s => {
+                    ui.label(format!("{s:?}"));
+                }
+            }
+            if let Some(c) = &clouds.cloud {
+                ui.label(format!("{} points, colour by:", c.len()));
+                egui::ComboBox::from_id_salt("color").selected_text(layers.color_mode.label()).show_ui(ui, |ui| {
+                    for m in ColorMode::ALL {
+                        if m.available(c) {
+                            ui.selectable_value(&mut layers.color_mode, m, m.label());
+                        }
+                    }
+                });
+            }
+            ui.add(egui::Slider::new(&mut layers.point_size, 1.0..=8.0).text("point size (px)"));
+            if let Some(s) = &clouds.scene {
+                ui.label(format!("obstacles: {} · step {:.2} m · safe {:.2} m", s.world.mode().name(), s.step, s.safe));
+            }
+
+            ui.separator();
+            ui.heading("Scenario");
+            let mut sc = scenario.clone();
+            for (name, p) in [("start", &mut sc.start), ("goal", &mut sc.goal)] {
+                ui.horizontal(|ui| {
+                    ui.label(name);
+                    for v in p.iter_mut() {
+                        ui.add(egui::DragValue::new(v).speed(0.5).max_decimals(2));
+                    }
+                });
+            }
+            egui::ComboBox::from_label("planner").selected_text(planner_label(sc.planner)).show_ui(ui, |ui| {
+                for p in [
+                    PlannerChoice::Bto,
+                    PlannerChoice::Rrt,
+                    PlannerChoice::Birrt,
+                    PlannerChoice::RrtConnect,
+                    PlannerChoice::RrtStar,
+                ] {
+                    ui.selectable_value(&mut sc.planner, p, planner_label(p));
+                }
+            });
+            egui::ComboBox::from_label("obstacles").selected_text(format!("{:?}", sc.params.obstacles)).show_ui(
+                ui,
+                |ui| {
+                    for o in [ObstacleChoice::Auto, ObstacleChoice::Solid, ObstacleChoice::Points] {
+                        ui.selectable_value(&mut sc.params.obstacles, o, format!("{o:?}"));
+                    }
+                },
+            );
+            ui.horizontal(|ui| {
+                ui.label("seed");
+                ui.add(egui::DragValue::new(&mut sc.params.seed));
+                ui.label("up-sample iters");
+                ui.add(egui::DragValue::new(&mut sc.params.upsample_iters).range(0..=100_000));
+            });
+            ui.horizontal(|ui| {
+                ui.label("vehicle radius (m)");
+                ui.add(egui::DragValue::new(&mut sc.params.vehicle_radius).speed(0.05).range(0.0..=20.0));
+            });
+            if sc != *scenario && sc.validate().is_ok() {
+                *scenario = sc;
+            }
+            ui.horizontal(|ui| {
+                if ui.button("Plan (P)").clicked() {
+                    plan_tx.write(PlanRequest);
+                }
+                if ui.add_enabled(plan.is_running(), egui::Button::new("Cancel (Esc)")).clicked() {
+                    cancel_tx.write(CancelPlan);
+                }
+                if ui.button("Frame (F)").clicked() {
+                    frame_tx.write(FrameCloud);
+                }
+            });
+            ui.horizontal(|ui| {
+                ui.text_edit_singleline(&mut ui_state.scenario_path);
+            });
+            ui.horizontal(|ui| {
+                let path = PathBuf::from(&ui_state.scenario_path);
+                if ui.button("Save").clicked() {
+                    ui_state.message = Some(match scenario.save(&path) {
+                        Ok(()) => format!("saved {}", path.display()),
+                        Err(e) => e.to_string(),
+                    });
+                }
+                if ui.button("Load").clicked() {
+                    ui_state.message = Some(match Scenario::load(&path) {
+                        Ok(s) => {
+                            *scenario = s;
+                            plan_tx.write(PlanRequest);
+                            format!("loaded {}", path.display())
+                        }
+                        Err(e) => e.to_string(),
+                    });
+                }
+            });
+            if let Some(m) = &ui_state.message {
+                ui.label(m);
+            }
+
+            ui.separator();
+            ui.heading("Planning");
+            let status = match &plan.status {
+                PlanStatus::Failed(e) => e.clone(),
+                s => format!("{s:?}"),
+            };
+            ui.label(status);
+            ui.label(format!(
+                "iteration {} · trees {} + {} nodes",
+                plan.live.iteration,
+                plan.live.start.len(),
+                plan.live.goal.len()
+            ));
+            if let Some(o) = &plan.outcome {
+                ui.label(format!("finished in {:.0} ms", o.elapsed.as_secs_f64() * 1e3));
+                for s in &o.result.stages {
+                    ui.label(format!("{:<12} {:>8.1} m  {:>7.1} ms", s.name.as_str(), s.length, s.time_ms));
+                }
+                if let Some(e) = &o.result.smooth_error {
+                    ui.colored_label(egui::Color32::YELLOW, e.to_string());
+                }
+            }
+
+            ui.separator();
+            ui.heading("Layers");
+            ui.checkbox(&mut layers.cloud, "cloud");
+            ui.horizontal(|ui| {
+                ui.checkbox(&mut layers.start_tree, "start tree");
+                ui.checkbox(&mut layers.goal_tree, "goal tree (T)");
+            });
+            let mut st = layers.stages;
+            ui.horizontal(|ui| {
+                for (k, s) in StageName::ALL.iter().enumerate() {
+                    ui.checkbox(&mut st[k], s.as_str());
+                }
+            });
+            layers.stages = st;
+            ui.horizontal(|ui| {
+                ui.checkbox(&mut layers.markers, "start / goal");
+                ui.checkbox(&mut layers.solid, "solid buildings (B)");
+            });
+            ui.small("mouse: left orbit · right pan · wheel zoom · keys: WASD Q/E +/- R");
+        });
+    });
+    Ok(())
+}

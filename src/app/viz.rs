@@ -1,0 +1,333 @@
+//! Drawing: the cloud, both search trees (live while they grow), every path
+//! stage, start and goal markers and the solid-building layer, each
+//! toggleable. Trees and paths are retained gizmo assets, rebuilt only when
+//! they change — never re-submitted every frame.
+
+use bevy::prelude::*;
+
+use bto_core::{Point, StageName, Tree};
+
+use super::SimSystems;
+use super::cloud::CloudState;
+use super::planning::PlanState;
+use super::points::{ColorMode, PointMaterial, point_meshes};
+use super::scenario::Scenario;
+use super::to_bevy;
+
+/// What is shown.
+#[derive(Resource, Debug, Clone)]
+pub struct Layers {
+    pub cloud: bool,
+    pub start_tree: bool,
+    pub goal_tree: bool,
+    pub stages: [bool; 4],
+    pub markers: bool,
+    pub solid: bool,
+    pub point_size: f32,
+    pub color_mode: ColorMode,
+}
+
+impl Default for Layers {
+    fn default() -> Self {
+        Self {
+            cloud: true,
+            start_tree: true,
+            goal_tree: true,
+            stages: [true; 4],
+            markers: true,
+            solid: false,
+            point_size: 2.0,
+            color_mode: ColorMode::Height,
+        }
+    }
+}
+
+/// The paper's colours: start tree blue, goal tree red; raw red,
+/// down-sampled yellow, up-sampled green, smoothed blue.
+pub fn stage_color(s: StageName) -> Color {
+    match s {
+        StageName::Raw => Color::srgb(0.9, 0.1, 0.1),
+        StageName::Downsampled => Color::srgb(1.0, 0.85, 0.0),
+        StageName::Upsampled => Color::srgb(0.0, 0.8, 0.1),
+        StageName::Smoothed => Color::srgb(0.1, 0.3, 1.0),
+    }
+}
+pub const START_TREE: Color = Color::srgb(0.35, 0.55, 1.0);
+pub const GOAL_TREE: Color = Color::srgb(1.0, 0.4, 0.4);
+
+#[derive(Component)]
+pub struct CloudChunk;
+#[derive(Component, Clone, Copy, PartialEq, Eq)]
+pub enum TreeSide {
+    Start,
+    Goal,
+}
+#[derive(Component, Clone, Copy)]
+pub struct StageLine(pub StageName);
+#[derive(Component, Clone, Copy, PartialEq, Eq)]
+pub enum Marker {
+    Start,
+    Goal,
+}
+#[derive(Component)]
+pub struct SolidLayer;
+
+/// Which versions are on screen.
+#[derive(Resource, Default)]
+struct Drawn {
+    cloud: u64,
+    color_mode: ColorMode,
+    tree: u64,
+    outcome: u64,
+    scene: u64,
+    material: Option<Handle<PointMaterial>>,
+}
+
+/// When the first path appeared on screen (for the launch-time figure).
+#[derive(Resource, Debug, Clone, Copy)]
+pub struct FirstPathShown(pub std::time::Duration);
+
+#[derive(Resource, Debug, Clone, Copy)]
+pub struct LaunchInstant(pub std::time::Instant);
+
+pub struct VizPlugin;
+
+impl Plugin for VizPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<Layers>()
+            .init_resource::<Drawn>()
+            .insert_resource(LaunchInstant(std::time::Instant::now()))
+            .add_systems(Startup, spawn_static)
+            .add_systems(
+                Update,
+                (draw_cloud, draw_trees, draw_stages, draw_solid, place_markers, apply_layers)
+                    .chain()
+                    .in_set(SimSystems::Present),
+            );
+    }
+}
+
+fn spawn_static(
+    mut commands: Commands,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut materials: ResMut<Assets<StandardMaterial>>,
+    mut gizmos: ResMut<Assets<GizmoAsset>>,
+) {
+    commands.insert_resource(GlobalAmbientLight { brightness: 400.0, ..default() });
+    commands.spawn((
+        DirectionalLight { illuminance: 4000.0, ..default() },
+        Transform::from_xyz(1.0, 3.0, 2.0).looking_at(Vec3::ZERO, Vec3::Y),
+    ));
+    let sphere = meshes.add(Sphere::new(1.0));
+    for (m, c) in [(Marker::Start, Color::srgb(0.1, 0.2, 1.0)), (Marker::Goal, Color::srgb(1.0, 0.1, 0.1))] {
+        commands.spawn((
+            m,
+            Mesh3d(sphere.clone()),
+            MeshMaterial3d(materials.add(StandardMaterial { base_color: c, unlit: true, ..default() })),
+            Transform::default(),
+            Visibility::Hidden,
+        ));
+    }
+    for side in [TreeSide::Start, TreeSide::Goal] {
+        commands.spawn((
+            side,
+            Gizmo {
+                handle: gizmos.add(GizmoAsset::new()),
+                line_config: GizmoLineConfig { width: 1.0, ..default() },
+                ..default()
+            },
+            Transform::default(),
+        ));
+    }
+    for s in StageName::ALL {
+        let width = if s == StageName::Smoothed { 4.0 } else { 3.0 };
+        commands.spawn((
+            StageLine(s),
+            Gizmo {
+                handle: gizmos.add(GizmoAsset::new()),
+                line_config: GizmoLineConfig { width, ..default() },
+                depth_bias: -0.01,
+            },
+            Transform::default(),
+        ));
+    }
+}
+
+fn draw_cloud(
+    mut commands: Commands,
+    clouds: Res<CloudState>,
+    layers: Res<Layers>,
+    mut drawn: ResMut<Drawn>,
+    old: Query<Entity, With<CloudChunk>>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut materials: ResMut<Assets<PointMaterial>>,
+) {
+    let material = drawn
+        .material
+        .get_or_insert_with(|| materials.add(PointMaterial { settings: Vec4::new(layers.point_size, 0.0, 0.0, 0.0) }))
+        .clone();
+    if let Some(mut m) = materials.get_mut(&material)
+        && m.settings.x != layers.point_size
+    {
+        m.settings.x = layers.point_size;
+    }
+    let Some(cloud) = clouds.cloud.as_ref() else { return };
+    if drawn.cloud == clouds.cloud_version && drawn.color_mode == layers.color_mode {
+        return;
+    }
+    for e in &old {
+        commands.entity(e).despawn();
+    }
+    for mesh in point_meshes(cloud, layers.color_mode) {
+        commands.spawn((CloudChunk, Mesh3d(meshes.add(mesh)), MeshMaterial3d(material.clone()), Transform::default()));
+    }
+    drawn.cloud = clouds.cloud_version;
+    drawn.color_mode = layers.color_mode;
+}
+
+fn tree_asset(tree: &Tree, color: Color) -> GizmoAsset {
+    let mut g = GizmoAsset::new();
+    for (a, b) in tree.edges() {
+        g.line(to_bevy(&a), to_bevy(&b), color);
+    }
+    g
+}
+
+fn draw_trees(
+    plan: Res<PlanState>,
+    mut drawn: ResMut<Drawn>,
+    trees: Query<(&TreeSide, &Gizmo)>,
+    mut assets: ResMut<Assets<GizmoAsset>>,
+) {
+    if drawn.tree == plan.live.version {
+        return;
+    }
+    drawn.tree = plan.live.version;
+    for (side, gizmo) in &trees {
+        let (tree, color) = match side {
+            TreeSide::Start => (&plan.live.start, START_TREE),
+            TreeSide::Goal => (&plan.live.goal, GOAL_TREE),
+        };
+        if let Some(mut a) = assets.get_mut(&gizmo.handle) {
+            *a = tree_asset(tree, color);
+        }
+    }
+}
+
+fn draw_stages(
+    mut commands: Commands,
+    plan: Res<PlanState>,
+    mut drawn: ResMut<Drawn>,
+    lines: Query<(&StageLine, &Gizmo)>,
+    mut assets: ResMut<Assets<GizmoAsset>>,
+    launch: Res<LaunchInstant>,
+    shown: Option<Res<FirstPathShown>>,
+) {
+    if drawn.outcome == plan.outcome_version {
+        return;
+    }
+    drawn.outcome = plan.outcome_version;
+    let outcome = plan.outcome.as_ref();
+    for (line, gizmo) in &lines {
+        let mut g = GizmoAsset::new();
+        if let Some(stage) = outcome.and_then(|o| o.result.stage(line.0)) {
+            g.linestrip(stage.points.iter().map(to_bevy), stage_color(line.0));
+        }
+        if let Some(mut a) = assets.get_mut(&gizmo.handle) {
+            *a = g;
+        }
+    }
+    if shown.is_none() && outcome.is_some_and(|o| o.result.success()) {
+        let t = launch.0.elapsed();
+        info!("first path on screen {:.2} s after launch", t.as_secs_f64());
+        commands.insert_resource(FirstPathShown(t));
+    }
+}
+
+fn draw_solid(
+    mut commands: Commands,
+    clouds: Res<CloudState>,
+    mut drawn: ResMut<Drawn>,
+    old: Query<Entity, With<SolidLayer>>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut materials: ResMut<Assets<StandardMaterial>>,
+) {
+    if drawn.scene == clouds.scene_version {
+        return;
+    }
+    drawn.scene = clouds.scene_version;
+    for e in &old {
+        commands.entity(e).despawn();
+    }
+    let Some(scene) = clouds.scene.as_ref() else { return };
+    let (pos, idx) = scene.world.columns().solid_mesh();
+    if idx.is_empty() {
+        return;
+    }
+    let pos: Vec<[f32; 3]> = pos.iter().map(|p| [p[0], p[2], -p[1]]).collect();
+    let mut mesh = Mesh::new(bevy::mesh::PrimitiveTopology::TriangleList, bevy::asset::RenderAssetUsages::RENDER_WORLD)
+        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, pos)
+        .with_inserted_indices(bevy::mesh::Indices::U32(idx));
+    mesh.compute_flat_normals();
+    commands.spawn((
+        SolidLayer,
+        Mesh3d(meshes.add(mesh)),
+        MeshMaterial3d(materials.add(StandardMaterial {
+            base_color: Color::srgba(0.8, 0.25, 0.2, 0.45),
+            alpha_mode: AlphaMode::Blend,
+            cull_mode: None,
+            double_sided: true,
+            ..default()
+        })),
+        Transform::default(),
+        Visibility::Hidden,
+    ));
+}
+
+fn place_markers(scenario: Res<Scenario>, clouds: Res<CloudState>, mut markers: Query<(&Marker, &mut Transform)>) {
+    let Some(cloud) = clouds.cloud.as_ref() else { return };
+    let radius = clouds.scene.as_ref().map_or(1.0, |s| s.safe.max(0.5)) as f32;
+    for (m, mut t) in &mut markers {
+        let p = match m {
+            Marker::Start => scenario.start,
+            Marker::Goal => scenario.goal,
+        };
+        t.translation = to_bevy(&cloud.to_local(&Point::from(p)));
+        t.scale = Vec3::splat(radius);
+    }
+}
+
+#[allow(clippy::type_complexity)]
+fn apply_layers(
+    layers: Res<Layers>,
+    clouds: Res<CloudState>,
+    mut q: ParamSet<(
+        Query<&mut Visibility, With<CloudChunk>>,
+        Query<(&TreeSide, &mut Visibility)>,
+        Query<(&StageLine, &mut Visibility)>,
+        Query<&mut Visibility, With<Marker>>,
+        Query<&mut Visibility, With<SolidLayer>>,
+    )>,
+) {
+    let vis = |on: bool| if on { Visibility::Inherited } else { Visibility::Hidden };
+    for mut v in &mut q.p0() {
+        v.set_if_neq(vis(layers.cloud));
+    }
+    for (side, mut v) in &mut q.p1() {
+        v.set_if_neq(vis(match side {
+            TreeSide::Start => layers.start_tree,
+            TreeSide::Goal => layers.goal_tree,
+        }));
+    }
+    for (line, mut v) in &mut q.p2() {
+        let i = StageName::ALL.iter().position(|s| *s == line.0).unwrap_or(0);
+        v.set_if_neq(vis(layers.stages[i]));
+    }
+    let have_cloud = clouds.cloud.is_some();
+    for mut v in &mut q.p3() {
+        v.set_if_neq(vis(layers.markers && have_cloud));
+    }
+    for mut v in &mut q.p4() {
+        v.set_if_neq(vis(layers.solid));
+    }
+}

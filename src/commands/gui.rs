@@ -1,0 +1,82 @@
+//! `bto-sim gui` (and no subcommand): the desktop app.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use bevy::prelude::*;
+use bevy::window::WindowResolution;
+
+use crate::app::scenario::Scenario;
+use crate::app::screenshot::AutoExit;
+use crate::app::{HeadlessPlugins, VisualPlugins};
+use crate::cli::{CliError, GuiArgs};
+
+/// Where the assets are: `BTO_SIM_ASSETS`, else `./assets` when it holds
+/// the clouds, else the source tree's `assets/`.
+pub fn asset_root() -> PathBuf {
+    if let Ok(p) = std::env::var("BTO_SIM_ASSETS") {
+        return PathBuf::from(p);
+    }
+    let cwd = PathBuf::from("assets");
+    if cwd.join("shaders").is_dir() {
+        return std::path::absolute(&cwd).unwrap_or(cwd);
+    }
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets")
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), CliError> {
+    let bad = || CliError::bad(format!("--size '{s}': expected WIDTHxHEIGHT, e.g. 1280x720"));
+    let (w, h) = s.split_once('x').ok_or_else(bad)?;
+    let (w, h): (u32, u32) = (w.trim().parse().map_err(|_| bad())?, h.trim().parse().map_err(|_| bad())?);
+    if !(64..=8192).contains(&w) || !(64..=8192).contains(&h) {
+        return Err(bad());
+    }
+    Ok((w, h))
+}
+
+pub fn run(args: &GuiArgs) -> Result<ExitCode, CliError> {
+    let mut scenario = match &args.scenario {
+        Some(p) => Scenario::load(p).map_err(CliError::bad)?,
+        None => Scenario::default_delft(),
+    };
+    if let Some(c) = &args.cloud {
+        scenario.cloud = std::path::absolute(c).unwrap_or_else(|_| c.clone());
+        if !scenario.cloud.exists() {
+            return Err(CliError::bad(format!("--cloud {}: no such file", c.display())));
+        }
+    }
+    let (w, h) = parse_size(&args.size)?;
+    if !(args.timeout.is_finite() && args.timeout > 0.0) {
+        return Err(CliError::bad("--timeout must be a positive number of seconds"));
+    }
+    let root = asset_root();
+    let mut app = App::new();
+    app.insert_resource(scenario);
+    crate::app::register_asset_sources(&mut app, &root);
+    app.add_plugins(
+        DefaultPlugins
+            .set(WindowPlugin {
+                primary_window: Some(Window {
+                    title: "bto-sim: BTO-RRT on point clouds".into(),
+                    resolution: WindowResolution::new(w, h),
+                    ..default()
+                }),
+                ..default()
+            })
+            .set(AssetPlugin { file_path: root.to_string_lossy().into_owned(), ..default() }),
+    );
+    app.add_plugins((HeadlessPlugins, VisualPlugins));
+    if args.screenshot.is_some() || args.fps_frames.is_some() {
+        app.insert_resource(AutoExit {
+            screenshot: args.screenshot.clone(),
+            after_frames: args.after_frames,
+            fps_frames: args.fps_frames,
+            timeout: Some(Duration::from_secs_f64(args.timeout)),
+        });
+    }
+    Ok(match app.run() {
+        AppExit::Success => ExitCode::SUCCESS,
+        AppExit::Error(code) => ExitCode::from(code.get()),
+    })
+}

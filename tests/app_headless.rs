@@ -1,0 +1,164 @@
+//! The headless plugin group with real cloud assets: planning through the
+//! same messages the UI sends, cancel mid-search, and load failures.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use bevy::prelude::*;
+
+use bto_core::{CollisionWorld, Point, StageName};
+use bto_sim::app::HeadlessPlugins;
+use bto_sim::app::cloud::{CloudState, CloudStatus};
+use bto_sim::app::planning::{CancelPlan, PlanRequest, PlanState, PlanStatus};
+use bto_sim::app::scenario::{Scenario, ScenarioParams};
+
+fn assets() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets")
+}
+
+fn app_with(scenario: Scenario) -> App {
+    let mut app = App::new();
+    app.insert_resource(scenario);
+    app.add_plugins(MinimalPlugins);
+    bto_sim::app::register_asset_sources(&mut app, &assets());
+    app.add_plugins(AssetPlugin { file_path: assets().to_string_lossy().into_owned(), ..default() });
+    app.add_plugins(HeadlessPlugins);
+    app
+}
+
+/// Tick until `done` holds; returns the number of frames it took.
+fn tick_until(app: &mut App, max_frames: usize, done: impl Fn(&World) -> bool) -> usize {
+    for frame in 0..max_frames {
+        app.update();
+        if done(app.world()) {
+            return frame + 1;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    panic!("condition not reached in {max_frames} frames");
+}
+
+fn cloud_ready(w: &World) -> bool {
+    let s = w.resource::<CloudState>();
+    assert!(!matches!(s.status, CloudStatus::Failed(_)), "{:?}", s.status);
+    s.status == CloudStatus::Ready
+}
+
+#[test]
+fn plan_request_on_the_real_delft_cloud_gives_four_collision_free_stages() {
+    let scenario = Scenario { plan_on_load: false, ..Scenario::default_delft() };
+    let mut app = app_with(scenario);
+    tick_until(&mut app, 4000, cloud_ready);
+    app.world_mut().write_message(PlanRequest);
+    tick_until(&mut app, 4000, |w| w.resource::<PlanState>().outcome.is_some());
+    let plan = app.world().resource::<PlanState>();
+    assert_eq!(plan.status, PlanStatus::Done);
+    let o = plan.outcome.as_ref().unwrap();
+    assert!(o.result.plan.start_tree.len() > 1 && o.result.plan.goal_tree.len() > 1, "both trees grew");
+    let names: Vec<StageName> = o.result.stages.iter().map(|s| s.name).collect();
+    assert_eq!(names, StageName::ALL);
+    let smooth = o.result.stage(StageName::Smoothed).unwrap();
+    assert!(o.scene.world.path_free(&smooth.points), "smoothed path collides");
+    // Endpoints are the scenario's, in file coordinates.
+    let cloud = app.world().resource::<CloudState>().cloud.clone().unwrap();
+    let end = cloud.to_file(smooth.points.last().unwrap());
+    assert!((end - Point::from(Scenario::default_delft().goal)).norm() < 1e-6);
+    // The live trees the UI draws are the final trees.
+    assert_eq!(plan.live.start.len(), o.result.plan.start_tree.len());
+}
+
+/// A ground plane and a closed box around the goal: no path exists.
+fn enclosed_goal_cloud() -> PathBuf {
+    let mut pts = Vec::new();
+    for i in 0..120 {
+        for j in 0..120 {
+            pts.push(Point::new(i as f64 * 0.5, j as f64 * 0.5, 0.0));
+        }
+    }
+    let (c, h, s) = (Point::new(30.0, 30.0, 5.0), 3.0, 0.3);
+    let n = (2.0 * h / s) as i32;
+    for a in 0..=n {
+        for b in 0..=n {
+            let (u, v) = (-h + a as f64 * s, -h + b as f64 * s);
+            for p in [
+                Point::new(-h, u, v),
+                Point::new(h, u, v),
+                Point::new(u, -h, v),
+                Point::new(u, h, v),
+                Point::new(u, v, -h),
+                Point::new(u, v, h),
+            ] {
+                pts.push(c + p);
+            }
+        }
+    }
+    let path = std::env::temp_dir().join(format!("bto-sim-enclosed-{}.las", std::process::id()));
+    bto_core::cloud::write_las_points(&path, &pts, [10_000.0, 20_000.0, 0.0], None, None).unwrap();
+    path
+}
+
+#[test]
+fn cancel_stops_a_hopeless_search_within_a_few_frames() {
+    let scenario = Scenario {
+        cloud: enclosed_goal_cloud(),
+        start: [10_005.0, 20_005.0, 5.0],
+        goal: [10_030.0, 20_030.0, 5.0],
+        plan_on_load: true,
+        params: ScenarioParams {
+            safe_distance: Some(0.6),
+            step: Some(1.0),
+            obstacles: bto_core::scene::ObstacleChoice::Points,
+            max_iters: usize::MAX,
+            time_limit: 600.0,
+            ..Default::default()
+        },
+        ..Scenario::default_delft()
+    };
+    let mut app = app_with(scenario);
+    tick_until(&mut app, 4000, |w| w.resource::<PlanState>().status == PlanStatus::Running);
+    // Let it search for a while, trees streaming back.
+    tick_until(&mut app, 4000, |w| w.resource::<PlanState>().live.iteration > 200);
+    app.world_mut().write_message(CancelPlan);
+    let frames = tick_until(&mut app, 200, |w| w.resource::<PlanState>().status == PlanStatus::Cancelled);
+    assert!(frames <= 20, "cancel took {frames} frames");
+    let o = app.world().resource::<PlanState>().outcome.clone().unwrap();
+    assert!(!o.result.success());
+    assert!(o.result.plan.start_tree.len() > 10, "the trees of the cancelled search are kept");
+}
+
+#[test]
+fn a_new_request_replaces_the_running_search() {
+    let scenario = Scenario {
+        cloud: enclosed_goal_cloud(),
+        start: [10_005.0, 20_005.0, 5.0],
+        goal: [10_030.0, 20_030.0, 5.0],
+        params: ScenarioParams {
+            safe_distance: Some(0.6),
+            step: Some(1.0),
+            obstacles: bto_core::scene::ObstacleChoice::Points,
+            max_iters: usize::MAX,
+            time_limit: 600.0,
+            ..Default::default()
+        },
+        ..Scenario::default_delft()
+    };
+    let mut app = app_with(scenario);
+    tick_until(&mut app, 4000, |w| w.resource::<PlanState>().status == PlanStatus::Running);
+    // Move the goal outside the box and ask again: the old search is cancelled.
+    app.world_mut().resource_mut::<Scenario>().goal = [10_050.0, 20_050.0, 5.0];
+    app.world_mut().write_message(PlanRequest);
+    tick_until(&mut app, 4000, |w| w.resource::<PlanState>().status == PlanStatus::Done);
+    let o = app.world().resource::<PlanState>().outcome.clone().unwrap();
+    assert!(o.result.success());
+}
+
+#[test]
+fn a_corrupt_cloud_file_fails_with_its_name_and_reason() {
+    let path = std::env::temp_dir().join(format!("bto-sim-corrupt-{}.laz", std::process::id()));
+    std::fs::write(&path, b"LASF but not really a point cloud").unwrap();
+    let scenario = Scenario { cloud: path.clone(), ..Scenario::default_delft() };
+    let mut app = app_with(scenario);
+    tick_until(&mut app, 2000, |w| matches!(w.resource::<CloudState>().status, CloudStatus::Failed(_)));
+    let CloudStatus::Failed(msg) = &app.world().resource::<CloudState>().status else { unreachable!() };
+    assert!(msg.contains("bto-sim-corrupt"), "{msg}");
+}

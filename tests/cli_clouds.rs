@@ -1,0 +1,239 @@
+//! `analyze`, `gen-city` and `plan` on clouds, checked from outside.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_bto-sim"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("bto-sim-clouds-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().unwrap()
+}
+
+fn ok(out: &Output) {
+    assert_eq!(out.status.code(), Some(0), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+}
+
+fn json(path: &PathBuf) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn analyze_reports_the_contract() {
+    let j = tmp("analyze.json");
+    let out = run(&["analyze", "assets/clouds/delft_ahn3_2.laz", "--quiet", "--json", j.to_str().unwrap()]);
+    ok(&out);
+    let v = json(&j);
+    assert_eq!(v["points"], 208_432);
+    let min = v["bounds"]["min"].as_array().unwrap();
+    let max = v["bounds"]["max"].as_array().unwrap();
+    assert!(min[0].as_f64().unwrap() > 84_999.0 && max[1].as_f64().unwrap() > 447_600.0, "file coordinates");
+    let size: Vec<f64> = (0..3).map(|k| max[k].as_f64().unwrap() - min[k].as_f64().unwrap()).collect();
+    assert!((size[0] - 72.3).abs() < 0.1 && (size[1] - 228.5).abs() < 0.1 && (size[2] - 26.9).abs() < 0.1, "{size:?}");
+    assert!(v["attributes"].as_array().unwrap().iter().any(|a| a == "classification"));
+    let (mean, std) = (v["density"]["mean"].as_f64().unwrap(), v["density"]["std"].as_f64().unwrap());
+    let safe = v["suggested"]["safe_distance"].as_f64().unwrap();
+    let step = v["suggested"]["step"].as_f64().unwrap();
+    assert!((safe - (mean + 3.0 * std)).abs() < 1e-9 && (step - 2.0 * safe).abs() < 1e-9);
+    assert_eq!(v["obstacles"]["auto"]["mode"], "solid");
+    let frac = v["obstacles"]["solid_area_fraction"].as_f64().unwrap();
+    assert!(frac > 0.05 && frac < 0.9, "{frac}");
+}
+
+fn city(name: &str, extra: &[&str]) -> (PathBuf, serde_json::Value) {
+    let out_path = tmp(name);
+    let layout = tmp(&format!("{name}.json"));
+    let mut args = vec!["gen-city", "--out", out_path.to_str().unwrap(), "--layout", layout.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    ok(&run(&args));
+    (out_path, json(&layout))
+}
+
+#[test]
+fn gen_city_writes_readable_las_laz_and_ply() {
+    for ext in ["las", "laz", "ply"] {
+        let (path, _) = city(&format!("c.{ext}"), &["--spacing", "1.0"]);
+        let j = tmp(&format!("c-{ext}.json"));
+        ok(&run(&["analyze", path.to_str().unwrap(), "--quiet", "--json", j.to_str().unwrap()]));
+        let v = json(&j);
+        assert!(v["points"].as_u64().unwrap() > 20_000, "{ext}");
+        assert!(v["bounds"]["min"][0].as_f64().unwrap() >= 100_000.0, "{ext}: big coordinates kept");
+    }
+}
+
+#[test]
+fn plan_on_a_cloud_in_file_coordinates_with_exports() {
+    let (path, layout) = city("plan.laz", &["--facades"]);
+    let o = layout["origin"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect::<Vec<_>>();
+    let t = &layout["layout"]["tower"];
+    let (x0, x1) = (t["min"][0].as_f64().unwrap(), t["max"][0].as_f64().unwrap());
+    let y = (t["min"][1].as_f64().unwrap() + t["max"][1].as_f64().unwrap()) / 2.0;
+    let start = format!("{},{},{}", o[0] + x0 - 6.0, o[1] + y, 15.0);
+    let goal = format!("{},{},{}", o[0] + x1 + 6.0, o[1] + y, 15.0);
+    let j = tmp("plan.json");
+    let csv = tmp("path.csv");
+    let out = run(&[
+        "plan",
+        "--map",
+        path.to_str().unwrap(),
+        "--start",
+        &start,
+        "--goal",
+        &goal,
+        "--quiet",
+        "--json",
+        j.to_str().unwrap(),
+        "--export",
+        csv.to_str().unwrap(),
+    ]);
+    ok(&out);
+    let v = json(&j);
+    assert_eq!(v["success"], true);
+    let stages = v["stages"].as_array().unwrap();
+    assert_eq!(stages.len(), 4);
+    let first = stages[0]["points"][0].as_array().unwrap();
+    assert!((first[0].as_f64().unwrap() - (o[0] + x0 - 6.0)).abs() < 1e-6, "points in file coordinates");
+    assert_eq!(first.len(), 3);
+    assert!(v["params"]["safe_distance"].as_f64().unwrap() > 0.0);
+    assert_eq!(v["params"]["obstacles"], "solid");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().next(), Some("x,y,z"));
+    assert_eq!(text.lines().count(), 1 + stages[3]["points"].as_array().unwrap().len());
+    // PLY and LAS exports of a chosen stage.
+    for ext in ["ply", "las"] {
+        let f = tmp(&format!("up.{ext}"));
+        ok(&run(&[
+            "plan",
+            "--map",
+            path.to_str().unwrap(),
+            "--start",
+            &start,
+            "--goal",
+            &goal,
+            "--quiet",
+            "--export",
+            f.to_str().unwrap(),
+            "--export-stage",
+            "upsampled",
+        ]));
+        let j = tmp(&format!("up-{ext}.json"));
+        ok(&run(&["analyze", f.to_str().unwrap(), "--quiet", "--json", j.to_str().unwrap(), "--safe", "1"]));
+        let n = json(&j)["points"].as_u64().unwrap() as usize;
+        assert_eq!(n, stages[2]["points"].as_array().unwrap().len(), "{ext}");
+    }
+}
+
+#[test]
+fn bad_cloud_input_exits_2_with_a_message() {
+    let (path, layout) = city("bad.laz", &["--spacing", "1.0"]);
+    let p = path.to_str().unwrap();
+    let o = layout["origin"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect::<Vec<_>>();
+    let t = &layout["layout"]["tower"];
+    let roof = format!(
+        "{},{},{}",
+        o[0] + t["min"][0].as_f64().unwrap() + 20.0,
+        o[1] + t["min"][1].as_f64().unwrap() + 20.0,
+        60.2
+    );
+    let inside = format!(
+        "{},{},{}",
+        o[0] + t["min"][0].as_f64().unwrap() + 20.0,
+        o[1] + t["min"][1].as_f64().unwrap() + 20.0,
+        20.0
+    );
+    let fine = format!("{},{},{}", o[0] + 6.0, o[1] + 6.0, 10.0);
+    let outside = format!("{},{},{}", o[0] - 500.0, o[1], 10.0);
+    let corrupt = tmp("corrupt.laz");
+    std::fs::write(&corrupt, b"LASF\x01\x02 definitely not a cloud").unwrap();
+    let empty = tmp("empty.ply");
+    std::fs::write(
+        &empty,
+        b"ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\nproperty float z\nend_header\n",
+    )
+    .unwrap();
+    let nan = tmp("nan.ply");
+    // Binary PLY can hold a NaN coordinate.
+    let mut bytes = b"ply\nformat binary_little_endian 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n".to_vec();
+    for v in [1.0f32, 2.0, 3.0, f32::NAN, 1.0, 1.0] {
+        bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    std::fs::write(&nan, bytes).unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["plan", "--map", p, "--start", &roof, "--goal", &fine], "safe distance"),
+        (vec!["plan", "--map", p, "--start", &fine, "--goal", &inside], "solid building"),
+        (vec!["plan", "--map", p, "--start", &fine, "--goal", &outside], "outside"),
+        (vec!["plan", "--map", p, "--start", "1,2", "--goal", &fine], "expected 3"),
+        (vec!["plan", "--map", p, "--start", &fine, "--goal", &outside, "--solid-resolution", "0"], "resolution"),
+        (vec!["plan", "--map", p, "--start", &fine, "--goal", &outside, "--height-threshold", "nan"], "threshold"),
+        (vec!["plan", "--map", corrupt.to_str().unwrap(), "--start", &fine, "--goal", &fine], "corrupt.laz"),
+        (vec!["analyze", empty.to_str().unwrap()], "empty"),
+        (vec!["analyze", nan.to_str().unwrap()], "non-finite"),
+        (vec!["analyze", "assets/clouds/missing.laz"], "missing.laz"),
+        (vec!["analyze", p, "--voxel", "-1"], "voxel"),
+        (vec!["gen-city", "--out", "/tmp/x.xyz"], "expected .las"),
+    ];
+    for (args, needle) in cases {
+        let mut args = args.clone();
+        args.push("--quiet");
+        if args[0] == "gen-city" {
+            args.pop();
+        }
+        let out = run(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: stderr lacks '{needle}': {err}");
+    }
+}
+
+#[test]
+fn obstacle_modes_from_the_command_line() {
+    // Hollow towers: points mode flies through, solid goes around or over.
+    let (path, layout) = city("hollow.laz", &[]);
+    let o = layout["origin"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect::<Vec<_>>();
+    let t = &layout["layout"]["tower"];
+    let (x0, x1) = (t["min"][0].as_f64().unwrap(), t["max"][0].as_f64().unwrap());
+    let (y0, y1) = (t["min"][1].as_f64().unwrap(), t["max"][1].as_f64().unwrap());
+    let y = (y0 + y1) / 2.0;
+    let start = format!("{},{},15", o[0] + x0 - 6.0, o[1] + y);
+    let goal = format!("{},{},15", o[0] + x1 + 6.0, o[1] + y);
+    let mut through = Vec::new();
+    for mode in ["points", "solid"] {
+        let j = tmp(&format!("{mode}.json"));
+        ok(&run(&[
+            "plan",
+            "--map",
+            path.to_str().unwrap(),
+            "--start",
+            &start,
+            "--goal",
+            &goal,
+            "--obstacles",
+            mode,
+            "--quiet",
+            "--json",
+            j.to_str().unwrap(),
+        ]));
+        let v = json(&j);
+        assert_eq!(v["params"]["obstacles"], mode);
+        let raw = v["stages"][0]["points"].as_array().unwrap();
+        let n_inside = raw
+            .iter()
+            .filter(|p| {
+                let (x, yy, z) = (p[0].as_f64().unwrap() - o[0], p[1].as_f64().unwrap() - o[1], p[2].as_f64().unwrap());
+                x > x0 && x < x1 && yy > y0 && yy < y1 && z < 60.0
+            })
+            .count();
+        through.push(n_inside);
+    }
+    assert!(through[0] > 0, "points mode should pass through the hollow tower");
+    assert_eq!(through[1], 0, "solid mode must not");
+}
