@@ -46,6 +46,9 @@ pub struct GuiArgs {
     /// Measure frames per second over this many frames, print, exit.
     #[arg(long)]
     pub fps_frames: Option<u32>,
+    /// Start with the solid-building layer shown.
+    #[arg(long)]
+    pub show_solid: bool,
     /// Window size, e.g. 1280x720.
     #[arg(long, default_value = "1280x720")]
     pub size: String,

@@ -162,6 +162,10 @@ fn frame_on_load(
     let (a, c) = (to_bevy(&b.min()), to_bevy(&b.max()));
     for mut cam in &mut cams {
         cam.frame(a.min(c), a.max(c));
+        // The panel sits on the left: move the cloud into the free area.
+        let right = cam.transform().right();
+        let shift = right * (-cam.distance * 0.15);
+        cam.focus += shift;
     }
 }
 

@@ -106,15 +106,17 @@ pub enum ScenarioError {
 }
 
 impl Scenario {
-    /// The built-in scenario: Delft old town, a quadrotor crossing the canal
-    /// 15 m above the datum.
+    /// The built-in scenario: Delft old town, a quadrotor flying at street
+    /// level (below 8 m, under the roofs) from the square in the north-east
+    /// through a narrow street between row houses, across the canal, to the
+    /// south-west.
     pub fn default_delft() -> Self {
         Self {
             cloud: PathBuf::from("clouds/delft_ahn3_1.laz"),
-            start: [84960.0, 447522.0, 15.0],
-            goal: [84872.0, 447451.0, 15.0],
+            start: [84958.0, 447619.0, 4.5],
+            goal: [84823.0, 447442.0, 4.5],
             planner: PlannerChoice::Bto,
-            params: ScenarioParams::default(),
+            params: ScenarioParams { max_altitude: Some(8.0), ..ScenarioParams::default() },
             plan_on_load: true,
         }
     }

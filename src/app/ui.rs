@@ -87,7 +87,7 @@ fn panel(
     mut frame_tx: MessageWriter<FrameCloud>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
-    egui::Window::new("BTO-RRT").default_pos([8.0, 8.0]).default_width(310.0).show(ctx, |ui| {
+    egui::Window::new("BTO-RRT").default_pos([8.0, 8.0]).default_width(310.0).default_height(680.0).show(ctx, |ui| {
         egui::ScrollArea::vertical().show(ui, |ui| {
             ui.heading("Cloud");
             ui.label(clouds.path.as_ref().map_or("—".into(), |p| p.display().to_string()));

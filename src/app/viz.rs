@@ -268,7 +268,8 @@ fn draw_solid(
     let mut mesh = Mesh::new(bevy::mesh::PrimitiveTopology::TriangleList, bevy::asset::RenderAssetUsages::RENDER_WORLD)
         .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, pos)
         .with_inserted_indices(bevy::mesh::Indices::U32(idx));
-    mesh.compute_flat_normals();
+    // Every quad has its own four vertices, so smooth normals are the flat ones.
+    mesh.compute_smooth_normals();
     commands.spawn((
         SolidLayer,
         Mesh3d(meshes.add(mesh)),
@@ -286,7 +287,10 @@ fn draw_solid(
 
 fn place_markers(scenario: Res<Scenario>, clouds: Res<CloudState>, mut markers: Query<(&Marker, &mut Transform)>) {
     let Some(cloud) = clouds.cloud.as_ref() else { return };
-    let radius = clouds.scene.as_ref().map_or(1.0, |s| s.safe.max(0.5)) as f32;
+    // Visible from the framed view, never smaller than the safe distance.
+    let b = cloud.local_bounds();
+    let extent = (b.max[0] - b.min[0]).max(b.max[1] - b.min[1]);
+    let radius = clouds.scene.as_ref().map_or(1.0, |s| s.safe).max(extent * 0.01) as f32;
     for (m, mut t) in &mut markers {
         let p = match m {
             Marker::Start => scenario.start,

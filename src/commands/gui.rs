@@ -67,6 +67,9 @@ pub fn run(args: &GuiArgs) -> Result<ExitCode, CliError> {
             .set(AssetPlugin { file_path: root.to_string_lossy().into_owned(), ..default() }),
     );
     app.add_plugins((HeadlessPlugins, VisualPlugins));
+    if args.show_solid {
+        app.world_mut().resource_mut::<crate::app::viz::Layers>().solid = true;
+    }
     if args.screenshot.is_some() || args.fps_frames.is_some() {
         app.insert_resource(AutoExit {
             screenshot: args.screenshot.clone(),
