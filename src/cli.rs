@@ -102,15 +102,8 @@ pub struct AnalyzeArgs {
     pub cloud: PathBuf,
     #[command(flatten)]
     pub cloud_opts: CloudOptions,
-    /// Write the report as JSON to this file.
-    #[arg(long)]
-    pub json: Option<PathBuf>,
-    /// Hide the progress bar.
-    #[arg(long)]
-    pub quiet: bool,
-    /// Draw a top view (height colours, solid columns darkened) as PNG.
-    #[arg(long)]
-    pub plot: Option<PathBuf>,
+    #[command(flatten)]
+    pub output: OutputOptions,
 }
 
 #[derive(Args, Debug)]
@@ -200,21 +193,29 @@ pub struct PlanArgs {
     pub opts: PlanOptions,
     #[command(flatten)]
     pub cloud_opts: CloudOptions,
-    /// Write the result as JSON to this file.
-    #[arg(long)]
-    pub json: Option<PathBuf>,
+    #[command(flatten)]
+    pub output: OutputOptions,
     /// Export a path stage (.csv, .ply polyline, .las/.laz points) in the map's coordinates.
     #[arg(long)]
     pub export: Option<PathBuf>,
     /// Which stage --export writes: raw, downsampled, upsampled, smoothed (default: the last).
     #[arg(long)]
     pub export_stage: Option<String>,
+}
+
+/// Where results go (plan and analyze).
+#[derive(Args, Debug, Clone, Default)]
+pub struct OutputOptions {
+    /// Write the result as JSON to this file.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Draw a PNG: the 2D map, or a cloud's top view (height colours, solid
+    /// columns tinted), with the trees and every path stage.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
     /// Hide the progress bar while loading a cloud.
     #[arg(long)]
     pub quiet: bool,
-    /// Draw the map (a cloud: top view) with both trees and every stage as PNG.
-    #[arg(long)]
-    pub plot: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]

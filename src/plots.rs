@@ -131,46 +131,37 @@ pub fn grouped_bars(
         if (x - x.floor() - 0.5).abs() < 1e-6 && i < maps.len() { maps[i].clone() } else { String::new() }
     };
     let bar = |chart_x: f64, k: usize| (chart_x + 0.1 + 0.8 * k as f64 / n, chart_x + 0.1 + 0.8 * (k + 1) as f64 / n);
+    // The same drawing on a log or a linear axis (different chart types).
+    macro_rules! bars {
+        ($chart:expr, $base:expr) => {{
+            let mut chart = $chart;
+            let base = $base;
+            chart
+                .configure_mesh()
+                .x_labels(maps.len() * 2 + 1)
+                .x_label_formatter(&x_fmt)
+                .y_desc(y_label)
+                .disable_x_mesh()
+                .draw()?;
+            for (k, s) in series.iter().enumerate() {
+                let c = PALETTE[k % PALETTE.len()];
+                chart
+                    .draw_series(s.values.iter().enumerate().filter(|(_, v)| v.is_finite() && **v > base).map(
+                        |(i, v)| {
+                            let (x0, x1) = bar(i as f64, k);
+                            Rectangle::new([(x0, base), (x1, *v)], c.filled())
+                        },
+                    ))?
+                    .label(s.name.clone())
+                    .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], c.filled()));
+            }
+            chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+        }};
+    }
     if log {
-        let mut chart = builder.build_cartesian_2d(0.0..groups, (min * 0.8..max).log_scale())?;
-        chart
-            .configure_mesh()
-            .x_labels(maps.len() * 2 + 1)
-            .x_label_formatter(&x_fmt)
-            .y_desc(y_label)
-            .disable_x_mesh()
-            .draw()?;
-        for (k, s) in series.iter().enumerate() {
-            let c = PALETTE[k % PALETTE.len()];
-            chart
-                .draw_series(s.values.iter().enumerate().filter(|(_, v)| v.is_finite() && **v > 0.0).map(|(i, v)| {
-                    let (x0, x1) = bar(i as f64, k);
-                    Rectangle::new([(x0, min * 0.8), (x1, *v)], c.filled())
-                }))?
-                .label(s.name.clone())
-                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], c.filled()));
-        }
-        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+        bars!(builder.build_cartesian_2d(0.0..groups, (min * 0.8..max).log_scale())?, min * 0.8);
     } else {
-        let mut chart = builder.build_cartesian_2d(0.0..groups, 0.0..max)?;
-        chart
-            .configure_mesh()
-            .x_labels(maps.len() * 2 + 1)
-            .x_label_formatter(&x_fmt)
-            .y_desc(y_label)
-            .disable_x_mesh()
-            .draw()?;
-        for (k, s) in series.iter().enumerate() {
-            let c = PALETTE[k % PALETTE.len()];
-            chart
-                .draw_series(s.values.iter().enumerate().filter(|(_, v)| v.is_finite()).map(|(i, v)| {
-                    let (x0, x1) = bar(i as f64, k);
-                    Rectangle::new([(x0, 0.0), (x1, *v)], c.filled())
-                }))?
-                .label(s.name.clone())
-                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], c.filled()));
-        }
-        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+        bars!(builder.build_cartesian_2d(0.0..groups, 0.0..max)?, 0.0);
     }
     root.present()?;
     Ok(())

@@ -92,14 +92,17 @@ fn enclosed_goal_cloud() -> PathBuf {
             }
         }
     }
-    let path = std::env::temp_dir().join(format!("bto-sim-enclosed-{}.las", std::process::id()));
+    // One file per call: tests run in parallel.
+    static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let k = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let path = std::env::temp_dir().join(format!("bto-sim-enclosed-{}-{k}.las", std::process::id()));
     bto_core::cloud::write_las_points(&path, &pts, [10_000.0, 20_000.0, 0.0], None, None).unwrap();
     path
 }
 
-#[test]
-fn cancel_stops_a_hopeless_search_within_a_few_frames() {
-    let scenario = Scenario {
+/// Start outside the box, goal inside: the search runs until stopped.
+fn hopeless_scenario() -> Scenario {
+    Scenario {
         cloud: enclosed_goal_cloud(),
         start: [10_005.0, 20_005.0, 5.0],
         goal: [10_030.0, 20_030.0, 5.0],
@@ -113,8 +116,12 @@ fn cancel_stops_a_hopeless_search_within_a_few_frames() {
             ..Default::default()
         },
         ..Scenario::default_delft()
-    };
-    let mut app = app_with(scenario);
+    }
+}
+
+#[test]
+fn cancel_stops_a_hopeless_search_within_a_few_frames() {
+    let mut app = app_with(hopeless_scenario());
     tick_until(&mut app, 4000, |w| w.resource::<PlanState>().status == PlanStatus::Running);
     // Let it search for a while, trees streaming back.
     tick_until(&mut app, 4000, |w| w.resource::<PlanState>().live.iteration > 200);
@@ -128,21 +135,7 @@ fn cancel_stops_a_hopeless_search_within_a_few_frames() {
 
 #[test]
 fn a_new_request_replaces_the_running_search() {
-    let scenario = Scenario {
-        cloud: enclosed_goal_cloud(),
-        start: [10_005.0, 20_005.0, 5.0],
-        goal: [10_030.0, 20_030.0, 5.0],
-        params: ScenarioParams {
-            safe_distance: Some(0.6),
-            step: Some(1.0),
-            obstacles: bto_core::scene::ObstacleChoice::Points,
-            max_iters: usize::MAX,
-            time_limit: 600.0,
-            ..Default::default()
-        },
-        ..Scenario::default_delft()
-    };
-    let mut app = app_with(scenario);
+    let mut app = app_with(hopeless_scenario());
     tick_until(&mut app, 4000, |w| w.resource::<PlanState>().status == PlanStatus::Running);
     // Move the goal outside the box and ask again: the old search is cancelled.
     app.world_mut().resource_mut::<Scenario>().goal = [10_050.0, 20_050.0, 5.0];

@@ -58,6 +58,33 @@ fn city(name: &str, extra: &[&str]) -> (PathBuf, serde_json::Value) {
     (out_path, json(&layout))
 }
 
+/// The generated tower, in file coordinates, and a query across it 15 m up.
+struct Tower {
+    origin: [f64; 2],
+    x: [f64; 2],
+    y: [f64; 2],
+    start: String,
+    goal: String,
+}
+
+fn tower(layout: &serde_json::Value) -> Tower {
+    let o = &layout["origin"];
+    let origin = [o[0].as_f64().unwrap(), o[1].as_f64().unwrap()];
+    let t = &layout["layout"]["tower"];
+    let f = |a: &str, k: usize| t[a][k].as_f64().unwrap();
+    let (x, y) = ([f("min", 0), f("max", 0)], [f("min", 1), f("max", 1)]);
+    let ym = origin[1] + (y[0] + y[1]) / 2.0;
+    let start = format!("{},{ym},15", origin[0] + x[0] - 6.0);
+    let goal = format!("{},{ym},15", origin[0] + x[1] + 6.0);
+    Tower { origin, x, y, start, goal }
+}
+
+fn plan(map: &std::path::Path, t: &Tower, extra: &[&str]) -> Output {
+    let mut args = vec!["plan", "--map", map.to_str().unwrap(), "--start", &t.start, "--goal", &t.goal, "--quiet"];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
 #[test]
 fn gen_city_writes_readable_las_laz_and_ply() {
     for ext in ["las", "laz", "ply"] {
@@ -73,35 +100,16 @@ fn gen_city_writes_readable_las_laz_and_ply() {
 #[test]
 fn plan_on_a_cloud_in_file_coordinates_with_exports() {
     let (path, layout) = city("plan.laz", &["--facades"]);
-    let o = layout["origin"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect::<Vec<_>>();
-    let t = &layout["layout"]["tower"];
-    let (x0, x1) = (t["min"][0].as_f64().unwrap(), t["max"][0].as_f64().unwrap());
-    let y = (t["min"][1].as_f64().unwrap() + t["max"][1].as_f64().unwrap()) / 2.0;
-    let start = format!("{},{},{}", o[0] + x0 - 6.0, o[1] + y, 15.0);
-    let goal = format!("{},{},{}", o[0] + x1 + 6.0, o[1] + y, 15.0);
+    let t = tower(&layout);
     let j = tmp("plan.json");
     let csv = tmp("path.csv");
-    let out = run(&[
-        "plan",
-        "--map",
-        path.to_str().unwrap(),
-        "--start",
-        &start,
-        "--goal",
-        &goal,
-        "--quiet",
-        "--json",
-        j.to_str().unwrap(),
-        "--export",
-        csv.to_str().unwrap(),
-    ]);
-    ok(&out);
+    ok(&plan(&path, &t, &["--json", j.to_str().unwrap(), "--export", csv.to_str().unwrap()]));
     let v = json(&j);
     assert_eq!(v["success"], true);
     let stages = v["stages"].as_array().unwrap();
     assert_eq!(stages.len(), 4);
     let first = stages[0]["points"][0].as_array().unwrap();
-    assert!((first[0].as_f64().unwrap() - (o[0] + x0 - 6.0)).abs() < 1e-6, "points in file coordinates");
+    assert!((first[0].as_f64().unwrap() - (t.origin[0] + t.x[0] - 6.0)).abs() < 1e-6, "points in file coordinates");
     assert_eq!(first.len(), 3);
     assert!(v["params"]["safe_distance"].as_f64().unwrap() > 0.0);
     assert_eq!(v["params"]["obstacles"], "solid");
@@ -111,20 +119,7 @@ fn plan_on_a_cloud_in_file_coordinates_with_exports() {
     // PLY and LAS exports of a chosen stage.
     for ext in ["ply", "las"] {
         let f = tmp(&format!("up.{ext}"));
-        ok(&run(&[
-            "plan",
-            "--map",
-            path.to_str().unwrap(),
-            "--start",
-            &start,
-            "--goal",
-            &goal,
-            "--quiet",
-            "--export",
-            f.to_str().unwrap(),
-            "--export-stage",
-            "upsampled",
-        ]));
+        ok(&plan(&path, &t, &["--export", f.to_str().unwrap(), "--export-stage", "upsampled"]));
         let j = tmp(&format!("up-{ext}.json"));
         ok(&run(&["analyze", f.to_str().unwrap(), "--quiet", "--json", j.to_str().unwrap(), "--safe", "1"]));
         let n = json(&j)["points"].as_u64().unwrap() as usize;
@@ -136,7 +131,7 @@ fn plan_on_a_cloud_in_file_coordinates_with_exports() {
 fn bad_cloud_input_exits_2_with_a_message() {
     let (path, layout) = city("bad.laz", &["--spacing", "1.0"]);
     let p = path.to_str().unwrap();
-    let o = layout["origin"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect::<Vec<_>>();
+    let o = [tower(&layout).origin[0], tower(&layout).origin[1]];
     let t = &layout["layout"]["tower"];
     let roof = format!(
         "{},{},{}",
@@ -198,41 +193,27 @@ fn bad_cloud_input_exits_2_with_a_message() {
 fn obstacle_modes_from_the_command_line() {
     // Hollow towers: points mode flies through, solid goes around or over.
     let (path, layout) = city("hollow.laz", &[]);
-    let o = layout["origin"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect::<Vec<_>>();
-    let t = &layout["layout"]["tower"];
-    let (x0, x1) = (t["min"][0].as_f64().unwrap(), t["max"][0].as_f64().unwrap());
-    let (y0, y1) = (t["min"][1].as_f64().unwrap(), t["max"][1].as_f64().unwrap());
-    let y = (y0 + y1) / 2.0;
-    let start = format!("{},{},15", o[0] + x0 - 6.0, o[1] + y);
-    let goal = format!("{},{},15", o[0] + x1 + 6.0, o[1] + y);
+    let t = tower(&layout);
     let mut through = Vec::new();
     for mode in ["points", "solid"] {
         let j = tmp(&format!("{mode}.json"));
-        ok(&run(&[
-            "plan",
-            "--map",
-            path.to_str().unwrap(),
-            "--start",
-            &start,
-            "--goal",
-            &goal,
-            "--obstacles",
-            mode,
-            "--quiet",
-            "--json",
-            j.to_str().unwrap(),
-        ]));
+        ok(&plan(&path, &t, &["--obstacles", mode, "--json", j.to_str().unwrap()]));
         let v = json(&j);
         assert_eq!(v["params"]["obstacles"], mode);
-        let raw = v["stages"][0]["points"].as_array().unwrap();
-        let n_inside = raw
+        let inside = v["stages"][0]["points"]
+            .as_array()
+            .unwrap()
             .iter()
             .filter(|p| {
-                let (x, yy, z) = (p[0].as_f64().unwrap() - o[0], p[1].as_f64().unwrap() - o[1], p[2].as_f64().unwrap());
-                x > x0 && x < x1 && yy > y0 && yy < y1 && z < 60.0
+                let (x, y, z) = (
+                    p[0].as_f64().unwrap() - t.origin[0],
+                    p[1].as_f64().unwrap() - t.origin[1],
+                    p[2].as_f64().unwrap(),
+                );
+                x > t.x[0] && x < t.x[1] && y > t.y[0] && y < t.y[1] && z < 60.0
             })
             .count();
-        through.push(n_inside);
+        through.push(inside);
     }
     assert!(through[0] > 0, "points mode should pass through the hollow tower");
     assert_eq!(through[1], 0, "solid mode must not");

@@ -191,6 +191,18 @@ mod tests {
     }
 
     #[test]
+    fn shipped_scenarios_load_and_the_default_is_one_of_them() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios");
+        let street = Scenario::load(&dir.join("delft_street_level.toml")).unwrap();
+        assert!(street.cloud.exists(), "{}", street.cloud.display());
+        let default = Scenario::default_delft();
+        assert_eq!(Scenario { cloud: default.cloud.clone(), ..street }, default);
+        let canal = Scenario::load(&dir.join("delft_over_the_canal.toml")).unwrap();
+        assert!(canal.cloud.exists());
+        assert_eq!(canal.params, ScenarioParams::default());
+    }
+
+    #[test]
     fn invalid_scenarios_are_rejected_with_reasons() {
         let bad = "cloud = 'x.laz'\nstart = [0, 0]\ngoal = [1, 1, 1]\n";
         assert!(toml::from_str::<Scenario>(bad).is_err());

@@ -48,7 +48,7 @@ struct AnalyzeReport {
 }
 
 pub fn run(args: &AnalyzeArgs) -> Result<ExitCode, CliError> {
-    let loaded = cloud::load(&args.cloud, &args.cloud_opts, args.quiet, false)?;
+    let loaded = cloud::load(&args.cloud, &args.cloud_opts, args.output.quiet, false)?;
     let c = &loaded.cloud;
     let scene = cloud::scene(c, &args.cloud_opts, None)?;
     let b = c.file_bounds();
@@ -113,11 +113,11 @@ pub fn run(args: &AnalyzeArgs) -> Result<ExitCode, CliError> {
     for n in &report.notes {
         println!("  note: {n}");
     }
-    if let Some(png) = &args.plot {
+    if let Some(png) = &args.output.plot {
         crate::plots::draw_cloud_top(png, c, Some(&solid), None, &report.file)
             .map_err(|e| CliError::Output { path: png.display().to_string(), reason: e.to_string() })?;
     }
-    if let Some(path) = &args.json {
+    if let Some(path) = &args.output.json {
         let text = serde_json::to_string_pretty(&report).map_err(|e| CliError::bad(e.to_string()))?;
         std::fs::write(path, text)
             .map_err(|e| CliError::Output { path: path.display().to_string(), reason: e.to_string() })?;

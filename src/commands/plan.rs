@@ -148,10 +148,10 @@ fn run_2d(args: &PlanArgs) -> Result<ExitCode, CliError> {
     let budget = time_budget(&args.opts)?;
     let result = run_pipeline(&world, start, goal, &params, budget)?;
     let report = PlanReport::new(&args.map.display().to_string(), &start, &goal, &params, &result, &Pixels);
-    if let Some(png) = &args.plot {
+    if let Some(png) = &args.output.plot {
         let title = format!("{} {} seed {}", args.map.display(), params.planner, params.seed);
         crate::plots::draw_paths(png, &world, &result, &title)
             .map_err(|e| CliError::Output { path: png.display().to_string(), reason: e.to_string() })?;
     }
-    finish(&report, args.json.as_deref())
+    finish(&report, args.output.json.as_deref())
 }

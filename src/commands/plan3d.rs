@@ -23,7 +23,7 @@ impl UserFrame for FileFrame<'_> {
 pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
     let start_file = plan::parse_point("start", &args.start, 3)?;
     let goal_file = plan::parse_point("goal", &args.goal, 3)?;
-    let loaded = cloud::load(&args.map, &args.cloud_opts, args.quiet, true)?;
+    let loaded = cloud::load(&args.map, &args.cloud_opts, args.output.quiet, true)?;
     let c = &loaded.cloud;
     let scene = cloud::scene(c, &args.cloud_opts, args.opts.step)?;
     let start = c.to_local(&start_file);
@@ -47,13 +47,13 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
     if let Some(path) = &args.export {
         export(path, args.export_stage.as_deref(), &result, c)?;
     }
-    if let Some(png) = &args.plot {
+    if let Some(png) = &args.output.plot {
         let title = format!("{} ({}), {}", args.map.display(), scene.world.mode().name(), report.planner);
         let solid = (scene.world.mode() == bto_core::world::ObstacleMode::Solid).then(|| scene.world.columns());
         crate::plots::draw_cloud_top(png, c, solid, Some(&result), &title)
             .map_err(|e| CliError::Output { path: png.display().to_string(), reason: e.to_string() })?;
     }
-    plan::finish(&report, args.json.as_deref())
+    plan::finish(&report, args.output.json.as_deref())
 }
 
 fn fmt3(p: &Point) -> String {

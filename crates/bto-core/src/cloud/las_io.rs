@@ -1,6 +1,6 @@
 //! LAS 1.0–1.4 and LAZ through the `las` crate.
 
-use std::io::{Read, Seek};
+use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
 use las::{Builder, Point as LasPoint, Reader, Transform, Vector, Writer};
@@ -9,6 +9,7 @@ use super::{Attributes, CloudError, PointCloud, ProgressFn};
 use crate::geom::Point;
 
 const BATCH: u64 = 1 << 20;
+const BATCH_BYTES: u64 = 32 << 20;
 
 pub fn read_las(path: &Path, progress: Option<ProgressFn<'_>>) -> Result<PointCloud, CloudError> {
     let name = path.display().to_string();
@@ -16,7 +17,66 @@ pub fn read_las(path: &Path, progress: Option<ProgressFn<'_>>) -> Result<PointCl
     read_las_from(std::io::BufReader::new(file), &name, progress)
 }
 
+/// Check the header fields that size everything else before the `las`
+/// crate sees them: a corrupt count or record length must give an error,
+/// not an overflow or a huge allocation.
+fn precheck<R: Read + Seek>(read: &mut R, name: &str) -> Result<(), CloudError> {
+    let bad = |reason: String| CloudError::Las { path: name.to_string(), reason };
+    let io = |e: std::io::Error| bad(e.to_string());
+    let file_len = read.seek(SeekFrom::End(0)).map_err(io)?;
+    read.seek(SeekFrom::Start(0)).map_err(io)?;
+    let mut h = vec![0u8; 375.min(file_len as usize)];
+    read.read_exact(&mut h).map_err(io)?;
+    read.seek(SeekFrom::Start(0)).map_err(io)?;
+    if h.len() < 227 || &h[..4] != b"LASF" {
+        return Err(bad("no LASF signature or a header shorter than 227 bytes".into()));
+    }
+    let u16_at = |i: usize| u16::from_le_bytes([h[i], h[i + 1]]);
+    let u32_at = |i: usize| u32::from_le_bytes([h[i], h[i + 1], h[i + 2], h[i + 3]]);
+    let (major, minor) = (h[24], h[25]);
+    let offset = u64::from(u32_at(96));
+    let format = h[104];
+    let record_len = u64::from(u16_at(105));
+    let mut count = u64::from(u32_at(107));
+    if major == 1 && minor >= 4 && h.len() >= 255 {
+        let c = u64::from_le_bytes(h[247..255].try_into().expect("8 bytes"));
+        if c > 0 {
+            count = c;
+        }
+    }
+    if record_len == 0 {
+        return Err(bad("the point record length is 0".into()));
+    }
+    let compressed = format & 0xC0 != 0;
+    let Some(bytes) = count.checked_mul(record_len).and_then(|b| b.checked_add(offset)) else {
+        return Err(bad(format!("the header claims an impossible {count} points")));
+    };
+    if !compressed && bytes > file_len {
+        let found = file_len.saturating_sub(offset) / record_len;
+        return Err(CloudError::Truncated { path: name.to_string(), claimed: count, found });
+    }
+    // LAZ compresses by at most ~50x; more than 1000x is a corrupt count.
+    if compressed && count.saturating_mul(record_len) / 1000 > file_len {
+        return Err(bad(format!("the header claims {count} points, far more than a {file_len}-byte file can hold")));
+    }
+    Ok(())
+}
+
 pub(crate) fn read_las_from<R: Read + Seek + Send + Sync + 'static>(
+    mut read: R,
+    name: &str,
+    progress: Option<ProgressFn<'_>>,
+) -> Result<PointCloud, CloudError> {
+    precheck(&mut read, name)?;
+    // The las crate can still panic on corrupt input it does not validate:
+    // turn that into an error too.
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| read_checked(read, name, progress))) {
+        Ok(r) => r,
+        Err(_) => Err(CloudError::Las { path: name.to_string(), reason: "corrupt header or point data".into() }),
+    }
+}
+
+fn read_checked<R: Read + Seek + Send + Sync + 'static>(
     read: R,
     name: &str,
     progress: Option<ProgressFn<'_>>,
@@ -28,6 +88,10 @@ pub(crate) fn read_las_from<R: Read + Seek + Send + Sync + 'static>(
         return Err(CloudError::Empty { path: name.to_string() });
     }
     let has_rgb = reader.header().point_format().has_color;
+    // Read in batches of at most 32 MiB whatever the header says the record
+    // length is, so a corrupt header cannot ask for a huge allocation.
+    let record_len = u64::from(reader.header().point_format().len()).max(1);
+    let batch_points = (BATCH_BYTES / record_len).clamp(1, BATCH);
     // The local origin: the header's minimum corner (whole metres), so
     // points go straight to f32 without an f64 copy of the cloud. A header
     // with garbage bounds falls back to the first point.
@@ -35,7 +99,7 @@ pub(crate) fn read_las_from<R: Read + Seek + Send + Sync + 'static>(
     let mut origin = [hb.min.x, hb.min.y, hb.min.z].map(f64::floor);
     let mut origin_set = origin.iter().all(|v| v.is_finite() && v.abs() < 1e12);
     // Never trust the header for allocation: grow as points really arrive.
-    let hint = claimed.min(BATCH * 8) as usize;
+    let hint = claimed.min(BATCH) as usize;
     let mut points: Vec<[f32; 3]> = Vec::with_capacity(hint);
     let mut class = Vec::with_capacity(hint);
     let mut intensity = Vec::with_capacity(hint);
@@ -43,7 +107,7 @@ pub(crate) fn read_las_from<R: Read + Seek + Send + Sync + 'static>(
     let mut rgb = if has_rgb { Some(Vec::with_capacity(hint)) } else { None };
     let mut read_so_far = 0u64;
     while read_so_far < claimed {
-        let n = (claimed - read_so_far).min(BATCH);
+        let n = (claimed - read_so_far).min(batch_points);
         let batch = match reader.read_points(n) {
             Ok(b) => b,
             Err(e) => {
@@ -64,11 +128,18 @@ pub(crate) fn read_las_from<R: Read + Seek + Send + Sync + 'static>(
             if !(x.is_finite() && y.is_finite() && z.is_finite()) {
                 return Err(CloudError::NonFinite { path: name.to_string(), index: points.len() as u64, x, y, z });
             }
-            if !origin_set {
+            // A header whose bounds lie far from the data gives no origin.
+            if !origin_set
+                || (points.is_empty() && [x - origin[0], y - origin[1], z - origin[2]].iter().any(|d| d.abs() > 1e5))
+            {
                 origin = [x, y, z].map(f64::floor);
                 origin_set = true;
             }
-            points.push([(x - origin[0]) as f32, (y - origin[1]) as f32, (z - origin[2]) as f32]);
+            let local = [x - origin[0], y - origin[1], z - origin[2]];
+            if local.iter().any(|d| d.abs() > super::MAX_LOCAL) {
+                return Err(CloudError::Extent { path: name.to_string(), index: points.len() as u64 });
+            }
+            points.push(local.map(|d| d as f32));
         }
         class.extend(batch.classification());
         intensity.extend(batch.intensity());

@@ -95,6 +95,10 @@ pub enum CloudError {
     Empty { path: String },
     #[error("{path}: point {index} has a non-finite coordinate ({x}, {y}, {z})")]
     NonFinite { path: String, index: u64, x: f64, y: f64, z: f64 },
+    #[error(
+        "{path}: point {index} lies more than 1000 km from the first points (corrupt coordinates or scale?); crop the cloud"
+    )]
+    Extent { path: String, index: u64 },
     #[error("{path}: unsupported cloud format '.{ext}' (expected .las, .laz or .ply)")]
     Format { path: String, ext: String },
     #[error("cannot write {path}: {reason}")]
@@ -102,6 +106,10 @@ pub enum CloudError {
     #[error("invalid filter: {0}")]
     BadFilter(String),
 }
+
+/// Largest distance from the local origin a point may have (metres): f32
+/// keeps ~6 cm there. Larger clouds are corrupt or need cropping.
+pub const MAX_LOCAL: f64 = 1.0e6;
 
 /// Progress callback: fraction done in `[0, 1]`.
 pub type ProgressFn<'a> = &'a dyn Fn(f64);
@@ -136,6 +144,9 @@ impl PointCloud {
             }
         }
         let origin = min.map(f64::floor);
+        if let Some(i) = raw.iter().position(|p| (0..3).any(|k| (p[k] - origin[k]).abs() > MAX_LOCAL)) {
+            return Err(CloudError::Extent { path: path.into(), index: i as u64 });
+        }
         let points = raw
             .iter()
             .map(|p| [(p[0] - origin[0]) as f32, (p[1] - origin[1]) as f32, (p[2] - origin[2]) as f32])
