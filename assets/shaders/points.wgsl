@@ -1,6 +1,7 @@
-// Screen-space point sprites: every cloud point is a quad of four vertices
-// at the same position; the vertex shader pushes each corner out by the
-// point size in pixels, the fragment shader rounds it off.
+// Screen-space point sprites: every cloud point is a triangle of three
+// vertices at the same position; the vertex shader pushes each corner out so
+// that the triangle's inscribed circle is the point (size in pixels), the
+// fragment shader cuts that circle out.
 
 #import bevy_pbr::{
     mesh_functions,
@@ -30,12 +31,13 @@ fn vertex(v: Vertex) -> VertexOutput {
     let world = mesh_functions::mesh_position_local_to_world(world_from_local, vec4<f32>(v.position, 1.0));
     var clip = position_world_to_clip(world.xyz);
     let size = settings.x;
-    clip.x += v.corner.x * size / view.viewport.z * clip.w;
-    clip.y += v.corner.y * size / view.viewport.w * clip.w;
+    // Corners lie at twice the inscribed radius (size / 2 pixels).
+    clip.x += v.corner.x * 2.0 * size / view.viewport.z * clip.w;
+    clip.y += v.corner.y * 2.0 * size / view.viewport.w * clip.w;
     var out: VertexOutput;
     out.clip_position = clip;
     out.color = v.color;
-    out.corner = v.corner.xy;
+    out.corner = v.corner.xy * 2.0;
     return out;
 }
 

@@ -71,7 +71,11 @@ impl Plugin for CameraPlugin {
 
 fn spawn_camera(mut commands: Commands) {
     let orbit = OrbitCamera::default();
-    commands.spawn((Camera3d::default(), orbit, orbit.transform()));
+    // City extents reach kilometres: a far plane at 100 km.
+    let projection = Projection::Perspective(PerspectiveProjection { far: 100_000.0, ..default() });
+    // No MSAA: point sprites gain nothing from it and it quadruples the
+    // fragment work (painful on software renderers).
+    commands.spawn((Camera3d::default(), projection, Msaa::Off, orbit, orbit.transform()));
     commands.insert_resource(ClearColor(Color::srgb(0.08, 0.09, 0.11)));
 }
 

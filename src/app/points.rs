@@ -4,7 +4,7 @@
 //! colour mode rebuilds the colour attribute.
 
 use bevy::asset::RenderAssetUsages;
-use bevy::mesh::{Indices, MeshVertexAttribute, MeshVertexBufferLayoutRef, PrimitiveTopology, VertexAttributeValues};
+use bevy::mesh::{MeshVertexAttribute, MeshVertexBufferLayoutRef, PrimitiveTopology, VertexAttributeValues};
 use bevy::pbr::{MaterialPipeline, MaterialPipelineKey};
 use bevy::prelude::*;
 use bevy::render::render_resource::{
@@ -142,37 +142,118 @@ pub fn point_colors(cloud: &PointCloud, mode: ColorMode) -> Vec<[u8; 4]> {
     }
 }
 
-/// The cloud as sprite meshes, in Bevy coordinates (Y up).
-pub fn point_meshes(cloud: &PointCloud, mode: ColorMode) -> Vec<Mesh> {
+/// One level of detail of one chunk: a random subset of a tile of the cloud.
+pub struct PointChunk {
+    pub mesh: Mesh,
+    /// Chunk id (all levels of one chunk share it).
+    pub chunk: u32,
+    pub level: u8,
+    pub levels: u8,
+    /// Points of the full-detail level.
+    pub full: u32,
+    /// Bounding sphere in Bevy coordinates.
+    pub center: Vec3,
+    pub radius: f32,
+}
+
+/// A cheap deterministic shuffle key.
+fn mix(i: u64) -> u64 {
+    let mut x = i.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    x ^ (x >> 31)
+}
+
+/// The cloud as sprite meshes in Bevy coordinates (Y up): spatial tiles of
+/// about [`CHUNK`] points, each point a triangle around its inscribed disc,
+/// and per chunk coarser levels (¼, 1/16 …) of a random subset, so far-away
+/// chunks draw fewer sprites.
+pub fn point_chunks(cloud: &PointCloud, mode: ColorMode) -> Vec<PointChunk> {
     let colors = point_colors(cloud, mode);
-    const CORNERS: [[i8; 4]; 4] = [[-127, -127, 0, 0], [127, -127, 0, 0], [127, 127, 0, 0], [-127, 127, 0, 0]];
-    cloud
-        .points
-        .chunks(CHUNK)
-        .zip(colors.chunks(CHUNK))
-        .map(|(pts, cols)| {
-            let n = pts.len();
-            let mut pos = Vec::with_capacity(n * 4);
-            let mut corner = Vec::with_capacity(n * 4);
-            let mut color = Vec::with_capacity(n * 4);
-            let mut idx: Vec<u16> = Vec::with_capacity(n * 6);
-            for (i, (p, c)) in pts.iter().zip(cols).enumerate() {
-                let v = [p[0], p[2], -p[1]];
-                for k in CORNERS {
-                    pos.push(v);
-                    corner.push(k);
-                    color.push(*c);
+    let n = cloud.len();
+    let b = cloud.local_bounds();
+    let area = ((b.max[0] - b.min[0]) * (b.max[1] - b.min[1])).max(1.0);
+    let tile = (area * CHUNK as f64 / n.max(1) as f64).sqrt().max(1.0);
+    let tiles_x = ((b.max[0] - b.min[0]) / tile).floor() as u64 + 1;
+    let key = |i: usize| {
+        let p = cloud.points[i];
+        let tx = ((p[0] as f64 - b.min[0]) / tile) as u64;
+        let ty = ((p[1] as f64 - b.min[1]) / tile) as u64;
+        ty * tiles_x + tx
+    };
+    let mut order: Vec<(u64, u64, u32)> = (0..n).map(|i| (key(i), mix(i as u64), i as u32)).collect();
+    order.sort_unstable();
+    // Corners of a triangle whose inscribed circle is the sprite (Snorm8:
+    // 127 = 1.0; the shader doubles them).
+    const CORNERS: [[i8; 4]; 3] = [[0, 127, 0, 0], [-110, -64, 0, 0], [110, -64, 0, 0]];
+    let mut out = Vec::new();
+    let mut chunk_id = 0u32;
+    let mut start = 0;
+    while start < order.len() {
+        let tile_key = order[start].0;
+        let mut end = start;
+        while end < order.len() && order[end].0 == tile_key && end - start < CHUNK {
+            end += 1;
+        }
+        let ids: Vec<usize> = order[start..end].iter().map(|o| o.2 as usize).collect();
+        let v: Vec<Vec3> = ids
+            .iter()
+            .map(|&i| {
+                let p = cloud.points[i];
+                Vec3::new(p[0], p[2], -p[1])
+            })
+            .collect();
+        let (lo, hi) =
+            v.iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(a, b), p| (a.min(*p), b.max(*p)));
+        let (center, radius) = ((lo + hi) / 2.0, ((hi - lo).length() / 2.0).max(0.5));
+        let mut counts = vec![ids.len()];
+        while *counts.last().expect("non-empty") / 4 >= 256 {
+            counts.push(counts.last().expect("non-empty") / 4);
+        }
+        for (level, &m) in counts.iter().enumerate() {
+            let mut pos = Vec::with_capacity(m * 3);
+            let mut corner = Vec::with_capacity(m * 3);
+            let mut color = Vec::with_capacity(m * 3);
+            for k in 0..m {
+                for c in CORNERS {
+                    pos.push(v[k].to_array());
+                    corner.push(c);
+                    color.push(colors[ids[k]]);
                 }
-                let b = (i * 4) as u16;
-                idx.extend_from_slice(&[b, b + 1, b + 2, b, b + 2, b + 3]);
             }
-            Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::RENDER_WORLD)
+            let mesh = Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::RENDER_WORLD)
                 .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, pos)
                 .with_inserted_attribute(ATTRIBUTE_CORNER, VertexAttributeValues::Snorm8x4(corner))
-                .with_inserted_attribute(ATTRIBUTE_POINT_COLOR, VertexAttributeValues::Unorm8x4(color))
-                .with_inserted_indices(Indices::U16(idx))
-        })
-        .collect()
+                .with_inserted_attribute(ATTRIBUTE_POINT_COLOR, VertexAttributeValues::Unorm8x4(color));
+            out.push(PointChunk {
+                mesh,
+                chunk: chunk_id,
+                level: level as u8,
+                levels: counts.len() as u8,
+                full: ids.len() as u32,
+                center,
+                radius,
+            });
+        }
+        chunk_id += 1;
+        start = end;
+    }
+    out
+}
+
+/// Which level of a chunk to draw: the finest whose sprites do not exceed
+/// `target` per pixel of the chunk's projected disc (`focal_px`: the
+/// projection's focal length in pixels).
+pub fn choose_level(full: u32, levels: u8, center: Vec3, radius: f32, eye: Vec3, focal_px: f32, target: f32) -> u8 {
+    let d = (eye.distance(center) - radius).max(radius * 0.25).max(1e-3);
+    let r_px = radius / d * focal_px;
+    let area = std::f32::consts::PI * r_px * r_px;
+    for k in 0..levels {
+        if full as f32 / 4f32.powi(k as i32) <= target * area {
+            return k;
+        }
+    }
+    levels - 1
 }
 
 pub struct PointsPlugin;
@@ -189,15 +270,29 @@ mod tests {
     use bto_core::cloud::Attributes;
 
     #[test]
-    fn meshes_are_chunked_with_four_vertices_per_point() {
-        let n = CHUNK + 10;
-        let pts = (0..n).map(|i| [i as f64, 0.0, (i % 7) as f64]);
+    fn chunks_hold_every_point_once_with_coarser_levels() {
+        let n = 3 * CHUNK + 10;
+        let pts = (0..n).map(|i| [(i % 300) as f64, (i / 300) as f64, (i % 7) as f64]);
         let cloud = PointCloud::from_file_coords("t", pts, n, Attributes::default()).unwrap();
-        let meshes = point_meshes(&cloud, ColorMode::Classification); // falls back to height
-        assert_eq!(meshes.len(), 2);
-        assert_eq!(meshes[0].count_vertices(), CHUNK * 4);
-        assert_eq!(meshes[1].count_vertices(), 40);
-        assert_eq!(meshes[1].indices().unwrap().len(), 60);
+        let chunks = point_chunks(&cloud, ColorMode::Classification); // falls back to height
+        let full: usize = chunks.iter().filter(|c| c.level == 0).map(|c| c.mesh.count_vertices() / 3).sum();
+        assert_eq!(full, n, "every point in exactly one full-detail chunk");
+        assert!(chunks.iter().all(|c| c.full as usize <= CHUNK));
+        for c in chunks.iter().filter(|c| c.level > 0) {
+            assert_eq!(c.mesh.count_vertices() / 3, c.full as usize >> (2 * c.level as u32));
+        }
+        // Spatial tiles: a chunk's bounding sphere is much smaller than the cloud.
+        let max_r = chunks.iter().map(|c| c.radius).fold(0.0, f32::max);
+        assert!(max_r < 200.0, "{max_r}");
+    }
+
+    #[test]
+    fn far_chunks_use_coarser_levels() {
+        let c = Vec3::ZERO;
+        let near = choose_level(16_000, 3, c, 20.0, Vec3::new(0.0, 0.0, 30.0), 600.0, 0.5);
+        let far = choose_level(16_000, 3, c, 20.0, Vec3::new(0.0, 0.0, 3000.0), 600.0, 0.5);
+        assert_eq!(near, 0);
+        assert_eq!(far, 2);
     }
 
     #[test]

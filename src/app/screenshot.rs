@@ -61,8 +61,8 @@ fn drive(
     }
     p.settled_frames += 1;
     if let Some(n) = auto.fps_frames {
-        // Warm up for a few frames, then time n frames.
-        if p.settled_frames == 10 {
+        // Warm up (mesh uploads of big clouds take frames), then time n frames.
+        if p.settled_frames == 40 {
             p.fps_start = Some(Instant::now());
             p.fps_count = 0;
         } else if let Some(t0) = p.fps_start {

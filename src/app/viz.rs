@@ -10,7 +10,7 @@ use bto_core::{Point, StageName, Tree};
 use super::SimSystems;
 use super::cloud::CloudState;
 use super::planning::PlanState;
-use super::points::{ColorMode, PointMaterial, point_meshes};
+use super::points::{ColorMode, PointMaterial, choose_level, point_chunks};
 use super::scenario::Scenario;
 use super::to_bevy;
 
@@ -55,8 +55,15 @@ pub fn stage_color(s: StageName) -> Color {
 pub const START_TREE: Color = Color::srgb(0.35, 0.55, 1.0);
 pub const GOAL_TREE: Color = Color::srgb(1.0, 0.4, 0.4);
 
-#[derive(Component)]
-pub struct CloudChunk;
+/// One level of detail of one chunk of the cloud.
+#[derive(Component, Debug, Clone, Copy)]
+pub struct CloudChunk {
+    pub level: u8,
+    pub levels: u8,
+    pub full: u32,
+    pub center: Vec3,
+    pub radius: f32,
+}
 #[derive(Component, Clone, Copy, PartialEq, Eq)]
 pub enum TreeSide {
     Start,
@@ -100,7 +107,7 @@ impl Plugin for VizPlugin {
             .add_systems(Startup, spawn_static)
             .add_systems(
                 Update,
-                (draw_cloud, draw_trees, draw_stages, draw_solid, place_markers, apply_layers)
+                (draw_cloud, draw_trees, draw_stages, draw_solid, place_markers, apply_layers, choose_cloud_lod)
                     .chain()
                     .in_set(SimSystems::Present),
             );
@@ -178,8 +185,10 @@ fn draw_cloud(
     for e in &old {
         commands.entity(e).despawn();
     }
-    for mesh in point_meshes(cloud, layers.color_mode) {
-        commands.spawn((CloudChunk, Mesh3d(meshes.add(mesh)), MeshMaterial3d(material.clone()), Transform::default()));
+    for c in point_chunks(cloud, layers.color_mode) {
+        let lod = CloudChunk { level: c.level, levels: c.levels, full: c.full, center: c.center, radius: c.radius };
+        let vis = if c.level == 0 { Visibility::Inherited } else { Visibility::Hidden };
+        commands.spawn((lod, Mesh3d(meshes.add(c.mesh)), MeshMaterial3d(material.clone()), Transform::default(), vis));
     }
     drawn.cloud = clouds.cloud_version;
     drawn.color_mode = layers.color_mode;
@@ -306,7 +315,6 @@ fn apply_layers(
     layers: Res<Layers>,
     clouds: Res<CloudState>,
     mut q: ParamSet<(
-        Query<&mut Visibility, With<CloudChunk>>,
         Query<(&TreeSide, &mut Visibility)>,
         Query<(&StageLine, &mut Visibility)>,
         Query<&mut Visibility, With<Marker>>,
@@ -314,24 +322,46 @@ fn apply_layers(
     )>,
 ) {
     let vis = |on: bool| if on { Visibility::Inherited } else { Visibility::Hidden };
-    for mut v in &mut q.p0() {
-        v.set_if_neq(vis(layers.cloud));
-    }
-    for (side, mut v) in &mut q.p1() {
+    for (side, mut v) in &mut q.p0() {
         v.set_if_neq(vis(match side {
             TreeSide::Start => layers.start_tree,
             TreeSide::Goal => layers.goal_tree,
         }));
     }
-    for (line, mut v) in &mut q.p2() {
+    for (line, mut v) in &mut q.p1() {
         let i = StageName::ALL.iter().position(|s| *s == line.0).unwrap_or(0);
         v.set_if_neq(vis(layers.stages[i]));
     }
     let have_cloud = clouds.cloud.is_some();
-    for mut v in &mut q.p3() {
+    for mut v in &mut q.p2() {
         v.set_if_neq(vis(layers.markers && have_cloud));
     }
-    for mut v in &mut q.p4() {
+    for mut v in &mut q.p3() {
         v.set_if_neq(vis(layers.solid));
+    }
+}
+
+/// Sprites per pixel a chunk may put on screen before a coarser level is used.
+const SPRITES_PER_PIXEL: f32 = 1.0;
+
+/// Level of detail: per chunk, show the finest level that does not
+/// overfill its projected area (the cloud layer switch hides them all).
+fn choose_cloud_lod(
+    layers: Res<Layers>,
+    cams: Query<(&GlobalTransform, &Projection, &Camera)>,
+    mut chunks: Query<(&CloudChunk, &mut Visibility)>,
+) {
+    let Some((eye, proj, cam)) = cams.iter().next() else { return };
+    let height = cam.logical_viewport_size().map_or(720.0, |s| s.y);
+    let fov = match proj {
+        Projection::Perspective(p) => p.fov,
+        _ => std::f32::consts::FRAC_PI_4,
+    };
+    let focal_px = height / 2.0 / (fov / 2.0).tan();
+    let eye = eye.translation();
+    for (c, mut v) in &mut chunks {
+        let on = layers.cloud
+            && c.level == choose_level(c.full, c.levels, c.center, c.radius, eye, focal_px, SPRITES_PER_PIXEL);
+        v.set_if_neq(if on { Visibility::Inherited } else { Visibility::Hidden });
     }
 }

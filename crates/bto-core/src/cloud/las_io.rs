@@ -14,7 +14,7 @@ const BATCH_BYTES: u64 = 32 << 20;
 pub fn read_las(path: &Path, progress: Option<ProgressFn<'_>>) -> Result<PointCloud, CloudError> {
     let name = path.display().to_string();
     let file = std::fs::File::open(path).map_err(|source| CloudError::Io { path: name.clone(), source })?;
-    read_las_from(std::io::BufReader::new(file), &name, progress)
+    read_las_from(std::io::BufReader::with_capacity(1 << 20, file), &name, progress)
 }
 
 /// Check the header fields that size everything else before the `las`
