@@ -96,6 +96,10 @@ fn bad_input_exits_2_with_one_line() {
         (&["--map", "README.md", "--start", "10,10", "--goal", "490,490"], "unsupported map type"),
         (&["--map", "assets/maps2d/map1.bmp", "--start", "10,10", "--goal", "490,490", "--step", "0"], "step"),
         (&["--map", "assets/maps2d/map1.bmp", "--start", "10,10", "--goal", "490,490", "--planner", "astar"], "astar"),
+        (
+            &["--map", "assets/maps2d/map1.bmp", "--start", "10,10", "--goal", "490,490", "--safe", "3"],
+            "only apply to point clouds",
+        ),
     ];
     for (args, needle) in cases {
         let out = bin().arg("plan").args(*args).output().unwrap();

@@ -350,8 +350,9 @@ pub fn ompl_log(
     let mut s = String::new();
     let _ = writeln!(s, "BTO-SIM version {}", env!("CARGO_PKG_VERSION"));
     let _ = writeln!(s, "Experiment {}", q.name);
-    let _ = writeln!(s, "Running on bto-sim");
-    let _ = writeln!(s, "Starting at 1970-01-01 00:00:00");
+    let host = std::fs::read_to_string("/etc/hostname").map(|h| h.trim().to_string()).unwrap_or_default();
+    let _ = writeln!(s, "Running on {}", if host.is_empty() { "unknown" } else { &host });
+    let _ = writeln!(s, "Starting at {}", utc_now());
     let _ = writeln!(s, "<<<|");
     let _ = writeln!(
         s,
@@ -414,6 +415,25 @@ pub fn ompl_log(
     s
 }
 
+fn utc_now() -> String {
+    format_utc(std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs()) as i64)
+}
+
+/// Seconds since 1970 in UTC as `YYYY-MM-DD HH:MM:SS` (civil-from-days).
+fn format_utc(secs: i64) -> String {
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}-{m:02}-{d:02} {:02}:{:02}:{:02}", rem / 3600, rem % 3600 / 60, rem % 60)
+}
+
 fn draw_summary_plots(
     out: &Path,
     queries: &[&MapQuery],
@@ -464,4 +484,16 @@ fn draw_summary_plots(
             .map_err(|e| output_err(&f, e))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::format_utc;
+
+    #[test]
+    fn utc_dates() {
+        assert_eq!(format_utc(0), "1970-01-01 00:00:00");
+        assert_eq!(format_utc(1_797_292_800), "2026-12-15 00:00:00");
+        assert_eq!(format_utc(951_782_400 + 3661), "2000-02-29 01:01:01");
+    }
 }

@@ -140,7 +140,43 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
     }
 }
 
+/// Options that only mean something on a point cloud: refuse them on a 2D
+/// map rather than ignore them silently.
+fn reject_cloud_options(args: &PlanArgs) -> Result<(), CliError> {
+    let c = &args.cloud_opts;
+    let defaults = crate::cli::CloudOptions::default();
+    let mut used = Vec::new();
+    let mut flag = |on: bool, name: &'static str| {
+        if on {
+            used.push(name);
+        }
+    };
+    flag(c.safe.is_some(), "--safe");
+    flag(c.vehicle_radius != 0.0, "--vehicle-radius");
+    flag(c.headroom != 10.0, "--headroom");
+    flag(c.max_altitude.is_some(), "--max-altitude");
+    flag(c.obstacles != defaults.obstacles, "--obstacles");
+    flag(c.solid_resolution.is_some(), "--solid-resolution");
+    flag(c.height_threshold != 2.5, "--height-threshold");
+    flag(c.crop.is_some(), "--crop");
+    flag(c.voxel.is_some(), "--voxel");
+    flag(!c.drop_class.is_empty(), "--drop-class");
+    flag(c.outliers.is_some(), "--outliers");
+    flag(args.export.is_some(), "--export");
+    flag(args.export_stage.is_some(), "--export-stage");
+    if used.is_empty() {
+        Ok(())
+    } else {
+        Err(CliError::bad(format!(
+            "{} only apply to point clouds, not to the 2D map {}",
+            used.join(", "),
+            args.map.display()
+        )))
+    }
+}
+
 fn run_2d(args: &PlanArgs) -> Result<ExitCode, CliError> {
+    reject_cloud_options(args)?;
     let world = GridWorld::load(&args.map).map_err(CliError::bad)?;
     let start = parse_point("start", &args.start, 2)?;
     let goal = parse_point("goal", &args.goal, 2)?;
