@@ -98,7 +98,7 @@ fn bad_input_exits_2_with_one_line() {
         (&["--map", "assets/maps2d/map1.bmp", "--start", "10,10", "--goal", "490,490", "--planner", "astar"], "astar"),
         (
             &["--map", "assets/maps2d/map1.bmp", "--start", "10,10", "--goal", "490,490", "--safe", "3"],
-            "only apply to point clouds",
+            "only for point clouds",
         ),
     ];
     for (args, needle) in cases {

@@ -168,7 +168,7 @@ fn reject_cloud_options(args: &PlanArgs) -> Result<(), CliError> {
         Ok(())
     } else {
         Err(CliError::bad(format!(
-            "{} only apply to point clouds, not to the 2D map {}",
+            "{}: only for point clouds, not for the 2D map {}",
             used.join(", "),
             args.map.display()
         )))
