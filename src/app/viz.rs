@@ -294,8 +294,18 @@ fn draw_solid(
     ));
 }
 
-fn place_markers(scenario: Res<Scenario>, clouds: Res<CloudState>, mut markers: Query<(&Marker, &mut Transform)>) {
+fn place_markers(
+    scenario: Res<Scenario>,
+    clouds: Res<CloudState>,
+    mut placed: Local<(u64, u64)>,
+    mut markers: Query<(&Marker, &mut Transform)>,
+) {
     let Some(cloud) = clouds.cloud.as_ref() else { return };
+    // Only when the scenario or the scene changed (the bounds walk the cloud).
+    if !scenario.is_changed() && *placed == (clouds.cloud_version, clouds.scene_version) {
+        return;
+    }
+    *placed = (clouds.cloud_version, clouds.scene_version);
     // Visible from the framed view, never smaller than the safe distance.
     let b = cloud.local_bounds();
     let extent = (b.max[0] - b.min[0]).max(b.max[1] - b.min[1]);
