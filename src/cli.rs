@@ -67,7 +67,7 @@ pub struct CloudOptions {
     #[arg(long, default_value_t = 0.0)]
     pub vehicle_radius: f64,
     /// Planning volume above the highest point, metres.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = bto_core::scene::DEFAULT_HEADROOM)]
     pub headroom: f64,
     /// Upper limit of the planning volume, in the file's z (e.g. street-level flight).
     #[arg(long)]
@@ -79,7 +79,7 @@ pub struct CloudOptions {
     #[arg(long)]
     pub solid_resolution: Option<f64>,
     /// Unclassified clouds: height above ground that makes a cell a roof.
-    #[arg(long, default_value_t = 2.5)]
+    #[arg(long, default_value_t = bto_core::scene::DEFAULT_HEIGHT_THRESHOLD)]
     pub height_threshold: f64,
     /// Crop to a box in file coordinates: xmin,ymin,zmin,xmax,ymax,zmax.
     #[arg(long, allow_hyphen_values = true)]

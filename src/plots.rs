@@ -48,23 +48,7 @@ pub fn draw_paths(path: &Path, world: &GridWorld, result: &PipelineResult, title
         let root = BitMapBackend::with_buffer(&mut buf, (w, h + header)).into_drawing_area();
         root.draw(&Text::new(title.to_string(), (6, 6), ("sans-serif", 16).into_font()))?;
         let area = root.margin(header, 0, 0, 0);
-        let px = |p: &Point| (p.x.round() as i32, p.y.round() as i32);
-        let light_blue = RGBColor(120, 160, 255);
-        let light_red = RGBColor(255, 140, 140);
-        for (tree, colour) in [(&result.plan.start_tree, light_blue), (&result.plan.goal_tree, light_red)] {
-            for (a, b) in tree.edges() {
-                area.draw(&PathElement::new(vec![px(&a), px(&b)], colour))?;
-            }
-        }
-        for s in &result.stages {
-            let pts: Vec<(i32, i32)> = s.points.iter().map(px).collect();
-            area.draw(&PathElement::new(pts, stage_colour(s.name).stroke_width(2)))?;
-        }
-        if let Some(first) = result.stages.first() {
-            let (a, b) = (first.points[0], *first.points.last().expect("non-empty path"));
-            area.draw(&Circle::new(px(&a), 5, RGBColor(0, 0, 255).filled()))?;
-            area.draw(&Circle::new(px(&b), 5, RGBColor(255, 0, 0).filled()))?;
-        }
+        draw_search(&area, result, &|p: &Point| (p.x.round() as i32, p.y.round() as i32))?;
         let mut y = 4;
         for s in &result.stages {
             let label = format!("{} {:.1}", s.name.as_str(), s.length);
@@ -78,6 +62,32 @@ pub fn draw_paths(path: &Path, world: &GridWorld, result: &PipelineResult, title
         root.present()?;
     }
     image_save(path, &buf, w, h + header)
+}
+
+/// Both trees (light blue / light red), every stage in the paper's colours,
+/// start and goal markers, through `to_px` (world → pixel).
+fn draw_search<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    result: &PipelineResult,
+    to_px: &dyn Fn(&Point) -> (i32, i32),
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    for (tree, colour) in
+        [(&result.plan.start_tree, RGBColor(120, 160, 255)), (&result.plan.goal_tree, RGBColor(255, 140, 140))]
+    {
+        for (a, b) in tree.edges() {
+            area.draw(&PathElement::new(vec![to_px(&a), to_px(&b)], colour))?;
+        }
+    }
+    for s in &result.stages {
+        let pts: Vec<(i32, i32)> = s.points.iter().map(to_px).collect();
+        area.draw(&PathElement::new(pts, stage_colour(s.name).stroke_width(2)))?;
+    }
+    if let Some(first) = result.stages.first() {
+        let (a, b) = (first.points[0], *first.points.last().expect("non-empty path"));
+        area.draw(&Circle::new(to_px(&a), 5, RGBColor(0, 0, 255).filled()))?;
+        area.draw(&Circle::new(to_px(&b), 5, RGBColor(255, 0, 0).filled()))?;
+    }
+    Ok(())
 }
 
 fn image_save(path: &Path, buf: &[u8], w: u32, h: u32) -> PlotResult {
@@ -321,25 +331,7 @@ pub fn draw_cloud_top(
         let area = root.margin(header, 0, 0, 0);
         let to_px = |p: &Point| (((p.x - b.min[0]) / px) as i32, (h as i32 - 1) - ((p.y - b.min[1]) / px) as i32);
         if let Some(r) = result {
-            for (tree, colour) in
-                [(&r.plan.start_tree, RGBColor(120, 160, 255)), (&r.plan.goal_tree, RGBColor(255, 140, 140))]
-            {
-                for (a, c) in tree.edges() {
-                    area.draw(&PathElement::new(vec![to_px(&a), to_px(&c)], colour))?;
-                }
-            }
-            for s in &r.stages {
-                let pts: Vec<(i32, i32)> = s.points.iter().map(to_px).collect();
-                area.draw(&PathElement::new(pts, stage_colour(s.name).stroke_width(2)))?;
-            }
-            if let Some(first) = r.stages.first() {
-                area.draw(&Circle::new(to_px(&first.points[0]), 5, RGBColor(0, 0, 255).filled()))?;
-                area.draw(&Circle::new(
-                    to_px(first.points.last().expect("non-empty")),
-                    5,
-                    RGBColor(255, 0, 0).filled(),
-                ))?;
-            }
+            draw_search(&area, r, &to_px)?;
         }
         root.present()?;
     }

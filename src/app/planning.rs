@@ -148,19 +148,15 @@ pub fn pipeline_params(scenario: &Scenario, scene: &Scene) -> PipelineParams {
     let p = &scenario.params;
     let step = p.step.unwrap_or(scene.step);
     let planner = scenario.planner.into();
-    PipelineParams {
-        planner,
-        plan: PlanParams {
-            step,
-            threshold: step / 2.0,
-            max_iters: if planner == bto_core::PlannerKind::RrtStar { p.max_iters.min(4000) } else { p.max_iters },
-            ..PlanParams::default()
-        },
-        optimize: true,
-        upsample_iters: p.upsample_iters,
-        smooth: bto_core::smooth::SmoothParams { sample_spacing: scene.safe / 5.0, ..Default::default() },
-        seed: p.seed,
-    }
+    let mut params = scene.pipeline_params();
+    params.planner = planner;
+    params.plan = PlanParams {
+        max_iters: if planner == bto_core::PlannerKind::RrtStar { p.max_iters.min(4000) } else { p.max_iters },
+        ..PlanParams::for_step(step)
+    };
+    params.upsample_iters = p.upsample_iters;
+    params.seed = p.seed;
+    params
 }
 
 fn start_job(scenario: Res<Scenario>, clouds: Res<CloudState>, mut state: ResMut<PlanState>) {
@@ -194,13 +190,9 @@ fn start_job(scenario: Res<Scenario>, clouds: Res<CloudState>, mut state: ResMut
             progress: Some(&report),
             progress_every: 10,
         };
-        Pipeline::run(&task_scene.world, start, goal, &params, &control).map_err(|e| {
-            // Name the points in the user's coordinates.
-            let local = |p: &Point| format!("({}, {}, {})", p.x, p.y, p.z);
-            e.to_string()
-                .replace(&local(&start), &local(&cloud.to_file(&start)))
-                .replace(&local(&goal), &local(&cloud.to_file(&goal)))
-        })
+        // Errors name the start and goal in the cloud's file coordinates.
+        Pipeline::run(&task_scene.world, start, goal, &params, &control)
+            .map_err(|e| e.map_points(|p| cloud.to_file(p)).to_string())
     });
     state.status = PlanStatus::Running;
     state.job = Some(Job { task, cancel, live, scene, start, goal, started: Instant::now() });

@@ -81,7 +81,7 @@ impl Default for ScenarioParams {
             step: None,
             safe_distance: None,
             vehicle_radius: 0.0,
-            headroom: 10.0,
+            headroom: bto_core::scene::DEFAULT_HEADROOM,
             max_altitude: None,
             obstacles: ObstacleChoice::Auto,
             upsample_iters: 1000,

@@ -60,7 +60,11 @@ pub fn run(args: &AnalyzeArgs) -> Result<ExitCode, CliError> {
         }
         classes = (0..=255u8).filter(|&k| counts[k as usize] > 0).map(|k| (k, counts[k as usize])).collect();
     }
-    let solid = bto_core::world::ColumnGrid::new(&scene.surface, scene.safe, true);
+    // The solid layer the scene already has, or (points mode) the one auto/solid would use.
+    let solid = match scene.world.mode() {
+        bto_core::world::ObstacleMode::Solid => scene.world.columns().clone(),
+        bto_core::world::ObstacleMode::Points => bto_core::world::ColumnGrid::new(&scene.surface, scene.safe, true),
+    };
     let report = AnalyzeReport {
         file: args.cloud.display().to_string(),
         points: c.len(),

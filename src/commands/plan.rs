@@ -96,12 +96,14 @@ pub fn run_pipeline<W: CollisionWorld + ?Sized>(
     goal: Point,
     params: &PipelineParams,
     budget: Option<Duration>,
+    to_user: &dyn Fn(&Point) -> Point,
 ) -> Result<PipelineResult, CliError> {
     let mut control = Control::default();
     if let Some(b) = budget {
         control = control.with_time_budget(b);
     }
-    Pipeline::run(world, start, goal, params, &control).map_err(CliError::bad)
+    // Errors name the start and goal as the user gave them.
+    Pipeline::run(world, start, goal, params, &control).map_err(|e| CliError::bad(e.map_points(to_user)))
 }
 
 /// A human-readable summary on stdout, and the exit code.
@@ -153,11 +155,11 @@ fn reject_cloud_options(args: &PlanArgs) -> Result<(), CliError> {
     };
     flag(c.safe.is_some(), "--safe");
     flag(c.vehicle_radius != 0.0, "--vehicle-radius");
-    flag(c.headroom != 10.0, "--headroom");
+    flag(c.headroom != bto_core::scene::DEFAULT_HEADROOM, "--headroom");
     flag(c.max_altitude.is_some(), "--max-altitude");
     flag(c.obstacles != defaults.obstacles, "--obstacles");
     flag(c.solid_resolution.is_some(), "--solid-resolution");
-    flag(c.height_threshold != 2.5, "--height-threshold");
+    flag(c.height_threshold != bto_core::scene::DEFAULT_HEIGHT_THRESHOLD, "--height-threshold");
     flag(c.crop.is_some(), "--crop");
     flag(c.voxel.is_some(), "--voxel");
     flag(!c.drop_class.is_empty(), "--drop-class");
@@ -182,7 +184,7 @@ fn run_2d(args: &PlanArgs) -> Result<ExitCode, CliError> {
     let goal = parse_point("goal", &args.goal, 2)?;
     let params = pipeline_params(&args.opts, 20.0, 0.1)?;
     let budget = time_budget(&args.opts)?;
-    let result = run_pipeline(&world, start, goal, &params, budget)?;
+    let result = run_pipeline(&world, start, goal, &params, budget, &|p| *p)?;
     let report = PlanReport::new(&args.map.display().to_string(), &start, &goal, &params, &result, &Pixels);
     if let Some(png) = &args.output.plot {
         let title = format!("{} {} seed {}", args.map.display(), params.planner, params.seed);

@@ -30,12 +30,9 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
     let goal = c.to_local(&goal_file);
     let mut opts = args.opts.clone();
     opts.step = Some(scene.step);
-    let params = plan::pipeline_params(&opts, scene.step, scene.safe / 5.0)?;
+    let params = plan::pipeline_params(&opts, scene.step, scene.pipeline_params().smooth.sample_spacing)?;
     let budget = plan::time_budget(&args.opts)?;
-    let result = plan::run_pipeline(&scene.world, start, goal, &params, budget).map_err(|e| {
-        // Name the points as the user gave them.
-        CliError::bad(e.to_string().replace(&fmt3(&start), &fmt3(&start_file)).replace(&fmt3(&goal), &fmt3(&goal_file)))
-    })?;
+    let result = plan::run_pipeline(&scene.world, start, goal, &params, budget, &|p| c.to_file(p))?;
     let frame = FileFrame(c);
     let mut report = PlanReport::new(&args.map.display().to_string(), &start, &goal, &params, &result, &frame);
     report.params.safe_distance = Some(scene.safe);
@@ -54,10 +51,6 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
             .map_err(|e| CliError::Output { path: png.display().to_string(), reason: e.to_string() })?;
     }
     plan::finish(&report, args.output.json.as_deref())
-}
-
-fn fmt3(p: &Point) -> String {
-    format!("({}, {}, {})", p.x, p.y, p.z)
 }
 
 /// Write one stage as CSV, PLY polyline or LAS/LAZ points, in file coordinates.

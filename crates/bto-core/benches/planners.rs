@@ -97,19 +97,15 @@ fn solid_layer_build_delft() -> SurfaceModel {
     SurfaceModel::build(delft(), &SurfaceParams::for_safe_distance(0.87)).unwrap()
 }
 
-fn delft_plan(obstacles: ObstacleChoice, low: bool) {
-    let c = delft();
+/// Scene, then plan and the three steps: street level (4.5 m) or over the canal (15 m).
+fn delft_plan(c: &PointCloud, obstacles: ObstacleChoice, low: bool) {
     let scene = build_scene(c, &SceneOptions { obstacles, ..Default::default() }).unwrap();
     let (s, g) = if low {
         (Point::new(84958.0, 447619.0, 4.5), Point::new(84823.0, 447442.0, 4.5))
     } else {
         (Point::new(84960.0, 447522.0, 15.0), Point::new(84872.0, 447451.0, 15.0))
     };
-    let p = PipelineParams {
-        plan: PlanParams { step: scene.step, threshold: scene.step / 2.0, ..Default::default() },
-        smooth: bto_core::smooth::SmoothParams { sample_spacing: scene.safe / 5.0, ..Default::default() },
-        ..Default::default()
-    };
+    let p = scene.pipeline_params();
     let r = Pipeline::run(&scene.world, c.to_local(&s), c.to_local(&g), &p, &Control::default()).unwrap();
     assert!(r.success());
 }
@@ -117,20 +113,11 @@ fn delft_plan(obstacles: ObstacleChoice, low: bool) {
 /// Scene build (k-d tree, analysis, surface) + plan + three steps, cloud in memory.
 #[divan::bench(args = ["solid", "points"], sample_count = 10)]
 fn delft_scene_and_plan_street_level(mode: &str) {
-    delft_plan(if mode == "solid" { ObstacleChoice::Solid } else { ObstacleChoice::Points }, true);
+    delft_plan(delft(), if mode == "solid" { ObstacleChoice::Solid } else { ObstacleChoice::Points }, true);
 }
 
 /// The whole thing from the file: LAZ decode + scene + plan + smooth.
 #[divan::bench(sample_count = 10)]
 fn delft_end_to_end_from_file() {
-    let c = PointCloud::load(&delft_path(), None).unwrap();
-    let scene = build_scene(&c, &SceneOptions::default()).unwrap();
-    let p = PipelineParams {
-        plan: PlanParams { step: scene.step, threshold: scene.step / 2.0, ..Default::default() },
-        smooth: bto_core::smooth::SmoothParams { sample_spacing: scene.safe / 5.0, ..Default::default() },
-        ..Default::default()
-    };
-    let s = c.to_local(&Point::new(84960.0, 447522.0, 15.0));
-    let g = c.to_local(&Point::new(84872.0, 447451.0, 15.0));
-    assert!(Pipeline::run(&scene.world, s, g, &p, &Control::default()).unwrap().success());
+    delft_plan(&PointCloud::load(&delft_path(), None).unwrap(), ObstacleChoice::Auto, false);
 }

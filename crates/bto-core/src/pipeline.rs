@@ -99,6 +99,15 @@ pub enum PipelineError {
     Plan(#[from] PlanError),
 }
 
+impl PipelineError {
+    /// See [`PlanError::map_points`].
+    pub fn map_points(self, f: impl Fn(&Point) -> Point) -> Self {
+        match self {
+            PipelineError::Plan(e) => PipelineError::Plan(e.map_points(f)),
+        }
+    }
+}
+
 /// Runs the pipeline. Stateless; a struct so callers can name it.
 pub struct Pipeline;
 

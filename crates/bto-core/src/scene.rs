@@ -32,6 +32,11 @@ impl std::str::FromStr for ObstacleChoice {
     }
 }
 
+/// Default planning volume above the highest point, metres.
+pub const DEFAULT_HEADROOM: f64 = 10.0;
+/// Default height above ground that makes a cell of an unclassified cloud a roof.
+pub const DEFAULT_HEIGHT_THRESHOLD: f64 = 2.5;
+
 #[derive(Debug, Clone)]
 pub struct SceneOptions {
     /// Safe distance; `None` = from the density analysis.
@@ -60,11 +65,11 @@ impl Default for SceneOptions {
             safe: None,
             step: None,
             vehicle_radius: 0.0,
-            headroom: 10.0,
+            headroom: DEFAULT_HEADROOM,
             max_z: None,
             obstacles: ObstacleChoice::Auto,
             resolution: None,
-            height_threshold: 2.5,
+            height_threshold: DEFAULT_HEIGHT_THRESHOLD,
             k: 3,
         }
     }
@@ -105,6 +110,18 @@ pub struct Scene {
     pub timings: SceneTimings,
     /// Notes a user should read (e.g. conservative solid columns).
     pub notes: Vec<String>,
+}
+
+impl Scene {
+    /// Pipeline parameters for this scene: its step (threshold half of it)
+    /// and spline samples a fifth of its safe distance apart.
+    pub fn pipeline_params(&self) -> crate::pipeline::PipelineParams {
+        crate::pipeline::PipelineParams {
+            plan: crate::plan::PlanParams::for_step(self.step),
+            smooth: crate::smooth::SmoothParams::for_safe_distance(self.safe),
+            ..Default::default()
+        }
+    }
 }
 
 /// Airborne scans see surfaces from above: when the file is classified

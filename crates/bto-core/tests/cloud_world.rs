@@ -125,8 +125,8 @@ fn delft() -> PointCloud {
 
 fn plan_3d(world: &CloudWorld, start: Point, goal: Point, step: f64, safe: f64, seed: u64) -> bto_core::PipelineResult {
     let params = PipelineParams {
-        plan: PlanParams { step, threshold: step / 2.0, ..PlanParams::default() },
-        smooth: bto_core::smooth::SmoothParams { sample_spacing: safe / 5.0, ..Default::default() },
+        plan: PlanParams::for_step(step),
+        smooth: bto_core::smooth::SmoothParams::for_safe_distance(safe),
         seed,
         ..Default::default()
     };

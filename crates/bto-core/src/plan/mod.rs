@@ -98,7 +98,12 @@ pub struct PlanParams {
 impl PlanParams {
     /// The paper's 2D settings: step 20 px, threshold 10 px.
     pub fn paper_2d() -> Self {
-        Self { step: 20.0, threshold: 10.0, ..Self::default() }
+        Self::for_step(20.0)
+    }
+
+    /// Defaults for a step size: the connection threshold is half the step.
+    pub fn for_step(step: f64) -> Self {
+        Self { step, threshold: step / 2.0, ..Self::default() }
     }
 
     /// Reject parameters that would make the planner loop forever or panic.
@@ -209,12 +214,24 @@ pub struct PlanOutput {
 /// Input errors: the planner refuses to start.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlanError {
-    #[error("start {point} {reason}")]
-    BadStart { point: String, reason: String },
-    #[error("goal {point} {reason}")]
-    BadGoal { point: String, reason: String },
+    #[error("start {} {reason}", fmt_point(point, *dim))]
+    BadStart { point: Point, dim: usize, reason: String },
+    #[error("goal {} {reason}", fmt_point(point, *dim))]
+    BadGoal { point: Point, dim: usize, reason: String },
     #[error("invalid planner parameter: {0}")]
     BadParam(String),
+}
+
+impl PlanError {
+    /// Report the start or goal in another frame (e.g. a cloud's file
+    /// coordinates instead of the local planning frame).
+    pub fn map_points(self, f: impl Fn(&Point) -> Point) -> Self {
+        match self {
+            PlanError::BadStart { point, dim, reason } => PlanError::BadStart { point: f(&point), dim, reason },
+            PlanError::BadGoal { point, dim, reason } => PlanError::BadGoal { point: f(&point), dim, reason },
+            other => other,
+        }
+    }
 }
 
 pub(crate) fn fmt_point(p: &Point, dim: usize) -> String {
@@ -230,16 +247,13 @@ pub fn validate_query<W: CollisionWorld + ?Sized>(
 ) -> Result<(), PlanError> {
     params.validate()?;
     if let Some(reason) = world.why_invalid(start) {
-        return Err(PlanError::BadStart { point: fmt_point(start, world.dim()), reason });
+        return Err(PlanError::BadStart { point: *start, dim: world.dim(), reason });
     }
     if let Some(reason) = world.why_invalid(goal) {
-        return Err(PlanError::BadGoal { point: fmt_point(goal, world.dim()), reason });
+        return Err(PlanError::BadGoal { point: *goal, dim: world.dim(), reason });
     }
     if (start - goal).norm() < 1e-9 {
-        return Err(PlanError::BadGoal {
-            point: fmt_point(goal, world.dim()),
-            reason: "coincides with the start".into(),
-        });
+        return Err(PlanError::BadGoal { point: *goal, dim: world.dim(), reason: "coincides with the start".into() });
     }
     Ok(())
 }

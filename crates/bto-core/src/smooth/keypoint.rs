@@ -18,6 +18,13 @@ pub struct SmoothParams {
     pub max_key_points: usize,
 }
 
+impl SmoothParams {
+    /// On clouds: spline samples a fifth of the safe distance apart.
+    pub fn for_safe_distance(safe: f64) -> Self {
+        Self { sample_spacing: safe / 5.0, ..Self::default() }
+    }
+}
+
 impl Default for SmoothParams {
     fn default() -> Self {
         Self { sample_spacing: 0.1, max_passes: 64, max_key_points: 200_000 }
