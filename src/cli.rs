@@ -28,6 +28,58 @@ pub enum Command {
     GenCity(GenCityArgs),
     /// Open the desktop app (the default without a subcommand).
     Gui(GuiArgs),
+    /// Run scenarios to their verdict without a window (exit 0 all met
+    /// their [expect], 1 some missed it, 2 bad input).
+    Headless(HeadlessArgs),
+    /// Work with headless reports.
+    Report {
+        #[command(subcommand)]
+        command: ReportCommand,
+    },
+}
+
+#[derive(Subcommand, Debug)]
+pub enum ReportCommand {
+    /// Combine the reports of several shards into one.
+    Merge(MergeArgs),
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct HeadlessArgs {
+    /// Scenario files (TOML), or folders of them.
+    #[arg(required = true)]
+    pub scenarios: Vec<PathBuf>,
+    /// Write the JSON report here.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Write a JUnit XML file here (one test case per scenario).
+    #[arg(long)]
+    pub junit: Option<PathBuf>,
+    /// Run this many scenarios in parallel, each in its own app.
+    #[arg(long, default_value_t = 1)]
+    pub jobs: usize,
+    /// Write one telemetry CSV per scenario into this folder.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Run only the K-th of N deterministic slices of the scenario list.
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Give up on a scenario after this many seconds of wall time.
+    #[arg(long, default_value_t = 900.0)]
+    pub wall_limit: f64,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct MergeArgs {
+    /// Reports written by `bto-sim headless --report`.
+    #[arg(required = true)]
+    pub reports: Vec<PathBuf>,
+    /// Write the merged JSON here (default: standard output).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write a JUnit XML file of the merged report.
+    #[arg(long)]
+    pub junit: Option<PathBuf>,
 }
 
 #[derive(Args, Debug, Default, Clone)]
@@ -201,6 +253,21 @@ pub struct PlanArgs {
     /// Which stage --export writes: raw, downsampled, upsampled, smoothed (default: the last).
     #[arg(long)]
     pub export_stage: Option<String>,
+    /// Plan for a vehicle (clouds only): `quadrotor` adds its rotor-tip
+    /// radius and tracking margin to the safe distance; `rover` plans on the
+    /// drivable ground (start and goal on the terrain).
+    #[arg(long, default_value = "none", value_parser = parse_vehicle)]
+    pub vehicle: bto_core::vehicle::VehicleKind,
+}
+
+fn parse_vehicle(s: &str) -> Result<bto_core::vehicle::VehicleKind, String> {
+    use bto_core::vehicle::VehicleKind;
+    match s {
+        "quadrotor" => Ok(VehicleKind::Quadrotor),
+        "rover" => Ok(VehicleKind::Rover),
+        "none" => Ok(VehicleKind::None),
+        _ => Err(format!("unknown vehicle '{s}' (expected quadrotor, rover or none)")),
+    }
 }
 
 /// Where results go (plan and analyze).
@@ -272,6 +339,8 @@ pub fn main() -> ExitCode {
         Command::Bench(a) => commands::bench::run(&a),
         Command::Analyze(a) => commands::analyze::run(&a),
         Command::GenCity(a) => commands::gen_city::run(&a),
+        Command::Headless(a) => commands::headless::run(&a),
+        Command::Report { command: ReportCommand::Merge(a) } => commands::headless::merge(&a),
     };
     match result {
         Ok(code) => code,

@@ -74,12 +74,15 @@ pub struct CloudState {
     pub status: CloudStatus,
     pub cloud: Option<Arc<PointCloud>>,
     pub scene: Option<Arc<Scene>>,
+    /// The cloud the scene was built from: `cloud` after the scenario's
+    /// filters (crop, classes, voxel).
+    pub planning: Option<Arc<PointCloud>>,
     /// Bumped whenever `cloud` changes (for redraws).
     pub cloud_version: u64,
     /// Bumped whenever `scene` changes.
     pub scene_version: u64,
     scene_options: Option<SceneKey>,
-    task: Option<Task<Result<Scene, String>>>,
+    task: Option<Task<Result<(Scene, Arc<PointCloud>), String>>>,
 }
 
 impl Default for CloudState {
@@ -90,6 +93,7 @@ impl Default for CloudState {
             status: CloudStatus::Idle,
             cloud: None,
             scene: None,
+            planning: None,
             cloud_version: 0,
             scene_version: 0,
             scene_options: None,
@@ -107,6 +111,47 @@ struct SceneKey {
     headroom: f64,
     max_altitude: Option<f64>,
     obstacles: bto_core::scene::ObstacleChoice,
+    filters: Filters,
+}
+
+/// The scenario's cloud filters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Filters {
+    pub crop: Option<[f64; 6]>,
+    pub voxel: Option<f64>,
+    pub drop_classes: Vec<u8>,
+}
+
+impl Filters {
+    pub fn of(s: &Scenario) -> Self {
+        Self { crop: s.params.crop, voxel: s.params.voxel, drop_classes: s.params.drop_classes.clone() }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.crop.is_none() && self.voxel.is_none() && self.drop_classes.is_empty()
+    }
+
+    /// Apply in the CLI's order: crop, drop classes, voxel.
+    pub fn apply(&self, cloud: &PointCloud) -> Result<PointCloud, String> {
+        let mut c = match self.crop {
+            Some(b) => {
+                let lo = cloud.to_local(&bto_core::Point::new(b[0], b[1], b[2]));
+                let hi = cloud.to_local(&bto_core::Point::new(b[3], b[4], b[5]));
+                bto_core::cloud::filters::crop(cloud, &bto_core::geom::Aabb::new(lo, hi))
+            }
+            None => cloud.clone(),
+        };
+        if !self.drop_classes.is_empty() {
+            c = bto_core::cloud::filters::drop_classes(&c, &self.drop_classes);
+        }
+        if let Some(v) = self.voxel {
+            c = bto_core::cloud::filters::voxel_downsample(&c, v).map_err(|e| e.to_string())?;
+        }
+        if c.is_empty() {
+            return Err("no points left after the scenario's filters (crop, drop_classes, voxel)".into());
+        }
+        Ok(c)
+    }
 }
 
 impl SceneKey {
@@ -114,10 +159,16 @@ impl SceneKey {
         Self {
             safe: s.params.safe_distance,
             step: s.params.step,
-            vehicle_radius: s.params.vehicle_radius,
+            vehicle_radius: s.planning_radius(),
             headroom: s.params.headroom,
-            max_altitude: s.params.max_altitude,
+            // A rover drives on the ground: no ceiling.
+            max_altitude: if s.vehicle.kind == bto_core::vehicle::VehicleKind::Rover {
+                None
+            } else {
+                s.params.max_altitude
+            },
             obstacles: s.params.obstacles,
+            filters: Filters::of(s),
         }
     }
     fn options(&self, cloud: &PointCloud) -> SceneOptions {
@@ -187,6 +238,7 @@ fn request_cloud(
     state.status = CloudStatus::Loading;
     state.cloud = None;
     state.scene = None;
+    state.planning = None;
     state.task = None;
     state.scene_options = None;
 }
@@ -223,11 +275,16 @@ fn request_scene(scenario: Res<Scenario>, mut state: ResMut<CloudState>) {
         return;
     }
     let options = key.options(&cloud);
+    let filters = key.filters.clone();
     state.scene_options = Some(key);
     state.status = CloudStatus::BuildingScene;
-    state.task = Some(
-        AsyncComputeTaskPool::get().spawn(async move { build_scene(&cloud, &options).map_err(|e| e.to_string()) }),
-    );
+    state.scene = None;
+    state.planning = None;
+    state.task = Some(AsyncComputeTaskPool::get().spawn(async move {
+        let planning = if filters.is_empty() { cloud } else { Arc::new(filters.apply(&cloud)?) };
+        let scene = build_scene(&planning, &options).map_err(|e| e.to_string())?;
+        Ok((scene, planning))
+    }));
 }
 
 fn poll_scene(mut state: ResMut<CloudState>, mut ready: MessageWriter<SceneReady>) {
@@ -235,7 +292,7 @@ fn poll_scene(mut state: ResMut<CloudState>, mut ready: MessageWriter<SceneReady
     let Some(result) = check_ready(task) else { return };
     state.task = None;
     match result {
-        Ok(scene) => {
+        Ok((scene, planning)) => {
             info!(
                 "scene ready: {} obstacles, step {:.2} m, safe distance {:.2} m",
                 scene.world.mode().name(),
@@ -243,6 +300,7 @@ fn poll_scene(mut state: ResMut<CloudState>, mut ready: MessageWriter<SceneReady
                 scene.safe
             );
             state.scene = Some(Arc::new(scene));
+            state.planning = Some(planning);
             state.scene_version += 1;
             state.status = CloudStatus::Ready;
             ready.write(SceneReady);

@@ -9,8 +9,11 @@ use std::time::{Duration, Instant};
 use bevy::prelude::*;
 use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
 
+use bto_core::cloud::PointCloud;
 use bto_core::plan::Progress;
 use bto_core::scene::Scene;
+use bto_core::vehicle::{VehicleKind, ground_plan};
+use bto_core::world::GroundGrid;
 use bto_core::{Control, Pipeline, PipelineParams, PipelineResult, PlanParams, Point, StopReason, Tree};
 
 use super::SimSystems;
@@ -51,16 +54,24 @@ pub struct LiveTrees {
 pub struct PlanOutcome {
     pub result: PipelineResult,
     pub scene: Arc<Scene>,
+    /// The cloud planned in (its origin maps local → file coordinates).
+    pub cloud: Arc<PointCloud>,
+    /// A rover's drivable ground (it planned on it).
+    pub ground: Option<Arc<GroundGrid>>,
     pub start: Point,
     pub goal: Point,
     pub elapsed: Duration,
 }
 
+/// What a planning task returns.
+type JobResult = Result<(PipelineResult, Option<Arc<GroundGrid>>), String>;
+
 struct Job {
-    task: Task<Result<PipelineResult, String>>,
+    task: Task<JobResult>,
     cancel: Arc<AtomicBool>,
     live: Arc<Mutex<LiveTrees>>,
     scene: Arc<Scene>,
+    cloud: Arc<PointCloud>,
     start: Point,
     goal: Point,
     started: Instant,
@@ -151,7 +162,9 @@ pub fn pipeline_params(scenario: &Scenario, scene: &Scene) -> PipelineParams {
     let mut params = scene.pipeline_params();
     params.planner = planner;
     params.plan = PlanParams {
-        max_iters: if planner == bto_core::PlannerKind::RrtStar { p.max_iters.min(4000) } else { p.max_iters },
+        max_iters: p.max_iters,
+        threshold: p.threshold.unwrap_or(step / 2.0),
+        random_prob: p.random_prob,
         ..PlanParams::for_step(step)
     };
     params.upsample_iters = p.upsample_iters;
@@ -159,17 +172,67 @@ pub fn pipeline_params(scenario: &Scenario, scene: &Scene) -> PipelineParams {
     params
 }
 
+/// Pipeline parameters for a rover on its ground grid.
+pub fn ground_pipeline_params(scenario: &Scenario, scene: &Scene, grid: &GroundGrid) -> PipelineParams {
+    let p = &scenario.params;
+    let mut params = ground_plan::ground_params(grid, p.step.unwrap_or(scene.step));
+    params.planner = scenario.planner.into();
+    params.plan.max_iters = p.max_iters;
+    params.plan.random_prob = p.random_prob;
+    if let Some(t) = p.threshold {
+        params.plan.threshold = t;
+    }
+    params.upsample_iters = p.upsample_iters;
+    params.seed = p.seed;
+    params
+}
+
+/// Plan a scenario in its scene: in the air, or for a rover on the ground
+/// grid (built here). Errors name points in file coordinates. The app, the
+/// headless runner and the tests all plan through this.
+pub fn plan_scenario(
+    scenario: &Scenario,
+    scene: &Scene,
+    cloud: &PointCloud,
+    control: &Control<'_>,
+) -> Result<(PipelineResult, Option<Arc<GroundGrid>>), String> {
+    let start = cloud.to_local(&scenario.start_point());
+    let goal = cloud.to_local(&scenario.goal_point());
+    let to_file = |p: &Point| cloud.to_file(p);
+    if scenario.vehicle.kind == VehicleKind::Rover {
+        let margin = bto_core::vehicle::ROVER_TRACKING_MARGIN + scenario.params.vehicle_radius;
+        let grid = ground_plan::ground_grid(cloud, scene, &scenario.vehicle.rover, margin).map_err(|e| e.to_string())?;
+        let params = ground_pipeline_params(scenario, scene, &grid);
+        let r = ground_plan::plan_on_ground(&grid, start, goal, &params, control).map_err(|e| match e {
+            ground_plan::GroundPlanError::Plan(p) => p.map_points(|q| to_file(&grid.lift(&[*q])[0])).to_string(),
+            ground_plan::GroundPlanError::OffGround { which, z, ground } => ground_plan::GroundPlanError::OffGround {
+                which,
+                z: z + cloud.origin[2],
+                ground: ground + cloud.origin[2],
+            }
+            .to_string(),
+            other => other.to_string(),
+        })?;
+        return Ok((r, Some(Arc::new(grid))));
+    }
+    let params = pipeline_params(scenario, scene);
+    Pipeline::run(&scene.world, start, goal, &params, control)
+        .map(|r| (r, None))
+        .map_err(|e| e.map_points(to_file).to_string())
+}
+
 fn start_job(scenario: Res<Scenario>, clouds: Res<CloudState>, mut state: ResMut<PlanState>) {
     if !state.pending {
         return;
     }
-    let (Some(scene), Some(cloud)) = (clouds.scene.clone(), clouds.cloud.clone()) else {
+    let (Some(scene), Some(cloud)) = (clouds.scene.clone(), clouds.planning.clone()) else {
         return; // stays queued until the scene is ready
     };
     state.pending = false;
-    let start = cloud.to_local(&Point::from(scenario.start));
-    let goal = cloud.to_local(&Point::from(scenario.goal));
-    let params = pipeline_params(&scenario, &scene);
+    let start = cloud.to_local(&scenario.start_point());
+    let goal = cloud.to_local(&scenario.goal_point());
+    let task_scenario = scenario.clone();
+    let task_cloud = cloud.clone();
     let budget = Duration::from_secs_f64(scenario.params.time_limit);
     let cancel = Arc::new(AtomicBool::new(false));
     let live = Arc::new(Mutex::new(LiveTrees::default()));
@@ -190,12 +253,10 @@ fn start_job(scenario: Res<Scenario>, clouds: Res<CloudState>, mut state: ResMut
             progress: Some(&report),
             progress_every: 10,
         };
-        // Errors name the start and goal in the cloud's file coordinates.
-        Pipeline::run(&task_scene.world, start, goal, &params, &control)
-            .map_err(|e| e.map_points(|p| cloud.to_file(p)).to_string())
+        plan_scenario(&task_scenario, &task_scene, &task_cloud, &control)
     });
     state.status = PlanStatus::Running;
-    state.job = Some(Job { task, cancel, live, scene, start, goal, started: Instant::now() });
+    state.job = Some(Job { task, cancel, live, scene, cloud, start, goal, started: Instant::now() });
 }
 
 fn poll_job(mut state: ResMut<PlanState>) {
@@ -216,7 +277,7 @@ fn poll_job(mut state: ResMut<PlanState>) {
             warn!("planning refused: {e}");
             state.status = PlanStatus::Failed(e);
         }
-        Ok(result) => {
+        Ok((result, ground)) => {
             state.live = LiveTrees {
                 version: state.live.version + 1,
                 iteration: result.plan.iterations,
@@ -245,8 +306,15 @@ fn poll_job(mut state: ResMut<PlanState>) {
             if let Some(e) = &result.smooth_error {
                 warn!("{e}");
             }
-            state.outcome =
-                Some(Arc::new(PlanOutcome { result, scene: job.scene, start: job.start, goal: job.goal, elapsed }));
+            state.outcome = Some(Arc::new(PlanOutcome {
+                result,
+                scene: job.scene,
+                cloud: job.cloud,
+                ground,
+                start: job.start,
+                goal: job.goal,
+                elapsed,
+            }));
             state.outcome_version += 1;
         }
     }

@@ -8,16 +8,23 @@ use serde::{Deserialize, Serialize};
 
 use bto_core::PlannerKind;
 use bto_core::scene::ObstacleChoice;
+use bto_core::vehicle::{QuadParams, RoverParams, Se3Gains, TrajectoryLimits, VehicleKind};
 
-/// A planning scenario as users write it.
+/// A scenario as users write it: the mission (cloud, start, goal, planner
+/// and its parameters), the vehicle that flies or drives it, its trajectory
+/// limits and the verdict it must reach. One format for the app and the
+/// headless runner.
 #[derive(Resource, Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
-    /// Cloud file (.las, .laz, .ply): absolute, or relative to the scenario
-    /// file (or to the assets folder for the built-in scenario).
+    /// Cloud file (.las, .laz, .ply) or 2D map image (.bmp, .png): absolute,
+    /// or relative to the scenario file (or to the assets folder for the
+    /// built-in scenario).
     pub cloud: PathBuf,
-    /// Start and goal in the cloud's file coordinates.
+    /// Start and goal in the cloud's file coordinates; 2D maps take `[x, y]`.
+    #[serde(deserialize_with = "point_2_or_3")]
     pub start: [f64; 3],
+    #[serde(deserialize_with = "point_2_or_3")]
     pub goal: [f64; 3],
     #[serde(default)]
     pub planner: PlannerChoice,
@@ -26,10 +33,145 @@ pub struct Scenario {
     /// Plan as soon as the cloud is ready.
     #[serde(default = "yes")]
     pub plan_on_load: bool,
+    /// Fly or drive the vehicle as soon as a plan is ready.
+    #[serde(default = "yes")]
+    pub simulate_on_plan: bool,
+    #[serde(default)]
+    pub vehicle: VehicleConfig,
+    #[serde(default)]
+    pub trajectory: TrajectoryConfig,
+    #[serde(default)]
+    pub expect: Expect,
 }
 
 fn yes() -> bool {
     true
+}
+
+/// `[x, y]` (z = 0) or `[x, y, z]`.
+fn point_2_or_3<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
+    let v: Vec<f64> = Vec::deserialize(d)?;
+    match v.as_slice() {
+        [x, y] => Ok([*x, *y, 0.0]),
+        [x, y, z] => Ok([*x, *y, *z]),
+        _ => Err(serde::de::Error::invalid_length(v.len(), &"2 or 3 coordinates")),
+    }
+}
+
+/// The vehicle and its parameters; every field has a default.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct VehicleConfig {
+    /// quadrotor | rover | none (plan only).
+    pub kind: VehicleKind,
+    pub quadrotor: QuadParams,
+    pub gains: Se3Gains,
+    pub rover: RoverParams,
+    pub pursuit: PursuitConfig,
+}
+
+/// Rover steering and speed control.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct PursuitConfig {
+    /// Pure-pursuit lookahead `Ld = lookahead_gain · v + lookahead_min`.
+    pub lookahead_gain: f64,
+    pub lookahead_min: f64,
+    /// PI speed control: N per m/s, N per m.
+    pub speed_kp: f64,
+    pub speed_ki: f64,
+}
+
+impl Default for PursuitConfig {
+    fn default() -> Self {
+        Self { lookahead_gain: 0.5, lookahead_min: 1.0, speed_kp: 60.0, speed_ki: 20.0 }
+    }
+}
+
+/// Trajectory limits; unset fields take the vehicle's defaults
+/// (quadrotor 3 m/s, 2 m/s², 2 m/s²; rover 2 m/s, 1 m/s², 1 m/s²).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrajectoryConfig {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_speed: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_accel: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_lateral_accel: Option<f64>,
+}
+
+impl TrajectoryConfig {
+    pub fn limits(&self, kind: VehicleKind) -> TrajectoryLimits {
+        let d = kind.default_limits();
+        TrajectoryLimits {
+            max_speed: self.max_speed.unwrap_or(d.max_speed),
+            max_accel: self.max_accel.unwrap_or(d.max_accel),
+            max_lateral_accel: self.max_lateral_accel.unwrap_or(d.max_lateral_accel),
+        }
+    }
+}
+
+/// pass | fail.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ExpectOutcome {
+    #[default]
+    Pass,
+    Fail,
+}
+
+/// Why a run fails (or must fail).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Hash, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum FailReason {
+    /// Unspecified (written as "").
+    #[default]
+    #[serde(rename = "")]
+    Unspecified,
+    NoPath,
+    Collision,
+    Timeout,
+    Clearance,
+}
+
+impl FailReason {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FailReason::Unspecified => "",
+            FailReason::NoPath => "no_path",
+            FailReason::Collision => "collision",
+            FailReason::Timeout => "timeout",
+            FailReason::Clearance => "clearance",
+        }
+    }
+}
+
+/// The verdict a scenario must reach.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Expect {
+    pub outcome: ExpectOutcome,
+    /// With `outcome = "fail"`: the reason it must fail for.
+    pub reason: FailReason,
+    /// m
+    pub goal_tolerance: f64,
+    /// Simulated seconds.
+    pub sim_time_limit: f64,
+    /// m, over the whole run.
+    pub min_clearance: f64,
+}
+
+impl Default for Expect {
+    fn default() -> Self {
+        Self {
+            outcome: ExpectOutcome::Pass,
+            reason: FailReason::Unspecified,
+            goal_tolerance: 1.0,
+            sim_time_limit: 120.0,
+            min_clearance: 0.0,
+        }
+    }
 }
 
 /// Planner name as written in a scenario file.
@@ -72,6 +214,16 @@ pub struct ScenarioParams {
     pub max_iters: usize,
     /// Wall-clock budget of the core planner, seconds.
     pub time_limit: f64,
+    /// Tree-connection threshold; `None`: half the step.
+    pub threshold: Option<f64>,
+    /// BTO-RRT: probability of a random sample even when unblocked.
+    pub random_prob: f64,
+    /// Crop to a box in file coordinates: `[xmin, ymin, zmin, xmax, ymax, zmax]`.
+    pub crop: Option<[f64; 6]>,
+    /// Voxel-grid downsample to this voxel size (m).
+    pub voxel: Option<f64>,
+    /// Drop points of these classes before planning (e.g. `[7, 18]` noise).
+    pub drop_classes: Vec<u8>,
 }
 
 impl Default for ScenarioParams {
@@ -87,6 +239,11 @@ impl Default for ScenarioParams {
             upsample_iters: 1000,
             max_iters: 20_000,
             time_limit: 30.0,
+            threshold: None,
+            random_prob: 0.0,
+            crop: None,
+            voxel: None,
+            drop_classes: Vec::new(),
         }
     }
 }
@@ -118,15 +275,62 @@ impl Scenario {
             planner: PlannerChoice::Bto,
             params: ScenarioParams { max_altitude: Some(8.0), ..ScenarioParams::default() },
             plan_on_load: true,
+            simulate_on_plan: true,
+            vehicle: VehicleConfig::default(),
+            trajectory: TrajectoryConfig::default(),
+            expect: Expect::default(),
         }
+    }
+
+    /// True when the "cloud" is a 2D map image.
+    pub fn is_map2d(&self) -> bool {
+        matches!(
+            self.cloud.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref(),
+            Some("bmp" | "png")
+        )
+    }
+
+    pub fn start_point(&self) -> bto_core::Point {
+        bto_core::Point::from(self.start)
+    }
+
+    pub fn goal_point(&self) -> bto_core::Point {
+        bto_core::Point::from(self.goal)
+    }
+
+    /// Trajectory limits for the scenario's vehicle.
+    pub fn limits(&self) -> TrajectoryLimits {
+        self.trajectory.limits(self.vehicle.kind)
+    }
+
+    /// What the planner adds to the safe distance: the scenario's
+    /// `vehicle_radius` plus the vehicle's own radius and tracking margin.
+    pub fn planning_radius(&self) -> f64 {
+        let v = &self.vehicle;
+        self.params.vehicle_radius + bto_core::vehicle::planning_margin(v.kind, &v.quadrotor, &v.rover)
+    }
+
+    /// Parse a scenario; errors name the key and its line.
+    pub fn parse(text: &str, name: &str) -> Result<Self, ScenarioError> {
+        let s: Scenario = toml::from_str(text).map_err(|e| {
+            let line = e.span().map(|sp| text[..sp.start.min(text.len())].matches('\n').count() + 1);
+            let msg = e.message().replace('\n', " ");
+            ScenarioError::Invalid {
+                path: name.to_string(),
+                reason: match line {
+                    Some(l) => format!("line {l}: {msg}"),
+                    None => msg,
+                },
+            }
+        })?;
+        s.validate().map_err(|reason| ScenarioError::Invalid { path: name.to_string(), reason })?;
+        Ok(s)
     }
 
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let name = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { path: name.clone(), source })?;
-        let mut s: Scenario =
-            toml::from_str(&text).map_err(|e| ScenarioError::Invalid { path: name.clone(), reason: e.to_string() })?;
-        s.validate().map_err(|reason| ScenarioError::Invalid { path: name.clone(), reason })?;
+        let mut s = Self::parse(&text, &name)?;
         if s.cloud.is_relative() {
             let dir = path.parent().unwrap_or(Path::new("."));
             s.cloud = std::path::absolute(dir.join(&s.cloud)).unwrap_or_else(|_| dir.join(&s.cloud));
@@ -134,9 +338,18 @@ impl Scenario {
         Ok(s)
     }
 
-    pub fn save(&self, path: &Path) -> Result<(), ScenarioError> {
+    /// Save as TOML. The cloud path is written relative to the scenario
+    /// file; a relative cloud path is taken relative to `asset_root` (the
+    /// built-in scenario's).
+    pub fn save(&self, path: &Path, asset_root: &Path) -> Result<(), ScenarioError> {
         let err = |reason: String| ScenarioError::Write { path: path.display().to_string(), reason };
-        let text = toml::to_string_pretty(self).map_err(|e| err(e.to_string()))?;
+        let mut out = self.clone();
+        let cloud = if self.cloud.is_relative() { asset_root.join(&self.cloud) } else { self.cloud.clone() };
+        let cloud = std::path::absolute(&cloud).map_err(|e| err(e.to_string()))?;
+        let dir = std::path::absolute(path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")))
+            .map_err(|e| err(e.to_string()))?;
+        out.cloud = relative_path(&cloud, &dir);
+        let text = toml::to_string_pretty(&out).map_err(|e| err(e.to_string()))?;
         std::fs::write(path, text).map_err(|e| err(e.to_string()))
     }
 
@@ -148,12 +361,14 @@ impl Scenario {
         }
         let p = &self.params;
         let pos = |what: &str, v: Option<f64>| match v {
-            Some(x) if !(x.is_finite() && x > 0.0) => Err(format!("params.{what} must be positive, got {x}")),
+            Some(x) if !(x.is_finite() && x > 0.0) => Err(format!("{what} must be positive, got {x}")),
             _ => Ok(()),
         };
-        pos("step", p.step)?;
-        pos("safe_distance", p.safe_distance)?;
-        pos("time_limit", Some(p.time_limit))?;
+        pos("params.step", p.step)?;
+        pos("params.safe_distance", p.safe_distance)?;
+        pos("params.time_limit", Some(p.time_limit))?;
+        pos("params.threshold", p.threshold)?;
+        pos("params.voxel", p.voxel)?;
         if !(p.vehicle_radius.is_finite() && p.vehicle_radius >= 0.0) {
             return Err(format!("params.vehicle_radius must be ≥ 0, got {}", p.vehicle_radius));
         }
@@ -163,8 +378,71 @@ impl Scenario {
         if p.max_iters == 0 {
             return Err("params.max_iters must be at least 1".into());
         }
+        if !(0.0..=1.0).contains(&p.random_prob) {
+            return Err(format!("params.random_prob must lie in [0, 1], got {}", p.random_prob));
+        }
+        if let Some(c) = p.crop
+            && !(c.iter().all(|v| v.is_finite()) && c[0] < c[3] && c[1] < c[4] && c[2] < c[5])
+        {
+            return Err("params.crop: the minimum corner must lie below the maximum corner".into());
+        }
+        if let Some(z) = p.max_altitude
+            && !z.is_finite()
+        {
+            return Err("params.max_altitude must be a finite number".into());
+        }
+        let v = &self.vehicle;
+        v.quadrotor.validate()?;
+        v.rover.validate()?;
+        for (what, x) in [
+            ("vehicle.pursuit.lookahead_gain", v.pursuit.lookahead_gain),
+            ("vehicle.pursuit.speed_kp", v.pursuit.speed_kp),
+            ("vehicle.pursuit.speed_ki", v.pursuit.speed_ki),
+        ] {
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(format!("{what} must be ≥ 0, got {x}"));
+            }
+        }
+        pos("vehicle.pursuit.lookahead_min", Some(v.pursuit.lookahead_min))?;
+        self.limits().validate().map_err(|e| e.to_string())?;
+        let e = &self.expect;
+        pos("expect.goal_tolerance", Some(e.goal_tolerance))?;
+        pos("expect.sim_time_limit", Some(e.sim_time_limit))?;
+        if !(e.min_clearance.is_finite() && e.min_clearance >= 0.0) {
+            return Err(format!("expect.min_clearance must be ≥ 0, got {}", e.min_clearance));
+        }
+        if e.outcome == ExpectOutcome::Pass && e.reason != FailReason::Unspecified {
+            return Err("expect.reason is only meaningful with expect.outcome = \"fail\"".into());
+        }
+        if self.is_map2d() {
+            if v.kind != VehicleKind::None {
+                return Err("a 2D map plans only: set vehicle.kind = \"none\"".into());
+            }
+            if self.start[2] != 0.0 || self.goal[2] != 0.0 {
+                return Err("a 2D map takes start and goal as [x, y]".into());
+            }
+        }
         Ok(())
     }
+}
+
+/// `path` relative to the directory `base` (both absolute).
+pub fn relative_path(path: &Path, base: &Path) -> PathBuf {
+    use std::path::Component;
+    let p: Vec<Component> = path.components().collect();
+    let b: Vec<Component> = base.components().collect();
+    if p.first() != b.first() {
+        return path.to_path_buf(); // another drive or root: keep absolute
+    }
+    let common = p.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    let mut out = PathBuf::new();
+    for _ in common..b.len() {
+        out.push("..");
+    }
+    for c in &p[common..] {
+        out.push(c.as_os_str());
+    }
+    out
 }
 
 /// Inserts the default scenario unless the caller already inserted one.
@@ -186,33 +464,84 @@ mod tests {
     fn round_trips_through_toml() {
         let s = Scenario::default_delft();
         let text = toml::to_string_pretty(&s).unwrap();
-        let back: Scenario = toml::from_str(&text).unwrap();
+        let back = Scenario::parse(&text, "x").unwrap();
         assert_eq!(s, back);
     }
 
     #[test]
-    fn shipped_scenarios_load_and_the_default_is_one_of_them() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios");
-        let street = Scenario::load(&dir.join("delft_street_level.toml")).unwrap();
-        assert!(street.cloud.exists(), "{}", street.cloud.display());
-        let default = Scenario::default_delft();
-        assert_eq!(Scenario { cloud: default.cloud.clone(), ..street }, default);
-        let canal = Scenario::load(&dir.join("delft_over_the_canal.toml")).unwrap();
-        assert!(canal.cloud.exists());
-        assert_eq!(canal.params, ScenarioParams::default());
+    fn saving_writes_the_cloud_relative_to_the_scenario_and_loads_back_from_anywhere() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+        let dir = std::env::temp_dir().join(format!("bto-sim-save-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("sub")).unwrap();
+        let file = dir.join("sub/mission.toml");
+        let s = Scenario::default_delft();
+        s.save(&file, &root).unwrap();
+        let text = std::fs::read_to_string(&file).unwrap();
+        assert!(!text.contains(&*root.to_string_lossy()), "relative, not absolute:\n{text}");
+        let back = Scenario::load(&file).unwrap();
+        assert!(back.cloud.exists(), "{}", back.cloud.display());
+        assert_eq!(std::fs::canonicalize(&back.cloud).unwrap(), std::fs::canonicalize(root.join(&s.cloud)).unwrap());
+        assert_eq!(Scenario { cloud: s.cloud.clone(), ..back }, s);
+        std::fs::remove_dir_all(dir).ok();
     }
 
     #[test]
-    fn invalid_scenarios_are_rejected_with_reasons() {
-        let bad = "cloud = 'x.laz'\nstart = [0, 0]\ngoal = [1, 1, 1]\n";
-        assert!(toml::from_str::<Scenario>(bad).is_err());
+    fn relative_paths() {
+        assert_eq!(relative_path(Path::new("/a/b/c.laz"), Path::new("/a/d")), PathBuf::from("../b/c.laz"));
+        assert_eq!(relative_path(Path::new("/a/b/c.laz"), Path::new("/a/b")), PathBuf::from("c.laz"));
+    }
+
+    #[test]
+    fn errors_name_the_key_and_its_line() {
         let unknown = "cloud = 'x.laz'\nstart = [0, 0, 0]\ngoal = [1, 1, 1]\ncolour = 3\n";
-        assert!(toml::from_str::<Scenario>(unknown).is_err());
+        let e = Scenario::parse(unknown, "s.toml").unwrap_err().to_string();
+        assert!(e.contains("line 4") && e.contains("colour"), "{e}");
+        let wrong = "cloud = 'x.laz'\nstart = [0, 0, 0]\ngoal = [1, 1, 1]\n[params]\nseed = 'one'\n";
+        let e = Scenario::parse(wrong, "s.toml").unwrap_err().to_string();
+        assert!(e.contains("line 5") && e.contains("seed"), "{e}");
+        assert!(!e.contains('\n'), "one line: {e}");
+        let nested = "cloud = 'x.laz'\nstart = [0, 0, 0]\ngoal = [1, 1, 1]\n[vehicle]\nkind = 'boat'\n";
+        let e = Scenario::parse(nested, "s.toml").unwrap_err().to_string();
+        assert!(e.contains("line 5") && e.contains("boat"), "{e}");
+        let short = "cloud = 'x.laz'\nstart = [0]\ngoal = [1, 1, 1]\n";
+        assert!(Scenario::parse(short, "s").unwrap_err().to_string().contains("line 2"));
+    }
+
+    #[test]
+    fn maps_take_two_coordinates_and_plan_only() {
+        let ok = "cloud = 'map1.bmp'\nstart = [10, 10]\ngoal = [490, 490]\n[vehicle]\nkind = 'none'\n";
+        let s = Scenario::parse(ok, "m").unwrap();
+        assert!(s.is_map2d());
+        assert_eq!(s.start, [10.0, 10.0, 0.0]);
+        let flying = "cloud = 'map1.bmp'\nstart = [10, 10]\ngoal = [490, 490]\n";
+        assert!(Scenario::parse(flying, "m").unwrap_err().to_string().contains("vehicle.kind"));
+    }
+
+    #[test]
+    fn the_vehicle_widens_the_planning_radius() {
+        let mut s = Scenario::default_delft();
+        s.vehicle.kind = VehicleKind::Quadrotor;
+        let quad = s.planning_radius();
+        assert!((quad - (0.348 + bto_core::vehicle::QUAD_TRACKING_MARGIN)).abs() < 1e-9);
+        s.vehicle.kind = VehicleKind::None;
+        assert_eq!(s.planning_radius(), 0.0);
+        s.vehicle.kind = VehicleKind::Rover;
+        assert_eq!(s.limits(), TrajectoryLimits::ROVER);
+    }
+
+    #[test]
+    fn invalid_values_are_rejected_with_reasons() {
         let mut s = Scenario::default_delft();
         s.params.step = Some(-1.0);
         assert!(s.validate().unwrap_err().contains("step"));
         s.params.step = None;
         s.start[0] = f64::NAN;
         assert!(s.validate().unwrap_err().contains("start"));
+        let mut s = Scenario::default_delft();
+        s.trajectory.max_speed = Some(0.0);
+        assert!(s.validate().unwrap_err().contains("max_speed"));
+        let mut s = Scenario::default_delft();
+        s.expect.reason = FailReason::NoPath;
+        assert!(s.validate().unwrap_err().contains("expect.reason"));
     }
 }

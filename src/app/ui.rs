@@ -15,7 +15,9 @@ use super::cloud::{CloudState, CloudStatus};
 use super::planning::{CancelPlan, PlanRequest, PlanState, PlanStatus};
 use super::points::ColorMode;
 use super::scenario::{PlannerChoice, Scenario};
+use super::vehicle::{ResetSimulation, SimState, SimStatus, SimulateRequest};
 use super::viz::Layers;
+use bto_core::vehicle::VehicleKind;
 
 #[derive(Resource)]
 struct UiState {
@@ -46,8 +48,20 @@ fn shortcuts(
     keys: Res<ButtonInput<KeyCode>>,
     mut plan: MessageWriter<PlanRequest>,
     mut cancel: MessageWriter<CancelPlan>,
+    mut simulate: MessageWriter<SimulateRequest>,
+    mut time: ResMut<Time<Virtual>>,
     mut layers: ResMut<Layers>,
 ) {
+    if keys.just_pressed(KeyCode::KeyG) {
+        simulate.write(SimulateRequest);
+    }
+    if keys.just_pressed(KeyCode::Space) {
+        if time.is_paused() {
+            time.unpause();
+        } else {
+            time.pause();
+        }
+    }
     if keys.just_pressed(KeyCode::KeyP) {
         plan.write(PlanRequest);
     }
@@ -74,9 +88,83 @@ fn planner_label(p: PlannerChoice) -> &'static str {
     }
 }
 
+fn vehicle_label(k: VehicleKind) -> &'static str {
+    match k {
+        VehicleKind::Quadrotor => "quadrotor (RotorS iris)",
+        VehicleKind::Rover => "ground rover",
+        VehicleKind::None => "none (plan only)",
+    }
+}
+
+/// Vehicle choice, simulate / reset / pause / speed, and the run's numbers.
+fn vehicle_section(
+    ui: &mut egui::Ui,
+    sc: &mut Scenario,
+    sim: &SimState,
+    time: &mut Time<Virtual>,
+    sim_tx: &mut MessageWriter<SimulateRequest>,
+    reset_tx: &mut MessageWriter<ResetSimulation>,
+) {
+    ui.heading("Vehicle");
+    egui::ComboBox::from_label("vehicle").selected_text(vehicle_label(sc.vehicle.kind)).show_ui(ui, |ui| {
+        for k in [VehicleKind::Quadrotor, VehicleKind::Rover, VehicleKind::None] {
+            ui.selectable_value(&mut sc.vehicle.kind, k, vehicle_label(k));
+        }
+    });
+    ui.checkbox(&mut sc.simulate_on_plan, "simulate when a plan is ready");
+    ui.horizontal(|ui| {
+        if ui.button("Simulate (G)").on_hover_text("fly or drive the smoothed path").clicked() {
+            sim_tx.write(SimulateRequest);
+        }
+        if ui.button("Reset").clicked() {
+            reset_tx.write(ResetSimulation);
+        }
+        let label = if time.is_paused() { "Resume (Space)" } else { "Pause (Space)" };
+        if ui.button(label).clicked() {
+            if time.is_paused() {
+                time.unpause();
+            } else {
+                time.pause();
+            }
+        }
+    });
+    ui.horizontal(|ui| {
+        ui.label("speed");
+        for k in [1.0, 4.0, 16.0] {
+            if ui.selectable_label(time.relative_speed() == k, format!("×{k}")).clicked() {
+                time.set_relative_speed(k);
+            }
+        }
+    });
+    let status = match &sim.status {
+        SimStatus::Failed(e) => e.clone(),
+        s => format!("{s:?}"),
+    };
+    ui.label(status);
+    if sim.mission.is_some() {
+        let s = &sim.summary;
+        ui.label(format!("t = {:.1} s · flown {:.1} m · {:.1} m to the goal", sim.time(), s.distance_m, s.final_distance_to_goal_m));
+        ui.label(format!(
+            "tracking error max {:.2} m (rms {:.2}) · min clearance {:.2} m",
+            s.max_tracking_error_m, s.rms_tracking_error_m, s.min_clearance_m
+        ));
+        if let Some(c) = sim.collisions.first() {
+            ui.colored_label(
+                egui::Color32::LIGHT_RED,
+                format!("collision ({}) at t = {:.2} s, [{:.1}, {:.1}, {:.1}]", c.kind, c.t, c.position[0], c.position[1], c.position[2]),
+            );
+        }
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn panel(
     mut contexts: EguiContexts,
+    sim: Res<SimState>,
+    mut time: ResMut<Time<Virtual>>,
+    mut sim_tx: MessageWriter<SimulateRequest>,
+    mut reset_tx: MessageWriter<ResetSimulation>,
+    root: Option<Res<super::cloud::AssetRoot>>,
     mut scenario: ResMut<Scenario>,
     clouds: Res<CloudState>,
     plan: Res<PlanState>,
@@ -154,6 +242,8 @@ fn panel(
                 ui.label("vehicle radius (m)");
                 ui.add(egui::DragValue::new(&mut sc.params.vehicle_radius).speed(0.05).range(0.0..=20.0));
             });
+            ui.separator();
+            vehicle_section(ui, &mut sc, &sim, &mut time, &mut sim_tx, &mut reset_tx);
             if sc != *scenario && sc.validate().is_ok() {
                 *scenario = sc;
             }
@@ -174,7 +264,8 @@ fn panel(
             ui.horizontal(|ui| {
                 let path = PathBuf::from(&ui_state.scenario_path);
                 if ui.button("Save").clicked() {
-                    ui_state.message = Some(match scenario.save(&path) {
+                    let root = root.as_ref().map_or(PathBuf::from("assets"), |r| r.0.clone());
+                    ui_state.message = Some(match scenario.save(&path, &root) {
                         Ok(()) => format!("saved {}", path.display()),
                         Err(e) => e.to_string(),
                     });

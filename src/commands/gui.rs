@@ -9,7 +9,6 @@ use bevy::window::WindowResolution;
 
 use crate::app::scenario::Scenario;
 use crate::app::screenshot::AutoExit;
-use crate::app::{HeadlessPlugins, VisualPlugins};
 use crate::cli::{CliError, GuiArgs};
 
 /// Where the assets are: `BTO_SIM_ASSETS`, else `./assets` when it holds
@@ -51,22 +50,12 @@ pub fn run(args: &GuiArgs) -> Result<ExitCode, CliError> {
         return Err(CliError::bad("--timeout must be a positive number of seconds"));
     }
     let root = asset_root();
-    let mut app = App::new();
-    app.insert_resource(scenario);
-    crate::app::register_asset_sources(&mut app, &root);
-    app.add_plugins(
-        DefaultPlugins
-            .set(WindowPlugin {
-                primary_window: Some(Window {
-                    title: "bto-sim: BTO-RRT on point clouds".into(),
-                    resolution: WindowResolution::new(w, h),
-                    ..default()
-                }),
-                ..default()
-            })
-            .set(AssetPlugin { file_path: root.to_string_lossy().into_owned(), ..default() }),
-    );
-    app.add_plugins((HeadlessPlugins, VisualPlugins));
+    let window = Window {
+        title: "bto-sim: BTO-RRT on point clouds".into(),
+        resolution: WindowResolution::new(w, h),
+        ..default()
+    };
+    let mut app = crate::app::build_app(scenario, &root, crate::app::AppMode::Window(window));
     if args.show_solid {
         app.world_mut().resource_mut::<crate::app::viz::Layers>().solid = true;
     }

@@ -5,5 +5,6 @@ pub mod bench;
 pub mod cloud;
 pub mod gen_city;
 pub mod gui;
+pub mod headless;
 pub mod plan;
 pub mod plan3d;

@@ -166,6 +166,7 @@ fn reject_cloud_options(args: &PlanArgs) -> Result<(), CliError> {
     flag(c.outliers.is_some(), "--outliers");
     flag(args.export.is_some(), "--export");
     flag(args.export_stage.is_some(), "--export-stage");
+    flag(args.vehicle != bto_core::vehicle::VehicleKind::None, "--vehicle");
     if used.is_empty() {
         Ok(())
     } else {

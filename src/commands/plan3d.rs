@@ -4,6 +4,7 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use bto_core::cloud::PointCloud;
+use bto_core::vehicle::{QuadParams, ROVER_TRACKING_MARGIN, RoverParams, VehicleKind, ground_plan, planning_margin};
 use bto_core::{Point, StageName};
 
 use crate::cli::{CliError, PlanArgs};
@@ -25,19 +26,54 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
     let goal_file = plan::parse_point("goal", &args.goal, 3)?;
     let loaded = cloud::load(&args.map, &args.cloud_opts, args.output.quiet, true)?;
     let c = &loaded.cloud;
-    let scene = cloud::scene(c, &args.cloud_opts, args.opts.step)?;
+    let (quad, rover) = (QuadParams::default(), RoverParams::default());
+    let mut cloud_opts = args.cloud_opts.clone();
+    cloud_opts.vehicle_radius += planning_margin(args.vehicle, &quad, &rover);
+    if args.vehicle == VehicleKind::Rover {
+        cloud_opts.max_altitude = None; // a rover drives on the ground
+    }
+    let scene = cloud::scene(c, &cloud_opts, args.opts.step)?;
     let start = c.to_local(&start_file);
     let goal = c.to_local(&goal_file);
-    let mut opts = args.opts.clone();
-    opts.step = Some(scene.step);
-    let params = plan::pipeline_params(&opts, scene.step, scene.pipeline_params().smooth.sample_spacing)?;
     let budget = plan::time_budget(&args.opts)?;
-    let result = plan::run_pipeline(&scene.world, start, goal, &params, budget, &|p| c.to_file(p))?;
+    let (params, result) = if args.vehicle == VehicleKind::Rover {
+        let margin = ROVER_TRACKING_MARGIN + args.cloud_opts.vehicle_radius;
+        let grid = ground_plan::ground_grid(c, &scene, &rover, margin).map_err(CliError::bad)?;
+        let defaults = ground_plan::ground_params(&grid, args.opts.step.unwrap_or(scene.step));
+        let mut opts = args.opts.clone();
+        opts.step = Some(defaults.plan.step);
+        let params = plan::pipeline_params(&opts, defaults.plan.step, defaults.smooth.sample_spacing)?;
+        let mut control = bto_core::Control::default();
+        if let Some(b) = budget {
+            control = control.with_time_budget(b);
+        }
+        let result = ground_plan::plan_on_ground(&grid, start, goal, &params, &control).map_err(|e| match e {
+            ground_plan::GroundPlanError::Plan(p) => CliError::bad(p.map_points(|q| c.to_file(&grid.lift(&[*q])[0]))),
+            ground_plan::GroundPlanError::OffGround { which, z, ground } => CliError::bad(
+                ground_plan::GroundPlanError::OffGround { which, z: z + c.origin[2], ground: ground + c.origin[2] },
+            ),
+            other => CliError::bad(other),
+        })?;
+        (params, result)
+    } else {
+        let mut opts = args.opts.clone();
+        opts.step = Some(scene.step);
+        let params = plan::pipeline_params(&opts, scene.step, scene.pipeline_params().smooth.sample_spacing)?;
+        let result = plan::run_pipeline(&scene.world, start, goal, &params, budget, &|p| c.to_file(p))?;
+        (params, result)
+    };
     let frame = FileFrame(c);
     let mut report = PlanReport::new(&args.map.display().to_string(), &start, &goal, &params, &result, &frame);
     report.params.safe_distance = Some(scene.safe);
     report.params.obstacles = Some(scene.world.mode().name().to_string());
     report.notes.extend(scene.notes.iter().cloned());
+    if args.vehicle != VehicleKind::None {
+        report.notes.push(format!(
+            "vehicle: {} (safe distance includes {:.2} m for its size and tracking margin)",
+            args.vehicle.name(),
+            planning_margin(args.vehicle, &quad, &rover)
+        ));
+    }
     if args.cloud_opts.obstacles == bto_core::scene::ObstacleChoice::Auto {
         report.notes.push(format!("obstacles: auto chose {} ({})", scene.auto.mode.name(), scene.auto.reason));
     }

@@ -18,6 +18,7 @@ pub mod pipeline;
 pub mod plan;
 pub mod scene;
 pub mod smooth;
+pub mod vehicle;
 pub mod world;
 
 pub use geom::{Aabb, Point};

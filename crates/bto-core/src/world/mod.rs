@@ -6,6 +6,7 @@
 
 mod cloud_world;
 mod grid;
+pub mod ground;
 pub mod kd;
 pub mod surface;
 pub mod traverse;
@@ -13,6 +14,7 @@ pub mod verify;
 
 pub use cloud_world::{CloudWorld, ObstacleMode};
 pub use grid::{GridError, GridWorld};
+pub use ground::{GroundGrid, GroundParams};
 pub use kd::KdIndex;
 pub use surface::{ColumnGrid, SurfaceModel, SurfaceParams};
 

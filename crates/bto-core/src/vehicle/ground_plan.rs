@@ -1,0 +1,89 @@
+//! Planning for a ground rover: on the drivable-ground grid, in the plane,
+//! with the same BTO-RRT and three optimisation steps, then lifted onto the
+//! terrain.
+
+use crate::cloud::PointCloud;
+use crate::geom::Point;
+use crate::pipeline::{Pipeline, PipelineError, PipelineParams, PipelineResult};
+use crate::plan::Control;
+use crate::scene::Scene;
+use crate::world::ground::{GroundError, GroundGrid, GroundParams};
+
+use super::rover::RoverParams;
+
+/// A rover's start or goal may lie this far above or below the terrain, m.
+pub const GROUND_Z_TOLERANCE: f64 = 2.0;
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GroundPlanError {
+    #[error(transparent)]
+    Grid(#[from] GroundError),
+    #[error(
+        "the rover's {which} must lie on the ground: its z is {z:.2} but the terrain there is at {ground:.2} (at most {GROUND_Z_TOLERANCE} m apart)"
+    )]
+    OffGround { which: &'static str, z: f64, ground: f64 },
+    #[error(transparent)]
+    Plan(#[from] PipelineError),
+}
+
+/// The ground grid for a rover in a scene: cells of a quarter metre (at
+/// most 4 M cells), obstacles between the rover's step height and its
+/// height, inflated by its half-width plus `margin`.
+pub fn ground_grid(cloud: &PointCloud, scene: &Scene, rover: &RoverParams, margin: f64) -> Result<GroundGrid, GroundError> {
+    let b = cloud.local_bounds();
+    let area = (b.max[0] - b.min[0]).max(1.0) * (b.max[1] - b.min[1]).max(1.0);
+    let cell = 0.25f64.max((area / 4.0e6).sqrt());
+    let p = GroundParams {
+        cell,
+        step_height: rover.step_height,
+        vehicle_height: rover.height,
+        max_slope_deg: rover.max_slope_deg,
+        inflate: rover.half_width() + margin,
+    };
+    GroundGrid::build(cloud, &scene.surface, &p)
+}
+
+/// Pipeline parameters for the ground: the scene's step (at least four
+/// cells), spline samples half a cell apart.
+pub fn ground_params(grid: &GroundGrid, scene_step: f64) -> PipelineParams {
+    let step = scene_step.max(4.0 * grid.cell);
+    PipelineParams {
+        plan: crate::plan::PlanParams::for_step(step),
+        smooth: crate::smooth::SmoothParams { sample_spacing: grid.cell / 2.0, ..Default::default() },
+        ..Default::default()
+    }
+}
+
+/// Plan from `start` to `goal` (local frame, z on the terrain) and lift
+/// every stage and both trees onto the terrain.
+pub fn plan_on_ground(
+    grid: &GroundGrid,
+    start: Point,
+    goal: Point,
+    params: &PipelineParams,
+    control: &Control<'_>,
+) -> Result<PipelineResult, GroundPlanError> {
+    for (which, p) in [("start", start), ("goal", goal)] {
+        let ground = grid.ground_at(p.x, p.y);
+        if !((p.z - ground).abs() <= GROUND_Z_TOLERANCE) {
+            return Err(GroundPlanError::OffGround { which, z: p.z, ground });
+        }
+    }
+    let flat = |p: Point| Point::new(p.x, p.y, 0.0);
+    let mut r = Pipeline::run(grid, flat(start), flat(goal), params, control)?;
+    for s in &mut r.stages {
+        s.points = grid.lift(&s.points);
+        s.length = crate::geom::path_length(&s.points);
+    }
+    if let Some(path) = &mut r.plan.path {
+        *path = grid.lift(path);
+    }
+    for t in [&mut r.plan.start_tree, &mut r.plan.goal_tree] {
+        t.nodes = grid.lift(&t.nodes);
+    }
+    if let Some(s) = &mut r.smoothed {
+        s.samples = grid.lift(&s.samples);
+        s.key_points = grid.lift(&s.key_points);
+    }
+    Ok(r)
+}

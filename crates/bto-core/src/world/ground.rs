@@ -1,0 +1,365 @@
+//! Drivable ground for a rover: a 2D occupancy grid derived from the cloud
+//! and its terrain model, in metres, behind the same [`CollisionWorld`]
+//! trait (so BTO-RRT and the three optimisation steps run on it unchanged).
+//!
+//! A cell is blocked when
+//! - points lie between `step_height` above the ground and the rover's
+//!   height (walls, cars, bollards, low branches),
+//! - the terrain is steeper than the rover's slope limit,
+//! - there is no ground to drive on: water (class 9), or no point at all in
+//!   the cell and its neighbours (canals leave such gaps in airborne scans).
+//!
+//! The blocked cells are then widened by the rover's half-width plus a
+//! margin, so that the planned centre line leaves room for the chassis.
+
+use crate::cloud::PointCloud;
+use crate::geom::{Aabb, Point};
+use crate::world::surface::SurfaceModel;
+use crate::world::{CollisionWorld, GridWorld};
+
+pub const CLASS_WATER: u8 = 9;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GroundParams {
+    /// Cell size, m.
+    pub cell: f64,
+    /// Obstacles start this far above the ground, m.
+    pub step_height: f64,
+    /// ... and end at the vehicle's height, m.
+    pub vehicle_height: f64,
+    pub max_slope_deg: f64,
+    /// Widening of the blocked cells: half-width + margin, m.
+    pub inflate: f64,
+}
+
+/// Why cells are blocked, for reports.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct GroundStats {
+    pub cells: usize,
+    pub obstacle: usize,
+    pub slope: usize,
+    pub water: usize,
+    pub no_data: usize,
+    pub blocked_after_inflation: usize,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GroundError {
+    #[error("invalid ground-grid setting: {0}")]
+    BadSetting(String),
+    #[error("the ground grid would have {0} cells (more than 50 M): give a coarser cell size or crop the cloud")]
+    TooLarge(usize),
+}
+
+/// The drivable-ground grid.
+#[derive(Debug, Clone)]
+pub struct GroundGrid {
+    pub origin: [f64; 2],
+    pub cell: f64,
+    pub nx: usize,
+    pub ny: usize,
+    /// Ground height at each cell centre (local frame).
+    pub ground: Vec<f32>,
+    /// Blocked before inflation (what the clearance monitor measures to).
+    pub blocked: Vec<bool>,
+    /// The inflated grid the planner uses, in cell units.
+    grid: GridWorld,
+    pub stats: GroundStats,
+}
+
+impl GroundGrid {
+    pub fn build(cloud: &PointCloud, surface: &SurfaceModel, p: &GroundParams) -> Result<Self, GroundError> {
+        let pos = |what: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(GroundError::BadSetting(format!("{what} must be positive, got {v}")))
+            }
+        };
+        pos("cell", p.cell)?;
+        pos("step height", p.step_height)?;
+        pos("vehicle height", p.vehicle_height)?;
+        pos("max slope", p.max_slope_deg)?;
+        if !(p.inflate.is_finite() && p.inflate >= 0.0) {
+            return Err(GroundError::BadSetting(format!("inflation must be ≥ 0, got {}", p.inflate)));
+        }
+        if p.vehicle_height <= p.step_height {
+            return Err(GroundError::BadSetting("the vehicle height must exceed the step height".into()));
+        }
+        let b = cloud.local_bounds();
+        let nx = (((b.max[0] - b.min[0]) / p.cell).ceil() as usize).max(1);
+        let ny = (((b.max[1] - b.min[1]) / p.cell).ceil() as usize).max(1);
+        if nx.saturating_mul(ny) > 50_000_000 {
+            return Err(GroundError::TooLarge(nx.saturating_mul(ny)));
+        }
+        let origin = [b.min[0], b.min[1]];
+        let n = nx * ny;
+        let centre = |c: usize| (origin[0] + ((c % nx) as f64 + 0.5) * p.cell, origin[1] + ((c / nx) as f64 + 0.5) * p.cell);
+        let ground: Vec<f32> = (0..n)
+            .map(|c| {
+                let (x, y) = centre(c);
+                surface.ground_at(x, y) as f32
+            })
+            .collect();
+        let mut obstacle = vec![false; n];
+        let mut water = vec![false; n];
+        let mut has_data = vec![false; n];
+        let class = cloud.attributes.classification.as_deref();
+        for (i, q) in cloud.points.iter().enumerate() {
+            let cx = ((q[0] as f64 - origin[0]) / p.cell).floor();
+            let cy = ((q[1] as f64 - origin[1]) / p.cell).floor();
+            if cx < 0.0 || cy < 0.0 || cx >= nx as f64 || cy >= ny as f64 {
+                continue;
+            }
+            let c = cy as usize * nx + cx as usize;
+            has_data[c] = true;
+            if class.is_some_and(|k| k[i] == CLASS_WATER) {
+                water[c] = true;
+                continue;
+            }
+            let h = q[2] as f64 - ground[c] as f64;
+            if h > p.step_height && h < p.vehicle_height {
+                obstacle[c] = true;
+            }
+        }
+        // Small holes in the coverage are not gaps in the ground.
+        let data = dilate(&has_data, nx, ny, 1);
+        let max_grad = p.max_slope_deg.to_radians().tan();
+        let mut stats = GroundStats { cells: n, ..Default::default() };
+        let mut blocked = vec![false; n];
+        for c in 0..n {
+            let (ix, iy) = (c % nx, c / nx);
+            let g = |x: usize, y: usize| ground[y * nx + x] as f64;
+            let (x0, x1) = (ix.saturating_sub(1), (ix + 1).min(nx - 1));
+            let (y0, y1) = (iy.saturating_sub(1), (iy + 1).min(ny - 1));
+            let gx = if x1 > x0 { (g(x1, iy) - g(x0, iy)) / ((x1 - x0) as f64 * p.cell) } else { 0.0 };
+            let gy = if y1 > y0 { (g(ix, y1) - g(ix, y0)) / ((y1 - y0) as f64 * p.cell) } else { 0.0 };
+            let steep = gx.hypot(gy) > max_grad;
+            if obstacle[c] {
+                stats.obstacle += 1;
+            } else if water[c] {
+                stats.water += 1;
+            } else if !data[c] {
+                stats.no_data += 1;
+            } else if steep {
+                stats.slope += 1;
+            }
+            blocked[c] = obstacle[c] || water[c] || !data[c] || steep;
+        }
+        let r = (p.inflate / p.cell).ceil() as i64;
+        let inflated = dilate_disc(&blocked, nx, ny, r, p.inflate / p.cell);
+        stats.blocked_after_inflation = inflated.iter().filter(|b| **b).count();
+        let grid = GridWorld::from_cells(nx, ny, inflated).expect("sizes match and are non-zero");
+        Ok(Self { origin, cell: p.cell, nx, ny, ground, blocked, grid, stats })
+    }
+
+    fn to_cell(&self, p: &Point) -> Point {
+        Point::new((p.x - self.origin[0]) / self.cell, (p.y - self.origin[1]) / self.cell, 0.0)
+    }
+
+    /// Ground height at `(x, y)`, bilinear between cell centres.
+    pub fn ground_at(&self, x: f64, y: f64) -> f64 {
+        let fx = ((x - self.origin[0]) / self.cell - 0.5).clamp(0.0, (self.nx - 1) as f64);
+        let fy = ((y - self.origin[1]) / self.cell - 0.5).clamp(0.0, (self.ny - 1) as f64);
+        let (x0, y0) = (fx.floor() as usize, fy.floor() as usize);
+        let (x1, y1) = ((x0 + 1).min(self.nx - 1), (y0 + 1).min(self.ny - 1));
+        let (u, v) = (fx - x0 as f64, fy - y0 as f64);
+        let g = |x: usize, y: usize| self.ground[y * self.nx + x] as f64;
+        (1.0 - v) * ((1.0 - u) * g(x0, y0) + u * g(x1, y0)) + v * ((1.0 - u) * g(x0, y1) + u * g(x1, y1))
+    }
+
+    /// A path in the plane lifted onto the terrain.
+    pub fn lift(&self, path: &[Point]) -> Vec<Point> {
+        path.iter().map(|p| Point::new(p.x, p.y, self.ground_at(p.x, p.y))).collect()
+    }
+
+    /// Horizontal distance from `(x, y)` to the nearest blocked cell (before
+    /// inflation), searched up to `cap` metres (returns `cap` beyond).
+    pub fn obstacle_distance(&self, x: f64, y: f64, cap: f64) -> f64 {
+        let r = (cap / self.cell).ceil() as i64 + 1;
+        let cx = ((x - self.origin[0]) / self.cell).floor() as i64;
+        let cy = ((y - self.origin[1]) / self.cell).floor() as i64;
+        let mut best = cap;
+        for j in cy - r..=cy + r {
+            for i in cx - r..=cx + r {
+                let outside = i < 0 || j < 0 || i >= self.nx as i64 || j >= self.ny as i64;
+                if !outside && !self.blocked[j as usize * self.nx + i as usize] {
+                    continue;
+                }
+                let x0 = self.origin[0] + i as f64 * self.cell;
+                let y0 = self.origin[1] + j as f64 * self.cell;
+                let dx = (x0 - x).max(0.0).max(x - (x0 + self.cell));
+                let dy = (y0 - y).max(0.0).max(y - (y0 + self.cell));
+                best = best.min(dx.hypot(dy));
+            }
+        }
+        best
+    }
+
+    /// Fraction of the cells the planner may use.
+    pub fn drivable_fraction(&self) -> f64 {
+        1.0 - self.stats.blocked_after_inflation as f64 / self.stats.cells.max(1) as f64
+    }
+
+    /// Why a ground position (local frame, z ignored) is not drivable.
+    pub fn why_blocked(&self, p: &Point) -> Option<String> {
+        let c = self.to_cell(p);
+        if c.x < 0.0 || c.y < 0.0 || c.x >= self.nx as f64 || c.y >= self.ny as f64 {
+            return Some("is outside the cloud".into());
+        }
+        let i = c.y as usize * self.nx + c.x as usize;
+        if self.blocked[i] {
+            return Some("is on a cell that is not drivable (an obstacle, water, no ground or too steep)".into());
+        }
+        if !self.grid.is_free(&c) {
+            return Some("is too close to an obstacle for the rover's width".into());
+        }
+        None
+    }
+}
+
+impl CollisionWorld for GroundGrid {
+    fn bounds(&self) -> Aabb {
+        Aabb {
+            min: [self.origin[0], self.origin[1], 0.0],
+            max: [self.origin[0] + self.nx as f64 * self.cell, self.origin[1] + self.ny as f64 * self.cell, 0.0],
+        }
+    }
+    fn dim(&self) -> usize {
+        2
+    }
+    fn is_free(&self, p: &Point) -> bool {
+        crate::geom::is_finite(p) && self.bounds().contains(&Point::new(p.x, p.y, 0.0)) && self.grid.is_free(&self.to_cell(p))
+    }
+    fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
+        self.grid.first_hit(&self.to_cell(a), &self.to_cell(b))
+    }
+    fn why_invalid(&self, p: &Point) -> Option<String> {
+        if !crate::geom::is_finite(p) {
+            return Some("has a non-finite coordinate".into());
+        }
+        self.why_blocked(p)
+    }
+}
+
+fn dilate(v: &[bool], nx: usize, ny: usize, r: usize) -> Vec<bool> {
+    let mut out = v.to_vec();
+    for y in 0..ny {
+        for x in 0..nx {
+            if v[y * nx + x] {
+                for j in y.saturating_sub(r)..=(y + r).min(ny - 1) {
+                    for i in x.saturating_sub(r)..=(x + r).min(nx - 1) {
+                        out[j * nx + i] = true;
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Widen blocked cells by a disc of `radius` cells (cell-to-cell distance
+/// measured between the nearest points of the two cells).
+fn dilate_disc(v: &[bool], nx: usize, ny: usize, r: i64, radius: f64) -> Vec<bool> {
+    let mut offsets = Vec::new();
+    for j in -r..=r {
+        for i in -r..=r {
+            let (dx, dy) = ((i.abs() - 1).max(0) as f64, (j.abs() - 1).max(0) as f64);
+            if dx.hypot(dy) < radius {
+                offsets.push((i, j));
+            }
+        }
+    }
+    let mut out = v.to_vec();
+    for y in 0..ny as i64 {
+        for x in 0..nx as i64 {
+            if !v[y as usize * nx + x as usize] {
+                continue;
+            }
+            for &(i, j) in &offsets {
+                let (a, b) = (x + i, y + j);
+                if a >= 0 && b >= 0 && a < nx as i64 && b < ny as i64 {
+                    out[b as usize * nx + a as usize] = true;
+                }
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::surface::SurfaceParams;
+
+    /// A flat 40 × 20 m yard with a 1 m wall across x = 20 (gap at y > 14),
+    /// a pond (class 9) and a hole without points.
+    fn yard() -> PointCloud {
+        let mut pts = Vec::new();
+        let mut cls = Vec::new();
+        for i in 0..160 {
+            for j in 0..80 {
+                let (x, y) = (i as f64 * 0.25, j as f64 * 0.25);
+                let hole = (30.0..34.0).contains(&x) && (2.0..6.0).contains(&y);
+                if hole {
+                    continue;
+                }
+                let pond = (5.0..9.0).contains(&x) && (12.0..16.0).contains(&y);
+                pts.push(Point::new(x, y, 0.0));
+                cls.push(if pond { CLASS_WATER } else { 2 });
+            }
+        }
+        for j in 0..56 {
+            for k in 1..5 {
+                pts.push(Point::new(20.0, j as f64 * 0.25, k as f64 * 0.25));
+                cls.push(1);
+            }
+        }
+        let attributes = crate::cloud::Attributes { classification: Some(cls), ..Default::default() };
+        PointCloud::from_file_coords("yard", pts.iter().map(|p| [p.x, p.y, p.z]), pts.len(), attributes).unwrap()
+    }
+
+    fn grid(cloud: &PointCloud) -> GroundGrid {
+        let surface = SurfaceModel::build(cloud, &SurfaceParams::for_safe_distance(1.0)).unwrap();
+        let p = GroundParams { cell: 0.25, step_height: 0.1, vehicle_height: 0.6, max_slope_deg: 15.0, inflate: 0.4 };
+        GroundGrid::build(cloud, &surface, &p).unwrap()
+    }
+
+    #[test]
+    fn walls_water_and_gaps_block_and_are_inflated() {
+        let cloud = yard();
+        let g = grid(&cloud);
+        let local = |x: f64, y: f64| cloud.to_local(&Point::new(x, y, 0.0));
+        assert!(g.is_free(&local(10.0, 5.0)));
+        assert!(!g.is_free(&local(20.0, 5.0)), "wall");
+        assert!(!g.is_free(&local(20.3, 5.0)), "inflated by the half-width");
+        assert!(g.is_free(&local(21.0, 5.0)));
+        assert!(!g.is_free(&local(7.0, 14.0)), "water");
+        assert!(!g.is_free(&local(32.0, 4.0)), "no ground");
+        assert!(g.stats.water > 0 && g.stats.no_data > 0 && g.stats.obstacle > 0);
+        // Across the wall is blocked; through the gap is free.
+        assert!(!g.segment_free(&local(10.0, 5.0), &local(25.0, 5.0)));
+        assert!(g.segment_free(&local(10.0, 17.0), &local(25.0, 17.0)));
+        assert!((g.obstacle_distance(local(18.0, 5.0).x, local(18.0, 5.0).y, 5.0) - 2.0).abs() < 0.3);
+        assert!(g.why_invalid(&local(20.0, 5.0)).unwrap().contains("not drivable"));
+    }
+
+    #[test]
+    fn the_planner_drives_around_the_wall_through_the_gap() {
+        let cloud = yard();
+        let g = grid(&cloud);
+        let (a, b) = (cloud.to_local(&Point::new(12.0, 5.0, 0.0)), cloud.to_local(&Point::new(28.0, 5.0, 0.0)));
+        let params = crate::PipelineParams {
+            plan: crate::PlanParams::for_step(1.0),
+            smooth: crate::smooth::SmoothParams { sample_spacing: 0.1, ..Default::default() },
+            ..Default::default()
+        };
+        let r = crate::Pipeline::run(&g, Point::new(a.x, a.y, 0.0), Point::new(b.x, b.y, 0.0), &params, &crate::Control::default()).unwrap();
+        let smooth = r.stage(crate::StageName::Smoothed).expect("smoothed");
+        assert!(g.path_free(&smooth.points));
+        let top = smooth.points.iter().map(|p| cloud.to_file(p).y).fold(f64::MIN, f64::max);
+        assert!(top > 14.0, "went through the gap: {top}");
+        let lifted = g.lift(&smooth.points);
+        assert!(lifted.iter().all(|p| (cloud.to_file(p).z).abs() < 0.05));
+    }
+}

@@ -1,0 +1,184 @@
+//! The world as rapier sees it, built along the mission's path: the terrain
+//! as a heightfield, the building columns (solid mode) as a compound of
+//! boxes, and the cloud's points above the ground as voxels. Limited to a
+//! corridor around the path so that it stays small on city-sized clouds.
+
+use std::collections::HashSet;
+
+use bevy::prelude::*;
+use bevy_rapier3d::prelude::*;
+
+use bto_core::vehicle::VehicleKind;
+use bto_core::world::ObstacleMode;
+
+use super::{Mission, Obstacle, SimEntity};
+use crate::app::to_bevy;
+
+/// Horizontal half-width of the collider corridor around the path, m.
+pub const CORRIDOR: f64 = 12.0;
+/// At most this many voxels (the voxel size grows beyond).
+const MAX_VOXELS: usize = 400_000;
+/// At most this many heightfield vertices.
+const MAX_HEIGHTS: usize = 1_500_000;
+
+/// Cells of `CORRIDOR` metres that the path passes through, and their
+/// neighbours: a point is in the corridor when its cell is in the set.
+struct Corridor(HashSet<(i64, i64)>);
+
+impl Corridor {
+    fn new(m: &Mission) -> Self {
+        let mut cells = HashSet::new();
+        for p in m.trajectory.points() {
+            let (cx, cy) = ((p.x / CORRIDOR).floor() as i64, (p.y / CORRIDOR).floor() as i64);
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    cells.insert((cx + dx, cy + dy));
+                }
+            }
+        }
+        Self(cells)
+    }
+    fn contains(&self, x: f64, y: f64) -> bool {
+        self.0.contains(&((x / CORRIDOR).floor() as i64, (y / CORRIDOR).floor() as i64))
+    }
+}
+
+/// Spawns the obstacle colliders; returns how many voxels and boxes.
+pub fn spawn_obstacles(commands: &mut Commands, m: &Mission) -> (usize, usize) {
+    let corridor = Corridor::new(m);
+    spawn_terrain(commands, m);
+    let boxes = spawn_buildings(commands, m, &corridor);
+    let voxels = spawn_voxels(commands, m, &corridor);
+    info!("physics world: terrain heightfield, {boxes} building boxes, {voxels} voxels");
+    (voxels, boxes)
+}
+
+fn ground_at(m: &Mission, x: f64, y: f64) -> f64 {
+    match &m.ground {
+        Some(g) => g.ground_at(x, y),
+        None => m.scene.surface.ground_at(x, y),
+    }
+}
+
+fn spawn_terrain(commands: &mut Commands, m: &Mission) {
+    let s = &m.scene.surface;
+    let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+    for p in m.trajectory.points() {
+        x0 = x0.min(p.x);
+        y0 = y0.min(p.y);
+        x1 = x1.max(p.x);
+        y1 = y1.max(p.y);
+    }
+    let (gx0, gy0) = (s.origin[0], s.origin[1]);
+    let (gx1, gy1) = (gx0 + s.nx as f64 * s.cell, gy0 + s.ny as f64 * s.cell);
+    x0 = (x0 - 2.0 * CORRIDOR).max(gx0);
+    y0 = (y0 - 2.0 * CORRIDOR).max(gy0);
+    x1 = (x1 + 2.0 * CORRIDOR).min(gx1).max(x0 + 1.0);
+    y1 = (y1 + 2.0 * CORRIDOR).min(gy1).max(y0 + 1.0);
+    let mut d = m.ground.as_ref().map_or(s.cell, |g| g.cell).max(0.1);
+    while ((x1 - x0) / d + 1.0) * ((y1 - y0) / d + 1.0) > MAX_HEIGHTS as f64 {
+        d *= 1.5;
+    }
+    let cols = ((x1 - x0) / d).ceil() as usize + 1;
+    let rows = ((y1 - y0) / d).ceil() as usize + 1;
+    // Column-major, rows along Bevy z (= −north): row 0 is the north edge.
+    let mut heights = Vec::with_capacity(rows * cols);
+    for j in 0..cols {
+        for i in 0..rows {
+            let (x, y) = (x0 + j as f64 * d, y1 - i as f64 * d);
+            heights.push(ground_at(m, x, y) as f32);
+        }
+    }
+    let (w, h) = ((cols - 1) as f64 * d, (rows - 1) as f64 * d);
+    let centre = to_bevy(&bto_core::Point::new(x0 + w / 2.0, y1 - h / 2.0, 0.0));
+    commands.spawn((
+        SimEntity,
+        Obstacle,
+        Collider::heightfield(heights, rows, cols, Vec3::new(w as f32, 1.0, h as f32)),
+        Transform::from_translation(centre),
+        Friction::coefficient(0.9),
+    ));
+}
+
+/// Roof cells as boxes from the ground to the roof, merged along x where
+/// neighbouring roofs differ by less than 0.3 m.
+fn spawn_buildings(commands: &mut Commands, m: &Mission, corridor: &Corridor) -> usize {
+    if m.scene.world.mode() != ObstacleMode::Solid {
+        return 0;
+    }
+    let s = &m.scene.surface;
+    let mut shapes = Vec::new();
+    for cy in 0..s.ny {
+        let mut cx = 0;
+        while cx < s.nx {
+            let c = cy * s.nx + cx;
+            let x = s.origin[0] + (cx as f64 + 0.5) * s.cell;
+            let y = s.origin[1] + (cy as f64 + 0.5) * s.cell;
+            if s.roof[c].is_nan() || !corridor.contains(x, y) {
+                cx += 1;
+                continue;
+            }
+            let (mut top, mut bottom) = (s.roof[c], s.ground[c]);
+            let mut end = cx + 1;
+            while end < s.nx {
+                let e = cy * s.nx + end;
+                if s.roof[e].is_nan() || (s.roof[e] - s.roof[c]).abs() > 0.3 {
+                    break;
+                }
+                top = top.max(s.roof[e]);
+                bottom = bottom.min(s.ground[e]);
+                end += 1;
+            }
+            let (ax, bx) = (s.origin[0] + cx as f64 * s.cell, s.origin[0] + end as f64 * s.cell);
+            let (ay, by) = (s.origin[1] + cy as f64 * s.cell, s.origin[1] + (cy + 1) as f64 * s.cell);
+            let (zb, zt) = (bottom as f64, top as f64);
+            if zt > zb {
+                let centre = bto_core::Point::new((ax + bx) / 2.0, (ay + by) / 2.0, (zb + zt) / 2.0);
+                let half = Vec3::new(((bx - ax) / 2.0) as f32, ((zt - zb) / 2.0) as f32, ((by - ay) / 2.0) as f32);
+                shapes.push((to_bevy(&centre), Quat::IDENTITY, Collider::cuboid(half.x, half.y, half.z)));
+            }
+            cx = end;
+        }
+    }
+    let n = shapes.len();
+    if n > 0 {
+        commands.spawn((SimEntity, Obstacle, Collider::compound(shapes), Transform::default()));
+    }
+    n
+}
+
+/// The cloud's points above the ground (and, for the rover, above the
+/// kerbs it can climb) as voxels of about the point spacing.
+fn spawn_voxels(commands: &mut Commands, m: &Mission, corridor: &Corridor) -> usize {
+    let above = match m.kind {
+        VehicleKind::Rover => m.vehicle.rover.step_height,
+        _ => 0.15,
+    };
+    let pts: Vec<Vec3> = m
+        .cloud
+        .points
+        .iter()
+        .filter(|p| {
+            let (x, y, z) = (p[0] as f64, p[1] as f64, p[2] as f64);
+            corridor.contains(x, y) && z - ground_at(m, x, y) > above
+        })
+        .map(|p| to_bevy(&bto_core::Point::new(p[0] as f64, p[1] as f64, p[2] as f64)))
+        .collect();
+    if pts.is_empty() {
+        return 0;
+    }
+    // About the point spacing: a voxel reaches at most √3 sizes from its point.
+    let mut size = m.scene.density.mean.clamp(0.15, 0.5) as f32;
+    loop {
+        let cells: HashSet<IVec3> = pts.iter().map(|p| (*p / size).floor().as_ivec3()).collect();
+        if cells.len() <= MAX_VOXELS {
+            let coords: Vec<IVec3> = cells.into_iter().collect();
+            let n = coords.len();
+            let mut coords = coords;
+            coords.sort_by_key(|c| (c.x, c.y, c.z)); // deterministic order
+            commands.spawn((SimEntity, Obstacle, Collider::voxels(Vec3::splat(size), &coords), Transform::default()));
+            return n;
+        }
+        size *= 1.4;
+    }
+}

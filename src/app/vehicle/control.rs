@@ -1,0 +1,322 @@
+//! Starting a simulation, and the controllers that run every physics step.
+
+use std::sync::Arc;
+
+use bevy::prelude::*;
+use bevy_rapier3d::prelude::*;
+use bevy_rapier3d::rapier::control::{DynamicRayCastVehicleController, WheelTuning};
+use bevy_rapier3d::rapier::prelude::QueryFilter as RapierFilter;
+
+use bto_core::vehicle::{
+    Motors, PurePursuit, QuadState, Se3Controller, SpeedPi, Trajectory, VehicleKind, quadrotor::world_forces,
+};
+use bto_core::{Point, StageName};
+
+use super::colliders::spawn_obstacles;
+use super::{Mission, PHYSICS_HZ, ResetSimulation, SimEntity, SimState, SimStatus, SimulateRequest, VehicleBody};
+use crate::app::planning::{PlanState, PlanStatus};
+use crate::app::scenario::Scenario;
+use crate::app::{from_bevy_quat, from_bevy_vec, to_bevy, to_bevy_quat, to_bevy_vec};
+
+/// The quadrotor's controller state.
+#[derive(Component)]
+pub struct QuadBrain {
+    pub controller: Se3Controller,
+    pub motors: Motors,
+    /// Last commanded rotor speeds (telemetry).
+    pub command: [f64; 4],
+}
+
+/// The rover's controllers; the ray-cast vehicle is created on the first
+/// step, once rapier has given the chassis a handle.
+#[derive(Component)]
+pub struct RoverBrain {
+    pub pursuit: PurePursuit,
+    pub speed: SpeedPi,
+    pub vehicle: Option<DynamicRayCastVehicleController>,
+    pub steer: f64,
+    /// Per driven wheel, N (negative: brake).
+    pub engine: f64,
+    pub brake: f64,
+}
+
+/// Start a simulation whenever a new plan is done and the scenario asks.
+pub fn auto_simulate(
+    plan: Res<PlanState>,
+    scenario: Res<Scenario>,
+    sim: Res<SimState>,
+    mut requests: MessageWriter<SimulateRequest>,
+) {
+    if plan.status == PlanStatus::Done
+        && plan.outcome_version != sim.plan_version
+        && scenario.simulate_on_plan
+        && scenario.vehicle.kind != VehicleKind::None
+    {
+        requests.write(SimulateRequest);
+    }
+}
+
+/// Build the mission from the latest plan and spawn the vehicle and its
+/// world; or tear everything down.
+#[allow(clippy::too_many_arguments)]
+pub fn start_or_reset(
+    mut commands: Commands,
+    mut requests: MessageReader<SimulateRequest>,
+    mut resets: MessageReader<ResetSimulation>,
+    plan: Res<PlanState>,
+    scenario: Res<Scenario>,
+    mut sim: ResMut<SimState>,
+    old: Query<Entity, With<SimEntity>>,
+) {
+    let start = requests.read().count() > 0;
+    let reset = resets.read().count() > 0;
+    if !(start || reset) {
+        return;
+    }
+    for e in &old {
+        commands.entity(e).despawn();
+    }
+    let run = sim.run + 1;
+    *sim = SimState { run, plan_version: plan.outcome_version, ..Default::default() };
+    if !start {
+        return;
+    }
+    match mission(&plan, &scenario) {
+        Ok(m) => {
+            let m = Arc::new(m);
+            spawn_obstacles(&mut commands, &m);
+            spawn_vehicle(&mut commands, &m);
+            info!(
+                "simulating a {} along {:.1} m, {:.1} s at up to {:.1} m/s",
+                m.kind.name(),
+                m.trajectory.length(),
+                m.trajectory.duration(),
+                m.trajectory.limits.max_speed
+            );
+            sim.mission = Some(m);
+            sim.status = SimStatus::Running;
+        }
+        Err(e) => {
+            warn!("cannot simulate: {e}");
+            sim.status = SimStatus::Failed(e);
+        }
+    }
+}
+
+fn mission(plan: &PlanState, scenario: &Scenario) -> Result<Mission, String> {
+    let kind = scenario.vehicle.kind;
+    if kind == VehicleKind::None {
+        return Err("the scenario has no vehicle (vehicle.kind = \"none\")".into());
+    }
+    let outcome = plan.outcome.as_ref().filter(|_| plan.status == PlanStatus::Done).ok_or("no finished plan")?;
+    let stage = outcome
+        .result
+        .stage(StageName::Smoothed)
+        .ok_or_else(|| "the plan has no smoothed path to follow".to_string())?;
+    let trajectory = Trajectory::new(&stage.points, scenario.limits()).map_err(|e| e.to_string())?;
+    let v = &scenario.vehicle;
+    let body_radius = match kind {
+        VehicleKind::Rover => v.rover.half_width(),
+        _ => v.quadrotor.radius(),
+    };
+    Ok(Mission {
+        kind,
+        vehicle: v.clone(),
+        goal: trajectory.end(),
+        trajectory,
+        scene: outcome.scene.clone(),
+        ground: outcome.ground.clone(),
+        cloud: outcome.cloud.clone(),
+        expect: scenario.expect,
+        body_radius,
+    })
+}
+
+fn spawn_vehicle(commands: &mut Commands, m: &Mission) {
+    let start = m.trajectory.sample(0.0);
+    let v = &m.vehicle;
+    match m.kind {
+        VehicleKind::Quadrotor => {
+            let q = &v.quadrotor;
+            let controller = Se3Controller::new(*q, v.gains);
+            let hover = controller.hover_rotor_speed();
+            // Level, at rest, facing along the path; inertia in Bevy's body
+            // axes (x forward, y up, z right): (Jxx, Jzz, Jyy).
+            let rot = to_bevy_quat(&nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, start.yaw));
+            let r = q.radius() as f32;
+            commands.spawn((
+                SimEntity,
+                VehicleBody,
+                QuadBrain { controller, motors: Motors::at(hover), command: [hover; 4] },
+                RigidBody::Dynamic,
+                Transform::from_translation(to_bevy(&start.position)).with_rotation(rot),
+                Velocity::zero(),
+                ExternalForce::default(),
+                Collider::cuboid(r, 0.06, r),
+                ColliderMassProperties::MassProperties(MassProperties {
+                    local_center_of_mass: Vec3::ZERO,
+                    mass: q.mass as f32,
+                    principal_inertia_local_frame: Quat::IDENTITY,
+                    principal_inertia: Vec3::new(q.inertia[0] as f32, q.inertia[2] as f32, q.inertia[1] as f32),
+                }),
+                Damping { linear_damping: 0.0, angular_damping: 0.0 },
+                Sleeping::disabled(),
+                ActiveEvents::COLLISION_EVENTS,
+            ));
+        }
+        VehicleKind::Rover => {
+            let p = &v.rover;
+            let ground = m.ground.as_ref().map_or(start.position.z, |g| g.ground_at(start.position.x, start.position.y));
+            let lift = p.chassis_height / 2.0 + p.suspension_rest + p.wheel_radius + 0.02;
+            let at = Point::new(start.position.x, start.position.y, ground + lift);
+            let rot = to_bevy_quat(&nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, start.yaw));
+            let pursuit = PurePursuit::new(m.trajectory.points(), v.pursuit.lookahead_gain, v.pursuit.lookahead_min);
+            commands.spawn((
+                SimEntity,
+                VehicleBody,
+                RoverBrain {
+                    pursuit,
+                    speed: SpeedPi::new(v.pursuit.speed_kp, v.pursuit.speed_ki),
+                    vehicle: None,
+                    steer: 0.0,
+                    engine: 0.0,
+                    brake: 0.0,
+                },
+                RigidBody::Dynamic,
+                Transform::from_translation(to_bevy(&at)).with_rotation(rot),
+                Velocity::zero(),
+                Collider::cuboid((p.length / 2.0) as f32, (p.chassis_height / 2.0) as f32, (p.width / 2.0) as f32),
+                ColliderMassProperties::Mass(p.mass as f32),
+                Sleeping::disabled(),
+                ActiveEvents::COLLISION_EVENTS,
+            ));
+        }
+        VehicleKind::None => {}
+    }
+}
+
+/// The quadrotor's state in the core's ENU frame.
+pub fn quad_state(t: &Transform, v: &Velocity) -> QuadState {
+    let attitude = from_bevy_quat(t.rotation);
+    let omega_world = from_bevy_vec(v.angular);
+    QuadState {
+        position: from_bevy_vec(t.translation),
+        velocity: from_bevy_vec(v.linear),
+        body_rates: attitude.inverse() * omega_world,
+        attitude,
+    }
+}
+
+/// SE(3) control → mixer → motor lag → world-frame force and torque.
+pub fn quad_control(sim: Res<SimState>, mut q: Query<(&Transform, &Velocity, &mut QuadBrain, &mut ExternalForce)>) {
+    // Runs on after the verdict: the quadrotor holds its hover at the goal.
+    let Some(m) = &sim.mission else { return };
+    let dt = 1.0 / PHYSICS_HZ;
+    for (t, v, mut brain, mut force) in &mut q {
+        let state = quad_state(t, v);
+        let reference = m.trajectory.sample(sim.time());
+        let cmd = brain.controller.update(&state, &reference);
+        let params = brain.controller.params;
+        brain.command = cmd.rotor_speeds;
+        let brain = &mut *brain;
+        brain.motors.step(&cmd.rotor_speeds, &params, dt);
+        let (f, tau) = world_forces(&params, &brain.controller.mixer, &state, &brain.motors.speed);
+        // Written every step: rapier only applies it when it changes.
+        *force = ExternalForce { force: to_bevy_vec(&f), torque: to_bevy_vec(&tau) };
+    }
+}
+
+/// Pure pursuit and PI speed control (by progress along the path).
+pub fn rover_steer(sim: Res<SimState>, mut q: Query<(&Transform, &Velocity, &mut RoverBrain)>) {
+    let Some(m) = &sim.mission else { return };
+    let dt = 1.0 / PHYSICS_HZ;
+    let p = &m.vehicle.rover;
+    for (t, v, mut brain) in &mut q {
+        if sim.status != SimStatus::Running {
+            brain.engine = 0.0;
+            brain.brake = p.max_brake;
+            continue;
+        }
+        let pos = from_bevy_vec(t.translation);
+        let forward = from_bevy_vec(t.rotation * Vec3::X);
+        let yaw = forward.y.atan2(forward.x);
+        let speed = from_bevy_vec(v.linear).dot(&forward);
+        // Pure pursuit is referenced to the rear axle.
+        let rear = pos - forward * (p.wheelbase / 2.0);
+        let out = brain.pursuit.steer([rear.x, rear.y], yaw, speed.max(0.0), p.wheelbase, p.max_steer());
+        let to_goal = (m.goal - pos).xy().norm();
+        let left = m.trajectory.length() - out.s;
+        let target = if to_goal < 0.15 * m.expect.goal_tolerance.min(1.0) || left < 0.05 {
+            0.0
+        } else {
+            // Creep over the last metres, where the profile brakes to rest.
+            m.trajectory.speed_at_s(out.s + 0.2).max(0.25f64.min(to_goal))
+        };
+        let ff = p.mass * 0.1 * target; // rolling losses
+        let u = brain.speed.update(target, speed, ff, dt, 2.0 * p.max_engine_force, 4.0 * p.max_brake);
+        brain.steer = out.steer;
+        if target == 0.0 {
+            brain.engine = 0.0;
+            brain.brake = p.max_brake;
+        } else if u >= 0.0 {
+            brain.engine = u / 2.0; // two driven wheels
+            brain.brake = 0.0;
+        } else {
+            brain.engine = 0.0;
+            brain.brake = (-u / 4.0).min(p.max_brake);
+        }
+    }
+}
+
+/// The ray-cast vehicle: suspension, tyre friction, engine and brake, on
+/// the rapier context directly (bevy_rapier has no component for it).
+pub fn rover_wheels(
+    sim: Res<SimState>,
+    mut context: WriteRapierContext,
+    mut q: Query<(&RapierRigidBodyHandle, &mut RoverBrain)>,
+) {
+    let Some(m) = &sim.mission else { return };
+    let Ok(mut ctx) = context.single_mut() else { return };
+    let p = &m.vehicle.rover;
+    for (handle, mut brain) in &mut q {
+        let brain = &mut *brain;
+        let vehicle = brain.vehicle.get_or_insert_with(|| build_vehicle(handle.0, p));
+        for (i, w) in vehicle.wheels_mut().iter_mut().enumerate() {
+            let front = i < 2;
+            w.steering = if front { brain.steer as f32 } else { 0.0 };
+            w.engine_force = if front { 0.0 } else { brain.engine as f32 };
+            // rapier's brake is the largest rolling-friction impulse per step.
+            w.brake = (brain.brake / PHYSICS_HZ) as f32;
+        }
+        let dt = ctx.simulation.integration_parameters.dt;
+        let sim_ctx = &mut *ctx.simulation;
+        let filter = RapierFilter::exclude_dynamic().exclude_rigid_body(handle.0);
+        let queries = sim_ctx.broad_phase.as_query_pipeline_mut(
+            sim_ctx.narrow_phase.query_dispatcher(),
+            &mut ctx.rigidbody_set.bodies,
+            &mut ctx.colliders.colliders,
+            filter,
+        );
+        vehicle.update_vehicle(dt, queries);
+    }
+}
+
+fn build_vehicle(handle: bevy_rapier3d::rapier::prelude::RigidBodyHandle, p: &bto_core::vehicle::RoverParams) -> DynamicRayCastVehicleController {
+    let mut v = DynamicRayCastVehicleController::new(handle);
+    let tuning = WheelTuning {
+        suspension_stiffness: p.suspension_stiffness as f32,
+        suspension_damping: p.suspension_damping as f32,
+        suspension_compression: p.suspension_damping as f32 * 0.8,
+        friction_slip: p.friction_slip as f32,
+        max_suspension_travel: (p.suspension_rest * 0.8) as f32,
+        ..WheelTuning::default()
+    };
+    let (hx, hz) = ((p.wheelbase / 2.0) as f32, (p.width / 2.0) as f32);
+    let y = -(p.chassis_height / 2.0) as f32;
+    // Front left, front right, rear left, rear right (Bevy body axes:
+    // x forward, y up, z right).
+    for pos in [Vec3::new(hx, y, -hz), Vec3::new(hx, y, hz), Vec3::new(-hx, y, -hz), Vec3::new(-hx, y, hz)] {
+        v.add_wheel(pos, -Vec3::Y, Vec3::Z, p.suspension_rest as f32, p.wheel_radius as f32, &tuning);
+    }
+    v
+}

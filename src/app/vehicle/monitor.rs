@@ -1,0 +1,209 @@
+//! After each physics step: clearance to the nearest obstacle (the core's
+//! k-d tree and building columns, or the rover's ground grid), rapier
+//! contacts with obstacle colliders, telemetry, and the verdict.
+
+use bevy::prelude::*;
+use bevy_rapier3d::prelude::*;
+use serde::Serialize;
+
+use bto_core::Point;
+use bto_core::vehicle::{VehicleKind, air_clearance};
+
+use super::control::{QuadBrain, RoverBrain};
+use super::{Obstacle, SimEnd, SimState, SimStatus, VehicleBody};
+use crate::app::from_bevy_vec;
+
+/// Obstacles farther than this are reported as this far, m.
+pub const CLEARANCE_CAP: f64 = 5.0;
+
+/// One physics step, local frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TelemetrySample {
+    pub t: f64,
+    pub position: Point,
+    pub velocity: Point,
+    pub reference: Point,
+    pub tracking_error: f64,
+    pub clearance: f64,
+    /// Quadrotor: commanded rotor speeds, rad/s.
+    pub rotors: [f64; 4],
+    /// Rover: steering angle (rad), engine force per driven wheel (N), speed (m/s).
+    pub steer: f64,
+    pub engine: f64,
+    pub speed: f64,
+}
+
+/// A collision: a contact with an obstacle collider, or a clearance below
+/// the vehicle's radius.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Collision {
+    pub t: f64,
+    /// File coordinates.
+    pub position: [f64; 3],
+    /// "contact" or "clearance".
+    pub kind: &'static str,
+}
+
+/// The run in numbers.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct SimSummary {
+    pub reached_goal: bool,
+    pub time_to_goal_s: Option<f64>,
+    pub collisions: usize,
+    pub min_clearance_m: f64,
+    pub max_tracking_error_m: f64,
+    pub rms_tracking_error_m: f64,
+    pub distance_m: f64,
+    pub final_distance_to_goal_m: f64,
+    pub sim_time_s: f64,
+    /// Quadrotor: the lowest and highest commanded rotor speed, rad/s.
+    pub rotor_min_rad_s: Option<f64>,
+    pub rotor_max_rad_s: Option<f64>,
+    #[serde(skip)]
+    sq_error_sum: f64,
+}
+
+#[allow(clippy::type_complexity)]
+pub fn sense(
+    mut sim: ResMut<SimState>,
+    vehicles: Query<(Entity, &Transform, &Velocity, Option<&QuadBrain>, Option<&RoverBrain>), With<VehicleBody>>,
+    obstacles: Query<(), With<Obstacle>>,
+    mut contacts: MessageReader<CollisionEvent>,
+) {
+    let events: Vec<CollisionEvent> = contacts.read().copied().collect();
+    if sim.status != SimStatus::Running {
+        return;
+    }
+    let Some(m) = sim.mission.clone() else { return };
+    let Ok((me, t, v, quad, rover)) = vehicles.single() else { return };
+    sim.steps += 1;
+    let time = sim.time();
+    let position = from_bevy_vec(t.translation);
+    let velocity = from_bevy_vec(v.linear);
+    let origin = Point::from(m.cloud.origin);
+    let (reference, tracking_error, clearance) = match m.kind {
+        VehicleKind::Rover => {
+            let idx = rover.map_or(0, |r| r.pursuit.progress());
+            let r = m.trajectory.points()[idx.min(m.trajectory.points().len() - 1)];
+            let clearance =
+                m.ground.as_ref().map_or(CLEARANCE_CAP, |g| g.obstacle_distance(position.x, position.y, CLEARANCE_CAP));
+            (r, (position - r).xy().norm(), clearance)
+        }
+        _ => {
+            let r = m.trajectory.sample(time).position;
+            (r, (position - r).norm(), air_clearance(&m.scene, &position, CLEARANCE_CAP))
+        }
+    };
+    let sample = TelemetrySample {
+        t: time,
+        position,
+        velocity,
+        reference,
+        tracking_error,
+        clearance,
+        rotors: quad.map_or([0.0; 4], |q| q.command),
+        steer: rover.map_or(0.0, |r| r.steer),
+        engine: rover.map_or(0.0, |r| r.engine),
+        speed: velocity.norm(),
+    };
+    let prev = sim.telemetry.last().map(|s| s.position);
+    sim.telemetry.push(sample);
+    let steps = sim.steps as f64;
+    let s = &mut sim.summary;
+    if let Some(p) = prev {
+        s.distance_m += (position - p).norm();
+    } else {
+        s.min_clearance_m = f64::INFINITY;
+    }
+    s.min_clearance_m = s.min_clearance_m.min(clearance);
+    s.max_tracking_error_m = s.max_tracking_error_m.max(tracking_error);
+    s.sq_error_sum += tracking_error * tracking_error;
+    s.rms_tracking_error_m = (s.sq_error_sum / steps).sqrt();
+    s.final_distance_to_goal_m = (position - m.goal).norm();
+    s.sim_time_s = time;
+    if let Some(q) = quad {
+        let (lo, hi) = q.command.iter().fold((f64::MAX, f64::MIN), |(a, b), w| (a.min(*w), b.max(*w)));
+        s.rotor_min_rad_s = Some(s.rotor_min_rad_s.map_or(lo, |x| x.min(lo)));
+        s.rotor_max_rad_s = Some(s.rotor_max_rad_s.map_or(hi, |x| x.max(hi)));
+    }
+    // Collisions: rapier contacts with obstacles, or too little clearance.
+    let touched = events.iter().any(|e| match e {
+        CollisionEvent::Started(a, b, _) => {
+            (*a == me && obstacles.contains(*b)) || (*b == me && obstacles.contains(*a))
+        }
+        CollisionEvent::Stopped(..) => false,
+    });
+    let file = |p: &Point| {
+        let q = p + origin;
+        [q.x, q.y, q.z]
+    };
+    let mut end = None;
+    if touched {
+        sim.collisions.push(Collision { t: time, position: file(&position), kind: "contact" });
+    }
+    if clearance < m.body_radius {
+        sim.collisions.push(Collision { t: time, position: file(&position), kind: "clearance" });
+    }
+    if !sim.collisions.is_empty() {
+        end = Some(SimEnd::Collision);
+    }
+    let tol = m.expect.goal_tolerance;
+    let at_goal = match m.kind {
+        VehicleKind::Rover => (position - m.goal).xy().norm() <= tol && velocity.norm() < 0.1,
+        _ => time >= m.trajectory.duration() && (position - m.goal).norm() <= tol && velocity.norm() < 0.25,
+    };
+    if end.is_none() && at_goal {
+        sim.summary.reached_goal = true;
+        sim.summary.time_to_goal_s = Some(time);
+        end = Some(SimEnd::ReachedGoal);
+    }
+    if end.is_none() && time >= m.expect.sim_time_limit {
+        end = Some(SimEnd::Timeout);
+    }
+    sim.summary.collisions = sim.collisions.len();
+    if let Some(e) = end {
+        info!("simulation ended after {time:.2} s: {e:?}");
+        sim.status = SimStatus::Finished(e);
+    }
+}
+
+/// Telemetry as CSV in file coordinates: `t,x,y,z,vx,vy,vz,ref_x,ref_y,
+/// ref_z,clearance` first, then the tracking error and the vehicle's
+/// commands.
+pub fn write_telemetry_csv(path: &std::path::Path, sim: &SimState) -> Result<(), String> {
+    let origin = sim.mission.as_ref().map_or(Point::zeros(), |m| Point::from(m.cloud.origin));
+    let mut w = csv::Writer::from_path(path).map_err(|e| e.to_string())?;
+    w.write_record([
+        "t",
+        "x",
+        "y",
+        "z",
+        "vx",
+        "vy",
+        "vz",
+        "ref_x",
+        "ref_y",
+        "ref_z",
+        "clearance",
+        "tracking_error",
+        "rotor_1",
+        "rotor_2",
+        "rotor_3",
+        "rotor_4",
+        "steer",
+        "engine_force",
+        "speed",
+    ])
+    .map_err(|e| e.to_string())?;
+    for s in &sim.telemetry {
+        let p = s.position + origin;
+        let r = s.reference + origin;
+        let v = s.velocity;
+        let row = [
+            s.t, p.x, p.y, p.z, v.x, v.y, v.z, r.x, r.y, r.z, s.clearance, s.tracking_error, s.rotors[0], s.rotors[1],
+            s.rotors[2], s.rotors[3], s.steer, s.engine, s.speed,
+        ];
+        w.write_record(row.iter().map(|x| format!("{x:.4}"))).map_err(|e| e.to_string())?;
+    }
+    w.flush().map_err(|e| e.to_string())
+}

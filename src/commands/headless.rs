@@ -1,0 +1,222 @@
+//! `bto-sim headless`: scenario files in, a verdict out (exit code, JSON
+//! report, JUnit), with parallel jobs and deterministic shards; and
+//! `bto-sim report merge` for the shards' reports.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Duration;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::{Deserialize, Serialize};
+
+use crate::app::headless::{Outcome, RunOptions, ScenarioReport, run_scenario};
+use crate::cli::{CliError, HeadlessArgs, MergeArgs};
+
+/// The JSON report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Report {
+    pub passed: usize,
+    pub failed: usize,
+    pub errors: usize,
+    pub scenarios: Vec<ScenarioReport>,
+}
+
+impl Report {
+    pub fn new(scenarios: Vec<ScenarioReport>) -> Self {
+        let errors = scenarios.iter().filter(|s| s.outcome == Outcome::Error).count();
+        let passed = scenarios.iter().filter(|s| s.passed).count();
+        let failed = scenarios.len() - passed - errors;
+        Self { passed, failed, errors, scenarios }
+    }
+
+    /// 0: every scenario met its expectation; 1: some missed it; 2: bad input.
+    pub fn exit_code(&self) -> ExitCode {
+        if self.errors > 0 {
+            ExitCode::from(2)
+        } else if self.failed > 0 {
+            ExitCode::from(1)
+        } else {
+            ExitCode::SUCCESS
+        }
+    }
+}
+
+/// `K/N` → the K-th of N slices (1-based): scenario `i` belongs to slice
+/// `i mod N + 1`, in the order given.
+pub fn parse_shard(s: &str) -> Result<(usize, usize), CliError> {
+    let bad = || CliError::bad(format!("--shard '{s}': expected K/N with 1 ≤ K ≤ N, e.g. 2/4"));
+    let (k, n) = s.split_once('/').ok_or_else(bad)?;
+    let (k, n): (usize, usize) = (k.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+    if n == 0 || k == 0 || k > n {
+        return Err(bad());
+    }
+    Ok((k, n))
+}
+
+pub fn shard<T: Clone>(items: &[T], k: usize, n: usize) -> Vec<T> {
+    items.iter().enumerate().filter(|(i, _)| i % n == k - 1).map(|(_, x)| x.clone()).collect()
+}
+
+/// Scenario files: files as given, folders expanded to their `*.toml`
+/// (sorted, so every shard sees the same list).
+fn expand(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, CliError> {
+    let mut out = Vec::new();
+    for p in inputs {
+        if p.is_dir() {
+            let mut v: Vec<PathBuf> = std::fs::read_dir(p)
+                .map_err(|e| CliError::bad(format!("{}: {e}", p.display())))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|f| f.extension().is_some_and(|x| x == "toml"))
+                .collect();
+            v.sort();
+            out.extend(v);
+        } else {
+            out.push(p.clone());
+        }
+    }
+    if out.is_empty() {
+        return Err(CliError::bad("no scenario files given"));
+    }
+    Ok(out)
+}
+
+/// Run scenarios on `jobs` threads, each in its own app; the reports come
+/// back in input order whatever the number of jobs.
+pub fn run_all(paths: &[PathBuf], opts: &RunOptions, jobs: usize, bar: &ProgressBar) -> Vec<ScenarioReport> {
+    let next = AtomicUsize::new(0);
+    let slots: Mutex<Vec<Option<ScenarioReport>>> = Mutex::new(vec![None; paths.len()]);
+    std::thread::scope(|s| {
+        for _ in 0..jobs.clamp(1, paths.len().max(1)) {
+            s.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(path) = paths.get(i) else { break };
+                    let r = run_scenario(path, opts);
+                    bar.suspend(|| eprintln!("{}", summary_line(&r)));
+                    bar.inc(1);
+                    slots.lock().expect("no panics while holding it")[i] = Some(r);
+                }
+            });
+        }
+    });
+    slots.into_inner().expect("threads joined").into_iter().map(|r| r.expect("every slot filled")).collect()
+}
+
+/// The one line per scenario on stderr.
+pub fn summary_line(r: &ScenarioReport) -> String {
+    let tag = match (r.outcome, r.passed) {
+        (Outcome::Error, _) => "ERROR",
+        (_, true) => "PASS ",
+        (_, false) => "FAIL ",
+    };
+    format!("{tag} {}: {}", r.scenario, r.reason)
+}
+
+fn write_json(path: &Path, report: &Report) -> Result<(), CliError> {
+    let text = serde_json::to_string_pretty(report).map_err(|e| CliError::bad(e.to_string()))?;
+    std::fs::write(path, text + "\n")
+        .map_err(|e| CliError::Output { path: path.display().to_string(), reason: e.to_string() })
+}
+
+/// JUnit XML: one test case per scenario.
+pub fn write_junit(path: &Path, report: &Report) -> Result<(), CliError> {
+    use quick_junit::{NonSuccessKind, Report as JReport, TestCase, TestCaseStatus, TestSuite};
+    let mut suite = TestSuite::new("bto-sim headless");
+    for s in &report.scenarios {
+        let status = match (s.outcome, s.passed) {
+            (_, true) => TestCaseStatus::success(),
+            (Outcome::Error, _) => {
+                let mut st = TestCaseStatus::non_success(NonSuccessKind::Error);
+                st.set_message(s.reason.clone());
+                st.set_type("bad_input");
+                st
+            }
+            _ => {
+                let mut st = TestCaseStatus::non_success(NonSuccessKind::Failure);
+                st.set_message(s.reason.clone());
+                st.set_type(if s.fail_reason.is_empty() { "unexpected_pass".to_string() } else { s.fail_reason.clone() });
+                st
+            }
+        };
+        let mut case = TestCase::new(s.scenario.clone(), status);
+        case.set_classname(format!("bto-sim.{}", s.vehicle));
+        case.set_time(Duration::from_secs_f64(s.wall_time_s.max(0.0)));
+        case.set_system_out(format!(
+            "expected: {}\nvehicle: {}\nseed: {}\nreached_goal: {}\nsim_time_s: {:.2}\n",
+            s.expected, s.vehicle, s.seed, s.reached_goal, s.sim_time_s
+        ));
+        suite.add_test_case(case);
+    }
+    let mut j = JReport::new("bto-sim");
+    j.add_test_suite(suite);
+    let xml = j.to_string().map_err(|e| CliError::bad(e.to_string()))?;
+    std::fs::write(path, xml).map_err(|e| CliError::Output { path: path.display().to_string(), reason: e.to_string() })
+}
+
+/// Fail on an unwritable output before any work.
+fn check_writable(path: &Path) -> Result<(), CliError> {
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !dir.is_dir() {
+        return Err(CliError::Output { path: path.display().to_string(), reason: "its folder does not exist".into() });
+    }
+    Ok(())
+}
+
+pub fn run(args: &HeadlessArgs) -> Result<ExitCode, CliError> {
+    let mut paths = expand(&args.scenarios)?;
+    if let Some(s) = &args.shard {
+        let (k, n) = parse_shard(s)?;
+        paths = shard(&paths, k, n);
+    }
+    for p in args.report.iter().chain(&args.junit) {
+        check_writable(p)?;
+    }
+    if let Some(dir) = &args.csv {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::Output { path: dir.display().to_string(), reason: e.to_string() })?;
+    }
+    if !(args.wall_limit.is_finite() && args.wall_limit > 0.0) {
+        return Err(CliError::bad("--wall-limit must be a positive number of seconds"));
+    }
+    let opts = RunOptions {
+        asset_root: crate::commands::gui::asset_root(),
+        csv_dir: args.csv.clone(),
+        wall_limit: Duration::from_secs_f64(args.wall_limit),
+    };
+    let bar = ProgressBar::new(paths.len() as u64);
+    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} scenarios {elapsed}").expect("valid template"));
+    let reports = run_all(&paths, &opts, args.jobs.max(1), &bar);
+    bar.finish_and_clear();
+    let report = Report::new(reports);
+    eprintln!("{} passed, {} failed, {} errors", report.passed, report.failed, report.errors);
+    if let Some(p) = &args.report {
+        write_json(p, &report)?;
+    }
+    if let Some(p) = &args.junit {
+        write_junit(p, &report)?;
+    }
+    Ok(report.exit_code())
+}
+
+/// `bto-sim report merge`.
+pub fn merge(args: &MergeArgs) -> Result<ExitCode, CliError> {
+    let mut all = Vec::new();
+    for p in &args.reports {
+        let text = std::fs::read_to_string(p).map_err(|e| CliError::bad(format!("cannot read {}: {e}", p.display())))?;
+        let r: Report = serde_json::from_str(&text)
+            .map_err(|e| CliError::bad(format!("{} is not a bto-sim report: {e}", p.display())))?;
+        all.extend(r.scenarios);
+    }
+    let report = Report::new(all);
+    match &args.out {
+        Some(p) => write_json(p, &report)?,
+        None => println!("{}", serde_json::to_string_pretty(&report).map_err(|e| CliError::bad(e.to_string()))?),
+    }
+    if let Some(p) = &args.junit {
+        write_junit(p, &report)?;
+    }
+    eprintln!("{} passed, {} failed, {} errors", report.passed, report.failed, report.errors);
+    Ok(report.exit_code())
+}

@@ -1,0 +1,188 @@
+//! `bto-sim headless`: every shipped scenario meets its verdict through the
+//! same code path as the CLI; malformed scenarios exit 2 and name the
+//! problem; parallel jobs and shards do not change the results.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_bto-sim"))
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("bto-sim-headless-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn shipped() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(root().join("assets/scenarios"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    v.sort();
+    v
+}
+
+fn report(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// The report without wall-clock figures.
+fn without_wall_times(mut v: serde_json::Value) -> serde_json::Value {
+    for s in v["scenarios"].as_array_mut().unwrap() {
+        let o = s.as_object_mut().unwrap();
+        o.remove("wall_time_s");
+        o.remove("real_time_factor");
+        o["planning"].as_object_mut().unwrap().remove("time_ms");
+    }
+    v
+}
+
+#[test]
+fn every_shipped_scenario_meets_its_verdict_and_jobs_do_not_change_results() {
+    let dir = tmp("suite");
+    let (r1, r2, junit) = (dir.join("r1.json"), dir.join("r2.json"), dir.join("junit.xml"));
+    let out = bin()
+        .arg("headless")
+        .args(shipped())
+        .args(["--jobs", "2", "--report"])
+        .arg(&r2)
+        .arg("--junit")
+        .arg(&junit)
+        .arg("--csv")
+        .arg(dir.join("csv"))
+        .current_dir(std::env::temp_dir())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    let rep = report(&r2);
+    let n = shipped().len();
+    assert_eq!(rep["passed"], n, "{stderr}");
+    assert_eq!(rep["failed"], 0);
+    assert_eq!(rep["errors"], 0);
+    let scen = rep["scenarios"].as_array().unwrap();
+    let by_name = |part: &str| scen.iter().find(|s| s["scenario"].as_str().unwrap().contains(part)).unwrap();
+    // The enclosed goal fails for the stated reason, which is a pass.
+    let enclosed = by_name("enclosed");
+    assert_eq!(enclosed["outcome"], "fail");
+    assert_eq!(enclosed["fail_reason"], "no_path");
+    // Vehicles reached their goals, with telemetry written.
+    for s in scen.iter().filter(|s| s["vehicle"] != "none" && s["expected"] == "pass") {
+        assert_eq!(s["reached_goal"], true, "{s}");
+        assert!(s["collisions"].as_array().unwrap().is_empty(), "{s}");
+        let csv = s["telemetry_csv"].as_str().unwrap();
+        let text = std::fs::read_to_string(csv).unwrap();
+        assert!(text.starts_with("t,x,y,z,vx,vy,vz,ref_x,ref_y,ref_z,clearance"), "{csv}");
+    }
+    for k in 1..=8 {
+        let m = by_name(&format!("map{k}"));
+        assert_eq!(m["planning"]["success"], true, "{m}");
+    }
+    // One JUnit test case per scenario.
+    let xml = std::fs::read_to_string(&junit).unwrap();
+    assert_eq!(xml.matches("<testcase").count(), n);
+    assert!(!xml.contains("<failure") && !xml.contains("<error"));
+    // The same suite on one job: the same numbers.
+    let out = bin().arg("headless").args(shipped()).arg("--report").arg(&r1).output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    assert_eq!(without_wall_times(report(&r1)), without_wall_times(rep));
+}
+
+#[test]
+fn shards_partition_the_suite_and_merge_back() {
+    let dir = tmp("shards");
+    let maps: Vec<PathBuf> = shipped().into_iter().filter(|p| p.to_string_lossy().contains("map")).collect();
+    let mut names = Vec::new();
+    let mut files = Vec::new();
+    for k in 1..=3 {
+        let f = dir.join(format!("shard{k}.json"));
+        let out = bin().arg("headless").args(&maps).args(["--shard", &format!("{k}/3"), "--report"]).arg(&f).output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        for s in report(&f)["scenarios"].as_array().unwrap() {
+            names.push(s["scenario"].as_str().unwrap().to_string());
+        }
+        files.push(f);
+    }
+    let mut all: Vec<String> = maps.iter().map(|p| p.display().to_string()).collect();
+    all.sort();
+    let mut got = names.clone();
+    got.sort();
+    assert_eq!(got, all, "every scenario exactly once");
+    let merged = dir.join("all.json");
+    let out = bin().args(["report", "merge"]).args(&files).arg("--out").arg(&merged).arg("--junit").arg(dir.join("all.xml")).output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    assert_eq!(report(&merged)["passed"], maps.len());
+    let bad = bin().args(["headless", "--shard", "4/3"]).args(&maps).output().unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn run_one(p: &Path) -> (i32, String, serde_json::Value) {
+    let rep = p.with_extension("json");
+    let out = bin().arg("headless").arg(p).arg("--report").arg(&rep).output().unwrap();
+    (out.status.code().unwrap(), String::from_utf8_lossy(&out.stderr).into_owned(), report(&rep))
+}
+
+#[test]
+fn malformed_scenarios_exit_2_and_name_the_problem() {
+    let dir = tmp("bad");
+    let cloud = root().join("assets/clouds/delft_ahn3_1.laz");
+    let c = cloud.display();
+    let cases = [
+        ("missing.toml", "cloud = 'nowhere.laz'\nstart = [0, 0, 0]\ngoal = [1, 1, 1]\n".to_string(), "no such file"),
+        ("unknown.toml", format!("cloud = '{c}'\nstart = [0, 0, 0]\ngoal = [1, 1, 1]\nspeed = 3\n"), "line 4"),
+        ("type.toml", format!("cloud = '{c}'\nstart = [0, 0, 0]\ngoal = [1, 1, 1]\n[params]\nseed = 'x'\n"), "line 5"),
+        (
+            "in_building.toml",
+            // The roof of a row house on the square (AHN3 class 6), 1 m under it.
+            format!(
+                "cloud = '{c}'\nstart = [84925.0, 447600.0, 6.0]\ngoal = [84823.0, 447442.0, 4.5]\n[params]\nmax_altitude = 8.0\n"
+            ),
+            "solid building",
+        ),
+        (
+            "outside.toml",
+            format!("cloud = '{c}'\nstart = [0.0, 0.0, 5.0]\ngoal = [84823.0, 447442.0, 4.5]\n"),
+            "outside",
+        ),
+    ];
+    for (name, text, needle) in cases {
+        let p = write(&dir, name, &text);
+        let (code, stderr, rep) = run_one(&p);
+        assert_eq!(code, 2, "{name}: {stderr}");
+        assert!(stderr.contains(needle), "{name}: {stderr}");
+        assert_eq!(rep["errors"], 1);
+        assert!(rep["scenarios"][0]["reason"].as_str().unwrap().contains(needle));
+    }
+}
+
+#[test]
+fn a_missed_expectation_exits_1() {
+    let dir = tmp("missed");
+    let map = root().join("assets/maps2d/map1.bmp");
+    // map1 is solvable: expecting no_path is a miss.
+    let p = write(
+        &dir,
+        "expect_fail.toml",
+        &format!(
+            "cloud = '{}'\nstart = [10, 10]\ngoal = [490, 490]\n[vehicle]\nkind = 'none'\n[expect]\noutcome = 'fail'\nreason = 'no_path'\n",
+            map.display()
+        ),
+    );
+    let (code, stderr, rep) = run_one(&p);
+    assert_eq!(code, 1, "{stderr}");
+    assert_eq!(rep["failed"], 1);
+    assert!(stderr.contains("FAIL"), "{stderr}");
+}

@@ -1,0 +1,184 @@
+//! Vehicles in the headless app (no renderer): plan, then fly or drive the
+//! smoothed path in rapier, and check what the monitor saw.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use bevy::prelude::*;
+use bevy_rapier3d::prelude::CollisionEvent;
+
+use bto_core::cloud::city::{CityParams, generate};
+use bto_core::plan::{PlanOutput, StopReason, Tree};
+use bto_core::vehicle::{QuadParams, VehicleKind};
+use bto_core::{PipelineResult, PlannerKind, Point, Stage, StageName};
+use bto_sim::app::cloud::{CloudState, CloudStatus};
+use bto_sim::app::planning::{PlanOutcome, PlanState, PlanStatus};
+use bto_sim::app::scenario::Scenario;
+use bto_sim::app::vehicle::{SimEnd, SimState, SimStatus, SimulateRequest};
+use bto_sim::app::{AppMode, build_app};
+
+fn assets() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets")
+}
+
+fn app(scenario: Scenario) -> App {
+    build_app(scenario, &assets(), AppMode::Headless { steps_per_update: 16 })
+}
+
+/// Update until the simulation ends (or `frames` run out); returns the state.
+fn run_to_end(app: &mut App, frames: usize) -> &SimState {
+    for _ in 0..frames {
+        app.update();
+        let w = app.world();
+        let plan = w.resource::<PlanState>();
+        assert!(!matches!(plan.status, PlanStatus::Failed(_) | PlanStatus::NoPath(_)), "{:?}", plan.status);
+        assert!(!matches!(w.resource::<CloudState>().status, CloudStatus::Failed(_)));
+        let sim = w.resource::<SimState>();
+        assert!(!matches!(sim.status, SimStatus::Failed(_)), "{:?}", sim.status);
+        if sim.finished() {
+            return app.world().resource::<SimState>();
+        }
+        if sim.status != SimStatus::Running {
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        }
+    }
+    panic!("the simulation did not end in {frames} frames");
+}
+
+/// Goal within 1 m, no collision, tracking error under `max_error`, rotor
+/// commands inside their limits.
+fn assert_clean_run(sim: &SimState, max_error: f64) {
+    let s = &sim.summary;
+    assert_eq!(sim.status, SimStatus::Finished(SimEnd::ReachedGoal), "{s:?} collisions {:?}", sim.collisions);
+    assert!(sim.collisions.is_empty(), "{:?}", sim.collisions);
+    assert!(s.final_distance_to_goal_m < 1.0, "{s:?}");
+    assert!(s.max_tracking_error_m < max_error, "max tracking error {} m", s.max_tracking_error_m);
+    let q = QuadParams::default();
+    if let (Some(lo), Some(hi)) = (s.rotor_min_rad_s, s.rotor_max_rad_s) {
+        assert!(lo >= q.rotor_min && hi <= q.rotor_max, "rotor commands {lo}..{hi}");
+    }
+    assert!(s.min_clearance_m > 0.0);
+    assert_eq!(sim.telemetry.len() as u64, sim.steps);
+}
+
+fn city_file(facades: bool) -> (PathBuf, bto_core::cloud::PointCloud, bto_core::cloud::city::CityLayout) {
+    let p = CityParams { facade_spacing: facades.then_some(0.5), ..Default::default() };
+    let (cloud, layout) = generate(&p);
+    static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let k = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let path = std::env::temp_dir().join(format!("bto-sim-vehicle-city-{}-{k}.las", std::process::id()));
+    let pts: Vec<Point> = cloud.points.iter().map(|q| Point::new(q[0] as f64, q[1] as f64, q[2] as f64)).collect();
+    bto_core::cloud::write_las_points(&path, &pts, cloud.origin, cloud.attributes.classification.as_deref(), None)
+        .unwrap();
+    (path, cloud, layout)
+}
+
+#[test]
+fn quadrotor_flies_a_planned_path_across_a_generated_city() {
+    let (path, cloud, layout) = city_file(false);
+    // Street corner to street corner, across the tower block, at 20 m.
+    let t = layout.tower;
+    let a = cloud.to_file(&Point::new(t.min[0] - 6.0, t.min[1] - 6.0, 20.0));
+    let b = cloud.to_file(&Point::new(t.max[0] + 6.0, t.max[1] + 6.0, 20.0));
+    let mut s = Scenario { cloud: path, start: a.into(), goal: b.into(), ..Scenario::default_delft() };
+    s.params.max_altitude = None;
+    let mut app = app(s);
+    let sim = run_to_end(&mut app, 20_000);
+    assert_clean_run(sim, 0.3);
+    // It went around or over the tower, never through it.
+    let tower = |p: &Point| p.x > t.min[0] && p.x < t.max[0] && p.y > t.min[1] && p.y < t.max[1] && p.z < t.height;
+    assert!(!sim.telemetry.iter().any(|s| tower(&s.position)));
+}
+
+#[test]
+fn quadrotor_flies_the_default_street_level_delft_path() {
+    let mut app = app(Scenario::default_delft());
+    let sim = run_to_end(&mut app, 20_000);
+    assert_clean_run(sim, 0.3);
+    // Under the 8 m ceiling all the way.
+    let ceiling = 8.0 - sim.mission.as_ref().unwrap().cloud.origin[2];
+    assert!(sim.telemetry.iter().all(|s| s.position.z < ceiling + 0.3));
+    // rapier's collision messages are cleared every frame, not kept.
+    let messages = app.world().resource::<Messages<CollisionEvent>>();
+    assert!(messages.len() < 100, "{} collision messages retained", messages.len());
+}
+
+#[test]
+fn rover_drives_a_planned_street_path_on_a_delft_tile() {
+    let mut s = Scenario::default_delft();
+    s.vehicle.kind = VehicleKind::Rover;
+    s.params.max_altitude = None;
+    // Along the street from the square in the north-east, on the ground.
+    s.start = [84958.0, 447619.0, 0.9];
+    s.goal = [84930.0, 447570.0, 0.9];
+    let mut app = app(s);
+    let sim = run_to_end(&mut app, 20_000);
+    let st = &sim.summary;
+    assert_eq!(sim.status, SimStatus::Finished(SimEnd::ReachedGoal), "{st:?} {:?}", sim.collisions);
+    assert!(st.final_distance_to_goal_m < 1.5, "{st:?}"); // centre height above the ground point
+    assert!(st.max_tracking_error_m < 0.5, "{st:?}");
+    assert!(sim.collisions.is_empty());
+    let kind = sim.mission.as_ref().unwrap().kind;
+    assert_eq!(kind, VehicleKind::Rover);
+}
+
+/// A straight line through the tower at 20 m, as if planned.
+#[test]
+fn a_commanded_path_through_a_building_is_a_collision_at_the_facade() {
+    let (path, cloud, layout) = city_file(false);
+    let t = layout.tower;
+    let y = (t.min[1] + t.max[1]) / 2.0;
+    let a = Point::new(t.min[0] - 15.0, y, 20.0);
+    let b = Point::new(t.max[0] + 15.0, y, 20.0);
+    let mut s = Scenario { cloud: path, start: cloud.to_file(&a).into(), goal: cloud.to_file(&b).into(), ..Scenario::default_delft() };
+    s.plan_on_load = false;
+    s.params.max_altitude = None;
+    let mut app = app(s);
+    for _ in 0..4000 {
+        app.update();
+        if app.world().resource::<CloudState>().status == CloudStatus::Ready {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    let clouds = app.world().resource::<CloudState>();
+    let (scene, planning) = (clouds.scene.clone().unwrap(), clouds.planning.clone().unwrap());
+    let line: Vec<Point> = (0..=200).map(|i| a + (b - a) * (i as f64 / 200.0)).collect();
+    let stage = |name| Stage { name, points: line.clone(), length: (b - a).norm(), time_ms: 0.0 };
+    let result = PipelineResult {
+        plan: PlanOutput {
+            planner: PlannerKind::Bto,
+            path: Some(line.clone()),
+            start_tree: Tree::new(a),
+            goal_tree: Tree::new(b),
+            iterations: 0,
+            stop: StopReason::Found,
+        },
+        stages: StageName::ALL.into_iter().map(stage).collect(),
+        smoothed: None,
+        smooth_error: None,
+        total_time_ms: 0.0,
+    };
+    {
+        let mut plan = app.world_mut().resource_mut::<PlanState>();
+        plan.outcome = Some(Arc::new(PlanOutcome {
+            result,
+            scene,
+            cloud: planning,
+            ground: None,
+            start: a,
+            goal: b,
+            elapsed: Default::default(),
+        }));
+        plan.outcome_version += 1;
+        plan.status = PlanStatus::Done;
+    }
+    app.world_mut().write_message(SimulateRequest);
+    let sim = run_to_end(&mut app, 20_000);
+    assert_eq!(sim.status, SimStatus::Finished(SimEnd::Collision));
+    let c = &sim.collisions[0];
+    let at = cloud.to_local(&Point::from(c.position));
+    // At the west facade: within the rotor radius plus a margin of it.
+    assert!((at.x - t.min[0]).abs() < 1.0, "collision at x = {} (facade at {})", at.x, t.min[0]);
+    assert!((at.y - y).abs() < 0.5 && (at.z - 20.0).abs() < 0.5, "{at:?}");
+}
