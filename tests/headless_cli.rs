@@ -103,7 +103,13 @@ fn shards_partition_the_suite_and_merge_back() {
     let mut files = Vec::new();
     for k in 1..=3 {
         let f = dir.join(format!("shard{k}.json"));
-        let out = bin().arg("headless").args(&maps).args(["--shard", &format!("{k}/3"), "--report"]).arg(&f).output().unwrap();
+        let out = bin()
+            .arg("headless")
+            .args(&maps)
+            .args(["--shard", &format!("{k}/3"), "--report"])
+            .arg(&f)
+            .output()
+            .unwrap();
         assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
         for s in report(&f)["scenarios"].as_array().unwrap() {
             names.push(s["scenario"].as_str().unwrap().to_string());
@@ -116,7 +122,15 @@ fn shards_partition_the_suite_and_merge_back() {
     got.sort();
     assert_eq!(got, all, "every scenario exactly once");
     let merged = dir.join("all.json");
-    let out = bin().args(["report", "merge"]).args(&files).arg("--out").arg(&merged).arg("--junit").arg(dir.join("all.xml")).output().unwrap();
+    let out = bin()
+        .args(["report", "merge"])
+        .args(&files)
+        .arg("--out")
+        .arg(&merged)
+        .arg("--junit")
+        .arg(dir.join("all.xml"))
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(0));
     assert_eq!(report(&merged)["passed"], maps.len());
     let bad = bin().args(["headless", "--shard", "4/3"]).args(&maps).output().unwrap();

@@ -109,8 +109,8 @@ fn rover_drives_a_planned_street_path_on_a_delft_tile() {
     s.vehicle.kind = VehicleKind::Rover;
     s.params.max_altitude = None;
     // Along the street from the square in the north-east, on the ground.
-    s.start = [84958.0, 447619.0, 0.9];
-    s.goal = [84930.0, 447570.0, 0.9];
+    s.start = [84964.4, 447598.9, 0.5];
+    s.goal = [84960.0, 447520.0, -0.3];
     let mut app = app(s);
     let sim = run_to_end(&mut app, 20_000);
     let st = &sim.summary;
@@ -130,7 +130,12 @@ fn a_commanded_path_through_a_building_is_a_collision_at_the_facade() {
     let y = (t.min[1] + t.max[1]) / 2.0;
     let a = Point::new(t.min[0] - 15.0, y, 20.0);
     let b = Point::new(t.max[0] + 15.0, y, 20.0);
-    let mut s = Scenario { cloud: path, start: cloud.to_file(&a).into(), goal: cloud.to_file(&b).into(), ..Scenario::default_delft() };
+    let mut s = Scenario {
+        cloud: path,
+        start: cloud.to_file(&a).into(),
+        goal: cloud.to_file(&b).into(),
+        ..Scenario::default_delft()
+    };
     s.plan_on_load = false;
     s.params.max_altitude = None;
     let mut app = app(s);

@@ -51,7 +51,10 @@ pub struct PlanningReport {
 pub struct CollisionReport {
     pub t: f64,
     pub position: [f64; 3],
+    /// "contact" (rapier) or "clearance" (the monitor).
     pub kind: String,
+    /// terrain, building, cloud points, or obstacle.
+    pub with: String,
 }
 
 /// One scenario's verdict, as the JSON report holds it.
@@ -154,11 +157,8 @@ pub fn run_scenario(path: &Path, opts: &RunOptions) -> ScenarioReport {
         ExpectOutcome::Pass => "pass".into(),
         ExpectOutcome::Fail => format!("fail {}", scenario.expect.reason.as_str()).trim().to_string(),
     };
-    let mut r = if scenario.is_map2d() {
-        run_map2d(&scenario, report, t0)
-    } else {
-        run_app(&scenario, path, report, opts, t0)
-    };
+    let mut r =
+        if scenario.is_map2d() { run_map2d(&scenario, report, t0) } else { run_app(&scenario, path, report, opts, t0) };
     r.wall_time_s = t0.elapsed().as_secs_f64();
     r
 }
@@ -235,13 +235,17 @@ fn run_map2d(scenario: &Scenario, mut r: ScenarioReport, t0: Instant) -> Scenari
             None
         }
         Some(_) => Some((FailReason::Collision, "the planned path collides".to_string())),
-        None => Some((FailReason::NoPath, format!("no path ({:?}) after {} iterations", result.plan.stop, result.plan.iterations))),
+        None => Some((
+            FailReason::NoPath,
+            format!("no path ({:?}) after {} iterations", result.plan.stop, result.plan.iterations),
+        )),
     };
     judge(scenario, r, failure)
 }
 
 fn run_app(scenario: &Scenario, path: &Path, mut r: ScenarioReport, opts: &RunOptions, t0: Instant) -> ScenarioReport {
-    let mut app = build_app(scenario.clone(), &opts.asset_root, AppMode::Headless { steps_per_update: STEPS_PER_UPDATE });
+    let mut app =
+        build_app(scenario.clone(), &opts.asset_root, AppMode::Headless { steps_per_update: STEPS_PER_UPDATE });
     let mut sim_started: Option<Instant> = None;
     loop {
         app.update();
@@ -324,8 +328,8 @@ fn run_app(scenario: &Scenario, path: &Path, mut r: ScenarioReport, opts: &RunOp
             Some((
                 FailReason::Collision,
                 format!(
-                    "collision ({}) at t = {:.2} s at [{:.2}, {:.2}, {:.2}]",
-                    c.kind, c.t, c.position[0], c.position[1], c.position[2]
+                    "collision ({} with {}) at t = {:.2} s at [{:.2}, {:.2}, {:.2}]",
+                    c.kind, c.with, c.t, c.position[0], c.position[1], c.position[2]
                 ),
             ))
         }
@@ -356,5 +360,5 @@ fn run_app(scenario: &Scenario, path: &Path, mut r: ScenarioReport, opts: &RunOp
 }
 
 fn collision_report(c: &Collision) -> CollisionReport {
-    CollisionReport { t: c.t, position: c.position, kind: c.kind.to_string() }
+    CollisionReport { t: c.t, position: c.position, kind: c.kind.to_string(), with: c.with.to_string() }
 }

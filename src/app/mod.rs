@@ -107,9 +107,7 @@ pub fn build_app(scenario: scenario::Scenario, asset_root: &std::path::Path, mod
     let assets = AssetPlugin { file_path: asset_root.to_string_lossy().into_owned(), ..default() };
     match mode {
         AppMode::Window(window) => {
-            app.add_plugins(
-                DefaultPlugins.set(WindowPlugin { primary_window: Some(window), ..default() }).set(assets),
-            );
+            app.add_plugins(DefaultPlugins.set(WindowPlugin { primary_window: Some(window), ..default() }).set(assets));
             app.add_plugins((HeadlessPlugins, VisualPlugins));
         }
         AppMode::Headless { steps_per_update } => {

@@ -201,18 +201,11 @@ pub fn plan_scenario(
     let to_file = |p: &Point| cloud.to_file(p);
     if scenario.vehicle.kind == VehicleKind::Rover {
         let margin = bto_core::vehicle::ROVER_TRACKING_MARGIN + scenario.params.vehicle_radius;
-        let grid = ground_plan::ground_grid(cloud, scene, &scenario.vehicle.rover, margin).map_err(|e| e.to_string())?;
+        let grid =
+            ground_plan::ground_grid(cloud, scene, &scenario.vehicle.rover, margin).map_err(|e| e.to_string())?;
         let params = ground_pipeline_params(scenario, scene, &grid);
-        let r = ground_plan::plan_on_ground(&grid, start, goal, &params, control).map_err(|e| match e {
-            ground_plan::GroundPlanError::Plan(p) => p.map_points(|q| to_file(&grid.lift(&[*q])[0])).to_string(),
-            ground_plan::GroundPlanError::OffGround { which, z, ground } => ground_plan::GroundPlanError::OffGround {
-                which,
-                z: z + cloud.origin[2],
-                ground: ground + cloud.origin[2],
-            }
-            .to_string(),
-            other => other.to_string(),
-        })?;
+        let r = ground_plan::plan_on_ground(&grid, start, goal, &params, control)
+            .map_err(|e| e.map_points(to_file).to_string())?;
         return Ok((r, Some(Arc::new(grid))));
     }
     let params = pipeline_params(scenario, scene);

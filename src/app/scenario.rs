@@ -263,15 +263,15 @@ pub enum ScenarioError {
 }
 
 impl Scenario {
-    /// The built-in scenario: Delft old town, a quadrotor flying at street
-    /// level (below 8 m, under the roofs) from the square in the north-east
-    /// through a narrow street between row houses, across the canal, to the
-    /// south-west.
+    /// The built-in scenario: Delft old town, a quadrotor (RotorS iris)
+    /// flying at street level (below 8 m, under the roofs) from above the
+    /// canal in the north-east down a street between row houses to a
+    /// courtyard square in the south.
     pub fn default_delft() -> Self {
         Self {
             cloud: PathBuf::from("clouds/delft_ahn3_1.laz"),
             start: [84958.0, 447619.0, 4.5],
-            goal: [84823.0, 447442.0, 4.5],
+            goal: [84960.0, 447520.0, 4.5],
             planner: PlannerChoice::Bto,
             params: ScenarioParams { max_altitude: Some(8.0), ..ScenarioParams::default() },
             plan_on_load: true,

@@ -143,7 +143,12 @@ fn vehicle_section(
     ui.label(status);
     if sim.mission.is_some() {
         let s = &sim.summary;
-        ui.label(format!("t = {:.1} s · flown {:.1} m · {:.1} m to the goal", sim.time(), s.distance_m, s.final_distance_to_goal_m));
+        ui.label(format!(
+            "t = {:.1} s · flown {:.1} m · {:.1} m to the goal",
+            sim.time(),
+            s.distance_m,
+            s.final_distance_to_goal_m
+        ));
         ui.label(format!(
             "tracking error max {:.2} m (rms {:.2}) · min clearance {:.2} m",
             s.max_tracking_error_m, s.rms_tracking_error_m, s.min_clearance_m
@@ -151,7 +156,10 @@ fn vehicle_section(
         if let Some(c) = sim.collisions.first() {
             ui.colored_label(
                 egui::Color32::LIGHT_RED,
-                format!("collision ({}) at t = {:.2} s, [{:.1}, {:.1}, {:.1}]", c.kind, c.t, c.position[0], c.position[1], c.position[2]),
+                format!(
+                    "collision ({}) at t = {:.2} s, [{:.1}, {:.1}, {:.1}]",
+                    c.kind, c.t, c.position[0], c.position[1], c.position[2]
+                ),
             );
         }
     }

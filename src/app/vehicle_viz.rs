@@ -108,7 +108,11 @@ fn dress_vehicle(
                     let mixer = bto_core::vehicle::Mixer::new(q);
                     for (i, r) in mixer.positions.iter().enumerate() {
                         let at = Vec3::new(r.x as f32, 0.05, -(r.y as f32));
-                        c.spawn((Mesh3d(prop.clone()), MeshMaterial3d(rotor_mat.clone()), Transform::from_translation(at)));
+                        c.spawn((
+                            Mesh3d(prop.clone()),
+                            MeshMaterial3d(rotor_mat.clone()),
+                            Transform::from_translation(at),
+                        ));
                         c.spawn((
                             Rotor { index: i, spin: mixer.spin[i] as f32 },
                             Mesh3d(blade.clone()),
@@ -132,7 +136,8 @@ fn dress_vehicle(
                             Wheel { front, radius: r },
                             Mesh3d(wheel.clone()),
                             MeshMaterial3d(dark.clone()),
-                            Transform::from_xyz(x, y, z).with_rotation(Quat::from_rotation_x(std::f32::consts::FRAC_PI_2)),
+                            Transform::from_xyz(x, y, z)
+                                .with_rotation(Quat::from_rotation_x(std::f32::consts::FRAC_PI_2)),
                         ));
                     }
                 });
@@ -174,7 +179,12 @@ fn roll_wheels(
     *angle += speed / r * time.delta_secs();
 }
 
-fn draw_trail(sim: Res<SimState>, trail: Query<&Gizmo, With<Trail>>, mut assets: ResMut<Assets<GizmoAsset>>, mut drawn: Local<(u64, usize)>) {
+fn draw_trail(
+    sim: Res<SimState>,
+    trail: Query<&Gizmo, With<Trail>>,
+    mut assets: ResMut<Assets<GizmoAsset>>,
+    mut drawn: Local<(u64, usize)>,
+) {
     if *drawn == (sim.run, sim.telemetry.len()) {
         return;
     }

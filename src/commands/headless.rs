@@ -136,7 +136,11 @@ pub fn write_junit(path: &Path, report: &Report) -> Result<(), CliError> {
             _ => {
                 let mut st = TestCaseStatus::non_success(NonSuccessKind::Failure);
                 st.set_message(s.reason.clone());
-                st.set_type(if s.fail_reason.is_empty() { "unexpected_pass".to_string() } else { s.fail_reason.clone() });
+                st.set_type(if s.fail_reason.is_empty() {
+                    "unexpected_pass".to_string()
+                } else {
+                    s.fail_reason.clone()
+                });
                 st
             }
         };
@@ -204,7 +208,8 @@ pub fn run(args: &HeadlessArgs) -> Result<ExitCode, CliError> {
 pub fn merge(args: &MergeArgs) -> Result<ExitCode, CliError> {
     let mut all = Vec::new();
     for p in &args.reports {
-        let text = std::fs::read_to_string(p).map_err(|e| CliError::bad(format!("cannot read {}: {e}", p.display())))?;
+        let text =
+            std::fs::read_to_string(p).map_err(|e| CliError::bad(format!("cannot read {}: {e}", p.display())))?;
         let r: Report = serde_json::from_str(&text)
             .map_err(|e| CliError::bad(format!("{} is not a bto-sim report: {e}", p.display())))?;
         all.extend(r.scenarios);

@@ -39,6 +39,17 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
     let (params, result) = if args.vehicle == VehicleKind::Rover {
         let margin = ROVER_TRACKING_MARGIN + args.cloud_opts.vehicle_radius;
         let grid = ground_plan::ground_grid(c, &scene, &rover, margin).map_err(CliError::bad)?;
+        let st = &grid.stats;
+        eprintln!(
+            "ground grid {:.2} m: {:.0} % drivable (blocked cells: {} buildings, {} obstacles, {} too steep, {} water, {} without ground)",
+            grid.cell,
+            grid.drivable_fraction() * 100.0,
+            st.building,
+            st.obstacle,
+            st.slope,
+            st.water,
+            st.no_data
+        );
         let defaults = ground_plan::ground_params(&grid, args.opts.step.unwrap_or(scene.step));
         let mut opts = args.opts.clone();
         opts.step = Some(defaults.plan.step);
@@ -47,13 +58,8 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
         if let Some(b) = budget {
             control = control.with_time_budget(b);
         }
-        let result = ground_plan::plan_on_ground(&grid, start, goal, &params, &control).map_err(|e| match e {
-            ground_plan::GroundPlanError::Plan(p) => CliError::bad(p.map_points(|q| c.to_file(&grid.lift(&[*q])[0]))),
-            ground_plan::GroundPlanError::OffGround { which, z, ground } => CliError::bad(
-                ground_plan::GroundPlanError::OffGround { which, z: z + c.origin[2], ground: ground + c.origin[2] },
-            ),
-            other => CliError::bad(other),
-        })?;
+        let result = ground_plan::plan_on_ground(&grid, start, goal, &params, &control)
+            .map_err(|e| CliError::bad(e.map_points(|q| c.to_file(q))))?;
         (params, result)
     } else {
         let mut opts = args.opts.clone();

@@ -93,7 +93,7 @@ fn spawn_terrain(commands: &mut Commands, m: &Mission) {
     let centre = to_bevy(&bto_core::Point::new(x0 + w / 2.0, y1 - h / 2.0, 0.0));
     commands.spawn((
         SimEntity,
-        Obstacle,
+        Obstacle::Terrain,
         Collider::heightfield(heights, rows, cols, Vec3::new(w as f32, 1.0, h as f32)),
         Transform::from_translation(centre),
         Friction::coefficient(0.9),
@@ -142,7 +142,7 @@ fn spawn_buildings(commands: &mut Commands, m: &Mission, corridor: &Corridor) ->
     }
     let n = shapes.len();
     if n > 0 {
-        commands.spawn((SimEntity, Obstacle, Collider::compound(shapes), Transform::default()));
+        commands.spawn((SimEntity, Obstacle::Buildings, Collider::compound(shapes), Transform::default()));
     }
     n
 }
@@ -167,8 +167,10 @@ fn spawn_voxels(commands: &mut Commands, m: &Mission, corridor: &Corridor) -> us
     if pts.is_empty() {
         return 0;
     }
-    // About the point spacing: a voxel reaches at most √3 sizes from its point.
-    let mut size = m.scene.density.mean.clamp(0.15, 0.5) as f32;
+    // About the point spacing (a voxel reaches at most √3 sizes from its
+    // point); finer for the rover, whose chassis rides 0.2 m above kerbs.
+    let max = if m.kind == VehicleKind::Rover { 0.2 } else { 0.5 };
+    let mut size = m.scene.density.mean.clamp(0.1, max) as f32;
     loop {
         let cells: HashSet<IVec3> = pts.iter().map(|p| (*p / size).floor().as_ivec3()).collect();
         if cells.len() <= MAX_VOXELS {
@@ -176,7 +178,12 @@ fn spawn_voxels(commands: &mut Commands, m: &Mission, corridor: &Corridor) -> us
             let n = coords.len();
             let mut coords = coords;
             coords.sort_by_key(|c| (c.x, c.y, c.z)); // deterministic order
-            commands.spawn((SimEntity, Obstacle, Collider::voxels(Vec3::splat(size), &coords), Transform::default()));
+            commands.spawn((
+                SimEntity,
+                Obstacle::Points,
+                Collider::voxels(Vec3::splat(size), &coords),
+                Transform::default(),
+            ));
             return n;
         }
         size *= 1.4;

@@ -166,7 +166,8 @@ fn spawn_vehicle(commands: &mut Commands, m: &Mission) {
         }
         VehicleKind::Rover => {
             let p = &v.rover;
-            let ground = m.ground.as_ref().map_or(start.position.z, |g| g.ground_at(start.position.x, start.position.y));
+            let ground =
+                m.ground.as_ref().map_or(start.position.z, |g| g.ground_at(start.position.x, start.position.y));
             let lift = p.chassis_height / 2.0 + p.suspension_rest + p.wheel_radius + 0.02;
             let at = Point::new(start.position.x, start.position.y, ground + lift);
             let rot = to_bevy_quat(&nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, start.yaw));
@@ -301,7 +302,10 @@ pub fn rover_wheels(
     }
 }
 
-fn build_vehicle(handle: bevy_rapier3d::rapier::prelude::RigidBodyHandle, p: &bto_core::vehicle::RoverParams) -> DynamicRayCastVehicleController {
+fn build_vehicle(
+    handle: bevy_rapier3d::rapier::prelude::RigidBodyHandle,
+    p: &bto_core::vehicle::RoverParams,
+) -> DynamicRayCastVehicleController {
     let mut v = DynamicRayCastVehicleController::new(handle);
     let tuning = WheelTuning {
         suspension_stiffness: p.suspension_stiffness as f32,

@@ -119,9 +119,24 @@ pub struct SimEntity;
 #[derive(Component)]
 pub struct VehicleBody;
 
-/// An obstacle collider (contact with it is a collision).
-#[derive(Component)]
-pub struct Obstacle;
+/// An obstacle collider (contact with it is a collision), and what it is.
+#[derive(Component, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Obstacle {
+    Terrain,
+    Buildings,
+    /// The cloud's points as voxels.
+    Points,
+}
+
+impl Obstacle {
+    pub fn name(self) -> &'static str {
+        match self {
+            Obstacle::Terrain => "terrain",
+            Obstacle::Buildings => "building",
+            Obstacle::Points => "cloud points",
+        }
+    }
+}
 
 pub struct VehiclePlugin;
 
@@ -145,10 +160,7 @@ impl Plugin for VehiclePlugin {
                     VehicleSet::Sense.after(PhysicsSet::Writeback),
                 ),
             )
-            .add_systems(
-                Update,
-                (control::auto_simulate, control::start_or_reset).chain().in_set(SimSystems::Simulate),
-            )
+            .add_systems(Update, (control::auto_simulate, control::start_or_reset).chain().in_set(SimSystems::Simulate))
             .add_systems(
                 FixedUpdate,
                 (

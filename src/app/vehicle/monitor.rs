@@ -42,6 +42,9 @@ pub struct Collision {
     pub position: [f64; 3],
     /// "contact" or "clearance".
     pub kind: &'static str,
+    /// What was hit: terrain, building, cloud points (contacts), or
+    /// "obstacle" (clearance).
+    pub with: &'static str,
 }
 
 /// The run in numbers.
@@ -67,7 +70,7 @@ pub struct SimSummary {
 pub fn sense(
     mut sim: ResMut<SimState>,
     vehicles: Query<(Entity, &Transform, &Velocity, Option<&QuadBrain>, Option<&RoverBrain>), With<VehicleBody>>,
-    obstacles: Query<(), With<Obstacle>>,
+    obstacles: Query<&Obstacle>,
     mut contacts: MessageReader<CollisionEvent>,
 ) {
     let events: Vec<CollisionEvent> = contacts.read().copied().collect();
@@ -83,11 +86,13 @@ pub fn sense(
     let origin = Point::from(m.cloud.origin);
     let (reference, tracking_error, clearance) = match m.kind {
         VehicleKind::Rover => {
-            let idx = rover.map_or(0, |r| r.pursuit.progress());
-            let r = m.trajectory.points()[idx.min(m.trajectory.points().len() - 1)];
+            // Cross-track error of the chassis centre, on the ground.
+            let (d, q) =
+                rover.map_or((0.0, [position.x, position.y]), |r| r.pursuit.distance_to_path([position.x, position.y]));
+            let z = m.ground.as_ref().map_or(position.z, |g| g.ground_at(q[0], q[1]));
             let clearance =
                 m.ground.as_ref().map_or(CLEARANCE_CAP, |g| g.obstacle_distance(position.x, position.y, CLEARANCE_CAP));
-            (r, (position - r).xy().norm(), clearance)
+            (Point::new(q[0], q[1], z), d, clearance)
         }
         _ => {
             let r = m.trajectory.sample(time).position;
@@ -127,22 +132,21 @@ pub fn sense(
         s.rotor_max_rad_s = Some(s.rotor_max_rad_s.map_or(hi, |x| x.max(hi)));
     }
     // Collisions: rapier contacts with obstacles, or too little clearance.
-    let touched = events.iter().any(|e| match e {
-        CollisionEvent::Started(a, b, _) => {
-            (*a == me && obstacles.contains(*b)) || (*b == me && obstacles.contains(*a))
-        }
-        CollisionEvent::Stopped(..) => false,
+    let touched = events.iter().find_map(|e| match e {
+        CollisionEvent::Started(a, b, _) if *a == me => obstacles.get(*b).ok().copied(),
+        CollisionEvent::Started(a, b, _) if *b == me => obstacles.get(*a).ok().copied(),
+        _ => None,
     });
     let file = |p: &Point| {
         let q = p + origin;
         [q.x, q.y, q.z]
     };
     let mut end = None;
-    if touched {
-        sim.collisions.push(Collision { t: time, position: file(&position), kind: "contact" });
+    if let Some(o) = touched {
+        sim.collisions.push(Collision { t: time, position: file(&position), kind: "contact", with: o.name() });
     }
     if clearance < m.body_radius {
-        sim.collisions.push(Collision { t: time, position: file(&position), kind: "clearance" });
+        sim.collisions.push(Collision { t: time, position: file(&position), kind: "clearance", with: "obstacle" });
     }
     if !sim.collisions.is_empty() {
         end = Some(SimEnd::Collision);
@@ -200,8 +204,25 @@ pub fn write_telemetry_csv(path: &std::path::Path, sim: &SimState) -> Result<(),
         let r = s.reference + origin;
         let v = s.velocity;
         let row = [
-            s.t, p.x, p.y, p.z, v.x, v.y, v.z, r.x, r.y, r.z, s.clearance, s.tracking_error, s.rotors[0], s.rotors[1],
-            s.rotors[2], s.rotors[3], s.steer, s.engine, s.speed,
+            s.t,
+            p.x,
+            p.y,
+            p.z,
+            v.x,
+            v.y,
+            v.z,
+            r.x,
+            r.y,
+            r.z,
+            s.clearance,
+            s.tracking_error,
+            s.rotors[0],
+            s.rotors[1],
+            s.rotors[2],
+            s.rotors[3],
+            s.steer,
+            s.engine,
+            s.speed,
         ];
         w.write_record(row.iter().map(|x| format!("{x:.4}"))).map_err(|e| e.to_string())?;
     }

@@ -22,14 +22,38 @@ pub enum GroundPlanError {
         "the rover's {which} must lie on the ground: its z is {z:.2} but the terrain there is at {ground:.2} (at most {GROUND_Z_TOLERANCE} m apart)"
     )]
     OffGround { which: &'static str, z: f64, ground: f64 },
+    #[error("the rover's {which} {reason}{}", nearest.map_or(String::new(), |q| format!("; the nearest drivable point is ({:.2}, {:.2}, {:.2})", q.x, q.y, q.z)))]
+    NotDrivable { which: &'static str, reason: String, nearest: Option<Point> },
     #[error(transparent)]
     Plan(#[from] PipelineError),
+}
+
+impl GroundPlanError {
+    /// Shift the coordinates it names (local → file).
+    pub fn map_points(self, f: impl Fn(&Point) -> Point) -> Self {
+        match self {
+            GroundPlanError::OffGround { which, z, ground } => {
+                let (a, b) = (f(&Point::new(0.0, 0.0, z)), f(&Point::new(0.0, 0.0, ground)));
+                GroundPlanError::OffGround { which, z: a.z, ground: b.z }
+            }
+            GroundPlanError::NotDrivable { which, reason, nearest } => {
+                GroundPlanError::NotDrivable { which, reason, nearest: nearest.map(|q| f(&q)) }
+            }
+            GroundPlanError::Plan(p) => GroundPlanError::Plan(p.map_points(f)),
+            other => other,
+        }
+    }
 }
 
 /// The ground grid for a rover in a scene: cells of a quarter metre (at
 /// most 4 M cells), obstacles between the rover's step height and its
 /// height, inflated by its half-width plus `margin`.
-pub fn ground_grid(cloud: &PointCloud, scene: &Scene, rover: &RoverParams, margin: f64) -> Result<GroundGrid, GroundError> {
+pub fn ground_grid(
+    cloud: &PointCloud,
+    scene: &Scene,
+    rover: &RoverParams,
+    margin: f64,
+) -> Result<GroundGrid, GroundError> {
     let b = cloud.local_bounds();
     let area = (b.max[0] - b.min[0]).max(1.0) * (b.max[1] - b.min[1]).max(1.0);
     let cell = 0.25f64.max((area / 4.0e6).sqrt());
@@ -67,6 +91,11 @@ pub fn plan_on_ground(
         let ground = grid.ground_at(p.x, p.y);
         if !((p.z - ground).abs() <= GROUND_Z_TOLERANCE) {
             return Err(GroundPlanError::OffGround { which, z: p.z, ground });
+        }
+    }
+    for (which, p) in [("start", start), ("goal", goal)] {
+        if let Some(reason) = grid.why_blocked(&p) {
+            return Err(GroundPlanError::NotDrivable { which, reason, nearest: grid.nearest_drivable(&p, 25.0) });
         }
     }
     let flat = |p: Point| Point::new(p.x, p.y, 0.0);

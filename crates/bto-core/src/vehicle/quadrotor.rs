@@ -150,7 +150,15 @@ impl Mixer {
             allocation[(3, i)] = -spin[i] * p.moment_constant;
         }
         let inverse = allocation.try_inverse().expect("X configuration allocation is invertible");
-        Self { allocation, inverse, k_thrust: p.k_thrust, rotor_min: p.rotor_min, rotor_max: p.rotor_max, positions, spin }
+        Self {
+            allocation,
+            inverse,
+            k_thrust: p.k_thrust,
+            rotor_min: p.rotor_min,
+            rotor_max: p.rotor_max,
+            positions,
+            spin,
+        }
     }
 
     /// Rotor speeds (rad/s) for a wrench, each clamped to its limits.
@@ -320,8 +328,7 @@ impl Se3Controller {
         // hundredths of N·m), so the demand is limited to half of what the
         // rotors can give around this thrust, the rest left for roll and pitch.
         let rate = (-g.kp_yaw * e_r.z).clamp(-g.max_yaw_rate, g.max_yaw_rate);
-        torque.z = p.inertia[2] * g.kd_yaw * (rate - s.body_rates.z)
-            + s.body_rates.cross(&(j * s.body_rates)).z;
+        torque.z = p.inertia[2] * g.kd_yaw * (rate - s.body_rates.z) + s.body_rates.cross(&(j * s.body_rates)).z;
         let (fmin, fmax) = (p.k_thrust * p.rotor_min.powi(2), p.k_thrust * p.rotor_max.powi(2));
         let per_rotor = thrust / 4.0;
         let yaw_max = 0.5 * 4.0 * p.moment_constant * (per_rotor - fmin).min(fmax - per_rotor).max(0.0);
@@ -335,7 +342,12 @@ impl Se3Controller {
 /// World-frame force and torque that the rotors and the body drag put on
 /// the body: what the physics engine is handed each step (it applies
 /// gravity itself).
-pub fn world_forces(p: &QuadParams, mixer: &Mixer, s: &QuadState, rotor_speeds: &[f64; 4]) -> (Vector3<f64>, Vector3<f64>) {
+pub fn world_forces(
+    p: &QuadParams,
+    mixer: &Mixer,
+    s: &QuadState,
+    rotor_speeds: &[f64; 4],
+) -> (Vector3<f64>, Vector3<f64>) {
     let w = mixer.wrench(rotor_speeds);
     let rot = s.attitude.to_rotation_matrix();
     let drag = -Vector3::from(p.drag).component_mul(&s.velocity);
@@ -370,7 +382,8 @@ impl QuadSim {
         s.position += s.velocity * dt;
         let j = p.inertia_matrix();
         let torque_body = s.attitude.inverse() * torque_world;
-        let w_dot = j.try_inverse().expect("positive inertia") * (torque_body - s.body_rates.cross(&(j * s.body_rates)));
+        let w_dot =
+            j.try_inverse().expect("positive inertia") * (torque_body - s.body_rates.cross(&(j * s.body_rates)));
         s.body_rates += w_dot * dt;
         s.attitude *= UnitQuaternion::from_scaled_axis(s.body_rates * dt);
         cmd

@@ -193,6 +193,35 @@ impl PurePursuit {
 }
 
 impl PurePursuit {
+    /// Distance from `p` to the path near the current progress (within 5 m
+    /// of path either side), and the nearest path point.
+    pub fn distance_to_path(&self, p: [f64; 2]) -> (f64, [f64; 2]) {
+        let n = self.path.len();
+        if n == 0 {
+            return (0.0, p);
+        }
+        let s0 = self.cum[self.progress];
+        let mut lo = self.progress;
+        while lo > 0 && s0 - self.cum[lo] < 5.0 {
+            lo -= 1;
+        }
+        let mut best = (f64::INFINITY, p);
+        let mut k = lo;
+        while k + 1 < n && self.cum[k] - s0 < 5.0 {
+            let (a, b) = (self.path[k], self.path[k + 1]);
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            let len2 = dx * dx + dy * dy;
+            let u = if len2 > 0.0 { (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
+            let q = [a[0] + u * dx, a[1] + u * dy];
+            let d = (q[0] - p[0]).hypot(q[1] - p[1]);
+            if d < best.0 {
+                best = (d, q);
+            }
+            k += 1;
+        }
+        if n == 1 { ((self.path[0][0] - p[0]).hypot(self.path[0][1] - p[1]), self.path[0]) } else { best }
+    }
+
     /// Signed distance from `p` to the path near point `i` (positive: the
     /// path is to the left of the direction of travel).
     fn cross_track(&self, i: usize, p: [f64; 2]) -> f64 {
@@ -236,7 +265,15 @@ impl SpeedPi {
 
     /// The output (N), clamped to `[-max_brake, max_drive]`; `feed_forward`
     /// is added before clamping (e.g. mass × reference acceleration).
-    pub fn update(&mut self, target: f64, speed: f64, feed_forward: f64, dt: f64, max_drive: f64, max_brake: f64) -> f64 {
+    pub fn update(
+        &mut self,
+        target: f64,
+        speed: f64,
+        feed_forward: f64,
+        dt: f64,
+        max_drive: f64,
+        max_brake: f64,
+    ) -> f64 {
         let e = target - speed;
         let raw = self.kp * e + self.ki * (self.integral + e * dt) + feed_forward;
         let out = raw.clamp(-max_brake, max_drive);

@@ -30,9 +30,11 @@ impl TrajectoryLimits {
     pub const ROVER: Self = Self { max_speed: 2.0, max_accel: 1.0, max_lateral_accel: 1.0 };
 
     pub fn validate(&self) -> Result<(), TrajectoryError> {
-        for (what, v) in
-            [("max_speed", self.max_speed), ("max_accel", self.max_accel), ("max_lateral_accel", self.max_lateral_accel)]
-        {
+        for (what, v) in [
+            ("max_speed", self.max_speed),
+            ("max_accel", self.max_accel),
+            ("max_lateral_accel", self.max_lateral_accel),
+        ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(TrajectoryError::BadLimit(format!("trajectory.{what} must be a positive number, got {v}")));
             }
@@ -119,7 +121,11 @@ impl Trajectory {
             let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
             let d = points[b] - points[a];
             tangent.push(if d.norm() > 0.0 { d / d.norm() } else { Point::x() });
-            curvature.push(if i > 0 && i + 1 < n { menger_curvature(&points[i - 1], &points[i], &points[i + 1]) } else { Point::zeros() });
+            curvature.push(if i > 0 && i + 1 < n {
+                menger_curvature(&points[i - 1], &points[i], &points[i + 1])
+            } else {
+                Point::zeros()
+            });
         }
         // Speed limits, then forward and backward passes.
         let mut v: Vec<f64> = curvature
@@ -345,7 +351,8 @@ mod tests {
 
     #[test]
     fn a_zig_zag_path_respects_every_limit() {
-        let path: Vec<Point> = (0..20).map(|i| Point::new(i as f64 * 2.0, if i % 2 == 0 { 0.0 } else { 1.5 }, 0.0)).collect();
+        let path: Vec<Point> =
+            (0..20).map(|i| Point::new(i as f64 * 2.0, if i % 2 == 0 { 0.0 } else { 1.5 }, 0.0)).collect();
         let smoothed = crate::smooth::NaturalSpline::fit(&path).sample(0.05).0;
         check_limits(&Trajectory::new(&smoothed, TrajectoryLimits::QUADROTOR).unwrap());
     }
@@ -371,7 +378,9 @@ mod tests {
         let nan = Point::new(f64::NAN, 0.0, 0.0);
         assert_eq!(Trajectory::new(&[p, nan], TrajectoryLimits::QUADROTOR).unwrap_err(), TrajectoryError::NonFinite);
         let bad = TrajectoryLimits { max_speed: 0.0, ..TrajectoryLimits::QUADROTOR };
-        assert!(matches!(Trajectory::new(&[p, p * 2.0], bad), Err(TrajectoryError::BadLimit(m)) if m.contains("max_speed")));
+        assert!(
+            matches!(Trajectory::new(&[p, p * 2.0], bad), Err(TrajectoryError::BadLimit(m)) if m.contains("max_speed"))
+        );
     }
 
     #[test]

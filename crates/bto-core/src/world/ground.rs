@@ -32,11 +32,38 @@ pub struct GroundParams {
     pub inflate: f64,
 }
 
+/// Why a cell is blocked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Blocked {
+    Obstacle = 1,
+    Building = 2,
+    Water = 3,
+    NoGround = 4,
+    Steep = 5,
+}
+
+impl Blocked {
+    fn from_code(c: u8) -> Option<Self> {
+        [Self::Obstacle, Self::Building, Self::Water, Self::NoGround, Self::Steep].into_iter().find(|b| *b as u8 == c)
+    }
+    pub fn describe(self) -> &'static str {
+        match self {
+            Blocked::Obstacle => "an obstacle between the rover's step height and its height",
+            Blocked::Building => "a building",
+            Blocked::Water => "water",
+            Blocked::NoGround => "no ground in the scan (a canal or a gap)",
+            Blocked::Steep => "terrain steeper than the rover's slope limit",
+        }
+    }
+}
+
 /// Why cells are blocked, for reports.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 pub struct GroundStats {
     pub cells: usize,
     pub obstacle: usize,
+    pub building: usize,
     pub slope: usize,
     pub water: usize,
     pub no_data: usize,
@@ -62,6 +89,8 @@ pub struct GroundGrid {
     pub ground: Vec<f32>,
     /// Blocked before inflation (what the clearance monitor measures to).
     pub blocked: Vec<bool>,
+    /// Why each cell is blocked (see [`Blocked`]), 0 when it is not.
+    reason: Vec<u8>,
     /// The inflated grid the planner uses, in cell units.
     grid: GridWorld,
     pub stats: GroundStats,
@@ -94,7 +123,8 @@ impl GroundGrid {
         }
         let origin = [b.min[0], b.min[1]];
         let n = nx * ny;
-        let centre = |c: usize| (origin[0] + ((c % nx) as f64 + 0.5) * p.cell, origin[1] + ((c / nx) as f64 + 0.5) * p.cell);
+        let centre =
+            |c: usize| (origin[0] + ((c % nx) as f64 + 0.5) * p.cell, origin[1] + ((c / nx) as f64 + 0.5) * p.cell);
         let ground: Vec<f32> = (0..n)
             .map(|c| {
                 let (x, y) = centre(c);
@@ -127,6 +157,7 @@ impl GroundGrid {
         let max_grad = p.max_slope_deg.to_radians().tan();
         let mut stats = GroundStats { cells: n, ..Default::default() };
         let mut blocked = vec![false; n];
+        let mut reason = vec![0u8; n];
         for c in 0..n {
             let (ix, iy) = (c % nx, c / nx);
             let g = |x: usize, y: usize| ground[y * nx + x] as f64;
@@ -135,22 +166,35 @@ impl GroundGrid {
             let gx = if x1 > x0 { (g(x1, iy) - g(x0, iy)) / ((x1 - x0) as f64 * p.cell) } else { 0.0 };
             let gy = if y1 > y0 { (g(ix, y1) - g(ix, y0)) / ((y1 - y0) as f64 * p.cell) } else { 0.0 };
             let steep = gx.hypot(gy) > max_grad;
-            if obstacle[c] {
+            let (x, y) = centre(c);
+            // Airborne scans barely see walls: roofs block the cells under them.
+            let building = surface.cell_of(x, y).is_some_and(|k| !surface.roof[k].is_nan());
+            let why = if building {
+                stats.building += 1;
+                Some(Blocked::Building)
+            } else if obstacle[c] {
                 stats.obstacle += 1;
+                Some(Blocked::Obstacle)
             } else if water[c] {
                 stats.water += 1;
+                Some(Blocked::Water)
             } else if !data[c] {
                 stats.no_data += 1;
+                Some(Blocked::NoGround)
             } else if steep {
                 stats.slope += 1;
-            }
-            blocked[c] = obstacle[c] || water[c] || !data[c] || steep;
+                Some(Blocked::Steep)
+            } else {
+                None
+            };
+            blocked[c] = why.is_some();
+            reason[c] = why.map_or(0, |w| w as u8);
         }
         let r = (p.inflate / p.cell).ceil() as i64;
         let inflated = dilate_disc(&blocked, nx, ny, r, p.inflate / p.cell);
         stats.blocked_after_inflation = inflated.iter().filter(|b| **b).count();
         let grid = GridWorld::from_cells(nx, ny, inflated).expect("sizes match and are non-zero");
-        Ok(Self { origin, cell: p.cell, nx, ny, ground, blocked, grid, stats })
+        Ok(Self { origin, cell: p.cell, nx, ny, ground, blocked, reason, grid, stats })
     }
 
     fn to_cell(&self, p: &Point) -> Point {
@@ -196,6 +240,41 @@ impl GroundGrid {
         best
     }
 
+    /// The drivable cell centre nearest to `p` within `max_r` metres.
+    pub fn nearest_drivable(&self, p: &Point, max_r: f64) -> Option<Point> {
+        let c = self.to_cell(p);
+        let (cx, cy) = (c.x.floor() as i64, c.y.floor() as i64);
+        let rings = (max_r / self.cell).ceil() as i64;
+        for r in 0..=rings {
+            let mut best: Option<(f64, Point)> = None;
+            for j in cy - r..=cy + r {
+                for i in cx - r..=cx + r {
+                    if (i - cx).abs() != r && (j - cy).abs() != r {
+                        continue;
+                    }
+                    if i < 0 || j < 0 || i >= self.nx as i64 || j >= self.ny as i64 {
+                        continue;
+                    }
+                    let q = Point::new(
+                        self.origin[0] + (i as f64 + 0.5) * self.cell,
+                        self.origin[1] + (j as f64 + 0.5) * self.cell,
+                        0.0,
+                    );
+                    if self.is_free(&q) {
+                        let d = (q - Point::new(p.x, p.y, 0.0)).norm();
+                        if best.is_none_or(|(bd, _)| d < bd) {
+                            best = Some((d, q));
+                        }
+                    }
+                }
+            }
+            if let Some((_, q)) = best {
+                return Some(Point::new(q.x, q.y, self.ground_at(q.x, q.y)));
+            }
+        }
+        None
+    }
+
     /// Fraction of the cells the planner may use.
     pub fn drivable_fraction(&self) -> f64 {
         1.0 - self.stats.blocked_after_inflation as f64 / self.stats.cells.max(1) as f64
@@ -208,8 +287,8 @@ impl GroundGrid {
             return Some("is outside the cloud".into());
         }
         let i = c.y as usize * self.nx + c.x as usize;
-        if self.blocked[i] {
-            return Some("is on a cell that is not drivable (an obstacle, water, no ground or too steep)".into());
+        if let Some(b) = Blocked::from_code(self.reason[i]) {
+            return Some(format!("is not drivable: {}", b.describe()));
         }
         if !self.grid.is_free(&c) {
             return Some("is too close to an obstacle for the rover's width".into());
@@ -229,7 +308,9 @@ impl CollisionWorld for GroundGrid {
         2
     }
     fn is_free(&self, p: &Point) -> bool {
-        crate::geom::is_finite(p) && self.bounds().contains(&Point::new(p.x, p.y, 0.0)) && self.grid.is_free(&self.to_cell(p))
+        crate::geom::is_finite(p)
+            && self.bounds().contains(&Point::new(p.x, p.y, 0.0))
+            && self.grid.is_free(&self.to_cell(p))
     }
     fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
         self.grid.first_hit(&self.to_cell(a), &self.to_cell(b))
@@ -341,7 +422,12 @@ mod tests {
         assert!(!g.segment_free(&local(10.0, 5.0), &local(25.0, 5.0)));
         assert!(g.segment_free(&local(10.0, 17.0), &local(25.0, 17.0)));
         assert!((g.obstacle_distance(local(18.0, 5.0).x, local(18.0, 5.0).y, 5.0) - 2.0).abs() < 0.3);
-        assert!(g.why_invalid(&local(20.0, 5.0)).unwrap().contains("not drivable"));
+        assert!(
+            g.why_invalid(&local(20.0, 5.0)).unwrap().contains("obstacle"),
+            "{:?}",
+            g.why_invalid(&local(20.0, 5.0))
+        );
+        assert!(g.why_invalid(&local(7.0, 14.0)).unwrap().contains("water"));
     }
 
     #[test]
@@ -354,7 +440,14 @@ mod tests {
             smooth: crate::smooth::SmoothParams { sample_spacing: 0.1, ..Default::default() },
             ..Default::default()
         };
-        let r = crate::Pipeline::run(&g, Point::new(a.x, a.y, 0.0), Point::new(b.x, b.y, 0.0), &params, &crate::Control::default()).unwrap();
+        let r = crate::Pipeline::run(
+            &g,
+            Point::new(a.x, a.y, 0.0),
+            Point::new(b.x, b.y, 0.0),
+            &params,
+            &crate::Control::default(),
+        )
+        .unwrap();
         let smooth = r.stage(crate::StageName::Smoothed).expect("smoothed");
         assert!(g.path_free(&smooth.points));
         let top = smooth.points.iter().map(|p| cloud.to_file(p).y).fold(f64::MIN, f64::max);
