@@ -19,7 +19,7 @@ use super::vehicle::{Collision, SimEnd, SimState, SimStatus, write_telemetry_csv
 use super::{AppMode, build_app};
 
 /// Physics steps per `App::update` in headless runs.
-pub const STEPS_PER_UPDATE: u32 = 16;
+pub const STEPS_PER_UPDATE: u32 = 48;
 
 /// How a scenario's run ended, before comparing with its `[expect]`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

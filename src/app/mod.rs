@@ -114,6 +114,15 @@ pub fn build_app(scenario: scenario::Scenario, asset_root: &std::path::Path, mod
             app.add_plugins((MinimalPlugins, TransformPlugin, assets));
             app.add_plugins(HeadlessPlugins);
             app.insert_resource(bevy::time::TimeUpdateStrategy::FixedTimesteps(steps_per_update.max(1)));
+            // Every schedule on this thread: a headless run steps small
+            // schedules thousands of times a second, where waking worker
+            // threads for each costs more than the systems themselves (and
+            // `--jobs` runs apps side by side instead). Planning and scene
+            // building still run on the task pools.
+            let mut schedules = app.world_mut().resource_mut::<bevy::ecs::schedule::Schedules>();
+            for (_, schedule) in schedules.iter_mut() {
+                schedule.set_executor(bevy::ecs::schedule::SingleThreadedExecutor::new());
+            }
         }
     }
     app
