@@ -95,6 +95,10 @@ pub struct GuiArgs {
     /// Frames to render after that before the screenshot.
     #[arg(long, default_value_t = 10)]
     pub after_frames: u32,
+    /// With a vehicle: take the screenshot once it has flown this many
+    /// simulated seconds (or its run ended).
+    #[arg(long)]
+    pub after_sim_seconds: Option<f64>,
     /// Measure frames per second over this many frames, print, exit.
     #[arg(long)]
     pub fps_frames: Option<u32>,

@@ -7,7 +7,6 @@ use std::time::Duration;
 use bevy::prelude::*;
 
 use bto_core::{CollisionWorld, Point, StageName};
-use bto_sim::app::HeadlessPlugins;
 use bto_sim::app::cloud::{CloudState, CloudStatus};
 use bto_sim::app::planning::{CancelPlan, PlanRequest, PlanState, PlanStatus};
 use bto_sim::app::scenario::{Scenario, ScenarioParams};
@@ -16,14 +15,10 @@ fn assets() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets")
 }
 
-fn app_with(scenario: Scenario) -> App {
-    let mut app = App::new();
-    app.insert_resource(scenario);
-    app.add_plugins(MinimalPlugins);
-    bto_sim::app::register_asset_sources(&mut app, &assets());
-    app.add_plugins(AssetPlugin { file_path: assets().to_string_lossy().into_owned(), ..default() });
-    app.add_plugins(HeadlessPlugins);
-    app
+/// Plan only: these tests are about planning (the vehicle tests fly).
+fn app_with(mut scenario: Scenario) -> App {
+    scenario.simulate_on_plan = false;
+    bto_sim::app::build_app(scenario, &assets(), bto_sim::app::AppMode::Headless { steps_per_update: 1 })
 }
 
 /// Tick until `done` holds; returns the number of frames it took.

@@ -39,6 +39,7 @@ fn without_wall_times(mut v: serde_json::Value) -> serde_json::Value {
         let o = s.as_object_mut().unwrap();
         o.remove("wall_time_s");
         o.remove("real_time_factor");
+        o.remove("telemetry_csv");
         o["planning"].as_object_mut().unwrap().remove("time_ms");
     }
     v
@@ -90,7 +91,15 @@ fn every_shipped_scenario_meets_its_verdict_and_jobs_do_not_change_results() {
     assert_eq!(xml.matches("<testcase").count(), n);
     assert!(!xml.contains("<failure") && !xml.contains("<error"));
     // The same suite on one job: the same numbers.
-    let out = bin().arg("headless").args(shipped()).arg("--report").arg(&r1).output().unwrap();
+    let out = bin()
+        .arg("headless")
+        .args(shipped())
+        .arg("--report")
+        .arg(&r1)
+        .arg("--csv")
+        .arg(dir.join("csv1"))
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(0));
     assert_eq!(without_wall_times(report(&r1)), without_wall_times(rep));
 }
@@ -160,9 +169,9 @@ fn malformed_scenarios_exit_2_and_name_the_problem() {
         ("type.toml", format!("cloud = '{c}'\nstart = [0, 0, 0]\ngoal = [1, 1, 1]\n[params]\nseed = 'x'\n"), "line 5"),
         (
             "in_building.toml",
-            // The roof of a row house on the square (AHN3 class 6), 1 m under it.
+            // Under the roof of a row house (AHN3 class 6, roof at 12 m).
             format!(
-                "cloud = '{c}'\nstart = [84925.0, 447600.0, 6.0]\ngoal = [84823.0, 447442.0, 4.5]\n[params]\nmax_altitude = 8.0\n"
+                "cloud = '{c}'\nstart = [84914.0, 447499.0, 4.5]\ngoal = [84960.0, 447520.0, 4.5]\n[params]\nmax_altitude = 8.0\n"
             ),
             "solid building",
         ),

@@ -82,8 +82,11 @@ pub struct CloudState {
     /// Bumped whenever `scene` changes.
     pub scene_version: u64,
     scene_options: Option<SceneKey>,
-    task: Option<Task<Result<(Scene, Arc<PointCloud>), String>>>,
+    task: Option<SceneTask>,
 }
+
+/// Builds the scene from the (filtered) cloud.
+type SceneTask = Task<Result<(Scene, Arc<PointCloud>), String>>;
 
 impl Default for CloudState {
     fn default() -> Self {

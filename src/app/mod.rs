@@ -91,7 +91,7 @@ pub fn register_asset_sources(app: &mut App, asset_root: &std::path::Path) {
 /// How an app is run.
 pub enum AppMode {
     /// A window with rendering, camera, egui and screenshots.
-    Window(bevy::window::Window),
+    Window(Box<bevy::window::Window>),
     /// No window, renderer or GPU: fixed time steps, as fast as the machine
     /// allows (`steps_per_update` physics steps per `App::update`).
     Headless { steps_per_update: u32 },
@@ -107,7 +107,9 @@ pub fn build_app(scenario: scenario::Scenario, asset_root: &std::path::Path, mod
     let assets = AssetPlugin { file_path: asset_root.to_string_lossy().into_owned(), ..default() };
     match mode {
         AppMode::Window(window) => {
-            app.add_plugins(DefaultPlugins.set(WindowPlugin { primary_window: Some(window), ..default() }).set(assets));
+            app.add_plugins(
+                DefaultPlugins.set(WindowPlugin { primary_window: Some(*window), ..default() }).set(assets),
+            );
             app.add_plugins((HeadlessPlugins, VisualPlugins));
         }
         AppMode::Headless { steps_per_update } => {

@@ -313,15 +313,21 @@ impl Scenario {
     /// Parse a scenario; errors name the key and its line.
     pub fn parse(text: &str, name: &str) -> Result<Self, ScenarioError> {
         let s: Scenario = toml::from_str(text).map_err(|e| {
-            let line = e.span().map(|sp| text[..sp.start.min(text.len())].matches('\n').count() + 1);
             let msg = e.message().replace('\n', " ");
-            ScenarioError::Invalid {
-                path: name.to_string(),
-                reason: match line {
-                    Some(l) => format!("line {l}: {msg}"),
-                    None => msg,
-                },
-            }
+            let reason = match e.span() {
+                Some(sp) => {
+                    let start = sp.start.min(text.len());
+                    let line = text[..start].matches('\n').count() + 1;
+                    match key_at(text, start) {
+                        Some(key) if !msg.contains(&format!("`{}`", key.rsplit('.').next().unwrap_or(&key))) => {
+                            format!("line {line}: {key}: {msg}")
+                        }
+                        _ => format!("line {line}: {msg}"),
+                    }
+                }
+                None => msg,
+            };
+            ScenarioError::Invalid { path: name.to_string(), reason }
         })?;
         s.validate().map_err(|reason| ScenarioError::Invalid { path: name.to_string(), reason })?;
         Ok(s)
@@ -426,6 +432,25 @@ impl Scenario {
     }
 }
 
+/// The dotted key whose line holds byte `at` (`params.seed`), if that line
+/// is a `key = value` line.
+fn key_at(text: &str, at: usize) -> Option<String> {
+    let line_start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[line_start..].lines().next().unwrap_or("");
+    let (key, _) = line.split_once('=')?;
+    let key = key.trim().trim_matches('"');
+    let table = text[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('[') && l.ends_with(']'))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    Some(match table {
+        Some(t) if !t.is_empty() => format!("{t}.{key}"),
+        _ => key.to_string(),
+    })
+}
+
 /// `path` relative to the directory `base` (both absolute).
 pub fn relative_path(path: &Path, base: &Path) -> PathBuf {
     use std::path::Component;
@@ -477,7 +502,7 @@ mod tests {
         let s = Scenario::default_delft();
         s.save(&file, &root).unwrap();
         let text = std::fs::read_to_string(&file).unwrap();
-        assert!(!text.contains(&*root.to_string_lossy()), "relative, not absolute:\n{text}");
+        assert!(text.contains("cloud = \"../"), "relative, not absolute:\n{text}");
         let back = Scenario::load(&file).unwrap();
         assert!(back.cloud.exists(), "{}", back.cloud.display());
         assert_eq!(std::fs::canonicalize(&back.cloud).unwrap(), std::fs::canonicalize(root.join(&s.cloud)).unwrap());
@@ -498,7 +523,7 @@ mod tests {
         assert!(e.contains("line 4") && e.contains("colour"), "{e}");
         let wrong = "cloud = 'x.laz'\nstart = [0, 0, 0]\ngoal = [1, 1, 1]\n[params]\nseed = 'one'\n";
         let e = Scenario::parse(wrong, "s.toml").unwrap_err().to_string();
-        assert!(e.contains("line 5") && e.contains("seed"), "{e}");
+        assert!(e.contains("line 5") && e.contains("params.seed"), "{e}");
         assert!(!e.contains('\n'), "one line: {e}");
         let nested = "cloud = 'x.laz'\nstart = [0, 0, 0]\ngoal = [1, 1, 1]\n[vehicle]\nkind = 'boat'\n";
         let e = Scenario::parse(nested, "s.toml").unwrap_err().to_string();

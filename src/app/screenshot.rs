@@ -20,6 +20,9 @@ pub struct AutoExit {
     pub fps_frames: Option<u32>,
     /// Give up waiting for the scene after this long.
     pub timeout: Option<Duration>,
+    /// Wait until the vehicle has flown this many simulated seconds (or
+    /// its run ended) before the screenshot.
+    pub after_sim_seconds: Option<f64>,
 }
 
 #[derive(Resource, Default)]
@@ -45,6 +48,7 @@ fn settled(clouds: &CloudState, plan: &PlanState) -> bool {
     cloud_done && plan_done
 }
 
+#[allow(clippy::too_many_arguments)]
 fn drive(
     mut commands: Commands,
     auto: Res<AutoExit>,
@@ -52,11 +56,19 @@ fn drive(
     plan: Res<PlanState>,
     mut p: ResMut<Progress>,
     capturing: Query<(), With<Capturing>>,
+    sim: Option<Res<super::vehicle::SimState>>,
     mut exit: MessageWriter<AppExit>,
 ) {
     let started = *p.started.get_or_insert_with(Instant::now);
     let timed_out = auto.timeout.is_some_and(|t| started.elapsed() > t);
     if !settled(&clouds, &plan) && !timed_out {
+        return;
+    }
+    // Optionally wait until the simulation has flown this long.
+    if let Some(t) = auto.after_sim_seconds
+        && !timed_out
+        && sim.as_ref().is_some_and(|s| !s.finished() && s.time() < t)
+    {
         return;
     }
     p.settled_frames += 1;

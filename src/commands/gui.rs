@@ -12,7 +12,7 @@ use crate::app::screenshot::AutoExit;
 use crate::cli::{CliError, GuiArgs};
 
 /// Where the assets are: `BTO_SIM_ASSETS`, else `./assets` when it holds
-/// the clouds, else the source tree's `assets/`.
+/// them, else `assets/` beside the executable, else the source tree's.
 pub fn asset_root() -> PathBuf {
     if let Ok(p) = std::env::var("BTO_SIM_ASSETS") {
         return PathBuf::from(p);
@@ -20,6 +20,12 @@ pub fn asset_root() -> PathBuf {
     let cwd = PathBuf::from("assets");
     if cwd.join("shaders").is_dir() {
         return std::path::absolute(&cwd).unwrap_or(cwd);
+    }
+    // Beside the executable (an installed copy).
+    if let Some(dir) = std::env::current_exe().ok().and_then(|e| e.parent().map(|p| p.join("assets")))
+        && dir.join("shaders").is_dir()
+    {
+        return dir;
     }
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets")
 }
@@ -55,7 +61,7 @@ pub fn run(args: &GuiArgs) -> Result<ExitCode, CliError> {
         resolution: WindowResolution::new(w, h),
         ..default()
     };
-    let mut app = crate::app::build_app(scenario, &root, crate::app::AppMode::Window(window));
+    let mut app = crate::app::build_app(scenario, &root, crate::app::AppMode::Window(Box::new(window)));
     if args.show_solid {
         app.world_mut().resource_mut::<crate::app::viz::Layers>().solid = true;
     }
@@ -65,6 +71,7 @@ pub fn run(args: &GuiArgs) -> Result<ExitCode, CliError> {
             after_frames: args.after_frames,
             fps_frames: args.fps_frames,
             timeout: Some(Duration::from_secs_f64(args.timeout)),
+            after_sim_seconds: args.after_sim_seconds,
         });
     }
     Ok(match app.run() {

@@ -89,7 +89,8 @@ pub fn plan_on_ground(
 ) -> Result<PipelineResult, GroundPlanError> {
     for (which, p) in [("start", start), ("goal", goal)] {
         let ground = grid.ground_at(p.x, p.y);
-        if !((p.z - ground).abs() <= GROUND_Z_TOLERANCE) {
+        let off = (p.z - ground).abs();
+        if off.is_nan() || off > GROUND_Z_TOLERANCE {
             return Err(GroundPlanError::OffGround { which, z: p.z, ground });
         }
     }

@@ -198,10 +198,10 @@ impl Motors {
 
     /// Advance by `dt` towards `command` (exact discretisation of the lag).
     pub fn step(&mut self, command: &[f64; 4], p: &QuadParams, dt: f64) {
-        for i in 0..4 {
-            let cmd = command[i].clamp(p.rotor_min, p.rotor_max);
-            let tau = if cmd > self.speed[i] { p.motor_tau_up } else { p.motor_tau_down };
-            self.speed[i] += (cmd - self.speed[i]) * (1.0 - (-dt / tau).exp());
+        for (speed, command) in self.speed.iter_mut().zip(command) {
+            let cmd = command.clamp(p.rotor_min, p.rotor_max);
+            let tau = if cmd > *speed { p.motor_tau_up } else { p.motor_tau_down };
+            *speed += (cmd - *speed) * (1.0 - (-dt / tau).exp());
         }
     }
 }
@@ -228,9 +228,13 @@ impl QuadState {
     }
 }
 
-/// Controller gains: RotorPy's `SE3Control` defaults, position gains per
-/// axis (1/s²) and damping (1/s) normalised by mass, roll/pitch attitude
-/// gains normalised by inertia. Yaw is a separate cascade (yaw error →
+/// Controller gains: position gains per axis (1/s²) and damping (1/s)
+/// normalised by mass, as RotorPy's `SE3Control` (kp (6.5, 6.5, 15), kd
+/// (4, 4, 9)); roll/pitch attitude gains normalised by inertia, 150 and 24
+/// (ω ≈ 12 rad/s, critically damped, five times the position loop).
+/// RotorPy's 544 / 46.6 are tuned for a vehicle with far more torque per
+/// inertia: on the iris they keep the rotors at their limits through every
+/// acceleration change. Yaw is a separate cascade (yaw error →
 /// yaw-rate demand, limited → torque): the iris's rotor drag torque gives
 /// less than 0.1 N·m, which RotorPy's yaw gains would saturate into a limit
 /// cycle.
@@ -254,8 +258,8 @@ impl Default for Se3Gains {
         Self {
             kp_pos: [6.5, 6.5, 15.0],
             kd_pos: [4.0, 4.0, 9.0],
-            kp_att: 544.0,
-            kd_att: 46.6,
+            kp_att: 150.0,
+            kd_att: 24.0,
             kp_yaw: 1.5,
             kd_yaw: 5.0,
             max_yaw_rate: 1.0,
@@ -518,7 +522,7 @@ mod tests {
             sim.step(&r, dt);
             max_err = max_err.max((sim.state.position - traj.sample((k + 1) as f64 * dt).position).norm());
         }
-        assert!(max_err < 0.15, "max tracking error {max_err}");
+        assert!(max_err < 0.2, "max tracking error {max_err}");
         assert!((sim.state.position - traj.end()).norm() < 0.05);
     }
 }
