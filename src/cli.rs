@@ -105,6 +105,9 @@ pub struct GuiArgs {
     /// Start with the solid-building layer shown.
     #[arg(long)]
     pub show_solid: bool,
+    /// Start with the camera following the vehicle (C toggles it).
+    #[arg(long)]
+    pub follow: bool,
     /// Window size, e.g. 1280x720.
     #[arg(long, default_value = "1280x720")]
     pub size: String,
@@ -262,6 +265,11 @@ pub struct PlanArgs {
     /// drivable ground (start and goal on the terrain).
     #[arg(long, default_value = "none", value_parser = parse_vehicle)]
     pub vehicle: bto_core::vehicle::VehicleKind,
+    /// With --vehicle: write the timed trajectory (`t,s,x,y,z,v,a`, file
+    /// coordinates, every 0.1 s) of the smoothed path, under the vehicle's
+    /// default limits, to this CSV file.
+    #[arg(long)]
+    pub trajectory_csv: Option<PathBuf>,
 }
 
 fn parse_vehicle(s: &str) -> Result<bto_core::vehicle::VehicleKind, String> {

@@ -62,6 +62,9 @@ pub fn run(args: &GuiArgs) -> Result<ExitCode, CliError> {
         ..default()
     };
     let mut app = crate::app::build_app(scenario, &root, crate::app::AppMode::Window(Box::new(window)));
+    if args.follow {
+        app.insert_resource(crate::app::vehicle_viz::FollowVehicle(true));
+    }
     if args.show_solid {
         app.world_mut().resource_mut::<crate::app::viz::Layers>().solid = true;
     }

@@ -167,6 +167,7 @@ fn reject_cloud_options(args: &PlanArgs) -> Result<(), CliError> {
     flag(args.export.is_some(), "--export");
     flag(args.export_stage.is_some(), "--export-stage");
     flag(args.vehicle != bto_core::vehicle::VehicleKind::None, "--vehicle");
+    flag(args.trajectory_csv.is_some(), "--trajectory-csv");
     if used.is_empty() {
         Ok(())
     } else {

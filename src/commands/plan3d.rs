@@ -83,6 +83,9 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
     if args.cloud_opts.obstacles == bto_core::scene::ObstacleChoice::Auto {
         report.notes.push(format!("obstacles: auto chose {} ({})", scene.auto.mode.name(), scene.auto.reason));
     }
+    if let Some(path) = &args.trajectory_csv {
+        write_trajectory(path, args.vehicle, &result, c)?;
+    }
     if let Some(path) = &args.export {
         export(path, args.export_stage.as_deref(), &result, c)?;
     }
@@ -93,6 +96,20 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
             .map_err(|e| CliError::Output { path: png.display().to_string(), reason: e.to_string() })?;
     }
     plan::finish(&report, args.output.json.as_deref())
+}
+
+/// The smoothed path timed under the vehicle's default limits, as CSV.
+fn write_trajectory(path: &Path, kind: VehicleKind, result: &bto_core::PipelineResult, c: &PointCloud) -> Result<(), CliError> {
+    if kind == VehicleKind::None {
+        return Err(CliError::bad("--trajectory-csv needs --vehicle quadrotor or rover"));
+    }
+    let Some(stage) = result.stage(StageName::Smoothed) else {
+        return Err(CliError::bad("--trajectory-csv: there is no smoothed path to time"));
+    };
+    let traj = bto_core::vehicle::Trajectory::new(&stage.points, kind.default_limits()).map_err(CliError::bad)?;
+    let out = |e: std::io::Error| CliError::Output { path: path.display().to_string(), reason: e.to_string() };
+    let file = std::fs::File::create(path).map_err(out)?;
+    traj.write_csv(std::io::BufWriter::new(file), 0.1, c.origin).map_err(out)
 }
 
 /// Write one stage as CSV, PLY polyline or LAS/LAZ points, in file coordinates.
