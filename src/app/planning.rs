@@ -269,6 +269,10 @@ fn poll_job(mut state: ResMut<PlanState>) {
         Err(e) => {
             warn!("planning refused: {e}");
             state.status = PlanStatus::Failed(e);
+            // Nothing older than the refused request stays on screen.
+            state.outcome = None;
+            state.outcome_version += 1;
+            state.live = LiveTrees { version: state.live.version + 1, ..Default::default() };
         }
         Ok((result, ground)) => {
             state.live = LiveTrees {

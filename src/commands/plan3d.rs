@@ -99,7 +99,12 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
 }
 
 /// The smoothed path timed under the vehicle's default limits, as CSV.
-fn write_trajectory(path: &Path, kind: VehicleKind, result: &bto_core::PipelineResult, c: &PointCloud) -> Result<(), CliError> {
+fn write_trajectory(
+    path: &Path,
+    kind: VehicleKind,
+    result: &bto_core::PipelineResult,
+    c: &PointCloud,
+) -> Result<(), CliError> {
     if kind == VehicleKind::None {
         return Err(CliError::bad("--trajectory-csv needs --vehicle quadrotor or rover"));
     }
