@@ -132,15 +132,35 @@ impl ScenarioReport {
 #[derive(Debug, Clone)]
 pub struct RunOptions {
     pub asset_root: PathBuf,
-    /// Write telemetry here (`<scenario stem>.csv`).
+    /// Write telemetry into this folder (see [`telemetry_file_names`]).
     pub csv_dir: Option<PathBuf>,
     /// Give up on a scenario after this much wall time.
     pub wall_limit: Duration,
 }
 
-/// Run one scenario file to its verdict. Never panics on bad input: errors
-/// come back as an `Error` outcome with the reason.
-pub fn run_scenario(path: &Path, opts: &RunOptions) -> ScenarioReport {
+/// Telemetry file names for a list of scenarios: `<stem>.csv`, or
+/// `<stem>-<k>.csv` (k its 1-based place in the list) where two scenarios
+/// share a stem, so that no run overwrites another's.
+pub fn telemetry_file_names(paths: &[PathBuf]) -> Vec<String> {
+    let stem = |p: &PathBuf| p.file_stem().map_or("scenario".into(), |s| s.to_string_lossy().into_owned());
+    paths
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            let s = stem(p);
+            if paths.iter().filter(|q| stem(q) == s).count() > 1 {
+                format!("{s}-{}.csv", k + 1)
+            } else {
+                format!("{s}.csv")
+            }
+        })
+        .collect()
+}
+
+/// Run one scenario file to its verdict (telemetry, with a `csv_dir`, to
+/// `csv_name` in it). Never panics on bad input: errors come back as an
+/// `Error` outcome with the reason.
+pub fn run_scenario(path: &Path, opts: &RunOptions, csv_name: &str) -> ScenarioReport {
     let t0 = Instant::now();
     let report = ScenarioReport::new(path);
     let scenario = match Scenario::load(path) {
@@ -157,8 +177,11 @@ pub fn run_scenario(path: &Path, opts: &RunOptions) -> ScenarioReport {
         ExpectOutcome::Pass => "pass".into(),
         ExpectOutcome::Fail => format!("fail {}", scenario.expect.reason.as_str()).trim().to_string(),
     };
-    let mut r =
-        if scenario.is_map2d() { run_map2d(&scenario, report, t0) } else { run_app(&scenario, path, report, opts, t0) };
+    let mut r = if scenario.is_map2d() {
+        run_map2d(&scenario, report, t0)
+    } else {
+        run_app(&scenario, csv_name, report, opts, t0)
+    };
     r.wall_time_s = t0.elapsed().as_secs_f64();
     r
 }
@@ -243,7 +266,13 @@ fn run_map2d(scenario: &Scenario, mut r: ScenarioReport, t0: Instant) -> Scenari
     judge(scenario, r, failure)
 }
 
-fn run_app(scenario: &Scenario, path: &Path, mut r: ScenarioReport, opts: &RunOptions, t0: Instant) -> ScenarioReport {
+fn run_app(
+    scenario: &Scenario,
+    csv_name: &str,
+    mut r: ScenarioReport,
+    opts: &RunOptions,
+    t0: Instant,
+) -> ScenarioReport {
     let mut app =
         build_app(scenario.clone(), &opts.asset_root, AppMode::Headless { steps_per_update: STEPS_PER_UPDATE });
     let mut sim_started: Option<Instant> = None;
@@ -314,8 +343,7 @@ fn run_app(scenario: &Scenario, path: &Path, mut r: ScenarioReport, opts: &RunOp
     r.sim_time_s = s.sim_time_s;
     r.real_time_factor = sim_started.map(|t| s.sim_time_s / t.elapsed().as_secs_f64().max(1e-9));
     if let Some(dir) = &opts.csv_dir {
-        let stem = path.file_stem().map_or("scenario".into(), |s| s.to_string_lossy().into_owned());
-        let file = dir.join(format!("{stem}.csv"));
+        let file = dir.join(csv_name);
         if let Err(e) = write_telemetry_csv(&file, sim) {
             return r.error(format!("cannot write {}: {e}", file.display()), t0);
         }

@@ -11,7 +11,7 @@ use std::time::Duration;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 
-use crate::app::headless::{Outcome, RunOptions, ScenarioReport, run_scenario};
+use crate::app::headless::{Outcome, RunOptions, ScenarioReport, run_scenario, telemetry_file_names};
 use crate::cli::{CliError, HeadlessArgs, MergeArgs};
 
 /// The JSON report.
@@ -86,6 +86,7 @@ fn expand(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, CliError> {
 /// back in input order whatever the number of jobs.
 pub fn run_all(paths: &[PathBuf], opts: &RunOptions, jobs: usize, bar: &ProgressBar) -> Vec<ScenarioReport> {
     let next = AtomicUsize::new(0);
+    let names = telemetry_file_names(paths);
     let slots: Mutex<Vec<Option<ScenarioReport>>> = Mutex::new(vec![None; paths.len()]);
     std::thread::scope(|s| {
         for _ in 0..jobs.clamp(1, paths.len().max(1)) {
@@ -93,7 +94,7 @@ pub fn run_all(paths: &[PathBuf], opts: &RunOptions, jobs: usize, bar: &Progress
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(path) = paths.get(i) else { break };
-                    let r = run_scenario(path, opts);
+                    let r = run_scenario(path, opts, &names[i]);
                     bar.suspend(|| eprintln!("{}", summary_line(&r)));
                     bar.inc(1);
                     slots.lock().expect("no panics while holding it")[i] = Some(r);
@@ -224,4 +225,28 @@ pub fn merge(args: &MergeArgs) -> Result<ExitCode, CliError> {
     }
     eprintln!("{} passed, {} failed, {} errors", report.passed, report.failed, report.errors);
     Ok(report.exit_code())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_are_deterministic_slices() {
+        let v: Vec<usize> = (0..10).collect();
+        let all: Vec<usize> = (1..=3).flat_map(|k| shard(&v, k, 3)).collect();
+        let mut sorted = all.clone();
+        sorted.sort();
+        assert_eq!(sorted, v);
+        assert_eq!(shard(&v, 2, 3), vec![1, 4, 7]);
+        assert!(parse_shard("0/3").is_err() && parse_shard("4/3").is_err() && parse_shard("x").is_err());
+        assert_eq!(parse_shard("2/3").unwrap(), (2, 3));
+    }
+
+    #[test]
+    fn telemetry_names_never_collide() {
+        let p = |s: &str| PathBuf::from(s);
+        let names = telemetry_file_names(&[p("a/x.toml"), p("b/x.toml"), p("c/y.toml")]);
+        assert_eq!(names, vec!["x-1.csv", "x-2.csv", "y.csv"]);
+    }
 }
