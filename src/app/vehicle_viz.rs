@@ -165,18 +165,17 @@ fn roll_wheels(
     let Ok((v, body, brain)) = bodies.single() else { return };
     let forward = body.rotation * Vec3::X;
     let speed = v.linear.dot(forward);
+    let mut radius = None;
     for (w, mut t) in &mut wheels {
-        if w.front {
-            // Steering, then the axle.
-            t.rotation = Quat::from_rotation_y(brain.steer as f32) * Quat::from_rotation_x(std::f32::consts::FRAC_PI_2);
-        } else {
-            t.rotation = Quat::from_rotation_x(std::f32::consts::FRAC_PI_2);
-        }
+        // Steering (front wheels), then the axle, then the roll.
+        let steer = if w.front { brain.steer as f32 } else { 0.0 };
+        t.rotation = Quat::from_rotation_y(steer) * Quat::from_rotation_x(std::f32::consts::FRAC_PI_2);
         t.rotate_local_y(-*angle);
-        let _ = w.radius;
+        radius = Some(w.radius);
     }
-    let r = wheels.iter().next().map_or(0.12, |(w, _)| w.radius);
-    *angle += speed / r * time.delta_secs();
+    if let Some(r) = radius {
+        *angle += speed / r * time.delta_secs();
+    }
 }
 
 fn draw_trail(

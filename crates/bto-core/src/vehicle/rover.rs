@@ -208,12 +208,7 @@ impl PurePursuit {
         let mut best = (f64::INFINITY, p);
         let mut k = lo;
         while k + 1 < n && self.cum[k] - s0 < 5.0 {
-            let (a, b) = (self.path[k], self.path[k + 1]);
-            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-            let len2 = dx * dx + dy * dy;
-            let u = if len2 > 0.0 { (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
-            let q = [a[0] + u * dx, a[1] + u * dy];
-            let d = (q[0] - p[0]).hypot(q[1] - p[1]);
+            let (d, q, _) = project(self.path[k], self.path[k + 1], p);
             if d < best.0 {
                 best = (d, q);
             }
@@ -225,26 +220,29 @@ impl PurePursuit {
     /// Signed distance from `p` to the path near point `i` (positive: the
     /// path is to the left of the direction of travel).
     fn cross_track(&self, i: usize, p: [f64; 2]) -> f64 {
-        let mut best = f64::INFINITY;
-        let mut signed = 0.0;
+        let mut best: Option<(f64, f64)> = None;
         for k in [i.saturating_sub(1), i] {
-            if k + 1 >= self.path.len() {
-                continue;
-            }
-            let (a, b) = (self.path[k], self.path[k + 1]);
-            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-            let len2 = dx * dx + dy * dy;
-            let u = if len2 > 0.0 { (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
-            let (qx, qy) = (a[0] + u * dx - p[0], a[1] + u * dy - p[1]);
-            let d = qx.hypot(qy);
-            if d < best {
-                best = d;
-                // The path lies to the left when p is to the right of a→b.
-                signed = if dx * (p[1] - a[1]) - dy * (p[0] - a[0]) < 0.0 { d } else { -d };
+            if k + 1 < self.path.len() {
+                let (d, _, left) = project(self.path[k], self.path[k + 1], p);
+                if best.is_none_or(|(bd, _)| d < bd) {
+                    // The path lies to the left when p is to the right of a→b.
+                    best = Some((d, if left { -d } else { d }));
+                }
             }
         }
-        if best.is_finite() { signed } else { 0.0 }
+        best.map_or(0.0, |(_, signed)| signed)
     }
+}
+
+/// Distance from `p` to the segment `a → b`, the nearest point on it, and
+/// whether `p` lies to the left of the segment's direction.
+fn project(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> (f64, [f64; 2], bool) {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len2 = dx * dx + dy * dy;
+    let u = if len2 > 0.0 { (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    let q = [a[0] + u * dx, a[1] + u * dy];
+    let left = dx * (p[1] - a[1]) - dy * (p[0] - a[0]) >= 0.0;
+    ((q[0] - p[0]).hypot(q[1] - p[1]), q, left)
 }
 
 /// PI speed controller: positive output drives, negative brakes. The
