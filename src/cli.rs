@@ -233,6 +233,41 @@ pub struct PlanOptions {
     /// 2D maps).
     #[arg(long)]
     pub spline_spacing: Option<f64>,
+    /// Up-sample with the paper's uniform pairs only (default: uniform and
+    /// local pairs, adapting to their acceptance rate).
+    #[arg(long)]
+    pub upsample_uniform: bool,
+    /// BTO-RRT's anytime mode: 4 independent searches, each going on 100
+    /// iterations after its first join and keeping its cheapest join; the 2
+    /// shortest after down-sampling are up-sampled and the better one wins.
+    #[arg(long)]
+    pub anytime: bool,
+    /// Anytime searches (implies --anytime).
+    #[arg(long)]
+    pub anytime_restarts: Option<usize>,
+    /// Iterations each anytime search continues after its first join
+    /// (implies --anytime).
+    #[arg(long)]
+    pub anytime_iters: Option<usize>,
+    /// Anytime candidates that are up-sampled (implies --anytime).
+    #[arg(long)]
+    pub anytime_best: Option<usize>,
+}
+
+impl PlanOptions {
+    /// The anytime settings the flags ask for, if any.
+    pub fn anytime(&self) -> Option<bto_core::AnytimeParams> {
+        let on = self.anytime
+            || self.anytime_restarts.is_some()
+            || self.anytime_iters.is_some()
+            || self.anytime_best.is_some();
+        let d = bto_core::AnytimeParams::default();
+        on.then(|| bto_core::AnytimeParams {
+            restarts: self.anytime_restarts.unwrap_or(d.restarts),
+            extra_iters: self.anytime_iters.unwrap_or(d.extra_iters),
+            upsample_best: self.anytime_best.unwrap_or(d.upsample_best),
+        })
+    }
 }
 
 #[derive(Args, Debug)]
@@ -318,6 +353,10 @@ pub struct BenchArgs {
     /// First seed; run k uses seed + k.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Also run BTO-RRT's anytime mode (`plan --anytime`'s defaults) and
+    /// report it next to the paper's first-join mode.
+    #[arg(long)]
+    pub anytime: bool,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,

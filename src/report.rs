@@ -54,6 +54,10 @@ pub struct ParamsReport {
     pub goal_bias: f64,
     pub spline_spacing: f64,
     pub optimize: bool,
+    /// `true`: the paper's uniform up-sample pairs only.
+    pub upsample_uniform: bool,
+    /// BTO-RRT's anytime settings; `null` for the first-join search.
+    pub anytime: Option<bto_core::AnytimeParams>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub safe_distance: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -117,6 +121,8 @@ impl PlanReport {
                 goal_bias: params.plan.goal_bias,
                 spline_spacing: params.smooth.sample_spacing,
                 optimize: params.optimize,
+                upsample_uniform: !params.upsample_local,
+                anytime: params.anytime,
                 safe_distance: None,
                 obstacles: None,
             },

@@ -245,6 +245,7 @@ fn run_map2d(scenario: &Scenario, mut r: ScenarioReport, t0: Instant) -> Scenari
     if let Some(t) = p.threshold {
         params.plan.threshold = t;
     }
+    p.apply_search_options(&mut params);
     let control = bto_core::Control::default().with_time_budget(Duration::from_secs_f64(p.time_limit));
     let result = match Pipeline::run(&world, scenario.start_point(), scenario.goal_point(), &params, &control) {
         Ok(res) => res,

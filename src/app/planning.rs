@@ -169,6 +169,7 @@ pub fn pipeline_params(scenario: &Scenario, scene: &Scene) -> PipelineParams {
     };
     params.upsample_iters = p.upsample_iters;
     params.seed = p.seed;
+    p.apply_search_options(&mut params);
     params
 }
 
@@ -184,6 +185,7 @@ pub fn ground_pipeline_params(scenario: &Scenario, scene: &Scene, grid: &GroundG
     }
     params.upsample_iters = p.upsample_iters;
     params.seed = p.seed;
+    p.apply_search_options(&mut params);
     params
 }
 
@@ -242,9 +244,9 @@ fn start_job(scenario: Res<Scenario>, clouds: Res<CloudState>, mut state: ResMut
         };
         let control = Control {
             cancel: Some(&task_cancel),
-            deadline: Some(Instant::now() + budget),
             progress: Some(&report),
             progress_every: 10,
+            ..Control::default().with_time_budget(budget)
         };
         plan_scenario(&task_scenario, &task_scene, &task_cloud, &control)
     });

@@ -218,12 +218,27 @@ pub struct ScenarioParams {
     pub threshold: Option<f64>,
     /// BTO-RRT: probability of a random sample even when unblocked.
     pub random_prob: f64,
+    /// BTO-RRT's anytime mode with `plan --anytime`'s defaults (several
+    /// searches, each continued after its first join; the best wins).
+    pub anytime: bool,
+    /// Up-sample with the paper's uniform pairs only.
+    pub upsample_uniform: bool,
     /// Crop to a box in file coordinates: `[xmin, ymin, zmin, xmax, ymax, zmax]`.
     pub crop: Option<[f64; 6]>,
     /// Voxel-grid downsample to this voxel size (m).
     pub voxel: Option<f64>,
     /// Drop points of these classes before planning (e.g. `[7, 18]` noise).
     pub drop_classes: Vec<u8>,
+}
+
+impl ScenarioParams {
+    /// The search and up-sampling switches, applied to pipeline parameters
+    /// (the same for the app, the headless runner and `bto-sim plan`).
+    pub fn apply_search_options(&self, params: &mut bto_core::PipelineParams) {
+        params.upsample_local = !self.upsample_uniform;
+        params.anytime =
+            (self.anytime && params.planner == bto_core::PlannerKind::Bto).then(bto_core::AnytimeParams::default);
+    }
 }
 
 impl Default for ScenarioParams {
@@ -241,6 +256,8 @@ impl Default for ScenarioParams {
             time_limit: 30.0,
             threshold: None,
             random_prob: 0.0,
+            anytime: false,
+            upsample_uniform: false,
             crop: None,
             voxel: None,
             drop_classes: Vec::new(),

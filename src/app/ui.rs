@@ -247,6 +247,15 @@ fn panel(
                 ui.add(egui::DragValue::new(&mut sc.params.upsample_iters).range(0..=100_000));
             });
             ui.horizontal(|ui| {
+                ui.add_enabled(
+                    sc.planner == PlannerChoice::Bto,
+                    egui::Checkbox::new(&mut sc.params.anytime, "anytime search"),
+                )
+                .on_hover_text("4 BTO-RRT searches, each continued 100 iterations after its first join; the shortest after down- and up-sampling wins (plan --anytime)");
+                ui.checkbox(&mut sc.params.upsample_uniform, "uniform up-sample pairs")
+                    .on_hover_text("the paper's uniform pairs only (default: uniform and local pairs)");
+            });
+            ui.horizontal(|ui| {
                 ui.label("vehicle radius (m)");
                 ui.add(egui::DragValue::new(&mut sc.params.vehicle_radius).speed(0.05).range(0.0..=20.0));
             });

@@ -12,7 +12,7 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use bto_core::experiments::{MapQuery, PAPER_MAPS, RunRecord, Stats, UPSAMPLE_ITERS, measure_run, slope_profile};
-use bto_core::{GridWorld, PlanParams, PlannerKind, StageName};
+use bto_core::{AnytimeParams, GridWorld, PipelineParams, PlanParams, PlannerKind, StageName};
 
 use crate::cli::{BenchArgs, CliError};
 use crate::plots::{self, Series};
@@ -27,20 +27,64 @@ pub fn bench_params(planner: PlannerKind) -> PlanParams {
     p
 }
 
+/// One compared configuration: a planner, and for BTO-RRT its mode.
+pub struct Config {
+    /// `bto`, `bto-anytime`, `rrt`, …
+    pub label: String,
+    pub planner: PlannerKind,
+    pub anytime: Option<AnytimeParams>,
+}
+
+impl Config {
+    /// Every configuration optimises its path, so the baselines' raw paths
+    /// (the paper's comparison) and their down- and up-sampled paths (the
+    /// fair one) come from the same run.
+    pub fn params(&self, seed: u64) -> PipelineParams {
+        PipelineParams {
+            planner: self.planner,
+            plan: bench_params(self.planner),
+            optimize: true,
+            seed,
+            anytime: self.anytime,
+            ..Default::default()
+        }
+    }
+    pub fn is_bto(&self) -> bool {
+        self.planner == PlannerKind::Bto
+    }
+}
+
+/// The configurations a bench run compares.
+pub fn configs(planners: &[PlannerKind], anytime: bool) -> Vec<Config> {
+    let mut out = Vec::new();
+    for &p in planners {
+        out.push(Config { label: p.name().to_string(), planner: p, anytime: None });
+        if p == PlannerKind::Bto && anytime {
+            out.push(Config { label: "bto-anytime".into(), planner: p, anytime: Some(AnytimeParams::default()) });
+        }
+    }
+    out
+}
+
 pub fn run(args: &BenchArgs) -> Result<ExitCode, CliError> {
     if args.runs == 0 {
         return Err(CliError::bad("--runs must be at least 1"));
     }
     let planners: Vec<PlannerKind> =
         if args.planners.is_empty() { PlannerKind::ALL.to_vec() } else { args.planners.clone() };
+    if args.anytime && !planners.contains(&PlannerKind::Bto) {
+        return Err(CliError::bad("--anytime is BTO-RRT's mode: include bto in --planners"));
+    }
+    let configs = configs(&planners, args.anytime);
     let queries: Vec<&MapQuery> =
         PAPER_MAPS.iter().filter(|q| args.only.is_empty() || args.only.iter().any(|o| o == q.name)).collect();
     if queries.is_empty() {
         return Err(CliError::bad(format!("--only {:?} names none of map1 … map8", args.only)));
     }
+    let maps_dir = crate::commands::resolve_asset(&args.maps);
     let mut worlds = Vec::new();
     for q in &queries {
-        let path = args.maps.join(format!("{}.bmp", q.name));
+        let path = maps_dir.join(format!("{}.bmp", q.name));
         worlds.push(GridWorld::load(&path).map_err(CliError::bad)?);
     }
     let out = &args.out;
@@ -52,7 +96,7 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode, CliError> {
     mkdir(&out.join("ompl"))?;
     mkdir(&out.join("plots"))?;
 
-    let total = (queries.len() * planners.len() * args.runs) as u64;
+    let total = (queries.len() * configs.len() * args.runs) as u64;
     let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(total) };
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} runs  {msg}  [{elapsed_precise} < {eta}]")
@@ -62,20 +106,19 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode, CliError> {
     let mut records: Vec<RunRecord> = Vec::new();
     for (q, world) in queries.iter().zip(&worlds) {
         let verify = |path: &[bto_core::Point]| world.sampled_path_free(path, 0.01);
-        for &planner in &planners {
-            bar.set_message(format!("{} {}", q.name, planner));
-            let params = bench_params(planner);
+        for c in &configs {
+            bar.set_message(format!("{} {}", q.name, c.label));
             for k in 0..args.runs {
                 let seed = args.seed + k as u64;
-                let (rec, result) = measure_run(world, q, planner, &params, seed, &verify);
+                let (rec, result) = measure_run(world, q, &c.label, &c.params(seed), &verify);
                 if k == 0
                     && let Some(result) = &result
                     && result.success()
                 {
-                    let file = out.join("plots").join(format!("paths_{}_{}.png", q.name, planner));
-                    let title = format!("{} {} seed {}", q.name, planner, seed);
+                    let file = out.join("plots").join(format!("paths_{}_{}.png", q.name, c.label));
+                    let title = format!("{} {} seed {}", q.name, c.label, seed);
                     plots::draw_paths(&file, world, result, &title).map_err(|e| output_err(&file, e))?;
-                    if planner == PlannerKind::Bto
+                    if c.label == "bto"
                         && let (Some(up), Some(sm)) =
                             (result.stage(StageName::Upsampled), result.stage(StageName::Smoothed))
                     {
@@ -94,15 +137,15 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode, CliError> {
     let elapsed = started.elapsed().as_secs_f64();
 
     write_runs_csv(&out.join("runs.csv"), &records)?;
-    let summary = summarize(&queries, &planners, &records);
+    let summary = summarize(&queries, &configs, &records);
     write_summary_csv(&out.join("summary.csv"), &summary)?;
-    let md = summary_markdown(&queries, &planners, &records, &summary, args, elapsed);
+    let md = summary_markdown(&queries, &configs, &records, &summary, args, elapsed);
     write(&out.join("summary.md"), &md)?;
     for q in &queries {
-        let log = ompl_log(q, &planners, &records, args, elapsed);
+        let log = ompl_log(q, &configs, &records, args, elapsed);
         write(&out.join("ompl").join(format!("{}.log", q.name)), &log)?;
     }
-    draw_summary_plots(out, &queries, &planners, &summary, &records)?;
+    draw_summary_plots(out, &queries, &configs, &summary, &records)?;
     let unverified = records.iter().filter(|r| r.success && !r.verified).count();
     println!("{md}");
     println!("wrote {}", out.display());
@@ -138,6 +181,7 @@ fn write_runs_csv(path: &Path, records: &[RunRecord]) -> Result<(), CliError> {
         "nodes",
         "iterations",
         "cost",
+        "post_cost",
         "raw",
         "downsampled",
         "upsampled",
@@ -147,6 +191,7 @@ fn write_runs_csv(path: &Path, records: &[RunRecord]) -> Result<(), CliError> {
         "up1000",
         "heading_jump_up_deg",
         "heading_jump_smooth_deg",
+        "smooth_error",
     ];
     w.write_record(header).map_err(|e| output_err(path, e))?;
     for r in records {
@@ -161,6 +206,7 @@ fn write_runs_csv(path: &Path, records: &[RunRecord]) -> Result<(), CliError> {
             r.nodes.to_string(),
             r.iterations.to_string(),
             opt(r.cost),
+            opt(r.post_cost),
             opt(r.raw),
             opt(r.downsampled),
             opt(r.upsampled),
@@ -170,39 +216,50 @@ fn write_runs_csv(path: &Path, records: &[RunRecord]) -> Result<(), CliError> {
             opt(r.up_iters[2]),
             opt(r.heading_jump_upsampled),
             opt(r.heading_jump_smoothed),
+            r.smooth_error.clone().unwrap_or_default(),
         ];
         w.write_record(&row).map_err(|e| output_err(path, e))?;
     }
     w.flush().map_err(|e| output_err(path, e))
 }
 
-/// Per map and planner.
+/// Per map and configuration.
 pub struct SummaryRow {
     pub map: String,
+    pub label: String,
     pub planner: PlannerKind,
     pub runs: usize,
     pub success_rate: f64,
+    /// Runs that found a path but whose smoothing failed (they still count
+    /// as found; their up-sampled path is valid).
+    pub smooth_failures: usize,
     pub plan_ms: Stats,
     pub total_ms: Stats,
     pub nodes: Stats,
+    /// The paper's cost (BTO-RRT up-sampled, baselines raw).
     pub cost: Stats,
+    /// Every planner after the same down-sample and up-sample.
+    pub post_cost: Stats,
 }
 
-pub fn summarize(queries: &[&MapQuery], planners: &[PlannerKind], records: &[RunRecord]) -> Vec<SummaryRow> {
+pub fn summarize(queries: &[&MapQuery], configs: &[Config], records: &[RunRecord]) -> Vec<SummaryRow> {
     let mut rows = Vec::new();
     for q in queries {
-        for &p in planners {
-            let rs: Vec<&RunRecord> = records.iter().filter(|r| r.map == q.name && r.planner == p.name()).collect();
+        for c in configs {
+            let rs: Vec<&RunRecord> = records.iter().filter(|r| r.map == q.name && r.planner == c.label).collect();
             let ok: Vec<&&RunRecord> = rs.iter().filter(|r| r.success).collect();
             rows.push(SummaryRow {
                 map: q.name.to_string(),
-                planner: p,
+                label: c.label.clone(),
+                planner: c.planner,
                 runs: rs.len(),
                 success_rate: ok.len() as f64 / rs.len().max(1) as f64,
+                smooth_failures: ok.iter().filter(|r| r.smooth_error.is_some()).count(),
                 plan_ms: Stats::of(ok.iter().map(|r| r.plan_ms)),
                 total_ms: Stats::of(ok.iter().map(|r| r.total_ms)),
                 nodes: Stats::of(ok.iter().map(|r| r.nodes as f64)),
                 cost: Stats::of(ok.iter().filter_map(|r| r.cost)),
+                post_cost: Stats::of(ok.iter().filter_map(|r| r.post_cost)),
             });
         }
     }
@@ -227,13 +284,15 @@ fn write_summary_csv(path: &Path, rows: &[SummaryRow]) -> Result<(), CliError> {
         "cost_mean",
         "cost_std",
         "cost_median",
+        "post_cost_median",
+        "smooth_failures",
     ])
     .map_err(|e| output_err(path, e))?;
     for r in rows {
         let f = |x: f64| format!("{x:.4}");
         w.write_record([
             r.map.clone(),
-            r.planner.name().to_string(),
+            r.label.clone(),
             r.runs.to_string(),
             f(r.success_rate),
             f(r.plan_ms.mean),
@@ -247,6 +306,8 @@ fn write_summary_csv(path: &Path, rows: &[SummaryRow]) -> Result<(), CliError> {
             f(r.cost.mean),
             f(r.cost.std),
             f(r.cost.median),
+            f(r.post_cost.median),
+            r.smooth_failures.to_string(),
         ])
         .map_err(|e| output_err(path, e))?;
     }
@@ -259,7 +320,7 @@ fn bto_runs<'a>(records: &'a [RunRecord], map: &str) -> Vec<&'a RunRecord> {
 
 pub fn summary_markdown(
     queries: &[&MapQuery],
-    planners: &[PlannerKind],
+    configs: &[Config],
     records: &[RunRecord],
     rows: &[SummaryRow],
     args: &BenchArgs,
@@ -268,41 +329,113 @@ pub fn summary_markdown(
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "## 2D benchmark: {} runs per map and planner, seeds {}..{}, step 20 px, threshold 10 px ({elapsed:.1} s)\n",
+        "## 2D benchmark: {} runs per map and configuration, seeds {}..{}, step 20 px, threshold 10 px ({elapsed:.1} s)\n",
         args.runs,
         args.seed,
         args.seed + args.runs as u64 - 1
     );
+    let row = |map: &str, label: &str| rows.iter().find(|r| r.map == map && r.label == label);
+    let header = |s: &mut String, title: &str| {
+        let _ = write!(s, "| map |");
+        for c in configs {
+            let _ = write!(s, " {} |", c.label);
+        }
+        let _ = writeln!(s, " {title} |");
+        let _ = writeln!(s, "|---|{}---|", "---|".repeat(configs.len()));
+    };
+    let cost_table = |s: &mut String, title: &str, post: bool| {
+        let _ = writeln!(s, "{title}\n");
+        header(s, "ref");
+        for q in queries {
+            let _ = write!(s, "| {} |", q.name);
+            let best = configs
+                .iter()
+                .filter_map(|c| row(q.name, &c.label).map(|r| if post { r.post_cost.median } else { r.cost.median }))
+                .filter(|v| v.is_finite())
+                .fold(f64::INFINITY, f64::min);
+            for c in configs {
+                let Some(r) = row(q.name, &c.label) else { continue };
+                let v = if post { r.post_cost.median } else { r.cost.median };
+                let text = if v.is_finite() { format!("{v:.1}") } else { "–".into() };
+                let text = if v == best { format!("**{text}**") } else { text };
+                let _ = write!(s, " {text} |");
+            }
+            let _ = writeln!(s, " {:.0} |", q.reference_length);
+        }
+        let _ = writeln!(s);
+    };
+    cost_table(
+        &mut s,
+        "### The paper's comparison: median cost (px) — BTO-RRT's up-sampled path (1000 iterations), the \
+         baselines' raw paths",
+        false,
+    );
+    cost_table(
+        &mut s,
+        "### Equally post-processed: median cost (px) of every planner's path after the same down-sample and \
+         up-sample (1000 iterations)",
+        true,
+    );
     let _ = writeln!(
         s,
-        "Cost = path length in px (BTO-RRT: up-sampled path, 1000 iterations; baselines: their raw path). \
-         Time = core planner (ms); BTO-RRT's whole pipeline in brackets. Medians over successful runs.\n"
+        "### Success rate (runs that found a path), and smoothing failures among them\n\n\
+         A smoothing failure leaves the run counted as found with its valid up-sampled path.\n"
     );
-    let _ = writeln!(s, "| map | planner | success | time ms | nodes | cost mean ± std | cost median | ref |");
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+    header(&mut s, "runs");
+    for q in queries {
+        let _ = write!(s, "| {} |", q.name);
+        for c in configs {
+            if let Some(r) = row(q.name, &c.label) {
+                let fail = if r.smooth_failures > 0 {
+                    format!(" ({} smoothing failed)", r.smooth_failures)
+                } else {
+                    String::new()
+                };
+                let _ = write!(s, " {:.0} %{fail} |", r.success_rate * 100.0);
+            }
+        }
+        let _ = writeln!(s, " {} |", args.runs);
+    }
+    let _ = writeln!(s, "\n### Median time (ms): core search, and the whole pipeline in brackets\n");
+    header(&mut s, "");
+    for q in queries {
+        let _ = write!(s, "| {} |", q.name);
+        for c in configs {
+            if let Some(r) = row(q.name, &c.label) {
+                let _ = write!(s, " {:.2} ({:.2}) |", r.plan_ms.median, r.total_ms.median);
+            }
+        }
+        let _ = writeln!(s, " |");
+    }
+    let _ = writeln!(s, "\n### All figures\n");
+    let _ = writeln!(
+        s,
+        "| map | configuration | success | core ms | pipeline ms | nodes | paper cost mean ± std | paper cost median | post-processed median | ref |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
     for r in rows {
         let q = queries.iter().find(|q| q.name == r.map).expect("row map is a query");
-        let time = if r.planner == PlannerKind::Bto {
-            format!("{:.2} ({:.2})", r.plan_ms.median, r.total_ms.median)
-        } else {
-            format!("{:.2}", r.plan_ms.median)
-        };
         let _ = writeln!(
             s,
-            "| {} | {} | {:.0} % | {} | {:.0} | {:.1} ± {:.1} | {:.1} | {:.0} |",
+            "| {} | {} | {:.0} % | {:.2} | {:.2} | {:.0} | {:.1} ± {:.1} | {:.1} | {:.1} | {:.0} |",
             r.map,
-            r.planner,
+            r.label,
             r.success_rate * 100.0,
-            time,
+            r.plan_ms.median,
+            r.total_ms.median,
             r.nodes.median,
             r.cost.mean,
             r.cost.std,
             r.cost.median,
+            r.post_cost.median,
             q.reference_length
         );
     }
-    if planners.contains(&PlannerKind::Bto) {
-        let _ = writeln!(s, "\n### BTO-RRT stages (medians)\n");
+    if configs.iter().any(|c| c.label == "bto") {
+        let _ = writeln!(
+            s,
+            "\n### BTO-RRT stages (medians; up 10/100/1000: the paper's uniform pairs from the same down-sampled path)\n"
+        );
         let _ = writeln!(
             s,
             "| map | raw | down-sampled | reduction | up 10 | up 100 | up 1000 | smoothed | up-sampled vs ref | max heading jump up-sampled → smoothed |"
@@ -340,13 +473,7 @@ pub fn summary_markdown(
 }
 
 /// One OMPL benchmark log (EBNF in OMPL's docs, "The benchmark logfile format").
-pub fn ompl_log(
-    q: &MapQuery,
-    planners: &[PlannerKind],
-    records: &[RunRecord],
-    args: &BenchArgs,
-    elapsed: f64,
-) -> String {
+pub fn ompl_log(q: &MapQuery, configs: &[Config], records: &[RunRecord], args: &BenchArgs, elapsed: f64) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "BTO-SIM version {}", env!("CARGO_PKG_VERSION"));
     let _ = writeln!(s, "Experiment {}", q.name);
@@ -369,7 +496,7 @@ pub fn ompl_log(
     let _ = writeln!(s, "{} runs per planner", args.runs);
     let _ = writeln!(s, "{elapsed:.3} seconds spent to collect the data");
     let _ = writeln!(s, "0 enum types");
-    let _ = writeln!(s, "{} planners", planners.len());
+    let _ = writeln!(s, "{} planners", configs.len());
     let props = [
         "time REAL",
         "solved BOOLEAN",
@@ -381,9 +508,9 @@ pub fn ompl_log(
         "simplified solution length REAL",
         "smoothed solution length REAL",
     ];
-    for &p in planners {
-        let rs: Vec<&RunRecord> = records.iter().filter(|r| r.map == q.name && r.planner == p.name()).collect();
-        let _ = writeln!(s, "bto_{}", p.name().replace('-', "_"));
+    for c in configs {
+        let rs: Vec<&RunRecord> = records.iter().filter(|r| r.map == q.name && r.planner == c.label).collect();
+        let _ = writeln!(s, "bto_{}", c.label.replace('-', "_"));
         let _ = writeln!(s, "2 common properties");
         let _ = writeln!(s, "step = 20");
         let _ = writeln!(s, "threshold = 10");
@@ -437,19 +564,19 @@ fn format_utc(secs: i64) -> String {
 fn draw_summary_plots(
     out: &Path,
     queries: &[&MapQuery],
-    planners: &[PlannerKind],
+    configs: &[Config],
     rows: &[SummaryRow],
     records: &[RunRecord],
 ) -> Result<(), CliError> {
     let maps: Vec<String> = queries.iter().map(|q| q.name.to_string()).collect();
     let series = |f: &dyn Fn(&SummaryRow) -> f64| -> Vec<Series> {
-        planners
+        configs
             .iter()
-            .map(|&p| Series {
-                name: p.name().to_string(),
+            .map(|c| Series {
+                name: c.label.clone(),
                 values: maps
                     .iter()
-                    .map(|m| rows.iter().find(|r| &r.map == m && r.planner == p).map_or(f64::NAN, f))
+                    .map(|m| rows.iter().find(|r| &r.map == m && r.label == c.label).map_or(f64::NAN, f))
                     .collect(),
             })
             .collect()
@@ -467,7 +594,17 @@ fn draw_summary_plots(
     let f = dir.join("success.png");
     plots::grouped_bars(&f, "Success rate", "%", &maps, &series(&|r| 100.0 * r.success_rate), false)
         .map_err(|e| output_err(&f, e))?;
-    if planners.contains(&PlannerKind::Bto) {
+    let f = dir.join("cost_post.png");
+    plots::grouped_bars(
+        &f,
+        "Median cost after the same down- and up-sample",
+        "length (px)",
+        &maps,
+        &series(&|r| r.post_cost.median),
+        false,
+    )
+    .map_err(|e| output_err(&f, e))?;
+    if configs.iter().any(|c| c.label == "bto") {
         let xs: Vec<f64> = UPSAMPLE_ITERS.iter().map(|&i| i as f64).collect();
         let series: Vec<Series> = queries
             .iter()
@@ -495,5 +632,64 @@ mod tests {
         assert_eq!(format_utc(0), "1970-01-01 00:00:00");
         assert_eq!(format_utc(1_797_292_800), "2026-12-15 00:00:00");
         assert_eq!(format_utc(951_782_400 + 3661), "2000-02-29 01:01:01");
+    }
+}
+
+#[cfg(test)]
+mod summary_tests {
+    use super::*;
+
+    fn record(label: &str, success: bool, smooth_error: Option<&str>) -> RunRecord {
+        RunRecord {
+            map: "map1".into(),
+            planner: label.into(),
+            seed: 0,
+            success,
+            plan_ms: 1.0,
+            total_ms: 2.0,
+            nodes: 10,
+            iterations: 10,
+            cost: success.then_some(700.0),
+            post_cost: success.then_some(700.0),
+            raw: success.then_some(800.0),
+            downsampled: success.then_some(750.0),
+            upsampled: success.then_some(700.0),
+            smoothed: (success && smooth_error.is_none()).then_some(701.0),
+            smooth_error: smooth_error.map(String::from),
+            up_iters: [None; 3],
+            heading_jump_upsampled: None,
+            heading_jump_smoothed: None,
+            verified: success,
+        }
+    }
+
+    /// Runs whose smoothing failed are counted, not dropped; failed searches
+    /// lower the success rate.
+    #[test]
+    fn smoothing_failures_and_success_rates_are_reported() {
+        let configs = configs(&[PlannerKind::Bto], false);
+        let q = &PAPER_MAPS[0];
+        let records = vec![
+            record("bto", true, None),
+            record("bto", true, Some("smoothing did not converge")),
+            record("bto", false, None),
+            record("bto", true, None),
+        ];
+        let rows = summarize(&[q], &configs, &records);
+        assert_eq!(rows.len(), 1);
+        assert_eq!(rows[0].smooth_failures, 1);
+        assert!((rows[0].success_rate - 0.75).abs() < 1e-12);
+        let args = BenchArgs {
+            maps: "assets/maps2d".into(),
+            runs: 4,
+            out: "x".into(),
+            only: vec![],
+            planners: vec![],
+            seed: 0,
+            anytime: false,
+            quiet: true,
+        };
+        let md = summary_markdown(&[q], &configs, &records, &rows, &args, 1.0);
+        assert!(md.contains("| map1 | 75 % (1 smoothing failed) |"), "{md}");
     }
 }

@@ -65,20 +65,57 @@ pub fn pipeline_params(
         random_prob: opts.random_prob,
         goal_bias: opts.goal_bias,
         rrt_star_gamma: 0.0,
+        anytime_iters: 0,
     };
     plan.validate().map_err(CliError::bad)?;
     let spacing = opts.spline_spacing.unwrap_or(default_spacing);
     if !(spacing.is_finite() && spacing > 0.0) {
         return Err(CliError::bad(format!("--spline-spacing must be positive, got {spacing}")));
     }
-    Ok(PipelineParams {
+    let params = PipelineParams {
         planner: opts.planner,
         plan,
         optimize: opts.planner == bto_core::PlannerKind::Bto || opts.optimize,
         upsample_iters: opts.upsample_iters,
+        upsample_local: !opts.upsample_uniform,
         smooth: bto_core::smooth::SmoothParams { sample_spacing: spacing, ..Default::default() },
         seed: opts.seed,
-    })
+        anytime: opts.anytime(),
+    };
+    Pipeline::validate(&params).map_err(CliError::bad)?;
+    Ok(params)
+}
+
+/// Refuse an output path that cannot be written, before any work: a missing
+/// folder, a folder in its place, no permission. A probe file that did not
+/// exist before is removed again.
+pub fn check_writable(flag: &str, path: &Path) -> Result<(), CliError> {
+    let fail = |reason: String| CliError::Output { path: format!("{} ({flag})", path.display()), reason };
+    if path.is_dir() {
+        return Err(fail("it is a folder".into()));
+    }
+    let existed = path.exists();
+    std::fs::OpenOptions::new().append(true).create(true).open(path).map_err(|e| fail(e.to_string()))?;
+    if !existed {
+        let _ = std::fs::remove_file(path);
+    }
+    Ok(())
+}
+
+/// Check every output path of `plan` before planning.
+fn check_outputs(args: &PlanArgs) -> Result<(), CliError> {
+    let outputs = [
+        ("--json", &args.output.json),
+        ("--plot", &args.output.plot),
+        ("--export", &args.export),
+        ("--trajectory-csv", &args.trajectory_csv),
+    ];
+    for (flag, path) in outputs {
+        if let Some(p) = path {
+            check_writable(flag, p)?;
+        }
+    }
+    Ok(())
 }
 
 pub fn time_budget(opts: &PlanOptions) -> Result<Option<Duration>, CliError> {
@@ -136,7 +173,12 @@ pub fn finish(report: &PlanReport, json: Option<&Path>) -> Result<ExitCode, CliE
 }
 
 pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
-    match map_kind(&args.map)? {
+    let kind = map_kind(&args.map)?;
+    if matches!(kind, MapKind::Image) {
+        reject_cloud_options(args)?;
+    }
+    check_outputs(args)?;
+    match kind {
         MapKind::Image => run_2d(args),
         MapKind::Cloud => crate::commands::plan3d::run(args),
     }
@@ -180,7 +222,6 @@ fn reject_cloud_options(args: &PlanArgs) -> Result<(), CliError> {
 }
 
 fn run_2d(args: &PlanArgs) -> Result<ExitCode, CliError> {
-    reject_cloud_options(args)?;
     let world = GridWorld::load(&args.map).map_err(CliError::bad)?;
     let start = parse_point("start", &args.start, 2)?;
     let goal = parse_point("goal", &args.goal, 2)?;

@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use crate::geom::{Point, path_length};
 use crate::pipeline::{Pipeline, PipelineParams, StageName};
-use crate::plan::{Control, PlanParams, PlannerKind};
+use crate::plan::{Control, PlannerKind};
 use crate::smooth;
 use crate::world::CollisionWorld;
 
@@ -60,12 +60,17 @@ pub struct RunRecord {
     pub total_ms: f64,
     pub nodes: usize,
     pub iterations: usize,
-    /// The compared cost: BTO-RRT's up-sampled path, the baselines' raw path.
+    /// The paper's compared cost: BTO-RRT's up-sampled path, the baselines'
+    /// raw path.
     pub cost: Option<f64>,
+    /// Every planner's path after the same down-sample and up-sample.
+    pub post_cost: Option<f64>,
     pub raw: Option<f64>,
     pub downsampled: Option<f64>,
     pub upsampled: Option<f64>,
     pub smoothed: Option<f64>,
+    /// Why smoothing failed, when it did (the run still counts as found).
+    pub smooth_error: Option<String>,
     /// Up-sampled length after 10, 100, 1000 iterations (same down-sampled input).
     pub up_iters: [Option<f64>; 3],
     /// Largest heading change between consecutive samples (degrees).
@@ -109,30 +114,26 @@ pub fn slope_profile(path: &[Point]) -> Vec<(f64, f64)> {
     out
 }
 
-/// Run one planner once, measure it, and verify every stage with `verify`
-/// (an independent collision check).
+/// Run one pipeline configuration once, measure it, and verify every stage
+/// with `verify` (an independent collision check). `label` names the
+/// configuration in the record (for example `bto` or `bto-anytime`); the
+/// paper's cost is BTO-RRT's up-sampled path and a baseline's raw path,
+/// the post-processed cost is every planner's up-sampled path.
 pub fn measure_run<W: CollisionWorld + ?Sized>(
     world: &W,
     query: &MapQuery,
-    planner: PlannerKind,
-    plan: &PlanParams,
-    seed: u64,
+    label: &str,
+    params: &PipelineParams,
     verify: &dyn Fn(&[Point]) -> bool,
 ) -> (RunRecord, Option<crate::pipeline::PipelineResult>) {
-    let params = PipelineParams {
-        planner,
-        plan: plan.clone(),
-        optimize: planner == PlannerKind::Bto,
-        upsample_iters: 1000,
-        smooth: Default::default(),
-        seed,
-    };
+    let planner = params.planner;
+    let seed = params.seed;
     let t0 = Instant::now();
-    let result = Pipeline::run(world, query.start(), query.goal(), &params, &Control::default());
+    let result = Pipeline::run(world, query.start(), query.goal(), params, &Control::default());
     let total_ms = t0.elapsed().as_secs_f64() * 1e3;
     let mut rec = RunRecord {
         map: query.name.to_string(),
-        planner: planner.name().to_string(),
+        planner: label.to_string(),
         seed,
         success: false,
         plan_ms: 0.0,
@@ -140,10 +141,12 @@ pub fn measure_run<W: CollisionWorld + ?Sized>(
         nodes: 0,
         iterations: 0,
         cost: None,
+        post_cost: None,
         raw: None,
         downsampled: None,
         upsampled: None,
         smoothed: None,
+        smooth_error: None,
         up_iters: [None; 3],
         heading_jump_upsampled: None,
         heading_jump_smoothed: None,
@@ -160,13 +163,16 @@ pub fn measure_run<W: CollisionWorld + ?Sized>(
     rec.downsampled = len(StageName::Downsampled);
     rec.upsampled = len(StageName::Upsampled);
     rec.smoothed = len(StageName::Smoothed);
+    rec.smooth_error = result.smooth_error.as_ref().map(|e| e.to_string());
     rec.plan_ms = result.stage(StageName::Raw).map_or(total_ms, |s| s.time_ms);
     rec.cost = if planner == PlannerKind::Bto { rec.upsampled } else { rec.raw };
+    rec.post_cost = rec.upsampled;
     rec.verified = rec.success && result.stages.iter().all(|s| verify(&s.points));
     if let Some(down) = result.stage(StageName::Downsampled) {
         for (k, &iters) in UPSAMPLE_ITERS.iter().enumerate() {
             let mut rng = ChaCha8Rng::seed_from_u64(seed ^ ((iters as u64) << 32));
-            let up = smooth::upsample(world, &down.points, iters, &mut rng);
+            let up_params = smooth::UpsampleParams::uniform(iters);
+            let up = smooth::upsample(world, &down.points, &up_params, &mut rng, &Control::default());
             rec.up_iters[k] = Some(path_length(&up));
         }
     }

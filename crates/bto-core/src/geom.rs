@@ -84,6 +84,14 @@ pub fn dedup_path(path: &mut Vec<Point>, eps: f64) {
     }
 }
 
+/// `x.floor() as i64` without the libm call (the x86-64 baseline has no
+/// rounding instruction): same result for every input, NaN → 0, saturating.
+#[inline]
+pub fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) > x { t.saturating_sub(1) } else { t }
+}
+
 /// True when every coordinate is finite.
 pub fn is_finite(p: &Point) -> bool {
     p.iter().all(|v| v.is_finite())
@@ -106,6 +114,13 @@ mod tests {
         assert_eq!(p.len(), 3);
         assert_eq!(p[0], Point::new(0.0, 0.0, 0.0));
         assert_eq!(*p.last().unwrap(), Point::new(2.0, 1e-12, 0.0));
+    }
+
+    #[test]
+    fn floor_matches_std() {
+        for x in [0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 2.999, -2.999, 1e300, -1e300, f64::NAN, f64::INFINITY, -7.0] {
+            assert_eq!(floor_i64(x), x.floor() as i64, "{x}");
+        }
     }
 
     #[test]

@@ -22,6 +22,6 @@ pub mod vehicle;
 pub mod world;
 
 pub use geom::{Aabb, Point};
-pub use pipeline::{Pipeline, PipelineError, PipelineParams, PipelineResult, Stage, StageName};
+pub use pipeline::{AnytimeParams, Pipeline, PipelineError, PipelineParams, PipelineResult, Stage, StageName};
 pub use plan::{Control, PlanError, PlanOutput, PlanParams, PlannerKind, StopReason, Tree};
 pub use world::{CollisionWorld, GridWorld};

@@ -357,3 +357,23 @@ fn start_inside_the_safe_distance_or_outside_is_rejected() {
     let e = Pipeline::run(&scene.world, ok, inside_tower, &params, &Control::default()).unwrap_err();
     assert!(e.to_string().contains("solid building"), "{e}");
 }
+
+/// Sphere tracing stops within a tolerance of the safe distance; `is_free`
+/// uses the same band. A segment that ends inside the band must not be
+/// reported free while its endpoint is not.
+#[test]
+fn segment_and_point_checks_agree_in_the_tolerance_band() {
+    let safe = 1.0;
+    let c = cloud_from(vec![[1000.0, 0.0, 0.0], [1100.0, 100.0, 10.0]]);
+    let w = world_of(&c, safe);
+    let o = c.to_local(&Point::new(1000.0, 0.0, 0.0));
+    // 0.5 ‰ of the safe distance outside it: within the 1 ‰ band.
+    let end = o + Point::new(safe * 1.0005, 0.0, 0.0);
+    let start = o + Point::new(3.0 * safe, 0.0, 0.0);
+    assert!(!w.is_free(&end), "inside the tolerance band counts as blocked");
+    assert!(w.is_free(&start));
+    assert!(!w.segment_free(&start, &end));
+    assert!(!w.segment_free(&end, &start));
+    assert_eq!(w.first_hit(&start, &end), Some(1.0));
+    assert!(w.segment_free(&start, &(o + Point::new(1.01 * safe, 0.0, 0.0))));
+}

@@ -4,7 +4,7 @@
 
 use rand::Rng;
 
-use super::{Control, PlanOutput, PlanParams, PlannerKind, StopReason, Tree, join_trees, random_sample};
+use super::{Control, PlanOutput, PlanParams, PlannerKind, StopReason, Tree, index_cell, join_trees, random_sample};
 use crate::geom::{Point, steer};
 use crate::world::CollisionWorld;
 
@@ -16,7 +16,8 @@ pub(super) fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(
     rng: &mut R,
     control: &Control<'_>,
 ) -> PlanOutput {
-    let mut trees = [Tree::new(start), Tree::new(goal)];
+    let cell = index_cell(params);
+    let mut trees = [Tree::with_index(start, cell), Tree::with_index(goal, cell)];
     let mut stop = StopReason::IterationBudget;
     let mut path = None;
     let mut iterations = 0;

@@ -11,7 +11,7 @@ mod rrt;
 mod rrt_star;
 mod tree;
 
-pub use tree::Tree;
+pub use tree::{NearestCache, Tree};
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -93,6 +93,11 @@ pub struct PlanParams {
     /// RRT*: neighbourhood constant γ in `r = min(γ (ln n / n)^(1/d), step)`;
     /// 0 derives Karaman & Frazzoli's γ* from the volume of the bounds.
     pub rrt_star_gamma: f64,
+    /// BTO-RRT's anytime mode: iterations to keep searching after the first
+    /// join, recording every join and returning the cheapest (0 = stop at
+    /// the first join, as the authors' code does).
+    #[serde(default)]
+    pub anytime_iters: usize,
 }
 
 impl PlanParams {
@@ -135,7 +140,15 @@ impl PlanParams {
 
 impl Default for PlanParams {
     fn default() -> Self {
-        Self { step: 20.0, threshold: 10.0, max_iters: 20_000, random_prob: 0.0, goal_bias: 0.05, rrt_star_gamma: 0.0 }
+        Self {
+            step: 20.0,
+            threshold: 10.0,
+            max_iters: 20_000,
+            random_prob: 0.0,
+            goal_bias: 0.05,
+            rrt_star_gamma: 0.0,
+            anytime_iters: 0,
+        }
     }
 }
 
@@ -147,10 +160,17 @@ pub struct Progress<'a> {
 }
 
 /// Run-time control of a planner: cancel flag, wall-clock budget, progress.
+///
+/// The budget bounds the search; the pipeline's optimisation steps get the
+/// same budget again from the moment the search ends (so a search that ran
+/// out of time with a path still has its path optimised). Cancel stops
+/// everything.
 #[derive(Default, Clone, Copy)]
 pub struct Control<'a> {
     pub cancel: Option<&'a AtomicBool>,
     pub deadline: Option<Instant>,
+    /// The duration behind `deadline`, when it was set as a budget.
+    pub budget: Option<Duration>,
     /// Called every `progress_every` iterations (0 = never).
     pub progress: Option<&'a (dyn Fn(&Progress<'_>) + Sync)>,
     pub progress_every: usize,
@@ -163,7 +183,26 @@ impl<'a> Control<'a> {
     }
     pub fn with_time_budget(mut self, budget: Duration) -> Self {
         self.deadline = Some(Instant::now() + budget);
+        self.budget = Some(budget);
         self
+    }
+
+    /// The control for the steps after the search: the same cancel flag, a
+    /// fresh copy of the budget (or the same deadline when none was given as
+    /// a budget), no progress callback.
+    pub fn after_search(&self) -> Control<'a> {
+        Control {
+            cancel: self.cancel,
+            deadline: self.budget.map(|b| Instant::now() + b).or(self.deadline),
+            budget: self.budget,
+            progress: None,
+            progress_every: 0,
+        }
+    }
+
+    /// The same cancel flag and deadline, without the progress callback.
+    pub fn silent(&self) -> Control<'a> {
+        Control { progress: None, progress_every: 0, ..*self }
     }
 
     /// Why the loop must stop now, if it must.
@@ -246,6 +285,14 @@ pub fn validate_query<W: CollisionWorld + ?Sized>(
     params: &PlanParams,
 ) -> Result<(), PlanError> {
     params.validate()?;
+    let diagonal = world.bounds().size().norm();
+    if params.step > diagonal {
+        return Err(PlanError::BadParam(format!(
+            "step {} is larger than the planning volume (its diagonal is {diagonal:.3}); \
+             use a step of at most {diagonal:.3}",
+            params.step
+        )));
+    }
     if let Some(reason) = world.why_invalid(start) {
         return Err(PlanError::BadStart { point: *start, dim: world.dim(), reason });
     }
@@ -269,6 +316,13 @@ pub fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(
     control: &Control<'_>,
 ) -> Result<PlanOutput, PlanError> {
     validate_query(world, &start, &goal, params)?;
+    if kind == PlannerKind::Bto && params.threshold > params.step {
+        return Err(PlanError::BadParam(format!(
+            "threshold {} is larger than the step {}: BTO-RRT keeps new nodes at least a threshold from \
+             the tree, so a step that short can never add one (use a threshold of at most the step)",
+            params.threshold, params.step
+        )));
+    }
     let mut out = match kind {
         PlannerKind::Bto => bto::plan(world, start, goal, params, rng, control),
         PlannerKind::Rrt => rrt::plan(world, start, goal, params, rng, control),
@@ -292,6 +346,15 @@ pub(crate) fn join_trees(ta: &Tree, a: usize, tb: &Tree, b: usize) -> Vec<Point>
     path.reverse(); // root(start) … a
     path.extend(tb.branch(b)); // b … root(goal)
     path
+}
+
+/// Cell side of the trees' spatial hash: 16 connection thresholds. Most
+/// nearest-node queries are uniform samples far from the tree; small cells
+/// make them walk many empty shells. On the street-level Delft search
+/// (BENCHMARKS.md) 1× gave 47 k iterations/s, 4× 63 k, 16× 95 k, 32× 70 k,
+/// against 39 k for the linear scan. The answers never depend on it.
+pub(crate) fn index_cell(params: &PlanParams) -> f64 {
+    16.0 * params.threshold.min(params.step)
 }
 
 /// A uniform random sample in the world's bounds.

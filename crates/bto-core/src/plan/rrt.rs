@@ -2,7 +2,7 @@
 
 use rand::Rng;
 
-use super::{Control, PlanOutput, PlanParams, PlannerKind, StopReason, Tree, random_sample};
+use super::{Control, PlanOutput, PlanParams, PlannerKind, StopReason, Tree, index_cell, random_sample};
 use crate::geom::{Point, steer};
 use crate::world::CollisionWorld;
 
@@ -14,7 +14,7 @@ pub(super) fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(
     rng: &mut R,
     control: &Control<'_>,
 ) -> PlanOutput {
-    let mut tree = Tree::new(start);
+    let mut tree = Tree::with_index(start, index_cell(params));
     let empty = Tree::default();
     let mut out = PlanOutput {
         planner: PlannerKind::Rrt,

@@ -6,7 +6,7 @@
 
 use rand::Rng;
 
-use super::{Control, PlanOutput, PlanParams, PlannerKind, StopReason, Tree, random_sample};
+use super::{Control, PlanOutput, PlanParams, PlannerKind, StopReason, Tree, index_cell, random_sample};
 use crate::geom::{Point, steer};
 use crate::world::CollisionWorld;
 
@@ -32,8 +32,7 @@ pub(super) fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(
 ) -> PlanOutput {
     let gamma = if params.rrt_star_gamma > 0.0 { params.rrt_star_gamma } else { gamma_star(world) };
     let d = world.dim() as f64;
-    let mut tree = Tree::new(start);
-    let mut cost = vec![0.0f64];
+    let mut tree = Tree::with_index(start, index_cell(params));
     let mut children: Vec<Vec<usize>> = vec![Vec::new()];
     // Nodes that connect to the goal through a free segment.
     let mut goal_links: Vec<usize> = Vec::new();
@@ -63,7 +62,7 @@ pub(super) fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(
         // checked lazily and remembered for the rewiring pass.
         let mut free_edge: Vec<Option<bool>> = near.iter().map(|&m| (m == nearest).then_some(true)).collect();
         let mut order: Vec<usize> = (0..near.len()).collect();
-        let via = |m: usize| cost[m] + (tree.nodes[m] - x_new).norm();
+        let via = |m: usize| tree.cost(m) + (tree.nodes[m] - x_new).norm();
         order.sort_by(|&a, &b| via(near[a]).total_cmp(&via(near[b])));
         let mut parent = nearest;
         let mut best = via(nearest);
@@ -80,7 +79,6 @@ pub(super) fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(
             }
         }
         let i = tree.push(x_new, parent);
-        cost.push(best);
         children.push(Vec::new());
         children[parent].push(i);
         // Rewire: through the new node when cheaper and the edge is free.
@@ -89,17 +87,19 @@ pub(super) fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(
                 continue;
             }
             let c = best + (tree.nodes[m] - x_new).norm();
-            if c + 1e-12 < cost[m] && *free_edge[k].get_or_insert_with(|| world.segment_free(&tree.nodes[m], &x_new)) {
+            if c + 1e-12 < tree.cost(m)
+                && *free_edge[k].get_or_insert_with(|| world.segment_free(&tree.nodes[m], &x_new))
+            {
                 if let Some(old) = tree.parents[m] {
                     children[old].retain(|&ch| ch != m);
                 }
-                tree.parents[m] = Some(i);
+                let delta = tree.cost(m) - c;
+                tree.rewire(m, i, c);
                 children[i].push(m);
-                let delta = cost[m] - c;
-                // Propagate the improvement to the whole subtree.
-                let mut stack = vec![m];
+                // Propagate the improvement to the rest of the subtree.
+                let mut stack: Vec<usize> = children[m].clone();
                 while let Some(q) = stack.pop() {
-                    cost[q] -= delta;
+                    tree.set_cost(q, tree.cost(q) - delta);
                     stack.extend(children[q].iter().copied());
                 }
             }
@@ -110,8 +110,8 @@ pub(super) fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(
         control.report(it, &tree, &empty);
     }
     let best = goal_links.iter().copied().min_by(|&a, &b| {
-        let ca = cost[a] + (tree.nodes[a] - goal).norm();
-        let cb = cost[b] + (tree.nodes[b] - goal).norm();
+        let ca = tree.cost(a) + (tree.nodes[a] - goal).norm();
+        let cb = tree.cost(b) + (tree.nodes[b] - goal).norm();
         ca.total_cmp(&cb)
     });
     let path = best.map(|b| {

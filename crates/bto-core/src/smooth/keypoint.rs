@@ -4,7 +4,12 @@ use serde::{Deserialize, Serialize};
 
 use super::spline::NaturalSpline;
 use crate::geom::Point;
+use crate::plan::Control;
 use crate::world::CollisionWorld;
+
+/// The most spline samples one pass may check; a spacing that needs more
+/// for the path's length is refused as bad input.
+pub const MAX_SPLINE_SAMPLES: usize = 5_000_000;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SmoothParams {
@@ -41,6 +46,8 @@ pub enum SmoothError {
     NoConvergence { passes: usize, key_points: usize },
     #[error("invalid smoothing parameter: {0}")]
     BadParam(String),
+    #[error("smoothing stopped (cancelled or out of time); the up-sampled path is still valid")]
+    Stopped,
 }
 
 /// The smoothed path: a C2 spline through the key points, and the dense
@@ -67,6 +74,7 @@ pub fn keypoint_smooth<W: CollisionWorld + ?Sized>(
     world: &W,
     key_points: &[Point],
     params: &SmoothParams,
+    control: &Control<'_>,
 ) -> Result<SmoothedPath, SmoothError> {
     if !(params.sample_spacing.is_finite() && params.sample_spacing > 0.0) {
         return Err(SmoothError::BadParam(format!(
@@ -82,8 +90,22 @@ pub fn keypoint_smooth<W: CollisionWorld + ?Sized>(
     if keys.len() < 2 {
         return Err(SmoothError::BadParam("a path needs two distinct end points".into()));
     }
+    // The spline is at most a few times longer than its key polyline.
+    let needed = 2.0 * crate::geom::path_length(&keys) / params.sample_spacing + keys.len() as f64;
+    if needed > MAX_SPLINE_SAMPLES as f64 {
+        return Err(SmoothError::BadParam(format!(
+            "spline spacing {} is too fine for a path of length {:.1}: it needs about {needed:.0} samples, \
+             the limit is {MAX_SPLINE_SAMPLES}; use a spacing of at least {:.3e}",
+            params.sample_spacing,
+            crate::geom::path_length(&keys),
+            params.sample_spacing * needed / MAX_SPLINE_SAMPLES as f64
+        )));
+    }
     let mut inserted = 0;
     for pass in 0..=params.max_passes {
+        if control.should_stop().is_some() {
+            return Err(SmoothError::Stopped);
+        }
         let spline = NaturalSpline::fit(&keys);
         let (samples, interval) = spline.sample(params.sample_spacing);
         let mut bad = vec![false; keys.len() - 1];

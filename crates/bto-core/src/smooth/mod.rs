@@ -14,6 +14,6 @@ mod spline;
 mod upsample;
 
 pub use downsample::downsample;
-pub use keypoint::{SmoothError, SmoothParams, SmoothedPath, keypoint_smooth};
+pub use keypoint::{MAX_SPLINE_SAMPLES, SmoothError, SmoothParams, SmoothedPath, keypoint_smooth};
 pub use spline::{CubicSpline, NaturalSpline};
-pub use upsample::upsample;
+pub use upsample::{MAX_UPSAMPLE_ITERS, UpsampleParams, upsample};

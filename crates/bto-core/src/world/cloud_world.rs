@@ -106,20 +106,18 @@ impl CollisionWorld for CloudWorld {
             && self.index.nearest(p).0 > self.safe + self.tol
     }
 
+    /// A segment is free only if both endpoints are: the tracing tolerance
+    /// would otherwise accept an endpoint inside the tolerance band that
+    /// `is_free` refuses.
     fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
-        if !(self.bounds.contains(a) && self.bounds.contains(b)) {
+        if !self.is_free(a) {
             return Some(0.0);
         }
-        let c = self.columns.first_hit(a, b);
-        // Points are only traced up to the column hit, if any.
-        match c {
-            Some(0.0) => Some(0.0),
-            Some(tc) => {
-                let cut = a + (b - a) * tc;
-                Some(self.points_first_hit(a, &cut).map_or(tc, |tp| tp * tc))
-            }
-            None => self.points_first_hit(a, b),
-        }
+        self.trace(a, b).or_else(|| (!self.is_free(b)).then_some(1.0))
+    }
+
+    fn segment_free(&self, a: &Point, b: &Point) -> bool {
+        self.is_free(b) && self.first_hit(a, b).is_none()
     }
 
     fn why_invalid(&self, p: &Point) -> Option<String> {
@@ -151,5 +149,22 @@ impl CloudWorld {
         let cx = (((p.x - g.origin[0]) / g.cell).floor().max(0.0) as usize).min(g.nx - 1);
         let cy = (((p.y - g.origin[1]) / g.cell).floor().max(0.0) as usize).min(g.ny - 1);
         cy * g.nx + cx
+    }
+
+    /// Columns, then points up to the column hit, if any.
+    fn trace(&self, a: &Point, b: &Point) -> Option<f64> {
+        if !(self.bounds.contains(a) && self.bounds.contains(b)) {
+            return Some(0.0);
+        }
+        let c = self.columns.first_hit(a, b);
+        // Points are only traced up to the column hit, if any.
+        match c {
+            Some(0.0) => Some(0.0),
+            Some(tc) => {
+                let cut = a + (b - a) * tc;
+                Some(self.points_first_hit(a, &cut).map_or(tc, |tp| tp * tc))
+            }
+            None => self.points_first_hit(a, b),
+        }
     }
 }

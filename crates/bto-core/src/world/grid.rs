@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use crate::geom::{Aabb, Point};
+use crate::geom::{Aabb, Point, floor_i64};
 use crate::world::CollisionWorld;
 
 #[derive(Debug, thiserror::Error)]
@@ -115,18 +115,28 @@ impl CollisionWorld for GridWorld {
     }
 
     fn is_free(&self, p: &Point) -> bool {
-        p.x.is_finite() && p.y.is_finite() && !self.cell_blocked(p.x.floor() as i64, p.y.floor() as i64)
+        p.x.is_finite() && p.y.is_finite() && !self.cell_blocked(floor_i64(p.x), floor_i64(p.y))
     }
 
     /// Exact grid traversal: every pixel the segment passes through is
     /// visited; where it passes exactly through a pixel corner, both pixels
     /// beside the corner are checked too, so a path never squeezes
     /// diagonally between two obstacle pixels.
+    ///
+    /// A segment is free only if both endpoints are: an endpoint on a pixel
+    /// boundary belongs to the pixel `is_free` looks at, which the walk may
+    /// only touch.
     fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
-        if !(a.x.is_finite() && a.y.is_finite() && b.x.is_finite() && b.y.is_finite()) {
+        if !self.is_free(a) {
             return Some(0.0);
         }
         super::traverse::traverse([a.x, a.y], [b.x, b.y], |cx, cy, t0, _| self.cell_blocked(cx, cy).then_some(t0))
+            .or_else(|| (!self.is_free(b)).then_some(1.0))
+    }
+
+    fn segment_free(&self, a: &Point, b: &Point) -> bool {
+        // Endpoints first: most rejected extensions end in an obstacle.
+        self.is_free(b) && self.first_hit(a, b).is_none()
     }
 }
 
@@ -162,6 +172,25 @@ mod tests {
         assert!(!w.segment_free(&p(1.5, 0.5), &p(0.5, 1.5)));
         let w2 = world(&[".#", "#."]);
         assert!(!w2.segment_free(&p(0.5, 0.5), &p(1.5, 1.5)));
+    }
+
+    /// An endpoint on a pixel boundary lies in the pixel to its right or
+    /// below (`floor`); the walk towards it only touches that pixel. Segment
+    /// and point checks must agree there.
+    #[test]
+    fn segment_is_free_only_if_its_endpoints_are() {
+        let w = world(&["..#", "...", "..."]);
+        let end = p(2.0, 0.5);
+        assert!(!w.is_free(&end));
+        assert!(!w.segment_free(&p(0.5, 0.5), &end));
+        assert_eq!(w.first_hit(&p(0.5, 0.5), &end), Some(1.0));
+        assert!(!w.segment_free(&end, &p(0.5, 0.5)));
+        let w2 = world(&["...", "...", ".#."]);
+        assert!(!w2.segment_free(&p(1.5, 0.5), &p(1.5, 2.0)));
+        // A polyline of free segments is then a free path.
+        let path = [p(0.5, 0.5), p(1.99, 0.5), p(1.5, 2.5)];
+        assert!(path.windows(2).all(|s| w.segment_free(&s[0], &s[1])));
+        assert!(w.path_free(&path));
     }
 
     #[test]
