@@ -235,3 +235,29 @@ fn writers_round_trip_in_file_coordinates() {
     let text = std::fs::read_to_string(&f).unwrap();
     assert!(text.contains("element edge 49"), "polyline edges");
 }
+
+/// Point-wise LAZ (LASzip compressor 1, older LAStools output) is valid:
+/// it must read to exactly the points of the same cloud stored uncompressed,
+/// for LAS 1.0–1.3 and with and without colour. A truncated copy is a
+/// truncation error, not a panic message.
+#[test]
+fn pointwise_laz_reads_the_same_points_as_the_uncompressed_file() {
+    for (minor, format) in [(0, 0), (2, 0), (2, 2), (3, 0)] {
+        let fx = LasFixture::new(minor, format, sample_points());
+        let plain = fx.bytes();
+        let laz_bytes = pointwise_laz(&plain);
+        assert!(laz_bytes.len() < plain.len(), "it really is compressed");
+        let name = format!("pointwise_{minor}_{format}.laz");
+        let a = load_bytes(plain.clone(), "plain.las").unwrap();
+        let b = load_bytes(laz_bytes.clone(), &name).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(a.origin, b.origin);
+        assert_eq!(a.points, b.points, "{name}");
+        assert_eq!(a.attributes.classification, b.attributes.classification);
+        assert_eq!(a.attributes.intensity, b.attributes.intensity);
+        assert_eq!(a.attributes.return_number, b.attributes.return_number);
+        assert_eq!(a.attributes.rgb, b.attributes.rgb);
+        let cut = laz_bytes[..laz_bytes.len() * 2 / 3].to_vec();
+        let err = load_bytes(cut, "cut.laz").unwrap_err();
+        assert!(matches!(err, CloudError::Truncated { .. } | CloudError::Las { .. }), "{err}");
+    }
+}

@@ -144,3 +144,54 @@ pub fn sample_points() -> Vec<([i32; 3], u8, u16, u8)> {
     v.push(([99_999, -5_000, 25_000], 1, 9, 1));
     v
 }
+
+/// Re-encode an uncompressed LAS 1.0–1.3 file (formats 0–5, no VLRs, as the
+/// fixture writes them) as a point-wise LAZ file, the older LAStools layout:
+/// a LASzip VLR whose compressor field is 1 and one arithmetic-coded stream
+/// of all points, with no chunk table. The laz crate has no writer for it,
+/// so this uses its record compressor directly.
+pub fn pointwise_laz(plain: &[u8]) -> Vec<u8> {
+    use laz::record::RecordCompressor;
+    let u16_at = |i: usize| u16::from_le_bytes([plain[i], plain[i + 1]]);
+    let u32_at = |i: usize| u32::from_le_bytes(plain[i..i + 4].try_into().unwrap());
+    let offset = u32_at(96) as usize;
+    let format = plain[104];
+    let record_len = u16_at(105) as usize;
+    assert_eq!(u32_at(100), 0, "fixture files have no VLRs");
+    let base_len = match format {
+        0 => 20,
+        1 => 28,
+        2 => 26,
+        3 => 34,
+        f => panic!("format {f}"),
+    };
+    let items = laz::LazItemRecordBuilder::default_for_point_format_id(format, (record_len - base_len) as u16).unwrap();
+    let vlr = laz::LazVlr::from_laz_items(items);
+    let mut vlr_data = Vec::new();
+    vlr.write_to(&mut vlr_data).unwrap();
+    vlr_data[0..2].copy_from_slice(&1u16.to_le_bytes()); // compressor: point-wise
+    let mut out = plain[..offset].to_vec();
+    out[104] = format | 0x80;
+    out[100..104].copy_from_slice(&1u32.to_le_bytes());
+    let new_offset = (offset + 54 + vlr_data.len()) as u32;
+    out[96..100].copy_from_slice(&new_offset.to_le_bytes());
+    out.extend_from_slice(&0u16.to_le_bytes()); // reserved
+    let mut user = [0u8; 16];
+    user[..laz::LazVlr::USER_ID.len()].copy_from_slice(laz::LazVlr::USER_ID.as_bytes());
+    out.extend_from_slice(&user);
+    out.extend_from_slice(&laz::LazVlr::RECORD_ID.to_le_bytes());
+    out.extend_from_slice(&(vlr_data.len() as u16).to_le_bytes());
+    out.extend_from_slice(&[0u8; 32]);
+    out.extend_from_slice(&vlr_data);
+    let mut stream = std::io::Cursor::new(Vec::new());
+    {
+        let mut c = laz::record::SequentialPointRecordCompressor::new(&mut stream);
+        c.set_fields_from(vlr.items()).unwrap();
+        for rec in plain[offset..].chunks_exact(record_len) {
+            c.compress_next(rec).unwrap();
+        }
+        c.done().unwrap();
+    }
+    out.extend_from_slice(&stream.into_inner());
+    out
+}

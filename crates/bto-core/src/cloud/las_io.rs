@@ -68,12 +68,116 @@ pub(crate) fn read_las_from<R: Read + Seek + Send + Sync + 'static>(
     progress: Option<ProgressFn<'_>>,
 ) -> Result<PointCloud, CloudError> {
     precheck(&mut read, name)?;
-    // The las crate can still panic on corrupt input it does not validate:
-    // turn that into an error too.
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| read_checked(read, name, progress))) {
+    // Point-wise LAZ (older LAStools output) is valid but neither of the
+    // laz crate's decompressors takes it: decode it here, sequentially, to
+    // an uncompressed copy that takes the usual path.
+    if let Some(plain) = guarded(name, || pointwise_to_plain(&mut read, name))? {
+        return guarded(name, || read_checked(std::io::Cursor::new(plain), name, progress));
+    }
+    guarded(name, || read_checked(read, name, progress))
+}
+
+/// The las and laz crates can still panic on corrupt input they do not
+/// validate: turn that into an error, without Rust's panic message on
+/// stderr (the hook is silenced for this call only, then restored).
+fn guarded<T>(name: &str, f: impl FnOnce() -> Result<T, CloudError>) -> Result<T, CloudError> {
+    static HOOK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one_at_a_time = HOOK.lock().unwrap_or_else(|e| e.into_inner());
+    let previous = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    std::panic::set_hook(previous);
+    match r {
         Ok(r) => r,
         Err(_) => Err(CloudError::Las { path: name.to_string(), reason: "corrupt header or point data".into() }),
     }
+}
+
+/// The LASzip VLR's compressor field: 1 = point-wise (one arithmetic-coded
+/// stream, no chunk table), 2 = point-wise chunked, 3 = layered chunked.
+const COMPRESSOR_POINTWISE: u16 = 1;
+
+/// For a point-wise LAZ file: the same file uncompressed, in memory (header
+/// and VLRs copied, the compression bits cleared, EVLRs dropped). `None` for
+/// every other file.
+fn pointwise_to_plain<R: Read + Seek>(read: &mut R, name: &str) -> Result<Option<Vec<u8>>, CloudError> {
+    let bad = |reason: String| CloudError::Las { path: name.to_string(), reason };
+    let io = |e: std::io::Error| bad(e.to_string());
+    read.seek(SeekFrom::Start(0)).map_err(io)?;
+    let mut h = Vec::with_capacity(375);
+    (&mut *read).take(375).read_to_end(&mut h).map_err(io)?;
+    let u16_at = |b: &[u8], i: usize| u16::from_le_bytes([b[i], b[i + 1]]);
+    let u32_at = |b: &[u8], i: usize| u32::from_le_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
+    let format = h[104];
+    if format & 0xC0 == 0 {
+        read.seek(SeekFrom::Start(0)).map_err(io)?;
+        return Ok(None);
+    }
+    let header_size = u64::from(u16_at(&h, 94));
+    let offset = u64::from(u32_at(&h, 96));
+    let n_vlrs = u32_at(&h, 100);
+    let record_len = usize::from(u16_at(&h, 105));
+    let minor = h[25];
+    let mut count = u64::from(u32_at(&h, 107));
+    if minor >= 4 && h.len() >= 255 {
+        let c = u64::from_le_bytes(h[247..255].try_into().expect("8 bytes"));
+        if c > 0 {
+            count = c;
+        }
+    }
+    // Find the LASzip VLR.
+    let mut pos = header_size;
+    let mut laszip = None;
+    for _ in 0..n_vlrs.min(10_000) {
+        read.seek(SeekFrom::Start(pos)).map_err(io)?;
+        let mut vh = [0u8; 54];
+        if read.read_exact(&mut vh).is_err() {
+            break;
+        }
+        let user = String::from_utf8_lossy(&vh[2..18]).trim_end_matches('\0').to_string();
+        let (record_id, len) = (u16_at(&vh, 18), u64::from(u16_at(&vh, 20)));
+        if user == laz::LazVlr::USER_ID && record_id == laz::LazVlr::RECORD_ID {
+            let mut data = vec![0u8; len as usize];
+            read.read_exact(&mut data).map_err(io)?;
+            laszip = Some(data);
+            break;
+        }
+        pos += 54 + len;
+    }
+    read.seek(SeekFrom::Start(0)).map_err(io)?;
+    let Some(data) = laszip else { return Ok(None) };
+    if data.len() < 2 || u16_at(&data, 0) != COMPRESSOR_POINTWISE {
+        return Ok(None);
+    }
+    let vlr = laz::LazVlr::read_from(&data[..]).map_err(|e| bad(format!("bad LASzip VLR: {e}")))?;
+    if vlr.items().iter().any(|i| i.version() > 2) {
+        return Err(bad("point-wise LAZ with layered (LAS 1.4) items is not a valid LASzip file".into()));
+    }
+    let item_len: usize = vlr.items().iter().map(|i| usize::from(i.size())).sum();
+    if item_len != record_len {
+        return Err(bad(format!("the LASzip items hold {item_len} bytes per point, the header says {record_len}")));
+    }
+    // Copy header and VLRs, mark the points uncompressed, drop EVLRs.
+    let mut out = vec![0u8; offset as usize];
+    read.read_exact(&mut out).map_err(io)?;
+    out[104] = format & 0x3F;
+    if minor >= 4 && out.len() >= 247 {
+        out[235..243].fill(0);
+        out[243..247].fill(0);
+    }
+    let plain_bytes = count.checked_mul(record_len as u64).ok_or_else(|| bad("impossible point count".into()))?;
+    out.try_reserve(plain_bytes.min(1 << 34) as usize).map_err(|e| bad(e.to_string()))?;
+    use laz::record::RecordDecompressor;
+    let mut dec = laz::record::SequentialPointRecordDecompressor::new(&mut *read);
+    dec.set_fields_from(vlr.items()).map_err(|e| bad(e.to_string()))?;
+    let mut buf = vec![0u8; record_len];
+    for found in 0..count {
+        if dec.decompress_next(&mut buf).is_err() {
+            return Err(CloudError::Truncated { path: name.to_string(), claimed: count, found });
+        }
+        out.extend_from_slice(&buf);
+    }
+    Ok(Some(out))
 }
 
 fn read_checked<R: Read + Seek + Send + Sync + 'static>(
@@ -195,4 +299,27 @@ pub fn write_las_points(
     }
     writer.close().map_err(&werr)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    /// A panic inside the guarded call becomes an error and prints nothing
+    /// (our hook is not called); the previous hook is back afterwards.
+    #[test]
+    fn guarded_panics_are_errors_without_a_panic_message() {
+        static CALLS: AtomicUsize = AtomicUsize::new(0);
+        let before = std::panic::take_hook();
+        std::panic::set_hook(Box::new(|_| {
+            CALLS.fetch_add(1, Ordering::SeqCst);
+        }));
+        let r: Result<(), CloudError> = guarded("x.laz", || panic!("inside the las crate"));
+        assert!(matches!(r, Err(CloudError::Las { ref path, .. }) if path == "x.laz"));
+        assert_eq!(CALLS.load(Ordering::SeqCst), 0, "the panic message was printed");
+        let _ = std::panic::catch_unwind(|| panic!("outside"));
+        assert_eq!(CALLS.load(Ordering::SeqCst), 1, "the previous hook was not restored");
+        std::panic::set_hook(before);
+    }
 }
