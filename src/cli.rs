@@ -254,6 +254,13 @@ pub struct PlanOptions {
     pub anytime_best: Option<usize>,
 }
 
+impl PlanArgs {
+    /// The map(s) as one name for reports and errors.
+    pub fn map_name(&self) -> String {
+        self.map.iter().map(|m| m.display().to_string()).collect::<Vec<_>>().join(" + ")
+    }
+}
+
 impl PlanOptions {
     /// The anytime settings the flags ask for, if any.
     pub fn anytime(&self) -> Option<bto_core::AnytimeParams> {
@@ -273,9 +280,11 @@ impl PlanOptions {
 #[derive(Args, Debug)]
 #[command(allow_negative_numbers = true)]
 pub struct PlanArgs {
-    /// Map image (.bmp, .png) or point cloud (.las, .laz, .ply).
-    #[arg(long)]
-    pub map: PathBuf,
+    /// Map image (.bmp, .png) or point cloud (.las, .laz, .ply). Clouds may
+    /// be several tiles: repeat --map, or give a folder or a quoted glob
+    /// ("tiles/*.laz"); they form one scene in one local frame.
+    #[arg(long, required = true)]
+    pub map: Vec<PathBuf>,
     /// Start: x,y on a 2D map (pixels: x = column, y = row from the top);
     /// x,y,z in a cloud's own coordinates.
     #[arg(long, allow_hyphen_values = true)]

@@ -218,3 +218,41 @@ fn obstacle_modes_from_the_command_line() {
     assert!(through[0] > 0, "points mode should pass through the hollow tower");
     assert_eq!(through[1], 0, "solid mode must not");
 }
+
+/// Two adjacent Delft tiles as separate files (repeated --map, or a quoted
+/// glob): one scene, a path from a point in one to a point in the other,
+/// reported in the files' coordinates.
+#[test]
+fn plan_across_two_tiles_given_as_files_or_a_pattern() {
+    let out_json = tmp("tiles.json");
+    let (start, goal) = ("84930,447520,32", "85050,447520,32");
+    let map1 = "assets/clouds/delft_ahn3_1.laz";
+    let map2 = "assets/clouds/delft_ahn3_2.laz";
+    let out = run(&[
+        "plan",
+        "--map",
+        map1,
+        "--map",
+        map2,
+        "--start",
+        start,
+        "--goal",
+        goal,
+        "--quiet",
+        "--json",
+        out_json.to_str().unwrap(),
+    ]);
+    ok(&out);
+    let v = json(&out_json);
+    assert_eq!(v["success"], true);
+    let stages = v["stages"].as_array().unwrap();
+    let last = stages.last().unwrap()["points"].as_array().unwrap();
+    assert_eq!(last[0], serde_json::json!([84930.0, 447520.0, 32.0]));
+    assert_eq!(last[last.len() - 1], serde_json::json!([85050.0, 447520.0, 32.0]));
+    let out = run(&["plan", "--map", "assets/clouds/delft_ahn3_*.laz", "--start", start, "--goal", goal, "--quiet"]);
+    ok(&out);
+    // One tile alone does not reach the goal: a clear error, exit 2.
+    let out = run(&["plan", "--map", map1, "--start", start, "--goal", goal, "--quiet"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("outside the cloud's planning volume"));
+}

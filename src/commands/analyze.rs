@@ -48,7 +48,7 @@ struct AnalyzeReport {
 }
 
 pub fn run(args: &AnalyzeArgs) -> Result<ExitCode, CliError> {
-    let loaded = cloud::load(&args.cloud, &args.cloud_opts, args.output.quiet, false)?;
+    let loaded = cloud::load(std::slice::from_ref(&args.cloud), &args.cloud_opts, args.output.quiet, false)?;
     let c = &loaded.cloud;
     let scene = cloud::scene(c, &args.cloud_opts, None)?;
     let b = c.file_bounds();

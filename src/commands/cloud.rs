@@ -1,6 +1,6 @@
 //! Loading, filtering and scene building shared by `plan` and `analyze`.
 
-use std::path::Path;
+use std::path::PathBuf;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -28,13 +28,16 @@ pub fn parse_numbers(flag: &str, text: &str, n: usize) -> Result<Vec<f64>, CliEr
 }
 
 /// `planning_only` drops the attributes planning does not use (memory).
-pub fn load(path: &Path, opts: &CloudOptions, quiet: bool, planning_only: bool) -> Result<Loaded, CliError> {
+/// Load one cloud, or several tiles (files, folders, glob patterns) merged
+/// into one.
+pub fn load(paths: &[PathBuf], opts: &CloudOptions, quiet: bool, planning_only: bool) -> Result<Loaded, CliError> {
     let t = Instant::now();
+    let name = paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(" + ");
     let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(1000) };
     bar.set_style(ProgressStyle::with_template("loading {msg} {bar:40} {percent}%").expect("valid template"));
-    bar.set_message(path.display().to_string());
+    bar.set_message(name.clone());
     let progress = |f: f64| bar.set_position((f * 1000.0) as u64);
-    let mut cloud = PointCloud::load(path, Some(&progress)).map_err(CliError::bad)?;
+    let mut cloud = bto_core::cloud::load_tiles(paths, Some(&progress)).map_err(CliError::bad)?;
     if planning_only {
         cloud.keep_planning_attributes_only();
     }
@@ -42,7 +45,7 @@ pub fn load(path: &Path, opts: &CloudOptions, quiet: bool, planning_only: bool) 
     let points_in_file = cloud.len();
     let cloud = apply_filters(cloud, opts)?;
     if cloud.is_empty() {
-        return Err(CliError::bad(format!("{}: no points left after filtering", path.display())));
+        return Err(CliError::bad(format!("{name}: no points left after filtering")));
     }
     Ok(Loaded { cloud, points_in_file, load_ms: t.elapsed().as_secs_f64() * 1e3 })
 }

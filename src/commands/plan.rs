@@ -172,8 +172,26 @@ pub fn finish(report: &PlanReport, json: Option<&Path>) -> Result<ExitCode, CliE
     }
 }
 
+/// What several `--map` values name: one image, or clouds (files, folders,
+/// glob patterns).
+fn maps_kind(maps: &[std::path::PathBuf]) -> Result<MapKind, CliError> {
+    let tiles = |m: &Path| m.is_dir() || (!m.exists() && m.to_string_lossy().contains(['*', '?', '[']));
+    if let [one] = maps {
+        return if tiles(one) { Ok(MapKind::Cloud) } else { map_kind(one) };
+    }
+    for m in maps {
+        if !tiles(m) && matches!(map_kind(m)?, MapKind::Image) {
+            return Err(CliError::bad(format!(
+                "{}: a 2D map cannot be combined with other maps (only cloud tiles can)",
+                m.display()
+            )));
+        }
+    }
+    Ok(MapKind::Cloud)
+}
+
 pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
-    let kind = map_kind(&args.map)?;
+    let kind = maps_kind(&args.map)?;
     if matches!(kind, MapKind::Image) {
         reject_cloud_options(args)?;
     }
@@ -216,21 +234,21 @@ fn reject_cloud_options(args: &PlanArgs) -> Result<(), CliError> {
         Err(CliError::bad(format!(
             "{}: only for point clouds, not for the 2D map {}",
             used.join(", "),
-            args.map.display()
+            args.map_name()
         )))
     }
 }
 
 fn run_2d(args: &PlanArgs) -> Result<ExitCode, CliError> {
-    let world = GridWorld::load(&args.map).map_err(CliError::bad)?;
+    let world = GridWorld::load(&args.map[0]).map_err(CliError::bad)?;
     let start = parse_point("start", &args.start, 2)?;
     let goal = parse_point("goal", &args.goal, 2)?;
     let params = pipeline_params(&args.opts, 20.0, 0.1)?;
     let budget = time_budget(&args.opts)?;
     let result = run_pipeline(&world, start, goal, &params, budget, &|p| *p)?;
-    let report = PlanReport::new(&args.map.display().to_string(), &start, &goal, &params, &result, &Pixels);
+    let report = PlanReport::new(&args.map_name(), &start, &goal, &params, &result, &Pixels);
     if let Some(png) = &args.output.plot {
-        let title = format!("{} {} seed {}", args.map.display(), params.planner, params.seed);
+        let title = format!("{} {} seed {}", args.map_name(), params.planner, params.seed);
         crate::plots::draw_paths(png, &world, &result, &title)
             .map_err(|e| CliError::Output { path: png.display().to_string(), reason: e.to_string() })?;
     }

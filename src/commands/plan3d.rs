@@ -69,7 +69,7 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
         (params, result)
     };
     let frame = FileFrame(c);
-    let mut report = PlanReport::new(&args.map.display().to_string(), &start, &goal, &params, &result, &frame);
+    let mut report = PlanReport::new(&args.map_name(), &start, &goal, &params, &result, &frame);
     report.params.safe_distance = Some(scene.safe);
     report.params.obstacles = Some(scene.world.mode().name().to_string());
     report.notes.extend(scene.notes.iter().cloned());
@@ -90,7 +90,7 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
         export(path, args.export_stage.as_deref(), &result, c)?;
     }
     if let Some(png) = &args.output.plot {
-        let title = format!("{} ({}), {}", args.map.display(), scene.world.mode().name(), report.planner);
+        let title = format!("{} ({}), {}", args.map_name(), scene.world.mode().name(), report.planner);
         let solid = (scene.world.mode() == bto_core::world::ObstacleMode::Solid).then(|| scene.world.columns());
         crate::plots::draw_cloud_top(png, c, solid, Some(&result), &title)
             .map_err(|e| CliError::Output { path: png.display().to_string(), reason: e.to_string() })?;

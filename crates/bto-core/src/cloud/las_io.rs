@@ -93,6 +93,53 @@ fn guarded<T>(name: &str, f: impl FnOnce() -> Result<T, CloudError>) -> Result<T
     }
 }
 
+/// A variable-length record as stored.
+pub(crate) struct RawVlr {
+    pub user: String,
+    pub record_id: u16,
+    pub data: Vec<u8>,
+}
+
+/// The VLRs after the header (not the LAS 1.4 extended ones), read without
+/// the las crate so that files it refuses can still be inspected. Leaves
+/// `read` at the start.
+pub(crate) fn read_vlrs<R: Read + Seek>(read: &mut R, name: &str) -> Result<Vec<RawVlr>, CloudError> {
+    let bad = |reason: String| CloudError::Las { path: name.to_string(), reason };
+    let io = |e: std::io::Error| bad(e.to_string());
+    read.seek(SeekFrom::Start(0)).map_err(io)?;
+    let mut h = [0u8; 104];
+    read.read_exact(&mut h).map_err(|_| bad("header shorter than 104 bytes".into()))?;
+    if &h[..4] != b"LASF" {
+        return Err(bad("no LASF signature".into()));
+    }
+    let header_size = u64::from(u16::from_le_bytes([h[94], h[95]]));
+    let offset = u64::from(u32::from_le_bytes(h[96..100].try_into().expect("4 bytes")));
+    let n_vlrs = u32::from_le_bytes(h[100..104].try_into().expect("4 bytes"));
+    let mut out = Vec::new();
+    let mut pos = header_size;
+    for _ in 0..n_vlrs.min(10_000) {
+        if pos + 54 > offset {
+            break;
+        }
+        read.seek(SeekFrom::Start(pos)).map_err(io)?;
+        let mut vh = [0u8; 54];
+        if read.read_exact(&mut vh).is_err() {
+            break;
+        }
+        let user = String::from_utf8_lossy(&vh[2..18]).trim_end_matches('\0').to_string();
+        let record_id = u16::from_le_bytes([vh[18], vh[19]]);
+        let len = u64::from(u16::from_le_bytes([vh[20], vh[21]]));
+        let mut data = vec![0u8; len as usize];
+        if read.read_exact(&mut data).is_err() {
+            break;
+        }
+        out.push(RawVlr { user, record_id, data });
+        pos += 54 + len;
+    }
+    read.seek(SeekFrom::Start(0)).map_err(io)?;
+    Ok(out)
+}
+
 /// The LASzip VLR's compressor field: 1 = point-wise (one arithmetic-coded
 /// stream, no chunk table), 2 = point-wise chunked, 3 = layered chunked.
 const COMPRESSOR_POINTWISE: u16 = 1;
@@ -125,27 +172,11 @@ fn pointwise_to_plain<R: Read + Seek>(read: &mut R, name: &str) -> Result<Option
             count = c;
         }
     }
-    // Find the LASzip VLR.
-    let mut pos = header_size;
-    let mut laszip = None;
-    for _ in 0..n_vlrs.min(10_000) {
-        read.seek(SeekFrom::Start(pos)).map_err(io)?;
-        let mut vh = [0u8; 54];
-        if read.read_exact(&mut vh).is_err() {
-            break;
-        }
-        let user = String::from_utf8_lossy(&vh[2..18]).trim_end_matches('\0').to_string();
-        let (record_id, len) = (u16_at(&vh, 18), u64::from(u16_at(&vh, 20)));
-        if user == laz::LazVlr::USER_ID && record_id == laz::LazVlr::RECORD_ID {
-            let mut data = vec![0u8; len as usize];
-            read.read_exact(&mut data).map_err(io)?;
-            laszip = Some(data);
-            break;
-        }
-        pos += 54 + len;
-    }
+    let _ = (header_size, n_vlrs);
+    let vlrs = read_vlrs(read, name)?;
+    let laszip = vlrs.into_iter().find(|v| v.user == laz::LazVlr::USER_ID && v.record_id == laz::LazVlr::RECORD_ID);
     read.seek(SeekFrom::Start(0)).map_err(io)?;
-    let Some(data) = laszip else { return Ok(None) };
+    let Some(RawVlr { data, .. }) = laszip else { return Ok(None) };
     if data.len() < 2 || u16_at(&data, 0) != COMPRESSOR_POINTWISE {
         return Ok(None);
     }

@@ -10,10 +10,12 @@ pub mod city;
 pub mod filters;
 mod las_io;
 mod ply_io;
+pub mod tiles;
 
 pub use analysis::{DensityReport, analyze_density};
 pub use las_io::{read_las, write_las_points};
 pub use ply_io::{read_ply, write_ply_cloud, write_ply_polyline};
+pub use tiles::{expand_cloud_paths, load_tiles};
 
 use std::path::Path;
 
@@ -105,6 +107,8 @@ pub enum CloudError {
     Write { path: String, reason: String },
     #[error("invalid filter: {0}")]
     BadFilter(String),
+    #[error("{a} is in {a_crs} but {b} is in {b_crs}: tiles of one scene must share a coordinate system")]
+    CrsMismatch { a: String, a_crs: String, b: String, b_crs: String },
 }
 
 /// Largest distance from the local origin a point may have (metres): f32

@@ -1,0 +1,224 @@
+//! Several files, one scene: tiles of a national grid given one by one, as
+//! a folder, or as a glob pattern, merged into one cloud in one local frame.
+//!
+//! Tiles may use different scales and offsets (each file's own transforms
+//! are applied when it is read). Tiles that *say* they are in different
+//! coordinate systems (LAS WKT or GeoTIFF keys) are an error naming both
+//! files; a tile without one (PLY, unlabelled LAS) is taken to be in the
+//! others' system.
+
+use std::io::{Read, Seek, SeekFrom};
+use std::path::{Path, PathBuf};
+
+use super::{Attributes, CloudError, MAX_LOCAL, PointCloud, ProgressFn};
+
+/// The cloud files an input names: the file itself, every LAS/LAZ/PLY file
+/// of a folder (sorted), or the files matching a glob pattern (sorted).
+/// Naming no file at all is an error.
+pub fn expand_cloud_paths(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, CloudError> {
+    let is_cloud = |p: &Path| {
+        p.extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| ["las", "laz", "ply"].contains(&e.to_ascii_lowercase().as_str()))
+    };
+    let mut out = Vec::new();
+    for input in inputs {
+        let text = input.to_string_lossy();
+        if input.is_dir() {
+            let rd = std::fs::read_dir(input).map_err(|source| CloudError::Io { path: text.to_string(), source })?;
+            let mut files: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| is_cloud(p)).collect();
+            if files.is_empty() {
+                return Err(CloudError::Format {
+                    path: text.to_string(),
+                    ext: "(a folder without .las, .laz or .ply files)".into(),
+                });
+            }
+            files.sort();
+            out.extend(files);
+        } else if !input.exists() && text.contains(['*', '?', '[']) {
+            let paths = glob::glob(&text).map_err(|e| CloudError::BadFilter(format!("bad pattern {text}: {e}")))?;
+            let mut files: Vec<PathBuf> = paths.filter_map(Result::ok).filter(|p| is_cloud(p)).collect();
+            if files.is_empty() {
+                return Err(CloudError::Io {
+                    path: text.to_string(),
+                    source: std::io::Error::new(std::io::ErrorKind::NotFound, "the pattern matches no cloud file"),
+                });
+            }
+            files.sort();
+            out.extend(files);
+        } else {
+            out.push(input.clone());
+        }
+    }
+    out.dedup();
+    Ok(out)
+}
+
+/// Load every file and merge them; one file loads as itself. `progress`
+/// runs over all files together.
+pub fn load_tiles(paths: &[PathBuf], progress: Option<ProgressFn<'_>>) -> Result<PointCloud, CloudError> {
+    let files = expand_cloud_paths(paths)?;
+    let mut crs: Vec<Option<String>> = Vec::with_capacity(files.len());
+    for f in &files {
+        crs.push(crs_of_file(f)?);
+    }
+    check_same_crs(&files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(), &crs)?;
+    let n = files.len() as f64;
+    let mut parts = Vec::with_capacity(files.len());
+    for (k, f) in files.iter().enumerate() {
+        let cb = |x: f64| {
+            if let Some(p) = progress {
+                p((k as f64 + x) / n);
+            }
+        };
+        parts.push(PointCloud::load(f, Some(&cb))?);
+    }
+    merge(parts)
+}
+
+/// Refuse tiles that name different coordinate systems.
+pub fn check_same_crs(names: &[String], crs: &[Option<String>]) -> Result<(), CloudError> {
+    let mut first: Option<(usize, &String)> = None;
+    for (k, c) in crs.iter().enumerate() {
+        let Some(c) = c else { continue };
+        match first {
+            None => first = Some((k, c)),
+            Some((j, fc)) if fc != c => {
+                return Err(CloudError::CrsMismatch {
+                    a: names[j].clone(),
+                    a_crs: fc.clone(),
+                    b: names[k].clone(),
+                    b_crs: c.clone(),
+                });
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// Merge clouds given in their own local frames into one: the common
+/// origin is the smallest origin; attributes that some tile lacks are
+/// dropped for all (the output names which).
+pub fn merge(mut parts: Vec<PointCloud>) -> Result<PointCloud, CloudError> {
+    if parts.len() == 1 {
+        return Ok(parts.pop().expect("one part"));
+    }
+    let Some(first) = parts.first() else {
+        return Err(CloudError::Empty { path: "(no files)".into() });
+    };
+    let mut origin = first.origin;
+    for p in &parts {
+        for k in 0..3 {
+            origin[k] = origin[k].min(p.origin[k]);
+        }
+    }
+    let total: usize = parts.iter().map(|p| p.len()).sum();
+    let all = |f: &dyn Fn(&Attributes) -> bool| parts.iter().all(|p| f(&p.attributes));
+    let keep_class = all(&|a| a.classification.is_some());
+    let keep_int = all(&|a| a.intensity.is_some());
+    let keep_rgb = all(&|a| a.rgb.is_some());
+    let keep_ret = all(&|a| a.return_number.is_some());
+    let mut points = Vec::with_capacity(total);
+    let mut attributes = Attributes {
+        classification: keep_class.then(|| Vec::with_capacity(total)),
+        intensity: keep_int.then(|| Vec::with_capacity(total)),
+        rgb: keep_rgb.then(|| Vec::with_capacity(total)),
+        return_number: keep_ret.then(|| Vec::with_capacity(total)),
+    };
+    for p in parts {
+        let shift = [0, 1, 2].map(|k| p.origin[k] - origin[k]);
+        if shift.iter().any(|s| s.abs() > MAX_LOCAL) {
+            return Err(CloudError::Extent {
+                path: "(tiles more than 1000 km apart)".into(),
+                index: points.len() as u64,
+            });
+        }
+        points.extend(p.points.iter().map(|q| [0, 1, 2].map(|k| (f64::from(q[k]) + shift[k]) as f32)));
+        let a = p.attributes;
+        if let (Some(v), Some(x)) = (attributes.classification.as_mut(), a.classification) {
+            v.extend(x);
+        }
+        if let (Some(v), Some(x)) = (attributes.intensity.as_mut(), a.intensity) {
+            v.extend(x);
+        }
+        if let (Some(v), Some(x)) = (attributes.rgb.as_mut(), a.rgb) {
+            v.extend(x);
+        }
+        if let (Some(v), Some(x)) = (attributes.return_number.as_mut(), a.return_number) {
+            v.extend(x);
+        }
+    }
+    Ok(PointCloud { origin, points, attributes })
+}
+
+/// The coordinate system a file names, if any: `EPSG:n` from GeoTIFF keys,
+/// else the WKT text. PLY files name none.
+pub fn crs_of_file(path: &Path) -> Result<Option<String>, CloudError> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    if ext == "ply" {
+        return Ok(None);
+    }
+    let name = path.display().to_string();
+    let mut f = std::fs::File::open(path).map_err(|source| CloudError::Io { path: name.clone(), source })?;
+    crs_of(&mut f, &name)
+}
+
+/// See [`crs_of_file`]; `read` is a whole LAS/LAZ file.
+pub fn crs_of<R: Read + Seek>(read: &mut R, name: &str) -> Result<Option<String>, CloudError> {
+    let vlrs = super::las_io::read_vlrs(read, name)?;
+    let find = |id: u16| vlrs.iter().find(|v| v.user == "LASF_Projection" && v.record_id == id);
+    if let Some(keys) = find(34735) {
+        let w: Vec<u16> = keys.data.chunks_exact(2).map(|c| u16::from_le_bytes([c[0], c[1]])).collect();
+        // Header (4 values), then (key, location, count, value) per key.
+        for e in w.get(4..).unwrap_or(&[]).chunks_exact(4) {
+            if (e[0] == 3072 || e[0] == 2048) && e[1] == 0 && e[3] != 0 && e[3] != 32767 {
+                return Ok(Some(format!("EPSG:{}", e[3])));
+            }
+        }
+        return Ok(Some(format!("GeoTIFF keys {:02x?}", &keys.data[..keys.data.len().min(32)])));
+    }
+    if let Some(wkt) = find(2112) {
+        let text = String::from_utf8_lossy(&wkt.data).trim_end_matches('\0').trim().to_string();
+        return Ok((!text.is_empty()).then(|| wkt_epsg(&text).map_or(text, |c| format!("EPSG:{c}"))));
+    }
+    let _ = read.seek(SeekFrom::Start(0));
+    Ok(None)
+}
+
+/// The outermost EPSG code of a WKT 1 (`AUTHORITY["EPSG","28992"]`, the
+/// last one) or WKT 2 (`ID["EPSG",28992]`) text.
+fn wkt_epsg(wkt: &str) -> Option<u32> {
+    let after = [r#"AUTHORITY["EPSG",""#, r#"ID["EPSG","#]
+        .iter()
+        .filter_map(|tag| wkt.rfind(tag).map(|i| (i, &wkt[i + tag.len()..])))
+        .max_by_key(|(i, _)| *i)?
+        .1;
+    let digits: String = after.trim_start_matches('"').chars().take_while(char::is_ascii_digit).collect();
+    digits.parse().ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn epsg_codes_from_wkt_1_and_2() {
+        let wkt1 =
+            r#"PROJCS["Amersfoort / RD New",GEOGCS["Amersfoort",AUTHORITY["EPSG","4289"]],AUTHORITY["EPSG","28992"]]"#;
+        assert_eq!(wkt_epsg(wkt1), Some(28992));
+        let wkt2 = r#"PROJCRS["ETRS89 / UTM zone 32N",BASEGEOGCRS["ETRS89",ID["EPSG",4258]],ID["EPSG",25832]]"#;
+        assert_eq!(wkt_epsg(wkt2), Some(25832));
+        assert_eq!(wkt_epsg("LOCAL_CS[\"site grid\"]"), None);
+    }
+
+    #[test]
+    fn different_systems_are_an_error_naming_both_files() {
+        let names = vec!["a.laz".to_string(), "b.ply".to_string(), "c.laz".to_string()];
+        let same = [Some("EPSG:28992".to_string()), None, Some("EPSG:28992".to_string())];
+        assert!(check_same_crs(&names, &same).is_ok());
+        let diff = [Some("EPSG:28992".to_string()), None, Some("EPSG:25832".to_string())];
+        let e = check_same_crs(&names, &diff).unwrap_err().to_string();
+        assert!(e.contains("a.laz") && e.contains("c.laz") && e.contains("EPSG:25832"), "{e}");
+    }
+}
