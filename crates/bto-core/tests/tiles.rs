@@ -59,7 +59,7 @@ fn a_path_runs_from_one_tile_to_the_adjacent_one() {
 #[test]
 fn folders_and_patterns_name_the_tiles() {
     let dir = assets().join("clouds");
-    let from_dir = expand_cloud_paths(&[dir.clone()]).unwrap();
+    let from_dir = expand_cloud_paths(std::slice::from_ref(&dir)).unwrap();
     assert!(from_dir.contains(&tiles()[0]) && from_dir.contains(&tiles()[1]));
     let pattern = dir.join("delft_ahn3_*.laz");
     assert_eq!(expand_cloud_paths(&[pattern]).unwrap(), tiles());

@@ -109,8 +109,8 @@ pub fn merge(mut parts: Vec<PointCloud>) -> Result<PointCloud, CloudError> {
     };
     let mut origin = first.origin;
     for p in &parts {
-        for k in 0..3 {
-            origin[k] = origin[k].min(p.origin[k]);
+        for (o, po) in origin.iter_mut().zip(p.origin) {
+            *o = o.min(po);
         }
     }
     let total: usize = parts.iter().map(|p| p.len()).sum();
