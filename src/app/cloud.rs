@@ -13,15 +13,15 @@ use bevy::asset::{AssetLoadFailedEvent, AssetLoader, LoadContext};
 use bevy::prelude::*;
 use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
 
-use bto_core::cloud::{CloudError, PointCloud};
+use bto_core::cloud::{CloudError, PointCloud, tiles};
 use bto_core::scene::{Scene, SceneOptions, build_scene};
 
 use super::SimSystems;
 use super::scenario::Scenario;
 
-/// A decoded cloud.
+/// A decoded cloud, and the coordinate system its file names (if any).
 #[derive(Asset, TypePath, Debug, Clone)]
-pub struct CloudAsset(pub Arc<PointCloud>);
+pub struct CloudAsset(pub Arc<PointCloud>, pub Option<String>);
 
 #[derive(Default, TypePath)]
 pub struct CloudLoader;
@@ -48,7 +48,9 @@ impl AssetLoader for CloudLoader {
         let mut bytes = Vec::new();
         reader.read_to_end(&mut bytes).await?;
         let name = load_context.path().to_string();
-        Ok(CloudAsset(Arc::new(PointCloud::from_bytes(bytes, &name)?)))
+        let is_las = !name.to_ascii_lowercase().ends_with(".ply");
+        let crs = if is_las { tiles::crs_of(&mut std::io::Cursor::new(&bytes), &name)? } else { None };
+        Ok(CloudAsset(Arc::new(PointCloud::from_bytes(bytes, &name)?), crs))
     }
 
     fn extensions(&self) -> &[&str] {
@@ -69,8 +71,9 @@ pub enum CloudStatus {
 /// The loaded cloud and its collision scene.
 #[derive(Resource)]
 pub struct CloudState {
-    pub path: Option<PathBuf>,
-    pub handle: Option<Handle<CloudAsset>>,
+    /// The cloud file and any further tiles.
+    pub path: Option<Vec<PathBuf>>,
+    pub handles: Vec<Handle<CloudAsset>>,
     pub status: CloudStatus,
     pub cloud: Option<Arc<PointCloud>>,
     pub scene: Option<Arc<Scene>>,
@@ -83,6 +86,7 @@ pub struct CloudState {
     pub scene_version: u64,
     scene_options: Option<SceneKey>,
     task: Option<SceneTask>,
+    merge: Option<Task<Result<PointCloud, String>>>,
 }
 
 /// Builds the scene from the (filtered) cloud.
@@ -92,7 +96,7 @@ impl Default for CloudState {
     fn default() -> Self {
         Self {
             path: None,
-            handle: None,
+            handles: Vec::new(),
             status: CloudStatus::Idle,
             cloud: None,
             scene: None,
@@ -101,6 +105,7 @@ impl Default for CloudState {
             scene_version: 0,
             scene_options: None,
             task: None,
+            merge: None,
         }
     }
 }
@@ -230,14 +235,17 @@ fn request_cloud(
     mut state: ResMut<CloudState>,
     server: Res<AssetServer>,
 ) {
-    if state.path.as_ref() == Some(&scenario.cloud) {
+    let files = scenario.cloud_files();
+    if state.path.as_ref() == Some(&files) {
         return;
     }
     let root = root.map(|r| r.0.clone()).unwrap_or_else(|| PathBuf::from("assets"));
-    let asset_path = asset_path_for(&scenario.cloud, &root);
-    info!("loading cloud {}", scenario.cloud.display());
-    state.handle = Some(server.load::<CloudAsset>(asset_path));
-    state.path = Some(scenario.cloud.clone());
+    for f in &files {
+        info!("loading cloud {}", f.display());
+    }
+    state.handles = files.iter().map(|f| server.load::<CloudAsset>(asset_path_for(f, &root))).collect();
+    state.path = Some(files);
+    state.merge = None;
     state.status = CloudStatus::Loading;
     state.cloud = None;
     state.scene = None;
@@ -252,22 +260,56 @@ fn watch_cloud(
     mut failures: MessageReader<AssetLoadFailedEvent<CloudAsset>>,
 ) {
     for f in failures.read() {
-        if state.handle.as_ref().is_some_and(|h| h.id() == f.id) {
+        if state.handles.iter().any(|h| h.id() == f.id) {
             let msg = format!("cannot load {}: {}", f.path, f.error);
             error!("{msg}");
             state.status = CloudStatus::Failed(msg);
+            state.merge = None;
         }
     }
     if state.status != CloudStatus::Loading {
         return;
     }
-    let Some(handle) = state.handle.clone() else { return };
-    if let Some(asset) = assets.get(&handle) {
-        info!("cloud loaded: {} points", asset.0.len());
-        state.cloud = Some(asset.0.clone());
-        state.cloud_version += 1;
-        state.status = CloudStatus::BuildingScene;
+    if let Some(task) = state.merge.as_mut() {
+        let Some(result) = check_ready(task) else { return };
+        state.merge = None;
+        match result {
+            Ok(cloud) => loaded(&mut state, Arc::new(cloud)),
+            Err(msg) => {
+                error!("{msg}");
+                state.status = CloudStatus::Failed(msg);
+            }
+        }
+        return;
     }
+    let parts: Option<Vec<&CloudAsset>> = state.handles.iter().map(|h| assets.get(h)).collect();
+    let Some(parts) = parts else { return };
+    if let [one] = parts.as_slice() {
+        let cloud = one.0.clone();
+        loaded(&mut state, cloud);
+        return;
+    }
+    // Several tiles: check their coordinate systems, merge off the main thread.
+    let names: Vec<String> = state.path.iter().flatten().map(|p| p.display().to_string()).collect();
+    let crs: Vec<Option<String>> = parts.iter().map(|a| a.1.clone()).collect();
+    if let Err(e) = tiles::check_same_crs(&names, &crs) {
+        let msg = e.to_string();
+        error!("{msg}");
+        state.status = CloudStatus::Failed(msg);
+        return;
+    }
+    let clouds: Vec<Arc<PointCloud>> = parts.iter().map(|a| a.0.clone()).collect();
+    state.merge =
+        Some(AsyncComputeTaskPool::get().spawn(async move {
+            tiles::merge(clouds.iter().map(|c| (**c).clone()).collect()).map_err(|e| e.to_string())
+        }));
+}
+
+fn loaded(state: &mut CloudState, cloud: Arc<PointCloud>) {
+    info!("cloud loaded: {} points", cloud.len());
+    state.cloud = Some(cloud);
+    state.cloud_version += 1;
+    state.status = CloudStatus::BuildingScene;
 }
 
 /// (Re)build the scene when the cloud arrives or a scene setting changes.

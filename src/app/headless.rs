@@ -167,8 +167,8 @@ pub fn run_scenario(path: &Path, opts: &RunOptions, csv_name: &str) -> ScenarioR
         Ok(s) => s,
         Err(e) => return report.error(e.to_string(), t0),
     };
-    if !scenario.cloud.is_file() {
-        return report.error(format!("{}: cloud {}: no such file", path.display(), scenario.cloud.display()), t0);
+    if let Some(missing) = scenario.cloud_files().into_iter().find(|c| !c.is_file()) {
+        return report.error(format!("{}: cloud {}: no such file", path.display(), missing.display()), t0);
     }
     let mut report = report;
     report.seed = scenario.params.seed;

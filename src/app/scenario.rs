@@ -21,6 +21,11 @@ pub struct Scenario {
     /// or relative to the scenario file (or to the assets folder for the
     /// built-in scenario).
     pub cloud: PathBuf,
+    /// More tiles of the same scene (LAS/LAZ/PLY files, paths as for
+    /// `cloud`): merged with `cloud` into one cloud in one local frame;
+    /// start and goal may lie in different tiles.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub tiles: Vec<PathBuf>,
     /// Start and goal in the cloud's file coordinates; 2D maps take `[x, y]`.
     #[serde(deserialize_with = "point_2_or_3")]
     pub start: [f64; 3],
@@ -287,6 +292,7 @@ impl Scenario {
     pub fn default_delft() -> Self {
         Self {
             cloud: PathBuf::from("clouds/delft_ahn3_1.laz"),
+            tiles: Vec::new(),
             start: [84958.0, 447619.0, 4.5],
             goal: [84960.0, 447520.0, 4.5],
             planner: PlannerChoice::Bto,
@@ -297,6 +303,11 @@ impl Scenario {
             trajectory: TrajectoryConfig::default(),
             expect: Expect::default(),
         }
+    }
+
+    /// The cloud file and every further tile.
+    pub fn cloud_files(&self) -> Vec<PathBuf> {
+        std::iter::once(self.cloud.clone()).chain(self.tiles.iter().cloned()).collect()
     }
 
     /// True when the "cloud" is a 2D map image.
@@ -354,9 +365,11 @@ impl Scenario {
         let name = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { path: name.clone(), source })?;
         let mut s = Self::parse(&text, &name)?;
-        if s.cloud.is_relative() {
-            let dir = path.parent().unwrap_or(Path::new("."));
-            s.cloud = std::path::absolute(dir.join(&s.cloud)).unwrap_or_else(|_| dir.join(&s.cloud));
+        let dir = path.parent().unwrap_or(Path::new("."));
+        for p in std::iter::once(&mut s.cloud).chain(s.tiles.iter_mut()) {
+            if p.is_relative() {
+                *p = std::path::absolute(dir.join(&*p)).unwrap_or_else(|_| dir.join(&*p));
+            }
         }
         Ok(s)
     }
@@ -367,16 +380,27 @@ impl Scenario {
     pub fn save(&self, path: &Path, asset_root: &Path) -> Result<(), ScenarioError> {
         let err = |reason: String| ScenarioError::Write { path: path.display().to_string(), reason };
         let mut out = self.clone();
-        let cloud = if self.cloud.is_relative() { asset_root.join(&self.cloud) } else { self.cloud.clone() };
-        let cloud = std::path::absolute(&cloud).map_err(|e| err(e.to_string()))?;
         let dir = std::path::absolute(path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")))
             .map_err(|e| err(e.to_string()))?;
-        out.cloud = relative_path(&cloud, &dir);
+        for p in std::iter::once(&mut out.cloud).chain(out.tiles.iter_mut()) {
+            let abs = if p.is_relative() { asset_root.join(&*p) } else { p.clone() };
+            let abs = std::path::absolute(&abs).map_err(|e| err(e.to_string()))?;
+            *p = relative_path(&abs, &dir);
+        }
         let text = toml::to_string_pretty(&out).map_err(|e| err(e.to_string()))?;
         std::fs::write(path, text).map_err(|e| err(e.to_string()))
     }
 
     pub fn validate(&self) -> Result<(), String> {
+        if !self.tiles.is_empty() && self.is_map2d() {
+            return Err("tiles: a 2D map cannot have tiles (only point clouds can)".into());
+        }
+        for t in &self.tiles {
+            let ext = t.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+            if !["las", "laz", "ply"].contains(&ext.as_str()) {
+                return Err(format!("tiles: {} is not a .las, .laz or .ply file", t.display()));
+            }
+        }
         for (what, p) in [("start", self.start), ("goal", self.goal)] {
             if !p.iter().all(|v| v.is_finite()) {
                 return Err(format!("{what} has a non-finite coordinate"));
@@ -524,6 +548,26 @@ mod tests {
         assert!(back.cloud.exists(), "{}", back.cloud.display());
         assert_eq!(std::fs::canonicalize(&back.cloud).unwrap(), std::fs::canonicalize(root.join(&s.cloud)).unwrap());
         assert_eq!(Scenario { cloud: s.cloud.clone(), ..back }, s);
+        std::fs::remove_dir_all(dir).ok();
+    }
+
+    #[test]
+    fn tiles_save_relative_and_load_back_and_bad_tiles_are_refused() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+        let dir = std::env::temp_dir().join(format!("bto-sim-tiles-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("two.toml");
+        let s = Scenario { tiles: vec![PathBuf::from("clouds/delft_ahn3_2.laz")], ..Scenario::default_delft() };
+        s.save(&file, &root).unwrap();
+        let text = std::fs::read_to_string(&file).unwrap();
+        assert!(text.contains("tiles = [") && text.contains("delft_ahn3_2.laz"), "{text}");
+        let back = Scenario::load(&file).unwrap();
+        let files = back.cloud_files();
+        assert_eq!(files.len(), 2);
+        assert_eq!(std::fs::canonicalize(&files[1]).unwrap(), std::fs::canonicalize(root.join(&s.tiles[0])).unwrap());
+        let bad = "cloud = \"a.laz\"\ntiles = [\"b.bmp\"]\nstart = [0.0, 0.0, 0.0]\ngoal = [1.0, 1.0, 1.0]\n";
+        let e = Scenario::parse(bad, "bad.toml").unwrap_err().to_string();
+        assert!(e.contains("tiles") && e.contains("b.bmp"), "{e}");
         std::fs::remove_dir_all(dir).ok();
     }
 

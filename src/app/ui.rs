@@ -186,7 +186,12 @@ fn panel(
     egui::Window::new("BTO-RRT").default_pos([8.0, 8.0]).default_width(310.0).default_height(680.0).show(ctx, |ui| {
         egui::ScrollArea::vertical().show(ui, |ui| {
             ui.heading("Cloud");
-            ui.label(clouds.path.as_ref().map_or("—".into(), |p| p.display().to_string()));
+            ui.label(clouds.path.as_ref().map_or("—".into(), |p| {
+                p.iter()
+                    .map(|f| f.file_name().map_or_else(|| f.display().to_string(), |n| n.to_string_lossy().into_owned()))
+                    .collect::<Vec<_>>()
+                    .join(" + ")
+            }));
             match &clouds.status {
                 CloudStatus::Failed(e) => {
                     ui.colored_label(egui::Color32::LIGHT_RED, e);
