@@ -150,3 +150,27 @@ fn a_corrupt_cloud_file_fails_with_its_name_and_reason() {
     let CloudStatus::Failed(msg) = &app.world().resource::<CloudState>().status else { unreachable!() };
     assert!(msg.contains("bto-sim-corrupt"), "{msg}");
 }
+
+/// `gui --cloud other.laz` on a real tile the built-in mission does not fit:
+/// the app picks start and goal from that cloud (no ceiling, density step
+/// and safe distance) and the first plan succeeds.
+#[test]
+fn another_real_cloud_gets_a_plannable_default_mission() {
+    let mut scenario = Scenario::default_delft();
+    scenario.cloud = assets().join("clouds/delft_ahn3_2.laz");
+    scenario.params.max_altitude = None;
+    scenario.simulate_on_plan = false;
+    let mut app = bto_sim::app::build_app(scenario, &assets(), bto_sim::app::AppMode::Headless { steps_per_update: 1 });
+    app.insert_resource(bto_sim::app::cloud::AutoMission { pending: true, note: None });
+    tick_until(&mut app, 4000, |w| w.resource::<PlanState>().outcome.is_some());
+    let note = app.world().resource::<bto_sim::app::cloud::AutoMission>().note.clone().unwrap();
+    assert!(note.contains("default mission") && note.contains("start ("), "{note}");
+    let plan = app.world().resource::<PlanState>();
+    assert_eq!(plan.status, PlanStatus::Done, "{note}");
+    let o = plan.outcome.as_ref().unwrap();
+    assert!(o.result.success());
+    // The mission lies in the new tile, not the built-in one.
+    let s = app.world().resource::<Scenario>();
+    assert!(s.start[0] > 85000.0 && s.goal[0] > 85000.0, "{:?} {:?}", s.start, s.goal);
+    assert!((s.start_point() - s.goal_point()).norm() > 100.0, "start and goal far apart");
+}

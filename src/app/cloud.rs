@@ -203,12 +203,46 @@ impl Plugin for CloudPlugin {
         app.init_asset::<CloudAsset>()
             .init_asset_loader::<CloudLoader>()
             .init_resource::<CloudState>()
+            .init_resource::<AutoMission>()
             .add_message::<SceneReady>()
             .add_systems(
                 Update,
-                (request_cloud, watch_cloud, request_scene, poll_scene).chain().in_set(SimSystems::Load),
+                (request_cloud, watch_cloud, request_scene, poll_scene, apply_default_mission)
+                    .chain()
+                    .in_set(SimSystems::Load),
             );
     }
+}
+
+/// A cloud opened without a mission (`gui --cloud other.laz`): once its
+/// scene is ready, start and goal go near the ends of the cloud's diagonal,
+/// above the surface, before the first plan.
+#[derive(Resource, Default, Debug, Clone)]
+pub struct AutoMission {
+    pub pending: bool,
+    /// What was chosen (shown in the panel).
+    pub note: Option<String>,
+}
+
+fn apply_default_mission(mut auto: ResMut<AutoMission>, state: Res<CloudState>, mut scenario: ResMut<Scenario>) {
+    if !auto.pending {
+        return;
+    }
+    let (Some(scene), Some(cloud)) = (state.scene.as_ref(), state.planning.as_ref()) else { return };
+    auto.pending = false;
+    let Some(m) = bto_core::scene::default_mission(scene, 2.0 + scene.safe) else {
+        let msg = "no valid start and goal found along the cloud's diagonal: place them by hand".to_string();
+        warn!("{msg}");
+        auto.note = Some(msg);
+        return;
+    };
+    let (s, g) = (cloud.to_file(&m.start), cloud.to_file(&m.goal));
+    scenario.start = s.into();
+    scenario.goal = g.into();
+    let note =
+        format!("{}: start ({:.1}, {:.1}, {:.1}), goal ({:.1}, {:.1}, {:.1})", m.note, s.x, s.y, s.z, g.x, g.y, g.z);
+    info!("{note}");
+    auto.note = Some(note);
 }
 
 /// Asset path for a cloud file: relative paths under the asset root load

@@ -175,6 +175,7 @@ fn panel(
     root: Option<Res<super::cloud::AssetRoot>>,
     mut scenario: ResMut<Scenario>,
     clouds: Res<CloudState>,
+    auto_mission: Res<super::cloud::AutoMission>,
     plan: Res<PlanState>,
     mut layers: ResMut<Layers>,
     mut ui_state: ResMut<UiState>,
@@ -211,6 +212,9 @@ fn panel(
                 });
             }
             ui.add(egui::Slider::new(&mut layers.point_size, 1.0..=8.0).text("point size (px)"));
+            if let Some(note) = &auto_mission.note {
+                ui.label(note);
+            }
             if let Some(s) = &clouds.scene {
                 ui.label(format!("obstacles: {} · step {:.2} m · safe {:.2} m", s.world.mode().name(), s.step, s.safe));
             }

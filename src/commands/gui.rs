@@ -45,11 +45,20 @@ pub fn run(args: &GuiArgs) -> Result<ExitCode, CliError> {
         Some(p) => Scenario::load(p).map_err(CliError::bad)?,
         None => Scenario::default_delft(),
     };
+    // Another cloud: its own mission (start and goal from its extent, no
+    // ceiling, step and safe distance from its density), not the scenario's.
+    let auto_mission = args.cloud.is_some();
     if let Some(c) = &args.cloud {
         scenario.cloud = std::path::absolute(c).unwrap_or_else(|_| c.clone());
         if !scenario.cloud.exists() {
             return Err(CliError::bad(format!("--cloud {}: no such file", c.display())));
         }
+        scenario.tiles.clear();
+        scenario.params.max_altitude = None;
+        scenario.params.step = None;
+        scenario.params.safe_distance = None;
+        scenario.params.threshold = None;
+        scenario.params.crop = None;
     }
     let (w, h) = parse_size(&args.size)?;
     if !(args.timeout.is_finite() && args.timeout > 0.0) {
@@ -62,6 +71,9 @@ pub fn run(args: &GuiArgs) -> Result<ExitCode, CliError> {
         ..default()
     };
     let mut app = crate::app::build_app(scenario, &root, crate::app::AppMode::Window(Box::new(window)));
+    if auto_mission {
+        app.insert_resource(crate::app::cloud::AutoMission { pending: true, note: None });
+    }
     if args.follow {
         app.insert_resource(crate::app::vehicle_viz::FollowVehicle(true));
     }

@@ -244,3 +244,47 @@ pub fn build_scene(cloud: &PointCloud, opts: &SceneOptions) -> Result<Scene, Sce
         notes,
     })
 }
+
+/// A mission for a cloud that came without one.
+#[derive(Debug, Clone)]
+pub struct DefaultMission {
+    /// Start and goal in the planning (local) frame.
+    pub start: crate::geom::Point,
+    pub goal: crate::geom::Point,
+    /// What was chosen, for the status line.
+    pub note: String,
+}
+
+/// Start and goal near the two ends of the footprint's diagonal (south-west
+/// and north-east corner), `height` above the obstacle surface there (the
+/// terrain floor, or a solid roof): each end moves inwards along the
+/// diagonal, and up, until it is a valid position of the scene. `None` when
+/// no valid pair exists (the whole cloud is solid, for example).
+pub fn default_mission(scene: &Scene, height: f64) -> Option<DefaultMission> {
+    use crate::geom::Point;
+    use crate::world::CollisionWorld;
+    let b = scene.world.bounds();
+    let (lo, hi) = (Point::new(b.min[0], b.min[1], 0.0), Point::new(b.max[0], b.max[1], 0.0));
+    let find = |from: &Point, to: &Point| -> Option<Point> {
+        for k in 0..=40 {
+            let t = 0.03 + 0.01 * k as f64; // 3 % … 43 % of the way in
+            let xy = from + (to - from) * t;
+            let top = scene.world.columns().top_at(xy.x, xy.y);
+            for h in [height, 2.0 * height, 4.0 * height] {
+                let p = Point::new(xy.x, xy.y, (top + h).min(b.max[2] - 0.1 * height));
+                if scene.world.why_invalid(&p).is_none() {
+                    return Some(p);
+                }
+            }
+        }
+        None
+    };
+    let start = find(&lo, &hi)?;
+    let goal = find(&hi, &lo)?;
+    let note = format!(
+        "default mission: start and goal near the ends of the cloud's diagonal, {height:.1} m or more above the \
+         surface, no ceiling; step {:.2} m and safe distance {:.2} m from the density analysis",
+        scene.step, scene.safe
+    );
+    Some(DefaultMission { start, goal, note })
+}
