@@ -237,6 +237,10 @@ pub struct PlanOptions {
     /// local pairs, adapting to their acceptance rate).
     #[arg(long)]
     pub upsample_uniform: bool,
+    /// Down-sample the up-sampled path once more before the spline (fewer
+    /// key points; the spline may then swing wider).
+    #[arg(long)]
+    pub trim_key_points: bool,
     /// BTO-RRT's anytime mode: 4 independent searches, each going on 100
     /// iterations after its first join and keeping its cheapest join; the 2
     /// shortest after down-sampling are up-sampled and the better one wins.

@@ -78,6 +78,7 @@ pub fn pipeline_params(
         optimize: opts.planner == bto_core::PlannerKind::Bto || opts.optimize,
         upsample_iters: opts.upsample_iters,
         upsample_local: !opts.upsample_uniform,
+        trim_key_points: opts.trim_key_points,
         smooth: bto_core::smooth::SmoothParams { sample_spacing: spacing, ..Default::default() },
         seed: opts.seed,
         anytime: opts.anytime(),

@@ -27,6 +27,11 @@ pub struct PipelineParams {
     #[serde(default = "yes")]
     pub upsample_local: bool,
     pub smooth: SmoothParams,
+    /// One last down-sample of the up-sampled path before the spline, to
+    /// cut key points. Off by default: with fewer, farther key points the
+    /// spline swings wider and needs more insertion passes (BENCHMARKS.md).
+    #[serde(default)]
+    pub trim_key_points: bool,
     pub seed: u64,
     /// BTO-RRT's anytime mode; `None` is the paper's first-join search.
     #[serde(default)]
@@ -46,6 +51,7 @@ impl Default for PipelineParams {
             upsample_iters: 1000,
             upsample_local: true,
             smooth: SmoothParams::default(),
+            trim_key_points: false,
             seed: 0,
             anytime: None,
         }
@@ -230,7 +236,8 @@ impl Pipeline {
                 let down = smooth::downsample(world, &raw);
                 stages.push(stage(StageName::Downsampled, down, ms(t)));
                 let t = Instant::now();
-                let up = upsample_and_trim(world, &stages[1].points, &up_params, &mut rng, &post);
+                let up =
+                    upsample_and_trim(world, &stages[1].points, &up_params, params.trim_key_points, &mut rng, &post);
                 (out, Some((up, ms(t))))
             }
             Some(a) => {
@@ -338,7 +345,8 @@ impl Pipeline {
                     let down = cands[k].down.clone().expect("ranked candidates have a path");
                     let mut rng = cands[k].rng.clone();
                     let post = &post;
-                    s.spawn(move || (k, upsample_and_trim(world, &down, up_params, &mut rng, post)))
+                    let trim = params.trim_key_points;
+                    s.spawn(move || (k, upsample_and_trim(world, &down, up_params, trim, &mut rng, post)))
                 })
                 .collect();
             ups.extend(handles.into_iter().map(|h| h.join().expect("an up-sampling thread panicked")));
@@ -355,16 +363,18 @@ impl Pipeline {
     }
 }
 
-/// Up-sample, then down-sample once more so the spline gets fewer key points.
+/// Up-sample, then (with `trim`) down-sample once more so the spline gets
+/// fewer key points.
 fn upsample_and_trim<W: CollisionWorld + ?Sized>(
     world: &W,
     path: &[Point],
     up: &UpsampleParams,
+    trim: bool,
     rng: &mut ChaCha8Rng,
     control: &Control<'_>,
 ) -> Vec<Point> {
     let p = smooth::upsample(world, path, up, rng, control);
-    smooth::downsample(world, &p)
+    if trim { smooth::downsample(world, &p) } else { p }
 }
 
 fn stage(name: StageName, points: Vec<Point>, time_ms: f64) -> Stage {

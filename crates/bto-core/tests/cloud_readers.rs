@@ -257,7 +257,7 @@ fn pointwise_laz_reads_the_same_points_as_the_uncompressed_file() {
         assert_eq!(a.attributes.return_number, b.attributes.return_number);
         assert_eq!(a.attributes.rgb, b.attributes.rgb);
         let cut = laz_bytes[..laz_bytes.len() * 2 / 3].to_vec();
-        let err = load_bytes(cut, "cut.laz").unwrap_err();
+        let err = load_bytes(cut, &format!("cut_{name}")).unwrap_err();
         assert!(matches!(err, CloudError::Truncated { .. } | CloudError::Las { .. }), "{err}");
     }
 }

@@ -207,7 +207,9 @@ pub(super) fn try_add<W: CollisionWorld + ?Sized>(
         // Too close to its own parent (hence to the tree).
         return None;
     }
-    if !world.segment_free(&x_near, &x_new) {
+    // The end point first: most rejected extensions end in an obstacle, and
+    // one point test is cheaper than tracing the segment to it.
+    if !world.is_free(&x_new) || !world.segment_free(&x_near, &x_new) {
         return None;
     }
     if tree.any_within(&x_new, params.threshold) {

@@ -71,7 +71,11 @@ impl CloudWorld {
     /// Sphere tracing against the points: advance by (nearest distance −
     /// safe distance), which is exact for the point model — no fixed sample
     /// count that could jump over a thin wall.
-    fn points_first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
+    ///
+    /// With `check_end`, the end point must also pass `is_free`'s clearance
+    /// test (beyond the tolerance band): usually the last ball already
+    /// proves it, else one more query decides (reported as a hit at 1).
+    fn points_first_hit(&self, a: &Point, b: &Point, check_end: bool) -> Option<f64> {
         let d = b - a;
         let len = d.norm();
         let mut s = 0.0;
@@ -81,10 +85,15 @@ impl CloudWorld {
             if clearance <= self.tol {
                 return Some(if len > 0.0 { s / len } else { 0.0 });
             }
-            s += clearance;
-            if s >= len {
-                return None;
+            if s + clearance >= len {
+                // b lies in the free ball around p: nearest(b) ≥ nearest(p) − |b − p|.
+                let margin = clearance - (len - s);
+                if !check_end || margin > self.tol || self.index.nearest(b).0 > self.safe + self.tol {
+                    return None;
+                }
+                return Some(1.0);
             }
+            s += clearance;
         }
         Some(s / len) // pathological grazing: report blocked (conservative)
     }
@@ -108,16 +117,11 @@ impl CollisionWorld for CloudWorld {
 
     /// A segment is free only if both endpoints are: the tracing tolerance
     /// would otherwise accept an endpoint inside the tolerance band that
-    /// `is_free` refuses.
+    /// `is_free` refuses. (The trace's first step is exactly `is_free(a)`:
+    /// bounds, column top and the same clearance test; only `b` needs the
+    /// extra check.)
     fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
-        if !self.is_free(a) {
-            return Some(0.0);
-        }
-        self.trace(a, b).or_else(|| (!self.is_free(b)).then_some(1.0))
-    }
-
-    fn segment_free(&self, a: &Point, b: &Point) -> bool {
-        self.is_free(b) && self.first_hit(a, b).is_none()
+        self.trace(a, b)
     }
 
     fn why_invalid(&self, p: &Point) -> Option<String> {
@@ -156,15 +160,16 @@ impl CloudWorld {
         if !(self.bounds.contains(a) && self.bounds.contains(b)) {
             return Some(0.0);
         }
-        let c = self.columns.first_hit(a, b);
+        // The walk may only touch b's column at a cell boundary: test it.
+        let c = self.columns.first_hit(a, b).or_else(|| (!self.columns.is_free(b)).then_some(1.0));
         // Points are only traced up to the column hit, if any.
         match c {
             Some(0.0) => Some(0.0),
             Some(tc) => {
                 let cut = a + (b - a) * tc;
-                Some(self.points_first_hit(a, &cut).map_or(tc, |tp| tp * tc))
+                Some(self.points_first_hit(a, &cut, false).map_or(tc, |tp| tp * tc))
             }
-            None => self.points_first_hit(a, b),
+            None => self.points_first_hit(a, b, true),
         }
     }
 }
