@@ -5,8 +5,10 @@
 //! built on the async compute pool. Failures show in the UI and the log
 //! with the file name and the reason, never a panic.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::{Arc, Mutex};
 
 use bevy::asset::io::Reader;
 use bevy::asset::{AssetLoadFailedEvent, AssetLoader, LoadContext};
@@ -50,11 +52,46 @@ impl AssetLoader for CloudLoader {
         let name = load_context.path().to_string();
         let is_las = !name.to_ascii_lowercase().ends_with(".ply");
         let crs = if is_las { tiles::crs_of(&mut std::io::Cursor::new(&bytes), &name)? } else { None };
-        Ok(CloudAsset(Arc::new(PointCloud::from_bytes(bytes, &name)?), crs))
+        let progress = LoadProgress::start(&name);
+        let report = |f: f64| progress.store((f.clamp(0.0, 1.0) * 1000.0) as u32, Ordering::Relaxed);
+        let cloud = PointCloud::from_bytes_with_progress(bytes, &name, Some(&report));
+        LoadProgress::finish(&name);
+        Ok(CloudAsset(Arc::new(cloud?), crs))
     }
 
     fn extensions(&self) -> &[&str] {
         &["las", "laz", "ply"]
+    }
+}
+
+/// Decoding progress of the clouds being loaded (the loaders run on
+/// Bevy's asset threads; the panel reads this), per asset path, in ‰.
+pub struct LoadProgress;
+
+static LOADING: std::sync::LazyLock<Mutex<HashMap<String, Arc<AtomicU32>>>> =
+    std::sync::LazyLock::new(|| Mutex::new(HashMap::new()));
+
+impl LoadProgress {
+    fn start(name: &str) -> Arc<AtomicU32> {
+        let p = Arc::new(AtomicU32::new(0));
+        if let Ok(mut m) = LOADING.lock() {
+            m.insert(name.to_string(), p.clone());
+        }
+        p
+    }
+    fn finish(name: &str) {
+        if let Ok(mut m) = LOADING.lock() {
+            m.remove(name);
+        }
+    }
+    /// Mean fraction decoded over the files still decoding, if any.
+    pub fn fraction() -> Option<f32> {
+        let m = LOADING.lock().ok()?;
+        if m.is_empty() {
+            return None;
+        }
+        let sum: u32 = m.values().map(|p| p.load(Ordering::Relaxed)).sum();
+        Some(sum as f32 / (1000.0 * m.len() as f32))
     }
 }
 

@@ -197,6 +197,13 @@ fn panel(
                 CloudStatus::Failed(e) => {
                     ui.colored_label(egui::Color32::LIGHT_RED, e);
                 }
+                CloudStatus::Loading => {
+                    // Decoding runs on the asset threads; show how far it got.
+                    match super::cloud::LoadProgress::fraction() {
+                        Some(f) => ui.add(egui::ProgressBar::new(f).text(format!("decoding {:.0} %", f * 100.0))),
+                        None => ui.label("reading the file…"),
+                    };
+                }
                 s => {
                     ui.label(format!("{s:?}"));
                 }

@@ -261,3 +261,18 @@ fn pointwise_laz_reads_the_same_points_as_the_uncompressed_file() {
         assert!(matches!(err, CloudError::Truncated { .. } | CloudError::Las { .. }), "{err}");
     }
 }
+
+/// Decoding from memory (the app's asset loader) reports its progress,
+/// rising to 1.
+#[test]
+fn decoding_from_bytes_reports_progress_up_to_one() {
+    let bytes = std::fs::read(assets().join("clouds/delft_ahn3_1.laz")).unwrap();
+    let seen = std::sync::Mutex::new(Vec::new());
+    let cb = |f: f64| seen.lock().unwrap().push(f);
+    let c = PointCloud::from_bytes_with_progress(bytes, "delft_ahn3_1.laz", Some(&cb)).unwrap();
+    assert_eq!(c.len(), 640_510);
+    let seen = seen.into_inner().unwrap();
+    assert!(!seen.is_empty());
+    assert!(seen.windows(2).all(|w| w[0] <= w[1]), "{seen:?}");
+    assert_eq!(*seen.last().unwrap(), 1.0);
+}

@@ -217,9 +217,18 @@ impl PointCloud {
 
     /// Decode from bytes; `name` decides the format and names errors.
     pub fn from_bytes(bytes: Vec<u8>, name: &str) -> Result<Self, CloudError> {
+        Self::from_bytes_with_progress(bytes, name, None)
+    }
+
+    /// [`PointCloud::from_bytes`], reporting the fraction decoded (LAS/LAZ).
+    pub fn from_bytes_with_progress(
+        bytes: Vec<u8>,
+        name: &str,
+        progress: Option<ProgressFn<'_>>,
+    ) -> Result<Self, CloudError> {
         let ext = Path::new(name).extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
         match ext.as_str() {
-            "las" | "laz" => las_io::read_las_from(std::io::Cursor::new(bytes), name, None),
+            "las" | "laz" => las_io::read_las_from(std::io::Cursor::new(bytes), name, progress),
             "ply" => ply_io::read_ply_from(&mut std::io::BufReader::new(std::io::Cursor::new(bytes)), name),
             _ => Err(CloudError::Format { path: name.to_string(), ext }),
         }
