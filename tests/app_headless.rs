@@ -174,3 +174,54 @@ fn another_real_cloud_gets_a_plannable_default_mission() {
     assert!(s.start[0] > 85000.0 && s.goal[0] > 85000.0, "{:?} {:?}", s.start, s.goal);
     assert!((s.start_point() - s.goal_point()).norm() > 100.0, "start and goal far apart");
 }
+
+/// The same scenario plans the same path in the app as `bto-sim plan` with
+/// the equivalent flags: every stage's length and the iteration count agree
+/// (for BTO-RRT and for a baseline, which neither optimises by default).
+#[test]
+fn the_app_and_the_cli_plan_the_same_path_for_the_same_scenario() {
+    for planner in ["bto", "rrt-connect"] {
+        let mut scenario = Scenario { plan_on_load: true, ..Scenario::default_delft() };
+        if planner != "bto" {
+            scenario.planner = bto_sim::app::scenario::PlannerChoice::RrtConnect;
+        }
+        let mut app = app_with(scenario);
+        tick_until(&mut app, 4000, |w| w.resource::<PlanState>().outcome.is_some());
+        let plan = app.world().resource::<PlanState>();
+        let o = plan.outcome.as_ref().unwrap();
+        let json = std::env::temp_dir().join(format!("bto-sim-same-{planner}-{}.json", std::process::id()));
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_bto-sim"))
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .args([
+                "plan",
+                "--map",
+                "assets/clouds/delft_ahn3_1.laz",
+                "--start",
+                "84958,447619,4.5",
+                "--goal",
+                "84960,447520,4.5",
+                "--max-altitude",
+                "8",
+                "--headroom",
+                "10",
+                "--vehicle",
+                "quadrotor",
+                "--quiet",
+                "--planner",
+                planner,
+                "--json",
+            ])
+            .arg(&json)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        assert_eq!(v["iterations"].as_u64().unwrap() as usize, o.result.plan.iterations, "{planner}");
+        let cli: Vec<f64> = v["stages"].as_array().unwrap().iter().map(|s| s["length"].as_f64().unwrap()).collect();
+        let app: Vec<f64> = o.result.stages.iter().map(|s| s.length).collect();
+        assert_eq!(cli.len(), app.len(), "{planner}: stages {cli:?} vs {app:?}");
+        for (c, a) in cli.iter().zip(&app) {
+            assert!((c - a).abs() < 1e-6, "{planner}: {cli:?} vs {app:?}");
+        }
+    }
+}

@@ -235,7 +235,6 @@ fn run_map2d(scenario: &Scenario, mut r: ScenarioReport, t0: Instant) -> Scenari
     let mut params = bto_core::PipelineParams {
         planner: scenario.planner.into(),
         plan: bto_core::PlanParams::for_step(step),
-        optimize: scenario.planner == super::scenario::PlannerChoice::Bto,
         upsample_iters: p.upsample_iters,
         seed: p.seed,
         ..Default::default()

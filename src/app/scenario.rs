@@ -228,6 +228,9 @@ pub struct ScenarioParams {
     pub anytime: bool,
     /// Up-sample with the paper's uniform pairs only.
     pub upsample_uniform: bool,
+    /// Run the three optimisation steps for the baselines too (as
+    /// `plan --optimize`); BTO-RRT always runs them.
+    pub optimize_baselines: bool,
     /// Crop to a box in file coordinates: `[xmin, ymin, zmin, xmax, ymax, zmax]`.
     pub crop: Option<[f64; 6]>,
     /// Voxel-grid downsample to this voxel size (m).
@@ -241,6 +244,7 @@ impl ScenarioParams {
     /// (the same for the app, the headless runner and `bto-sim plan`).
     pub fn apply_search_options(&self, params: &mut bto_core::PipelineParams) {
         params.upsample_local = !self.upsample_uniform;
+        params.optimize = params.planner == bto_core::PlannerKind::Bto || self.optimize_baselines;
         params.anytime =
             (self.anytime && params.planner == bto_core::PlannerKind::Bto).then(bto_core::AnytimeParams::default);
     }
@@ -263,6 +267,7 @@ impl Default for ScenarioParams {
             random_prob: 0.0,
             anytime: false,
             upsample_uniform: false,
+            optimize_baselines: false,
             crop: None,
             voxel: None,
             drop_classes: Vec::new(),
