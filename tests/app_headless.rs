@@ -225,3 +225,29 @@ fn the_app_and_the_cli_plan_the_same_path_for_the_same_scenario() {
         }
     }
 }
+
+/// Dragging the vehicle-radius field changes it every frame: the old scene
+/// is dropped at once (never shown as current), and the scene is rebuilt
+/// once the value settles, not once per tick.
+#[test]
+fn a_setting_dragged_over_several_frames_rebuilds_the_scene_once() {
+    let mut app = app_with(Scenario { plan_on_load: false, ..Scenario::default_delft() });
+    tick_until(&mut app, 4000, cloud_ready);
+    let before = app.world().resource::<CloudState>().scene_version;
+    let builds = app.world().resource::<CloudState>().builds_started;
+    for k in 1..=8 {
+        app.world_mut().resource_mut::<Scenario>().params.vehicle_radius = 0.01 * k as f64;
+        app.update();
+        let s = app.world().resource::<CloudState>();
+        assert!(s.scene.is_none(), "a scene of old settings is still current after tick {k}");
+    }
+    // A plan asked for now waits for the new scene.
+    app.world_mut().write_message(PlanRequest);
+    tick_until(&mut app, 4000, |w| w.resource::<PlanState>().outcome.is_some());
+    let s = app.world().resource::<CloudState>();
+    assert_eq!(s.builds_started, builds + 1, "one build started, not one per tick");
+    assert_eq!(s.scene_version, before + 1);
+    let o = app.world().resource::<PlanState>().outcome.as_ref().unwrap();
+    let scene = s.scene.as_ref().unwrap();
+    assert!(std::sync::Arc::ptr_eq(&o.scene, scene), "the plan used the new scene");
+}

@@ -121,7 +121,11 @@ pub struct CloudState {
     pub cloud_version: u64,
     /// Bumped whenever `scene` changes.
     pub scene_version: u64,
+    /// Scene builds started (finished or not).
+    pub builds_started: u64,
     scene_options: Option<SceneKey>,
+    /// Changed scene settings waiting to settle, and since when.
+    pending: Option<(SceneKey, std::time::Instant)>,
     task: Option<SceneTask>,
     merge: Option<Task<Result<PointCloud, String>>>,
 }
@@ -140,7 +144,9 @@ impl Default for CloudState {
             planning: None,
             cloud_version: 0,
             scene_version: 0,
+            builds_started: 0,
             scene_options: None,
+            pending: None,
             task: None,
             merge: None,
         }
@@ -323,6 +329,7 @@ fn request_cloud(
     state.planning = None;
     state.task = None;
     state.scene_options = None;
+    state.pending = None;
 }
 
 fn watch_cloud(
@@ -384,12 +391,41 @@ fn loaded(state: &mut CloudState, cloud: Arc<PointCloud>) {
 }
 
 /// (Re)build the scene when the cloud arrives or a scene setting changes.
+/// A scene setting must hold still this long before the scene is rebuilt
+/// (typing or dragging a value rebuilds once, not on every tick).
+pub const SCENE_SETTLE: std::time::Duration = std::time::Duration::from_millis(300);
+
 fn request_scene(scenario: Res<Scenario>, mut state: ResMut<CloudState>) {
     let Some(cloud) = state.cloud.clone() else { return };
     let key = SceneKey::of(&scenario);
-    if state.scene_options.as_ref() == Some(&key) {
+    let current = state.scene_options.as_ref() == Some(&key) && (state.scene.is_some() || state.task.is_some());
+    if current {
+        state.pending = None;
         return;
     }
+    let now = std::time::Instant::now();
+    let first = state.scene_options.is_none();
+    match &state.pending {
+        Some((k, since)) if *k == key => {
+            if !first && now.duration_since(*since) < SCENE_SETTLE {
+                return;
+            }
+        }
+        _ => {
+            // The settings changed: nothing built from the old ones stays
+            // current (a plan request now waits for the new scene).
+            state.pending = Some((key.clone(), now));
+            state.status = CloudStatus::BuildingScene;
+            state.scene = None;
+            state.planning = None;
+            state.task = None;
+            if !first {
+                return;
+            }
+        }
+    }
+    state.pending = None;
+    state.builds_started += 1;
     let options = key.options(&cloud);
     let filters = key.filters.clone();
     state.scene_options = Some(key);
