@@ -251,3 +251,29 @@ fn a_setting_dragged_over_several_frames_rebuilds_the_scene_once() {
     let scene = s.scene.as_ref().unwrap();
     assert!(std::sync::Arc::ptr_eq(&o.scene, scene), "the plan used the new scene");
 }
+
+/// The panel flags an unusable start or goal with its reason before any
+/// planning: inside a building, outside the cloud, above the ceiling.
+#[test]
+fn invalid_placements_are_flagged_with_their_reason() {
+    let mut app = app_with(Scenario { plan_on_load: false, ..Scenario::default_delft() });
+    tick_until(&mut app, 4000, cloud_ready);
+    let s = app.world().resource::<CloudState>();
+    let ok = Scenario::default_delft();
+    assert_eq!(bto_sim::app::cloud::placement_problem(s, ok.start), None);
+    assert_eq!(bto_sim::app::cloud::placement_problem(s, ok.goal), None);
+    let outside = bto_sim::app::cloud::placement_problem(s, [80_000.0, 447_500.0, 4.5]).unwrap();
+    assert!(outside.contains("outside"), "{outside}");
+    let above = bto_sim::app::cloud::placement_problem(s, [84_958.0, 447_619.0, 9.0]).unwrap();
+    assert!(above.contains("ceiling"), "{above}");
+    // Low inside a roofed block: a solid building column or the safe distance.
+    let scene = s.scene.as_ref().unwrap();
+    let cloud = s.planning.as_ref().unwrap();
+    let b = scene.world.columns();
+    let solid = (0..b.solid.len()).find(|&i| b.solid[i]).unwrap();
+    let (cx, cy) = (solid % b.nx, solid / b.nx);
+    let local = Point::new(b.origin[0] + (cx as f64 + 0.5) * b.cell, b.origin[1] + (cy as f64 + 0.5) * b.cell, 1.0);
+    let file = cloud.to_file(&local);
+    let inside = bto_sim::app::cloud::placement_problem(s, [file.x, file.y, file.z]).unwrap();
+    assert!(inside.contains("building") || inside.contains("safe distance"), "{inside}");
+}

@@ -257,6 +257,23 @@ impl Plugin for CloudPlugin {
     }
 }
 
+/// Why a start or goal (file coordinates) cannot be used in the current
+/// scene — inside the safe distance, inside a building, below the terrain,
+/// outside the cloud or above the ceiling — or `None` when it can (or no
+/// scene is ready yet). The panel shows it before any planning.
+pub fn placement_problem(state: &CloudState, file_point: [f64; 3]) -> Option<String> {
+    use bto_core::CollisionWorld;
+    let (scene, cloud) = (state.scene.as_ref()?, state.planning.as_ref()?);
+    let p = cloud.to_local(&bto_core::Point::from(file_point));
+    let reason = scene.world.why_invalid(&p)?;
+    let top = cloud.to_file(&bto_core::Point::new(0.0, 0.0, scene.world.bounds().max[2])).z;
+    Some(if reason.contains("outside") && file_point[2] > top && p.z > scene.world.bounds().max[2] {
+        format!("is above the ceiling of the planning volume (z {top:.2})")
+    } else {
+        reason
+    })
+}
+
 /// A cloud opened without a mission (`gui --cloud other.laz`): once its
 /// scene is ready, start and goal go near the ends of the cloud's diagonal,
 /// above the surface, before the first plan.

@@ -236,6 +236,10 @@ fn panel(
                         ui.add(egui::DragValue::new(v).speed(0.5).max_decimals(2));
                     }
                 });
+                // An unusable placement is flagged before any planning.
+                if let Some(why) = super::cloud::placement_problem(&clouds, *p) {
+                    ui.colored_label(egui::Color32::LIGHT_RED, format!("{name} {why}"));
+                }
             }
             egui::ComboBox::from_label("planner").selected_text(planner_label(sc.planner)).show_ui(ui, |ui| {
                 for p in [
