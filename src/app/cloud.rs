@@ -394,10 +394,9 @@ fn watch_cloud(
         return;
     }
     let clouds: Vec<Arc<PointCloud>> = parts.iter().map(|a| a.0.clone()).collect();
-    state.merge =
-        Some(AsyncComputeTaskPool::get().spawn(async move {
-            tiles::merge(clouds.iter().map(|c| (**c).clone()).collect()).map_err(|e| e.to_string())
-        }));
+    state.merge = Some(AsyncComputeTaskPool::get().spawn(async move {
+        tiles::merge(&clouds.iter().map(|c| &**c).collect::<Vec<_>>()).map_err(|e| e.to_string())
+    }));
 }
 
 fn loaded(state: &mut CloudState, cloud: Arc<PointCloud>) {

@@ -49,9 +49,6 @@ impl Config {
             ..Default::default()
         }
     }
-    pub fn is_bto(&self) -> bool {
-        self.planner == PlannerKind::Bto
-    }
 }
 
 /// The configurations a bench run compares.

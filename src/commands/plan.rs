@@ -176,7 +176,7 @@ pub fn finish(report: &PlanReport, json: Option<&Path>) -> Result<ExitCode, CliE
 /// What several `--map` values name: one image, or clouds (files, folders,
 /// glob patterns).
 fn maps_kind(maps: &[std::path::PathBuf]) -> Result<MapKind, CliError> {
-    let tiles = |m: &Path| m.is_dir() || (!m.exists() && m.to_string_lossy().contains(['*', '?', '[']));
+    let tiles = |m: &Path| m.is_dir() || bto_core::cloud::tiles::is_pattern(m);
     if let [one] = maps {
         return if tiles(one) { Ok(MapKind::Cloud) } else { map_kind(one) };
     }

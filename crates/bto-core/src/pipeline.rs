@@ -241,7 +241,6 @@ impl Pipeline {
                 (out, Some((up, ms(t))))
             }
             Some(a) => {
-                plan::validate_query(world, &start, &goal, &params.plan)?;
                 let cands = Self::anytime_candidates(world, start, goal, params, a, control)?;
                 Self::anytime_pick(world, cands, params, a, &up_params, control, &mut stages, t0)
             }

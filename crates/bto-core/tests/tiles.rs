@@ -89,7 +89,7 @@ fn tiles_with_different_scales_and_offsets_merge_exactly() {
         }
     }
     assert_eq!(crs_of_file(&pa).unwrap(), None);
-    assert!(merge(vec![]).is_err());
+    assert!(merge(&[]).is_err());
 }
 
 /// A small LAS file whose GeoTIFF keys name `epsg` (ProjectedCSTypeGeoKey).

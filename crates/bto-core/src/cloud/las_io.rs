@@ -17,6 +17,34 @@ pub fn read_las(path: &Path, progress: Option<ProgressFn<'_>>) -> Result<PointCl
     read_las_from(std::io::BufReader::with_capacity(1 << 20, file), &name, progress)
 }
 
+/// The public-header fields that size the point data (LAS 1.0–1.4).
+struct HeaderFields {
+    minor: u8,
+    offset: u64,
+    /// Point data format byte, compression bits included.
+    format: u8,
+    record_len: usize,
+    /// The 1.4 64-bit count when set, else the legacy 32-bit one.
+    count: u64,
+}
+
+impl HeaderFields {
+    /// `h` holds at least the first 227 bytes of the file.
+    fn parse(h: &[u8]) -> Self {
+        let u16_at = |i: usize| u16::from_le_bytes([h[i], h[i + 1]]);
+        let u32_at = |i: usize| u32::from_le_bytes([h[i], h[i + 1], h[i + 2], h[i + 3]]);
+        let (major, minor) = (h[24], h[25]);
+        let mut count = u64::from(u32_at(107));
+        if major == 1 && minor >= 4 && h.len() >= 255 {
+            let c = u64::from_le_bytes(h[247..255].try_into().expect("8 bytes"));
+            if c > 0 {
+                count = c;
+            }
+        }
+        Self { minor, offset: u64::from(u32_at(96)), format: h[104], record_len: usize::from(u16_at(105)), count }
+    }
+}
+
 /// Check the header fields that size everything else before the `las`
 /// crate sees them: a corrupt count or record length must give an error,
 /// not an overflow or a huge allocation.
@@ -31,19 +59,8 @@ fn precheck<R: Read + Seek>(read: &mut R, name: &str) -> Result<(), CloudError> 
     if h.len() < 227 || &h[..4] != b"LASF" {
         return Err(bad("no LASF signature or a header shorter than 227 bytes".into()));
     }
-    let u16_at = |i: usize| u16::from_le_bytes([h[i], h[i + 1]]);
-    let u32_at = |i: usize| u32::from_le_bytes([h[i], h[i + 1], h[i + 2], h[i + 3]]);
-    let (major, minor) = (h[24], h[25]);
-    let offset = u64::from(u32_at(96));
-    let format = h[104];
-    let record_len = u64::from(u16_at(105));
-    let mut count = u64::from(u32_at(107));
-    if major == 1 && minor >= 4 && h.len() >= 255 {
-        let c = u64::from_le_bytes(h[247..255].try_into().expect("8 bytes"));
-        if c > 0 {
-            count = c;
-        }
-    }
+    let HeaderFields { offset, format, record_len, count, .. } = HeaderFields::parse(&h);
+    let record_len = record_len as u64;
     if record_len == 0 {
         return Err(bad("the point record length is 0".into()));
     }
@@ -151,33 +168,19 @@ fn pointwise_to_plain<R: Read + Seek>(read: &mut R, name: &str) -> Result<Option
     let bad = |reason: String| CloudError::Las { path: name.to_string(), reason };
     let io = |e: std::io::Error| bad(e.to_string());
     read.seek(SeekFrom::Start(0)).map_err(io)?;
+    // `precheck` has seen at least 227 header bytes.
     let mut h = Vec::with_capacity(375);
     (&mut *read).take(375).read_to_end(&mut h).map_err(io)?;
-    let u16_at = |b: &[u8], i: usize| u16::from_le_bytes([b[i], b[i + 1]]);
-    let u32_at = |b: &[u8], i: usize| u32::from_le_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
-    let format = h[104];
+    let HeaderFields { minor, offset, format, record_len, count } = HeaderFields::parse(&h);
     if format & 0xC0 == 0 {
         read.seek(SeekFrom::Start(0)).map_err(io)?;
         return Ok(None);
     }
-    let header_size = u64::from(u16_at(&h, 94));
-    let offset = u64::from(u32_at(&h, 96));
-    let n_vlrs = u32_at(&h, 100);
-    let record_len = usize::from(u16_at(&h, 105));
-    let minor = h[25];
-    let mut count = u64::from(u32_at(&h, 107));
-    if minor >= 4 && h.len() >= 255 {
-        let c = u64::from_le_bytes(h[247..255].try_into().expect("8 bytes"));
-        if c > 0 {
-            count = c;
-        }
-    }
-    let _ = (header_size, n_vlrs);
     let vlrs = read_vlrs(read, name)?;
     let laszip = vlrs.into_iter().find(|v| v.user == laz::LazVlr::USER_ID && v.record_id == laz::LazVlr::RECORD_ID);
     read.seek(SeekFrom::Start(0)).map_err(io)?;
     let Some(RawVlr { data, .. }) = laszip else { return Ok(None) };
-    if data.len() < 2 || u16_at(&data, 0) != COMPRESSOR_POINTWISE {
+    if data.len() < 2 || u16::from_le_bytes([data[0], data[1]]) != COMPRESSOR_POINTWISE {
         return Ok(None);
     }
     let vlr = laz::LazVlr::read_from(&data[..]).map_err(|e| bad(format!("bad LASzip VLR: {e}")))?;

@@ -7,10 +7,16 @@
 //! files; a tile without one (PLY, unlabelled LAS) is taken to be in the
 //! others' system.
 
-use std::io::{Read, Seek, SeekFrom};
+use std::io::{Read, Seek};
 use std::path::{Path, PathBuf};
 
 use super::{Attributes, CloudError, MAX_LOCAL, PointCloud, ProgressFn};
+
+/// Is `path` a glob pattern rather than a file (it does not exist and has
+/// `*`, `?` or `[`)?
+pub fn is_pattern(path: &Path) -> bool {
+    !path.exists() && path.to_string_lossy().contains(['*', '?', '['])
+}
 
 /// The cloud files an input names: the file itself, every LAS/LAZ/PLY file
 /// of a folder (sorted), or the files matching a glob pattern (sorted).
@@ -35,7 +41,7 @@ pub fn expand_cloud_paths(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, CloudError
             }
             files.sort();
             out.extend(files);
-        } else if !input.exists() && text.contains(['*', '?', '[']) {
+        } else if is_pattern(input) {
             let paths = glob::glob(&text).map_err(|e| CloudError::BadFilter(format!("bad pattern {text}: {e}")))?;
             let mut files: Vec<PathBuf> = paths.filter_map(Result::ok).filter(|p| is_cloud(p)).collect();
             if files.is_empty() {
@@ -73,7 +79,10 @@ pub fn load_tiles(paths: &[PathBuf], progress: Option<ProgressFn<'_>>) -> Result
         };
         parts.push(PointCloud::load(f, Some(&cb))?);
     }
-    merge(parts)
+    if parts.len() == 1 {
+        return Ok(parts.pop().expect("one part"));
+    }
+    merge(&parts.iter().collect::<Vec<_>>())
 }
 
 /// Refuse tiles that name different coordinate systems.
@@ -97,18 +106,15 @@ pub fn check_same_crs(names: &[String], crs: &[Option<String>]) -> Result<(), Cl
     Ok(())
 }
 
-/// Merge clouds given in their own local frames into one: the common
-/// origin is the smallest origin; attributes that some tile lacks are
-/// dropped for all (the output names which).
-pub fn merge(mut parts: Vec<PointCloud>) -> Result<PointCloud, CloudError> {
-    if parts.len() == 1 {
-        return Ok(parts.pop().expect("one part"));
-    }
+/// Merge clouds given in their own local frames into one (a single copy
+/// of the points): the common origin is the smallest origin; attributes
+/// that some tile lacks are dropped for all.
+pub fn merge(parts: &[&PointCloud]) -> Result<PointCloud, CloudError> {
     let Some(first) = parts.first() else {
         return Err(CloudError::Empty { path: "(no files)".into() });
     };
     let mut origin = first.origin;
-    for p in &parts {
+    for p in parts {
         for (o, po) in origin.iter_mut().zip(p.origin) {
             *o = o.min(po);
         }
@@ -135,18 +141,18 @@ pub fn merge(mut parts: Vec<PointCloud>) -> Result<PointCloud, CloudError> {
             });
         }
         points.extend(p.points.iter().map(|q| [0, 1, 2].map(|k| (f64::from(q[k]) + shift[k]) as f32)));
-        let a = p.attributes;
-        if let (Some(v), Some(x)) = (attributes.classification.as_mut(), a.classification) {
-            v.extend(x);
+        let a = &p.attributes;
+        if let (Some(v), Some(x)) = (attributes.classification.as_mut(), &a.classification) {
+            v.extend_from_slice(x);
         }
-        if let (Some(v), Some(x)) = (attributes.intensity.as_mut(), a.intensity) {
-            v.extend(x);
+        if let (Some(v), Some(x)) = (attributes.intensity.as_mut(), &a.intensity) {
+            v.extend_from_slice(x);
         }
-        if let (Some(v), Some(x)) = (attributes.rgb.as_mut(), a.rgb) {
-            v.extend(x);
+        if let (Some(v), Some(x)) = (attributes.rgb.as_mut(), &a.rgb) {
+            v.extend_from_slice(x);
         }
-        if let (Some(v), Some(x)) = (attributes.return_number.as_mut(), a.return_number) {
-            v.extend(x);
+        if let (Some(v), Some(x)) = (attributes.return_number.as_mut(), &a.return_number) {
+            v.extend_from_slice(x);
         }
     }
     Ok(PointCloud { origin, points, attributes })
@@ -182,7 +188,6 @@ pub fn crs_of<R: Read + Seek>(read: &mut R, name: &str) -> Result<Option<String>
         let text = String::from_utf8_lossy(&wkt.data).trim_end_matches('\0').trim().to_string();
         return Ok((!text.is_empty()).then(|| wkt_epsg(&text).map_or(text, |c| format!("EPSG:{c}"))));
     }
-    let _ = read.seek(SeekFrom::Start(0));
     Ok(None)
 }
 

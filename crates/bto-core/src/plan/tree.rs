@@ -85,11 +85,6 @@ impl Tree {
         }
     }
 
-    /// Distance from `p` to the nearest node.
-    pub fn nearest_distance(&self, p: &Point) -> f64 {
-        (self.nodes[self.nearest(p)] - p).norm()
-    }
-
     /// Is some node strictly closer than `r` to `p`?
     pub fn any_within(&self, p: &Point, r: f64) -> bool {
         match &self.index {

@@ -121,7 +121,20 @@ impl CollisionWorld for CloudWorld {
     /// bounds, column top and the same clearance test; only `b` needs the
     /// extra check.)
     fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
-        self.trace(a, b)
+        if !(self.bounds.contains(a) && self.bounds.contains(b)) {
+            return Some(0.0);
+        }
+        // The walk may only touch b's column at a cell boundary: test it.
+        let c = self.columns.first_hit(a, b).or_else(|| (!self.columns.is_free(b)).then_some(1.0));
+        // Points are only traced up to the column hit, if any.
+        match c {
+            Some(0.0) => Some(0.0),
+            Some(tc) => {
+                let cut = a + (b - a) * tc;
+                Some(self.points_first_hit(a, &cut, false).map_or(tc, |tp| tp * tc))
+            }
+            None => self.points_first_hit(a, b, true),
+        }
     }
 
     fn why_invalid(&self, p: &Point) -> Option<String> {
@@ -153,23 +166,5 @@ impl CloudWorld {
         let cx = (((p.x - g.origin[0]) / g.cell).floor().max(0.0) as usize).min(g.nx - 1);
         let cy = (((p.y - g.origin[1]) / g.cell).floor().max(0.0) as usize).min(g.ny - 1);
         cy * g.nx + cx
-    }
-
-    /// Columns, then points up to the column hit, if any.
-    fn trace(&self, a: &Point, b: &Point) -> Option<f64> {
-        if !(self.bounds.contains(a) && self.bounds.contains(b)) {
-            return Some(0.0);
-        }
-        // The walk may only touch b's column at a cell boundary: test it.
-        let c = self.columns.first_hit(a, b).or_else(|| (!self.columns.is_free(b)).then_some(1.0));
-        // Points are only traced up to the column hit, if any.
-        match c {
-            Some(0.0) => Some(0.0),
-            Some(tc) => {
-                let cut = a + (b - a) * tc;
-                Some(self.points_first_hit(a, &cut, false).map_or(tc, |tp| tp * tc))
-            }
-            None => self.points_first_hit(a, b, true),
-        }
     }
 }

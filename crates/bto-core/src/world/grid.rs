@@ -133,11 +133,6 @@ impl CollisionWorld for GridWorld {
         super::traverse::traverse([a.x, a.y], [b.x, b.y], |cx, cy, t0, _| self.cell_blocked(cx, cy).then_some(t0))
             .or_else(|| (!self.is_free(b)).then_some(1.0))
     }
-
-    fn segment_free(&self, a: &Point, b: &Point) -> bool {
-        // Endpoints first: most rejected extensions end in an obstacle.
-        self.is_free(b) && self.first_hit(a, b).is_none()
-    }
 }
 
 #[cfg(test)]
