@@ -26,6 +26,9 @@ pub enum Command {
     Analyze(AnalyzeArgs),
     /// Generate a procedural city cloud (LAS, LAZ or PLY) for tests and scale runs.
     GenCity(GenCityArgs),
+    /// Convert clouds: to COPC (`out.copc.laz`, or --copc), LAS/LAZ or PLY.
+    /// Several inputs (files, folders, quoted globs) are merged.
+    Convert(ConvertArgs),
     /// Open the desktop app (the default without a subcommand).
     Gui(GuiArgs),
     /// Run scenarios to their verdict without a window (exit 0 all met
@@ -143,6 +146,12 @@ pub struct CloudOptions {
     /// Crop to a box in file coordinates: xmin,ymin,zmin,xmax,ymax,zmax.
     #[arg(long, allow_hyphen_values = true)]
     pub crop: Option<String>,
+    /// Only the points in this rectangle of file coordinates:
+    /// x0,y0,x1,y1 (all heights), or `all`. COPC files decode only the
+    /// octree nodes it meets; other files are read whole and cut. `plan`
+    /// on a COPC file defaults to the start-goal corridor.
+    #[arg(long, allow_hyphen_values = true)]
+    pub region: Option<String>,
     /// Voxel-grid downsample to this voxel size (metres).
     #[arg(long)]
     pub voxel: Option<f64>,
@@ -166,11 +175,24 @@ pub struct AnalyzeArgs {
 }
 
 #[derive(Args, Debug)]
+pub struct ConvertArgs {
+    /// Input clouds, then the output file (the last path).
+    #[arg(required = true, num_args = 2..)]
+    pub paths: Vec<PathBuf>,
+    /// Write COPC to the .laz output even if its name does not end in .copc.laz.
+    #[arg(long)]
+    pub copc: bool,
+}
+
+#[derive(Args, Debug)]
 #[command(allow_negative_numbers = true)]
 pub struct GenCityArgs {
-    /// Output file (.las, .laz or .ply).
+    /// Output file (.las, .laz or .ply; .copc.laz writes COPC).
     #[arg(long)]
     pub out: PathBuf,
+    /// Write COPC (cloud-optimised LAZ, read by octree node) to the .laz output.
+    #[arg(long)]
+    pub copc: bool,
     /// Extent in metres: x,y (at least 168,168).
     #[arg(long, default_value = "168,168")]
     pub size: String,
@@ -318,6 +340,12 @@ pub struct PlanArgs {
     /// default limits, to this CSV file.
     #[arg(long)]
     pub trajectory_csv: Option<PathBuf>,
+    /// COPC clouds without --region: the corridor is the start-goal
+    /// rectangle grown by this many metres (default: 100 m or 30 % of the
+    /// start-goal distance, whichever is larger). Without a path inside it,
+    /// the margin is tripled and the plan retried once.
+    #[arg(long)]
+    pub corridor_margin: Option<f64>,
 }
 
 fn parse_vehicle(s: &str) -> Result<bto_core::vehicle::VehicleKind, String> {
@@ -403,6 +431,7 @@ pub fn main() -> ExitCode {
         Command::Bench(a) => commands::bench::run(&a),
         Command::Analyze(a) => commands::analyze::run(&a),
         Command::GenCity(a) => commands::gen_city::run(&a),
+        Command::Convert(a) => commands::convert::run(&a),
         Command::Headless(a) => commands::headless::run(&a),
         Command::Report { command: ReportCommand::Merge(a) } => commands::headless::merge(&a),
     };

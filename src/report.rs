@@ -21,8 +21,22 @@ pub struct PlanReport {
     /// Set when the smoother failed (the earlier stages remain valid).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub smoothing_error: Option<String>,
+    /// What was read of COPC clouds (a region or corridor read).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub copc_read: Option<CopcReadReport>,
     /// Anything the user should know about how the result was obtained.
     pub notes: Vec<String>,
+}
+
+#[derive(Debug, Serialize)]
+pub struct CopcReadReport {
+    /// x0,y0,x1,y1 in file coordinates.
+    pub region: [f64; 4],
+    pub points_total: u64,
+    pub points_decoded: u64,
+    pub points_in_region: u64,
+    pub nodes_total: usize,
+    pub nodes_read: usize,
 }
 
 #[derive(Debug, Serialize)]
@@ -127,6 +141,7 @@ impl PlanReport {
                 obstacles: None,
             },
             smoothing_error: result.smooth_error.as_ref().map(|e| e.to_string()),
+            copc_read: None,
             notes: Vec::new(),
         }
     }

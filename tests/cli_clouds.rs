@@ -175,11 +175,19 @@ fn bad_cloud_input_exits_2_with_a_message() {
         (vec!["analyze", "assets/clouds/missing.laz"], "missing.laz"),
         (vec!["analyze", p, "--voxel", "-1"], "voxel"),
         (vec!["gen-city", "--out", "/tmp/x.xyz"], "expected .las"),
+        (vec!["gen-city", "--out", "/tmp/x.las", "--copc"], "copc.laz"),
+        (vec!["convert", p, "/tmp/x.xyz"], "expected .las"),
+        (vec!["convert", "assets/clouds/missing.laz", "/tmp/x.copc.laz"], "missing.laz"),
+        (vec!["convert", p, p], "also an input"),
+        (vec!["analyze", p, "--region", "1,2,3"], "region"),
+        (vec!["analyze", p, "--region", "5,0,1,1"], "x0 < x1"),
+        (vec!["analyze", p, "--region", "0,0,1,1"], "no point lies in the region"),
+        (vec!["plan", "--map", p, "--start", &fine, "--goal", &fine, "--corridor-margin", "10"], "COPC clouds only"),
     ];
     for (args, needle) in cases {
         let mut args = args.clone();
         args.push("--quiet");
-        if args[0] == "gen-city" {
+        if args[0] == "gen-city" || args[0] == "convert" {
             args.pop();
         }
         let out = run(&args);
@@ -255,4 +263,65 @@ fn plan_across_two_tiles_given_as_files_or_a_pattern() {
     let out = run(&["plan", "--map", map1, "--start", start, "--goal", goal, "--quiet"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("outside the cloud's planning volume"));
+}
+
+/// `convert` writes COPC that reads back as the source did; `analyze`
+/// reads a region of it.
+#[test]
+fn convert_to_copc_and_back() {
+    let (src, _) = city("conv.laz", &["--spacing", "1.0"]);
+    let copc = tmp("conv.copc.laz");
+    ok(&run(&["convert", src.to_str().unwrap(), copc.to_str().unwrap()]));
+    let a = bto_core::cloud::PointCloud::load(&src, None).unwrap();
+    let b = bto_core::cloud::PointCloud::load(&copc, None).unwrap();
+    assert!(bto_core::cloud::copc::is_copc_file(&copc).unwrap());
+    assert_eq!(a.origin, b.origin);
+    let key = |c: &bto_core::cloud::PointCloud| {
+        let mut v: Vec<_> = (0..c.len())
+            .map(|i| (c.points[i].map(f32::to_bits), c.attributes.classification.as_ref().unwrap()[i]))
+            .collect();
+        v.sort_unstable();
+        v
+    };
+    assert_eq!(key(&a), key(&b));
+    // Back to plain LAZ, and a region of the COPC file analysed.
+    let back = tmp("conv_back.laz");
+    ok(&run(&["convert", copc.to_str().unwrap(), back.to_str().unwrap()]));
+    assert_eq!(key(&bto_core::cloud::PointCloud::load(&back, None).unwrap()), key(&a));
+    let j = tmp("conv_region.json");
+    let o = a.origin;
+    let region = format!("{},{},{},{}", o[0] + 10.0, o[1] + 10.0, o[0] + 60.0, o[1] + 50.0);
+    ok(&run(&["analyze", copc.to_str().unwrap(), "--region", &region, "--quiet", "--json", j.to_str().unwrap()]));
+    let n = json(&j)["points"].as_u64().unwrap();
+    assert!(n > 1000 && (n as usize) < a.len() / 4, "{n} of {}", a.len());
+}
+
+/// A plan on a large generated COPC city decodes only the corridor's
+/// octree nodes (under 25 % of the points), says how many, and widens the
+/// corridor once when it holds no path.
+#[test]
+fn plan_on_a_large_copc_city_reads_only_the_corridor() {
+    let (path, layout) = city("big.copc.laz", &["--size", "1000,1000", "--spacing", "1.2"]);
+    let t = tower(&layout);
+    let j = tmp("big.json");
+    ok(&plan(&path, &t, &["--json", j.to_str().unwrap()]));
+    let v = json(&j);
+    assert_eq!(v["success"], true);
+    let r = &v["copc_read"];
+    let (total, decoded) = (r["points_total"].as_u64().unwrap(), r["points_decoded"].as_u64().unwrap());
+    assert!(total > 600_000, "a large city: {total}");
+    assert!((decoded as f64) < 0.25 * total as f64, "decoded {decoded} of {total}");
+    assert!(r["points_in_region"].as_u64().unwrap() <= decoded);
+    assert!(v["notes"].as_array().unwrap().iter().any(|n| n.as_str().unwrap().contains(&format!("of {total} points"))));
+    // A corridor too narrow to pass the tower under a 40 m ceiling: the
+    // plan widens it once and succeeds.
+    let j = tmp("big_widened.json");
+    ok(&plan(&path, &t, &["--corridor-margin", "15", "--max-altitude", "40", "--json", j.to_str().unwrap()]));
+    let v = json(&j);
+    assert_eq!(v["success"], true);
+    assert!(v["notes"].as_array().unwrap().iter().any(|n| n.as_str().unwrap().contains("widened")), "{}", v["notes"]);
+    // The whole cloud on request.
+    let j = tmp("big_all.json");
+    ok(&plan(&path, &t, &["--region", "all", "--json", j.to_str().unwrap()]));
+    assert!(json(&j).get("copc_read").is_none());
 }

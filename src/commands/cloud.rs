@@ -5,6 +5,7 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 
+use bto_core::cloud::copc::{CopcStats, Region};
 use bto_core::cloud::{PointCloud, filters};
 use bto_core::geom::Aabb;
 use bto_core::scene::{Scene, SceneOptions, build_scene};
@@ -16,6 +17,36 @@ pub struct Loaded {
     pub cloud: PointCloud,
     pub points_in_file: usize,
     pub load_ms: f64,
+    /// What the COPC reads decoded, when a region was read from COPC files.
+    pub copc: Option<CopcStats>,
+}
+
+impl Loaded {
+    /// One line on what a region read of COPC files decoded.
+    pub fn copc_note(&self, region: &Region) -> Option<String> {
+        let s = self.copc?;
+        Some(format!(
+            "COPC: decoded {} of {} points ({:.1} %) in {} of {} octree nodes; {} lie in the region {region}",
+            s.points_decoded,
+            s.points_total,
+            100.0 * s.decoded_fraction(),
+            s.nodes_read,
+            s.nodes_total,
+            s.points_kept
+        ))
+    }
+}
+
+/// `--region`: `None` when absent, `Some(None)` for `all`, else the rectangle.
+pub fn parse_region(text: Option<&str>) -> Result<Option<Option<Region>>, CliError> {
+    let Some(text) = text else { return Ok(None) };
+    if text.trim().eq_ignore_ascii_case("all") {
+        return Ok(Some(None));
+    }
+    let v = parse_numbers("region", text, 4)?;
+    let r = Region::new([v[0], v[1]], [v[2], v[3]])
+        .map_err(|_| CliError::bad(format!("--region '{text}': expected x0,y0,x1,y1 with x0 < x1 and y0 < y1")))?;
+    Ok(Some(Some(r)))
 }
 
 /// Parse "a,b,c,…" into exactly `n` finite numbers.
@@ -31,13 +62,25 @@ pub fn parse_numbers(flag: &str, text: &str, n: usize) -> Result<Vec<f64>, CliEr
 /// Load one cloud, or several tiles (files, folders, glob patterns) merged
 /// into one.
 pub fn load(paths: &[PathBuf], opts: &CloudOptions, quiet: bool, planning_only: bool) -> Result<Loaded, CliError> {
+    let region = parse_region(opts.region.as_deref())?.flatten();
+    load_in(paths, opts, quiet, planning_only, region.as_ref())
+}
+
+/// [`load`], only the points inside `region` (file coordinates).
+pub fn load_in(
+    paths: &[PathBuf],
+    opts: &CloudOptions,
+    quiet: bool,
+    planning_only: bool,
+    region: Option<&Region>,
+) -> Result<Loaded, CliError> {
     let t = Instant::now();
     let name = paths.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(" + ");
     let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(1000) };
     bar.set_style(ProgressStyle::with_template("loading {msg} {bar:40} {percent}%").expect("valid template"));
     bar.set_message(name.clone());
     let progress = |f: f64| bar.set_position((f * 1000.0) as u64);
-    let mut cloud = bto_core::cloud::load_tiles(paths, Some(&progress)).map_err(CliError::bad)?;
+    let (mut cloud, copc) = bto_core::cloud::load_tiles_in(paths, region, Some(&progress)).map_err(CliError::bad)?;
     if planning_only {
         cloud.keep_planning_attributes_only();
     }
@@ -47,7 +90,7 @@ pub fn load(paths: &[PathBuf], opts: &CloudOptions, quiet: bool, planning_only: 
     if cloud.is_empty() {
         return Err(CliError::bad(format!("{name}: no points left after filtering")));
     }
-    Ok(Loaded { cloud, points_in_file, load_ms: t.elapsed().as_secs_f64() * 1e3 })
+    Ok(Loaded { cloud, points_in_file, load_ms: t.elapsed().as_secs_f64() * 1e3, copc })
 }
 
 fn apply_filters(mut cloud: PointCloud, opts: &CloudOptions) -> Result<PointCloud, CliError> {

@@ -2,7 +2,6 @@
 
 use std::process::ExitCode;
 
-use bto_core::Point;
 use bto_core::cloud::city::{CityParams, generate, spacing_for_points};
 
 use crate::cli::{CliError, GenCityArgs};
@@ -33,25 +32,10 @@ pub fn run(args: &GenCityArgs) -> Result<ExitCode, CliError> {
     if args.facades {
         p.facade_spacing = Some(p.spacing);
     }
-    let ext = args.out.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let kind = crate::commands::convert::output_kind(&args.out, args.copc)?;
     let (cloud, layout) = generate(&p);
     let origin = cloud.origin;
-    match ext.as_str() {
-        "las" | "laz" => {
-            let pts: Vec<Point> =
-                cloud.points.iter().map(|q| Point::new(q[0] as f64, q[1] as f64, q[2] as f64)).collect();
-            bto_core::cloud::write_las_points(
-                &args.out,
-                &pts,
-                origin,
-                cloud.attributes.classification.as_deref(),
-                None,
-            )
-            .map_err(CliError::bad)?;
-        }
-        "ply" => bto_core::cloud::write_ply_cloud(&args.out, &cloud).map_err(CliError::bad)?,
-        _ => return Err(CliError::bad(format!("--out {}: expected .las, .laz or .ply", args.out.display()))),
-    }
+    let what = crate::commands::convert::write_cloud(&args.out, &cloud, kind, &Default::default())?;
     if let Some(path) = &args.layout {
         let file_layout = serde_json::json!({
             "origin": origin,
@@ -62,7 +46,7 @@ pub fn run(args: &GenCityArgs) -> Result<ExitCode, CliError> {
             .map_err(|e| CliError::Output { path: path.display().to_string(), reason: e.to_string() })?;
     }
     println!(
-        "wrote {} points to {} (spacing {:.3} m, {}, origin {:?})",
+        "wrote {} points to {} ({what}; spacing {:.3} m, {}, origin {:?})",
         cloud.len(),
         args.out.display(),
         p.spacing,

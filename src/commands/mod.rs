@@ -3,6 +3,7 @@
 pub mod analyze;
 pub mod bench;
 pub mod cloud;
+pub mod convert;
 pub mod gen_city;
 pub mod gui;
 pub mod headless;

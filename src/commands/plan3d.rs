@@ -4,6 +4,7 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use bto_core::cloud::PointCloud;
+use bto_core::cloud::copc::Region;
 use bto_core::vehicle::{QuadParams, ROVER_TRACKING_MARGIN, RoverParams, VehicleKind, ground_plan, planning_margin};
 use bto_core::{Point, StageName};
 
@@ -24,8 +25,68 @@ impl UserFrame for FileFrame<'_> {
 pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
     let start_file = plan::parse_point("start", &args.start, 3)?;
     let goal_file = plan::parse_point("goal", &args.goal, 3)?;
-    let loaded = cloud::load(&args.map, &args.cloud_opts, args.output.quiet, true)?;
-    let c = &loaded.cloud;
+    let regions = regions_to_try(args, &start_file, &goal_file)?;
+    let mut widened = None;
+    for (k, region) in regions.iter().enumerate() {
+        let loaded = cloud::load_in(&args.map, &args.cloud_opts, args.output.quiet, true, region.as_ref())?;
+        let (mut report, result, scene) = plan_once(args, &loaded.cloud, &start_file, &goal_file)?;
+        if let (Some(r), Some(s)) = (region, loaded.copc) {
+            report.notes.extend(loaded.copc_note(r));
+            report.copc_read = Some(crate::report::CopcReadReport {
+                region: [r.min[0], r.min[1], r.max[0], r.max[1]],
+                points_total: s.points_total,
+                points_decoded: s.points_decoded,
+                points_in_region: s.points_kept,
+                nodes_total: s.nodes_total,
+                nodes_read: s.nodes_read,
+            });
+        }
+        report.notes.extend(widened.take());
+        if !report.success && k + 1 < regions.len() {
+            let (r, next) = (region.expect("a corridor"), regions[k + 1].expect("a corridor"));
+            eprintln!("no path inside the corridor {r}; widening it to {next} and planning again");
+            widened = Some(format!("no path inside the corridor {r}: widened to {next}"));
+            continue;
+        }
+        return finish_outputs(args, &loaded.cloud, report, &result, &scene);
+    }
+    unreachable!("at least one region is tried")
+}
+
+/// The regions to read, in order: `--region`, else for COPC clouds the
+/// start-goal corridor and, if that has no path, a corridor three times
+/// as wide; else the whole cloud.
+fn regions_to_try(args: &PlanArgs, start: &Point, goal: &Point) -> Result<Vec<Option<Region>>, CliError> {
+    if let Some(choice) = cloud::parse_region(args.cloud_opts.region.as_deref())? {
+        return Ok(vec![choice]);
+    }
+    let files = bto_core::cloud::expand_cloud_paths(&args.map).map_err(CliError::bad)?;
+    let mut any_copc = false;
+    for f in &files {
+        any_copc |= bto_core::cloud::copc::is_copc_file(f).map_err(CliError::bad)?;
+    }
+    if !any_copc {
+        if args.corridor_margin.is_some() {
+            return Err(CliError::bad("--corridor-margin applies to COPC clouds only"));
+        }
+        return Ok(vec![None]);
+    }
+    let d = ((goal.x - start.x).powi(2) + (goal.y - start.y).powi(2)).sqrt();
+    let margin = args.corridor_margin.unwrap_or((0.3 * d).max(100.0));
+    if !(margin.is_finite() && margin > 0.0) {
+        return Err(CliError::bad(format!("--corridor-margin must be positive, got {margin}")));
+    }
+    let around = |m: f64| Some(Region::around([start.x, start.y], [goal.x, goal.y], m));
+    Ok(vec![around(margin), around(3.0 * margin)])
+}
+
+/// One plan on a loaded cloud: the report, the result and the scene.
+fn plan_once(
+    args: &PlanArgs,
+    c: &PointCloud,
+    start_file: &Point,
+    goal_file: &Point,
+) -> Result<(PlanReport, bto_core::PipelineResult, bto_core::scene::Scene), CliError> {
     let (quad, rover) = (QuadParams::default(), RoverParams::default());
     let mut cloud_opts = args.cloud_opts.clone();
     cloud_opts.vehicle_radius += planning_margin(args.vehicle, &quad, &rover);
@@ -33,8 +94,8 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
         cloud_opts.max_altitude = None; // a rover drives on the ground
     }
     let scene = cloud::scene(c, &cloud_opts, args.opts.step)?;
-    let start = c.to_local(&start_file);
-    let goal = c.to_local(&goal_file);
+    let start = c.to_local(start_file);
+    let goal = c.to_local(goal_file);
     let budget = plan::time_budget(&args.opts)?;
     let (params, result) = if args.vehicle == VehicleKind::Rover {
         let margin = ROVER_TRACKING_MARGIN + args.cloud_opts.vehicle_radius;
@@ -83,16 +144,27 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
     if args.cloud_opts.obstacles == bto_core::scene::ObstacleChoice::Auto {
         report.notes.push(format!("obstacles: auto chose {} ({})", scene.auto.mode.name(), scene.auto.reason));
     }
+    Ok((report, result, scene))
+}
+
+/// Trajectory, export and plot files, then the summary and exit code.
+fn finish_outputs(
+    args: &PlanArgs,
+    c: &PointCloud,
+    report: PlanReport,
+    result: &bto_core::PipelineResult,
+    scene: &bto_core::scene::Scene,
+) -> Result<ExitCode, CliError> {
     if let Some(path) = &args.trajectory_csv {
-        write_trajectory(path, args.vehicle, &result, c)?;
+        write_trajectory(path, args.vehicle, result, c)?;
     }
     if let Some(path) = &args.export {
-        export(path, args.export_stage.as_deref(), &result, c)?;
+        export(path, args.export_stage.as_deref(), result, c)?;
     }
     if let Some(png) = &args.output.plot {
         let title = format!("{} ({}), {}", args.map_name(), scene.world.mode().name(), report.planner);
         let solid = (scene.world.mode() == bto_core::world::ObstacleMode::Solid).then(|| scene.world.columns());
-        crate::plots::draw_cloud_top(png, c, solid, Some(&result), &title)
+        crate::plots::draw_cloud_top(png, c, solid, Some(result), &title)
             .map_err(|e| CliError::Output { path: png.display().to_string(), reason: e.to_string() })?;
     }
     plan::finish(&report, args.output.json.as_deref())

@@ -97,7 +97,7 @@ pub(crate) fn read_las_from<R: Read + Seek + Send + Sync + 'static>(
 /// The las and laz crates can still panic on corrupt input they do not
 /// validate: turn that into an error, without Rust's panic message on
 /// stderr (the hook is silenced for this call only, then restored).
-fn guarded<T>(name: &str, f: impl FnOnce() -> Result<T, CloudError>) -> Result<T, CloudError> {
+pub(crate) fn guarded<T>(name: &str, f: impl FnOnce() -> Result<T, CloudError>) -> Result<T, CloudError> {
     static HOOK: std::sync::Mutex<()> = std::sync::Mutex::new(());
     let _one_at_a_time = HOOK.lock().unwrap_or_else(|e| e.into_inner());
     let previous = std::panic::take_hook();

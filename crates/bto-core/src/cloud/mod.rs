@@ -7,6 +7,7 @@
 
 pub mod analysis;
 pub mod city;
+pub mod copc;
 pub mod filters;
 mod las_io;
 mod ply_io;
@@ -15,7 +16,7 @@ pub mod tiles;
 pub use analysis::{DensityReport, analyze_density};
 pub use las_io::{read_las, write_las_points};
 pub use ply_io::{read_ply, write_ply_cloud, write_ply_polyline};
-pub use tiles::{expand_cloud_paths, load_tiles};
+pub use tiles::{expand_cloud_paths, load_tiles, load_tiles_in};
 
 use std::path::Path;
 
@@ -95,6 +96,8 @@ pub enum CloudError {
     Truncated { path: String, claimed: u64, found: u64 },
     #[error("{path}: the cloud is empty (0 points)")]
     Empty { path: String },
+    #[error("{path}: no point lies in the region {region} (x0,y0,x1,y1 in the file's coordinates)")]
+    EmptyRegion { path: String, region: String },
     #[error("{path}: point {index} has a non-finite coordinate ({x}, {y}, {z})")]
     NonFinite { path: String, index: u64, x: f64, y: f64, z: f64 },
     #[error(

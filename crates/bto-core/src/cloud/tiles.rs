@@ -10,6 +10,7 @@
 use std::io::{Read, Seek};
 use std::path::{Path, PathBuf};
 
+use super::copc::{CopcStats, Region, is_copc_file, read_copc};
 use super::{Attributes, CloudError, MAX_LOCAL, PointCloud, ProgressFn};
 
 /// Is `path` a glob pattern rather than a file (it does not exist and has
@@ -63,6 +64,18 @@ pub fn expand_cloud_paths(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, CloudError
 /// Load every file and merge them; one file loads as itself. `progress`
 /// runs over all files together.
 pub fn load_tiles(paths: &[PathBuf], progress: Option<ProgressFn<'_>>) -> Result<PointCloud, CloudError> {
+    Ok(load_tiles_in(paths, None, progress)?.0)
+}
+
+/// [`load_tiles`] keeping only the points inside `region` (file
+/// coordinates). COPC files decode only the octree nodes that meet the
+/// region; other files are read whole and cut. Returns the COPC read
+/// statistics summed over the COPC files, if any was one.
+pub fn load_tiles_in(
+    paths: &[PathBuf],
+    region: Option<&Region>,
+    progress: Option<ProgressFn<'_>>,
+) -> Result<(PointCloud, Option<CopcStats>), CloudError> {
     let files = expand_cloud_paths(paths)?;
     let mut crs: Vec<Option<String>> = Vec::with_capacity(files.len());
     for f in &files {
@@ -71,18 +84,52 @@ pub fn load_tiles(paths: &[PathBuf], progress: Option<ProgressFn<'_>>) -> Result
     check_same_crs(&files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(), &crs)?;
     let n = files.len() as f64;
     let mut parts = Vec::with_capacity(files.len());
+    let mut stats: Option<CopcStats> = None;
     for (k, f) in files.iter().enumerate() {
         let cb = |x: f64| {
             if let Some(p) = progress {
                 p((k as f64 + x) / n);
             }
         };
-        parts.push(PointCloud::load(f, Some(&cb))?);
+        let part = match region {
+            Some(r) if is_copc_file(f)? => match read_copc(f, Some(r), Some(&cb)) {
+                Ok((c, s)) => {
+                    let t = stats.get_or_insert_with(CopcStats::default);
+                    t.nodes_total += s.nodes_total;
+                    t.nodes_read += s.nodes_read;
+                    t.points_total += s.points_total;
+                    t.points_decoded += s.points_decoded;
+                    t.points_kept += s.points_kept;
+                    Some(c)
+                }
+                Err(CloudError::EmptyRegion { .. }) => None,
+                Err(e) => return Err(e),
+            },
+            Some(r) => crop_to_region(PointCloud::load(f, Some(&cb))?, r),
+            None => Some(PointCloud::load(f, Some(&cb))?),
+        };
+        parts.extend(part);
+    }
+    if parts.is_empty() {
+        let names = files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(" + ");
+        let region = region.map_or_else(String::new, |r| r.to_string());
+        return Err(CloudError::EmptyRegion { path: names, region });
     }
     if parts.len() == 1 {
-        return Ok(parts.pop().expect("one part"));
+        return Ok((parts.pop().expect("one part"), stats));
     }
-    merge(&parts.iter().collect::<Vec<_>>())
+    Ok((merge(&parts.iter().collect::<Vec<_>>())?, stats))
+}
+
+/// The points of `cloud` inside `region`; `None` if there are none.
+pub fn crop_to_region(mut cloud: PointCloud, region: &Region) -> Option<PointCloud> {
+    let o = cloud.origin;
+    let keep: Vec<bool> =
+        cloud.points.iter().map(|p| region.contains(f64::from(p[0]) + o[0], f64::from(p[1]) + o[1])).collect();
+    let mut k = keep.iter();
+    cloud.points.retain(|_| *k.next().expect("one flag per point"));
+    cloud.attributes.retain_indices(&keep);
+    (!cloud.points.is_empty()).then_some(cloud)
 }
 
 /// Refuse tiles that name different coordinate systems.

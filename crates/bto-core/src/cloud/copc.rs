@@ -1,0 +1,576 @@
+//! COPC (cloud-optimised point cloud, <https://copc.io>): a LAZ 1.4 file
+//! whose compressed chunks are the nodes of an octree, with a hierarchy
+//! that says where each node's chunk lies, so that a reader decodes only
+//! the nodes a region needs.
+//!
+//! **Reading** uses the `las` crate's own [`las::CopcReader`] (las 0.11
+//! reads COPC hierarchies and decodes single nodes). `copc-rs` 0.5 would
+//! pull las 0.9 and laz 0.9 in beside our las 0.11 and laz 0.13: two copies
+//! of each crate for what las already does. **Writing** is here: neither
+//! crate writes COPC, so the octree is built below and each node is written
+//! as one variable-size chunk with laz's chunked compressor; the header and
+//! VLRs are las's raw types.
+//!
+//! The octree: a cube around the cloud; every node has a 128³ grid of cells
+//! and keeps the first point (in Morton order) of every occupied cell, the
+//! rest go to its eight children (the usual COPC level-of-detail layout);
+//! 14 levels below the root at most (1 mm cells on a 2 km cube), where a
+//! node keeps all that is left.
+
+use std::io::{BufReader, BufWriter, Read, Seek, SeekFrom, Write};
+use std::path::Path;
+
+use las::copc::{CopcInfoVlr, Entry, VoxelKey};
+use las::{Builder, CopcReader, Transform, Vector};
+
+use super::{Attributes, CloudError, MAX_LOCAL, PointCloud, ProgressFn};
+
+/// Cells per node axis (2⁷).
+const GRID_BITS: u32 = 7;
+/// Levels below the root.
+const MAX_DEPTH: u32 = 14;
+/// Morton bits per axis: the cells of the deepest level.
+const BITS: u32 = GRID_BITS + MAX_DEPTH;
+
+/// A rectangle in file coordinates (x, y; all heights).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Region {
+    pub min: [f64; 2],
+    pub max: [f64; 2],
+}
+
+impl Region {
+    /// A checked region: finite, `min < max`.
+    pub fn new(min: [f64; 2], max: [f64; 2]) -> Result<Self, CloudError> {
+        let ok = min.iter().chain(&max).all(|v| v.is_finite()) && min[0] < max[0] && min[1] < max[1];
+        if !ok {
+            return Err(CloudError::BadFilter(format!("region {min:?}..{max:?}: expected finite x0 < x1 and y0 < y1")));
+        }
+        Ok(Self { min, max })
+    }
+
+    /// The rectangle around `a` and `b` (file coordinates), grown by
+    /// `margin` metres on every side.
+    pub fn around(a: [f64; 2], b: [f64; 2], margin: f64) -> Self {
+        Self {
+            min: [a[0].min(b[0]) - margin, a[1].min(b[1]) - margin],
+            max: [a[0].max(b[0]) + margin, a[1].max(b[1]) + margin],
+        }
+    }
+
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        self.min[0] <= x && x <= self.max[0] && self.min[1] <= y && y <= self.max[1]
+    }
+
+    fn meets(&self, b: &las::Bounds) -> bool {
+        b.min.x <= self.max[0] && b.max.x >= self.min[0] && b.min.y <= self.max[1] && b.max.y >= self.min[1]
+    }
+}
+
+impl std::fmt::Display for Region {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:.1},{:.1},{:.1},{:.1}", self.min[0], self.min[1], self.max[0], self.max[1])
+    }
+}
+
+/// What a COPC read touched.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct CopcStats {
+    /// Octree nodes holding points, and how many of them were decoded.
+    pub nodes_total: usize,
+    pub nodes_read: usize,
+    /// Points in the file, decoded, and kept (inside the region).
+    pub points_total: u64,
+    pub points_decoded: u64,
+    pub points_kept: u64,
+}
+
+impl CopcStats {
+    /// Fraction of the file's points that were decoded.
+    pub fn decoded_fraction(&self) -> f64 {
+        if self.points_total == 0 { 0.0 } else { self.points_decoded as f64 / self.points_total as f64 }
+    }
+}
+
+/// Is this a COPC file (a LAS file whose first VLR is the COPC info)?
+pub fn is_copc_file(path: &Path) -> Result<bool, CloudError> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    if ext != "laz" && ext != "las" {
+        return Ok(false);
+    }
+    let name = path.display().to_string();
+    let mut f = std::fs::File::open(path).map_err(|source| CloudError::Io { path: name.clone(), source })?;
+    let vlrs = super::las_io::read_vlrs(&mut f, &name)?;
+    Ok(vlrs.first().is_some_and(|v| v.user == las::copc::USER_ID && v.record_id == CopcInfoVlr::RECORD_ID))
+}
+
+/// Scale and offset per axis.
+pub type Quantization = ([f64; 3], [f64; 3]);
+
+/// The scale and offset a LAS/LAZ file stores coordinates with (`None`
+/// for PLY), so that a conversion keeps every coordinate exactly.
+pub fn source_quantization(path: &Path) -> Result<Option<Quantization>, CloudError> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    if ext != "laz" && ext != "las" {
+        return Ok(None);
+    }
+    let name = path.display().to_string();
+    let file = std::fs::File::open(path).map_err(|source| CloudError::Io { path: name.clone(), source })?;
+    let header = super::las_io::guarded(&name, || {
+        las::Header::new(BufReader::new(file))
+            .map_err(|e| CloudError::Las { path: name.clone(), reason: e.to_string() })
+    })?;
+    let t = header.transforms();
+    Ok(Some(([t.x.scale, t.y.scale, t.z.scale], [t.x.offset, t.y.offset, t.z.offset])))
+}
+
+/// Write options that keep a LAS/LAZ source's scale, offset and WKT
+/// coordinate system, so that converting loses nothing; plus a warning
+/// when the source names its system by GeoTIFF keys, which LAS 1.4 point
+/// formats 6-10 cannot carry (the output then has none).
+pub fn options_for_source(path: &Path) -> Result<(CopcWriteOptions, Option<String>), CloudError> {
+    let mut opts = CopcWriteOptions::default();
+    if let Some((scale, offset)) = source_quantization(path)? {
+        opts.scale = scale;
+        opts.offset = Some(offset);
+        let name = path.display().to_string();
+        let mut f = std::fs::File::open(path).map_err(|source| CloudError::Io { path: name.clone(), source })?;
+        let vlrs = super::las_io::read_vlrs(&mut f, &name)?;
+        let find = |id: u16| vlrs.iter().find(|v| v.user == "LASF_Projection" && v.record_id == id);
+        if let Some(wkt) = find(2112) {
+            opts.wkt = Some(wkt.data.clone());
+        } else if find(34735).is_some() {
+            let crs = super::tiles::crs_of_file(path)?.unwrap_or_else(|| "GeoTIFF keys".into());
+            return Ok((
+                opts,
+                Some(format!(
+                    "{name} names its coordinate system ({crs}) by GeoTIFF keys, which COPC (LAS 1.4 point format 6/7) cannot carry: the output has none; assign it with e.g. PDAL's a_srs"
+                )),
+            ));
+        }
+    }
+    Ok((opts, None))
+}
+
+/// Read a COPC file: every node, or only the nodes that meet `region`, and
+/// of those only the points inside it. The local origin is the one a whole
+/// read gives (the header's minimum corner), so a region read is exactly
+/// the whole read's points inside the region, in the same order.
+pub fn read_copc(
+    path: &Path,
+    region: Option<&Region>,
+    progress: Option<ProgressFn<'_>>,
+) -> Result<(PointCloud, CopcStats), CloudError> {
+    let name = path.display().to_string();
+    let file = std::fs::File::open(path).map_err(|source| CloudError::Io { path: name.clone(), source })?;
+    let file_len = file.metadata().map_err(|source| CloudError::Io { path: name.clone(), source })?.len();
+    super::las_io::guarded(&name, || {
+        read_copc_from(BufReader::with_capacity(1 << 20, file), file_len, &name, region, progress)
+    })
+}
+
+fn read_copc_from<R: Read + Seek + Send + Sync>(
+    read: R,
+    file_len: u64,
+    name: &str,
+    region: Option<&Region>,
+    progress: Option<ProgressFn<'_>>,
+) -> Result<(PointCloud, CopcStats), CloudError> {
+    let bad = |reason: String| CloudError::Las { path: name.to_string(), reason };
+    let mut reader = CopcReader::new(read).map_err(|e| bad(format!("not a COPC file: {e}")))?;
+    let header = reader.header().clone();
+    let info = header.copc_info_vlr().ok_or_else(|| bad("no COPC info VLR".into()))?;
+    let record_len = u64::from(header.point_format().len()).max(1);
+    let mut entries: Vec<Entry> = reader.hierarchy_entries().filter(|e| e.point_count > 0).collect();
+    let mut stats =
+        CopcStats { nodes_total: entries.len(), points_total: header.number_of_points(), ..Default::default() };
+    for e in &entries {
+        // A node's points must fit its compressed bytes (LAZ gains < 1000x).
+        let bytes = u64::try_from(e.byte_size.max(0)).unwrap_or(0);
+        if e.offset.saturating_add(bytes) > file_len || (e.point_count as u64) * record_len > bytes * 1000 + 1000 {
+            return Err(bad(format!(
+                "octree node {:?} claims {} points in {} bytes",
+                e.key, e.point_count, e.byte_size
+            )));
+        }
+    }
+    if let Some(r) = region {
+        entries.retain(|e| r.meets(&e.key.bounds(&info)));
+    }
+    entries.sort_by_key(|e| e.offset);
+    stats.nodes_read = entries.len();
+    let to_decode: u64 = entries.iter().map(|e| e.point_count as u64).sum();
+
+    // The origin a whole read gives: the header's minimum corner.
+    let hb = header.bounds();
+    let mut origin = [hb.min.x, hb.min.y, hb.min.z].map(f64::floor);
+    let mut origin_set = origin.iter().all(|v| v.is_finite() && v.abs() < 1e12);
+    let has_rgb = header.point_format().has_color;
+    let mut points: Vec<[f32; 3]> = Vec::new();
+    let (mut class, mut intensity, mut ret) = (Vec::new(), Vec::new(), Vec::new());
+    let mut rgb = has_rgb.then(Vec::new);
+    for e in &entries {
+        let data = reader.read_entry(e).map_err(|e| bad(format!("octree node: {e}")))?;
+        let keep: Vec<bool> = match region {
+            Some(r) => data.x().zip(data.y()).map(|(x, y)| r.contains(x, y)).collect(),
+            None => vec![true; data.len()],
+        };
+        for (((x, y), z), &k) in data.x().zip(data.y()).zip(data.z()).zip(&keep) {
+            if !k {
+                continue;
+            }
+            if !(x.is_finite() && y.is_finite() && z.is_finite()) {
+                return Err(CloudError::NonFinite { path: name.to_string(), index: points.len() as u64, x, y, z });
+            }
+            if !origin_set {
+                origin = [x, y, z].map(f64::floor);
+                origin_set = true;
+            }
+            let local = [x - origin[0], y - origin[1], z - origin[2]];
+            if local.iter().any(|d| d.abs() > MAX_LOCAL) {
+                return Err(CloudError::Extent { path: name.to_string(), index: points.len() as u64 });
+            }
+            points.push(local.map(|d| d as f32));
+        }
+        let kept = |i: &usize| keep[*i];
+        class.extend(data.classification().enumerate().filter(|(i, _)| kept(i)).map(|(_, c)| c));
+        intensity.extend(data.intensity().enumerate().filter(|(i, _)| kept(i)).map(|(_, c)| c));
+        ret.extend(data.return_number().enumerate().filter(|(i, _)| kept(i)).map(|(_, c)| c));
+        if let (Some(v), Some(c)) = (rgb.as_mut(), data.rgb()) {
+            v.extend(c.enumerate().filter(|(i, _)| kept(i)).map(|(_, (r, g, b))| [r, g, b]));
+        }
+        stats.points_decoded += data.len() as u64;
+        if let Some(cb) = progress {
+            cb(stats.points_decoded as f64 / to_decode.max(1) as f64);
+        }
+    }
+    stats.points_kept = points.len() as u64;
+    if points.is_empty() {
+        return Err(match region {
+            Some(r) => CloudError::EmptyRegion { path: name.to_string(), region: r.to_string() },
+            None => CloudError::Empty { path: name.to_string() },
+        });
+    }
+    let attributes =
+        Attributes { classification: Some(class), intensity: Some(intensity), rgb, return_number: Some(ret) };
+    Ok((PointCloud { origin, points, attributes }, stats))
+}
+
+/// How a COPC file is written.
+#[derive(Debug, Clone)]
+pub struct CopcWriteOptions {
+    /// Scale (metres per unit) per axis; 1 mm unless the source had its own.
+    pub scale: [f64; 3],
+    /// Offset per axis; the cloud's origin if `None`.
+    pub offset: Option<[f64; 3]>,
+    /// A WKT coordinate system to store (LAS 1.4 point formats 6–10 carry
+    /// coordinate systems as WKT only).
+    pub wkt: Option<Vec<u8>>,
+}
+
+impl Default for CopcWriteOptions {
+    fn default() -> Self {
+        Self { scale: [0.001; 3], offset: None, wkt: None }
+    }
+}
+
+/// What was written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CopcWritten {
+    pub points: u64,
+    pub nodes: usize,
+    /// Deepest level used (root = 0).
+    pub depth: u32,
+}
+
+/// A point's cell at the deepest level, as a Morton code (x bit first).
+fn morton(cell: [u32; 3]) -> u64 {
+    let mut code = 0u64;
+    for b in (0..BITS).rev() {
+        for c in cell {
+            code = (code << 1) | u64::from((c >> b) & 1);
+        }
+    }
+    code
+}
+
+/// The node key at `level` holding the deepest-level Morton `code`.
+fn key_at(code: u64, level: u32) -> VoxelKey {
+    let prefix = code >> (3 * (BITS - level));
+    let mut xyz = [0i32; 3];
+    for b in 0..level {
+        let bits = prefix >> (3 * b);
+        for (k, v) in xyz.iter_mut().enumerate() {
+            *v |= (((bits >> (2 - k)) & 1) as i32) << b;
+        }
+    }
+    VoxelKey { l: level as i32, x: xyz[0], y: xyz[1], z: xyz[2] }
+}
+
+/// Split `sorted` (Morton codes with point indices, ascending) into octree
+/// nodes: this node keeps the first point of each of its 128³ cells, the
+/// rest go to the children. Pushes (key, point indices) in depth-first
+/// order.
+fn build_nodes(sorted: &mut [(u64, u32)], level: u32, out: &mut Vec<(VoxelKey, Vec<u32>)>) {
+    let Some(&(first, _)) = sorted.first() else { return };
+    let key = key_at(first, level);
+    if level == MAX_DEPTH {
+        out.push((key, sorted.iter().map(|&(_, i)| i).collect()));
+        return;
+    }
+    let cell_shift = 3 * (BITS - level - GRID_BITS);
+    let mut mine = Vec::new();
+    let mut rest = 0;
+    let mut last_cell = None;
+    for i in 0..sorted.len() {
+        let (code, idx) = sorted[i];
+        let cell = code >> cell_shift;
+        if last_cell != Some(cell) {
+            last_cell = Some(cell);
+            mine.push(idx);
+        } else {
+            sorted[rest] = sorted[i];
+            rest += 1;
+        }
+    }
+    out.push((key, mine));
+    let rest = &mut sorted[..rest];
+    let child_shift = 3 * (BITS - level - 1);
+    let mut start = 0;
+    while start < rest.len() {
+        let child = rest[start].0 >> child_shift;
+        let end = start + rest[start..].partition_point(|&(c, _)| c >> child_shift == child);
+        build_nodes(&mut rest[start..end], level + 1, out);
+        start = end;
+    }
+}
+
+/// Write `cloud` as a COPC file (LAS 1.4, point format 6, or 7 with RGB).
+pub fn write_copc(path: &Path, cloud: &PointCloud, opts: &CopcWriteOptions) -> Result<CopcWritten, CloudError> {
+    let name = path.display().to_string();
+    let werr = |reason: String| CloudError::Write { path: name.clone(), reason };
+    if cloud.is_empty() {
+        return Err(CloudError::Empty { path: name.clone() });
+    }
+    if let Some(a) = opts.scale.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
+        return Err(werr(format!("invalid scale {a}")));
+    }
+    let bounds = cloud.file_bounds();
+    let center = [0, 1, 2].map(|k| 0.5 * (bounds.min[k] + bounds.max[k]));
+    let extent = (0..3).map(|k| bounds.max[k] - bounds.min[k]).fold(0.0, f64::max);
+    // Half the cube's side, a little more than the cloud's so that the
+    // largest coordinate still falls in a cell.
+    let halfsize = 0.5 * extent * (1.0 + 1e-9) + opts.scale.iter().copied().fold(0.0, f64::max);
+    let cube_min = center.map(|c| c - halfsize);
+    let cells = f64::from(1u32 << BITS);
+    let mut sorted: Vec<(u64, u32)> = Vec::with_capacity(cloud.len());
+    for (i, p) in cloud.points.iter().enumerate() {
+        let cell = [0, 1, 2].map(|k| {
+            let f = (f64::from(p[k]) + cloud.origin[k] - cube_min[k]) / (2.0 * halfsize);
+            ((f * cells) as i64).clamp(0, (1i64 << BITS) - 1) as u32
+        });
+        sorted.push((morton(cell), i as u32));
+    }
+    sorted.sort_unstable();
+    let mut nodes = Vec::new();
+    build_nodes(&mut sorted, 0, &mut nodes);
+    drop(sorted);
+    let depth = nodes.iter().map(|(k, _)| k.l as u32).max().unwrap_or(0);
+
+    // Header and VLRs: COPC info first (the spec fixes its place), LASzip, WKT.
+    let rgb = cloud.attributes.rgb.as_ref();
+    let mut format = las::point::Format::new(if rgb.is_some() { 7 } else { 6 }).map_err(|e| werr(e.to_string()))?;
+    format.is_compressed = true;
+    let offset = opts.offset.unwrap_or(cloud.origin);
+    let transforms = Vector {
+        x: Transform { scale: opts.scale[0], offset: offset[0] },
+        y: Transform { scale: opts.scale[1], offset: offset[1] },
+        z: Transform { scale: opts.scale[2], offset: offset[2] },
+    };
+    let laz_vlr = laz::LazVlrBuilder::default()
+        .with_point_format(format.to_u8().map_err(|e| werr(e.to_string()))? & 0x3f, 0)
+        .map_err(|e| werr(e.to_string()))?
+        .with_variable_chunk_size()
+        .build();
+    let mut laz_bytes = Vec::new();
+    laz_vlr.write_to(&mut laz_bytes).map_err(|e| werr(e.to_string()))?;
+    let spacing = 2.0 * halfsize / f64::from(1u32 << GRID_BITS);
+    // The COPC info payload (160 bytes; las's CopcInfoVlr cannot be built
+    // outside the crate): centre, half size, spacing, root hierarchy page
+    // offset and size, GPS time range, 11 reserved words.
+    let info_bytes = |hier_offset: u64, hier_size: u64| {
+        let mut d = Vec::with_capacity(160);
+        for v in [center[0], center[1], center[2], halfsize, spacing] {
+            d.extend_from_slice(&v.to_le_bytes());
+        }
+        d.extend_from_slice(&hier_offset.to_le_bytes());
+        d.extend_from_slice(&hier_size.to_le_bytes());
+        d.extend_from_slice(&[0u8; 16 + 88]);
+        d
+    };
+    let vlrs = |data: Vec<u8>| -> Result<Vec<las::Vlr>, CloudError> {
+        let mut v = vec![
+            las::Vlr {
+                user_id: las::copc::USER_ID.into(),
+                record_id: CopcInfoVlr::RECORD_ID,
+                description: "COPC info".into(),
+                data,
+            },
+            las::Vlr {
+                user_id: laz::LazVlr::USER_ID.into(),
+                record_id: laz::LazVlr::RECORD_ID,
+                description: laz::LazVlr::DESCRIPTION.into(),
+                data: laz_bytes.clone(),
+            },
+        ];
+        if let Some(wkt) = &opts.wkt {
+            v.push(las::Vlr {
+                user_id: "LASF_Projection".into(),
+                record_id: 2112,
+                description: "WKT".into(),
+                data: wkt.clone(),
+            });
+        }
+        Ok(v)
+    };
+    let mut builder = Builder::from((1, 4));
+    builder.point_format = format;
+    builder.transforms = transforms;
+    builder.generating_software = "bto-sim".into();
+    builder.has_wkt_crs = true;
+    builder.vlrs = vlrs(info_bytes(0, 0))?;
+    let mut header = builder.into_header().map_err(|e| werr(e.to_string()))?;
+    let data_start = u64::from(header.clone().into_raw().map_err(|e| werr(e.to_string()))?.offset_to_point_data);
+
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(true)
+        .open(path)
+        .map_err(|e| werr(e.to_string()))?;
+    let mut out = BufWriter::with_capacity(1 << 20, file);
+    let io = |e: std::io::Error| werr(e.to_string());
+    header.write_to(&mut out).map_err(|e| werr(e.to_string()))?;
+    let pos = out.stream_position().map_err(io)?;
+    if pos != data_start {
+        return Err(werr(format!("header and VLRs took {pos} bytes, expected {data_start}")));
+    }
+
+    // One chunk per node.
+    let builder = las::PointDataBuilder::new().with_format(format).with_transforms(transforms);
+    let a = &cloud.attributes;
+    let mut chunk_ends = Vec::with_capacity(nodes.len());
+    {
+        let mut comp = laz::LasZipCompressor::new(&mut out, laz_vlr.clone()).map_err(|e| werr(e.to_string()))?;
+        for (n, (_, idx)) in nodes.iter().enumerate() {
+            let pts = idx.iter().map(|&i| {
+                let i = i as usize;
+                let p = cloud.points[i];
+                let r = a.return_number.as_ref().map_or(1, |v| v[i]).clamp(1, 15);
+                las::Point {
+                    x: f64::from(p[0]) + cloud.origin[0],
+                    y: f64::from(p[1]) + cloud.origin[1],
+                    z: f64::from(p[2]) + cloud.origin[2],
+                    intensity: a.intensity.as_ref().map_or(0, |v| v[i]),
+                    return_number: r,
+                    number_of_returns: r,
+                    classification: las::point::Classification::new(a.classification.as_ref().map_or(1, |v| v[i]))
+                        .unwrap_or(las::point::Classification::Unclassified),
+                    gps_time: Some(0.0),
+                    color: rgb.map(|c| las::Color::new(c[i][0], c[i][1], c[i][2])),
+                    ..Default::default()
+                }
+            });
+            let data = builder.clone().build_from_points(pts).map_err(|e| werr(e.to_string()))?;
+            header.add_point_data(&data);
+            comp.compress_many(data.raw_bytes()).map_err(io)?;
+            if n + 1 < nodes.len() {
+                comp.finish_current_chunk().map_err(io)?;
+                chunk_ends.push(comp.get_mut().stream_position().map_err(io)?);
+            }
+        }
+        comp.done().map_err(io)?;
+    }
+    let mut file = out.into_inner().map_err(|e| werr(e.to_string()))?;
+    // The last chunk ends where the chunk table starts (its offset leads the point data).
+    file.seek(SeekFrom::Start(data_start)).map_err(io)?;
+    let mut table = [0u8; 8];
+    file.read_exact(&mut table).map_err(io)?;
+    chunk_ends.push(u64::from_le_bytes(table));
+
+    // The hierarchy: one page, every node.
+    let mut page = Vec::with_capacity(32 * nodes.len());
+    let mut start = data_start + 8;
+    for ((key, idx), end) in nodes.iter().zip(&chunk_ends) {
+        for v in [key.l, key.x, key.y, key.z] {
+            page.extend_from_slice(&v.to_le_bytes());
+        }
+        page.extend_from_slice(&start.to_le_bytes());
+        page.extend_from_slice(&i32::try_from(end - start).map_err(|e| werr(e.to_string()))?.to_le_bytes());
+        page.extend_from_slice(&i32::try_from(idx.len()).map_err(|e| werr(e.to_string()))?.to_le_bytes());
+        start = *end;
+    }
+    let evlr_start = file.seek(SeekFrom::End(0)).map_err(io)?;
+    let evlr = las::Vlr {
+        user_id: las::copc::USER_ID.into(),
+        record_id: 1000,
+        description: "EPT hierarchy".into(),
+        data: page,
+    };
+    let mut w = BufWriter::new(&mut file);
+    evlr.clone().into_raw(true).and_then(|v| v.write_to(&mut w)).map_err(|e| werr(e.to_string()))?;
+    w.flush().map_err(io)?;
+    drop(w);
+    let info = info_bytes(evlr_start + 60, evlr.data.len() as u64);
+
+    // Rewrite the header (counts, bounds, EVLR) and the COPC info.
+    let mut raw = header.clone().into_raw().map_err(|e| werr(e.to_string()))?;
+    raw.evlr = Some(las::raw::header::Evlr { start_of_first_evlr: evlr_start, number_of_evlrs: 1 });
+    file.seek(SeekFrom::Start(0)).map_err(io)?;
+    let mut w = BufWriter::new(&mut file);
+    raw.write_to(&mut w).map_err(|e| werr(e.to_string()))?;
+    for v in vlrs(info)? {
+        v.into_raw(false).and_then(|v| v.write_to(&mut w)).map_err(|e| werr(e.to_string()))?;
+    }
+    w.flush().map_err(io)?;
+    Ok(CopcWritten { points: cloud.len() as u64, nodes: nodes.len(), depth })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn morton_keys_round_trip() {
+        let cell = [0b1011u32 << (BITS - 4), 0b0110 << (BITS - 4), 0b1110 << (BITS - 4)];
+        let code = morton(cell);
+        let k = key_at(code, 4);
+        assert_eq!((k.l, k.x, k.y, k.z), (4, 0b1011, 0b0110, 0b1110));
+        assert_eq!(key_at(code, 0), VoxelKey::ROOT);
+        let k1 = key_at(code, 1);
+        assert_eq!((k1.x, k1.y, k1.z), (1, 0, 1));
+    }
+
+    #[test]
+    fn a_node_keeps_one_point_per_cell_and_passes_the_rest_down() {
+        // Three points in one deepest cell region of the root's first cell,
+        // one far away: the root keeps two (one per occupied cell).
+        let same = morton([0, 0, 0]);
+        let far = morton([(1 << BITS) - 1; 3]);
+        let mut v = vec![(same, 0), (same + 1, 1), (same + 2, 2), (far, 3)];
+        let mut out = Vec::new();
+        build_nodes(&mut v, 0, &mut out);
+        assert_eq!(out[0].0, VoxelKey::ROOT);
+        assert_eq!(out[0].1, vec![0, 3]);
+        let total: usize = out.iter().map(|(_, i)| i.len()).sum();
+        assert_eq!(total, 4);
+        // Every point sits in a node whose cube holds it.
+        for (key, idx) in &out {
+            for &i in idx {
+                let code = [same, same + 1, same + 2, far][i as usize];
+                assert_eq!(key_at(code, key.l as u32), *key);
+            }
+        }
+    }
+}

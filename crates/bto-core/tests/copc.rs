@@ -1,0 +1,133 @@
+//! COPC: written by us, read back by the las crate's plain LAZ reader and by
+//! its COPC reader, region reads equal to the whole read cut to the region.
+
+mod common_cloud;
+
+use bto_core::Point;
+use bto_core::cloud::city::{CityParams, generate};
+use bto_core::cloud::copc::{CopcWriteOptions, Region, is_copc_file, read_copc, source_quantization, write_copc};
+use bto_core::cloud::{CloudError, PointCloud, read_las, write_las_points};
+use common_cloud::*;
+
+/// A generated city with RGB, intensity and return numbers, as LAS on
+/// disk (1 mm grid), and that file read back.
+fn city_las(name: &str) -> (std::path::PathBuf, PointCloud) {
+    let p = CityParams { size: [180.0, 170.0], spacing: 0.7, seed: 5, ..Default::default() };
+    let (cloud, _) = generate(&p);
+    let pts: Vec<Point> = cloud.points.iter().map(|q| Point::new(q[0] as f64, q[1] as f64, q[2] as f64)).collect();
+    let path = tmp(name);
+    let intensity: Vec<u16> = (0..pts.len()).map(|i| (i * 37 % 65_000) as u16).collect();
+    write_las_points(&path, &pts, cloud.origin, cloud.attributes.classification.as_deref(), Some(&intensity)).unwrap();
+    let read = read_las(&path, None).unwrap();
+    (path, read)
+}
+
+/// Points with their attributes, in a canonical order.
+fn canonical(c: &PointCloud) -> Vec<([u32; 3], u8, u16)> {
+    let mut v: Vec<_> = (0..c.len())
+        .map(|i| {
+            (
+                c.points[i].map(f32::to_bits),
+                c.attributes.classification.as_ref().unwrap()[i],
+                c.attributes.intensity.as_ref().unwrap()[i],
+            )
+        })
+        .collect();
+    v.sort_unstable();
+    v
+}
+
+fn convert(src: &std::path::Path, cloud: &PointCloud, out: &str) -> std::path::PathBuf {
+    let (scale, offset) = source_quantization(src).unwrap().expect("a LAS source has a scale");
+    let path = tmp(out);
+    let opts = CopcWriteOptions { scale, offset: Some(offset), wkt: None };
+    let w = write_copc(&path, cloud, &opts).unwrap();
+    assert_eq!(w.points, cloud.len() as u64);
+    assert!(w.nodes > 8 && w.depth >= 2, "a real octree: {w:?}");
+    path
+}
+
+#[test]
+fn a_written_copc_reads_back_identically() {
+    let (src, cloud) = city_las("copc_src.las");
+    let copc = convert(&src, &cloud, "round.copc.laz");
+    assert!(is_copc_file(&copc).unwrap());
+    assert!(!is_copc_file(&src).unwrap());
+    // The plain LAZ reader (variable-size chunks) and the COPC reader agree
+    // with the source, point for point and attribute for attribute.
+    let plain = read_las(&copc, None).unwrap();
+    assert_eq!(plain.origin, cloud.origin);
+    assert_eq!(canonical(&plain), canonical(&cloud));
+    let (whole, stats) = read_copc(&copc, None, None).unwrap();
+    assert_eq!(stats.points_total, cloud.len() as u64);
+    assert_eq!(stats.points_decoded, stats.points_total);
+    assert_eq!(stats.nodes_read, stats.nodes_total);
+    assert_eq!(whole.origin, plain.origin);
+    assert_eq!(whole.points, plain.points, "the COPC reader reads nodes in file order");
+    // The las crate's own COPC query sees every point.
+    let mut r = las::CopcReader::from_path(&copc).unwrap();
+    let all = r.query(las::LodSelection::All, las::BoundsSelection::All).unwrap();
+    assert_eq!(all.len(), cloud.len());
+    let root = r.hierarchy_entry(&las::copc::VoxelKey::ROOT).unwrap();
+    assert!(root.point_count > 0 && (root.point_count as usize) < cloud.len() / 4);
+}
+
+#[test]
+fn a_region_read_is_the_whole_read_cut_to_the_region() {
+    let (src, cloud) = city_las("copc_src2.las");
+    let copc = convert(&src, &cloud, "region.copc.laz");
+    let (whole, _) = read_copc(&copc, None, None).unwrap();
+    // Edges half a millimetre off the grid: no point lies on them.
+    let o = whole.origin;
+    let region = Region::new([o[0] + 20.0005, o[1] + 30.0005], [o[0] + 75.0005, o[1] + 64.0005]).unwrap();
+    let (part, stats) = read_copc(&copc, Some(&region), None).unwrap();
+    let inside: Vec<usize> = (0..whole.len())
+        .filter(|&i| {
+            let p = whole.points[i];
+            region.contains(f64::from(p[0]) + o[0], f64::from(p[1]) + o[1])
+        })
+        .collect();
+    assert!(!inside.is_empty());
+    assert_eq!(part.origin, whole.origin);
+    assert_eq!(part.points, inside.iter().map(|&i| whole.points[i]).collect::<Vec<_>>());
+    let class = part.attributes.classification.as_ref().unwrap();
+    assert_eq!(
+        class,
+        &inside.iter().map(|&i| whole.attributes.classification.as_ref().unwrap()[i]).collect::<Vec<_>>()
+    );
+    assert_eq!(stats.points_kept, inside.len() as u64);
+    assert!(stats.nodes_read < stats.nodes_total, "{stats:?}");
+    assert!(stats.points_decoded < stats.points_total && stats.points_decoded >= stats.points_kept, "{stats:?}");
+    println!("region read: {stats:?}");
+    // A region beside the cloud holds nothing: an error that says so.
+    let away = Region::new([o[0] - 500.0, o[1] - 500.0], [o[0] - 400.0, o[1] - 400.0]).unwrap();
+    let err = read_copc(&copc, Some(&away), None).unwrap_err();
+    assert!(matches!(err, CloudError::EmptyRegion { .. }), "{err}");
+}
+
+#[test]
+fn colours_survive_and_bad_copc_files_are_errors() {
+    let (_, mut cloud) = city_las("copc_src3.las");
+    cloud.attributes.rgb = Some((0..cloud.len()).map(|i| [i as u16, (i * 3) as u16, 7]).collect());
+    let path = tmp("rgb.copc.laz");
+    write_copc(&path, &cloud, &CopcWriteOptions { offset: Some(cloud.origin), ..Default::default() }).unwrap();
+    let (back, _) = read_copc(&path, None, None).unwrap();
+    let key = |c: &PointCloud| {
+        let mut v: Vec<_> =
+            (0..c.len()).map(|i| (c.points[i].map(f32::to_bits), c.attributes.rgb.as_ref().unwrap()[i])).collect();
+        v.sort_unstable();
+        v
+    };
+    assert_eq!(key(&back), key(&cloud));
+    // Truncated: an error, not a panic.
+    let bytes = std::fs::read(&path).unwrap();
+    let cut = tmp("cut.copc.laz");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    assert!(read_copc(&cut, None, None).is_err());
+    // A plain LAS file is not COPC.
+    let (src, _) = city_las("copc_src4.las");
+    let err = read_copc(&src, None, None).unwrap_err();
+    assert!(err.to_string().contains("COPC"), "{err}");
+    assert!(Region::new([1.0, 0.0], [0.0, 1.0]).is_err());
+    assert!(Region::new([0.0, f64::NAN], [1.0, 1.0]).is_err());
+}
