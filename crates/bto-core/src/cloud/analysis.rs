@@ -39,8 +39,11 @@ pub fn analyze_density(cloud: &PointCloud, index: &KdIndex, k: usize, vehicle_ra
     let k = k.max(1);
     let sample = (n / 100).max(2000.min(n)).clamp(1, 100_000);
     let stride = (n / sample).max(1);
-    let mut d: Vec<f64> =
-        cloud.points.iter().step_by(stride).filter_map(|p| index.knn_distances(p, k + 1).get(k).copied()).collect();
+    let samples = n.div_ceil(stride);
+    let mut d: Vec<f64> = crate::par::map_ranges(samples, 5_000, |r| {
+        r.filter_map(|s| index.knn_distances(&cloud.points[s * stride], k + 1).get(k).copied()).collect::<Vec<f64>>()
+    })
+    .concat();
     d.sort_by(f64::total_cmp);
     let m = d.len().max(1) as f64;
     let mean = d.iter().sum::<f64>() / m;

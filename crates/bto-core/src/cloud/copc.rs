@@ -14,8 +14,8 @@
 //! The octree: a cube around the cloud; every node has a 128³ grid of cells
 //! and keeps the first point (in Morton order) of every occupied cell, the
 //! rest go to its eight children (the usual COPC level-of-detail layout);
-//! 14 levels below the root at most (1 mm cells on a 2 km cube), where a
-//! node keeps all that is left.
+//! a subtree of at most 30 000 points is one leaf, and 14 levels below the
+//! root (1 mm cells on a 2 km cube) a node keeps all that is left.
 
 use std::io::{BufReader, BufWriter, Read, Seek, SeekFrom, Write};
 use std::path::Path;
@@ -31,6 +31,9 @@ const GRID_BITS: u32 = 7;
 const MAX_DEPTH: u32 = 14;
 /// Morton bits per axis: the cells of the deepest level.
 const BITS: u32 = GRID_BITS + MAX_DEPTH;
+/// A subtree of at most this many points is one leaf node: every node
+/// costs a decoder set-up, which dominates on small nodes.
+const LEAF_POINTS: usize = 30_000;
 
 /// A rectangle in file coordinates (x, y; all heights).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -155,33 +158,47 @@ pub fn options_for_source(path: &Path) -> Result<(CopcWriteOptions, Option<Strin
 /// Read a COPC file: every node, or only the nodes that meet `region`, and
 /// of those only the points inside it. The local origin is the one a whole
 /// read gives (the header's minimum corner), so a region read is exactly
-/// the whole read's points inside the region, in the same order.
+/// the whole read's points inside the region, in the same order. Nodes are
+/// decoded on every core (one reader per thread), in file order.
 pub fn read_copc(
     path: &Path,
     region: Option<&Region>,
     progress: Option<ProgressFn<'_>>,
 ) -> Result<(PointCloud, CopcStats), CloudError> {
     let name = path.display().to_string();
-    let file = std::fs::File::open(path).map_err(|source| CloudError::Io { path: name.clone(), source })?;
-    let file_len = file.metadata().map_err(|source| CloudError::Io { path: name.clone(), source })?.len();
-    super::las_io::guarded(&name, || {
-        read_copc_from(BufReader::with_capacity(1 << 20, file), file_len, &name, region, progress)
-    })
+    super::las_io::guarded(&name, || read_copc_guarded(path, &name, region, progress))
 }
 
-fn read_copc_from<R: Read + Seek + Send + Sync>(
-    read: R,
-    file_len: u64,
+/// One thread's share of a read: points, attributes, points decoded.
+struct Part {
+    points: Vec<[f32; 3]>,
+    class: Vec<u8>,
+    intensity: Vec<u16>,
+    ret: Vec<u8>,
+    rgb: Option<Vec<[u16; 3]>>,
+    decoded: u64,
+}
+
+fn open_reader(path: &Path, name: &str) -> Result<CopcReader<'static, BufReader<std::fs::File>>, CloudError> {
+    let file = std::fs::File::open(path).map_err(|source| CloudError::Io { path: name.to_string(), source })?;
+    CopcReader::new(BufReader::with_capacity(1 << 20, file))
+        .map_err(|e| CloudError::Las { path: name.to_string(), reason: format!("not a COPC file: {e}") })
+}
+
+fn read_copc_guarded(
+    path: &Path,
     name: &str,
     region: Option<&Region>,
     progress: Option<ProgressFn<'_>>,
 ) -> Result<(PointCloud, CopcStats), CloudError> {
     let bad = |reason: String| CloudError::Las { path: name.to_string(), reason };
-    let mut reader = CopcReader::new(read).map_err(|e| bad(format!("not a COPC file: {e}")))?;
+    let file_len = std::fs::metadata(path).map_err(|source| CloudError::Io { path: name.to_string(), source })?.len();
+    let reader = open_reader(path, name)?;
     let header = reader.header().clone();
     let info = header.copc_info_vlr().ok_or_else(|| bad("no COPC info VLR".into()))?;
     let record_len = u64::from(header.point_format().len()).max(1);
     let mut entries: Vec<Entry> = reader.hierarchy_entries().filter(|e| e.point_count > 0).collect();
+    drop(reader);
     let mut stats =
         CopcStats { nodes_total: entries.len(), points_total: header.number_of_points(), ..Default::default() };
     for e in &entries {
@@ -201,59 +218,116 @@ fn read_copc_from<R: Read + Seek + Send + Sync>(
     stats.nodes_read = entries.len();
     let to_decode: u64 = entries.iter().map(|e| e.point_count as u64).sum();
 
-    // The origin a whole read gives: the header's minimum corner.
+    // The origin a whole read gives: the header's minimum corner (the
+    // octree cube's corner if the header's bounds are garbage).
     let hb = header.bounds();
     let mut origin = [hb.min.x, hb.min.y, hb.min.z].map(f64::floor);
-    let mut origin_set = origin.iter().all(|v| v.is_finite() && v.abs() < 1e12);
+    if !origin.iter().all(|v| v.is_finite() && v.abs() < 1e12) {
+        let h = info.halfsize;
+        origin = [info.center_x - h, info.center_y - h, info.center_z - h].map(f64::floor);
+    }
     let has_rgb = header.point_format().has_color;
-    let mut points: Vec<[f32; 3]> = Vec::new();
-    let (mut class, mut intensity, mut ret) = (Vec::new(), Vec::new(), Vec::new());
-    let mut rgb = has_rgb.then(Vec::new);
-    for e in &entries {
-        let data = reader.read_entry(e).map_err(|e| bad(format!("octree node: {e}")))?;
-        let keep: Vec<bool> = match region {
-            Some(r) => data.x().zip(data.y()).map(|(x, y)| r.contains(x, y)).collect(),
-            None => vec![true; data.len()],
-        };
-        for (((x, y), z), &k) in data.x().zip(data.y()).zip(data.z()).zip(&keep) {
-            if !k {
-                continue;
-            }
-            if !(x.is_finite() && y.is_finite() && z.is_finite()) {
-                return Err(CloudError::NonFinite { path: name.to_string(), index: points.len() as u64, x, y, z });
-            }
-            if !origin_set {
-                origin = [x, y, z].map(f64::floor);
-                origin_set = true;
-            }
-            let local = [x - origin[0], y - origin[1], z - origin[2]];
-            if local.iter().any(|d| d.abs() > MAX_LOCAL) {
-                return Err(CloudError::Extent { path: name.to_string(), index: points.len() as u64 });
-            }
-            points.push(local.map(|d| d as f32));
-        }
-        let kept = |i: &usize| keep[*i];
-        class.extend(data.classification().enumerate().filter(|(i, _)| kept(i)).map(|(_, c)| c));
-        intensity.extend(data.intensity().enumerate().filter(|(i, _)| kept(i)).map(|(_, c)| c));
-        ret.extend(data.return_number().enumerate().filter(|(i, _)| kept(i)).map(|(_, c)| c));
-        if let (Some(v), Some(c)) = (rgb.as_mut(), data.rgb()) {
-            v.extend(c.enumerate().filter(|(i, _)| kept(i)).map(|(_, (r, g, b))| [r, g, b]));
-        }
-        stats.points_decoded += data.len() as u64;
-        if let Some(cb) = progress {
-            cb(stats.points_decoded as f64 / to_decode.max(1) as f64);
+    let decoded = std::sync::atomic::AtomicU64::new(0);
+    // Contiguous runs of nodes of about equal point counts, one per thread.
+    let threads = crate::par::threads_for(to_decode as usize, 100_000);
+    let mut runs: Vec<&[Entry]> = Vec::with_capacity(threads);
+    let (mut start, mut acc) = (0, 0u64);
+    for (i, e) in entries.iter().enumerate() {
+        acc += e.point_count as u64;
+        if acc * threads as u64 >= to_decode * (runs.len() as u64 + 1) && runs.len() + 1 < threads {
+            runs.push(&entries[start..=i]);
+            start = i + 1;
         }
     }
-    stats.points_kept = points.len() as u64;
-    if points.is_empty() {
+    runs.push(&entries[start..]);
+    let decode_run = |run: &[Entry]| -> Result<Part, CloudError> {
+        let mut reader = open_reader(path, name)?;
+        let mut part = Part {
+            points: Vec::new(),
+            class: Vec::new(),
+            intensity: Vec::new(),
+            ret: Vec::new(),
+            rgb: has_rgb.then(Vec::new),
+            decoded: 0,
+        };
+        for e in run {
+            let data = reader.read_entry(e).map_err(|e| bad(format!("octree node: {e}")))?;
+            let keep: Vec<bool> = match region {
+                Some(r) => data.x().zip(data.y()).map(|(x, y)| r.contains(x, y)).collect(),
+                None => vec![true; data.len()],
+            };
+            for (((x, y), z), &k) in data.x().zip(data.y()).zip(data.z()).zip(&keep) {
+                if !k {
+                    continue;
+                }
+                if !(x.is_finite() && y.is_finite() && z.is_finite()) {
+                    return Err(CloudError::NonFinite {
+                        path: name.to_string(),
+                        index: part.points.len() as u64,
+                        x,
+                        y,
+                        z,
+                    });
+                }
+                let local = [x - origin[0], y - origin[1], z - origin[2]];
+                if local.iter().any(|d| d.abs() > MAX_LOCAL) {
+                    return Err(CloudError::Extent { path: name.to_string(), index: part.points.len() as u64 });
+                }
+                part.points.push(local.map(|d| d as f32));
+            }
+            let kept = |i: &usize| keep[*i];
+            part.class.extend(data.classification().enumerate().filter(|(i, _)| kept(i)).map(|(_, c)| c));
+            part.intensity.extend(data.intensity().enumerate().filter(|(i, _)| kept(i)).map(|(_, c)| c));
+            part.ret.extend(data.return_number().enumerate().filter(|(i, _)| kept(i)).map(|(_, c)| c));
+            if let (Some(v), Some(c)) = (part.rgb.as_mut(), data.rgb()) {
+                v.extend(c.enumerate().filter(|(i, _)| kept(i)).map(|(_, (r, g, b))| [r, g, b]));
+            }
+            part.decoded += data.len() as u64;
+            decoded.fetch_add(data.len() as u64, std::sync::atomic::Ordering::Relaxed);
+        }
+        Ok(part)
+    };
+    // Workers decode; this thread reports progress until they are done.
+    let parts: Vec<Result<Part, CloudError>> = std::thread::scope(|s| {
+        let handles: Vec<_> = runs.iter().map(|run| s.spawn(|| decode_run(run))).collect();
+        while !handles.iter().all(|h| h.is_finished()) {
+            if let Some(cb) = progress {
+                cb(decoded.load(std::sync::atomic::Ordering::Relaxed) as f64 / to_decode.max(1) as f64);
+            }
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        handles.into_iter().map(|h| h.join().unwrap_or_else(|_| Err(bad("corrupt point data".into())))).collect()
+    });
+    let mut parts = parts.into_iter().collect::<Result<Vec<Part>, CloudError>>()?.into_iter();
+    let mut all = parts.next().expect("at least one run");
+    for p in parts {
+        all.points.extend(p.points);
+        all.class.extend(p.class);
+        all.intensity.extend(p.intensity);
+        all.ret.extend(p.ret);
+        if let (Some(a), Some(b)) = (all.rgb.as_mut(), p.rgb) {
+            a.extend(b);
+        }
+        all.decoded += p.decoded;
+    }
+    if let Some(cb) = progress {
+        cb(1.0);
+    }
+    stats.points_decoded = all.decoded;
+    stats.points_kept = all.points.len() as u64;
+    if all.points.is_empty() {
         return Err(match region {
             Some(r) => CloudError::EmptyRegion { path: name.to_string(), region: r.to_string() },
             None => CloudError::Empty { path: name.to_string() },
         });
     }
-    let attributes =
-        Attributes { classification: Some(class), intensity: Some(intensity), rgb, return_number: Some(ret) };
-    Ok((PointCloud { origin, points, attributes }, stats))
+    let attributes = Attributes {
+        classification: Some(all.class),
+        intensity: Some(all.intensity),
+        rgb: all.rgb,
+        return_number: Some(all.ret),
+    };
+    Ok((PointCloud { origin, points: all.points, attributes }, stats))
 }
 
 /// How a COPC file is written.
@@ -314,7 +388,7 @@ fn key_at(code: u64, level: u32) -> VoxelKey {
 fn build_nodes(sorted: &mut [(u64, u32)], level: u32, out: &mut Vec<(VoxelKey, Vec<u32>)>) {
     let Some(&(first, _)) = sorted.first() else { return };
     let key = key_at(first, level);
-    if level == MAX_DEPTH {
+    if level == MAX_DEPTH || (level > 0 && sorted.len() <= LEAF_POINTS) {
         out.push((key, sorted.iter().map(|&(_, i)| i).collect()));
         return;
     }

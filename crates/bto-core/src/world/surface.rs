@@ -182,10 +182,6 @@ impl SurfaceModel {
         }
         let origin = [b.min[0], b.min[1]];
         let n = nx * ny;
-        let mut top = vec![f32::NAN; n];
-        let mut minz = vec![f32::NAN; n];
-        let mut ground_min = vec![f32::NAN; n];
-        let mut roof = vec![f32::NAN; n];
         let class = cloud.attributes.classification.as_deref();
         let classified = class.is_some_and(|c| c.iter().any(|&k| k == CLASS_GROUND || k == CLASS_BUILDING));
         let idx = |p: &[f32; 3]| {
@@ -196,6 +192,13 @@ impl SurfaceModel {
         let upd = |slot: &mut f32, z: f32, op: fn(f32, f32) -> f32| {
             *slot = if slot.is_nan() { z } else { op(*slot, z) };
         };
+        // Serial on purpose: per-thread layers cost 16 bytes per cell and
+        // thread (32 MB per thread at 2 M cells), which broke the 40 bytes
+        // per point budget on 10 M-point clouds for 0.1-0.2 s.
+        let mut top = vec![f32::NAN; n];
+        let mut minz = vec![f32::NAN; n];
+        let mut ground_min = vec![f32::NAN; n];
+        let mut roof = vec![f32::NAN; n];
         for (i, p) in cloud.points.iter().enumerate() {
             let c = idx(p);
             upd(&mut top[c], p[2], f32::max);
@@ -254,11 +257,14 @@ impl SurfaceModel {
     /// Fraction of the points that lie within `band` metres of their cell's
     /// top: near 1 for airborne scans (roofs and ground, no facades).
     pub fn top_surface_fraction(&self, cloud: &PointCloud, band: f32) -> f64 {
-        let near = cloud
-            .points
-            .iter()
-            .filter(|p| self.cell_of(p[0] as f64, p[1] as f64).is_some_and(|c| self.top[c] - p[2] <= band))
-            .count();
+        let near: usize = crate::par::map_ranges(cloud.len(), 1 << 20, |r| {
+            cloud.points[r]
+                .iter()
+                .filter(|p| self.cell_of(p[0] as f64, p[1] as f64).is_some_and(|c| self.top[c] - p[2] <= band))
+                .count()
+        })
+        .into_iter()
+        .sum();
         near as f64 / cloud.len().max(1) as f64
     }
 }
