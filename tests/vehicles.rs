@@ -164,9 +164,12 @@ fn a_commanded_path_through_a_building_is_a_collision_at_the_facade() {
         smooth_error: None,
         total_time_ms: 0.0,
     };
+    let app_scenario = app.world().resource::<bto_sim::app::scenario::Scenario>().clone();
     {
         let mut plan = app.world_mut().resource_mut::<PlanState>();
+        let scenario = app_scenario.clone();
         plan.outcome = Some(Arc::new(PlanOutcome {
+            scenario,
             result,
             scene,
             cloud: planning,

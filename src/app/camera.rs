@@ -79,12 +79,17 @@ fn spawn_camera(mut commands: Commands) {
     commands.insert_resource(ClearColor(Color::srgb(0.08, 0.09, 0.11)));
 }
 
-fn mouse_orbit(
+pub(crate) fn mouse_orbit(
     buttons: Res<ButtonInput<MouseButton>>,
     motion: Res<AccumulatedMouseMotion>,
     scroll: Res<AccumulatedMouseScroll>,
+    capture: Option<Res<super::ui::PointerCapture>>,
     mut cams: Query<&mut OrbitCamera>,
 ) {
+    // A click that places or drags a marker does not move the camera.
+    if capture.is_some_and(|c| c.0) {
+        return;
+    }
     for mut cam in &mut cams {
         let d = motion.delta;
         if buttons.pressed(MouseButton::Left) {

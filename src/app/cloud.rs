@@ -235,6 +235,12 @@ impl SceneKey {
     }
 }
 
+/// Do two scenarios need different scenes (safe distance, step, vehicle
+/// size, headroom, ceiling, obstacle mode, filters)?
+pub fn scene_settings_differ(a: &Scenario, b: &Scenario) -> bool {
+    SceneKey::of(a) != SceneKey::of(b)
+}
+
 /// Sent when a scene is ready to plan in.
 #[derive(Message, Debug, Clone)]
 pub struct SceneReady;

@@ -284,7 +284,7 @@ fn run_app(
         }
         let plan = w.resource::<PlanState>();
         match &plan.status {
-            PlanStatus::Failed(msg) => return r.error(msg.clone(), t0),
+            PlanStatus::Failed(f) => return r.error(f.message.clone(), t0),
             PlanStatus::NoPath(_) | PlanStatus::Cancelled => break,
             PlanStatus::Done if scenario.vehicle.kind == VehicleKind::None => break,
             _ => {}

@@ -9,6 +9,7 @@
 
 pub mod camera;
 pub mod cloud;
+pub mod editor;
 pub mod headless;
 pub mod planning;
 pub mod points;
@@ -51,6 +52,7 @@ impl PluginGroup for HeadlessPlugins {
             .add(scenario::ScenarioPlugin)
             .add(planning::PlanningPlugin)
             .add(vehicle::VehiclePlugin)
+            .add(editor::EditorPlugin)
     }
 }
 

@@ -38,20 +38,161 @@ pub enum PlanStatus {
     Done,
     NoPath(StopReason),
     Cancelled,
-    Failed(String),
+    Failed(PlanFailure),
 }
 
-/// Trees as they grow, shared with the planning task.
-#[derive(Default, Clone)]
+/// Which part of the scenario a refused plan points at, so the panel can
+/// show the error at that field.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FailureKind {
+    /// The start: inside an obstacle or the safe distance, outside the
+    /// cloud, above the ceiling, off the ground (rover).
+    Start,
+    Goal,
+    /// A parameter (step, threshold, iterations…).
+    Setting,
+    /// The vehicle's ground grid could not be built.
+    Ground,
+}
+
+/// A plan that was refused before or while searching.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanFailure {
+    pub kind: FailureKind,
+    pub message: String,
+}
+
+impl std::fmt::Display for PlanFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl PlanFailure {
+    fn from_pipeline(e: &bto_core::PipelineError) -> FailureKind {
+        use bto_core::{PipelineError, PlanError};
+        match e {
+            PipelineError::Plan(PlanError::BadStart { .. }) => FailureKind::Start,
+            PipelineError::Plan(PlanError::BadGoal { .. }) => FailureKind::Goal,
+            _ => FailureKind::Setting,
+        }
+    }
+
+    fn from_ground(e: &ground_plan::GroundPlanError) -> FailureKind {
+        use ground_plan::GroundPlanError as G;
+        match e {
+            G::OffGround { which, .. } | G::NotDrivable { which, .. } => {
+                if *which == "start" {
+                    FailureKind::Start
+                } else {
+                    FailureKind::Goal
+                }
+            }
+            G::Grid(_) => FailureKind::Ground,
+            G::Plan(p) => Self::from_pipeline(p),
+        }
+    }
+}
+
+/// A search tree as drawn: positions and parent links only.
+#[derive(Default, Clone, Debug, PartialEq)]
+pub struct TreeView {
+    pub nodes: Vec<Point>,
+    pub parents: Vec<Option<usize>>,
+}
+
+impl TreeView {
+    /// Bring this copy up to `tree` by copying only what changed: the new
+    /// nodes, and the parent links that changed (RRT* rewires). Returns the
+    /// lowest index that changed (`None`: nothing did).
+    pub fn sync(&mut self, tree: &Tree) -> Option<usize> {
+        self.sync_parts(&tree.nodes, &tree.parents)
+    }
+
+    fn sync_parts(&mut self, nodes: &[Point], parents: &[Option<usize>]) -> Option<usize> {
+        // Another tree (a new search, another anytime restart): start over.
+        let old = self.nodes.len();
+        if old > nodes.len() || (old > 0 && (self.nodes[0] != nodes[0] || self.nodes[old - 1] != nodes[old - 1])) {
+            self.nodes.clear();
+            self.parents.clear();
+            self.fill(nodes, parents);
+            return Some(0);
+        }
+        self.fill(nodes, parents)
+    }
+
+    fn fill(&mut self, nodes: &[Point], parents: &[Option<usize>]) -> Option<usize> {
+        let old = self.nodes.len();
+        let mut first = (nodes.len() > old).then_some(old);
+        for (i, (mine, theirs)) in self.parents.iter_mut().zip(parents).enumerate() {
+            if mine != theirs {
+                *mine = *theirs;
+                first = Some(first.map_or(i, |f: usize| f.min(i)));
+            }
+        }
+        self.nodes.extend_from_slice(&nodes[old..]);
+        self.parents.extend_from_slice(&parents[old..]);
+        first
+    }
+
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    /// Edges (child, parent) of the nodes `from..to`.
+    pub fn edges(&self, from: usize, to: usize) -> impl Iterator<Item = (Point, Point)> + '_ {
+        let to = to.min(self.nodes.len());
+        (from.min(to)..to).filter_map(|i| self.parents[i].map(|p| (self.nodes[i], self.nodes[p])))
+    }
+}
+
+/// Trees as they grow, shared with the planning task; updated in place
+/// with only what changed (see [`TreeView::sync`]).
+#[derive(Default, Clone, Debug)]
 pub struct LiveTrees {
     pub version: u64,
     pub iteration: usize,
-    pub start: Tree,
-    pub goal: Tree,
+    pub start: TreeView,
+    pub goal: TreeView,
+    /// Lowest node index changed in each tree since the last redraw.
+    pub dirty_from: [Option<usize>; 2],
+}
+
+impl LiveTrees {
+    /// Copy what changed in the trees (start, goal) into this view.
+    pub fn sync(&mut self, iteration: usize, start: &Tree, goal: &Tree) {
+        let changed = [self.start.sync(start), self.goal.sync(goal)];
+        self.mark(iteration, changed);
+    }
+
+    /// Copy what changed in another view (the task's) into this one.
+    pub fn sync_from(&mut self, other: &LiveTrees) {
+        let changed = [
+            self.start.sync_parts(&other.start.nodes, &other.start.parents),
+            self.goal.sync_parts(&other.goal.nodes, &other.goal.parents),
+        ];
+        self.mark(other.iteration, changed);
+    }
+
+    fn mark(&mut self, iteration: usize, changed: [Option<usize>; 2]) {
+        for (d, c) in self.dirty_from.iter_mut().zip(changed) {
+            if let Some(c) = c {
+                *d = Some(d.map_or(c, |d| d.min(c)));
+            }
+        }
+        self.iteration = iteration;
+        self.version += 1;
+    }
 }
 
 /// A finished search.
 pub struct PlanOutcome {
+    /// The scenario as it was when this plan was requested.
+    pub scenario: Scenario,
     pub result: PipelineResult,
     pub scene: Arc<Scene>,
     /// The cloud planned in (its origin maps local → file coordinates).
@@ -64,9 +205,10 @@ pub struct PlanOutcome {
 }
 
 /// What a planning task returns.
-type JobResult = Result<(PipelineResult, Option<Arc<GroundGrid>>), String>;
+type JobResult = Result<(PipelineResult, Option<Arc<GroundGrid>>), PlanFailure>;
 
 struct Job {
+    scenario: Scenario,
     task: Task<JobResult>,
     cancel: Arc<AtomicBool>,
     live: Arc<Mutex<LiveTrees>>,
@@ -87,6 +229,8 @@ pub struct PlanState {
     pub outcome_version: u64,
     pending: bool,
     auto_planned: bool,
+    /// Version of the task's live trees last copied.
+    seen_live: u64,
     job: Option<Job>,
     /// Jobs cancelled but not yet finished (dropped when they end).
     draining: Vec<Job>,
@@ -101,6 +245,7 @@ impl Default for PlanState {
             outcome_version: 0,
             pending: false,
             auto_planned: false,
+            seen_live: 0,
             job: None,
             draining: Vec::new(),
         }
@@ -197,23 +342,25 @@ pub fn plan_scenario(
     scene: &Scene,
     cloud: &PointCloud,
     control: &Control<'_>,
-) -> Result<(PipelineResult, Option<Arc<GroundGrid>>), String> {
+) -> Result<(PipelineResult, Option<Arc<GroundGrid>>), PlanFailure> {
     let start = cloud.to_local(&scenario.start_point());
     let goal = cloud.to_local(&scenario.goal_point());
     let to_file = |p: &Point| cloud.to_file(p);
     if scenario.vehicle.kind == VehicleKind::Rover {
         let margin = bto_core::vehicle::ROVER_TRACKING_MARGIN + scenario.params.vehicle_radius;
-        let grid =
-            ground_plan::ground_grid(cloud, scene, &scenario.vehicle.rover, margin).map_err(|e| e.to_string())?;
+        let grid = ground_plan::ground_grid(cloud, scene, &scenario.vehicle.rover, margin)
+            .map_err(|e| PlanFailure { kind: FailureKind::Ground, message: e.to_string() })?;
         let params = ground_pipeline_params(scenario, scene, &grid);
-        let r = ground_plan::plan_on_ground(&grid, start, goal, &params, control)
-            .map_err(|e| e.map_points(to_file).to_string())?;
+        let r = ground_plan::plan_on_ground(&grid, start, goal, &params, control).map_err(|e| PlanFailure {
+            kind: PlanFailure::from_ground(&e),
+            message: e.map_points(to_file).to_string(),
+        })?;
         return Ok((r, Some(Arc::new(grid))));
     }
     let params = pipeline_params(scenario, scene);
     Pipeline::run(&scene.world, start, goal, &params, control)
         .map(|r| (r, None))
-        .map_err(|e| e.map_points(to_file).to_string())
+        .map_err(|e| PlanFailure { kind: PlanFailure::from_pipeline(&e), message: e.map_points(to_file).to_string() })
 }
 
 fn start_job(scenario: Res<Scenario>, clouds: Res<CloudState>, mut state: ResMut<PlanState>) {
@@ -231,15 +378,13 @@ fn start_job(scenario: Res<Scenario>, clouds: Res<CloudState>, mut state: ResMut
     let budget = Duration::from_secs_f64(scenario.params.time_limit);
     let cancel = Arc::new(AtomicBool::new(false));
     let live = Arc::new(Mutex::new(LiveTrees::default()));
-    state.live = LiveTrees::default();
+    state.seen_live = 0;
     let (task_scene, task_cancel, task_live) = (scene.clone(), cancel.clone(), live.clone());
     let task = AsyncComputeTaskPool::get().spawn(async move {
+        // Only the new nodes (and rewired links) are copied.
         let report = |p: &Progress<'_>| {
             if let Ok(mut l) = task_live.lock() {
-                l.version += 1;
-                l.iteration = p.iteration;
-                l.start = p.trees[0].clone();
-                l.goal = p.trees[1].clone();
+                l.sync(p.iteration, p.trees[0], p.trees[1]);
             }
         };
         let control = Control {
@@ -251,18 +396,21 @@ fn start_job(scenario: Res<Scenario>, clouds: Res<CloudState>, mut state: ResMut
         plan_scenario(&task_scenario, &task_scene, &task_cloud, &control)
     });
     state.status = PlanStatus::Running;
-    state.job = Some(Job { task, cancel, live, scene, cloud, start, goal, started: Instant::now() });
+    let scenario = scenario.clone();
+    state.job = Some(Job { scenario, task, cancel, live, scene, cloud, start, goal, started: Instant::now() });
 }
 
 fn poll_job(mut state: ResMut<PlanState>) {
     // Finished cancelled jobs are simply dropped.
     state.draining.retain_mut(|j| check_ready(&mut j.task).is_none());
     let Some(job) = state.job.as_mut() else { return };
-    let snapshot = job.live.lock().ok().map(|l| (l.version, l.clone()));
-    if let Some((version, live)) = snapshot
-        && version != state.live.version
+    // Copy what changed since the last frame, and only when something did.
+    let shared = job.live.clone();
+    if let Ok(l) = shared.lock()
+        && l.version != state.seen_live
     {
-        state.live = live;
+        state.seen_live = l.version;
+        state.live.sync_from(&l);
     }
     let job = state.job.as_mut().expect("checked above");
     let Some(result) = check_ready(&mut job.task) else { return };
@@ -274,15 +422,12 @@ fn poll_job(mut state: ResMut<PlanState>) {
             // Nothing older than the refused request stays on screen.
             state.outcome = None;
             state.outcome_version += 1;
-            state.live = LiveTrees { version: state.live.version + 1, ..Default::default() };
+            let empty = Tree::default();
+            state.live.sync(0, &empty, &empty);
         }
         Ok((result, ground)) => {
-            state.live = LiveTrees {
-                version: state.live.version + 1,
-                iteration: result.plan.iterations,
-                start: result.plan.start_tree.clone(),
-                goal: result.plan.goal_tree.clone(),
-            };
+            let (s, g) = (&result.plan.start_tree, &result.plan.goal_tree);
+            state.live.sync(result.plan.iterations, s, g);
             state.status = match result.plan.stop {
                 StopReason::Found => PlanStatus::Done,
                 StopReason::Cancelled => PlanStatus::Cancelled,
@@ -306,6 +451,7 @@ fn poll_job(mut state: ResMut<PlanState>) {
                 warn!("{e}");
             }
             state.outcome = Some(Arc::new(PlanOutcome {
+                scenario: job.scenario,
                 result,
                 scene: job.scene,
                 cloud: job.cloud,

@@ -1,35 +1,33 @@
-//! The egui panel: status and progress, scenario fields, plan / cancel,
-//! layers, and scenario save / load. It only reads state and sends
-//! messages or edits the scenario; the other plugins do the work.
+//! The egui panel: one small function per section (files, cloud, mission,
+//! planner, vehicle, plan, check, plots, layers) over the plain state
+//! functions of [`super::editor`]. It reads state, edits the scenario and
+//! sends messages; the other plugins do the work (file I/O included).
+//! Also here: keyboard shortcuts, dropped files, and placing or dragging
+//! start and goal on the cloud with the mouse.
 
-use std::path::PathBuf;
-
+use bevy::ecs::system::SystemParam;
 use bevy::prelude::*;
+use bevy::window::{FileDragAndDrop, PrimaryWindow};
+use bevy_egui::input::egui_wants_any_keyboard_input;
 use bevy_egui::{EguiContexts, EguiPlugin, EguiPrimaryContextPass, egui};
+use egui_plot::{Bar, BarChart, Legend, Line, Plot, VLine};
 
-use bto_core::StageName;
 use bto_core::scene::ObstacleChoice;
+use bto_core::vehicle::VehicleKind;
+use bto_core::{CollisionWorld, StageName};
 
 use super::camera::FrameCloud;
-use super::cloud::{CloudState, CloudStatus};
-use super::planning::{CancelPlan, PlanRequest, PlanState, PlanStatus};
+use super::cloud::{AutoMission, CloudState, CloudStatus};
+use super::editor::{self, CheckState, EditorRequest, EditorState, PlaceMode};
+use super::planning::{CancelPlan, FailureKind, PlanRequest, PlanState, PlanStatus};
 use super::points::ColorMode;
-use super::scenario::{PlannerChoice, Scenario};
+use super::scenario::{ExpectOutcome, PlannerChoice, Scenario};
 use super::vehicle::{ResetSimulation, SimState, SimStatus, SimulateRequest};
-use super::viz::Layers;
-use bto_core::vehicle::VehicleKind;
+use super::viz::{Layers, Marker};
 
-#[derive(Resource)]
-struct UiState {
-    scenario_path: String,
-    message: Option<String>,
-}
-
-impl Default for UiState {
-    fn default() -> Self {
-        Self { scenario_path: "scenario.toml".into(), message: None }
-    }
-}
+/// Set while a click places or drags a marker: the camera does not orbit.
+#[derive(Resource, Default)]
+pub struct PointerCapture(pub bool);
 
 pub struct UiPlugin;
 
@@ -38,35 +36,81 @@ impl Plugin for UiPlugin {
         if !app.is_plugin_added::<EguiPlugin>() {
             app.add_plugins(EguiPlugin::default());
         }
-        app.init_resource::<UiState>()
+        // The desktop app remembers recent files between sessions.
+        app.insert_resource(EditorState::for_user())
+            .init_resource::<PointerCapture>()
             .add_systems(EguiPrimaryContextPass, panel)
-            .add_systems(Update, shortcuts.in_set(super::SimSystems::Input));
+            .add_systems(
+                Update,
+                (
+                    shortcuts.run_if(not(egui_wants_any_keyboard_input)),
+                    dropped_files,
+                    place_and_drag.before(super::camera::mouse_orbit),
+                )
+                    .in_set(super::SimSystems::Input),
+            );
+    }
+}
+
+/// Every action that has a key. The panel's tooltips name them.
+#[derive(SystemParam)]
+struct Actions<'w> {
+    plan: MessageWriter<'w, PlanRequest>,
+    cancel: MessageWriter<'w, CancelPlan>,
+    simulate: MessageWriter<'w, SimulateRequest>,
+    reset: MessageWriter<'w, ResetSimulation>,
+    frame: MessageWriter<'w, FrameCloud>,
+    editor: MessageWriter<'w, EditorRequest>,
+}
+
+fn toggle_pause(time: &mut Time<Virtual>) {
+    if time.is_paused() {
+        time.unpause();
+    } else {
+        time.pause();
     }
 }
 
 fn shortcuts(
     keys: Res<ButtonInput<KeyCode>>,
-    mut plan: MessageWriter<PlanRequest>,
-    mut cancel: MessageWriter<CancelPlan>,
-    mut simulate: MessageWriter<SimulateRequest>,
+    mut actions: Actions,
     mut time: ResMut<Time<Virtual>>,
     mut layers: ResMut<Layers>,
+    mut ed: ResMut<EditorState>,
 ) {
-    if keys.just_pressed(KeyCode::KeyG) {
-        simulate.write(SimulateRequest);
+    let ctrl = keys.any_pressed([KeyCode::ControlLeft, KeyCode::ControlRight]);
+    if ctrl && keys.just_pressed(KeyCode::KeyS) {
+        let path = ed.scenario_path.clone().into();
+        actions.editor.write(EditorRequest::SaveScenario(path));
+        return;
     }
-    if keys.just_pressed(KeyCode::Space) {
-        if time.is_paused() {
-            time.unpause();
-        } else {
-            time.pause();
-        }
+    if ctrl {
+        return;
     }
     if keys.just_pressed(KeyCode::KeyP) {
-        plan.write(PlanRequest);
+        actions.plan.write(PlanRequest);
     }
     if keys.just_pressed(KeyCode::Escape) {
-        cancel.write(CancelPlan);
+        actions.cancel.write(CancelPlan);
+        ed.place = PlaceMode::Off;
+    }
+    if keys.just_pressed(KeyCode::KeyG) {
+        actions.simulate.write(SimulateRequest);
+    }
+    if keys.just_pressed(KeyCode::Backspace) {
+        actions.reset.write(ResetSimulation);
+    }
+    if keys.just_pressed(KeyCode::Space) {
+        toggle_pause(&mut time);
+    }
+    if keys.just_pressed(KeyCode::KeyH) {
+        actions.editor.write(EditorRequest::RunCheck);
+    }
+    if keys.just_pressed(KeyCode::Digit1) {
+        ed.place = if ed.place == PlaceMode::Start { PlaceMode::Off } else { PlaceMode::Start };
+    }
+    if keys.just_pressed(KeyCode::Digit2) {
+        ed.place = if ed.place == PlaceMode::Goal { PlaceMode::Off } else { PlaceMode::Goal };
     }
     if keys.just_pressed(KeyCode::KeyT) {
         let on = !(layers.start_tree && layers.goal_tree);
@@ -75,6 +119,80 @@ fn shortcuts(
     }
     if keys.just_pressed(KeyCode::KeyB) {
         layers.solid = !layers.solid;
+    }
+}
+
+/// A file dropped on the window: a scenario (.toml) or a cloud / map.
+fn dropped_files(mut drops: MessageReader<FileDragAndDrop>, mut tx: MessageWriter<EditorRequest>) {
+    for d in drops.read() {
+        if let FileDragAndDrop::DroppedFile { path_buf, .. } = d {
+            let toml = path_buf.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+            tx.write(if toml {
+                EditorRequest::OpenScenario(path_buf.clone())
+            } else {
+                EditorRequest::OpenCloud(path_buf.clone())
+            });
+        }
+    }
+}
+
+/// Place start or goal where the cursor meets the cloud's surface: in a
+/// place mode (buttons, keys 1 / 2), with Shift (start) or Alt (goal)
+/// held, or by dragging a marker. Plain drags still orbit the camera.
+#[allow(clippy::too_many_arguments)]
+fn place_and_drag(
+    buttons: Res<ButtonInput<MouseButton>>,
+    keys: Res<ButtonInput<KeyCode>>,
+    window: Query<&Window, With<PrimaryWindow>>,
+    camera: Query<(&Camera, &GlobalTransform)>,
+    markers: Query<(&Marker, &GlobalTransform)>,
+    clouds: Res<CloudState>,
+    mut ed: ResMut<EditorState>,
+    mut scenario: ResMut<Scenario>,
+    mut capture: ResMut<PointerCapture>,
+    mut plan: MessageWriter<PlanRequest>,
+    egui_pointer: Option<Res<bevy_egui::input::EguiWantsInput>>,
+) {
+    let over_panel = egui_pointer.as_ref().is_some_and(|w| w.wants_any_pointer_input());
+    if !buttons.pressed(MouseButton::Left) {
+        if ed.dragging.take().is_some() {
+            // Released: plan from the new placement, like a navigation goal.
+            ed.place = PlaceMode::Off;
+            plan.write(PlanRequest);
+        }
+        capture.0 = false;
+        return;
+    }
+    let (Ok(window), Ok((cam, cam_tf))) = (window.single(), camera.single()) else { return };
+    let Some(cursor) = window.cursor_position() else { return };
+    if buttons.just_pressed(MouseButton::Left) && !over_panel {
+        let shift = keys.any_pressed([KeyCode::ShiftLeft, KeyCode::ShiftRight]);
+        let alt = keys.any_pressed([KeyCode::AltLeft, KeyCode::AltRight]);
+        ed.dragging = match (ed.place, shift, alt) {
+            (PlaceMode::Off, true, _) => Some(PlaceMode::Start),
+            (PlaceMode::Off, _, true) => Some(PlaceMode::Goal),
+            (PlaceMode::Off, _, _) => markers.iter().find_map(|(m, tf)| {
+                let on_screen = cam.world_to_viewport(cam_tf, tf.translation()).ok()?;
+                (on_screen.distance(cursor) < 14.0).then_some(match m {
+                    Marker::Start => PlaceMode::Start,
+                    Marker::Goal => PlaceMode::Goal,
+                })
+            }),
+            (mode, _, _) => Some(mode),
+        };
+    }
+    let Some(which) = ed.dragging else { return };
+    capture.0 = true;
+    let (Some(scene), Some(cloud)) = (clouds.scene.as_ref(), clouds.planning.as_ref()) else { return };
+    let Ok(ray) = cam.viewport_to_world(cam_tf, cursor) else { return };
+    let origin = super::from_bevy(ray.origin);
+    let dir = super::from_bevy_vec(ray.direction.as_vec3());
+    let Some(hit) = scene.surface.ray_hit(&origin, &dir, 100_000.0) else { return };
+    let p = editor::placement_from_hit(scene, cloud, &hit, scenario.vehicle.kind, ed.place_height);
+    match which {
+        PlaceMode::Start => scenario.start = p,
+        PlaceMode::Goal => scenario.goal = p,
+        PlaceMode::Off => {}
     }
 }
 
@@ -96,14 +214,271 @@ fn vehicle_label(k: VehicleKind) -> &'static str {
     }
 }
 
-/// Vehicle choice, simulate / reset / pause / speed, and the run's numbers.
+const RED: egui::Color32 = egui::Color32::LIGHT_RED;
+
+/// An optional value with an "auto" checkbox: unchecked, the value is the
+/// user's; checked, `auto` (shown) is used.
+fn auto_value(ui: &mut egui::Ui, label: &str, v: &mut Option<f64>, auto: Option<f64>, hint: &str) {
+    ui.horizontal(|ui| {
+        let mut is_auto = v.is_none();
+        if ui.checkbox(&mut is_auto, format!("{label} auto")).on_hover_text(hint).changed() {
+            *v = if is_auto { None } else { Some(auto.unwrap_or(1.0)) };
+        }
+        match v {
+            Some(x) => {
+                ui.add(egui::DragValue::new(x).speed(0.05).range(0.001..=1000.0).suffix(" m"));
+            }
+            None => {
+                ui.label(auto.map_or("(after the analysis)".into(), |a| format!("{a:.2} m")));
+            }
+        }
+    });
+}
+
+/// Scenario file, cloud file, recent files; dropping a file opens it.
+fn files_section(ui: &mut egui::Ui, ed: &mut EditorState, scenario: &Scenario, tx: &mut MessageWriter<EditorRequest>) {
+    let dirty = ed.is_dirty(scenario);
+    ui.heading(if dirty { "Files (unsaved changes •)" } else { "Files" });
+    ui.horizontal(|ui| {
+        ui.label("cloud");
+        ui.add(egui::TextEdit::singleline(&mut ed.cloud_path).desired_width(150.0).hint_text("path/to/cloud.laz"));
+        if ui
+            .button("Open")
+            .on_hover_text("open a .las/.laz/.ply cloud or a .bmp/.png map (or drop it on the window)")
+            .clicked()
+        {
+            tx.write(EditorRequest::OpenCloud(ed.cloud_path.clone().into()));
+        }
+    });
+    ui.horizontal(|ui| {
+        ui.label("scenario");
+        ui.add(egui::TextEdit::singleline(&mut ed.scenario_path).desired_width(120.0));
+        if ui.button("Open").on_hover_text("open a scenario (.toml), or drop it on the window").clicked() {
+            tx.write(EditorRequest::OpenScenario(ed.scenario_path.clone().into()));
+        }
+        if ui.button("Save").on_hover_text("save the scenario (Ctrl+S)").clicked() {
+            tx.write(EditorRequest::SaveScenario(ed.scenario_path.clone().into()));
+        }
+    });
+    if !ed.recent.is_empty() {
+        egui::ComboBox::from_id_salt("recent").selected_text("recent files").width(260.0).show_ui(ui, |ui| {
+            for p in ed.recent.clone() {
+                if ui.selectable_label(false, p.display().to_string()).clicked() {
+                    let toml = p.extension().is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+                    tx.write(if toml { EditorRequest::OpenScenario(p) } else { EditorRequest::OpenCloud(p) });
+                }
+            }
+        });
+    }
+    if let Some(n) = &ed.note {
+        if n.error {
+            ui.colored_label(RED, &n.text);
+        } else {
+            ui.label(&n.text);
+        }
+    }
+}
+
+fn cloud_section(ui: &mut egui::Ui, clouds: &CloudState, layers: &mut Layers, auto: &AutoMission) {
+    ui.heading("Cloud");
+    ui.label(clouds.path.as_ref().map_or("—".into(), |p| {
+        p.iter()
+            .map(|f| f.file_name().map_or_else(|| f.display().to_string(), |n| n.to_string_lossy().into_owned()))
+            .collect::<Vec<_>>()
+            .join(" + ")
+    }));
+    match &clouds.status {
+        CloudStatus::Failed(e) => {
+            ui.colored_label(RED, e);
+        }
+        CloudStatus::Loading => {
+            // Decoding runs on the asset threads; show how far it got.
+            match super::cloud::LoadProgress::fraction() {
+                Some(f) => ui.add(egui::ProgressBar::new(f).text(format!("decoding {:.0} %", f * 100.0))),
+                None => ui.label("reading the file…"),
+            };
+        }
+        CloudStatus::BuildingScene => {
+            ui.add(egui::ProgressBar::new(0.0).animate(true).text("building the collision scene"));
+        }
+        s => {
+            ui.label(format!("{s:?}"));
+        }
+    }
+    if let Some(c) = &clouds.cloud {
+        ui.horizontal(|ui| {
+            ui.label(format!("{} points, colour by", c.len()));
+            egui::ComboBox::from_id_salt("color").selected_text(layers.color_mode.label()).show_ui(ui, |ui| {
+                for m in ColorMode::ALL {
+                    if m.available(c) {
+                        ui.selectable_value(&mut layers.color_mode, m, m.label());
+                    }
+                }
+            });
+        });
+    }
+    ui.add(egui::Slider::new(&mut layers.point_size, 1.0..=8.0).text("point size (px)"));
+    if let Some(note) = &auto.note {
+        ui.label(note);
+    }
+    if let Some(s) = &clouds.scene {
+        ui.label(format!("obstacles: {} · step {:.2} m · safe {:.2} m", s.world.mode().name(), s.step, s.safe));
+    }
+}
+
+/// Start and goal: typed in file coordinates, or placed with the mouse.
+fn mission_section(
+    ui: &mut egui::Ui,
+    sc: &mut Scenario,
+    clouds: &CloudState,
+    ed: &mut EditorState,
+    failure: Option<(FailureKind, &str)>,
+) {
+    ui.heading("Start and goal");
+    for (name, p, mode, key, kind) in [
+        ("start", &mut sc.start, PlaceMode::Start, "1", FailureKind::Start),
+        ("goal", &mut sc.goal, PlaceMode::Goal, "2", FailureKind::Goal),
+    ] {
+        ui.horizontal(|ui| {
+            ui.label(name);
+            for v in p.iter_mut() {
+                ui.add(egui::DragValue::new(v).speed(0.5).max_decimals(2));
+            }
+            let on = ed.place == mode;
+            if ui
+                .selectable_label(on, "place")
+                .on_hover_text(format!(
+                    "click the cloud to place the {name} ({key}; or {} + click)",
+                    if mode == PlaceMode::Start { "Shift" } else { "Alt" }
+                ))
+                .clicked()
+            {
+                ed.place = if on { PlaceMode::Off } else { mode };
+            }
+        });
+        // An unusable placement is flagged before any planning.
+        if let Some(why) = super::cloud::placement_problem(clouds, *p) {
+            ui.colored_label(RED, format!("{name} {why}"));
+        } else if let Some((k, msg)) = failure
+            && k == kind
+        {
+            ui.colored_label(RED, msg);
+        }
+    }
+    ui.horizontal(|ui| {
+        ui.label("placed at");
+        ui.add(egui::DragValue::new(&mut ed.place_height).speed(0.1).range(0.0..=200.0).suffix(" m"));
+        ui.label(if sc.vehicle.kind == VehicleKind::Rover { "(rover: on the ground)" } else { "above the surface" });
+    });
+    ui.small("coordinates in the file's system · drag a marker to move it");
+}
+
+/// Planner, its parameters, and the scene settings (auto values shown).
+fn planner_section(ui: &mut egui::Ui, sc: &mut Scenario, clouds: &CloudState) {
+    ui.heading("Planner");
+    let scene = clouds.scene.as_deref();
+    egui::ComboBox::from_label("planner").selected_text(planner_label(sc.planner)).show_ui(ui, |ui| {
+        for p in [
+            PlannerChoice::Bto,
+            PlannerChoice::Rrt,
+            PlannerChoice::Birrt,
+            PlannerChoice::RrtConnect,
+            PlannerChoice::RrtStar,
+        ] {
+            ui.selectable_value(&mut sc.planner, p, planner_label(p));
+        }
+    });
+    egui::ComboBox::from_label("obstacles").selected_text(format!("{:?}", sc.params.obstacles)).show_ui(ui, |ui| {
+        for o in [ObstacleChoice::Auto, ObstacleChoice::Solid, ObstacleChoice::Points] {
+            ui.selectable_value(&mut sc.params.obstacles, o, format!("{o:?}"));
+        }
+    });
+    let p = &mut sc.params;
+    let density = scene.map(|s| &s.density);
+    auto_value(
+        ui,
+        "step",
+        &mut p.step,
+        density.map(|d| d.step),
+        "auto: 2·(mean + 3·std) of the 3rd-neighbour distance (density analysis)",
+    );
+    auto_value(
+        ui,
+        "safe distance",
+        &mut p.safe_distance,
+        density.map(|d| d.safe_distance - d.vehicle_radius),
+        "auto: mean + 3·std of the 3rd-neighbour distance",
+    );
+    if let Some(d) = density {
+        egui::CollapsingHeader::new("density analysis").show(ui, |ui| {
+            ui.label(format!("{} samples, k = {}: mean {:.3} m, std {:.3} m", d.sample_size, d.k, d.mean, d.std));
+            let bars: Vec<Bar> =
+                d.histogram.iter().map(|b| Bar::new((b.lo + b.hi) / 2.0, b.count as f64).width(b.hi - b.lo)).collect();
+            Plot::new("density")
+                .height(110.0)
+                .allow_drag(false)
+                .allow_zoom(false)
+                .allow_scroll(false)
+                .x_axis_label("k-NN distance (m)")
+                .show(ui, |pu| {
+                    pu.bar_chart(BarChart::new("samples", bars));
+                    pu.vline(VLine::new("mean + 3 std", d.mean + 3.0 * d.std));
+                });
+        });
+    }
+    let half_step = p.step.or(scene.map(|s| s.step)).map(|s| s / 2.0);
+    auto_value(ui, "threshold", &mut p.threshold, half_step, "tree-connection threshold; auto: half the step");
+    ui.horizontal(|ui| {
+        let mut ceiling = p.max_altitude.is_some();
+        if ui.checkbox(&mut ceiling, "ceiling").on_hover_text("upper limit of the planning volume (file z)").changed() {
+            p.max_altitude = ceiling.then(|| {
+                scene.map_or(50.0, |s| s.world.bounds().max[2] + clouds.planning.as_ref().map_or(0.0, |c| c.origin[2]))
+            });
+        }
+        if let Some(z) = p.max_altitude.as_mut() {
+            ui.add(egui::DragValue::new(z).speed(0.5).suffix(" m"));
+        }
+        ui.label("headroom");
+        ui.add(egui::DragValue::new(&mut p.headroom).speed(0.5).range(0.0..=1000.0).suffix(" m"));
+    });
+    ui.horizontal(|ui| {
+        ui.label("seed");
+        ui.add(egui::DragValue::new(&mut p.seed));
+        ui.label("max iters");
+        ui.add(egui::DragValue::new(&mut p.max_iters).range(1..=10_000_000));
+    });
+    ui.horizontal(|ui| {
+        ui.label("up-sample iters");
+        ui.add(egui::DragValue::new(&mut p.upsample_iters).range(0..=100_000));
+        ui.label("budget");
+        ui.add(egui::DragValue::new(&mut p.time_limit).speed(0.5).range(0.1..=3600.0).suffix(" s"));
+    });
+    ui.horizontal(|ui| {
+        ui.label("random prob");
+        ui.add(egui::DragValue::new(&mut p.random_prob).speed(0.01).range(0.0..=1.0));
+        ui.label("vehicle radius");
+        ui.add(egui::DragValue::new(&mut p.vehicle_radius).speed(0.05).range(0.0..=20.0).suffix(" m"));
+    });
+    ui.horizontal(|ui| {
+        ui.add_enabled(sc.planner == PlannerChoice::Bto, egui::Checkbox::new(&mut p.anytime, "anytime search"))
+            .on_hover_text("4 BTO-RRT searches, each continued 100 iterations after its first join; the shortest after down- and up-sampling wins (plan --anytime)");
+        ui.checkbox(&mut p.upsample_uniform, "uniform up-sample pairs")
+            .on_hover_text("the paper's uniform pairs only (default: uniform and local pairs)");
+    });
+    ui.add_enabled(
+        sc.planner != PlannerChoice::Bto,
+        egui::Checkbox::new(&mut p.optimize_baselines, "optimise baselines too"),
+    )
+    .on_hover_text("run the three optimisation steps on the baseline's path (plan --optimize)");
+}
+
+/// Vehicle choice, trajectory limits, pass criteria, and the simulation.
 fn vehicle_section(
     ui: &mut egui::Ui,
     sc: &mut Scenario,
     sim: &SimState,
     time: &mut Time<Virtual>,
-    sim_tx: &mut MessageWriter<SimulateRequest>,
-    reset_tx: &mut MessageWriter<ResetSimulation>,
+    actions: &mut Actions,
 ) {
     ui.heading("Vehicle");
     egui::ComboBox::from_label("vehicle").selected_text(vehicle_label(sc.vehicle.kind)).show_ui(ui, |ui| {
@@ -111,25 +486,54 @@ fn vehicle_section(
             ui.selectable_value(&mut sc.vehicle.kind, k, vehicle_label(k));
         }
     });
+    egui::CollapsingHeader::new("trajectory limits and pass criteria").show(ui, |ui| {
+        let d = sc.vehicle.kind.default_limits();
+        let t = &mut sc.trajectory;
+        for (label, v, def) in [
+            ("max speed (m/s)", &mut t.max_speed, d.max_speed),
+            ("max accel (m/s²)", &mut t.max_accel, d.max_accel),
+            ("max lateral accel (m/s²)", &mut t.max_lateral_accel, d.max_lateral_accel),
+        ] {
+            ui.horizontal(|ui| {
+                let mut set = v.is_some();
+                if ui.checkbox(&mut set, label).changed() {
+                    *v = set.then_some(def);
+                }
+                match v {
+                    Some(x) => ui.add(egui::DragValue::new(x).speed(0.05).range(0.05..=50.0)),
+                    None => ui.label(format!("{def} (vehicle default)")),
+                };
+            });
+        }
+        let e = &mut sc.expect;
+        ui.horizontal(|ui| {
+            ui.label("expect");
+            ui.selectable_value(&mut e.outcome, ExpectOutcome::Pass, "pass");
+            ui.selectable_value(&mut e.outcome, ExpectOutcome::Fail, "fail");
+        });
+        ui.horizontal(|ui| {
+            ui.label("goal tolerance");
+            ui.add(egui::DragValue::new(&mut e.goal_tolerance).speed(0.05).range(0.01..=100.0).suffix(" m"));
+            ui.label("time limit");
+            ui.add(egui::DragValue::new(&mut e.sim_time_limit).speed(1.0).range(1.0..=36_000.0).suffix(" s"));
+        });
+        ui.horizontal(|ui| {
+            ui.label("min clearance");
+            ui.add(egui::DragValue::new(&mut e.min_clearance).speed(0.05).range(0.0..=100.0).suffix(" m"));
+        });
+    });
     ui.checkbox(&mut sc.simulate_on_plan, "simulate when a plan is ready");
     ui.horizontal(|ui| {
-        if ui.button("Simulate (G)").on_hover_text("fly or drive the smoothed path").clicked() {
-            sim_tx.write(SimulateRequest);
+        if ui.button("Simulate").on_hover_text("fly or drive the smoothed path (G)").clicked() {
+            actions.simulate.write(SimulateRequest);
         }
-        if ui.button("Reset").clicked() {
-            reset_tx.write(ResetSimulation);
+        if ui.button("Reset").on_hover_text("back to the start (Backspace)").clicked() {
+            actions.reset.write(ResetSimulation);
         }
-        let label = if time.is_paused() { "Resume (Space)" } else { "Pause (Space)" };
-        if ui.button(label).clicked() {
-            if time.is_paused() {
-                time.unpause();
-            } else {
-                time.pause();
-            }
+        let label = if time.is_paused() { "Resume" } else { "Pause" };
+        if ui.button(label).on_hover_text("Space").clicked() {
+            toggle_pause(time);
         }
-    });
-    ui.horizontal(|ui| {
-        ui.label("speed");
         for k in [1.0, 4.0, 16.0] {
             if ui.selectable_label(time.relative_speed() == k, format!("×{k}")).clicked() {
                 time.set_relative_speed(k);
@@ -155,7 +559,7 @@ fn vehicle_section(
         ));
         if let Some(c) = sim.collisions.first() {
             ui.colored_label(
-                egui::Color32::LIGHT_RED,
+                RED,
                 format!(
                     "collision ({}) at t = {:.2} s, [{:.1}, {:.1}, {:.1}]",
                     c.kind, c.t, c.position[0], c.position[1], c.position[2]
@@ -165,205 +569,212 @@ fn vehicle_section(
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn panel(
-    mut contexts: EguiContexts,
-    sim: Res<SimState>,
-    mut time: ResMut<Time<Virtual>>,
-    mut sim_tx: MessageWriter<SimulateRequest>,
-    mut reset_tx: MessageWriter<ResetSimulation>,
-    root: Option<Res<super::cloud::AssetRoot>>,
-    mut scenario: ResMut<Scenario>,
-    clouds: Res<CloudState>,
-    auto_mission: Res<super::cloud::AutoMission>,
-    plan: Res<PlanState>,
-    mut layers: ResMut<Layers>,
-    mut ui_state: ResMut<UiState>,
-    mut plan_tx: MessageWriter<PlanRequest>,
-    mut cancel_tx: MessageWriter<CancelPlan>,
-    mut frame_tx: MessageWriter<FrameCloud>,
-) -> Result {
-    let ctx = contexts.ctx_mut()?;
-    egui::Window::new("BTO-RRT").default_pos([8.0, 8.0]).default_width(310.0).default_height(680.0).show(ctx, |ui| {
-        egui::ScrollArea::vertical().show(ui, |ui| {
-            ui.heading("Cloud");
-            ui.label(clouds.path.as_ref().map_or("—".into(), |p| {
-                p.iter()
-                    .map(|f| f.file_name().map_or_else(|| f.display().to_string(), |n| n.to_string_lossy().into_owned()))
-                    .collect::<Vec<_>>()
-                    .join(" + ")
-            }));
-            match &clouds.status {
-                CloudStatus::Failed(e) => {
-                    ui.colored_label(egui::Color32::LIGHT_RED, e);
-                }
-                CloudStatus::Loading => {
-                    // Decoding runs on the asset threads; show how far it got.
-                    match super::cloud::LoadProgress::fraction() {
-                        Some(f) => ui.add(egui::ProgressBar::new(f).text(format!("decoding {:.0} %", f * 100.0))),
-                        None => ui.label("reading the file…"),
-                    };
-                }
-                s => {
-                    ui.label(format!("{s:?}"));
-                }
-            }
-            if let Some(c) = &clouds.cloud {
-                ui.label(format!("{} points, colour by:", c.len()));
-                egui::ComboBox::from_id_salt("color").selected_text(layers.color_mode.label()).show_ui(ui, |ui| {
-                    for m in ColorMode::ALL {
-                        if m.available(c) {
-                            ui.selectable_value(&mut layers.color_mode, m, m.label());
-                        }
-                    }
-                });
-            }
-            ui.add(egui::Slider::new(&mut layers.point_size, 1.0..=8.0).text("point size (px)"));
-            if let Some(note) = &auto_mission.note {
-                ui.label(note);
-            }
-            if let Some(s) = &clouds.scene {
-                ui.label(format!("obstacles: {} · step {:.2} m · safe {:.2} m", s.world.mode().name(), s.step, s.safe));
-            }
-
-            ui.separator();
-            ui.heading("Scenario");
-            let mut sc = scenario.clone();
-            for (name, p) in [("start", &mut sc.start), ("goal", &mut sc.goal)] {
-                ui.horizontal(|ui| {
-                    ui.label(name);
-                    for v in p.iter_mut() {
-                        ui.add(egui::DragValue::new(v).speed(0.5).max_decimals(2));
-                    }
-                });
-                // An unusable placement is flagged before any planning.
-                if let Some(why) = super::cloud::placement_problem(&clouds, *p) {
-                    ui.colored_label(egui::Color32::LIGHT_RED, format!("{name} {why}"));
-                }
-            }
-            egui::ComboBox::from_label("planner").selected_text(planner_label(sc.planner)).show_ui(ui, |ui| {
-                for p in [
-                    PlannerChoice::Bto,
-                    PlannerChoice::Rrt,
-                    PlannerChoice::Birrt,
-                    PlannerChoice::RrtConnect,
-                    PlannerChoice::RrtStar,
-                ] {
-                    ui.selectable_value(&mut sc.planner, p, planner_label(p));
-                }
-            });
-            egui::ComboBox::from_label("obstacles").selected_text(format!("{:?}", sc.params.obstacles)).show_ui(
-                ui,
-                |ui| {
-                    for o in [ObstacleChoice::Auto, ObstacleChoice::Solid, ObstacleChoice::Points] {
-                        ui.selectable_value(&mut sc.params.obstacles, o, format!("{o:?}"));
-                    }
-                },
+/// Plan / cancel, progress, and the result of the last plan.
+fn plan_section(ui: &mut egui::Ui, plan: &PlanState, sc: &Scenario, actions: &mut Actions) {
+    ui.heading("Plan");
+    ui.horizontal(|ui| {
+        if ui.button("Plan").on_hover_text("plan the scenario (P)").clicked() {
+            actions.plan.write(PlanRequest);
+        }
+        if ui.add_enabled(plan.is_running(), egui::Button::new("Cancel")).on_hover_text("Esc").clicked() {
+            actions.cancel.write(CancelPlan);
+        }
+        if ui.button("Frame").on_hover_text("frame the cloud (F)").clicked() {
+            actions.frame.write(FrameCloud);
+        }
+    });
+    if plan.is_running() || plan.status == PlanStatus::Queued {
+        let f = plan.live.iteration as f32 / sc.params.max_iters.max(1) as f32;
+        let text = if plan.status == PlanStatus::Queued {
+            "waiting for the scene".to_string()
+        } else {
+            format!("iteration {} of at most {}", plan.live.iteration, sc.params.max_iters)
+        };
+        ui.add(egui::ProgressBar::new(f.min(1.0)).text(text));
+    }
+    match &plan.status {
+        PlanStatus::Failed(f) => {
+            ui.colored_label(RED, &f.message);
+        }
+        s => {
+            ui.label(format!("{s:?}"));
+        }
+    }
+    ui.label(format!("trees {} + {} nodes", plan.live.start.len(), plan.live.goal.len()));
+    if let Some(o) = &plan.outcome {
+        if editor::invalidation(&o.scenario, sc).plan {
+            ui.colored_label(
+                egui::Color32::YELLOW,
+                "stale: the settings changed since this plan (grey on screen) — P to replan",
             );
-            ui.horizontal(|ui| {
-                ui.label("seed");
-                ui.add(egui::DragValue::new(&mut sc.params.seed));
-                ui.label("up-sample iters");
-                ui.add(egui::DragValue::new(&mut sc.params.upsample_iters).range(0..=100_000));
-            });
-            ui.horizontal(|ui| {
-                ui.add_enabled(
-                    sc.planner == PlannerChoice::Bto,
-                    egui::Checkbox::new(&mut sc.params.anytime, "anytime search"),
-                )
-                .on_hover_text("4 BTO-RRT searches, each continued 100 iterations after its first join; the shortest after down- and up-sampling wins (plan --anytime)");
-                ui.checkbox(&mut sc.params.upsample_uniform, "uniform up-sample pairs")
-                    .on_hover_text("the paper's uniform pairs only (default: uniform and local pairs)");
-            });
-            ui.horizontal(|ui| {
-                ui.label("vehicle radius (m)");
-                ui.add(egui::DragValue::new(&mut sc.params.vehicle_radius).speed(0.05).range(0.0..=20.0));
-            });
-            ui.separator();
-            vehicle_section(ui, &mut sc, &sim, &mut time, &mut sim_tx, &mut reset_tx);
-            if sc != *scenario && sc.validate().is_ok() {
-                *scenario = sc;
+        }
+        ui.label(format!(
+            "finished in {:.0} ms after {} iterations",
+            o.elapsed.as_secs_f64() * 1e3,
+            o.result.plan.iterations
+        ));
+        egui::Grid::new("stages").striped(true).show(ui, |ui| {
+            for s in &o.result.stages {
+                ui.label(s.name.as_str());
+                ui.label(format!("{:.1} m", s.length));
+                ui.label(format!("{} pts", s.points.len()));
+                ui.label(format!("{:.1} ms", s.time_ms));
+                ui.end_row();
             }
-            ui.horizontal(|ui| {
-                if ui.button("Plan (P)").clicked() {
-                    plan_tx.write(PlanRequest);
-                }
-                if ui.add_enabled(plan.is_running(), egui::Button::new("Cancel (Esc)")).clicked() {
-                    cancel_tx.write(CancelPlan);
-                }
-                if ui.button("Frame (F)").clicked() {
-                    frame_tx.write(FrameCloud);
-                }
-            });
-            ui.horizontal(|ui| {
-                ui.text_edit_singleline(&mut ui_state.scenario_path);
-            });
-            ui.horizontal(|ui| {
-                let path = PathBuf::from(&ui_state.scenario_path);
-                if ui.button("Save").clicked() {
-                    let root = root.as_ref().map_or(PathBuf::from("assets"), |r| r.0.clone());
-                    ui_state.message = Some(match scenario.save(&path, &root) {
-                        Ok(()) => format!("saved {}", path.display()),
-                        Err(e) => e.to_string(),
-                    });
-                }
-                if ui.button("Load").clicked() {
-                    ui_state.message = Some(match Scenario::load(&path) {
-                        Ok(s) => {
-                            *scenario = s;
-                            plan_tx.write(PlanRequest);
-                            format!("loaded {}", path.display())
-                        }
-                        Err(e) => e.to_string(),
-                    });
-                }
-            });
-            if let Some(m) = &ui_state.message {
-                ui.label(m);
-            }
+        });
+        if let Some(e) = &o.result.smooth_error {
+            ui.colored_label(egui::Color32::YELLOW, e.to_string());
+        }
+    }
+}
 
-            ui.separator();
-            ui.heading("Planning");
-            let status = match &plan.status {
-                PlanStatus::Failed(e) => e.clone(),
-                s => format!("{s:?}"),
-            };
-            ui.label(status);
-            ui.label(format!(
-                "iteration {} · trees {} + {} nodes",
-                plan.live.iteration,
-                plan.live.start.len(),
-                plan.live.goal.len()
-            ));
-            if let Some(o) = &plan.outcome {
-                ui.label(format!("finished in {:.0} ms", o.elapsed.as_secs_f64() * 1e3));
-                for s in &o.result.stages {
-                    ui.label(format!("{:<12} {:>8.1} m  {:>7.1} ms", s.name.as_str(), s.length, s.time_ms));
+/// The headless verdict of the edited scenario, from the CLI's runner.
+fn check_section(ui: &mut egui::Ui, ed: &EditorState, tx: &mut MessageWriter<EditorRequest>) {
+    ui.horizontal(|ui| {
+        let running = matches!(ed.check, CheckState::Running(_));
+        if ui
+            .add_enabled(!running, egui::Button::new("Run headless check"))
+            .on_hover_text("run this scenario to its verdict without a window, as `bto-sim headless` does (H)")
+            .clicked()
+        {
+            tx.write(EditorRequest::RunCheck);
+        }
+        match &ed.check {
+            CheckState::Idle => {}
+            CheckState::Running(_) => {
+                ui.spinner();
+            }
+            CheckState::Done(r) => {
+                let color = if r.passed { egui::Color32::LIGHT_GREEN } else { RED };
+                ui.colored_label(color, if r.passed { "PASS" } else { "FAIL" });
+            }
+        }
+    });
+    if let CheckState::Done(r) = &ed.check {
+        ui.label(editor::verdict_line(r));
+    }
+}
+
+fn plots_section(ui: &mut egui::Ui, plan: &PlanState, sim: &SimState) {
+    let Some(o) = &plan.outcome else { return };
+    egui::CollapsingHeader::new("plot: length per stage").show(ui, |ui| {
+        let bars: Vec<Bar> = o
+            .result
+            .stages
+            .iter()
+            .enumerate()
+            .map(|(k, s)| Bar::new(k as f64, s.length).name(s.name.as_str()).width(0.6))
+            .collect();
+        Plot::new("lengths")
+            .height(110.0)
+            .allow_drag(false)
+            .allow_zoom(false)
+            .allow_scroll(false)
+            .y_axis_label("m")
+            .show(ui, |pu| {
+                pu.bar_chart(BarChart::new("length", bars));
+            });
+    });
+    egui::CollapsingHeader::new("plot: heading, up-sampled vs smoothed").show(ui, |ui| {
+        Plot::new("heading")
+            .height(130.0)
+            .legend(Legend::default())
+            .x_axis_label("arc length (m)")
+            .y_axis_label("heading (°)")
+            .show(ui, |pu| {
+                for name in [StageName::Upsampled, StageName::Smoothed] {
+                    if let Some(s) = o.result.stage(name) {
+                        pu.line(Line::new(name.as_str(), editor::heading_profile(&s.points)));
+                    }
                 }
-                if let Some(e) = &o.result.smooth_error {
-                    ui.colored_label(egui::Color32::YELLOW, e.to_string());
+            });
+    });
+    if sim.telemetry.is_empty() {
+        return;
+    }
+    egui::CollapsingHeader::new("plot: speed, tracking error, clearance").default_open(true).show(ui, |ui| {
+        let every = (sim.telemetry.len() / 1500).max(1);
+        let series = |f: &dyn Fn(&super::vehicle::monitor::TelemetrySample) -> f64| -> Vec<[f64; 2]> {
+            sim.telemetry.iter().step_by(every).map(|s| [s.t, f(s)]).collect()
+        };
+        Plot::new("sim").height(140.0).legend(Legend::default()).x_axis_label("t (s)").show(ui, |pu| {
+            pu.line(Line::new("speed (m/s)", series(&|s| s.velocity.norm())));
+            pu.line(Line::new("tracking error (m)", series(&|s| s.tracking_error)));
+            pu.line(Line::new("clearance (m)", series(&|s| s.clearance.min(20.0))));
+        });
+    });
+}
+
+fn layers_section(ui: &mut egui::Ui, layers: &mut Layers) {
+    ui.heading("Layers");
+    ui.checkbox(&mut layers.cloud, "cloud");
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut layers.start_tree, "start tree");
+        ui.checkbox(&mut layers.goal_tree, "goal tree").on_hover_text("T toggles both trees");
+    });
+    let mut st = layers.stages;
+    ui.horizontal(|ui| {
+        for (k, s) in StageName::ALL.iter().enumerate() {
+            ui.checkbox(&mut st[k], s.as_str());
+        }
+    });
+    layers.stages = st;
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut layers.markers, "start / goal");
+        ui.checkbox(&mut layers.solid, "solid buildings").on_hover_text("B");
+    });
+    ui.small("mouse: left orbit · right pan · wheel zoom · Shift/Alt + click: place start/goal");
+    ui.small(
+        "keys: WASD Q/E +/- R F · P plan · Esc cancel · G simulate · Space pause · H check · 1/2 place · Ctrl+S save",
+    );
+}
+
+#[derive(SystemParam)]
+struct PanelState<'w> {
+    scenario: ResMut<'w, Scenario>,
+    ed: ResMut<'w, EditorState>,
+    clouds: Res<'w, CloudState>,
+    auto: Res<'w, AutoMission>,
+    plan: Res<'w, PlanState>,
+    sim: Res<'w, SimState>,
+    layers: ResMut<'w, Layers>,
+    time: ResMut<'w, Time<Virtual>>,
+}
+
+fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions) -> Result {
+    let ctx = contexts.ctx_mut()?;
+    let failure = match &st.plan.status {
+        PlanStatus::Failed(f) => Some((f.kind, f.message.clone())),
+        _ => None,
+    };
+    egui::Window::new("BTO-RRT").default_pos([8.0, 8.0]).default_width(330.0).default_height(690.0).show(ctx, |ui| {
+        egui::ScrollArea::vertical().show(ui, |ui| {
+            let PanelState { scenario, ed, clouds, auto, plan, sim, layers, time } = &mut st;
+            files_section(ui, ed, scenario, &mut actions.editor);
+            ui.separator();
+            cloud_section(ui, clouds, layers, auto);
+            ui.separator();
+            // Edit a copy; only a valid scenario replaces the current one.
+            let mut sc = scenario.clone();
+            mission_section(ui, &mut sc, clouds, ed, failure.as_ref().map(|(k, m)| (*k, m.as_str())));
+            ui.separator();
+            planner_section(ui, &mut sc, clouds);
+            ui.separator();
+            vehicle_section(ui, &mut sc, sim, time, &mut actions);
+            if sc != **scenario {
+                match sc.validate() {
+                    Ok(()) => **scenario = sc,
+                    Err(e) => {
+                        ui.colored_label(RED, e);
+                    }
                 }
             }
-
             ui.separator();
-            ui.heading("Layers");
-            ui.checkbox(&mut layers.cloud, "cloud");
-            ui.horizontal(|ui| {
-                ui.checkbox(&mut layers.start_tree, "start tree");
-                ui.checkbox(&mut layers.goal_tree, "goal tree (T)");
-            });
-            let mut st = layers.stages;
-            ui.horizontal(|ui| {
-                for (k, s) in StageName::ALL.iter().enumerate() {
-                    ui.checkbox(&mut st[k], s.as_str());
-                }
-            });
-            layers.stages = st;
-            ui.horizontal(|ui| {
-                ui.checkbox(&mut layers.markers, "start / goal");
-                ui.checkbox(&mut layers.solid, "solid buildings (B)");
-            });
-            ui.small("mouse: left orbit · right pan · wheel zoom · keys: WASD Q/E +/- R");
+            plan_section(ui, plan, scenario, &mut actions);
+            check_section(ui, ed, &mut actions.editor);
+            plots_section(ui, plan, sim);
+            ui.separator();
+            layers_section(ui, layers);
         });
     });
     Ok(())

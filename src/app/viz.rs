@@ -5,11 +5,11 @@
 
 use bevy::prelude::*;
 
-use bto_core::{Point, StageName, Tree};
+use bto_core::{Point, StageName};
 
 use super::SimSystems;
 use super::cloud::CloudState;
-use super::planning::PlanState;
+use super::planning::{PlanState, TreeView};
 use super::points::{ColorMode, PointMaterial, choose_level, point_chunks};
 use super::scenario::Scenario;
 use super::to_bevy;
@@ -54,6 +54,8 @@ pub fn stage_color(s: StageName) -> Color {
 }
 pub const START_TREE: Color = Color::srgb(0.35, 0.55, 1.0);
 pub const GOAL_TREE: Color = Color::srgb(1.0, 0.4, 0.4);
+/// A path planned with older settings.
+pub const STALE: Color = Color::srgb(0.45, 0.45, 0.45);
 
 /// One level of detail of one chunk of the cloud.
 #[derive(Component, Debug, Clone, Copy)]
@@ -69,6 +71,17 @@ pub enum TreeSide {
     Start,
     Goal,
 }
+
+/// One chunk of a drawn tree: the edges of nodes `index·TREE_CHUNK ..
+/// (index+1)·TREE_CHUNK`. A growing tree only redraws its last chunk.
+#[derive(Component, Clone, Copy)]
+pub struct TreeChunk {
+    pub side: TreeSide,
+    pub index: usize,
+}
+
+/// Nodes per drawn tree chunk.
+pub const TREE_CHUNK: usize = 2048;
 #[derive(Component, Clone, Copy)]
 pub struct StageLine(pub StageName);
 #[derive(Component, Clone, Copy, PartialEq, Eq)]
@@ -86,6 +99,7 @@ struct Drawn {
     color_mode: ColorMode,
     tree: u64,
     outcome: u64,
+    stale: bool,
     scene: u64,
     material: Option<Handle<PointMaterial>>,
 }
@@ -133,17 +147,6 @@ fn spawn_static(
             MeshMaterial3d(materials.add(StandardMaterial { base_color: c, unlit: true, ..default() })),
             Transform::default(),
             Visibility::Hidden,
-        ));
-    }
-    for side in [TreeSide::Start, TreeSide::Goal] {
-        commands.spawn((
-            side,
-            Gizmo {
-                handle: gizmos.add(GizmoAsset::new()),
-                line_config: GizmoLineConfig { width: 1.0, ..default() },
-                ..default()
-            },
-            Transform::default(),
         ));
     }
     for s in StageName::ALL {
@@ -194,53 +197,94 @@ fn draw_cloud(
     drawn.color_mode = layers.color_mode;
 }
 
-fn tree_asset(tree: &Tree, color: Color) -> GizmoAsset {
+fn chunk_asset(tree: &TreeView, chunk: usize, color: Color) -> GizmoAsset {
     let mut g = GizmoAsset::new();
-    for (a, b) in tree.edges() {
+    for (a, b) in tree.edges(chunk * TREE_CHUNK, (chunk + 1) * TREE_CHUNK) {
         g.line(to_bevy(&a), to_bevy(&b), color);
     }
     g
 }
 
+/// Redraw the tree chunks that changed since the last frame (new nodes go
+/// into the last chunk; an RRT* rewiring redraws from its lowest node).
 fn draw_trees(
-    plan: Res<PlanState>,
+    mut commands: Commands,
+    mut plan: ResMut<PlanState>,
     mut drawn: ResMut<Drawn>,
-    trees: Query<(&TreeSide, &Gizmo)>,
+    chunks: Query<(&TreeChunk, &Gizmo)>,
     mut assets: ResMut<Assets<GizmoAsset>>,
 ) {
     if drawn.tree == plan.live.version {
         return;
     }
     drawn.tree = plan.live.version;
-    for (side, gizmo) in &trees {
+    let dirty = std::mem::take(&mut plan.live.dirty_from);
+    for (k, side) in [TreeSide::Start, TreeSide::Goal].into_iter().enumerate() {
+        let Some(from) = dirty[k] else { continue };
         let (tree, color) = match side {
             TreeSide::Start => (&plan.live.start, START_TREE),
             TreeSide::Goal => (&plan.live.goal, GOAL_TREE),
         };
-        if let Some(mut a) = assets.get_mut(&gizmo.handle) {
-            *a = tree_asset(tree, color);
+        let mut have: Vec<Option<&Handle<GizmoAsset>>> = Vec::new();
+        for (c, g) in &chunks {
+            if c.side == side {
+                if have.len() <= c.index {
+                    have.resize(c.index + 1, None);
+                }
+                have[c.index] = Some(&g.handle);
+            }
+        }
+        let needed = tree.len().div_ceil(TREE_CHUNK);
+        for c in from / TREE_CHUNK..needed.max(have.len()) {
+            let asset = if c < needed { chunk_asset(tree, c, color) } else { GizmoAsset::new() };
+            match have.get(c).copied().flatten() {
+                Some(h) => {
+                    if let Some(mut a) = assets.get_mut(h) {
+                        *a = asset;
+                    }
+                }
+                None => {
+                    commands.spawn((
+                        TreeChunk { side, index: c },
+                        side,
+                        Gizmo {
+                            handle: assets.add(asset),
+                            line_config: GizmoLineConfig { width: 1.0, ..default() },
+                            ..default()
+                        },
+                        Transform::default(),
+                    ));
+                }
+            }
         }
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn draw_stages(
     mut commands: Commands,
     plan: Res<PlanState>,
+    scenario: Res<Scenario>,
     mut drawn: ResMut<Drawn>,
     lines: Query<(&StageLine, &Gizmo)>,
     mut assets: ResMut<Assets<GizmoAsset>>,
     launch: Res<LaunchInstant>,
     shown: Option<Res<FirstPathShown>>,
 ) {
-    if drawn.outcome == plan.outcome_version {
+    let stale_now = plan.outcome.as_ref().is_some_and(|o| super::editor::invalidation(&o.scenario, &scenario).plan);
+    if drawn.outcome == plan.outcome_version && drawn.stale == stale_now {
         return;
     }
     drawn.outcome = plan.outcome_version;
+    drawn.stale = stale_now;
     let outcome = plan.outcome.as_ref();
+    // A plan of older settings is drawn grey (the panel says it is stale).
+    let stale = outcome.is_some_and(|o| super::editor::invalidation(&o.scenario, &scenario).plan);
     for (line, gizmo) in &lines {
         let mut g = GizmoAsset::new();
         if let Some(stage) = outcome.and_then(|o| o.result.stage(line.0)) {
-            g.linestrip(stage.points.iter().map(to_bevy), stage_color(line.0));
+            let color = if stale { STALE } else { stage_color(line.0) };
+            g.linestrip(stage.points.iter().map(to_bevy), color);
         }
         if let Some(mut a) = assets.get_mut(&gizmo.handle) {
             *a = g;

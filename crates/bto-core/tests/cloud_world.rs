@@ -377,3 +377,28 @@ fn segment_and_point_checks_agree_in_the_tolerance_band() {
     assert_eq!(w.first_hit(&start, &end), Some(1.0));
     assert!(w.segment_free(&start, &(o + Point::new(1.01 * safe, 0.0, 0.0))));
 }
+
+/// A click ray meets the roof of the generated tower when it points at it,
+/// the ground beside it, and nothing when it points at the sky.
+#[test]
+fn a_ray_meets_the_surface_under_the_cursor() {
+    let p = CityParams { size: [180.0, 170.0], spacing: 0.7, facade_spacing: None, seed: 3, ..Default::default() };
+    let (cloud, layout) = generate(&p);
+    let scene = build_scene(&cloud, &SceneOptions::default()).unwrap();
+    let s = &scene.surface;
+    let t = &layout.tower;
+    let (cx, cy) = ((t.min[0] + t.max[0]) / 2.0, (t.min[1] + t.max[1]) / 2.0);
+    // Straight down on the tower: its roof height.
+    let hit = s.ray_hit(&Point::new(cx, cy, 200.0), &Point::new(0.0, 0.0, -1.0), 500.0).unwrap();
+    assert!((hit.z - t.height).abs() < 1.0, "{hit:?} vs roof {}", t.height);
+    assert!((hit.x - cx).abs() < 1e-9 && (hit.y - cy).abs() < 1e-9);
+    // Obliquely at the street west of the tower: the ground there.
+    let street = Point::new(t.min[0] - 6.0, cy, 0.0);
+    let from = Point::new(street.x - 40.0, cy, 40.0);
+    let hit = s.ray_hit(&from, &(street - from), 500.0).unwrap();
+    assert!((hit - street).norm() < 1.0, "{hit:?}");
+    // Upwards: nothing.
+    assert!(s.ray_hit(&Point::new(cx, cy, 200.0), &Point::new(0.1, 0.0, 1.0), 500.0).is_none());
+    // Outside the grid looking away from it: nothing.
+    assert!(s.ray_hit(&Point::new(-100.0, -100.0, 10.0), &Point::new(-1.0, 0.0, 0.0), 500.0).is_none());
+}

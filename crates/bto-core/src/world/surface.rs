@@ -233,6 +233,53 @@ impl SurfaceModel {
         Ok(Self { origin, cell, nx, ny, ground, top, roof, roof_source })
     }
 
+    /// The height a ray meets at `(x, y)`: the highest point of the cell,
+    /// or the ground where the cell holds no point.
+    pub fn surface_at(&self, x: f64, y: f64) -> Option<f64> {
+        let c = self.cell_of(x, y)?;
+        let t = self.top[c];
+        Some(if t.is_nan() { self.ground[c] as f64 } else { t as f64 })
+    }
+
+    /// Where a ray (local frame) first meets the surface (highest points,
+    /// ground elsewhere), marching a quarter cell at a time up to
+    /// `max_dist`; `None` if it leaves the grid without meeting it. A click
+    /// on the cloud becomes the surface point under the cursor.
+    pub fn ray_hit(&self, origin: &Point, dir: &Point, max_dist: f64) -> Option<Point> {
+        let n = dir.norm();
+        if !(n > 0.0 && n.is_finite() && max_dist.is_finite()) {
+            return None;
+        }
+        let d = dir / n;
+        let step = self.cell / 4.0;
+        let mut t = 0.0;
+        let mut prev: Option<(f64, f64)> = None; // (t, height above surface)
+        let mut entered = false;
+        while t <= max_dist {
+            let p = origin + d * t;
+            match self.surface_at(p.x, p.y) {
+                Some(h) => {
+                    entered = true;
+                    let above = p.z - h;
+                    if above <= 0.0 {
+                        // Between the last sample above and this one below.
+                        let t_hit = match prev {
+                            Some((t0, a0)) if a0 > 0.0 => t0 + (t - t0) * a0 / (a0 - above),
+                            _ => t,
+                        };
+                        let q = origin + d * t_hit;
+                        return Some(Point::new(q.x, q.y, self.surface_at(q.x, q.y).unwrap_or(h)));
+                    }
+                    prev = Some((t, above));
+                }
+                None if entered => return None,
+                None => prev = None,
+            }
+            t += step;
+        }
+        None
+    }
+
     pub fn cell_of(&self, x: f64, y: f64) -> Option<usize> {
         let cx = ((x - self.origin[0]) / self.cell).floor();
         let cy = ((y - self.origin[1]) / self.cell).floor();

@@ -1,0 +1,415 @@
+//! The scenario editor's state and the plain functions behind the panel:
+//! what a change invalidates, opening clouds and scenarios, saving,
+//! recent files, placing start and goal from a click, the headless check,
+//! and the profiles the panel plots. The panel only calls these and sends
+//! [`EditorRequest`]s; file I/O runs in [`handle_requests`], not in the UI
+//! system.
+
+use std::path::{Path, PathBuf};
+
+use bevy::prelude::*;
+
+use bto_core::Point;
+use bto_core::scene::Scene;
+use bto_core::vehicle::VehicleKind;
+
+use super::SimSystems;
+use super::cloud::{AssetRoot, AutoMission};
+use super::headless::{RunOptions, ScenarioReport, run_scenario};
+use super::scenario::Scenario;
+
+/// What a settings change makes out of date.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Invalidation {
+    /// Another cloud (or set of tiles): everything, in another frame.
+    pub cloud: bool,
+    /// The collision scene (safe distance, step, obstacles, ceiling, filters…).
+    pub scene: bool,
+    /// The plan (start, goal, planner and its parameters, vehicle kind…).
+    pub plan: bool,
+}
+
+/// What changing `old` into `new` invalidates: the scene, then the plan
+/// (a plan depends on its scene). Trajectory limits, controller gains and
+/// the pass criteria only affect the simulation.
+pub fn invalidation(old: &Scenario, new: &Scenario) -> Invalidation {
+    let cloud = old.cloud_files() != new.cloud_files();
+    let scene = cloud || super::cloud::scene_settings_differ(old, new);
+    let planning_part = |s: &Scenario| {
+        let mut s = s.clone();
+        s.expect = Default::default();
+        s.trajectory = Default::default();
+        s.plan_on_load = true;
+        s.simulate_on_plan = true;
+        // The quadrotor's body only enters through the planning radius
+        // (part of the scene); gains and pursuit only steer the vehicle.
+        s.vehicle.quadrotor = Default::default();
+        s.vehicle.gains = Default::default();
+        s.vehicle.pursuit = Default::default();
+        s
+    };
+    Invalidation { cloud, scene, plan: scene || planning_part(old) != planning_part(new) }
+}
+
+/// Clicks place the start or the goal (or nothing: the camera orbits).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PlaceMode {
+    #[default]
+    Off,
+    Start,
+    Goal,
+}
+
+/// A message line: information or an error.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Note {
+    pub error: bool,
+    pub text: String,
+}
+
+/// The headless check of the edited scenario.
+#[derive(Default)]
+pub enum CheckState {
+    #[default]
+    Idle,
+    Running(std::thread::JoinHandle<ScenarioReport>),
+    Done(Box<ScenarioReport>),
+}
+
+#[derive(Resource)]
+pub struct EditorState {
+    /// The scenario file field.
+    pub scenario_path: String,
+    /// The cloud / map file field.
+    pub cloud_path: String,
+    /// The scenario as last opened or saved: anything else is unsaved.
+    pub saved: Option<Scenario>,
+    /// Recently opened clouds and scenarios, newest first.
+    pub recent: Vec<PathBuf>,
+    /// Where `recent` is kept between sessions (none in tests).
+    pub recent_store: Option<PathBuf>,
+    pub note: Option<Note>,
+    pub place: PlaceMode,
+    /// Height above the picked surface for flying vehicles, m.
+    pub place_height: f64,
+    /// The marker being dragged.
+    pub dragging: Option<PlaceMode>,
+    pub check: CheckState,
+}
+
+impl Default for EditorState {
+    fn default() -> Self {
+        Self {
+            scenario_path: "scenario.toml".into(),
+            cloud_path: String::new(),
+            saved: None,
+            recent: Vec::new(),
+            recent_store: None,
+            note: None,
+            place: PlaceMode::Off,
+            place_height: 5.0,
+            dragging: None,
+            check: CheckState::Idle,
+        }
+    }
+}
+
+impl EditorState {
+    /// With the recent-files list of this user (`~/.config/bto-sim/recent.txt`).
+    pub fn for_user() -> Self {
+        let store = recent_store_path();
+        let recent = store.as_deref().map(load_recent).unwrap_or_default();
+        Self { recent, recent_store: store, ..Self::default() }
+    }
+
+    /// Does the edited scenario differ from the one last opened or saved?
+    pub fn is_dirty(&self, scenario: &Scenario) -> bool {
+        self.saved.as_ref() != Some(scenario)
+    }
+
+    fn remember(&mut self, path: &Path) {
+        push_recent(&mut self.recent, path);
+        if let Some(store) = &self.recent_store
+            && let Err(e) = save_recent(store, &self.recent)
+        {
+            warn!("cannot save the recent files to {}: {e}", store.display());
+        }
+    }
+
+    fn ok(&mut self, text: String) {
+        info!("{text}");
+        self.note = Some(Note { error: false, text });
+    }
+
+    fn err(&mut self, text: String) {
+        warn!("{text}");
+        self.note = Some(Note { error: true, text });
+    }
+}
+
+/// Requests from the panel, the keyboard or a dropped file.
+#[derive(Message, Debug, Clone, PartialEq)]
+pub enum EditorRequest {
+    OpenCloud(PathBuf),
+    OpenScenario(PathBuf),
+    SaveScenario(PathBuf),
+    /// Run the edited scenario headless, as `bto-sim headless` would.
+    RunCheck,
+}
+
+pub struct EditorPlugin;
+
+impl Plugin for EditorPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_message::<EditorRequest>()
+            .init_resource::<EditorState>()
+            .add_systems(Startup, remember_initial_scenario)
+            .add_systems(Update, (handle_requests, poll_check).chain().in_set(SimSystems::Input));
+    }
+}
+
+/// The scenario the app started with counts as saved.
+fn remember_initial_scenario(mut state: ResMut<EditorState>, scenario: Res<Scenario>) {
+    if state.saved.is_none() {
+        state.saved = Some(scenario.clone());
+    }
+}
+
+/// Put `path` first in `recent` (once), keeping at most ten.
+pub fn push_recent(recent: &mut Vec<PathBuf>, path: &Path) {
+    let p = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    recent.retain(|q| *q != p);
+    recent.insert(0, p);
+    recent.truncate(10);
+}
+
+pub fn recent_store_path() -> Option<PathBuf> {
+    let base = std::env::var_os("XDG_CONFIG_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".config")))?;
+    Some(base.join("bto-sim").join("recent.txt"))
+}
+
+/// One path per line; a missing or unreadable file is an empty list.
+pub fn load_recent(path: &Path) -> Vec<PathBuf> {
+    std::fs::read_to_string(path)
+        .map(|t| t.lines().filter(|l| !l.trim().is_empty()).map(PathBuf::from).take(10).collect())
+        .unwrap_or_default()
+}
+
+pub fn save_recent(path: &Path, recent: &[PathBuf]) -> std::io::Result<()> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    let text: String = recent.iter().map(|p| format!("{}\n", p.display())).collect();
+    std::fs::write(path, text)
+}
+
+fn is_cloud_or_map(path: &Path) -> bool {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    ["las", "laz", "ply", "bmp", "png"].contains(&ext.as_str())
+}
+
+/// Point the scenario at another cloud (or 2D map). A cloud gets its own
+/// mission once its scene is ready (start and goal at the ends of its
+/// diagonal, no ceiling, the density analysis' step and safe distance).
+pub fn open_cloud(scenario: &mut Scenario, auto: &mut AutoMission, path: &Path) -> Result<String, String> {
+    if !is_cloud_or_map(path) {
+        return Err(format!("{}: expected a .las, .laz, .ply cloud or a .bmp, .png map", path.display()));
+    }
+    if !path.is_file() {
+        return Err(format!("{}: no such file", path.display()));
+    }
+    scenario.cloud = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    scenario.tiles.clear();
+    if scenario.is_map2d() {
+        return Ok(format!("opened the map {}: place start and goal", path.display()));
+    }
+    let p = &mut scenario.params;
+    p.max_altitude = None;
+    p.step = None;
+    p.safe_distance = None;
+    p.threshold = None;
+    p.crop = None;
+    auto.pending = true;
+    auto.note = None;
+    Ok(format!("opened {}: start and goal follow once its scene is ready", path.display()))
+}
+
+/// Where a click on the surface puts a start or goal (file coordinates):
+/// `height` above the picked point for flying vehicles, on the terrain for
+/// the rover.
+pub fn placement_from_hit(
+    scene: &Scene,
+    cloud: &bto_core::cloud::PointCloud,
+    hit: &Point,
+    kind: VehicleKind,
+    height: f64,
+) -> [f64; 3] {
+    let local = if kind == VehicleKind::Rover {
+        Point::new(hit.x, hit.y, scene.surface.ground_at(hit.x, hit.y))
+    } else {
+        Point::new(hit.x, hit.y, hit.z + height)
+    };
+    cloud.to_file(&local).into()
+}
+
+/// Start the headless check of `scenario` on its own thread: the scenario
+/// is written to a temporary file and run by the same function as
+/// `bto-sim headless`, so the verdict is the CLI's.
+pub fn start_check(scenario: &Scenario, asset_root: &Path) -> Result<std::thread::JoinHandle<ScenarioReport>, String> {
+    let dir = std::env::temp_dir().join(format!("bto-sim-check-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| format!("cannot write the check's scenario: {e}"))?;
+    let path = dir.join("edited-scenario.toml");
+    scenario.save(&path, asset_root).map_err(|e| e.to_string())?;
+    let opts = RunOptions {
+        asset_root: asset_root.to_path_buf(),
+        csv_dir: None,
+        wall_limit: std::time::Duration::from_secs(600),
+    };
+    std::thread::Builder::new()
+        .name("headless-check".into())
+        .spawn(move || run_scenario(&path, &opts, "check.csv"))
+        .map_err(|e| format!("cannot start the check: {e}"))
+}
+
+/// One line for a check's verdict.
+pub fn verdict_line(r: &ScenarioReport) -> String {
+    let word = if r.passed { "PASS" } else { "FAIL" };
+    format!("{word} ({:?}, expected {}): {}", r.outcome, r.expected, r.reason)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn handle_requests(
+    mut requests: MessageReader<EditorRequest>,
+    mut state: ResMut<EditorState>,
+    mut scenario: ResMut<Scenario>,
+    mut auto: ResMut<AutoMission>,
+    root: Option<Res<AssetRoot>>,
+    mut plan: MessageWriter<super::planning::PlanRequest>,
+) {
+    let root = root.map_or_else(|| PathBuf::from("assets"), |r| r.0.clone());
+    for r in requests.read() {
+        match r {
+            EditorRequest::OpenCloud(path) => {
+                let mut sc = scenario.clone();
+                match open_cloud(&mut sc, &mut auto, path) {
+                    Ok(msg) => {
+                        *scenario = sc;
+                        state.cloud_path = path.display().to_string();
+                        state.remember(path);
+                        state.ok(msg);
+                    }
+                    Err(e) => state.err(e),
+                }
+            }
+            EditorRequest::OpenScenario(path) => match Scenario::load(path) {
+                Ok(s) => {
+                    *scenario = s.clone();
+                    state.saved = Some(s);
+                    state.scenario_path = path.display().to_string();
+                    state.remember(path);
+                    state.ok(format!("opened {}", path.display()));
+                    plan.write(super::planning::PlanRequest);
+                }
+                Err(e) => state.err(e.to_string()),
+            },
+            EditorRequest::SaveScenario(path) => match scenario.save(path, &root) {
+                Ok(()) => {
+                    state.saved = Some(scenario.clone());
+                    state.scenario_path = path.display().to_string();
+                    state.remember(path);
+                    state.ok(format!("saved {}", path.display()));
+                }
+                Err(e) => state.err(e.to_string()),
+            },
+            EditorRequest::RunCheck => {
+                if matches!(state.check, CheckState::Running(_)) {
+                    continue;
+                }
+                match start_check(&scenario, &root) {
+                    Ok(h) => state.check = CheckState::Running(h),
+                    Err(e) => state.err(e),
+                }
+            }
+        }
+    }
+}
+
+fn poll_check(mut state: ResMut<EditorState>) {
+    if !matches!(&state.check, CheckState::Running(h) if h.is_finished()) {
+        return;
+    }
+    let CheckState::Running(h) = std::mem::take(&mut state.check) else { return };
+    match h.join() {
+        Ok(r) => {
+            info!("headless check: {}", verdict_line(&r));
+            state.check = CheckState::Done(Box::new(r));
+        }
+        Err(_) => state.err("the headless check crashed".into()),
+    }
+}
+
+/// Heading (degrees, x axis = 0, counter-clockwise) against arc length,
+/// one value per segment: for plotting how straight a path is.
+pub fn heading_profile(points: &[Point]) -> Vec<[f64; 2]> {
+    let mut s = 0.0;
+    let mut out = Vec::with_capacity(points.len().saturating_sub(1));
+    let mut last: Option<f64> = None;
+    for w in points.windows(2) {
+        let d = w[1] - w[0];
+        let len = d.norm();
+        if len > 1e-9 {
+            let mut h = d.y.atan2(d.x).to_degrees();
+            // Unwrap so that a turn through ±180° stays continuous.
+            if let Some(l) = last {
+                while h - l > 180.0 {
+                    h -= 360.0;
+                }
+                while h - l < -180.0 {
+                    h += 360.0;
+                }
+            }
+            last = Some(h);
+            out.push([s + len / 2.0, h]);
+        }
+        s += len;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn heading_of_a_square_turns_by_quarters() {
+        let p = [
+            Point::new(0.0, 0.0, 0.0),
+            Point::new(2.0, 0.0, 0.0),
+            Point::new(2.0, 2.0, 0.0),
+            Point::new(0.0, 2.0, 0.0),
+            Point::new(0.0, 0.0, 0.0),
+        ];
+        let h = heading_profile(&p);
+        assert_eq!(h.len(), 4);
+        assert_eq!(h.iter().map(|v| v[0]).collect::<Vec<_>>(), vec![1.0, 3.0, 5.0, 7.0]);
+        assert_eq!(h.iter().map(|v| v[1].round()).collect::<Vec<_>>(), vec![0.0, 90.0, 180.0, 270.0]);
+    }
+
+    #[test]
+    fn recent_files_are_unique_newest_first_and_capped() {
+        let mut r = Vec::new();
+        for i in 0..12 {
+            push_recent(&mut r, Path::new(&format!("/tmp/f{i}.laz")));
+        }
+        push_recent(&mut r, Path::new("/tmp/f5.laz"));
+        assert_eq!(r.len(), 10);
+        assert_eq!(r[0], PathBuf::from("/tmp/f5.laz"));
+        assert_eq!(r.iter().filter(|p| p.as_path() == Path::new("/tmp/f5.laz")).count(), 1);
+        let store = std::env::temp_dir().join(format!("bto-recent-{}/recent.txt", std::process::id()));
+        save_recent(&store, &r).unwrap();
+        assert_eq!(load_recent(&store), r);
+        assert!(load_recent(Path::new("/nonexistent/recent.txt")).is_empty());
+    }
+}
