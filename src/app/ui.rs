@@ -237,8 +237,9 @@ fn auto_value(ui: &mut egui::Ui, label: &str, v: &mut Option<f64>, auto: Option<
 
 /// Scenario file, cloud file, recent files; dropping a file opens it.
 fn files_section(ui: &mut egui::Ui, ed: &mut EditorState, scenario: &Scenario, tx: &mut MessageWriter<EditorRequest>) {
-    let dirty = ed.is_dirty(scenario);
-    ui.heading(if dirty { "Files (unsaved changes •)" } else { "Files" });
+    if ed.is_dirty(scenario) {
+        ui.label("• unsaved changes");
+    }
     ui.horizontal(|ui| {
         ui.label("cloud");
         ui.add(egui::TextEdit::singleline(&mut ed.cloud_path).desired_width(150.0).hint_text("path/to/cloud.laz"));
@@ -280,7 +281,6 @@ fn files_section(ui: &mut egui::Ui, ed: &mut EditorState, scenario: &Scenario, t
 }
 
 fn cloud_section(ui: &mut egui::Ui, clouds: &CloudState, layers: &mut Layers, auto: &AutoMission) {
-    ui.heading("Cloud");
     ui.label(clouds.path.as_ref().map_or("—".into(), |p| {
         p.iter()
             .map(|f| f.file_name().map_or_else(|| f.display().to_string(), |n| n.to_string_lossy().into_owned()))
@@ -334,7 +334,6 @@ fn mission_section(
     ed: &mut EditorState,
     failure: Option<(FailureKind, &str)>,
 ) {
-    ui.heading("Start and goal");
     for (name, p, mode, key, kind) in [
         ("start", &mut sc.start, PlaceMode::Start, "1", FailureKind::Start),
         ("goal", &mut sc.goal, PlaceMode::Goal, "2", FailureKind::Goal),
@@ -375,7 +374,6 @@ fn mission_section(
 
 /// Planner, its parameters, and the scene settings (auto values shown).
 fn planner_section(ui: &mut egui::Ui, sc: &mut Scenario, clouds: &CloudState) {
-    ui.heading("Planner");
     let scene = clouds.scene.as_deref();
     egui::ComboBox::from_label("planner").selected_text(planner_label(sc.planner)).show_ui(ui, |ui| {
         for p in [
@@ -480,7 +478,6 @@ fn vehicle_section(
     time: &mut Time<Virtual>,
     actions: &mut Actions,
 ) {
-    ui.heading("Vehicle");
     egui::ComboBox::from_label("vehicle").selected_text(vehicle_label(sc.vehicle.kind)).show_ui(ui, |ui| {
         for k in [VehicleKind::Quadrotor, VehicleKind::Rover, VehicleKind::None] {
             ui.selectable_value(&mut sc.vehicle.kind, k, vehicle_label(k));
@@ -571,7 +568,6 @@ fn vehicle_section(
 
 /// Plan / cancel, progress, and the result of the last plan.
 fn plan_section(ui: &mut egui::Ui, plan: &PlanState, sc: &Scenario, actions: &mut Actions) {
-    ui.heading("Plan");
     ui.horizontal(|ui| {
         if ui.button("Plan").on_hover_text("plan the scenario (P)").clicked() {
             actions.plan.write(PlanRequest);
@@ -706,7 +702,6 @@ fn plots_section(ui: &mut egui::Ui, plan: &PlanState, sim: &SimState) {
 }
 
 fn layers_section(ui: &mut egui::Ui, layers: &mut Layers) {
-    ui.heading("Layers");
     ui.checkbox(&mut layers.cloud, "cloud");
     ui.horizontal(|ui| {
         ui.checkbox(&mut layers.start_tree, "start tree");
@@ -747,20 +742,26 @@ fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions) -
         PlanStatus::Failed(f) => Some((f.kind, f.message.clone())),
         _ => None,
     };
-    egui::Window::new("BTO-RRT").default_pos([8.0, 8.0]).default_width(330.0).default_height(690.0).show(ctx, |ui| {
+    let height = ctx.viewport_rect().height() - 16.0;
+    egui::Window::new("BTO-RRT").default_pos([8.0, 8.0]).default_width(340.0).default_height(height).show(ctx, |ui| {
         egui::ScrollArea::vertical().show(ui, |ui| {
             let PanelState { scenario, ed, clouds, auto, plan, sim, layers, time } = &mut st;
-            files_section(ui, ed, scenario, &mut actions.editor);
-            ui.separator();
-            cloud_section(ui, clouds, layers, auto);
-            ui.separator();
+            let section = |ui: &mut egui::Ui, title: &str, open: bool, body: &mut dyn FnMut(&mut egui::Ui)| {
+                egui::CollapsingHeader::new(egui::RichText::new(title).heading()).default_open(open).show(ui, |ui| body(ui));
+            };
+            let dirty = ed.is_dirty(scenario);
+            section(ui, if dirty { "Files •" } else { "Files" }, true, &mut |ui| files_section(ui, ed, scenario, &mut actions.editor));
+            section(ui, "Cloud", true, &mut |ui| cloud_section(ui, clouds, layers, auto));
             // Edit a copy; only a valid scenario replaces the current one.
-            let mut sc = scenario.clone();
-            mission_section(ui, &mut sc, clouds, ed, failure.as_ref().map(|(k, m)| (*k, m.as_str())));
-            ui.separator();
-            planner_section(ui, &mut sc, clouds);
-            ui.separator();
-            vehicle_section(ui, &mut sc, sim, time, &mut actions);
+            let mut sc = (**scenario).clone();
+            let failure = failure.as_ref().map(|(k, m)| (*k, m.as_str()));
+            section(ui, "Start and goal", true, &mut |ui| mission_section(ui, &mut sc, clouds, ed, failure));
+            section(ui, "Plan", true, &mut |ui| {
+                plan_section(ui, plan, &sc, &mut actions);
+                check_section(ui, ed, &mut actions.editor);
+            });
+            section(ui, "Vehicle and simulation", true, &mut |ui| vehicle_section(ui, &mut sc, sim, time, &mut actions));
+            section(ui, "Planner settings", false, &mut |ui| planner_section(ui, &mut sc, clouds));
             if sc != **scenario {
                 match sc.validate() {
                     Ok(()) => **scenario = sc,
@@ -769,12 +770,8 @@ fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions) -
                     }
                 }
             }
-            ui.separator();
-            plan_section(ui, plan, scenario, &mut actions);
-            check_section(ui, ed, &mut actions.editor);
-            plots_section(ui, plan, sim);
-            ui.separator();
-            layers_section(ui, layers);
+            section(ui, "Plots", true, &mut |ui| plots_section(ui, plan, sim));
+            section(ui, "Layers", false, &mut |ui| layers_section(ui, layers));
         });
     });
     Ok(())

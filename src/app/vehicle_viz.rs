@@ -40,7 +40,10 @@ impl Plugin for VehicleVizPlugin {
         app.add_plugins(RapierDebugRenderPlugin::default().disabled())
             .init_resource::<FollowVehicle>()
             .add_systems(Startup, spawn_trail)
-            .add_systems(Update, toggles.in_set(SimSystems::Input))
+            .add_systems(
+                Update,
+                toggles.run_if(not(bevy_egui::input::egui_wants_any_keyboard_input)).in_set(SimSystems::Input),
+            )
             .add_systems(
                 Update,
                 (dress_vehicle, spin_rotors, roll_wheels, draw_trail, follow).chain().in_set(SimSystems::Present),
