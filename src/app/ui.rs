@@ -372,9 +372,68 @@ fn mission_section(
     ui.small("coordinates in the file's system · drag a marker to move it");
 }
 
-/// Planner, its parameters, and the scene settings (auto values shown).
-fn planner_section(ui: &mut egui::Ui, sc: &mut Scenario, clouds: &CloudState) {
+/// The density analysis behind the auto values, with its histogram.
+fn density_plot(ui: &mut egui::Ui, d: &bto_core::cloud::DensityReport) {
+    egui::CollapsingHeader::new("density analysis").show(ui, |ui| {
+        ui.label(format!("{} samples, k = {}: mean {:.3} m, std {:.3} m", d.sample_size, d.k, d.mean, d.std));
+        let bars: Vec<Bar> =
+            d.histogram.iter().map(|b| Bar::new((b.lo + b.hi) / 2.0, b.count as f64).width(b.hi - b.lo)).collect();
+        Plot::new("density")
+            .height(110.0)
+            .allow_drag(false)
+            .allow_zoom(false)
+            .allow_scroll(false)
+            .x_axis_label("k-NN distance (m)")
+            .show(ui, |pu| {
+                pu.bar_chart(BarChart::new("samples", bars));
+                pu.vline(VLine::new("mean + 3 std", d.mean + 3.0 * d.std));
+            });
+    });
+}
+
+/// What the collision scene is built from (auto values shown).
+fn scene_section(ui: &mut egui::Ui, sc: &mut Scenario, clouds: &CloudState) {
     let scene = clouds.scene.as_deref();
+    egui::ComboBox::from_label("obstacles").selected_text(format!("{:?}", sc.params.obstacles)).show_ui(ui, |ui| {
+        for o in [ObstacleChoice::Auto, ObstacleChoice::Solid, ObstacleChoice::Points] {
+            ui.selectable_value(&mut sc.params.obstacles, o, format!("{o:?}"));
+        }
+    });
+    let p = &mut sc.params;
+    let density = scene.map(|s| &s.density);
+    let step_hint = "auto: 2·(mean + 3·std) of the 3rd-neighbour distance (density analysis)";
+    auto_value(ui, "step", &mut p.step, density.map(|d| d.step), step_hint);
+    let safe_hint = "auto: mean + 3·std of the 3rd-neighbour distance; the vehicle's radius and tracking margin are added on top (the scene's safe distance)";
+    auto_value(
+        ui,
+        "safe distance",
+        &mut p.safe_distance,
+        density.map(|d| d.safe_distance - d.vehicle_radius),
+        safe_hint,
+    );
+    if let Some(d) = density {
+        density_plot(ui, d);
+    }
+    ui.horizontal(|ui| {
+        let mut ceiling = p.max_altitude.is_some();
+        if ui.checkbox(&mut ceiling, "ceiling").on_hover_text("upper limit of the planning volume (file z)").changed() {
+            let origin_z = clouds.planning.as_ref().map_or(0.0, |c| c.origin[2]);
+            p.max_altitude = ceiling.then(|| scene.map_or(50.0, |s| s.world.bounds().max[2] + origin_z));
+        }
+        if let Some(z) = p.max_altitude.as_mut() {
+            ui.add(egui::DragValue::new(z).speed(0.5).suffix(" m"));
+        }
+        ui.label("headroom");
+        ui.add(egui::DragValue::new(&mut p.headroom).speed(0.5).range(0.0..=1000.0).suffix(" m"));
+    });
+    ui.horizontal(|ui| {
+        ui.label("extra vehicle radius");
+        ui.add(egui::DragValue::new(&mut p.vehicle_radius).speed(0.05).range(0.0..=20.0).suffix(" m"));
+    });
+}
+
+/// The planner and its search parameters.
+fn search_section(ui: &mut egui::Ui, sc: &mut Scenario, clouds: &CloudState) {
     egui::ComboBox::from_label("planner").selected_text(planner_label(sc.planner)).show_ui(ui, |ui| {
         for p in [
             PlannerChoice::Bto,
@@ -386,59 +445,9 @@ fn planner_section(ui: &mut egui::Ui, sc: &mut Scenario, clouds: &CloudState) {
             ui.selectable_value(&mut sc.planner, p, planner_label(p));
         }
     });
-    egui::ComboBox::from_label("obstacles").selected_text(format!("{:?}", sc.params.obstacles)).show_ui(ui, |ui| {
-        for o in [ObstacleChoice::Auto, ObstacleChoice::Solid, ObstacleChoice::Points] {
-            ui.selectable_value(&mut sc.params.obstacles, o, format!("{o:?}"));
-        }
-    });
     let p = &mut sc.params;
-    let density = scene.map(|s| &s.density);
-    auto_value(
-        ui,
-        "step",
-        &mut p.step,
-        density.map(|d| d.step),
-        "auto: 2·(mean + 3·std) of the 3rd-neighbour distance (density analysis)",
-    );
-    auto_value(
-        ui,
-        "safe distance",
-        &mut p.safe_distance,
-        density.map(|d| d.safe_distance - d.vehicle_radius),
-        "auto: mean + 3·std of the 3rd-neighbour distance",
-    );
-    if let Some(d) = density {
-        egui::CollapsingHeader::new("density analysis").show(ui, |ui| {
-            ui.label(format!("{} samples, k = {}: mean {:.3} m, std {:.3} m", d.sample_size, d.k, d.mean, d.std));
-            let bars: Vec<Bar> =
-                d.histogram.iter().map(|b| Bar::new((b.lo + b.hi) / 2.0, b.count as f64).width(b.hi - b.lo)).collect();
-            Plot::new("density")
-                .height(110.0)
-                .allow_drag(false)
-                .allow_zoom(false)
-                .allow_scroll(false)
-                .x_axis_label("k-NN distance (m)")
-                .show(ui, |pu| {
-                    pu.bar_chart(BarChart::new("samples", bars));
-                    pu.vline(VLine::new("mean + 3 std", d.mean + 3.0 * d.std));
-                });
-        });
-    }
-    let half_step = p.step.or(scene.map(|s| s.step)).map(|s| s / 2.0);
+    let half_step = p.step.or(clouds.scene.as_ref().map(|s| s.step)).map(|s| s / 2.0);
     auto_value(ui, "threshold", &mut p.threshold, half_step, "tree-connection threshold; auto: half the step");
-    ui.horizontal(|ui| {
-        let mut ceiling = p.max_altitude.is_some();
-        if ui.checkbox(&mut ceiling, "ceiling").on_hover_text("upper limit of the planning volume (file z)").changed() {
-            p.max_altitude = ceiling.then(|| {
-                scene.map_or(50.0, |s| s.world.bounds().max[2] + clouds.planning.as_ref().map_or(0.0, |c| c.origin[2]))
-            });
-        }
-        if let Some(z) = p.max_altitude.as_mut() {
-            ui.add(egui::DragValue::new(z).speed(0.5).suffix(" m"));
-        }
-        ui.label("headroom");
-        ui.add(egui::DragValue::new(&mut p.headroom).speed(0.5).range(0.0..=1000.0).suffix(" m"));
-    });
     ui.horizontal(|ui| {
         ui.label("seed");
         ui.add(egui::DragValue::new(&mut p.seed));
@@ -454,8 +463,6 @@ fn planner_section(ui: &mut egui::Ui, sc: &mut Scenario, clouds: &CloudState) {
     ui.horizontal(|ui| {
         ui.label("random prob");
         ui.add(egui::DragValue::new(&mut p.random_prob).speed(0.01).range(0.0..=1.0));
-        ui.label("vehicle radius");
-        ui.add(egui::DragValue::new(&mut p.vehicle_radius).speed(0.05).range(0.0..=20.0).suffix(" m"));
     });
     ui.horizontal(|ui| {
         ui.add_enabled(sc.planner == PlannerChoice::Bto, egui::Checkbox::new(&mut p.anytime, "anytime search"))
@@ -463,26 +470,13 @@ fn planner_section(ui: &mut egui::Ui, sc: &mut Scenario, clouds: &CloudState) {
         ui.checkbox(&mut p.upsample_uniform, "uniform up-sample pairs")
             .on_hover_text("the paper's uniform pairs only (default: uniform and local pairs)");
     });
-    ui.add_enabled(
-        sc.planner != PlannerChoice::Bto,
-        egui::Checkbox::new(&mut p.optimize_baselines, "optimise baselines too"),
-    )
-    .on_hover_text("run the three optimisation steps on the baseline's path (plan --optimize)");
+    let baseline = sc.planner != PlannerChoice::Bto;
+    ui.add_enabled(baseline, egui::Checkbox::new(&mut p.optimize_baselines, "optimise baselines too"))
+        .on_hover_text("run the three optimisation steps on the baseline's path (plan --optimize)");
 }
 
-/// Vehicle choice, trajectory limits, pass criteria, and the simulation.
-fn vehicle_section(
-    ui: &mut egui::Ui,
-    sc: &mut Scenario,
-    sim: &SimState,
-    time: &mut Time<Virtual>,
-    actions: &mut Actions,
-) {
-    egui::ComboBox::from_label("vehicle").selected_text(vehicle_label(sc.vehicle.kind)).show_ui(ui, |ui| {
-        for k in [VehicleKind::Quadrotor, VehicleKind::Rover, VehicleKind::None] {
-            ui.selectable_value(&mut sc.vehicle.kind, k, vehicle_label(k));
-        }
-    });
+/// Trajectory limits and the criteria a run must meet.
+fn limits_section(ui: &mut egui::Ui, sc: &mut Scenario) {
     egui::CollapsingHeader::new("trajectory limits and pass criteria").show(ui, |ui| {
         let d = sc.vehicle.kind.default_limits();
         let t = &mut sc.trajectory;
@@ -519,6 +513,23 @@ fn vehicle_section(
             ui.add(egui::DragValue::new(&mut e.min_clearance).speed(0.05).range(0.0..=100.0).suffix(" m"));
         });
     });
+}
+
+/// Vehicle choice and the simulation: simulate, reset, pause, speed.
+fn vehicle_section(
+    ui: &mut egui::Ui,
+    sc: &mut Scenario,
+    sim: &SimState,
+    plan_stale: bool,
+    time: &mut Time<Virtual>,
+    actions: &mut Actions,
+) {
+    egui::ComboBox::from_label("vehicle").selected_text(vehicle_label(sc.vehicle.kind)).show_ui(ui, |ui| {
+        for k in [VehicleKind::Quadrotor, VehicleKind::Rover, VehicleKind::None] {
+            ui.selectable_value(&mut sc.vehicle.kind, k, vehicle_label(k));
+        }
+    });
+    limits_section(ui, sc);
     ui.checkbox(&mut sc.simulate_on_plan, "simulate when a plan is ready");
     ui.horizontal(|ui| {
         if ui.button("Simulate").on_hover_text("fly or drive the smoothed path (G)").clicked() {
@@ -542,6 +553,9 @@ fn vehicle_section(
         s => format!("{s:?}"),
     };
     ui.label(status);
+    if plan_stale && sim.mission.is_some() {
+        ui.colored_label(egui::Color32::YELLOW, "this run flies a plan of older settings (stale)");
+    }
     if sim.mission.is_some() {
         let s = &sim.summary;
         ui.label(format!(
@@ -747,10 +761,15 @@ fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions) -
         egui::ScrollArea::vertical().show(ui, |ui| {
             let PanelState { scenario, ed, clouds, auto, plan, sim, layers, time } = &mut st;
             let section = |ui: &mut egui::Ui, title: &str, open: bool, body: &mut dyn FnMut(&mut egui::Ui)| {
-                egui::CollapsingHeader::new(egui::RichText::new(title).heading()).default_open(open).show(ui, |ui| body(ui));
+                egui::CollapsingHeader::new(egui::RichText::new(title).heading())
+                    .default_open(open)
+                    .show(ui, |ui| body(ui));
             };
             let dirty = ed.is_dirty(scenario);
-            section(ui, if dirty { "Files •" } else { "Files" }, true, &mut |ui| files_section(ui, ed, scenario, &mut actions.editor));
+            let plan_stale = plan.outcome.as_ref().is_some_and(|o| editor::invalidation(&o.scenario, scenario).plan);
+            section(ui, if dirty { "Files •" } else { "Files" }, true, &mut |ui| {
+                files_section(ui, ed, scenario, &mut actions.editor)
+            });
             section(ui, "Cloud", true, &mut |ui| cloud_section(ui, clouds, layers, auto));
             // Edit a copy; only a valid scenario replaces the current one.
             let mut sc = (**scenario).clone();
@@ -760,8 +779,11 @@ fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions) -
                 plan_section(ui, plan, &sc, &mut actions);
                 check_section(ui, ed, &mut actions.editor);
             });
-            section(ui, "Vehicle and simulation", true, &mut |ui| vehicle_section(ui, &mut sc, sim, time, &mut actions));
-            section(ui, "Planner settings", false, &mut |ui| planner_section(ui, &mut sc, clouds));
+            section(ui, "Vehicle and simulation", true, &mut |ui| {
+                vehicle_section(ui, &mut sc, sim, plan_stale, time, &mut actions)
+            });
+            section(ui, "Planner", false, &mut |ui| search_section(ui, &mut sc, clouds));
+            section(ui, "Scene", false, &mut |ui| scene_section(ui, &mut sc, clouds));
             if sc != **scenario {
                 match sc.validate() {
                     Ok(()) => **scenario = sc,
