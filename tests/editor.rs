@@ -293,3 +293,21 @@ fn live_trees_copy_only_what_changed() {
     assert_eq!(view.sync(&other), Some(0));
     assert_eq!(view.nodes, other.nodes);
 }
+
+/// A plan refused after a flight started takes the flight with it: no
+/// vehicle flies a path that is no longer on screen.
+#[test]
+fn a_refused_replan_stops_the_flight_of_the_old_plan() {
+    let mut scenario = Scenario::default_delft();
+    scenario.simulate_on_plan = true;
+    let mut app = bto_sim::app::build_app(scenario, &assets(), bto_sim::app::AppMode::Headless { steps_per_update: 1 });
+    tick_until(&mut app, 6000, |w| w.resource::<bto_sim::app::vehicle::SimState>().mission.is_some());
+    // The start moved outside the cloud, then planned: refused.
+    app.world_mut().resource_mut::<Scenario>().start = [80_000.0, 447_500.0, 4.5];
+    app.world_mut().write_message(PlanRequest);
+    tick_until(&mut app, 4000, |w| matches!(w.resource::<PlanState>().status, PlanStatus::Failed(_)));
+    app.update();
+    app.update();
+    let sim = app.world().resource::<bto_sim::app::vehicle::SimState>();
+    assert!(sim.mission.is_none(), "the old flight goes on: {:?}", sim.status);
+}

@@ -40,13 +40,20 @@ pub struct RoverBrain {
     pub brake: f64,
 }
 
-/// Start a simulation whenever a new plan is done and the scenario asks.
+/// Start a simulation whenever a new plan is done and the scenario asks;
+/// stop one whose plan is gone (a refused plan leaves none on screen, so
+/// no vehicle flies it either).
 pub fn auto_simulate(
     plan: Res<PlanState>,
     scenario: Res<Scenario>,
     sim: Res<SimState>,
     mut requests: MessageWriter<SimulateRequest>,
+    mut resets: MessageWriter<ResetSimulation>,
 ) {
+    if sim.mission.is_some() && plan.outcome.is_none() {
+        resets.write(ResetSimulation);
+        return;
+    }
     if plan.status == PlanStatus::Done
         && plan.outcome_version != sim.plan_version
         && scenario.simulate_on_plan
