@@ -52,6 +52,11 @@ fn a_written_copc_reads_back_identically() {
     let (src, cloud) = city_las("copc_src.las");
     let copc = convert(&src, &cloud, "round.copc.laz");
     assert!(is_copc_file(&copc).unwrap());
+    // LAS 1.4 header: legacy count 0 (format 6), the 64-bit count set.
+    let head = std::fs::read(&copc).unwrap();
+    assert_eq!((head[24], head[25], head[104] & 0x3f), (1, 4, 6));
+    assert_eq!(u32::from_le_bytes(head[107..111].try_into().unwrap()), 0);
+    assert_eq!(u64::from_le_bytes(head[247..255].try_into().unwrap()), cloud.len() as u64);
     assert!(!is_copc_file(&src).unwrap());
     // The plain LAZ reader (variable-size chunks) and the COPC reader agree
     // with the source, point for point and attribute for attribute.

@@ -601,6 +601,10 @@ pub fn write_copc(path: &Path, cloud: &PointCloud, opts: &CopcWriteOptions) -> R
     // Rewrite the header (counts, bounds, EVLR) and the COPC info.
     let mut raw = header.clone().into_raw().map_err(|e| werr(e.to_string()))?;
     raw.evlr = Some(las::raw::header::Evlr { start_of_first_evlr: evlr_start, number_of_evlrs: 1 });
+    // LAS 1.4: the legacy 32-bit counts must be zero for point formats 6-10
+    // (the 64-bit ones hold the counts).
+    raw.number_of_point_records = 0;
+    raw.number_of_points_by_return = [0; 5];
     file.seek(SeekFrom::Start(0)).map_err(io)?;
     let mut w = BufWriter::new(&mut file);
     raw.write_to(&mut w).map_err(|e| werr(e.to_string()))?;
