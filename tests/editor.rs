@@ -311,3 +311,59 @@ fn a_refused_replan_stops_the_flight_of_the_old_plan() {
     let sim = app.world().resource::<bto_sim::app::vehicle::SimState>();
     assert!(sim.mission.is_none(), "the old flight goes on: {:?}", sim.status);
 }
+
+/// A 2D map opens in the app like a cloud: drawn as its obstacle pixels,
+/// planned on its occupancy grid with the CLI's parameters (same stages as
+/// `bto-sim plan` on the map), placements checked against the grid.
+#[test]
+fn a_2d_map_opens_and_plans_as_the_cli_does() {
+    let scenario = Scenario::load(&assets().join("scenarios/map1.toml")).unwrap();
+    let mut app = app_with(scenario);
+    tick_until(&mut app, 4000, |w| w.resource::<PlanState>().outcome.is_some());
+    let plan = app.world().resource::<PlanState>();
+    assert_eq!(plan.status, PlanStatus::Done);
+    let o = plan.outcome.as_ref().unwrap();
+    let json = tmp("map1.json");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bto-sim"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "plan",
+            "--map",
+            "assets/maps2d/map1.bmp",
+            "--start",
+            "10,10",
+            "--goal",
+            "490,490",
+            "--step",
+            "20",
+            "--json",
+        ])
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let cli: Vec<f64> = v["stages"].as_array().unwrap().iter().map(|s| s["length"].as_f64().unwrap()).collect();
+    let mine: Vec<f64> = o.result.stages.iter().map(|s| s.length).collect();
+    assert_eq!(cli.len(), mine.len());
+    for (c, m) in cli.iter().zip(&mine) {
+        assert!((c - m).abs() < 1e-6, "{cli:?} vs {mine:?}");
+    }
+    let clouds = app.world().resource::<CloudState>();
+    let grid = clouds.grid.clone().expect("the map's grid");
+    assert!(clouds.cloud.as_ref().unwrap().len() > 1000, "obstacle pixels drawn");
+    // A pixel inside an obstacle is flagged; the map's own start is fine.
+    let (w, h) = (grid.width(), grid.height());
+    let blocked = (0..w * h).find(|&i| grid.cell_blocked((i % w) as i64, (i / w) as i64)).unwrap();
+    let inside = [(blocked % w) as f64 + 0.5, (blocked / w) as f64 + 0.5, 0.0];
+    assert!(bto_sim::app::cloud::placement_problem(clouds, inside).is_some());
+    assert_eq!(bto_sim::app::cloud::placement_problem(clouds, [10.0, 10.0, 0.0]), None);
+    // No vehicle flies a map.
+    assert!(app.world().resource::<bto_sim::app::vehicle::SimState>().mission.is_none());
+    // Opened from the editor: the map replaces the cloud, without a vehicle.
+    let mut app = app_with(Scenario { plan_on_load: false, ..Scenario::default_delft() });
+    app.update();
+    app.world_mut().write_message(EditorRequest::OpenCloud(assets().join("maps2d/map3.bmp")));
+    tick_until(&mut app, 4000, |w| w.resource::<CloudState>().grid.is_some());
+    assert_eq!(app.world().resource::<Scenario>().vehicle.kind, VehicleKind::None);
+}

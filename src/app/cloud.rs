@@ -17,13 +17,41 @@ use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
 
 use bto_core::cloud::{CloudError, PointCloud, tiles};
 use bto_core::scene::{Scene, SceneOptions, build_scene};
+use bto_core::world::GridWorld;
 
 use super::SimSystems;
 use super::scenario::Scenario;
 
 /// A decoded cloud, and the coordinate system its file names (if any).
+/// A 2D map (BMP/PNG) comes as its occupancy grid, with a cloud of its
+/// obstacle cells (pixel centres at z = 0, pixel coordinates) to draw.
 #[derive(Asset, TypePath, Debug, Clone)]
-pub struct CloudAsset(pub Arc<PointCloud>, pub Option<String>);
+pub struct CloudAsset(pub Arc<PointCloud>, pub Option<String>, pub Option<Arc<GridWorld>>);
+
+/// The obstacle cells of a map as points (x = column + 0.5, y = row + 0.5).
+pub fn map_cloud(grid: &GridWorld, name: &str) -> Result<PointCloud, CloudError> {
+    let mut pts = Vec::new();
+    for cy in 0..grid.height() {
+        for cx in 0..grid.width() {
+            if grid.cell_blocked(cx as i64, cy as i64) {
+                pts.push([cx as f32 + 0.5, cy as f32 + 0.5, 0.0]);
+            }
+        }
+    }
+    if pts.is_empty() {
+        // An empty map still needs something to frame: its corners.
+        let (w, h) = (grid.width() as f32, grid.height() as f32);
+        pts = vec![[0.0, 0.0, 0.0], [w, h, 0.0]];
+    }
+    let n = pts.len();
+    let class = Some(vec![bto_core::world::surface::CLASS_BUILDING; n]);
+    let _ = name;
+    Ok(PointCloud {
+        origin: [0.0; 3],
+        points: pts,
+        attributes: bto_core::cloud::Attributes { classification: class, ..Default::default() },
+    })
+}
 
 #[derive(Default, TypePath)]
 pub struct CloudLoader;
@@ -34,6 +62,8 @@ pub enum CloudLoadError {
     Io(#[from] std::io::Error),
     #[error("{0}")]
     Cloud(#[from] CloudError),
+    #[error("{0}")]
+    Map(String),
 }
 
 impl AssetLoader for CloudLoader {
@@ -50,17 +80,23 @@ impl AssetLoader for CloudLoader {
         let mut bytes = Vec::new();
         reader.read_to_end(&mut bytes).await?;
         let name = load_context.path().to_string();
+        let lower = name.to_ascii_lowercase();
+        if lower.ends_with(".bmp") || lower.ends_with(".png") {
+            let grid = GridWorld::from_image_bytes(&bytes, &name).map_err(|e| CloudLoadError::Map(e.to_string()))?;
+            let cloud = map_cloud(&grid, &name)?;
+            return Ok(CloudAsset(Arc::new(cloud), None, Some(Arc::new(grid))));
+        }
         let is_las = !name.to_ascii_lowercase().ends_with(".ply");
         let crs = if is_las { tiles::crs_of(&mut std::io::Cursor::new(&bytes), &name)? } else { None };
         let progress = LoadProgress::start(&name);
         let report = |f: f64| progress.store((f.clamp(0.0, 1.0) * 1000.0) as u32, Ordering::Relaxed);
         let cloud = PointCloud::from_bytes_with_progress(bytes, &name, Some(&report));
         LoadProgress::finish(&name);
-        Ok(CloudAsset(Arc::new(cloud?), crs))
+        Ok(CloudAsset(Arc::new(cloud?), crs, None))
     }
 
     fn extensions(&self) -> &[&str] {
-        &["las", "laz", "ply"]
+        &["las", "laz", "ply", "bmp", "png"]
     }
 }
 
@@ -117,6 +153,8 @@ pub struct CloudState {
     /// The cloud the scene was built from: `cloud` after the scenario's
     /// filters (crop, classes, voxel).
     pub planning: Option<Arc<PointCloud>>,
+    /// A 2D map's occupancy grid (the planner's world for maps).
+    pub grid: Option<Arc<GridWorld>>,
     /// Bumped whenever `cloud` changes (for redraws).
     pub cloud_version: u64,
     /// Bumped whenever `scene` changes.
@@ -142,6 +180,7 @@ impl Default for CloudState {
             cloud: None,
             scene: None,
             planning: None,
+            grid: None,
             cloud_version: 0,
             scene_version: 0,
             builds_started: 0,
@@ -269,6 +308,9 @@ impl Plugin for CloudPlugin {
 /// scene is ready yet). The panel shows it before any planning.
 pub fn placement_problem(state: &CloudState, file_point: [f64; 3]) -> Option<String> {
     use bto_core::CollisionWorld;
+    if let Some(grid) = &state.grid {
+        return grid.why_invalid(&bto_core::Point::new(file_point[0], file_point[1], 0.0));
+    }
     let (scene, cloud) = (state.scene.as_ref()?, state.planning.as_ref()?);
     let p = cloud.to_local(&bto_core::Point::from(file_point));
     let reason = scene.world.why_invalid(&p)?;
@@ -348,6 +390,7 @@ fn request_cloud(
     state.merge = None;
     state.status = CloudStatus::Loading;
     state.cloud = None;
+    state.grid = None;
     state.scene = None;
     state.planning = None;
     state.task = None;
@@ -387,6 +430,7 @@ fn watch_cloud(
     let Some(parts) = parts else { return };
     if let [one] = parts.as_slice() {
         let cloud = one.0.clone();
+        state.grid = one.2.clone();
         loaded(&mut state, cloud);
         return;
     }

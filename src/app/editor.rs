@@ -222,15 +222,19 @@ pub fn open_cloud(scenario: &mut Scenario, auto: &mut AutoMission, path: &Path) 
     }
     scenario.cloud = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
     scenario.tiles.clear();
-    if scenario.is_map2d() {
-        return Ok(format!("opened the map {}: place start and goal", path.display()));
-    }
     let p = &mut scenario.params;
     p.max_altitude = None;
     p.step = None;
     p.safe_distance = None;
     p.threshold = None;
     p.crop = None;
+    if scenario.is_map2d() {
+        // Maps are planned, not flown; start and goal are the user's to place.
+        scenario.vehicle.kind = VehicleKind::None;
+        scenario.start[2] = 0.0;
+        scenario.goal[2] = 0.0;
+        return Ok(format!("opened the map {}: place start and goal (pixels, y = row from the top)", path.display()));
+    }
     auto.pending = true;
     auto.note = None;
     Ok(format!("opened {}: start and goal follow once its scene is ready", path.display()))

@@ -230,22 +230,8 @@ fn run_map2d(scenario: &Scenario, mut r: ScenarioReport, t0: Instant) -> Scenari
         Ok(w) => w,
         Err(e) => return r.error(e.to_string(), t0),
     };
-    let p = &scenario.params;
-    let step = p.step.unwrap_or(20.0);
-    let mut params = bto_core::PipelineParams {
-        planner: scenario.planner.into(),
-        plan: bto_core::PlanParams::for_step(step),
-        upsample_iters: p.upsample_iters,
-        seed: p.seed,
-        ..Default::default()
-    };
-    params.plan.max_iters = p.max_iters;
-    params.plan.random_prob = p.random_prob;
-    if let Some(t) = p.threshold {
-        params.plan.threshold = t;
-    }
-    p.apply_search_options(&mut params);
-    let control = bto_core::Control::default().with_time_budget(Duration::from_secs_f64(p.time_limit));
+    let params = super::planning::map2d_params(scenario);
+    let control = bto_core::Control::default().with_time_budget(Duration::from_secs_f64(scenario.params.time_limit));
     let result = match Pipeline::run(&world, scenario.start_point(), scenario.goal_point(), &params, &control) {
         Ok(res) => res,
         Err(e) => return r.error(e.to_string(), t0),

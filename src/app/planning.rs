@@ -334,15 +334,44 @@ pub fn ground_pipeline_params(scenario: &Scenario, scene: &Scene, grid: &GroundG
     params
 }
 
-/// Plan a scenario in its scene: in the air, or for a rover on the ground
-/// grid (built here). Errors name points in file coordinates. The app, the
-/// headless runner and the tests all plan through this.
+/// Pipeline parameters for a 2D map (pixels; step 20 px unless set, as in
+/// the paper), shared by the app and the headless runner.
+pub fn map2d_params(scenario: &Scenario) -> PipelineParams {
+    let p = &scenario.params;
+    let step = p.step.unwrap_or(20.0);
+    let mut params = PipelineParams {
+        planner: scenario.planner.into(),
+        plan: PlanParams::for_step(step),
+        upsample_iters: p.upsample_iters,
+        seed: p.seed,
+        ..Default::default()
+    };
+    params.plan.max_iters = p.max_iters;
+    params.plan.random_prob = p.random_prob;
+    if let Some(t) = p.threshold {
+        params.plan.threshold = t;
+    }
+    p.apply_search_options(&mut params);
+    params
+}
+
+/// Plan a scenario: on a 2D map's grid when `grid` is given, else in its
+/// scene in the air, or for a rover on the ground grid (built here). Errors
+/// name points in file coordinates. The app, the headless runner and the
+/// tests all plan through this.
 pub fn plan_scenario(
     scenario: &Scenario,
     scene: &Scene,
     cloud: &PointCloud,
+    grid: Option<&bto_core::GridWorld>,
     control: &Control<'_>,
 ) -> Result<(PipelineResult, Option<Arc<GroundGrid>>), PlanFailure> {
+    if let Some(grid) = grid {
+        let params = map2d_params(scenario);
+        return Pipeline::run(grid, scenario.start_point(), scenario.goal_point(), &params, control)
+            .map(|r| (r, None))
+            .map_err(|e| PlanFailure { kind: PlanFailure::from_pipeline(&e), message: e.to_string() });
+    }
     let start = cloud.to_local(&scenario.start_point());
     let goal = cloud.to_local(&scenario.goal_point());
     let to_file = |p: &Point| cloud.to_file(p);
@@ -375,6 +404,7 @@ fn start_job(scenario: Res<Scenario>, clouds: Res<CloudState>, mut state: ResMut
     let goal = cloud.to_local(&scenario.goal_point());
     let task_scenario = scenario.clone();
     let task_cloud = cloud.clone();
+    let task_grid = clouds.grid.clone();
     let budget = Duration::from_secs_f64(scenario.params.time_limit);
     let cancel = Arc::new(AtomicBool::new(false));
     let live = Arc::new(Mutex::new(LiveTrees::default()));
@@ -393,7 +423,7 @@ fn start_job(scenario: Res<Scenario>, clouds: Res<CloudState>, mut state: ResMut
             progress_every: 10,
             ..Control::default().with_time_budget(budget)
         };
-        plan_scenario(&task_scenario, &task_scene, &task_cloud, &control)
+        plan_scenario(&task_scenario, &task_scene, &task_cloud, task_grid.as_deref(), &control)
     });
     state.status = PlanStatus::Running;
     let scenario = scenario.clone();

@@ -188,7 +188,12 @@ fn place_and_drag(
     let origin = super::from_bevy(ray.origin);
     let dir = super::from_bevy_vec(ray.direction.as_vec3());
     let Some(hit) = scene.surface.ray_hit(&origin, &dir, 100_000.0) else { return };
-    let p = editor::placement_from_hit(scene, cloud, &hit, scenario.vehicle.kind, ed.place_height);
+    // A 2D map: the pixel under the cursor.
+    let p = if clouds.grid.is_some() {
+        [hit.x, hit.y, 0.0]
+    } else {
+        editor::placement_from_hit(scene, cloud, &hit, scenario.vehicle.kind, ed.place_height)
+    };
     match which {
         PlaceMode::Start => scenario.start = p,
         PlaceMode::Goal => scenario.goal = p,
@@ -321,7 +326,14 @@ fn cloud_section(ui: &mut egui::Ui, clouds: &CloudState, layers: &mut Layers, au
     if let Some(note) = &auto.note {
         ui.label(note);
     }
-    if let Some(s) = &clouds.scene {
+    if let Some(g) = &clouds.grid {
+        ui.label(format!(
+            "2D map {} × {} px, {:.0} % blocked (x = column, y = row from the top)",
+            g.width(),
+            g.height(),
+            g.obstacle_fraction() * 100.0
+        ));
+    } else if let Some(s) = &clouds.scene {
         ui.label(format!("obstacles: {} · step {:.2} m · safe {:.2} m", s.world.mode().name(), s.step, s.safe));
     }
 }
@@ -582,6 +594,7 @@ fn vehicle_section(
 
 /// Plan / cancel, progress, and the result of the last plan.
 fn plan_section(ui: &mut egui::Ui, plan: &PlanState, sc: &Scenario, actions: &mut Actions) {
+    let unit = if sc.is_map2d() { "px" } else { "m" };
     ui.horizontal(|ui| {
         if ui.button("Plan").on_hover_text("plan the scenario (P)").clicked() {
             actions.plan.write(PlanRequest);
@@ -626,7 +639,7 @@ fn plan_section(ui: &mut egui::Ui, plan: &PlanState, sc: &Scenario, actions: &mu
         egui::Grid::new("stages").striped(true).show(ui, |ui| {
             for s in &o.result.stages {
                 ui.label(s.name.as_str());
-                ui.label(format!("{:.1} m", s.length));
+                ui.label(format!("{:.1} {unit}", s.length));
                 ui.label(format!("{} pts", s.points.len()));
                 ui.label(format!("{:.1} ms", s.time_ms));
                 ui.end_row();

@@ -112,6 +112,9 @@ pub fn start_or_reset(
 
 fn mission(plan: &PlanState, scenario: &Scenario) -> Result<Mission, String> {
     let kind = scenario.vehicle.kind;
+    if scenario.is_map2d() {
+        return Err("2D maps are planned, not flown: the vehicles fly point clouds".into());
+    }
     if kind == VehicleKind::None {
         return Err("the scenario has no vehicle (vehicle.kind = \"none\")".into());
     }
