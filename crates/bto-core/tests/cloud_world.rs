@@ -402,3 +402,34 @@ fn a_ray_meets_the_surface_under_the_cursor() {
     // Outside the grid looking away from it: nothing.
     assert!(s.ray_hit(&Point::new(-100.0, -100.0, 10.0), &Point::new(-1.0, 0.0, 0.0), 500.0).is_none());
 }
+
+/// The polyline check gives exactly the segment-by-segment answers, on
+/// random polylines of short and long steps through a generated city.
+#[test]
+fn polyline_checks_equal_segment_by_segment_checks() {
+    let p = CityParams { size: [180.0, 170.0], spacing: 0.7, seed: 4, ..Default::default() };
+    let (cloud, _) = generate(&p);
+    let scene = build_scene(&cloud, &SceneOptions::default()).unwrap();
+    let w = &scene.world;
+    let b = w.bounds();
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let (mut free, mut blocked) = (0, 0);
+    for _ in 0..200 {
+        let mut pts = vec![Point::new(
+            rng.random_range(b.min[0]..b.max[0]),
+            rng.random_range(b.min[1]..b.max[1]),
+            rng.random_range(b.min[2]..b.max[2]),
+        )];
+        for _ in 0..60 {
+            let step = if rng.random_bool(0.8) { 0.2 } else { 6.0 };
+            let d = Point::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-0.3..0.3));
+            let last = *pts.last().unwrap();
+            pts.push(last + d.normalize() * step);
+        }
+        let one_by_one: Vec<bool> = pts.windows(2).map(|s| w.segment_free(&s[0], &s[1])).collect();
+        assert_eq!(w.segments_free(&pts), one_by_one);
+        free += one_by_one.iter().filter(|f| **f).count();
+        blocked += one_by_one.iter().filter(|f| !**f).count();
+    }
+    assert!(free > 1000 && blocked > 100, "both answers exercised: {free} free, {blocked} blocked");
+}

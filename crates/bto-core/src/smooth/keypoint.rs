@@ -110,9 +110,9 @@ pub fn keypoint_smooth<W: CollisionWorld + ?Sized>(
         let (samples, interval) = spline.sample(params.sample_spacing);
         let mut bad = vec![false; keys.len() - 1];
         let mut any = false;
-        for k in 1..samples.len() {
-            if !world.segment_free(&samples[k - 1], &samples[k]) {
-                bad[interval[k]] = true;
+        for (k, free) in world.segments_free(&samples).into_iter().enumerate() {
+            if !free {
+                bad[interval[k + 1]] = true;
                 any = true;
             }
         }

@@ -99,6 +99,10 @@ impl CloudWorld {
     }
 }
 
+/// What a carried clearance bound gives up per segment (m): more than the
+/// rounding of f32 query points over a local frame of kilometres.
+const CARRY_SLACK: f64 = 1e-3;
+
 impl CollisionWorld for CloudWorld {
     fn bounds(&self) -> Aabb {
         self.bounds
@@ -135,6 +139,40 @@ impl CollisionWorld for CloudWorld {
             }
             None => self.points_first_hit(a, b, true),
         }
+    }
+
+    /// Consecutive segments share their clearance: the nearest point to
+    /// `b` is at least `nearest(a) − |ab|` away, so in open space one query
+    /// certifies a run of short segments (the spline samples). A segment
+    /// the carried bound cannot certify takes the full test; the answers
+    /// are exactly those of `segment_free`, segment by segment.
+    fn segments_free(&self, pts: &[Point]) -> Vec<bool> {
+        let mut out = Vec::with_capacity(pts.len().saturating_sub(1));
+        // A lower bound of the distance from the current point to the cloud.
+        let mut bound: Option<f64> = None;
+        for w in pts.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            let len = (b - a).norm();
+            let cheap = self.bounds.contains(a)
+                && self.bounds.contains(b)
+                && self.columns.first_hit(a, b).is_none()
+                && self.columns.is_free(b);
+            if cheap {
+                let near = *bound.get_or_insert_with(|| self.index.nearest(a).0);
+                // The trace's first ball (radius near − safe) covers b with
+                // room to spare: free, as the full test would find.
+                if near - self.safe - len > self.tol {
+                    out.push(true);
+                    // Less 1 mm: distances are computed from f32 query
+                    // points, so the bound must not rely on f64 exactness.
+                    bound = Some(near - len - CARRY_SLACK);
+                    continue;
+                }
+            }
+            out.push(self.segment_free(a, b));
+            bound = None;
+        }
+        out
     }
 
     fn why_invalid(&self, p: &Point) -> Option<String> {

@@ -43,6 +43,13 @@ pub trait CollisionWorld: Send + Sync {
         self.first_hit(a, b).is_none()
     }
 
+    /// [`CollisionWorld::segment_free`] for each segment of the polyline
+    /// `pts`, in order (worlds may share work between neighbours; the
+    /// answers are the same).
+    fn segments_free(&self, pts: &[Point]) -> Vec<bool> {
+        pts.windows(2).map(|w| self.segment_free(&w[0], &w[1])).collect()
+    }
+
     /// Why `p` is not a valid start or goal, or `None` when it is.
     fn why_invalid(&self, p: &Point) -> Option<String> {
         if !crate::geom::is_finite(p) {
@@ -80,6 +87,9 @@ impl<W: CollisionWorld + ?Sized> CollisionWorld for &W {
     fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
         (**self).first_hit(a, b)
     }
+    fn segments_free(&self, pts: &[Point]) -> Vec<bool> {
+        (**self).segments_free(pts)
+    }
 }
 
 impl<W: CollisionWorld + ?Sized> CollisionWorld for Box<W> {
@@ -94,5 +104,8 @@ impl<W: CollisionWorld + ?Sized> CollisionWorld for Box<W> {
     }
     fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
         (**self).first_hit(a, b)
+    }
+    fn segments_free(&self, pts: &[Point]) -> Vec<bool> {
+        (**self).segments_free(pts)
     }
 }
