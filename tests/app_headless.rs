@@ -2,7 +2,6 @@
 //! same messages the UI sends, cancel mid-search, and load failures.
 
 use std::path::PathBuf;
-use std::time::Duration;
 
 use bevy::prelude::*;
 
@@ -11,33 +10,8 @@ use bto_sim::app::cloud::{CloudState, CloudStatus};
 use bto_sim::app::planning::{CancelPlan, PlanRequest, PlanState, PlanStatus};
 use bto_sim::app::scenario::{Scenario, ScenarioParams};
 
-fn assets() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets")
-}
-
-/// Plan only: these tests are about planning (the vehicle tests fly).
-fn app_with(mut scenario: Scenario) -> App {
-    scenario.simulate_on_plan = false;
-    bto_sim::app::build_app(scenario, &assets(), bto_sim::app::AppMode::Headless { steps_per_update: 1 })
-}
-
-/// Tick until `done` holds; returns the number of frames it took.
-fn tick_until(app: &mut App, max_frames: usize, done: impl Fn(&World) -> bool) -> usize {
-    for frame in 0..max_frames {
-        app.update();
-        if done(app.world()) {
-            return frame + 1;
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    panic!("condition not reached in {max_frames} frames");
-}
-
-fn cloud_ready(w: &World) -> bool {
-    let s = w.resource::<CloudState>();
-    assert!(!matches!(s.status, CloudStatus::Failed(_)), "{:?}", s.status);
-    s.status == CloudStatus::Ready
-}
+mod common_app;
+use common_app::*;
 
 #[test]
 fn plan_request_on_the_real_delft_cloud_gives_four_collision_free_stages() {
@@ -189,40 +163,27 @@ fn the_app_and_the_cli_plan_the_same_path_for_the_same_scenario() {
         tick_until(&mut app, 4000, |w| w.resource::<PlanState>().outcome.is_some());
         let plan = app.world().resource::<PlanState>();
         let o = plan.outcome.as_ref().unwrap();
-        let json = std::env::temp_dir().join(format!("bto-sim-same-{planner}-{}.json", std::process::id()));
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_bto-sim"))
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .args([
-                "plan",
-                "--map",
-                "assets/clouds/delft_ahn3_1.laz",
-                "--start",
-                "84958,447619,4.5",
-                "--goal",
-                "84960,447520,4.5",
-                "--max-altitude",
-                "8",
-                "--headroom",
-                "10",
-                "--vehicle",
-                "quadrotor",
-                "--quiet",
-                "--planner",
-                planner,
-                "--json",
-            ])
-            .arg(&json)
-            .output()
-            .unwrap();
-        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
-        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        let args = [
+            "--map",
+            "assets/clouds/delft_ahn3_1.laz",
+            "--start",
+            "84958,447619,4.5",
+            "--goal",
+            "84960,447520,4.5",
+            "--max-altitude",
+            "8",
+            "--headroom",
+            "10",
+            "--vehicle",
+            "quadrotor",
+            "--quiet",
+            "--planner",
+            planner,
+        ];
+        let v = cli_plan(&args, &format!("same-{planner}.json"));
         assert_eq!(v["iterations"].as_u64().unwrap() as usize, o.result.plan.iterations, "{planner}");
-        let cli: Vec<f64> = v["stages"].as_array().unwrap().iter().map(|s| s["length"].as_f64().unwrap()).collect();
         let app: Vec<f64> = o.result.stages.iter().map(|s| s.length).collect();
-        assert_eq!(cli.len(), app.len(), "{planner}: stages {cli:?} vs {app:?}");
-        for (c, a) in cli.iter().zip(&app) {
-            assert!((c - a).abs() < 1e-6, "{planner}: {cli:?} vs {app:?}");
-        }
+        assert_same_lengths(&stage_lengths(&v), &app, planner);
     }
 }
 

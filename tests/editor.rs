@@ -1,49 +1,17 @@
 //! The scenario editor's state functions, driven as the panel drives them
 //! (messages and resources of the headless app, no pixels).
 
-use std::path::PathBuf;
-use std::time::Duration;
-
 use bevy::prelude::*;
 
 use bto_core::vehicle::VehicleKind;
 use bto_core::{Point, Tree};
-use bto_sim::app::cloud::{AutoMission, CloudState, CloudStatus};
+use bto_sim::app::cloud::{AutoMission, CloudState};
 use bto_sim::app::editor::{CheckState, EditorRequest, EditorState, invalidation, placement_from_hit};
 use bto_sim::app::planning::{FailureKind, PlanRequest, PlanState, PlanStatus, TreeView};
 use bto_sim::app::scenario::{PlannerChoice, Scenario};
 
-fn assets() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets")
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("bto-sim-editor-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
-
-fn app_with(mut scenario: Scenario) -> App {
-    scenario.simulate_on_plan = false;
-    bto_sim::app::build_app(scenario, &assets(), bto_sim::app::AppMode::Headless { steps_per_update: 1 })
-}
-
-fn tick_until(app: &mut App, max_frames: usize, done: impl Fn(&World) -> bool) {
-    for _ in 0..max_frames {
-        app.update();
-        if done(app.world()) {
-            return;
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    panic!("condition not reached in {max_frames} frames");
-}
-
-fn cloud_ready(w: &World) -> bool {
-    let s = w.resource::<CloudState>();
-    assert!(!matches!(s.status, CloudStatus::Failed(_)), "{:?}", s.status);
-    s.status == CloudStatus::Ready
-}
+mod common_app;
+use common_app::*;
 
 #[test]
 fn editing_a_field_invalidates_exactly_what_depends_on_it() {
@@ -233,10 +201,10 @@ fn a_click_on_the_cloud_places_a_usable_start() {
     let eye = Point::new(start.x - 5.0, start.y, 60.0);
     let hit = scene.surface.ray_hit(&eye, &(Point::new(start.x, start.y, 0.0) - eye), 1000.0).unwrap();
     assert!((hit.x - start.x).abs() < 1.0 && (hit.y - start.y).abs() < 0.1, "{hit:?}");
-    let quad = placement_from_hit(&scene, &cloud, &hit, VehicleKind::Quadrotor, 3.0);
+    let quad = placement_from_hit(s, &hit, VehicleKind::Quadrotor, 3.0).unwrap();
     assert!((quad[2] - cloud.to_file(&hit).z - 3.0).abs() < 1e-9);
     assert_eq!(bto_sim::app::cloud::placement_problem(s, quad), None, "{quad:?}");
-    let rover = placement_from_hit(&scene, &cloud, &hit, VehicleKind::Rover, 3.0);
+    let rover = placement_from_hit(s, &hit, VehicleKind::Rover, 3.0).unwrap();
     let ground = scene.surface.ground_at(hit.x, hit.y) + cloud.origin[2];
     assert!((rover[2] - ground).abs() < 1e-9);
 }
@@ -323,32 +291,10 @@ fn a_2d_map_opens_and_plans_as_the_cli_does() {
     let plan = app.world().resource::<PlanState>();
     assert_eq!(plan.status, PlanStatus::Done);
     let o = plan.outcome.as_ref().unwrap();
-    let json = tmp("map1.json");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bto-sim"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args([
-            "plan",
-            "--map",
-            "assets/maps2d/map1.bmp",
-            "--start",
-            "10,10",
-            "--goal",
-            "490,490",
-            "--step",
-            "20",
-            "--json",
-        ])
-        .arg(&json)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    let cli: Vec<f64> = v["stages"].as_array().unwrap().iter().map(|s| s["length"].as_f64().unwrap()).collect();
+    let args = ["--map", "assets/maps2d/map1.bmp", "--start", "10,10", "--goal", "490,490", "--step", "20"];
+    let v = cli_plan(&args, "map1.json");
     let mine: Vec<f64> = o.result.stages.iter().map(|s| s.length).collect();
-    assert_eq!(cli.len(), mine.len());
-    for (c, m) in cli.iter().zip(&mine) {
-        assert!((c - m).abs() < 1e-6, "{cli:?} vs {mine:?}");
-    }
+    assert_same_lengths(&stage_lengths(&v), &mine, "map1");
     let clouds = app.world().resource::<CloudState>();
     let grid = clouds.grid.clone().expect("the map's grid");
     assert!(clouds.cloud.as_ref().unwrap().len() > 1000, "obstacle pixels drawn");

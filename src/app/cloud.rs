@@ -29,7 +29,7 @@ use super::scenario::Scenario;
 pub struct CloudAsset(pub Arc<PointCloud>, pub Option<String>, pub Option<Arc<GridWorld>>);
 
 /// The obstacle cells of a map as points (x = column + 0.5, y = row + 0.5).
-pub fn map_cloud(grid: &GridWorld, name: &str) -> Result<PointCloud, CloudError> {
+pub fn map_cloud(grid: &GridWorld) -> PointCloud {
     let mut pts = Vec::new();
     for cy in 0..grid.height() {
         for cx in 0..grid.width() {
@@ -45,12 +45,11 @@ pub fn map_cloud(grid: &GridWorld, name: &str) -> Result<PointCloud, CloudError>
     }
     let n = pts.len();
     let class = Some(vec![bto_core::world::surface::CLASS_BUILDING; n]);
-    let _ = name;
-    Ok(PointCloud {
+    PointCloud {
         origin: [0.0; 3],
         points: pts,
         attributes: bto_core::cloud::Attributes { classification: class, ..Default::default() },
-    })
+    }
 }
 
 #[derive(Default, TypePath)]
@@ -83,7 +82,7 @@ impl AssetLoader for CloudLoader {
         let lower = name.to_ascii_lowercase();
         if lower.ends_with(".bmp") || lower.ends_with(".png") {
             let grid = GridWorld::from_image_bytes(&bytes, &name).map_err(|e| CloudLoadError::Map(e.to_string()))?;
-            let cloud = map_cloud(&grid, &name)?;
+            let cloud = map_cloud(&grid);
             return Ok(CloudAsset(Arc::new(cloud), None, Some(Arc::new(grid))));
         }
         let is_las = !name.to_ascii_lowercase().ends_with(".ply");

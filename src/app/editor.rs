@@ -10,11 +10,10 @@ use std::path::{Path, PathBuf};
 use bevy::prelude::*;
 
 use bto_core::Point;
-use bto_core::scene::Scene;
 use bto_core::vehicle::VehicleKind;
 
 use super::SimSystems;
-use super::cloud::{AssetRoot, AutoMission};
+use super::cloud::{AssetRoot, AutoMission, CloudState};
 use super::headless::{RunOptions, ScenarioReport, run_scenario};
 use super::scenario::Scenario;
 
@@ -242,20 +241,18 @@ pub fn open_cloud(scenario: &mut Scenario, auto: &mut AutoMission, path: &Path) 
 
 /// Where a click on the surface puts a start or goal (file coordinates):
 /// `height` above the picked point for flying vehicles, on the terrain for
-/// the rover.
-pub fn placement_from_hit(
-    scene: &Scene,
-    cloud: &bto_core::cloud::PointCloud,
-    hit: &Point,
-    kind: VehicleKind,
-    height: f64,
-) -> [f64; 3] {
+/// the rover, the pixel itself on a 2D map. `None` before a scene is ready.
+pub fn placement_from_hit(clouds: &CloudState, hit: &Point, kind: VehicleKind, height: f64) -> Option<[f64; 3]> {
+    if clouds.grid.is_some() {
+        return Some([hit.x, hit.y, 0.0]);
+    }
+    let (scene, cloud) = (clouds.scene.as_ref()?, clouds.planning.as_ref()?);
     let local = if kind == VehicleKind::Rover {
         Point::new(hit.x, hit.y, scene.surface.ground_at(hit.x, hit.y))
     } else {
         Point::new(hit.x, hit.y, hit.z + height)
     };
-    cloud.to_file(&local).into()
+    Some(cloud.to_file(&local).into())
 }
 
 /// Start the headless check of `scenario` on its own thread: the scenario

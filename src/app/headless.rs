@@ -10,7 +10,7 @@ use bevy::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use bto_core::vehicle::VehicleKind;
-use bto_core::{CollisionWorld, GridWorld, Pipeline, PipelineResult};
+use bto_core::{CollisionWorld, GridWorld, PipelineResult};
 
 use super::cloud::{CloudState, CloudStatus};
 use super::planning::{PlanState, PlanStatus};
@@ -230,11 +230,10 @@ fn run_map2d(scenario: &Scenario, mut r: ScenarioReport, t0: Instant) -> Scenari
         Ok(w) => w,
         Err(e) => return r.error(e.to_string(), t0),
     };
-    let params = super::planning::map2d_params(scenario);
     let control = bto_core::Control::default().with_time_budget(Duration::from_secs_f64(scenario.params.time_limit));
-    let result = match Pipeline::run(&world, scenario.start_point(), scenario.goal_point(), &params, &control) {
+    let result = match super::planning::plan_on_map(scenario, &world, &control) {
         Ok(res) => res,
-        Err(e) => return r.error(e.to_string(), t0),
+        Err(e) => return r.error(e.message, t0),
     };
     r.planning = planning_report(&result);
     let failure = match result.best() {

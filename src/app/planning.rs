@@ -335,8 +335,8 @@ pub fn ground_pipeline_params(scenario: &Scenario, scene: &Scene, grid: &GroundG
 }
 
 /// Pipeline parameters for a 2D map (pixels; step 20 px unless set, as in
-/// the paper), shared by the app and the headless runner.
-pub fn map2d_params(scenario: &Scenario) -> PipelineParams {
+/// the paper).
+fn map2d_params(scenario: &Scenario) -> PipelineParams {
     let p = &scenario.params;
     let step = p.step.unwrap_or(20.0);
     let mut params = PipelineParams {
@@ -355,6 +355,18 @@ pub fn map2d_params(scenario: &Scenario) -> PipelineParams {
     params
 }
 
+/// Plan a 2D map's scenario on its grid (pixels), as the app and the
+/// headless runner do.
+pub fn plan_on_map(
+    scenario: &Scenario,
+    grid: &bto_core::GridWorld,
+    control: &Control<'_>,
+) -> Result<PipelineResult, PlanFailure> {
+    let params = map2d_params(scenario);
+    Pipeline::run(grid, scenario.start_point(), scenario.goal_point(), &params, control)
+        .map_err(|e| PlanFailure { kind: PlanFailure::from_pipeline(&e), message: e.to_string() })
+}
+
 /// Plan a scenario: on a 2D map's grid when `grid` is given, else in its
 /// scene in the air, or for a rover on the ground grid (built here). Errors
 /// name points in file coordinates. The app, the headless runner and the
@@ -367,10 +379,7 @@ pub fn plan_scenario(
     control: &Control<'_>,
 ) -> Result<(PipelineResult, Option<Arc<GroundGrid>>), PlanFailure> {
     if let Some(grid) = grid {
-        let params = map2d_params(scenario);
-        return Pipeline::run(grid, scenario.start_point(), scenario.goal_point(), &params, control)
-            .map(|r| (r, None))
-            .map_err(|e| PlanFailure { kind: PlanFailure::from_pipeline(&e), message: e.to_string() });
+        return plan_on_map(scenario, grid, control).map(|r| (r, None));
     }
     let start = cloud.to_local(&scenario.start_point());
     let goal = cloud.to_local(&scenario.goal_point());

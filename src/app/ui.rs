@@ -183,17 +183,12 @@ fn place_and_drag(
     }
     let Some(which) = ed.dragging else { return };
     capture.0 = true;
-    let (Some(scene), Some(cloud)) = (clouds.scene.as_ref(), clouds.planning.as_ref()) else { return };
+    let Some(scene) = clouds.scene.as_ref() else { return };
     let Ok(ray) = cam.viewport_to_world(cam_tf, cursor) else { return };
     let origin = super::from_bevy(ray.origin);
     let dir = super::from_bevy_vec(ray.direction.as_vec3());
     let Some(hit) = scene.surface.ray_hit(&origin, &dir, 100_000.0) else { return };
-    // A 2D map: the pixel under the cursor.
-    let p = if clouds.grid.is_some() {
-        [hit.x, hit.y, 0.0]
-    } else {
-        editor::placement_from_hit(scene, cloud, &hit, scenario.vehicle.kind, ed.place_height)
-    };
+    let Some(p) = editor::placement_from_hit(&clouds, &hit, scenario.vehicle.kind, ed.place_height) else { return };
     match which {
         PlaceMode::Start => scenario.start = p,
         PlaceMode::Goal => scenario.goal = p,
@@ -241,8 +236,8 @@ fn auto_value(ui: &mut egui::Ui, label: &str, v: &mut Option<f64>, auto: Option<
 }
 
 /// Scenario file, cloud file, recent files; dropping a file opens it.
-fn files_section(ui: &mut egui::Ui, ed: &mut EditorState, scenario: &Scenario, tx: &mut MessageWriter<EditorRequest>) {
-    if ed.is_dirty(scenario) {
+fn files_section(ui: &mut egui::Ui, ed: &mut EditorState, dirty: bool, tx: &mut MessageWriter<EditorRequest>) {
+    if dirty {
         ui.label("• unsaved changes");
     }
     ui.horizontal(|ui| {
@@ -593,7 +588,7 @@ fn vehicle_section(
 }
 
 /// Plan / cancel, progress, and the result of the last plan.
-fn plan_section(ui: &mut egui::Ui, plan: &PlanState, sc: &Scenario, actions: &mut Actions) {
+fn plan_section(ui: &mut egui::Ui, plan: &PlanState, sc: &Scenario, stale: bool, actions: &mut Actions) {
     let unit = if sc.is_map2d() { "px" } else { "m" };
     ui.horizontal(|ui| {
         if ui.button("Plan").on_hover_text("plan the scenario (P)").clicked() {
@@ -625,7 +620,7 @@ fn plan_section(ui: &mut egui::Ui, plan: &PlanState, sc: &Scenario, actions: &mu
     }
     ui.label(format!("trees {} + {} nodes", plan.live.start.len(), plan.live.goal.len()));
     if let Some(o) = &plan.outcome {
-        if editor::invalidation(&o.scenario, sc).plan {
+        if stale {
             ui.colored_label(
                 egui::Color32::YELLOW,
                 "stale: the settings changed since this plan (grey on screen) — P to replan",
@@ -781,7 +776,7 @@ fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions) -
             let dirty = ed.is_dirty(scenario);
             let plan_stale = plan.outcome.as_ref().is_some_and(|o| editor::invalidation(&o.scenario, scenario).plan);
             section(ui, if dirty { "Files •" } else { "Files" }, true, &mut |ui| {
-                files_section(ui, ed, scenario, &mut actions.editor)
+                files_section(ui, ed, dirty, &mut actions.editor)
             });
             section(ui, "Cloud", true, &mut |ui| cloud_section(ui, clouds, layers, auto));
             // Edit a copy; only a valid scenario replaces the current one.
@@ -789,7 +784,7 @@ fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions) -
             let failure = failure.as_ref().map(|(k, m)| (*k, m.as_str()));
             section(ui, "Start and goal", true, &mut |ui| mission_section(ui, &mut sc, clouds, ed, failure));
             section(ui, "Plan", true, &mut |ui| {
-                plan_section(ui, plan, &sc, &mut actions);
+                plan_section(ui, plan, &sc, plan_stale, &mut actions);
                 check_section(ui, ed, &mut actions.editor);
             });
             section(ui, "Vehicle and simulation", true, &mut |ui| {

@@ -271,6 +271,11 @@ fn draw_stages(
     launch: Res<LaunchInstant>,
     shown: Option<Res<FirstPathShown>>,
 ) {
+    // Staleness can only change with the scenario or the outcome.
+    if drawn.outcome == plan.outcome_version && !scenario.is_changed() {
+        return;
+    }
+    // A plan of older settings is drawn grey (the panel says it is stale).
     let stale_now = plan.outcome.as_ref().is_some_and(|o| super::editor::invalidation(&o.scenario, &scenario).plan);
     if drawn.outcome == plan.outcome_version && drawn.stale == stale_now {
         return;
@@ -278,12 +283,10 @@ fn draw_stages(
     drawn.outcome = plan.outcome_version;
     drawn.stale = stale_now;
     let outcome = plan.outcome.as_ref();
-    // A plan of older settings is drawn grey (the panel says it is stale).
-    let stale = outcome.is_some_and(|o| super::editor::invalidation(&o.scenario, &scenario).plan);
     for (line, gizmo) in &lines {
         let mut g = GizmoAsset::new();
         if let Some(stage) = outcome.and_then(|o| o.result.stage(line.0)) {
-            let color = if stale { STALE } else { stage_color(line.0) };
+            let color = if stale_now { STALE } else { stage_color(line.0) };
             g.linestrip(stage.points.iter().map(to_bevy), color);
         }
         if let Some(mut a) = assets.get_mut(&gizmo.handle) {

@@ -46,19 +46,11 @@ pub fn run(args: &GuiArgs) -> Result<ExitCode, CliError> {
         None => Scenario::default_delft(),
     };
     // Another cloud: its own mission (start and goal from its extent, no
-    // ceiling, step and safe distance from its density), not the scenario's.
-    let auto_mission = args.cloud.is_some();
+    // ceiling, step and safe distance from its density), as the panel's Open.
+    let mut auto = crate::app::cloud::AutoMission::default();
     if let Some(c) = &args.cloud {
-        scenario.cloud = std::path::absolute(c).unwrap_or_else(|_| c.clone());
-        if !scenario.cloud.exists() {
-            return Err(CliError::bad(format!("--cloud {}: no such file", c.display())));
-        }
-        scenario.tiles.clear();
-        scenario.params.max_altitude = None;
-        scenario.params.step = None;
-        scenario.params.safe_distance = None;
-        scenario.params.threshold = None;
-        scenario.params.crop = None;
+        crate::app::editor::open_cloud(&mut scenario, &mut auto, c)
+            .map_err(|e| CliError::bad(format!("--cloud: {e}")))?;
     }
     let (w, h) = parse_size(&args.size)?;
     if !(args.timeout.is_finite() && args.timeout > 0.0) {
@@ -71,9 +63,7 @@ pub fn run(args: &GuiArgs) -> Result<ExitCode, CliError> {
         ..default()
     };
     let mut app = crate::app::build_app(scenario, &root, crate::app::AppMode::Window(Box::new(window)));
-    if auto_mission {
-        app.insert_resource(crate::app::cloud::AutoMission { pending: true, note: None });
-    }
+    app.insert_resource(auto);
     if args.follow {
         app.insert_resource(crate::app::vehicle_viz::FollowVehicle(true));
     }

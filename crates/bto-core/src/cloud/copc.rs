@@ -23,7 +23,8 @@ use std::path::Path;
 use las::copc::{CopcInfoVlr, Entry, VoxelKey};
 use las::{Builder, CopcReader, Transform, Vector};
 
-use super::{Attributes, CloudError, MAX_LOCAL, PointCloud, ProgressFn};
+use super::las_io::Columns;
+use super::{CloudError, PointCloud, ProgressFn};
 
 /// Cells per node axis (2⁷).
 const GRID_BITS: u32 = 7;
@@ -88,6 +89,17 @@ pub struct CopcStats {
     pub points_kept: u64,
 }
 
+impl std::ops::AddAssign for CopcStats {
+    /// The statistics of several files read together.
+    fn add_assign(&mut self, o: Self) {
+        self.nodes_total += o.nodes_total;
+        self.nodes_read += o.nodes_read;
+        self.points_total += o.points_total;
+        self.points_decoded += o.points_decoded;
+        self.points_kept += o.points_kept;
+    }
+}
+
 impl CopcStats {
     /// Fraction of the file's points that were decoded.
     pub fn decoded_fraction(&self) -> f64 {
@@ -97,14 +109,12 @@ impl CopcStats {
 
 /// Is this a COPC file (a LAS file whose first VLR is the COPC info)?
 pub fn is_copc_file(path: &Path) -> Result<bool, CloudError> {
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
-    if ext != "laz" && ext != "las" {
-        return Ok(false);
-    }
-    let name = path.display().to_string();
-    let mut f = std::fs::File::open(path).map_err(|source| CloudError::Io { path: name.clone(), source })?;
-    let vlrs = super::las_io::read_vlrs(&mut f, &name)?;
-    Ok(vlrs.first().is_some_and(|v| v.user == las::copc::USER_ID && v.record_id == CopcInfoVlr::RECORD_ID))
+    Ok(super::tiles::file_vlrs(path)?.as_deref().is_some_and(is_copc_vlrs))
+}
+
+/// Do these VLRs (in file order) make a COPC file?
+pub(crate) fn is_copc_vlrs(vlrs: &[super::las_io::RawVlr]) -> bool {
+    vlrs.first().is_some_and(|v| v.user == las::copc::USER_ID && v.record_id == CopcInfoVlr::RECORD_ID)
 }
 
 /// Scale and offset per axis.
@@ -136,14 +146,12 @@ pub fn options_for_source(path: &Path) -> Result<(CopcWriteOptions, Option<Strin
     if let Some((scale, offset)) = source_quantization(path)? {
         opts.scale = scale;
         opts.offset = Some(offset);
-        let name = path.display().to_string();
-        let mut f = std::fs::File::open(path).map_err(|source| CloudError::Io { path: name.clone(), source })?;
-        let vlrs = super::las_io::read_vlrs(&mut f, &name)?;
-        let find = |id: u16| vlrs.iter().find(|v| v.user == "LASF_Projection" && v.record_id == id);
-        if let Some(wkt) = find(2112) {
+        let vlrs = super::tiles::file_vlrs(path)?.unwrap_or_default();
+        if let Some(wkt) = super::tiles::projection_vlr(&vlrs, 2112) {
             opts.wkt = Some(wkt.data.clone());
-        } else if find(34735).is_some() {
-            let crs = super::tiles::crs_of_file(path)?.unwrap_or_else(|| "GeoTIFF keys".into());
+        } else if super::tiles::projection_vlr(&vlrs, 34735).is_some() {
+            let crs = super::tiles::crs_of_vlrs(&vlrs).unwrap_or_else(|| "GeoTIFF keys".into());
+            let name = path.display();
             return Ok((
                 opts,
                 Some(format!(
@@ -167,16 +175,6 @@ pub fn read_copc(
 ) -> Result<(PointCloud, CopcStats), CloudError> {
     let name = path.display().to_string();
     super::las_io::guarded(&name, || read_copc_guarded(path, &name, region, progress))
-}
-
-/// One thread's share of a read: points, attributes, points decoded.
-struct Part {
-    points: Vec<[f32; 3]>,
-    class: Vec<u8>,
-    intensity: Vec<u16>,
-    ret: Vec<u8>,
-    rgb: Option<Vec<[u16; 3]>>,
-    decoded: u64,
 }
 
 fn open_reader(path: &Path, name: &str) -> Result<CopcReader<'static, BufReader<std::fs::File>>, CloudError> {
@@ -240,55 +238,23 @@ fn read_copc_guarded(
         }
     }
     runs.push(&entries[start..]);
-    let decode_run = |run: &[Entry]| -> Result<Part, CloudError> {
+    // One thread's share: its points and attributes, and how many it decoded.
+    let decode_run = |run: &[Entry]| -> Result<(Columns, u64), CloudError> {
         let mut reader = open_reader(path, name)?;
-        let mut part = Part {
-            points: Vec::new(),
-            class: Vec::new(),
-            intensity: Vec::new(),
-            ret: Vec::new(),
-            rgb: has_rgb.then(Vec::new),
-            decoded: 0,
-        };
+        let mut part = Columns::new(has_rgb, 0);
+        let mut n = 0;
         for e in run {
             let data = reader.read_entry(e).map_err(|e| bad(format!("octree node: {e}")))?;
-            let keep: Vec<bool> = match region {
-                Some(r) => data.x().zip(data.y()).map(|(x, y)| r.contains(x, y)).collect(),
-                None => vec![true; data.len()],
-            };
-            for (((x, y), z), &k) in data.x().zip(data.y()).zip(data.z()).zip(&keep) {
-                if !k {
-                    continue;
-                }
-                if !(x.is_finite() && y.is_finite() && z.is_finite()) {
-                    return Err(CloudError::NonFinite {
-                        path: name.to_string(),
-                        index: part.points.len() as u64,
-                        x,
-                        y,
-                        z,
-                    });
-                }
-                let local = [x - origin[0], y - origin[1], z - origin[2]];
-                if local.iter().any(|d| d.abs() > MAX_LOCAL) {
-                    return Err(CloudError::Extent { path: name.to_string(), index: part.points.len() as u64 });
-                }
-                part.points.push(local.map(|d| d as f32));
-            }
-            let kept = |i: &usize| keep[*i];
-            part.class.extend(data.classification().enumerate().filter(|(i, _)| kept(i)).map(|(_, c)| c));
-            part.intensity.extend(data.intensity().enumerate().filter(|(i, _)| kept(i)).map(|(_, c)| c));
-            part.ret.extend(data.return_number().enumerate().filter(|(i, _)| kept(i)).map(|(_, c)| c));
-            if let (Some(v), Some(c)) = (part.rgb.as_mut(), data.rgb()) {
-                v.extend(c.enumerate().filter(|(i, _)| kept(i)).map(|(_, (r, g, b))| [r, g, b]));
-            }
-            part.decoded += data.len() as u64;
+            let keep: Option<Vec<bool>> =
+                region.map(|r| data.x().zip(data.y()).map(|(x, y)| r.contains(x, y)).collect());
+            part.append(&data, keep.as_deref(), origin, name)?;
+            n += data.len() as u64;
             decoded.fetch_add(data.len() as u64, std::sync::atomic::Ordering::Relaxed);
         }
-        Ok(part)
+        Ok((part, n))
     };
     // Workers decode; this thread reports progress until they are done.
-    let parts: Vec<Result<Part, CloudError>> = std::thread::scope(|s| {
+    let parts: Vec<Result<(Columns, u64), CloudError>> = std::thread::scope(|s| {
         let handles: Vec<_> = runs.iter().map(|run| s.spawn(|| decode_run(run))).collect();
         while !handles.iter().all(|h| h.is_finished()) {
             if let Some(cb) = progress {
@@ -298,22 +264,16 @@ fn read_copc_guarded(
         }
         handles.into_iter().map(|h| h.join().unwrap_or_else(|_| Err(bad("corrupt point data".into())))).collect()
     });
-    let mut parts = parts.into_iter().collect::<Result<Vec<Part>, CloudError>>()?.into_iter();
-    let mut all = parts.next().expect("at least one run");
-    for p in parts {
-        all.points.extend(p.points);
-        all.class.extend(p.class);
-        all.intensity.extend(p.intensity);
-        all.ret.extend(p.ret);
-        if let (Some(a), Some(b)) = (all.rgb.as_mut(), p.rgb) {
-            a.extend(b);
-        }
-        all.decoded += p.decoded;
+    let mut parts = parts.into_iter().collect::<Result<Vec<_>, CloudError>>()?.into_iter();
+    let (mut all, mut n) = parts.next().expect("at least one run");
+    for (p, k) in parts {
+        all.extend(p);
+        n += k;
     }
     if let Some(cb) = progress {
         cb(1.0);
     }
-    stats.points_decoded = all.decoded;
+    stats.points_decoded = n;
     stats.points_kept = all.points.len() as u64;
     if all.points.is_empty() {
         return Err(match region {
@@ -321,13 +281,7 @@ fn read_copc_guarded(
             None => CloudError::Empty { path: name.to_string() },
         });
     }
-    let attributes = Attributes {
-        classification: Some(all.class),
-        intensity: Some(all.intensity),
-        rgb: all.rgb,
-        return_number: Some(all.ret),
-    };
-    Ok((PointCloud { origin, points: all.points, attributes }, stats))
+    Ok((all.into_cloud(origin), stats))
 }
 
 /// How a COPC file is written.

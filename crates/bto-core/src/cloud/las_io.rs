@@ -214,6 +214,84 @@ fn pointwise_to_plain<R: Read + Seek>(read: &mut R, name: &str) -> Result<Option
     Ok(Some(out))
 }
 
+/// Points (local f32) and attributes as the LAS readers collect them.
+pub(crate) struct Columns {
+    pub points: Vec<[f32; 3]>,
+    pub class: Vec<u8>,
+    pub intensity: Vec<u16>,
+    pub ret: Vec<u8>,
+    pub rgb: Option<Vec<[u16; 3]>>,
+}
+
+impl Columns {
+    pub(crate) fn new(has_rgb: bool, capacity: usize) -> Self {
+        Self {
+            points: Vec::with_capacity(capacity),
+            class: Vec::with_capacity(capacity),
+            intensity: Vec::with_capacity(capacity),
+            ret: Vec::with_capacity(capacity),
+            rgb: has_rgb.then(|| Vec::with_capacity(capacity)),
+        }
+    }
+
+    /// Append the points of `data` that `keep` marks (all without it), in
+    /// the frame of `origin`. Non-finite or far-off coordinates are errors
+    /// naming `name` and the point's index among those kept.
+    pub(crate) fn append(
+        &mut self,
+        data: &las::PointData,
+        keep: Option<&[bool]>,
+        origin: [f64; 3],
+        name: &str,
+    ) -> Result<(), CloudError> {
+        let kept = |i: usize| keep.is_none_or(|k| k[i]);
+        for (i, ((x, y), z)) in data.x().zip(data.y()).zip(data.z()).enumerate() {
+            if !kept(i) {
+                continue;
+            }
+            if !(x.is_finite() && y.is_finite() && z.is_finite()) {
+                return Err(CloudError::NonFinite { path: name.to_string(), index: self.points.len() as u64, x, y, z });
+            }
+            let local = [x - origin[0], y - origin[1], z - origin[2]];
+            if local.iter().any(|d| d.abs() > super::MAX_LOCAL) {
+                return Err(CloudError::Extent { path: name.to_string(), index: self.points.len() as u64 });
+            }
+            self.points.push(local.map(|d| d as f32));
+        }
+        fn pick<T>(it: impl Iterator<Item = T>, keep: Option<&[bool]>) -> impl Iterator<Item = T> {
+            it.enumerate().filter(move |(i, _)| keep.is_none_or(|k| k[*i])).map(|(_, v)| v)
+        }
+        self.class.extend(pick(data.classification(), keep));
+        self.intensity.extend(pick(data.intensity(), keep));
+        self.ret.extend(pick(data.return_number(), keep));
+        if let (Some(v), Some(c)) = (self.rgb.as_mut(), data.rgb()) {
+            v.extend(pick(c, keep).map(|(r, g, b)| [r, g, b]));
+        }
+        Ok(())
+    }
+
+    /// Another reader's columns after these.
+    pub(crate) fn extend(&mut self, other: Columns) {
+        self.points.extend(other.points);
+        self.class.extend(other.class);
+        self.intensity.extend(other.intensity);
+        self.ret.extend(other.ret);
+        if let (Some(a), Some(b)) = (self.rgb.as_mut(), other.rgb) {
+            a.extend(b);
+        }
+    }
+
+    pub(crate) fn into_cloud(self, origin: [f64; 3]) -> PointCloud {
+        let attributes = Attributes {
+            classification: Some(self.class),
+            intensity: Some(self.intensity),
+            rgb: self.rgb,
+            return_number: Some(self.ret),
+        };
+        PointCloud { origin, points: self.points, attributes }
+    }
+}
+
 fn read_checked<R: Read + Seek + Send + Sync + 'static>(
     read: R,
     name: &str,
@@ -237,12 +315,7 @@ fn read_checked<R: Read + Seek + Send + Sync + 'static>(
     let mut origin = [hb.min.x, hb.min.y, hb.min.z].map(f64::floor);
     let mut origin_set = origin.iter().all(|v| v.is_finite() && v.abs() < 1e12);
     // Never trust the header for allocation: grow as points really arrive.
-    let hint = claimed.min(BATCH) as usize;
-    let mut points: Vec<[f32; 3]> = Vec::with_capacity(hint);
-    let mut class = Vec::with_capacity(hint);
-    let mut intensity = Vec::with_capacity(hint);
-    let mut ret = Vec::with_capacity(hint);
-    let mut rgb = if has_rgb { Some(Vec::with_capacity(hint)) } else { None };
+    let mut cols = Columns::new(has_rgb, claimed.min(BATCH) as usize);
     let mut read_so_far = 0u64;
     while read_so_far < claimed {
         let n = (claimed - read_so_far).min(batch_points);
@@ -262,29 +335,17 @@ fn read_checked<R: Read + Seek + Send + Sync + 'static>(
         if batch.is_empty() {
             return Err(CloudError::Truncated { path: name.to_string(), claimed, found: read_so_far });
         }
-        for ((x, y), z) in batch.x().zip(batch.y()).zip(batch.z()) {
-            if !(x.is_finite() && y.is_finite() && z.is_finite()) {
-                return Err(CloudError::NonFinite { path: name.to_string(), index: points.len() as u64, x, y, z });
-            }
-            // A header whose bounds lie far from the data gives no origin.
-            if !origin_set
-                || (points.is_empty() && [x - origin[0], y - origin[1], z - origin[2]].iter().any(|d| d.abs() > 1e5))
-            {
-                origin = [x, y, z].map(f64::floor);
-                origin_set = true;
-            }
-            let local = [x - origin[0], y - origin[1], z - origin[2]];
-            if local.iter().any(|d| d.abs() > super::MAX_LOCAL) {
-                return Err(CloudError::Extent { path: name.to_string(), index: points.len() as u64 });
-            }
-            points.push(local.map(|d| d as f32));
+        // A header whose bounds lie far from the data gives no origin: the
+        // first point does.
+        if cols.points.is_empty()
+            && let (Some(x), Some(y), Some(z)) = (batch.x().next(), batch.y().next(), batch.z().next())
+            && (!origin_set || [x - origin[0], y - origin[1], z - origin[2]].iter().any(|d| d.abs() > 1e5))
+            && [x, y, z].iter().all(|v| v.is_finite())
+        {
+            origin = [x, y, z].map(f64::floor);
+            origin_set = true;
         }
-        class.extend(batch.classification());
-        intensity.extend(batch.intensity());
-        ret.extend(batch.return_number());
-        if let (Some(v), Some(c)) = (rgb.as_mut(), batch.rgb()) {
-            v.extend(c.map(|(r, g, b)| [r, g, b]));
-        }
+        cols.append(&batch, None, origin, name)?;
         read_so_far += batch.len() as u64;
         if let Some(cb) = progress {
             cb(read_so_far as f64 / claimed as f64);
@@ -293,9 +354,7 @@ fn read_checked<R: Read + Seek + Send + Sync + 'static>(
             return Err(CloudError::Truncated { path: name.to_string(), claimed, found: read_so_far });
         }
     }
-    let attributes =
-        Attributes { classification: Some(class), intensity: Some(intensity), rgb, return_number: Some(ret) };
-    Ok(PointCloud { origin, points, attributes })
+    Ok(cols.into_cloud(origin))
 }
 
 /// Write points given in the planning frame as LAS/LAZ (by extension) in

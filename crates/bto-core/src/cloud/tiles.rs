@@ -10,7 +10,8 @@
 use std::io::{Read, Seek};
 use std::path::{Path, PathBuf};
 
-use super::copc::{CopcStats, Region, is_copc_file, read_copc};
+use super::copc::{CopcStats, Region, is_copc_vlrs, read_copc};
+use super::las_io::RawVlr;
 use super::{Attributes, CloudError, MAX_LOCAL, PointCloud, ProgressFn};
 
 /// Is `path` a glob pattern rather than a file (it does not exist and has
@@ -77,9 +78,13 @@ pub fn load_tiles_in(
     progress: Option<ProgressFn<'_>>,
 ) -> Result<(PointCloud, Option<CopcStats>), CloudError> {
     let files = expand_cloud_paths(paths)?;
+    // One look at each file's VLRs: its coordinate system, and whether it is COPC.
     let mut crs: Vec<Option<String>> = Vec::with_capacity(files.len());
+    let mut copc: Vec<bool> = Vec::with_capacity(files.len());
     for f in &files {
-        crs.push(crs_of_file(f)?);
+        let vlrs = file_vlrs(f)?;
+        crs.push(vlrs.as_deref().and_then(crs_of_vlrs));
+        copc.push(vlrs.as_deref().is_some_and(is_copc_vlrs));
     }
     check_same_crs(&files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(), &crs)?;
     let n = files.len() as f64;
@@ -92,14 +97,9 @@ pub fn load_tiles_in(
             }
         };
         let part = match region {
-            Some(r) if is_copc_file(f)? => match read_copc(f, Some(r), Some(&cb)) {
+            Some(r) if copc[k] => match read_copc(f, Some(r), Some(&cb)) {
                 Ok((c, s)) => {
-                    let t = stats.get_or_insert_with(CopcStats::default);
-                    t.nodes_total += s.nodes_total;
-                    t.nodes_read += s.nodes_read;
-                    t.points_total += s.points_total;
-                    t.points_decoded += s.points_decoded;
-                    t.points_kept += s.points_kept;
+                    *stats.get_or_insert_with(CopcStats::default) += s;
                     Some(c)
                 }
                 Err(CloudError::EmptyRegion { .. }) => None,
@@ -205,37 +205,47 @@ pub fn merge(parts: &[&PointCloud]) -> Result<PointCloud, CloudError> {
     Ok(PointCloud { origin, points, attributes })
 }
 
-/// The coordinate system a file names, if any: `EPSG:n` from GeoTIFF keys,
-/// else the WKT text. PLY files name none.
-pub fn crs_of_file(path: &Path) -> Result<Option<String>, CloudError> {
+/// The VLRs of a LAS/LAZ file; `None` for formats without (PLY).
+pub(crate) fn file_vlrs(path: &Path) -> Result<Option<Vec<RawVlr>>, CloudError> {
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
-    if ext == "ply" {
+    if ext != "las" && ext != "laz" {
         return Ok(None);
     }
     let name = path.display().to_string();
     let mut f = std::fs::File::open(path).map_err(|source| CloudError::Io { path: name.clone(), source })?;
-    crs_of(&mut f, &name)
+    super::las_io::read_vlrs(&mut f, &name).map(Some)
+}
+
+/// The coordinate system a file names, if any: `EPSG:n` from GeoTIFF keys,
+/// else the WKT text. PLY files name none.
+pub fn crs_of_file(path: &Path) -> Result<Option<String>, CloudError> {
+    Ok(file_vlrs(path)?.and_then(|v| crs_of_vlrs(&v)))
 }
 
 /// See [`crs_of_file`]; `read` is a whole LAS/LAZ file.
 pub fn crs_of<R: Read + Seek>(read: &mut R, name: &str) -> Result<Option<String>, CloudError> {
-    let vlrs = super::las_io::read_vlrs(read, name)?;
-    let find = |id: u16| vlrs.iter().find(|v| v.user == "LASF_Projection" && v.record_id == id);
-    if let Some(keys) = find(34735) {
+    Ok(crs_of_vlrs(&super::las_io::read_vlrs(read, name)?))
+}
+
+/// The projection VLR with this record id (34735 GeoTIFF keys, 2112 WKT).
+pub(crate) fn projection_vlr(vlrs: &[RawVlr], record_id: u16) -> Option<&RawVlr> {
+    vlrs.iter().find(|v| v.user == "LASF_Projection" && v.record_id == record_id)
+}
+
+pub(crate) fn crs_of_vlrs(vlrs: &[RawVlr]) -> Option<String> {
+    if let Some(keys) = projection_vlr(vlrs, 34735) {
         let w: Vec<u16> = keys.data.chunks_exact(2).map(|c| u16::from_le_bytes([c[0], c[1]])).collect();
         // Header (4 values), then (key, location, count, value) per key.
         for e in w.get(4..).unwrap_or(&[]).chunks_exact(4) {
             if (e[0] == 3072 || e[0] == 2048) && e[1] == 0 && e[3] != 0 && e[3] != 32767 {
-                return Ok(Some(format!("EPSG:{}", e[3])));
+                return Some(format!("EPSG:{}", e[3]));
             }
         }
-        return Ok(Some(format!("GeoTIFF keys {:02x?}", &keys.data[..keys.data.len().min(32)])));
+        return Some(format!("GeoTIFF keys {:02x?}", &keys.data[..keys.data.len().min(32)]));
     }
-    if let Some(wkt) = find(2112) {
-        let text = String::from_utf8_lossy(&wkt.data).trim_end_matches('\0').trim().to_string();
-        return Ok((!text.is_empty()).then(|| wkt_epsg(&text).map_or(text, |c| format!("EPSG:{c}"))));
-    }
-    Ok(None)
+    let wkt = projection_vlr(vlrs, 2112)?;
+    let text = String::from_utf8_lossy(&wkt.data).trim_end_matches('\0').trim().to_string();
+    (!text.is_empty()).then(|| wkt_epsg(&text).map_or(text, |c| format!("EPSG:{c}")))
 }
 
 /// The outermost EPSG code of a WKT 1 (`AUTHORITY["EPSG","28992"]`, the

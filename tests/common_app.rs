@@ -1,0 +1,72 @@
+// Shared helpers for the app tests (included with `mod`).
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use bevy::prelude::*;
+
+use bto_sim::app::cloud::{CloudState, CloudStatus};
+use bto_sim::app::scenario::Scenario;
+
+pub fn assets() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets")
+}
+
+pub fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("bto-sim-app-tests-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// A headless app of `scenario`, plan only (the vehicle tests fly).
+pub fn app_with(mut scenario: Scenario) -> App {
+    scenario.simulate_on_plan = false;
+    bto_sim::app::build_app(scenario, &assets(), bto_sim::app::AppMode::Headless { steps_per_update: 1 })
+}
+
+/// Tick until `done` holds; returns the number of frames it took.
+pub fn tick_until(app: &mut App, max_frames: usize, done: impl Fn(&World) -> bool) -> usize {
+    for frame in 0..max_frames {
+        app.update();
+        if done(app.world()) {
+            return frame + 1;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    panic!("condition not reached in {max_frames} frames");
+}
+
+pub fn cloud_ready(w: &World) -> bool {
+    let s = w.resource::<CloudState>();
+    assert!(!matches!(s.status, CloudStatus::Failed(_)), "{:?}", s.status);
+    s.status == CloudStatus::Ready
+}
+
+/// `bto-sim plan <args> --json …` from the crate root; its JSON report.
+pub fn cli_plan(args: &[&str], json_name: &str) -> serde_json::Value {
+    let json = tmp(json_name);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bto-sim"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .arg("plan")
+        .args(args)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap()
+}
+
+/// The stage lengths of a `plan` JSON report.
+pub fn stage_lengths(report: &serde_json::Value) -> Vec<f64> {
+    report["stages"].as_array().unwrap().iter().map(|s| s["length"].as_f64().unwrap()).collect()
+}
+
+/// Two lists of stage lengths agree to 1e-6.
+pub fn assert_same_lengths(cli: &[f64], app: &[f64], what: &str) {
+    assert_eq!(cli.len(), app.len(), "{what}: stages {cli:?} vs {app:?}");
+    for (c, a) in cli.iter().zip(app) {
+        assert!((c - a).abs() < 1e-6, "{what}: {cli:?} vs {app:?}");
+    }
+}
