@@ -83,6 +83,38 @@ fn scan_lines_with_shared_coordinates_index_correctly() {
 }
 
 #[test]
+fn bounded_nearest_queries_agree_with_unbounded_ones() {
+    // The sphere trace and `is_free` use radius-bounded queries: within the
+    // bound they must give the exact distance, beyond it nothing.
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let pts: Vec<[f64; 3]> = (0..5000)
+        .map(|_| [rng.random_range(0.0..50.0), rng.random_range(0.0..50.0), rng.random_range(0.0..3.0)])
+        .collect();
+    let c = cloud_from(pts);
+    let idx = KdIndex::build(&c.points).unwrap();
+    let world = world_of(&c, 0.5);
+    let (mut inside, mut outside) = (0, 0);
+    for _ in 0..2000 {
+        let q = Point::new(rng.random_range(-10.0..60.0), rng.random_range(-10.0..60.0), rng.random_range(-5.0..15.0));
+        let (d, _) = idx.nearest(&q);
+        let r = rng.random_range(0.0..8.0);
+        match idx.nearest_within(&q, r) {
+            Some(b) => {
+                assert_eq!(b, d, "bounded query at {q} (radius {r}) gave {b}, unbounded {d}");
+                assert!(d <= r * (1.0 + 1e-5), "found {d} beyond the radius {r}");
+                inside += 1;
+            }
+            None => {
+                assert!(d > r, "nothing within {r} of {q}, but the nearest point is {d} away");
+                outside += 1;
+            }
+        }
+        assert_eq!(world.clearance_within(&q, r), d.min(r));
+    }
+    assert!(inside > 200 && outside > 200, "both cases exercised: {inside} / {outside}");
+}
+
+#[test]
 fn sphere_traced_segments_agree_with_brute_force() {
     // A thin wall of points 0.4 m apart: with safe 0.5 no segment may pass.
     let mut pts = Vec::new();

@@ -10,7 +10,7 @@ use crate::world::ObstacleMode;
 /// metres (the building search only looks that far).
 pub fn air_clearance(scene: &Scene, p: &Point, cap: f64) -> f64 {
     let s = &scene.surface;
-    let mut best = scene.world.clearance(p).min(cap);
+    let mut best = scene.world.clearance_within(p, cap);
     best = best.min((p.z - s.ground_at(p.x, p.y)).max(0.0));
     if scene.world.mode() != ObstacleMode::Solid {
         return best;

@@ -68,9 +68,31 @@ impl CloudWorld {
         self.index.nearest(p).0
     }
 
+    /// [`CloudWorld::clearance`], but at most `cap`: the query only looks
+    /// that far, which in open space is far cheaper than the exact answer.
+    pub fn clearance_within(&self, p: &Point, cap: f64) -> f64 {
+        self.index.nearest_within(p, cap).map_or(cap, |d| d.min(cap))
+    }
+
+    /// True when the nearest point is farther than the safe distance plus
+    /// the tracing tolerance (the test of `is_free`), looking no farther.
+    fn points_clear(&self, p: &Point) -> bool {
+        let limit = self.safe + self.tol;
+        self.index.nearest_within(p, limit).is_none_or(|d| d > limit)
+    }
+
     /// Sphere tracing against the points: advance by (nearest distance −
     /// safe distance), which is exact for the point model — no fixed sample
     /// count that could jump over a thin wall.
+    ///
+    /// Each query is bounded: it looks only as far as certifying the rest
+    /// of the segment needs, and at most `reach` beyond the safe distance.
+    /// A query that finds nothing within its bound gives the bound as a
+    /// lower bound of the clearance, which is all a step needs; the reach
+    /// starts at [`TRACE_REACH`] safe distances and doubles while the
+    /// queries keep finding nothing (open sky), so long segments still take
+    /// few steps. Bounded queries are what makes tracing cheap in open
+    /// space: an unbounded one visits every k-d leaf its ball reaches.
     ///
     /// With `check_end`, the end point must also pass `is_free`'s clearance
     /// test (beyond the tolerance band): usually the last ball already
@@ -78,17 +100,33 @@ impl CloudWorld {
     fn points_first_hit(&self, a: &Point, b: &Point, check_end: bool) -> Option<f64> {
         let d = b - a;
         let len = d.norm();
+        let reach0 = TRACE_REACH * self.safe + 2.0 * self.tol;
+        let mut reach = reach0;
         let mut s = 0.0;
         for _ in 0..MAX_TRACE_STEPS {
             let p = if len > 0.0 { a + d * (s / len) } else { *a };
-            let clearance = self.index.nearest(&p).0 - self.safe;
+            let rest = len - s;
+            // Enough to cover the rest with more than the tolerance to spare.
+            let want = rest + 2.0 * self.tol;
+            let cap = self.safe + want.min(reach);
+            let near = match self.index.nearest_within(&p, cap) {
+                Some(near) => {
+                    reach = reach0;
+                    near
+                }
+                None => {
+                    reach *= 2.0;
+                    cap
+                }
+            };
+            let clearance = near - self.safe;
             if clearance <= self.tol {
                 return Some(if len > 0.0 { s / len } else { 0.0 });
             }
             if s + clearance >= len {
                 // b lies in the free ball around p: nearest(b) ≥ nearest(p) − |b − p|.
-                let margin = clearance - (len - s);
-                if !check_end || margin > self.tol || self.index.nearest(b).0 > self.safe + self.tol {
+                let margin = clearance - rest;
+                if !check_end || margin > self.tol || self.points_clear(b) {
                     return None;
                 }
                 return Some(1.0);
@@ -99,9 +137,17 @@ impl CloudWorld {
     }
 }
 
+/// How far beyond the safe distance a trace's first query looks, in safe
+/// distances (doubled after each query that finds nothing).
+const TRACE_REACH: f64 = 2.0;
+
 /// What a carried clearance bound gives up per segment (m): more than the
 /// rounding of f32 query points over a local frame of kilometres.
 const CARRY_SLACK: f64 = 1e-3;
+/// How far beyond the safe distance a carried bound's query looks, in safe
+/// distances: spline samples a fifth of the safe distance apart certify
+/// about twenty at a time.
+const CARRY_REACH: f64 = 4.0;
 
 impl CollisionWorld for CloudWorld {
     fn bounds(&self) -> Aabb {
@@ -113,10 +159,7 @@ impl CollisionWorld for CloudWorld {
     }
 
     fn is_free(&self, p: &Point) -> bool {
-        crate::geom::is_finite(p)
-            && self.bounds.contains(p)
-            && self.columns.is_free(p)
-            && self.index.nearest(p).0 > self.safe + self.tol
+        crate::geom::is_finite(p) && self.bounds.contains(p) && self.columns.is_free(p) && self.points_clear(p)
     }
 
     /// A segment is free only if both endpoints are: the tracing tolerance
@@ -158,7 +201,10 @@ impl CollisionWorld for CloudWorld {
                 && self.columns.first_hit(a, b).is_none()
                 && self.columns.is_free(b);
             if cheap {
-                let near = *bound.get_or_insert_with(|| self.index.nearest(a).0);
+                // Bounded, as in the trace: a run of samples needs only
+                // a few safe distances of certified clearance.
+                let near =
+                    *bound.get_or_insert_with(|| self.clearance_within(a, (1.0 + CARRY_REACH) * self.safe + len));
                 // The trace's first ball (radius near − safe) covers b with
                 // room to spare: free, as the full test would find.
                 if near - self.safe - len > self.tol {
@@ -190,8 +236,9 @@ impl CollisionWorld for CloudWorld {
                 format!("is below the terrain floor (ground + safe distance = {top:.2} m in the local frame)")
             });
         }
-        let (d, _) = self.index.nearest(p);
-        if d <= self.safe + self.tol {
+        if let Some(d) = self.index.nearest_within(p, self.safe + self.tol)
+            && d <= self.safe + self.tol
+        {
             return Some(format!("is {d:.2} m from the nearest point, inside the safe distance {:.2} m", self.safe));
         }
         None

@@ -47,6 +47,26 @@ impl KdIndex {
         ((nn.distance as f64).max(0.0).sqrt(), nn.item as usize)
     }
 
+    /// Distance to the nearest point if one lies within `radius`, else
+    /// `None` (the nearest point is then farther than `radius`).
+    ///
+    /// Far cheaper than [`KdIndex::nearest`] in open space: an unbounded
+    /// query 10 m above a city visits every leaf its ball reaches (tens of
+    /// microseconds on 11 M points), a query bounded at a few safe
+    /// distances a handful (about one). The bound is widened by a
+    /// millionth before it goes to f32, so `None` means that the distance
+    /// `nearest` would report exceeds `radius`.
+    pub fn nearest_within(&self, p: &Point, radius: f64) -> Option<f64> {
+        let r = radius.max(0.0) * (1.0 + 1e-6) + 1e-9;
+        let found = self
+            .tree
+            .query(&Self::q(p))
+            .nearest_n::<SquaredEuclidean<f32>>(NonZeroUsize::MIN)
+            .within((r * r) as f32)
+            .execute();
+        found.first().map(|n| (n.distance as f64).max(0.0).sqrt())
+    }
+
     /// Distances to the `k` nearest points, ascending.
     pub fn knn_distances(&self, p: &[f32; 3], k: usize) -> Vec<f64> {
         let Some(k) = NonZeroUsize::new(k) else {
