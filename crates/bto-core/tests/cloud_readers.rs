@@ -117,6 +117,37 @@ fn bad_las_files_get_clear_errors() {
 }
 
 #[test]
+fn large_files_read_in_order_across_batches_and_name_the_bad_point() {
+    // 2.6 M points: three reading batches, the first two converted on two
+    // threads. Every point must come back in file order, and a bad point
+    // in the second batch must be named by its index in the file.
+    let n = 2_600_000usize;
+    let pts: Vec<([i32; 3], u8, u16, u8)> =
+        (0..n).map(|i| ([(i % 5000) as i32 * 7, (i / 5000) as i32 * 11, (i % 97) as i32], 2, 0, 1)).collect();
+    let mut fx = LasFixture::new(2, 0, pts);
+    let c = load_bytes(fx.bytes(), "big.las").unwrap();
+    assert_eq!(c.len(), n);
+    for i in (0..n).step_by(997).chain([n - 1]) {
+        let f = c.to_file(&bto_core::Point::new(c.points[i][0] as f64, c.points[i][1] as f64, c.points[i][2] as f64));
+        let want = fx.coords(i);
+        assert!((f.x - want[0]).abs() < 1e-3 && (f.y - want[1]).abs() < 1e-3, "point {i}: {f} vs {want:?}");
+    }
+    let bad = 1_500_017;
+    fx.points[bad].0[0] = 2_000_000_000; // 2 000 km east of the others
+    match load_bytes(fx.bytes(), "far.las").unwrap_err() {
+        CloudError::Extent { index, .. } => assert_eq!(index, bad as u64),
+        e => panic!("expected an extent error, got {e}"),
+    }
+    fx.points[bad].0[0] = 0;
+    let bytes = fx.bytes();
+    let cut = bytes.len() - 20 * 1_000_000; // inside the second batch
+    match load_bytes(bytes[..cut].to_vec(), "cut.las").unwrap_err() {
+        CloudError::Truncated { claimed, found, .. } => assert_eq!((claimed, found), (n as u64, 1_600_000)),
+        e => panic!("expected a truncation error, got {e}"),
+    }
+}
+
+#[test]
 fn truncated_laz_is_an_error_not_a_panic() {
     let bytes = std::fs::read(assets().join("clouds/delft_ahn3_2.laz")).unwrap();
     for cut in [bytes.len() / 2, bytes.len() - 1000, 400] {

@@ -110,6 +110,12 @@ fn bounded_nearest_queries_agree_with_unbounded_ones() {
             }
         }
         assert_eq!(world.clearance_within(&q, r), d.min(r));
+        // k nearest within a bound: the first of the unbounded k nearest.
+        let p = [q.x as f32, q.y as f32, q.z as f32];
+        let all = idx.knn_distances(&p, 4);
+        let near = idx.knn_distances_within(&p, 4, r);
+        assert_eq!(near[..], all[..near.len()], "bounded k-NN at {q} (radius {r})");
+        assert!(near.len() == 4 || all[near.len()] > r, "a neighbour within {r} was missed at {q}");
     }
     assert!(inside > 200 && outside > 200, "both cases exercised: {inside} / {outside}");
 }

@@ -30,6 +30,10 @@ pub struct DensityReport {
     pub vehicle_radius: f64,
 }
 
+/// Smallest bound (m) of a bounded k-NN query in the analysis (duplicates
+/// give zero distances; a zero bound would never find k neighbours).
+const MIN_GUESS: f64 = 1e-3;
+
 /// Analyse ~1 % of the points (at least 2 000 when the cloud has them, at
 /// most 100 000), evenly strided so the result needs no RNG. For each, the
 /// distance to its k-th nearest neighbour (itself excluded) — the original
@@ -41,7 +45,22 @@ pub fn analyze_density(cloud: &PointCloud, index: &KdIndex, k: usize, vehicle_ra
     let stride = (n / sample).max(1);
     let samples = n.div_ceil(stride);
     let mut d: Vec<f64> = crate::par::map_ranges(samples, 5_000, |r| {
-        r.filter_map(|s| index.knn_distances(&cloud.points[s * stride], k + 1).get(k).copied()).collect::<Vec<f64>>()
+        // Each query is first bounded at twice the previous sample's
+        // distance (neighbouring samples see similar densities; a bounded
+        // query skips most of the tree), and repeated unbounded when fewer
+        // than k + 1 points lie that close: the distances are exact either way.
+        let mut guess = f64::INFINITY;
+        r.filter_map(|s| {
+            let p = &cloud.points[s * stride];
+            let mut near = if guess.is_finite() { index.knn_distances_within(p, k + 1, guess) } else { Vec::new() };
+            if near.len() <= k {
+                near = index.knn_distances(p, k + 1);
+            }
+            let d = near.get(k).copied()?;
+            guess = (2.0 * d).max(MIN_GUESS);
+            Some(d)
+        })
+        .collect::<Vec<f64>>()
     })
     .concat();
     d.sort_by(f64::total_cmp);

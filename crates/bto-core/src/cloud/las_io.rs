@@ -47,8 +47,9 @@ impl HeaderFields {
 
 /// Check the header fields that size everything else before the `las`
 /// crate sees them: a corrupt count or record length must give an error,
-/// not an overflow or a huge allocation.
-fn precheck<R: Read + Seek>(read: &mut R, name: &str) -> Result<(), CloudError> {
+/// not an overflow or a huge allocation. Returns the bytes after the point
+/// data offset: a bound on what an uncompressed file can hold.
+fn precheck<R: Read + Seek>(read: &mut R, name: &str) -> Result<u64, CloudError> {
     let bad = |reason: String| CloudError::Las { path: name.to_string(), reason };
     let io = |e: std::io::Error| bad(e.to_string());
     let file_len = read.seek(SeekFrom::End(0)).map_err(io)?;
@@ -76,7 +77,7 @@ fn precheck<R: Read + Seek>(read: &mut R, name: &str) -> Result<(), CloudError> 
     if compressed && count.saturating_mul(record_len) / 1000 > file_len {
         return Err(bad(format!("the header claims {count} points, far more than a {file_len}-byte file can hold")));
     }
-    Ok(())
+    Ok(file_len.saturating_sub(offset))
 }
 
 pub(crate) fn read_las_from<R: Read + Seek + Send + Sync + 'static>(
@@ -84,14 +85,15 @@ pub(crate) fn read_las_from<R: Read + Seek + Send + Sync + 'static>(
     name: &str,
     progress: Option<ProgressFn<'_>>,
 ) -> Result<PointCloud, CloudError> {
-    precheck(&mut read, name)?;
+    let data_bytes = precheck(&mut read, name)?;
     // Point-wise LAZ (older LAStools output) is valid but neither of the
     // laz crate's decompressors takes it: decode it here, sequentially, to
     // an uncompressed copy that takes the usual path.
     if let Some(plain) = guarded(name, || pointwise_to_plain(&mut read, name))? {
-        return guarded(name, || read_checked(std::io::Cursor::new(plain), name, progress));
+        let data_bytes = plain.len() as u64;
+        return guarded(name, || read_checked(std::io::Cursor::new(plain), name, data_bytes, progress));
     }
-    guarded(name, || read_checked(read, name, progress))
+    guarded(name, || read_checked(read, name, data_bytes, progress))
 }
 
 /// The las and laz crates can still panic on corrupt input they do not
@@ -221,6 +223,9 @@ pub(crate) struct Columns {
     pub intensity: Vec<u16>,
     pub ret: Vec<u8>,
     pub rgb: Option<Vec<[u16; 3]>>,
+    /// Index of the first point collected here among all kept points (for
+    /// error messages when several collectors share a file).
+    first_index: u64,
 }
 
 impl Columns {
@@ -231,7 +236,15 @@ impl Columns {
             intensity: Vec::with_capacity(capacity),
             ret: Vec::with_capacity(capacity),
             rgb: has_rgb.then(|| Vec::with_capacity(capacity)),
+            first_index: 0,
         }
+    }
+
+    /// Errors name points counting from `first` (this collector's first
+    /// point is the file's `first`-th kept point).
+    pub(crate) fn starting_at(mut self, first: u64) -> Self {
+        self.first_index = first;
+        self
     }
 
     /// Append the points of `data` that `keep` marks (all without it), in
@@ -250,11 +263,15 @@ impl Columns {
                 continue;
             }
             if !(x.is_finite() && y.is_finite() && z.is_finite()) {
-                return Err(CloudError::NonFinite { path: name.to_string(), index: self.points.len() as u64, x, y, z });
+                let index = self.first_index + self.points.len() as u64;
+                return Err(CloudError::NonFinite { path: name.to_string(), index, x, y, z });
             }
             let local = [x - origin[0], y - origin[1], z - origin[2]];
             if local.iter().any(|d| d.abs() > super::MAX_LOCAL) {
-                return Err(CloudError::Extent { path: name.to_string(), index: self.points.len() as u64 });
+                return Err(CloudError::Extent {
+                    path: name.to_string(),
+                    index: self.first_index + self.points.len() as u64,
+                });
             }
             self.points.push(local.map(|d| d as f32));
         }
@@ -292,9 +309,11 @@ impl Columns {
     }
 }
 
+/// `data_bytes`: an upper bound of the point data's size in the file.
 fn read_checked<R: Read + Seek + Send + Sync + 'static>(
     read: R,
     name: &str,
+    data_bytes: u64,
     progress: Option<ProgressFn<'_>>,
 ) -> Result<PointCloud, CloudError> {
     let las_err = |e: las::Error| CloudError::Las { path: name.to_string(), reason: e.to_string() };
@@ -314,47 +333,110 @@ fn read_checked<R: Read + Seek + Send + Sync + 'static>(
     let hb = reader.header().bounds();
     let mut origin = [hb.min.x, hb.min.y, hb.min.z].map(f64::floor);
     let mut origin_set = origin.iter().all(|v| v.is_finite() && v.abs() < 1e12);
-    // Never trust the header for allocation: grow as points really arrive.
-    let mut cols = Columns::new(has_rgb, claimed.min(BATCH) as usize);
+    // Never trust the header for allocation: reserve what the file can
+    // really hold uncompressed (a compressed file: one batch), and grow
+    // as points really arrive.
+    let reserve = if reader.header().point_format().is_compressed {
+        claimed.min(BATCH)
+    } else {
+        claimed.min(data_bytes / record_len)
+    };
+    let mut cols = Columns::new(has_rgb, reserve as usize);
+    // Batches are read in order, a group of one per core at a time, and the
+    // group is converted to local f32 columns on every core (the conversion
+    // costs more than reading, even than parallel LAZ decoding).
+    let group_size = crate::par::threads_for(usize::MAX, 1);
     let mut read_so_far = 0u64;
     while read_so_far < claimed {
-        let n = (claimed - read_so_far).min(batch_points);
-        let batch = match reader.read_points(n) {
-            Ok(b) => b,
-            Err(e) => {
-                let msg = e.to_string();
-                if msg.contains("failed to fill whole buffer")
-                    || msg.contains("UnexpectedEof")
-                    || msg.contains("end of file")
-                {
-                    return Err(CloudError::Truncated { path: name.to_string(), claimed, found: read_so_far });
+        let mut group: Vec<las::PointData> = Vec::with_capacity(group_size);
+        let mut queued = read_so_far;
+        // What ends the file early, reported after the points before it.
+        let mut stop: Option<CloudError> = None;
+        while group.len() < group_size && queued < claimed {
+            let n = (claimed - queued).min(batch_points);
+            let batch = match reader.read_points(n) {
+                Ok(b) => b,
+                Err(e) => {
+                    let msg = e.to_string();
+                    stop = Some(
+                        if msg.contains("failed to fill whole buffer")
+                            || msg.contains("UnexpectedEof")
+                            || msg.contains("end of file")
+                        {
+                            CloudError::Truncated { path: name.to_string(), claimed, found: queued }
+                        } else {
+                            las_err(e)
+                        },
+                    );
+                    break;
                 }
-                return Err(las_err(e));
+            };
+            let got = batch.len() as u64;
+            if got > 0 {
+                group.push(batch);
             }
-        };
-        if batch.is_empty() {
-            return Err(CloudError::Truncated { path: name.to_string(), claimed, found: read_so_far });
+            queued += got;
+            if got < n {
+                stop = Some(CloudError::Truncated { path: name.to_string(), claimed, found: queued });
+                break;
+            }
         }
         // A header whose bounds lie far from the data gives no origin: the
         // first point does.
         if cols.points.is_empty()
-            && let (Some(x), Some(y), Some(z)) = (batch.x().next(), batch.y().next(), batch.z().next())
+            && let Some(first) = group.first()
+            && let (Some(x), Some(y), Some(z)) = (first.x().next(), first.y().next(), first.z().next())
             && (!origin_set || [x - origin[0], y - origin[1], z - origin[2]].iter().any(|d| d.abs() > 1e5))
             && [x, y, z].iter().all(|v| v.is_finite())
         {
             origin = [x, y, z].map(f64::floor);
             origin_set = true;
         }
-        cols.append(&batch, None, origin, name)?;
-        read_so_far += batch.len() as u64;
+        convert_group(&mut cols, &group, origin, name)?;
+        read_so_far = queued;
         if let Some(cb) = progress {
             cb(read_so_far as f64 / claimed as f64);
         }
-        if (batch.len() as u64) < n {
-            return Err(CloudError::Truncated { path: name.to_string(), claimed, found: read_so_far });
+        if let Some(e) = stop {
+            return Err(e);
         }
     }
     Ok(cols.into_cloud(origin))
+}
+
+/// Append the batches of `group`, in order, converted on one thread each;
+/// the first error in point order wins.
+fn convert_group(cols: &mut Columns, group: &[las::PointData], origin: [f64; 3], name: &str) -> Result<(), CloudError> {
+    if let [one] = group {
+        return cols.append(one, None, origin, name);
+    }
+    let has_rgb = cols.rgb.is_some();
+    let mut first = cols.first_index + cols.points.len() as u64;
+    let starts: Vec<u64> = group
+        .iter()
+        .map(|b| {
+            let at = first;
+            first += b.len() as u64;
+            at
+        })
+        .collect();
+    let parts: Vec<Result<Columns, CloudError>> = std::thread::scope(|s| {
+        let handles: Vec<_> = group
+            .iter()
+            .zip(&starts)
+            .map(|(batch, &at)| {
+                s.spawn(move || {
+                    let mut part = Columns::new(has_rgb, batch.len()).starting_at(at);
+                    part.append(batch, None, origin, name).map(|()| part)
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().expect("a conversion thread panicked")).collect()
+    });
+    for part in parts {
+        cols.extend(part?);
+    }
+    Ok(())
 }
 
 /// Write points given in the planning frame as LAS/LAZ (by extension) in

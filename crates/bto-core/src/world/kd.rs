@@ -67,6 +67,25 @@ impl KdIndex {
         found.first().map(|n| (n.distance as f64).max(0.0).sqrt())
     }
 
+    /// Distances to the `k` nearest points within `radius`, ascending (fewer
+    /// than `k` when fewer lie that close): the first `k` of
+    /// [`KdIndex::knn_distances`] when all `k` are found, at a fraction of
+    /// its cost in sparse surroundings.
+    pub fn knn_distances_within(&self, p: &[f32; 3], k: usize, radius: f64) -> Vec<f64> {
+        let Some(k) = NonZeroUsize::new(k) else {
+            return Vec::new();
+        };
+        let r = radius.max(0.0) * (1.0 + 1e-6) + 1e-9;
+        self.tree
+            .query(p)
+            .nearest_n::<SquaredEuclidean<f32>>(k)
+            .within((r * r) as f32)
+            .execute()
+            .into_iter()
+            .map(|n| (n.distance as f64).max(0.0).sqrt())
+            .collect()
+    }
+
     /// Distances to the `k` nearest points, ascending.
     pub fn knn_distances(&self, p: &[f32; 3], k: usize) -> Vec<f64> {
         let Some(k) = NonZeroUsize::new(k) else {
