@@ -240,13 +240,6 @@ impl Columns {
         }
     }
 
-    /// Errors name points counting from `first` (this collector's first
-    /// point is the file's `first`-th kept point).
-    pub(crate) fn starting_at(mut self, first: u64) -> Self {
-        self.first_index = first;
-        self
-    }
-
     /// Append the points of `data` that `keep` marks (all without it), in
     /// the frame of `origin`. Non-finite or far-off coordinates are errors
     /// naming `name` and the point's index among those kept.
@@ -258,10 +251,19 @@ impl Columns {
         name: &str,
     ) -> Result<(), CloudError> {
         let kept = |i: usize| keep.is_none_or(|k| k[i]);
-        for (i, ((x, y), z)) in data.x().zip(data.y()).zip(data.z()).enumerate() {
+        // Every LAS point format starts with X, Y, Z as little-endian i32:
+        // read the three in one pass over the records (the crate's column
+        // iterators take one pass each and are not inlined across crates),
+        // scaled exactly as `Transform::direct` does.
+        let t = data.transforms();
+        let (tx, ty, tz) = (t.x, t.y, t.z);
+        for (i, rec) in data.raw_bytes().chunks_exact(data.record_len().max(12)).enumerate() {
             if !kept(i) {
                 continue;
             }
+            let raw = |o: usize| f64::from(i32::from_le_bytes([rec[o], rec[o + 1], rec[o + 2], rec[o + 3]]));
+            let (x, y, z) =
+                (tx.scale * raw(0) + tx.offset, ty.scale * raw(4) + ty.offset, tz.scale * raw(8) + tz.offset);
             if !(x.is_finite() && y.is_finite() && z.is_finite()) {
                 let index = self.first_index + self.points.len() as u64;
                 return Err(CloudError::NonFinite { path: name.to_string(), index, x, y, z });
@@ -285,6 +287,28 @@ impl Columns {
             v.extend(pick(c, keep).map(|(r, g, b)| [r, g, b]));
         }
         Ok(())
+    }
+
+    /// Empty, keeping the capacity.
+    fn clear(&mut self) {
+        self.points.clear();
+        self.class.clear();
+        self.intensity.clear();
+        self.ret.clear();
+        if let Some(v) = self.rgb.as_mut() {
+            v.clear();
+        }
+    }
+
+    /// A copy of another collector's columns after these.
+    fn extend_from(&mut self, other: &Columns) {
+        self.points.extend_from_slice(&other.points);
+        self.class.extend_from_slice(&other.class);
+        self.intensity.extend_from_slice(&other.intensity);
+        self.ret.extend_from_slice(&other.ret);
+        if let (Some(a), Some(b)) = (self.rgb.as_mut(), other.rgb.as_ref()) {
+            a.extend_from_slice(b);
+        }
     }
 
     /// Another reader's columns after these.
@@ -346,16 +370,22 @@ fn read_checked<R: Read + Seek + Send + Sync + 'static>(
     // group is converted to local f32 columns on every core (the conversion
     // costs more than reading, even than parallel LAZ decoding).
     let group_size = crate::par::threads_for(usize::MAX, 1);
+    // Record buffers and converted columns, reused from group to group (a
+    // fresh 32 MiB buffer per batch costs as much in page faults as the
+    // conversion itself).
+    let mut buffers: Vec<las::PointData> =
+        (0..group_size).map(|_| las::PointDataBuilder::new().for_header(reader.header()).build()).collect();
+    let mut parts: Vec<Columns> = (0..group_size).map(|_| Columns::new(has_rgb, 0)).collect();
     let mut read_so_far = 0u64;
     while read_so_far < claimed {
-        let mut group: Vec<las::PointData> = Vec::with_capacity(group_size);
+        let mut filled = 0;
         let mut queued = read_so_far;
         // What ends the file early, reported after the points before it.
         let mut stop: Option<CloudError> = None;
-        while group.len() < group_size && queued < claimed {
+        while filled < group_size && queued < claimed {
             let n = (claimed - queued).min(batch_points);
-            let batch = match reader.read_points(n) {
-                Ok(b) => b,
+            let got = match reader.fill_points(n, &mut buffers[filled]) {
+                Ok(got) => got,
                 Err(e) => {
                     let msg = e.to_string();
                     stop = Some(
@@ -371,9 +401,8 @@ fn read_checked<R: Read + Seek + Send + Sync + 'static>(
                     break;
                 }
             };
-            let got = batch.len() as u64;
             if got > 0 {
-                group.push(batch);
+                filled += 1;
             }
             queued += got;
             if got < n {
@@ -381,6 +410,7 @@ fn read_checked<R: Read + Seek + Send + Sync + 'static>(
                 break;
             }
         }
+        let group = &buffers[..filled];
         // A header whose bounds lie far from the data gives no origin: the
         // first point does.
         if cols.points.is_empty()
@@ -392,7 +422,7 @@ fn read_checked<R: Read + Seek + Send + Sync + 'static>(
             origin = [x, y, z].map(f64::floor);
             origin_set = true;
         }
-        convert_group(&mut cols, &group, origin, name)?;
+        convert_group(&mut cols, group, &mut parts[..filled], origin, name)?;
         read_so_far = queued;
         if let Some(cb) = progress {
             cb(read_so_far as f64 / claimed as f64);
@@ -404,37 +434,36 @@ fn read_checked<R: Read + Seek + Send + Sync + 'static>(
     Ok(cols.into_cloud(origin))
 }
 
-/// Append the batches of `group`, in order, converted on one thread each;
-/// the first error in point order wins.
-fn convert_group(cols: &mut Columns, group: &[las::PointData], origin: [f64; 3], name: &str) -> Result<(), CloudError> {
+/// Append the batches of `group`, in order, converted on one thread each
+/// (into `parts`, one per batch, whose capacity is kept); the first error
+/// in point order wins.
+fn convert_group(
+    cols: &mut Columns,
+    group: &[las::PointData],
+    parts: &mut [Columns],
+    origin: [f64; 3],
+    name: &str,
+) -> Result<(), CloudError> {
     if let [one] = group {
         return cols.append(one, None, origin, name);
     }
-    let has_rgb = cols.rgb.is_some();
     let mut first = cols.first_index + cols.points.len() as u64;
-    let starts: Vec<u64> = group
-        .iter()
-        .map(|b| {
-            let at = first;
-            first += b.len() as u64;
-            at
-        })
-        .collect();
-    let parts: Vec<Result<Columns, CloudError>> = std::thread::scope(|s| {
-        let handles: Vec<_> = group
-            .iter()
-            .zip(&starts)
-            .map(|(batch, &at)| {
-                s.spawn(move || {
-                    let mut part = Columns::new(has_rgb, batch.len()).starting_at(at);
-                    part.append(batch, None, origin, name).map(|()| part)
-                })
-            })
+    for (part, batch) in parts.iter_mut().zip(group) {
+        part.clear();
+        part.first_index = first;
+        first += batch.len() as u64;
+    }
+    let done: Vec<Result<(), CloudError>> = std::thread::scope(|s| {
+        let handles: Vec<_> = parts
+            .iter_mut()
+            .zip(group)
+            .map(|(part, batch)| s.spawn(move || part.append(batch, None, origin, name)))
             .collect();
         handles.into_iter().map(|h| h.join().expect("a conversion thread panicked")).collect()
     });
-    for part in parts {
-        cols.extend(part?);
+    for (part, r) in parts.iter().zip(done) {
+        r?;
+        cols.extend_from(part);
     }
     Ok(())
 }
