@@ -184,34 +184,44 @@ impl SurfaceModel {
         let n = nx * ny;
         let class = cloud.attributes.classification.as_deref();
         let classified = class.is_some_and(|c| c.iter().any(|&k| k == CLASS_GROUND || k == CLASS_BUILDING));
+        // Points lie inside the bounds, so the offsets are ≥ 0 and a
+        // truncating cast is the floor (`f64::floor` is a libm call on
+        // baseline x86-64); the cast saturates, the `min` clamps the edge.
+        let (ox, oy) = (origin[0], origin[1]);
         let idx = |p: &[f32; 3]| {
-            let cx = (((p[0] as f64 - origin[0]) / cell).floor() as usize).min(nx - 1);
-            let cy = (((p[1] as f64 - origin[1]) / cell).floor() as usize).min(ny - 1);
+            let cx = (((p[0] as f64 - ox) / cell) as usize).min(nx - 1);
+            let cy = (((p[1] as f64 - oy) / cell) as usize).min(ny - 1);
             cy * nx + cx
         };
         let upd = |slot: &mut f32, z: f32, op: fn(f32, f32) -> f32| {
             *slot = if slot.is_nan() { z } else { op(*slot, z) };
         };
+        // One 16-byte record per cell (top, lowest, lowest ground, highest
+        // building point): one cache miss per point instead of four.
         // Serial on purpose: per-thread layers cost 16 bytes per cell and
         // thread (32 MB per thread at 2 M cells), which broke the 40 bytes
         // per point budget on 10 M-point clouds for 0.1-0.2 s.
-        let mut top = vec![f32::NAN; n];
-        let mut minz = vec![f32::NAN; n];
-        let mut ground_min = vec![f32::NAN; n];
-        let mut roof = vec![f32::NAN; n];
+        const TOP: usize = 0;
+        const MIN: usize = 1;
+        const GROUND: usize = 2;
+        const ROOF: usize = 3;
+        let mut cells = vec![[f32::NAN; 4]; n];
         for (i, p) in cloud.points.iter().enumerate() {
-            let c = idx(p);
-            upd(&mut top[c], p[2], f32::max);
-            upd(&mut minz[c], p[2], f32::min);
+            let c = &mut cells[idx(p)];
+            upd(&mut c[TOP], p[2], f32::max);
+            upd(&mut c[MIN], p[2], f32::min);
             if let Some(cl) = class {
                 if cl[i] == CLASS_GROUND {
-                    upd(&mut ground_min[c], p[2], f32::min);
+                    upd(&mut c[GROUND], p[2], f32::min);
                 }
                 if classified && cl[i] == CLASS_BUILDING {
-                    upd(&mut roof[c], p[2], f32::max);
+                    upd(&mut c[ROOF], p[2], f32::max);
                 }
             }
         }
+        let column = |k: usize| cells.iter().map(|c| c[k]).collect::<Vec<f32>>();
+        let (top, minz, ground_min, mut roof) = (column(TOP), column(MIN), column(GROUND), column(ROOF));
+        drop(cells);
         let has_ground_class = ground_min.iter().filter(|g| !g.is_nan()).count() * 100 >= n.max(1);
         let mut ground = if has_ground_class {
             ground_min
