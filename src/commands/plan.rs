@@ -128,8 +128,8 @@ pub fn time_budget(opts: &PlanOptions) -> Result<Option<Duration>, CliError> {
 }
 
 /// Run the pipeline and translate planner input errors into CLI errors.
-pub fn run_pipeline<W: CollisionWorld + ?Sized>(
-    world: &W,
+pub fn run_pipeline(
+    world: &dyn CollisionWorld,
     start: Point,
     goal: Point,
     params: &PipelineParams,

@@ -119,8 +119,8 @@ pub fn slope_profile(path: &[Point]) -> Vec<(f64, f64)> {
 /// configuration in the record (for example `bto` or `bto-anytime`); the
 /// paper's cost is BTO-RRT's up-sampled path and a baseline's raw path,
 /// the post-processed cost is every planner's up-sampled path.
-pub fn measure_run<W: CollisionWorld + ?Sized>(
-    world: &W,
+pub fn measure_run(
+    world: &dyn CollisionWorld,
     query: &MapQuery,
     label: &str,
     params: &PipelineParams,

@@ -202,8 +202,14 @@ impl Pipeline {
         Ok(())
     }
 
-    pub fn run<W: CollisionWorld + ?Sized>(
-        world: &W,
+    /// Not generic over the world on purpose: the planners and smoothers
+    /// are instantiated (and optimised) here, in the core, whatever crate
+    /// calls this — a generic entry point would be compiled with the
+    /// caller's profile (the app's opt-level 1 in development builds made
+    /// the same plan 1.5x slower). One virtual call per collision query
+    /// costs nothing next to the query.
+    pub fn run(
+        world: &dyn CollisionWorld,
         start: Point,
         goal: Point,
         params: &PipelineParams,
