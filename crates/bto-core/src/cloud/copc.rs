@@ -267,7 +267,7 @@ fn read_copc_guarded(
     let mut parts = parts.into_iter().collect::<Result<Vec<_>, CloudError>>()?.into_iter();
     let (mut all, mut n) = parts.next().expect("at least one run");
     for (p, k) in parts {
-        all.extend(p);
+        all.extend_from(&p);
         n += k;
     }
     if let Some(cb) = progress {

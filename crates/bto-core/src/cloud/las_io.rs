@@ -301,24 +301,13 @@ impl Columns {
     }
 
     /// A copy of another collector's columns after these.
-    fn extend_from(&mut self, other: &Columns) {
+    pub(crate) fn extend_from(&mut self, other: &Columns) {
         self.points.extend_from_slice(&other.points);
         self.class.extend_from_slice(&other.class);
         self.intensity.extend_from_slice(&other.intensity);
         self.ret.extend_from_slice(&other.ret);
         if let (Some(a), Some(b)) = (self.rgb.as_mut(), other.rgb.as_ref()) {
             a.extend_from_slice(b);
-        }
-    }
-
-    /// Another reader's columns after these.
-    pub(crate) fn extend(&mut self, other: Columns) {
-        self.points.extend(other.points);
-        self.class.extend(other.class);
-        self.intensity.extend(other.intensity);
-        self.ret.extend(other.ret);
-        if let (Some(a), Some(b)) = (self.rgb.as_mut(), other.rgb) {
-            a.extend(b);
         }
     }
 

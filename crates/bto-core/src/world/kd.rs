@@ -54,17 +54,11 @@ impl KdIndex {
     /// query 10 m above a city visits every leaf its ball reaches (tens of
     /// microseconds on 11 M points), a query bounded at a few safe
     /// distances a handful (about one). The bound is widened by a
-    /// millionth before it goes to f32, so `None` means that the distance
-    /// `nearest` would report exceeds `radius`.
+    /// millionth before it goes to f32 (see
+    /// [`KdIndex::knn_distances_within`]), so `None` means that the
+    /// distance `nearest` would report exceeds `radius`.
     pub fn nearest_within(&self, p: &Point, radius: f64) -> Option<f64> {
-        let r = radius.max(0.0) * (1.0 + 1e-6) + 1e-9;
-        let found = self
-            .tree
-            .query(&Self::q(p))
-            .nearest_n::<SquaredEuclidean<f32>>(NonZeroUsize::MIN)
-            .within((r * r) as f32)
-            .execute();
-        found.first().map(|n| (n.distance as f64).max(0.0).sqrt())
+        self.knn_distances_within(&Self::q(p), 1, radius).first().copied()
     }
 
     /// Distances to the `k` nearest points within `radius`, ascending (fewer
@@ -88,15 +82,6 @@ impl KdIndex {
 
     /// Distances to the `k` nearest points, ascending.
     pub fn knn_distances(&self, p: &[f32; 3], k: usize) -> Vec<f64> {
-        let Some(k) = NonZeroUsize::new(k) else {
-            return Vec::new();
-        };
-        self.tree
-            .query(p)
-            .nearest_n::<SquaredEuclidean<f32>>(k)
-            .execute()
-            .into_iter()
-            .map(|n| (n.distance as f64).max(0.0).sqrt())
-            .collect()
+        self.knn_distances_within(p, k, f64::INFINITY)
     }
 }
