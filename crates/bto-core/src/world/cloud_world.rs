@@ -63,13 +63,9 @@ impl CloudWorld {
         &self.index
     }
 
-    /// Distance from `p` to the nearest cloud point.
-    pub fn clearance(&self, p: &Point) -> f64 {
-        self.index.nearest(p).0
-    }
-
-    /// [`CloudWorld::clearance`], but at most `cap`: the query only looks
-    /// that far, which in open space is far cheaper than the exact answer.
+    /// Distance from `p` to the nearest cloud point, at most `cap`: the
+    /// query only looks that far, which in open space is far cheaper than
+    /// an unbounded one (for the exact distance, query `index()`).
     pub fn clearance_within(&self, p: &Point, cap: f64) -> f64 {
         self.index.nearest_within(p, cap).map_or(cap, |d| d.min(cap))
     }
