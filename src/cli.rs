@@ -92,6 +92,10 @@ pub struct GuiArgs {
     /// Use this cloud instead of the scenario's.
     #[arg(long)]
     pub cloud: Option<PathBuf>,
+    /// The cloud's linear units where its file does not say: metre, foot,
+    /// us-foot, or horizontal,vertical (the scenario's `units`).
+    #[arg(long)]
+    pub units: Option<String>,
     /// Save a screenshot here once the scene has loaded and planning ended, then exit.
     #[arg(long)]
     pub screenshot: Option<PathBuf>,
@@ -161,6 +165,19 @@ pub struct CloudOptions {
     /// Statistical outlier removal: k,std_factor (e.g. 8,3).
     #[arg(long)]
     pub outliers: Option<String>,
+    /// The cloud's linear units, overriding what the file states or
+    /// supplying what it lacks: metre, foot or us-foot, or
+    /// horizontal,vertical (e.g. us-foot,metre). Positions stay in the
+    /// file's units; lengths and speeds are metres.
+    #[arg(long)]
+    pub units: Option<String>,
+}
+
+impl CloudOptions {
+    /// `--units`, parsed (empty: the file decides).
+    pub fn units_override(&self) -> Result<bto_core::cloud::UnitsOverride, CliError> {
+        parse_units(self.units.as_deref())
+    }
 }
 
 #[derive(Args, Debug)]
@@ -182,6 +199,28 @@ pub struct ConvertArgs {
     /// Write COPC to the .laz output even if its name does not end in .copc.laz.
     #[arg(long)]
     pub copc: bool,
+    /// The inputs' linear units where their files do not say (or say
+    /// wrongly): metre, foot, us-foot, or horizontal,vertical.
+    #[arg(long)]
+    pub units: Option<String>,
+}
+
+impl ConvertArgs {
+    pub fn units_override(&self) -> Result<bto_core::cloud::UnitsOverride, CliError> {
+        parse_units(self.units.as_deref())
+    }
+}
+
+/// `--units`, parsed (absent: the file decides).
+pub fn parse_units(text: Option<&str>) -> Result<bto_core::cloud::UnitsOverride, CliError> {
+    match text {
+        None => Ok(Default::default()),
+        Some(t) => bto_core::cloud::UnitsOverride::parse(t).map_err(|_| {
+            CliError::bad(format!(
+                "--units '{t}': expected metre, foot or us-foot, or horizontal,vertical (e.g. us-foot,metre)"
+            ))
+        }),
+    }
 }
 
 #[derive(Args, Debug)]
@@ -216,6 +255,15 @@ pub struct GenCityArgs {
     /// Also write the layout (buildings, street, tunnel) as JSON.
     #[arg(long)]
     pub layout: Option<PathBuf>,
+    /// Write the file in these units (the same city, coordinates divided by
+    /// the unit's length), stated by GeoTIFF keys: metre, foot, us-foot,
+    /// or horizontal,vertical.
+    #[arg(long)]
+    pub units: Option<String>,
+    /// State the units by a WKT coordinate system (LAS 1.4) instead of
+    /// GeoTIFF keys.
+    #[arg(long, requires = "units")]
+    pub wkt: bool,
 }
 
 /// Options shared by everything that plans.

@@ -24,8 +24,43 @@ pub struct PlanReport {
     /// What was read of COPC clouds (a region or corridor read).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub copc_read: Option<CopcReadReport>,
+    /// The units of the numbers above: lengths, speeds and parameters in
+    /// metres, positions in the file's units (absent for 2D maps: pixels).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub units: Option<UnitsReport>,
     /// Anything the user should know about how the result was obtained.
     pub notes: Vec<String>,
+}
+
+/// What the numbers of a report on a cloud are in.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub struct UnitsReport {
+    /// Lengths, distances, speeds (per second) and parameters: always "metre".
+    pub lengths: String,
+    /// Positions (start, goal, path points, collisions): the file's units.
+    pub positions: PositionUnits,
+}
+
+/// The file's units: `metre`, `foot`, `us-foot` (or "<n> m"), and where
+/// they came from: `geotiff-key`, `wkt`, `option`, `ply-comment` or `none`.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub struct PositionUnits {
+    pub horizontal: String,
+    pub vertical: String,
+    pub source: String,
+}
+
+impl UnitsReport {
+    pub fn of(units: &bto_core::cloud::Units) -> Self {
+        Self {
+            lengths: "metre".into(),
+            positions: PositionUnits {
+                horizontal: units.horizontal.name(),
+                vertical: units.vertical.name(),
+                source: units.source.as_str().into(),
+            },
+        }
+    }
 }
 
 #[derive(Debug, Serialize)]
@@ -142,6 +177,7 @@ impl PlanReport {
             },
             smoothing_error: result.smooth_error.as_ref().map(|e| e.to_string()),
             copc_read: None,
+            units: None,
             notes: Vec::new(),
         }
     }

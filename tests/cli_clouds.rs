@@ -325,3 +325,153 @@ fn plan_on_a_large_copc_city_reads_only_the_corridor() {
     ok(&plan(&path, &t, &["--region", "all", "--json", j.to_str().unwrap()]));
     assert!(json(&j).get("copc_read").is_none());
 }
+
+/// The layout's origin and units from `gen-city --layout`: file coordinates
+/// of a local point (metres).
+fn to_file(layout: &serde_json::Value, local: [f64; 3]) -> [f64; 3] {
+    let o = &layout["origin"];
+    let u = &layout["units"];
+    let metres = |name: &serde_json::Value| match name.as_str().unwrap() {
+        "metre" => 1.0,
+        "foot" => 0.3048,
+        "us-foot" => 1200.0 / 3937.0,
+        other => panic!("unit {other}"),
+    };
+    let s = [metres(&u["horizontal"]), metres(&u["horizontal"]), metres(&u["vertical"])];
+    [0, 1, 2].map(|k| o[k].as_f64().unwrap() + local[k] / s[k])
+}
+
+fn csv_point(p: [f64; 3]) -> String {
+    format!("{},{},{}", p[0], p[1], p[2])
+}
+
+fn stage_lengths(v: &serde_json::Value) -> Vec<f64> {
+    v["stages"].as_array().unwrap().iter().map(|s| s["length"].as_f64().unwrap()).collect()
+}
+
+/// The same generated city written in metres, in feet (GeoTIFF keys), in
+/// feet (LAS 1.4 WKT) and in US survey feet, and a feet file that states no
+/// unit read with `--units foot`: the same plan in metres, and positions in
+/// each file's own units.
+#[test]
+fn a_city_in_feet_plans_like_the_city_in_metres() {
+    let variants: [(&str, &[&str], f64, &str); 4] = [
+        ("u_m.laz", &[], 1.0, "none"),
+        ("u_ft.laz", &["--units", "foot"], 0.3048, "geotiff-key"),
+        ("u_ftw.las", &["--units", "foot", "--wkt"], 0.3048, "wkt"),
+        ("u_usft.laz", &["--units", "us-foot"], 1200.0 / 3937.0, "geotiff-key"),
+    ];
+    let mut reference: Option<(Vec<f64>, u64)> = None;
+    for (name, extra, metres, source) in variants {
+        let mut args = vec!["--spacing", "1.0", "--facades"];
+        args.extend_from_slice(extra);
+        let (path, layout) = city(name, &args);
+        let t = &layout["layout"]["tower"];
+        let f = |a: &str, k: usize| t[a][k].as_f64().unwrap();
+        let ym = (f("min", 1) + f("max", 1)) / 2.0;
+        let start = to_file(&layout, [f("min", 0) - 6.0, ym, 15.0]);
+        let goal = to_file(&layout, [f("max", 0) + 6.0, ym, 15.0]);
+        let j = tmp(&format!("{name}.plan.json"));
+        let traj = tmp(&format!("{name}.traj.csv"));
+        let p = path.to_str().unwrap();
+        let (s, g) = (csv_point(start), csv_point(goal));
+        let out = run(&[
+            "plan",
+            "--map",
+            p,
+            "--start",
+            &s,
+            "--goal",
+            &g,
+            "--quiet",
+            "--vehicle",
+            "quadrotor",
+            "--json",
+            j.to_str().unwrap(),
+            "--trajectory-csv",
+            traj.to_str().unwrap(),
+        ]);
+        ok(&out);
+        let v = json(&j);
+        assert_eq!(v["success"], true, "{name}");
+        assert_eq!(v["units"]["lengths"], "metre", "{name}");
+        assert_eq!(v["units"]["positions"]["source"], source, "{name}");
+        // Positions in the file's units: the first raw point is the start.
+        let first = v["stages"][0]["points"][0].as_array().unwrap();
+        assert!((first[0].as_f64().unwrap() - start[0]).abs() < 1e-6, "{name}: positions in file units");
+        // The trajectory's positions too, and its speeds in m/s.
+        let text = std::fs::read_to_string(&traj).unwrap();
+        let row: Vec<f64> = text.lines().nth(1).unwrap().split(',').map(|x| x.parse().unwrap()).collect();
+        assert!((row[2] - start[0]).abs() < 1e-3 && (row[4] - start[2]).abs() < 1e-3, "{name}: {row:?}");
+        let max_v =
+            text.lines().skip(1).map(|l| l.split(',').nth(5).unwrap().parse::<f64>().unwrap()).fold(0.0, f64::max);
+        assert!(max_v > 1.0 && max_v < 10.0, "{name}: speeds in m/s, max {max_v}");
+        // Lengths, safe distance and step are metres: the same plan.
+        let lengths = stage_lengths(&v);
+        let iters = v["iterations"].as_u64().unwrap();
+        match &reference {
+            None => reference = Some((lengths, iters)),
+            Some((l, i)) => {
+                assert_eq!(iters, *i, "{name}: iterations");
+                for (a, b) in lengths.iter().zip(l) {
+                    assert!(((a - b) / b).abs() < 1e-6, "{name}: {lengths:?} vs {l:?}");
+                }
+            }
+        }
+        // analyze names the unit and its source, extent and density in metres.
+        let aj = tmp(&format!("{name}.analyze.json"));
+        let out = run(&["analyze", p, "--quiet", "--json", aj.to_str().unwrap()]);
+        ok(&out);
+        let text = String::from_utf8_lossy(&out.stdout).to_string();
+        let a = json(&aj);
+        let want = if metres == 1.0 {
+            "none (taken as metres)".to_string()
+        } else {
+            source.replace("geotiff-key", "GeoTIFF key").replace("wkt", "WKT")
+        };
+        assert!(text.contains("units ") && text.contains(&want), "{name}: {text}");
+        let extent = a["extent_m"][0].as_f64().unwrap();
+        let file_extent = a["bounds"]["max"][0].as_f64().unwrap() - a["bounds"]["min"][0].as_f64().unwrap();
+        assert!((file_extent * metres - extent).abs() < 1e-3, "{name}: {file_extent} {extent}");
+        assert!(extent > 160.0 && extent < 175.0, "{name}: extent in metres {extent}");
+    }
+}
+
+/// A feet file whose coordinate system is lost reads as metres (and says
+/// so); `--units foot` makes it the keyed file again; bad units exit 2.
+#[test]
+fn units_option_supplies_what_the_file_lacks() {
+    let (keyed, layout) = city("lack_ft.las", &["--spacing", "1.0", "--units", "foot"]);
+    let mut bytes = std::fs::read(&keyed).unwrap();
+    let tag = b"LASF_Projection";
+    let at = (0..bytes.len() - tag.len()).find(|&i| &bytes[i..i + tag.len()] == tag).expect("a projection VLR");
+    bytes[at + 5] = b'X';
+    let bare = tmp("lack_bare.las");
+    std::fs::write(&bare, bytes).unwrap();
+    let t = &layout["layout"]["tower"];
+    let f = |a: &str, k: usize| t[a][k].as_f64().unwrap();
+    let ym = (f("min", 1) + f("max", 1)) / 2.0;
+    let (s, g) = (
+        csv_point(to_file(&layout, [f("min", 0) - 6.0, ym, 15.0])),
+        csv_point(to_file(&layout, [f("max", 0) + 6.0, ym, 15.0])),
+    );
+    let out = run(&["analyze", bare.to_str().unwrap(), "--quiet"]);
+    ok(&out);
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(text.contains("none (taken as metres)"), "{text}");
+    let plan_json = |file: &PathBuf, extra: &[&str], name: &str| {
+        let j = tmp(name);
+        let mut args = vec!["plan", "--map", file.to_str().unwrap(), "--start", &s, "--goal", &g, "--quiet"];
+        args.extend_from_slice(&["--json", j.to_str().unwrap()]);
+        args.extend_from_slice(extra);
+        ok(&run(&args));
+        json(&j)
+    };
+    let a = plan_json(&keyed, &[], "lack_a.json");
+    let b = plan_json(&bare, &["--units", "foot"], "lack_b.json");
+    assert_eq!(b["units"]["positions"]["source"], "option");
+    assert_eq!(stage_lengths(&a), stage_lengths(&b), "the same plan, exactly");
+    let out = run(&["analyze", bare.to_str().unwrap(), "--quiet", "--units", "furlong"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("us-foot"));
+}

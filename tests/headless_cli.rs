@@ -209,3 +209,82 @@ fn a_missed_expectation_exits_1() {
     assert_eq!(rep["failed"], 1);
     assert!(stderr.contains("FAIL"), "{stderr}");
 }
+
+/// A quadrotor through the city's covered passage, the city written in
+/// metres and in feet: the same flight (time, tracking error, clearance in
+/// metres), telemetry positions in each file's units; a bare feet file with
+/// the scenario's `units = "foot"` flies it too.
+#[test]
+fn the_same_city_in_feet_flies_like_the_city_in_metres() {
+    let dir = tmp("units");
+    let mut summaries = Vec::new();
+    for (name, extra, metres, bare) in [
+        ("m", vec![], 1.0, false),
+        ("ft", vec!["--units", "foot"], 0.3048, false),
+        ("bare", vec!["--units", "foot"], 0.3048, true),
+    ] {
+        let cloud = dir.join(format!("city_{name}.las"));
+        let out = bin()
+            .args(["gen-city", "--facades", "--spacing", "1.0", "--out"])
+            .arg(&cloud)
+            .args(&extra)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        if bare {
+            // The coordinate-system record renamed: nothing states the unit.
+            let mut bytes = std::fs::read(&cloud).unwrap();
+            let tag = b"LASF_Projection";
+            let at = (0..bytes.len() - tag.len()).find(|&i| &bytes[i..i + tag.len()] == tag).unwrap();
+            bytes[at + 5] = b'X';
+            std::fs::write(&cloud, bytes).unwrap();
+        }
+        // city_tunnel.toml's mission: through the passage at 3 m, ceiling 5 m.
+        let f = |v: f64, o: f64| o / metres + v / metres;
+        let (x0, x1, y, z, ceiling) =
+            (f(110.0, 100_000.0), f(162.0, 100_000.0), f(32.0, 400_000.0), 3.0 / metres, 5.0 / metres);
+        let text = format!(
+            "cloud = '{}'\n{}start = [{x0}, {y}, {z}]\ngoal = [{x1}, {y}, {z}]\n[params]\nmax_altitude = {ceiling}\n[vehicle]\nkind = 'quadrotor'\n",
+            cloud.display(),
+            if bare { "units = 'foot'\n" } else { "" }
+        );
+        let p = write(&dir, &format!("tunnel_{name}.toml"), &text);
+        let rep = p.with_extension("json");
+        let csv = dir.join(format!("csv_{name}"));
+        let out = bin().arg("headless").arg(&p).arg("--report").arg(&rep).arg("--csv").arg(&csv).output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        let s = report(&rep)["scenarios"][0].clone();
+        assert_eq!(s["units"]["lengths"], "metre");
+        let source = if bare {
+            "option"
+        } else if metres == 1.0 {
+            "none"
+        } else {
+            "geotiff-key"
+        };
+        assert_eq!(s["units"]["positions"]["source"], source, "{name}");
+        let telemetry = std::fs::read_to_string(s["telemetry_csv"].as_str().unwrap()).unwrap();
+        let row: Vec<f64> = telemetry.lines().nth(1).unwrap().split(',').map(|x| x.parse().unwrap()).collect();
+        assert!(
+            (row[1] - x0).abs() < 0.5 / metres && (row[3] - z).abs() < 0.5 / metres,
+            "{name}: {row:?} in file units"
+        );
+        summaries.push(s);
+    }
+    // The keyed feet file flies the metric flight.
+    for key in ["time_to_goal_s", "max_tracking_error_m", "min_clearance_m", "distance_m"] {
+        let (a, b) = (summaries[0][key].as_f64().unwrap(), summaries[1][key].as_f64().unwrap());
+        assert!((a - b).abs() <= 1e-3 * a.abs().max(1.0), "{key}: {a} (metres) vs {b} (feet)");
+    }
+    let lengths = |s: &serde_json::Value| -> Vec<f64> {
+        s["planning"]["stages"].as_array().unwrap().iter().map(|x| x["length"].as_f64().unwrap()).collect()
+    };
+    for (a, b) in lengths(&summaries[0]).iter().zip(lengths(&summaries[1])) {
+        assert!(((a - b) / a).abs() < 1e-6, "stage lengths {a} vs {b}");
+    }
+    // Every run took an iris's time over the 52 m passage, not a 0.35-foot toy's.
+    for s in &summaries {
+        let t = s["time_to_goal_s"].as_f64().unwrap();
+        assert!(t < 60.0 && s["distance_m"].as_f64().unwrap() < 80.0, "{t} s");
+    }
+}

@@ -49,6 +49,8 @@ pub fn map_cloud(grid: &GridWorld) -> PointCloud {
         origin: [0.0; 3],
         points: pts,
         attributes: bto_core::cloud::Attributes { classification: class, ..Default::default() },
+        units: bto_core::cloud::Units::METRES,
+        projection: Default::default(),
     }
 }
 
@@ -145,6 +147,8 @@ pub enum CloudStatus {
 pub struct CloudState {
     /// The cloud file and any further tiles.
     pub path: Option<Vec<PathBuf>>,
+    /// The scenario's word on the units the cloud was loaded in.
+    pub units: bto_core::cloud::UnitsOverride,
     pub handles: Vec<Handle<CloudAsset>>,
     pub status: CloudStatus,
     pub cloud: Option<Arc<PointCloud>>,
@@ -174,6 +178,7 @@ impl Default for CloudState {
     fn default() -> Self {
         Self {
             path: None,
+            units: Default::default(),
             handles: Vec::new(),
             status: CloudStatus::Idle,
             cloud: None,
@@ -266,7 +271,7 @@ impl SceneKey {
             step: self.step,
             vehicle_radius: self.vehicle_radius,
             headroom: self.headroom,
-            max_z: self.max_altitude.map(|z| z - cloud.origin[2]),
+            max_z: self.max_altitude.map(|z| cloud.z_to_local(z)),
             obstacles: self.obstacles,
             ..Default::default()
         }
@@ -377,9 +382,12 @@ fn request_cloud(
     server: Res<AssetServer>,
 ) {
     let files = scenario.cloud_files();
-    if state.path.as_ref() == Some(&files) {
+    // Scenarios are validated before they reach the app.
+    let units = scenario.units_override().unwrap_or_default();
+    if state.path.as_ref() == Some(&files) && state.units == units {
         return;
     }
+    state.units = units;
     let root = root.map(|r| r.0.clone()).unwrap_or_else(|| PathBuf::from("assets"));
     for f in &files {
         info!("loading cloud {}", f.display());
@@ -427,8 +435,14 @@ fn watch_cloud(
     }
     let parts: Option<Vec<&CloudAsset>> = state.handles.iter().map(|h| assets.get(h)).collect();
     let Some(parts) = parts else { return };
+    // The scenario's units, where it gives them (the assets hold what the
+    // files state).
+    let units = state.units;
+    let in_units = |c: &Arc<PointCloud>| {
+        if units.is_empty() { c.clone() } else { Arc::new((**c).clone().with_units(&units)) }
+    };
     if let [one] = parts.as_slice() {
-        let cloud = one.0.clone();
+        let cloud = in_units(&one.0);
         state.grid = one.2.clone();
         loaded(&mut state, cloud);
         return;
@@ -442,7 +456,7 @@ fn watch_cloud(
         state.status = CloudStatus::Failed(msg);
         return;
     }
-    let clouds: Vec<Arc<PointCloud>> = parts.iter().map(|a| a.0.clone()).collect();
+    let clouds: Vec<Arc<PointCloud>> = parts.iter().map(|a| in_units(&a.0)).collect();
     state.merge = Some(AsyncComputeTaskPool::get().spawn(async move {
         tiles::merge(&clouds.iter().map(|c| &**c).collect::<Vec<_>>()).map_err(|e| e.to_string())
     }));

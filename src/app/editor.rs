@@ -221,6 +221,8 @@ pub fn open_cloud(scenario: &mut Scenario, auto: &mut AutoMission, path: &Path) 
     }
     scenario.cloud = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
     scenario.tiles.clear();
+    // Another file states its own units.
+    scenario.units = None;
     let p = &mut scenario.params;
     p.max_altitude = None;
     p.step = None;

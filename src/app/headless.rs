@@ -88,6 +88,10 @@ pub struct ScenarioReport {
     pub vehicle: String,
     pub planning: PlanningReport,
     pub telemetry_csv: Option<String>,
+    /// Lengths, distances, speeds in metres; collision positions in the
+    /// cloud's file units (absent for 2D maps and runs that loaded no cloud).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub units: Option<crate::report::UnitsReport>,
 }
 
 impl ScenarioReport {
@@ -116,6 +120,7 @@ impl ScenarioReport {
             vehicle: String::new(),
             planning: PlanningReport::default(),
             telemetry_csv: None,
+            units: None,
         }
     }
 
@@ -293,6 +298,7 @@ fn run_app(
         }
     }
     let w = app.world();
+    r.units = w.resource::<CloudState>().cloud.as_ref().map(|c| crate::report::UnitsReport::of(&c.units));
     let plan = w.resource::<PlanState>();
     if let Some(o) = &plan.outcome {
         r.planning = planning_report(&o.result);

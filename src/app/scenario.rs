@@ -26,6 +26,12 @@ pub struct Scenario {
     /// start and goal may lie in different tiles.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub tiles: Vec<PathBuf>,
+    /// The cloud's linear units where the file does not say (or says
+    /// wrongly): "metre", "foot", "us-foot", or "horizontal,vertical"
+    /// (e.g. "us-foot,metre"). Positions (start, goal, crop, ceiling) are
+    /// in the file's units; every length, speed and limit is metres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub units: Option<String>,
     /// Start and goal in the cloud's file coordinates; 2D maps take `[x, y]`.
     #[serde(deserialize_with = "point_2_or_3")]
     pub start: [f64; 3],
@@ -298,6 +304,7 @@ impl Scenario {
         Self {
             cloud: PathBuf::from("clouds/delft_ahn3_1.laz"),
             tiles: Vec::new(),
+            units: None,
             start: [84958.0, 447619.0, 4.5],
             goal: [84960.0, 447520.0, 4.5],
             planner: PlannerChoice::Bto,
@@ -396,7 +403,21 @@ impl Scenario {
         std::fs::write(path, text).map_err(|e| err(e.to_string()))
     }
 
+    /// The scenario's `units`, parsed (empty: the file decides).
+    pub fn units_override(&self) -> Result<bto_core::cloud::UnitsOverride, String> {
+        match &self.units {
+            None => Ok(Default::default()),
+            Some(t) => bto_core::cloud::UnitsOverride::parse(t).map_err(|_| {
+                format!("units '{t}': expected \"metre\", \"foot\" or \"us-foot\", or \"horizontal,vertical\" (e.g. \"us-foot,metre\")")
+            }),
+        }
+    }
+
     pub fn validate(&self) -> Result<(), String> {
+        self.units_override()?;
+        if self.units.is_some() && self.is_map2d() {
+            return Err("units: a 2D map is in pixels (only point clouds have units)".into());
+        }
         if !self.tiles.is_empty() && self.is_map2d() {
             return Err("tiles: a 2D map cannot have tiles (only point clouds can)".into());
         }

@@ -305,6 +305,13 @@ fn cloud_section(ui: &mut egui::Ui, clouds: &CloudState, layers: &mut Layers, au
             ui.label(format!("{s:?}"));
         }
     }
+    if let Some(c) = &clouds.cloud
+        && clouds.grid.is_none()
+    {
+        ui.label(format!("units: {} · positions in {}, lengths in m", c.units.note(), c.units.symbol())).on_hover_text(
+            "from the file's GeoTIFF keys or WKT, or the scenario's `units`; the simulation runs in metres",
+        );
+    }
     if let Some(c) = &clouds.cloud {
         ui.horizontal(|ui| {
             ui.label(format!("{} points, colour by", c.len()));
@@ -341,6 +348,10 @@ fn mission_section(
     ed: &mut EditorState,
     failure: Option<(FailureKind, &str)>,
 ) {
+    if !sc.is_map2d() {
+        units_choice(ui, sc);
+    }
+    let unit = position_unit(clouds);
     for (name, p, mode, key, kind) in [
         ("start", &mut sc.start, PlaceMode::Start, "1", FailureKind::Start),
         ("goal", &mut sc.goal, PlaceMode::Goal, "2", FailureKind::Goal),
@@ -348,7 +359,7 @@ fn mission_section(
         ui.horizontal(|ui| {
             ui.label(name);
             for v in p.iter_mut() {
-                ui.add(egui::DragValue::new(v).speed(0.5).max_decimals(2));
+                ui.add(egui::DragValue::new(v).speed(0.5).max_decimals(2).suffix(unit.as_str()));
             }
             let on = ed.place == mode;
             if ui
@@ -376,7 +387,44 @@ fn mission_section(
         ui.add(egui::DragValue::new(&mut ed.place_height).speed(0.1).range(0.0..=200.0).suffix(" m"));
         ui.label(if sc.vehicle.kind == VehicleKind::Rover { "(rover: on the ground)" } else { "above the surface" });
     });
-    ui.small("coordinates in the file's system · drag a marker to move it");
+    ui.small(format!("coordinates in the file's system ({}) · drag a marker to move it", unit.trim()));
+}
+
+/// The scenario's `units`: what the file states, or the user's choice.
+fn units_choice(ui: &mut egui::Ui, sc: &mut Scenario) {
+    const CHOICES: [(Option<&str>, &str); 4] = [
+        (None, "as the file states"),
+        (Some("metre"), "metre"),
+        (Some("foot"), "foot"),
+        (Some("us-foot"), "US survey foot"),
+    ];
+    let current = CHOICES
+        .iter()
+        .find(|(v, _)| v.map(str::to_string) == sc.units)
+        .map_or_else(|| sc.units.clone().unwrap_or_default(), |(_, l)| l.to_string());
+    ui.horizontal(|ui| {
+        ui.label("units");
+        egui::ComboBox::from_id_salt("units")
+            .selected_text(current)
+            .show_ui(ui, |ui| {
+                for (v, label) in CHOICES {
+                    ui.selectable_value(&mut sc.units, v.map(str::to_string), label);
+                }
+            })
+            .response
+            .on_hover_text(
+                "the cloud's linear unit where the file does not say (or says wrongly); the simulation runs in metres",
+            );
+    });
+}
+
+/// The suffix of a position typed in file coordinates: " ft", " m", " px".
+fn position_unit(clouds: &CloudState) -> String {
+    match (&clouds.grid, &clouds.cloud) {
+        (Some(_), _) => " px".into(),
+        (None, Some(c)) => format!(" {}", c.units.horizontal.symbol()),
+        (None, None) => String::new(),
+    }
 }
 
 /// The density analysis behind the auto values, with its histogram.
@@ -424,11 +472,16 @@ fn scene_section(ui: &mut egui::Ui, sc: &mut Scenario, clouds: &CloudState) {
     ui.horizontal(|ui| {
         let mut ceiling = p.max_altitude.is_some();
         if ui.checkbox(&mut ceiling, "ceiling").on_hover_text("upper limit of the planning volume (file z)").changed() {
-            let origin_z = clouds.planning.as_ref().map_or(0.0, |c| c.origin[2]);
-            p.max_altitude = ceiling.then(|| scene.map_or(50.0, |s| s.world.bounds().max[2] + origin_z));
+            // The top of the planning volume, in the file's z.
+            let top = |s: &bto_core::scene::Scene| {
+                let local = bto_core::Point::new(0.0, 0.0, s.world.bounds().max[2]);
+                clouds.planning.as_ref().map_or(local.z, |c| c.to_file(&local).z)
+            };
+            p.max_altitude = ceiling.then(|| scene.map_or(50.0, top));
         }
         if let Some(z) = p.max_altitude.as_mut() {
-            ui.add(egui::DragValue::new(z).speed(0.5).suffix(" m"));
+            let unit = clouds.cloud.as_ref().map_or(" m".to_string(), |c| format!(" {}", c.units.vertical.symbol()));
+            ui.add(egui::DragValue::new(z).speed(0.5).suffix(unit)).on_hover_text("file z");
         }
         ui.label("headroom");
         ui.add(egui::DragValue::new(&mut p.headroom).speed(0.5).range(0.0..=1000.0).suffix(" m"));

@@ -36,7 +36,13 @@ struct AnalyzeReport {
     points: usize,
     points_in_file: usize,
     origin: [f64; 3],
+    /// Lengths (extent, density, suggestions) in metres; origin and bounds
+    /// in the file's units.
+    units: crate::report::UnitsReport,
+    /// Bounds in file coordinates (file units).
     bounds: Bounds,
+    /// Size of the bounding box in metres.
+    extent_m: [f64; 3],
     attributes: Vec<&'static str>,
     classes: Vec<(u8, usize)>,
     density: DensityReport,
@@ -47,11 +53,25 @@ struct AnalyzeReport {
     notes: Vec<String>,
 }
 
+/// A file that names its coordinate system without stating a unit: its
+/// code is not looked up, so say that metres were assumed.
+fn unit_note(c: &bto_core::cloud::PointCloud) -> Option<String> {
+    if c.units.source != bto_core::cloud::UnitSource::None {
+        return None;
+    }
+    let crs = bto_core::cloud::tiles::crs_of_projection(&c.projection)?;
+    Some(format!(
+        "the file names {crs} but states no linear unit; taken as metres (EPSG codes are not looked up): pass --units foot or --units us-foot if it is in feet"
+    ))
+}
+
 pub fn run(args: &AnalyzeArgs) -> Result<ExitCode, CliError> {
     let loaded = cloud::load(std::slice::from_ref(&args.cloud), &args.cloud_opts, args.output.quiet, false)?;
     let c = &loaded.cloud;
     let scene = cloud::scene(c, &args.cloud_opts, None)?;
     let b = c.file_bounds();
+    let lb = c.local_bounds();
+    let size = [0, 1, 2].map(|k| lb.max[k] - lb.min[k]);
     let mut classes = Vec::new();
     if let Some(cl) = &c.attributes.classification {
         let mut counts = [0usize; 256];
@@ -70,7 +90,9 @@ pub fn run(args: &AnalyzeArgs) -> Result<ExitCode, CliError> {
         points: c.len(),
         points_in_file: loaded.points_in_file,
         origin: c.origin,
+        units: crate::report::UnitsReport::of(&c.units),
         bounds: Bounds { min: b.min, max: b.max },
+        extent_m: size,
         attributes: c.attributes.names(),
         classes,
         suggested: Suggested { step: scene.density.step, safe_distance: scene.density.safe_distance },
@@ -83,15 +105,21 @@ pub fn run(args: &AnalyzeArgs) -> Result<ExitCode, CliError> {
         },
         load_ms: loaded.load_ms,
         timings: scene.timings.clone(),
-        notes: scene.notes.clone(),
+        notes: loaded.notes.iter().chain(&scene.notes).cloned().chain(unit_note(c)).collect(),
     };
     println!("{}", report.file);
     println!("  points        {} ({} in the file)", report.points, report.points_in_file);
+    println!("  units         {}", c.units.note());
     println!(
-        "  bounds        [{:.3}, {:.3}, {:.3}] .. [{:.3}, {:.3}, {:.3}]",
-        b.min[0], b.min[1], b.min[2], b.max[0], b.max[1], b.max[2]
+        "  bounds        [{:.3}, {:.3}, {:.3}] .. [{:.3}, {:.3}, {:.3}] {}",
+        b.min[0],
+        b.min[1],
+        b.min[2],
+        b.max[0],
+        b.max[1],
+        b.max[2],
+        c.units.symbol()
     );
-    let size = [b.max[0] - b.min[0], b.max[1] - b.min[1], b.max[2] - b.min[2]];
     println!("  extent        {:.1} x {:.1} x {:.1} m", size[0], size[1], size[2]);
     println!("  attributes    {}", report.attributes.join(", "));
     if !report.classes.is_empty() {

@@ -19,6 +19,8 @@ pub struct Loaded {
     pub load_ms: f64,
     /// What the COPC reads decoded, when a region was read from COPC files.
     pub copc: Option<CopcStats>,
+    /// What loading did that the user should know (tiles converted to metres).
+    pub notes: Vec<String>,
 }
 
 impl Loaded {
@@ -80,7 +82,12 @@ pub fn load_in(
     bar.set_style(ProgressStyle::with_template("loading {msg} {bar:40} {percent}%").expect("valid template"));
     bar.set_message(name.clone());
     let progress = |f: f64| bar.set_position((f * 1000.0) as u64);
-    let (mut cloud, copc) = bto_core::cloud::load_tiles_in(paths, region, Some(&progress)).map_err(CliError::bad)?;
+    let units = opts.units_override()?;
+    let tiles = bto_core::cloud::load_tiles_in(paths, region, &units, Some(&progress)).map_err(CliError::bad)?;
+    let (mut cloud, copc, notes) = (tiles.cloud, tiles.copc, tiles.notes);
+    for n in &notes {
+        eprintln!("note: {n}");
+    }
     if planning_only {
         cloud.keep_planning_attributes_only();
     }
@@ -90,7 +97,7 @@ pub fn load_in(
     if cloud.is_empty() {
         return Err(CliError::bad(format!("{name}: no points left after filtering")));
     }
-    Ok(Loaded { cloud, points_in_file, load_ms: t.elapsed().as_secs_f64() * 1e3, copc })
+    Ok(Loaded { cloud, points_in_file, load_ms: t.elapsed().as_secs_f64() * 1e3, copc, notes })
 }
 
 fn apply_filters(mut cloud: PointCloud, opts: &CloudOptions) -> Result<PointCloud, CliError> {
@@ -122,7 +129,7 @@ fn apply_filters(mut cloud: PointCloud, opts: &CloudOptions) -> Result<PointClou
 
 pub fn scene_options(cloud: &PointCloud, opts: &CloudOptions, step: Option<f64>) -> SceneOptions {
     SceneOptions {
-        max_z: opts.max_altitude.map(|z| z - cloud.origin[2]),
+        max_z: opts.max_altitude.map(|z| cloud.z_to_local(z)),
         safe: opts.safe,
         step,
         vehicle_radius: opts.vehicle_radius,

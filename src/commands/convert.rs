@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use bto_core::Point;
 use bto_core::cloud::copc::{CopcWriteOptions, options_for_source, write_copc};
-use bto_core::cloud::{PointCloud, expand_cloud_paths, load_tiles};
+use bto_core::cloud::{PointCloud, expand_cloud_paths};
 
 use crate::cli::{CliError, ConvertArgs};
 
@@ -46,15 +46,9 @@ pub fn write_cloud(
             let pts: Vec<Point> =
                 cloud.points.iter().map(|q| Point::new(q[0] as f64, q[1] as f64, q[2] as f64)).collect();
             let a = &cloud.attributes;
-            bto_core::cloud::write_las_points(
-                out,
-                &pts,
-                cloud.origin,
-                a.classification.as_deref(),
-                a.intensity.as_deref(),
-            )
-            .map_err(CliError::bad)?;
-            Ok("LAS point format 0 (xyz, classification, intensity)".into())
+            bto_core::cloud::write_las_points(out, &pts, cloud, a.classification.as_deref(), a.intensity.as_deref())
+                .map_err(CliError::bad)?;
+            Ok(format!("LAS point format 0 (xyz, classification, intensity), in {}", cloud.units.name()))
         }
         OutputKind::Ply => {
             bto_core::cloud::write_ply_cloud(out, cloud).map_err(CliError::bad)?;
@@ -71,7 +65,11 @@ pub fn run(args: &ConvertArgs) -> Result<ExitCode, CliError> {
         return Err(CliError::bad(format!("{}: the output is also an input", out.display())));
     }
     let t = Instant::now();
-    let cloud = load_tiles(&files, None).map_err(CliError::bad)?;
+    let loaded = bto_core::cloud::load_tiles_in(&files, None, &args.units_override()?, None).map_err(CliError::bad)?;
+    for n in &loaded.notes {
+        eprintln!("note: {n}");
+    }
+    let cloud = loaded.cloud;
     // One LAS/LAZ source keeps its exact quantisation and WKT.
     let opts = match files.as_slice() {
         [one] => {

@@ -33,25 +33,40 @@ pub fn run(args: &GenCityArgs) -> Result<ExitCode, CliError> {
         p.facade_spacing = Some(p.spacing);
     }
     let kind = crate::commands::convert::output_kind(&args.out, args.copc)?;
-    let (cloud, layout) = generate(&p);
+    let (mut cloud, layout) = generate(&p);
+    let o = crate::cli::parse_units(args.units.as_deref())?;
+    if !o.is_empty() {
+        use bto_core::cloud::{Projection, UnitSource, units};
+        let source = if args.wkt { UnitSource::Wkt } else { UnitSource::GeotiffKey };
+        let u = cloud.units.overridden(&o);
+        let u = bto_core::cloud::Units { source, ..u };
+        let projection = if args.wkt {
+            Projection::from_wkt(&units::projected_wkt_for(&u, "bto-sim generated city"))
+        } else {
+            Projection::geotiff_for(&u, None)
+        };
+        cloud = cloud.expressed_in(u, projection);
+    }
     let origin = cloud.origin;
     let what = crate::commands::convert::write_cloud(&args.out, &cloud, kind, &Default::default())?;
     if let Some(path) = &args.layout {
         let file_layout = serde_json::json!({
             "origin": origin,
-            "frame": "local: add origin for file coordinates",
+            "units": cloud.units,
+            "frame": "local metres: file = origin + local / metres per file unit",
             "layout": layout,
         });
         std::fs::write(path, serde_json::to_string_pretty(&file_layout).map_err(|e| CliError::bad(e.to_string()))?)
             .map_err(|e| CliError::Output { path: path.display().to_string(), reason: e.to_string() })?;
     }
     println!(
-        "wrote {} points to {} ({what}; spacing {:.3} m, {}, origin {:?})",
+        "wrote {} points to {} ({what}; spacing {:.3} m, {}, origin {:?}, units {})",
         cloud.len(),
         args.out.display(),
         p.spacing,
         if args.facades { "with facades" } else { "hollow buildings" },
-        origin
+        origin,
+        cloud.units.name()
     );
     Ok(ExitCode::SUCCESS)
 }

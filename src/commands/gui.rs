@@ -52,6 +52,11 @@ pub fn run(args: &GuiArgs) -> Result<ExitCode, CliError> {
         crate::app::editor::open_cloud(&mut scenario, &mut auto, c)
             .map_err(|e| CliError::bad(format!("--cloud: {e}")))?;
     }
+    if let Some(u) = &args.units {
+        crate::cli::parse_units(Some(u))?;
+        scenario.units = Some(u.clone());
+        scenario.validate().map_err(CliError::bad)?;
+    }
     let (w, h) = parse_size(&args.size)?;
     if !(args.timeout.is_finite() && args.timeout > 0.0) {
         return Err(CliError::bad("--timeout must be a positive number of seconds"));

@@ -42,6 +42,7 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
             });
         }
         report.notes.extend(widened.take());
+        report.notes.extend(loaded.notes.iter().cloned());
         if !report.success && k + 1 < regions.len() {
             let (r, next) = (region.expect("a corridor"), regions[k + 1].expect("a corridor"));
             eprintln!("no path inside the corridor {r}; widening it to {next} and planning again");
@@ -71,11 +72,16 @@ fn regions_to_try(args: &PlanArgs, start: &Point, goal: &Point) -> Result<Vec<Op
         }
         return Ok(vec![None]);
     }
-    let d = ((goal.x - start.x).powi(2) + (goal.y - start.y).powi(2)).sqrt();
+    // The corridor is in file coordinates; its margin is metres.
+    let units =
+        bto_core::cloud::tiles::units_of_files(&files, &args.cloud_opts.units_override()?).map_err(CliError::bad)?;
+    let per_metre = 1.0 / units.horizontal.metres();
+    let d = ((goal.x - start.x).powi(2) + (goal.y - start.y).powi(2)).sqrt() / per_metre;
     let margin = args.corridor_margin.unwrap_or((0.3 * d).max(100.0));
     if !(margin.is_finite() && margin > 0.0) {
         return Err(CliError::bad(format!("--corridor-margin must be positive, got {margin}")));
     }
+    let margin = margin * per_metre;
     let around = |m: f64| Some(Region::around([start.x, start.y], [goal.x, goal.y], m));
     Ok(vec![around(margin), around(3.0 * margin)])
 }
@@ -133,6 +139,7 @@ fn plan_once(
     let mut report = PlanReport::new(&args.map_name(), &start, &goal, &params, &result, &frame);
     report.params.safe_distance = Some(scene.safe);
     report.params.obstacles = Some(scene.world.mode().name().to_string());
+    report.units = Some(crate::report::UnitsReport::of(&c.units));
     report.notes.extend(scene.notes.iter().cloned());
     if args.vehicle != VehicleKind::None {
         report.notes.push(format!(
@@ -186,7 +193,7 @@ fn write_trajectory(
     let traj = bto_core::vehicle::Trajectory::new(&stage.points, kind.default_limits()).map_err(CliError::bad)?;
     let out = |e: std::io::Error| CliError::Output { path: path.display().to_string(), reason: e.to_string() };
     let file = std::fs::File::create(path).map_err(out)?;
-    traj.write_csv(std::io::BufWriter::new(file), 0.1, c.origin).map_err(out)
+    traj.write_csv(std::io::BufWriter::new(file), 0.1, c.frame()).map_err(out)
 }
 
 /// Write one stage as CSV, PLY polyline or LAS/LAZ points, in file coordinates.
@@ -222,10 +229,8 @@ pub fn export(
             }
             w.flush().map_err(|e| out_err(&e))
         }
-        "ply" => bto_core::cloud::write_ply_polyline(path, &stage.points, c.origin).map_err(CliError::bad),
-        "las" | "laz" => {
-            bto_core::cloud::write_las_points(path, &stage.points, c.origin, None, None).map_err(CliError::bad)
-        }
+        "ply" => bto_core::cloud::write_ply_polyline(path, &stage.points, c).map_err(CliError::bad),
+        "las" | "laz" => bto_core::cloud::write_las_points(path, &stage.points, c, None, None).map_err(CliError::bad),
         _ => Err(CliError::bad(format!("--export {}: expected .csv, .ply, .las or .laz", path.display()))),
     }
 }

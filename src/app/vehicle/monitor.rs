@@ -83,7 +83,6 @@ pub fn sense(
     let time = sim.time();
     let position = from_bevy_vec(t.translation);
     let velocity = from_bevy_vec(v.linear);
-    let origin = Point::from(m.cloud.origin);
     let (reference, tracking_error, clearance) = match m.kind {
         VehicleKind::Rover => {
             // Cross-track error of the chassis centre, on the ground.
@@ -138,7 +137,7 @@ pub fn sense(
         _ => None,
     });
     let file = |p: &Point| {
-        let q = p + origin;
+        let q = m.cloud.to_file(p);
         [q.x, q.y, q.z]
     };
     let mut end = None;
@@ -171,11 +170,12 @@ pub fn sense(
     }
 }
 
-/// Telemetry as CSV in file coordinates: `t,x,y,z,vx,vy,vz,ref_x,ref_y,
-/// ref_z,clearance` first, then the tracking error and the vehicle's
-/// commands.
+/// Telemetry as CSV: positions (`x,y,z`, `ref_x,ref_y,ref_z`) in file
+/// coordinates and units, velocities, clearance and tracking error in
+/// metres (per second), then the vehicle's commands.
 pub fn write_telemetry_csv(path: &std::path::Path, sim: &SimState) -> Result<(), String> {
-    let origin = sim.mission.as_ref().map_or(Point::zeros(), |m| Point::from(m.cloud.origin));
+    let frame = sim.mission.as_ref().map_or(bto_core::cloud::Frame::from([0.0; 3]), |m| m.cloud.frame());
+    let to_file = |p: &Point| Point::from(frame.to_file([p.x, p.y, p.z]));
     let mut w = csv::Writer::from_path(path).map_err(|e| e.to_string())?;
     w.write_record([
         "t",
@@ -200,8 +200,8 @@ pub fn write_telemetry_csv(path: &std::path::Path, sim: &SimState) -> Result<(),
     ])
     .map_err(|e| e.to_string())?;
     for s in &sim.telemetry {
-        let p = s.position + origin;
-        let r = s.reference + origin;
+        let p = to_file(&s.position);
+        let r = to_file(&s.reference);
         let v = s.velocity;
         let row = [
             s.t,

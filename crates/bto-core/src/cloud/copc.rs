@@ -23,7 +23,8 @@ use std::path::Path;
 use las::copc::{CopcInfoVlr, Entry, VoxelKey};
 use las::{Builder, CopcReader, Transform, Vector};
 
-use super::las_io::Columns;
+use super::las_io::{Columns, FileUnits};
+use super::units::{Frame, UnitsOverride};
 use super::{CloudError, PointCloud, ProgressFn};
 
 /// Cells per node axis (2⁷).
@@ -54,7 +55,7 @@ impl Region {
     }
 
     /// The rectangle around `a` and `b` (file coordinates), grown by
-    /// `margin` metres on every side.
+    /// `margin` (file units) on every side.
     pub fn around(a: [f64; 2], b: [f64; 2], margin: f64) -> Self {
         Self {
             min: [a[0].min(b[0]) - margin, a[1].min(b[1]) - margin],
@@ -155,7 +156,7 @@ pub fn options_for_source(path: &Path) -> Result<(CopcWriteOptions, Option<Strin
             return Ok((
                 opts,
                 Some(format!(
-                    "{name} names its coordinate system ({crs}) by GeoTIFF keys, which COPC (LAS 1.4 point format 6/7) cannot carry: the output has none; assign it with e.g. PDAL's a_srs"
+                    "{name} names its coordinate system ({crs}) by GeoTIFF keys, which COPC (LAS 1.4 point format 6/7) cannot carry: the output has none (a units-only WKT where the units are not metres); assign it with e.g. PDAL's a_srs"
                 )),
             ));
         }
@@ -173,8 +174,24 @@ pub fn read_copc(
     region: Option<&Region>,
     progress: Option<ProgressFn<'_>>,
 ) -> Result<(PointCloud, CopcStats), CloudError> {
+    read_copc_in(path, region, &UnitsOverride::default(), progress)
+}
+
+/// [`read_copc`] with the user's word on the units (`region` in file
+/// coordinates, file units).
+pub fn read_copc_in(
+    path: &Path,
+    region: Option<&Region>,
+    units: &UnitsOverride,
+    progress: Option<ProgressFn<'_>>,
+) -> Result<(PointCloud, CopcStats), CloudError> {
     let name = path.display().to_string();
-    super::las_io::guarded(&name, || read_copc_guarded(path, &name, region, progress))
+    let file = {
+        let mut f = std::fs::File::open(path).map_err(|source| CloudError::Io { path: name.clone(), source })?;
+        let (projection, units) = super::las_io::file_units(&mut f, &name, units)?;
+        FileUnits { units, projection }
+    };
+    super::las_io::guarded(&name, || read_copc_guarded(path, &name, region, file, progress))
 }
 
 fn open_reader(path: &Path, name: &str) -> Result<CopcReader<'static, BufReader<std::fs::File>>, CloudError> {
@@ -187,9 +204,11 @@ fn read_copc_guarded(
     path: &Path,
     name: &str,
     region: Option<&Region>,
+    file: FileUnits,
     progress: Option<ProgressFn<'_>>,
 ) -> Result<(PointCloud, CopcStats), CloudError> {
     let bad = |reason: String| CloudError::Las { path: name.to_string(), reason };
+    let scale = file.units.scale();
     let file_len = std::fs::metadata(path).map_err(|source| CloudError::Io { path: name.to_string(), source })?.len();
     let reader = open_reader(path, name)?;
     let header = reader.header().clone();
@@ -219,11 +238,12 @@ fn read_copc_guarded(
     // The origin a whole read gives: the header's minimum corner (the
     // octree cube's corner if the header's bounds are garbage).
     let hb = header.bounds();
-    let mut origin = [hb.min.x, hb.min.y, hb.min.z].map(f64::floor);
+    let mut origin = Frame::origin_for([hb.min.x, hb.min.y, hb.min.z], scale);
     if !origin.iter().all(|v| v.is_finite() && v.abs() < 1e12) {
         let h = info.halfsize;
-        origin = [info.center_x - h, info.center_y - h, info.center_z - h].map(f64::floor);
+        origin = Frame::origin_for([info.center_x - h, info.center_y - h, info.center_z - h], scale);
     }
+    let frame = Frame { origin, scale };
     let has_rgb = header.point_format().has_color;
     let decoded = std::sync::atomic::AtomicU64::new(0);
     // Contiguous runs of nodes of about equal point counts, one per thread.
@@ -247,7 +267,7 @@ fn read_copc_guarded(
             let data = reader.read_entry(e).map_err(|e| bad(format!("octree node: {e}")))?;
             let keep: Option<Vec<bool>> =
                 region.map(|r| data.x().zip(data.y()).map(|(x, y)| r.contains(x, y)).collect());
-            part.append(&data, keep.as_deref(), origin, name)?;
+            part.append(&data, keep.as_deref(), frame, name)?;
             n += data.len() as u64;
             decoded.fetch_add(data.len() as u64, std::sync::atomic::Ordering::Relaxed);
         }
@@ -281,13 +301,15 @@ fn read_copc_guarded(
             None => CloudError::Empty { path: name.to_string() },
         });
     }
-    Ok((all.into_cloud(origin), stats))
+    Ok((all.into_cloud(origin, file), stats))
 }
 
 /// How a COPC file is written.
 #[derive(Debug, Clone)]
 pub struct CopcWriteOptions {
-    /// Scale (metres per unit) per axis; 1 mm unless the source had its own.
+    /// Scale per axis: with an `offset` (a source's own quantisation) in
+    /// file units; without, in metres (1 mm by default), converted to the
+    /// cloud's units.
     pub scale: [f64; 3],
     /// Offset per axis; the cloud's origin if `None`.
     pub offset: Option<[f64; 3]>,
@@ -383,18 +405,21 @@ pub fn write_copc(path: &Path, cloud: &PointCloud, opts: &CopcWriteOptions) -> R
     if let Some(a) = opts.scale.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
         return Err(werr(format!("invalid scale {a}")));
     }
+    let metres = cloud.units.scale();
+    let scale = if opts.offset.is_some() { opts.scale } else { [0, 1, 2].map(|k| opts.scale[k] / metres[k]) };
     let bounds = cloud.file_bounds();
     let center = [0, 1, 2].map(|k| 0.5 * (bounds.min[k] + bounds.max[k]));
     let extent = (0..3).map(|k| bounds.max[k] - bounds.min[k]).fold(0.0, f64::max);
     // Half the cube's side, a little more than the cloud's so that the
     // largest coordinate still falls in a cell.
-    let halfsize = 0.5 * extent * (1.0 + 1e-9) + opts.scale.iter().copied().fold(0.0, f64::max);
+    let halfsize = 0.5 * extent * (1.0 + 1e-9) + scale.iter().copied().fold(0.0, f64::max);
     let cube_min = center.map(|c| c - halfsize);
     let cells = f64::from(1u32 << BITS);
+    let frame = cloud.frame();
     let mut sorted: Vec<(u64, u32)> = Vec::with_capacity(cloud.len());
     for (i, p) in cloud.points.iter().enumerate() {
         let cell = [0, 1, 2].map(|k| {
-            let f = (f64::from(p[k]) + cloud.origin[k] - cube_min[k]) / (2.0 * halfsize);
+            let f = (frame.to_file(p.map(f64::from))[k] - cube_min[k]) / (2.0 * halfsize);
             ((f * cells) as i64).clamp(0, (1i64 << BITS) - 1) as u32
         });
         sorted.push((morton(cell), i as u32));
@@ -410,10 +435,22 @@ pub fn write_copc(path: &Path, cloud: &PointCloud, opts: &CopcWriteOptions) -> R
     let mut format = las::point::Format::new(if rgb.is_some() { 7 } else { 6 }).map_err(|e| werr(e.to_string()))?;
     format.is_compressed = true;
     let offset = opts.offset.unwrap_or(cloud.origin);
+    // The coordinate system as WKT (LAS 1.4 point formats 6-10 carry no
+    // GeoTIFF keys): the source's, else one stating only the units, so that
+    // a cloud in feet is never read back as metres.
+    let wkt: Option<Vec<u8>> =
+        opts.wkt.clone().or_else(|| cloud.projection.record(super::Projection::WKT).map(<[u8]>::to_vec)).or_else(
+            || {
+                (!cloud.units.is_metres()).then(|| {
+                    let name = super::tiles::crs_of_projection(&cloud.projection).unwrap_or_else(|| "unknown".into());
+                    super::Projection::from_wkt(&super::units::local_wkt_for(&cloud.units, &name)).records[0].1.clone()
+                })
+            },
+        );
     let transforms = Vector {
-        x: Transform { scale: opts.scale[0], offset: offset[0] },
-        y: Transform { scale: opts.scale[1], offset: offset[1] },
-        z: Transform { scale: opts.scale[2], offset: offset[2] },
+        x: Transform { scale: scale[0], offset: offset[0] },
+        y: Transform { scale: scale[1], offset: offset[1] },
+        z: Transform { scale: scale[2], offset: offset[2] },
     };
     let laz_vlr = laz::LazVlrBuilder::default()
         .with_point_format(format.to_u8().map_err(|e| werr(e.to_string()))? & 0x3f, 0)
@@ -451,7 +488,7 @@ pub fn write_copc(path: &Path, cloud: &PointCloud, opts: &CopcWriteOptions) -> R
                 data: laz_bytes.clone(),
             },
         ];
-        if let Some(wkt) = &opts.wkt {
+        if let Some(wkt) = &wkt {
             v.push(las::Vlr {
                 user_id: "LASF_Projection".into(),
                 record_id: 2112,
@@ -494,12 +531,12 @@ pub fn write_copc(path: &Path, cloud: &PointCloud, opts: &CopcWriteOptions) -> R
         for (n, (_, idx)) in nodes.iter().enumerate() {
             let pts = idx.iter().map(|&i| {
                 let i = i as usize;
-                let p = cloud.points[i];
+                let [x, y, z] = frame.to_file(cloud.points[i].map(f64::from));
                 let r = a.return_number.as_ref().map_or(1, |v| v[i]).clamp(1, 15);
                 las::Point {
-                    x: f64::from(p[0]) + cloud.origin[0],
-                    y: f64::from(p[1]) + cloud.origin[1],
-                    z: f64::from(p[2]) + cloud.origin[2],
+                    x,
+                    y,
+                    z,
                     intensity: a.intensity.as_ref().map_or(0, |v| v[i]),
                     return_number: r,
                     number_of_returns: r,

@@ -9,7 +9,7 @@ fn retain(cloud: &PointCloud, keep: &[bool]) -> PointCloud {
     let points = cloud.points.iter().zip(keep).filter(|(_, k)| **k).map(|(p, _)| *p).collect();
     let mut attributes = cloud.attributes.clone();
     attributes.retain_indices(keep);
-    PointCloud { origin: cloud.origin, points, attributes }
+    PointCloud::like(cloud, points, attributes)
 }
 
 /// Keep the points inside `bounds` (local frame).

@@ -5,16 +5,50 @@ use std::path::Path;
 
 use las::{Builder, Point as LasPoint, Reader, Transform, Vector, Writer};
 
-use super::{Attributes, CloudError, PointCloud, ProgressFn};
+use super::units::{FileCoords, Frame, Units, UnitsOverride};
+use super::{Attributes, CloudError, PointCloud, ProgressFn, Projection};
 use crate::geom::Point;
 
 const BATCH: u64 = 1 << 20;
 const BATCH_BYTES: u64 = 32 << 20;
 
+/// Read a LAS/LAZ file in the units it states.
 pub fn read_las(path: &Path, progress: Option<ProgressFn<'_>>) -> Result<PointCloud, CloudError> {
+    read_las_in(path, &UnitsOverride::default(), progress)
+}
+
+/// [`read_las`] with the user's word on the units.
+pub fn read_las_in(
+    path: &Path,
+    units: &UnitsOverride,
+    progress: Option<ProgressFn<'_>>,
+) -> Result<PointCloud, CloudError> {
     let name = path.display().to_string();
     let file = std::fs::File::open(path).map_err(|source| CloudError::Io { path: name.clone(), source })?;
-    read_las_from(std::io::BufReader::with_capacity(1 << 20, file), &name, progress)
+    read_las_from(std::io::BufReader::with_capacity(1 << 20, file), &name, units, progress)
+}
+
+/// The coordinate-system records among a file's VLRs.
+pub(crate) fn projection_of(vlrs: &[RawVlr]) -> Projection {
+    let ids = [Projection::GEOTIFF_KEYS, Projection::GEOTIFF_DOUBLES, Projection::GEOTIFF_ASCII, Projection::WKT];
+    Projection {
+        records: vlrs
+            .iter()
+            .filter(|v| v.user == "LASF_Projection" && ids.contains(&v.record_id))
+            .map(|v| (v.record_id, v.data.clone()))
+            .collect(),
+    }
+}
+
+/// A file's coordinate-system records and the units to read it in.
+pub(crate) fn file_units<R: Read + Seek>(
+    read: &mut R,
+    name: &str,
+    units: &UnitsOverride,
+) -> Result<(Projection, Units), CloudError> {
+    let projection = projection_of(&read_vlrs(read, name)?);
+    let stated = projection.units().unwrap_or(Units::METRES);
+    Ok((projection, stated.overridden(units)))
 }
 
 /// The public-header fields that size the point data (LAS 1.0–1.4).
@@ -83,17 +117,26 @@ fn precheck<R: Read + Seek>(read: &mut R, name: &str) -> Result<u64, CloudError>
 pub(crate) fn read_las_from<R: Read + Seek + Send + Sync + 'static>(
     mut read: R,
     name: &str,
+    units: &UnitsOverride,
     progress: Option<ProgressFn<'_>>,
 ) -> Result<PointCloud, CloudError> {
     let data_bytes = precheck(&mut read, name)?;
+    let (projection, units) = file_units(&mut read, name, units)?;
+    let frame = FileUnits { units, projection };
     // Point-wise LAZ (older LAStools output) is valid but neither of the
     // laz crate's decompressors takes it: decode it here, sequentially, to
     // an uncompressed copy that takes the usual path.
     if let Some(plain) = guarded(name, || pointwise_to_plain(&mut read, name))? {
         let data_bytes = plain.len() as u64;
-        return guarded(name, || read_checked(std::io::Cursor::new(plain), name, data_bytes, progress));
+        return guarded(name, || read_checked(std::io::Cursor::new(plain), name, data_bytes, frame, progress));
     }
-    guarded(name, || read_checked(read, name, data_bytes, progress))
+    guarded(name, || read_checked(read, name, data_bytes, frame, progress))
+}
+
+/// The units a file is read in, and its coordinate-system records.
+pub(crate) struct FileUnits {
+    pub units: Units,
+    pub projection: Projection,
 }
 
 /// The las and laz crates can still panic on corrupt input they do not
@@ -241,15 +284,16 @@ impl Columns {
     }
 
     /// Append the points of `data` that `keep` marks (all without it), in
-    /// the frame of `origin`. Non-finite or far-off coordinates are errors
+    /// `frame` (metres). Non-finite or far-off coordinates are errors
     /// naming `name` and the point's index among those kept.
     pub(crate) fn append(
         &mut self,
         data: &las::PointData,
         keep: Option<&[bool]>,
-        origin: [f64; 3],
+        frame: Frame,
         name: &str,
     ) -> Result<(), CloudError> {
+        let (origin, scale) = (frame.origin, frame.scale);
         let kept = |i: usize| keep.is_none_or(|k| k[i]);
         // Every LAS point format starts with X, Y, Z as little-endian i32:
         // read the three in one pass over the records (the crate's column
@@ -268,7 +312,7 @@ impl Columns {
                 let index = self.first_index + self.points.len() as u64;
                 return Err(CloudError::NonFinite { path: name.to_string(), index, x, y, z });
             }
-            let local = [x - origin[0], y - origin[1], z - origin[2]];
+            let local = [(x - origin[0]) * scale[0], (y - origin[1]) * scale[1], (z - origin[2]) * scale[2]];
             if local.iter().any(|d| d.abs() > super::MAX_LOCAL) {
                 return Err(CloudError::Extent {
                     path: name.to_string(),
@@ -311,14 +355,14 @@ impl Columns {
         }
     }
 
-    pub(crate) fn into_cloud(self, origin: [f64; 3]) -> PointCloud {
+    pub(crate) fn into_cloud(self, origin: [f64; 3], file: FileUnits) -> PointCloud {
         let attributes = Attributes {
             classification: Some(self.class),
             intensity: Some(self.intensity),
             rgb: self.rgb,
             return_number: Some(self.ret),
         };
-        PointCloud { origin, points: self.points, attributes }
+        PointCloud { origin, points: self.points, attributes, units: file.units, projection: file.projection }
     }
 }
 
@@ -327,8 +371,10 @@ fn read_checked<R: Read + Seek + Send + Sync + 'static>(
     read: R,
     name: &str,
     data_bytes: u64,
+    file: FileUnits,
     progress: Option<ProgressFn<'_>>,
 ) -> Result<PointCloud, CloudError> {
+    let scale = file.units.scale();
     let las_err = |e: las::Error| CloudError::Las { path: name.to_string(), reason: e.to_string() };
     let mut reader = Reader::new(read).map_err(las_err)?;
     let claimed = reader.header().number_of_points();
@@ -344,7 +390,7 @@ fn read_checked<R: Read + Seek + Send + Sync + 'static>(
     // points go straight to f32 without an f64 copy of the cloud. A header
     // with garbage bounds falls back to the first point.
     let hb = reader.header().bounds();
-    let mut origin = [hb.min.x, hb.min.y, hb.min.z].map(f64::floor);
+    let mut origin = Frame::origin_for([hb.min.x, hb.min.y, hb.min.z], scale);
     let mut origin_set = origin.iter().all(|v| v.is_finite() && v.abs() < 1e12);
     // Never trust the header for allocation: reserve what the file can
     // really hold uncompressed (a compressed file: one batch), and grow
@@ -408,10 +454,10 @@ fn read_checked<R: Read + Seek + Send + Sync + 'static>(
             && (!origin_set || [x - origin[0], y - origin[1], z - origin[2]].iter().any(|d| d.abs() > 1e5))
             && [x, y, z].iter().all(|v| v.is_finite())
         {
-            origin = [x, y, z].map(f64::floor);
+            origin = Frame::origin_for([x, y, z], scale);
             origin_set = true;
         }
-        convert_group(&mut cols, group, &mut parts[..filled], origin, name)?;
+        convert_group(&mut cols, group, &mut parts[..filled], Frame { origin, scale }, name)?;
         read_so_far = queued;
         if let Some(cb) = progress {
             cb(read_so_far as f64 / claimed as f64);
@@ -420,7 +466,7 @@ fn read_checked<R: Read + Seek + Send + Sync + 'static>(
             return Err(e);
         }
     }
-    Ok(cols.into_cloud(origin))
+    Ok(cols.into_cloud(origin, file))
 }
 
 /// Append the batches of `group`, in order, converted on one thread each
@@ -430,11 +476,11 @@ fn convert_group(
     cols: &mut Columns,
     group: &[las::PointData],
     parts: &mut [Columns],
-    origin: [f64; 3],
+    frame: Frame,
     name: &str,
 ) -> Result<(), CloudError> {
     if let [one] = group {
-        return cols.append(one, None, origin, name);
+        return cols.append(one, None, frame, name);
     }
     let mut first = cols.first_index + cols.points.len() as u64;
     for (part, batch) in parts.iter_mut().zip(group) {
@@ -446,7 +492,7 @@ fn convert_group(
         let handles: Vec<_> = parts
             .iter_mut()
             .zip(group)
-            .map(|(part, batch)| s.spawn(move || part.append(batch, None, origin, name)))
+            .map(|(part, batch)| s.spawn(move || part.append(batch, None, frame, name)))
             .collect();
         handles.into_iter().map(|h| h.join().expect("a conversion thread panicked")).collect()
     });
@@ -457,31 +503,44 @@ fn convert_group(
     Ok(())
 }
 
-/// Write points given in the planning frame as LAS/LAZ (by extension) in
-/// the file's coordinates (`origin` added), millimetre scale.
+/// Write points given in the planning frame (metres) as LAS/LAZ (by
+/// extension) in the file coordinates and units of `to`, with its
+/// coordinate-system records (LAS 1.4 when they are WKT, else 1.2; GeoTIFF
+/// keys stating the units when `to` has units other than metres but no
+/// records), quantised to a millimetre whatever the unit.
 pub fn write_las_points(
     path: &Path,
     points: &[Point],
-    origin: [f64; 3],
+    to: impl Into<FileCoords>,
     classification: Option<&[u8]>,
     intensity: Option<&[u16]>,
 ) -> Result<(), CloudError> {
     let name = path.display().to_string();
     let werr = |e: las::Error| CloudError::Write { path: name.clone(), reason: e.to_string() };
-    let mut builder = Builder::from((1, 2));
+    let mut like: FileCoords = to.into();
+    if like.projection.is_empty() && !like.units.is_metres() {
+        like.projection = Projection::geotiff_for(&like.units, None);
+    }
+    let wkt = like.projection.record(Projection::WKT).is_some();
+    let mut builder = Builder::from((1, if wkt { 4 } else { 2 }));
     builder.point_format = las::point::Format::new(0).map_err(&werr)?;
     let compress = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("laz"));
     builder.point_format.is_compressed = compress;
     builder.generating_software = "bto-sim".into();
-    let t = |o: f64| Transform { scale: 0.001, offset: o };
-    builder.transforms = Vector { x: t(origin[0]), y: t(origin[1]), z: t(origin[2]) };
+    builder.has_wkt_crs = wkt;
+    let (origin, metres) = (like.origin, like.units.scale());
+    let t = |k: usize| Transform { scale: 0.001 / metres[k], offset: origin[k] };
+    builder.transforms = Vector { x: t(0), y: t(1), z: t(2) };
+    builder.vlrs = projection_vlrs(&like.projection);
     let header = builder.into_header().map_err(&werr)?;
     let mut writer = Writer::from_path(path, header).map_err(&werr)?;
+    let frame = like.frame();
     for (i, p) in points.iter().enumerate() {
+        let [x, y, z] = frame.to_file([p.x, p.y, p.z]);
         let pt = LasPoint {
-            x: p.x + origin[0],
-            y: p.y + origin[1],
-            z: p.z + origin[2],
+            x,
+            y,
+            z,
             classification: las::point::Classification::new(classification.map_or(1, |c| c[i])).map_err(&werr)?,
             intensity: intensity.map_or(0, |v| v[i]),
             return_number: 1,
@@ -492,6 +551,25 @@ pub fn write_las_points(
     }
     writer.close().map_err(&werr)?;
     Ok(())
+}
+
+/// The coordinate-system records as las VLRs.
+pub(crate) fn projection_vlrs(p: &Projection) -> Vec<las::Vlr> {
+    p.records
+        .iter()
+        .map(|(id, data)| las::Vlr {
+            user_id: "LASF_Projection".into(),
+            record_id: *id,
+            description: match *id {
+                Projection::WKT => "OGC WKT",
+                Projection::GEOTIFF_KEYS => "GeoKeyDirectoryTag",
+                Projection::GEOTIFF_DOUBLES => "GeoDoubleParamsTag",
+                _ => "GeoAsciiParamsTag",
+            }
+            .into(),
+            data: data.clone(),
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -4,6 +4,12 @@
 //! x ≈ 85 000, y ≈ 447 000 m). A [`PointCloud`] keeps the file's origin in
 //! f64 and the points in a local f32 frame (`local = file − origin`), which
 //! keeps millimetre precision over tens of kilometres. Z is up (ENU).
+//!
+//! Units: the local frame is always metres. A file in feet is scaled as it
+//! is read (`local = (file − origin) × metres per unit`, see [`units`]);
+//! [`PointCloud::to_local`] and [`PointCloud::to_file`] convert both ways,
+//! and writers put points back in the file's own units with its
+//! coordinate-system records.
 
 pub mod analysis;
 pub mod city;
@@ -12,11 +18,13 @@ pub mod filters;
 mod las_io;
 mod ply_io;
 pub mod tiles;
+pub mod units;
 
 pub use analysis::{DensityReport, analyze_density};
 pub use las_io::{read_las, write_las_points};
 pub use ply_io::{read_ply, write_ply_cloud, write_ply_polyline};
 pub use tiles::{expand_cloud_paths, load_tiles, load_tiles_in};
+pub use units::{FileCoords, Frame, LinearUnit, UnitSource, Units, UnitsOverride};
 
 use std::path::Path;
 
@@ -70,14 +78,76 @@ impl Attributes {
     }
 }
 
+/// The coordinate-system records of a LAS/LAZ file (`LASF_Projection`
+/// VLRs), carried to the files written from it.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Projection {
+    /// (record id, data): 34735 GeoTIFF keys, 34736 doubles, 34737 ASCII
+    /// parameters, 2112 WKT.
+    pub records: Vec<(u16, Vec<u8>)>,
+}
+
+impl Projection {
+    pub const GEOTIFF_KEYS: u16 = 34735;
+    pub const GEOTIFF_DOUBLES: u16 = 34736;
+    pub const GEOTIFF_ASCII: u16 = 34737;
+    pub const WKT: u16 = 2112;
+
+    pub fn record(&self, id: u16) -> Option<&[u8]> {
+        self.records.iter().find(|(k, _)| *k == id).map(|(_, d)| d.as_slice())
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.records.is_empty()
+    }
+
+    /// A WKT coordinate system.
+    pub fn from_wkt(text: &str) -> Self {
+        let mut data = text.as_bytes().to_vec();
+        data.push(0);
+        Self { records: vec![(Self::WKT, data)] }
+    }
+
+    /// GeoTIFF keys stating `units` (and the EPSG code of the projected
+    /// system, if known).
+    pub fn geotiff_for(units: &Units, epsg: Option<u16>) -> Self {
+        let (keys, doubles) = units::geotiff_keys_for(units, epsg);
+        let mut records = vec![(Self::GEOTIFF_KEYS, keys)];
+        records.extend(doubles.map(|d| (Self::GEOTIFF_DOUBLES, d)));
+        Self { records }
+    }
+
+    /// The WKT text, if any.
+    pub fn wkt_text(&self) -> Option<String> {
+        let d = self.record(Self::WKT)?;
+        let t = String::from_utf8_lossy(d).trim_end_matches('\0').trim().to_string();
+        (!t.is_empty()).then_some(t)
+    }
+
+    /// The units these records state: GeoTIFF keys first (as the
+    /// coordinate-system check reads them), else the WKT.
+    pub fn units(&self) -> Option<Units> {
+        if let Some(keys) = self.record(Self::GEOTIFF_KEYS)
+            && let Some(u) = units::units_of_geotiff(keys, self.record(Self::GEOTIFF_DOUBLES))
+        {
+            return Some(u);
+        }
+        units::units_of_wkt(&self.wkt_text()?)
+    }
+}
+
 /// A point cloud in a local frame.
 #[derive(Debug, Clone)]
 pub struct PointCloud {
     /// File coordinates of the local origin.
     pub origin: [f64; 3],
-    /// Local coordinates (file − origin), metres.
+    /// Local coordinates ((file − origin) × metres per unit): metres.
     pub points: Vec<[f32; 3]>,
     pub attributes: Attributes,
+    /// The file's linear units (what `to_file` returns positions in).
+    pub units: Units,
+    /// The file's coordinate-system records (kept when writing).
+    pub projection: Projection,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -122,13 +192,24 @@ pub const MAX_LOCAL: f64 = 1.0e6;
 pub type ProgressFn<'a> = &'a dyn Fn(f64);
 
 impl PointCloud {
-    /// Build from file coordinates; the origin is the floor of the minimum
-    /// corner (whole metres, so local coordinates stay readable).
+    /// Build from file coordinates in metres; the origin is the floor of
+    /// the minimum corner (whole metres, so local coordinates stay readable).
     pub fn from_file_coords(
         path: &str,
         xyz: impl Iterator<Item = [f64; 3]>,
         len_hint: usize,
         attributes: Attributes,
+    ) -> Result<Self, CloudError> {
+        Self::from_file_coords_in(path, xyz, len_hint, attributes, Units::METRES)
+    }
+
+    /// [`PointCloud::from_file_coords`] for coordinates in `units`.
+    pub fn from_file_coords_in(
+        path: &str,
+        xyz: impl Iterator<Item = [f64; 3]>,
+        len_hint: usize,
+        attributes: Attributes,
+        units: Units,
     ) -> Result<Self, CloudError> {
         let mut raw: Vec<[f64; 3]> = Vec::with_capacity(len_hint);
         for (i, p) in xyz.enumerate() {
@@ -137,10 +218,10 @@ impl PointCloud {
             }
             raw.push(p);
         }
-        Self::from_f64(path, raw, attributes)
+        Self::from_f64(path, raw, attributes, units)
     }
 
-    fn from_f64(path: &str, raw: Vec<[f64; 3]>, attributes: Attributes) -> Result<Self, CloudError> {
+    fn from_f64(path: &str, raw: Vec<[f64; 3]>, attributes: Attributes, units: Units) -> Result<Self, CloudError> {
         if raw.is_empty() {
             return Err(CloudError::Empty { path: path.into() });
         }
@@ -150,15 +231,61 @@ impl PointCloud {
                 min[k] = min[k].min(p[k]);
             }
         }
-        let origin = min.map(f64::floor);
-        if let Some(i) = raw.iter().position(|p| (0..3).any(|k| (p[k] - origin[k]).abs() > MAX_LOCAL)) {
+        let frame = Frame { origin: Frame::origin_for(min, units.scale()), scale: units.scale() };
+        let local = |p: &[f64; 3]| frame.to_local(*p);
+        if let Some(i) = raw.iter().position(|p| local(p).iter().any(|d| d.abs() > MAX_LOCAL)) {
             return Err(CloudError::Extent { path: path.into(), index: i as u64 });
         }
-        let points = raw
-            .iter()
-            .map(|p| [(p[0] - origin[0]) as f32, (p[1] - origin[1]) as f32, (p[2] - origin[2]) as f32])
-            .collect();
-        Ok(Self { origin, points, attributes })
+        let points = raw.iter().map(|p| local(p).map(|d| d as f32)).collect();
+        Ok(Self { origin: frame.origin, points, attributes, units, projection: Projection::default() })
+    }
+
+    /// A cloud in the frame of `like` (origin, units, coordinate system)
+    /// holding these local points and attributes.
+    pub fn like(like: &PointCloud, points: Vec<[f32; 3]>, attributes: Attributes) -> Self {
+        Self { origin: like.origin, points, attributes, units: like.units, projection: like.projection.clone() }
+    }
+
+    /// The file-to-local conversion.
+    pub fn frame(&self) -> Frame {
+        Frame::new(self.origin, &self.units)
+    }
+
+    /// The same cloud with `o`'s units in place of the file's (the points
+    /// rescaled in f64 from their local coordinates; a reader given the
+    /// override directly is exact to the file's coordinates).
+    pub fn with_units(mut self, o: &UnitsOverride) -> Self {
+        let units = self.units.overridden(o);
+        if units.scale() == self.units.scale() {
+            self.units = if o.is_empty() { self.units } else { units };
+            return self;
+        }
+        let old = self.frame();
+        let min = self.file_bounds().min;
+        let new = Frame { origin: Frame::origin_for(min, units.scale()), scale: units.scale() };
+        for p in &mut self.points {
+            let file = old.to_file(p.map(f64::from));
+            *p = new.to_local(file).map(|d| d as f32);
+        }
+        self.origin = new.origin;
+        self.units = units;
+        self
+    }
+
+    /// The same points (metres) expressed in other file units and
+    /// coordinate-system records: the origin is converted, the local
+    /// points stay (e.g. a generated city written in feet).
+    pub fn expressed_in(mut self, units: Units, projection: Projection) -> Self {
+        let (old, new) = (self.units.scale(), units.scale());
+        self.origin = [0, 1, 2].map(|k| self.origin[k] * old[k] / new[k]);
+        self.units = units;
+        self.projection = projection;
+        self
+    }
+
+    /// The local z (metres) of a file z (file units).
+    pub fn z_to_local(&self, z: f64) -> f64 {
+        (z - self.origin[2]) * self.units.vertical.metres()
     }
 
     pub fn len(&self) -> usize {
@@ -189,31 +316,38 @@ impl PointCloud {
         Aabb { min, max }
     }
 
-    /// Bounding box in file coordinates.
+    /// Bounding box in file coordinates (file units).
     pub fn file_bounds(&self) -> Aabb {
         let b = self.local_bounds();
-        Aabb {
-            min: [b.min[0] + self.origin[0], b.min[1] + self.origin[1], b.min[2] + self.origin[2]],
-            max: [b.max[0] + self.origin[0], b.max[1] + self.origin[1], b.max[2] + self.origin[2]],
-        }
+        let f = self.frame();
+        Aabb { min: f.to_file(b.min), max: f.to_file(b.max) }
     }
 
-    /// File coordinates → local planning frame.
+    /// File coordinates (file units) → local planning frame (metres).
     pub fn to_local(&self, p: &Point) -> Point {
-        Point::new(p.x - self.origin[0], p.y - self.origin[1], p.z - self.origin[2])
+        Point::from(self.frame().to_local([p.x, p.y, p.z]))
     }
 
-    /// Local planning frame → file coordinates.
+    /// Local planning frame (metres) → file coordinates (file units).
     pub fn to_file(&self, p: &Point) -> Point {
-        Point::new(p.x + self.origin[0], p.y + self.origin[1], p.z + self.origin[2])
+        Point::from(self.frame().to_file([p.x, p.y, p.z]))
     }
 
-    /// Load a LAS, LAZ or PLY file (by extension).
+    /// Load a LAS, LAZ or PLY file (by extension), in the units the file states.
     pub fn load(path: &Path, progress: Option<ProgressFn<'_>>) -> Result<Self, CloudError> {
+        Self::load_in_units(path, &UnitsOverride::default(), progress)
+    }
+
+    /// [`PointCloud::load`] with the user's word on the units.
+    pub fn load_in_units(
+        path: &Path,
+        units: &UnitsOverride,
+        progress: Option<ProgressFn<'_>>,
+    ) -> Result<Self, CloudError> {
         let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
         match ext.as_str() {
-            "las" | "laz" => read_las(path, progress),
-            "ply" => read_ply(path),
+            "las" | "laz" => las_io::read_las_in(path, units, progress),
+            "ply" => ply_io::read_ply_in(path, units),
             _ => Err(CloudError::Format { path: path.display().to_string(), ext }),
         }
     }
@@ -231,8 +365,14 @@ impl PointCloud {
     ) -> Result<Self, CloudError> {
         let ext = Path::new(name).extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
         match ext.as_str() {
-            "las" | "laz" => las_io::read_las_from(std::io::Cursor::new(bytes), name, progress),
-            "ply" => ply_io::read_ply_from(&mut std::io::BufReader::new(std::io::Cursor::new(bytes)), name),
+            "las" | "laz" => {
+                las_io::read_las_from(std::io::Cursor::new(bytes), name, &UnitsOverride::default(), progress)
+            }
+            "ply" => ply_io::read_ply_from(
+                &mut std::io::BufReader::new(std::io::Cursor::new(bytes)),
+                name,
+                &UnitsOverride::default(),
+            ),
             _ => Err(CloudError::Format { path: name.to_string(), ext }),
         }
     }

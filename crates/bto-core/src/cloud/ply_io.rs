@@ -14,6 +14,7 @@ use ply_rs_bw::ply::{
 };
 use ply_rs_bw::writer::Writer;
 
+use super::units::{FileCoords, Frame, Units, UnitsOverride};
 use super::{Attributes, CloudError, PointCloud};
 use crate::geom::Point;
 
@@ -89,13 +90,20 @@ impl PropertyAccess for Vertex {
     }
 }
 
+/// Read a PLY file: metres, unless a `units` comment (as bto-sim writes)
+/// says otherwise.
 pub fn read_ply(path: &Path) -> Result<PointCloud, CloudError> {
-    let name = path.display().to_string();
-    let file = std::fs::File::open(path).map_err(|source| CloudError::Io { path: name.clone(), source })?;
-    read_ply_from(&mut std::io::BufReader::new(file), &name)
+    read_ply_in(path, &UnitsOverride::default())
 }
 
-pub(crate) fn read_ply_from<R: BufRead>(read: R, name: &str) -> Result<PointCloud, CloudError> {
+/// [`read_ply`] with the user's word on the units.
+pub fn read_ply_in(path: &Path, units: &UnitsOverride) -> Result<PointCloud, CloudError> {
+    let name = path.display().to_string();
+    let file = std::fs::File::open(path).map_err(|source| CloudError::Io { path: name.clone(), source })?;
+    read_ply_from(&mut std::io::BufReader::new(file), &name, units)
+}
+
+pub(crate) fn read_ply_from<R: BufRead>(read: R, name: &str, units: &UnitsOverride) -> Result<PointCloud, CloudError> {
     let err = |reason: String| CloudError::Ply { path: name.to_string(), reason };
     let mut reader = Reader::new(read);
     let vparser = Parser::<Vertex>::new();
@@ -142,7 +150,23 @@ pub(crate) fn read_ply_from<R: BufRead>(read: R, name: &str) -> Result<PointClou
         return_number: None,
     };
     let len = vertices.len();
-    PointCloud::from_file_coords(name, vertices.iter().map(|v| v.xyz), len, attributes)
+    let units = units_of_comments(&header.comments).unwrap_or(Units::METRES).overridden(units);
+    PointCloud::from_file_coords_in(name, vertices.iter().map(|v| v.xyz), len, attributes, units)
+}
+
+/// The comment bto-sim writes to state a PLY file's units (PLY has no
+/// coordinate system): `units <horizontal>,<vertical>`.
+const UNITS_COMMENT: &str = "units ";
+
+fn units_of_comments(comments: &[String]) -> Option<Units> {
+    let text = comments.iter().find_map(|c| c.trim().strip_prefix(UNITS_COMMENT))?;
+    let o = UnitsOverride::parse(text).ok()?;
+    Some(Units { horizontal: o.horizontal?, vertical: o.vertical?, source: crate::cloud::UnitSource::PlyComment })
+}
+
+/// The comment stating `units` (none for metres, PLY's usual reading).
+fn units_comment(units: &Units) -> Option<String> {
+    (!units.is_metres()).then(|| format!("{UNITS_COMMENT}{},{}", units.horizontal.name(), units.vertical.name()))
 }
 
 fn scalar(name: &str, t: ScalarType) -> PropertyDef {
@@ -169,26 +193,32 @@ fn vertex_def(with_class: bool) -> ElementDef {
     v
 }
 
-fn vertex(p: &Point, origin: [f64; 3]) -> DefaultElement {
+/// A vertex at local point `p` (metres), written in file coordinates.
+fn vertex(p: &Point, frame: &Frame) -> DefaultElement {
+    let [x, y, z] = frame.to_file([p.x, p.y, p.z]);
     let mut e = DefaultElement::new();
-    e.insert("x".to_string(), Property::Double(p.x + origin[0]));
-    e.insert("y".to_string(), Property::Double(p.y + origin[1]));
-    e.insert("z".to_string(), Property::Double(p.z + origin[2]));
+    e.insert("x".to_string(), Property::Double(x));
+    e.insert("y".to_string(), Property::Double(y));
+    e.insert("z".to_string(), Property::Double(z));
     e
 }
 
-/// A polyline as PLY: vertices (file coordinates, double) and `edge`
-/// elements joining consecutive vertices (CloudCompare and MeshLab read it).
-pub fn write_ply_polyline(path: &Path, points: &[Point], origin: [f64; 3]) -> Result<(), CloudError> {
+/// A polyline as PLY: vertices (file coordinates and units of `to`,
+/// double) and `edge` elements joining consecutive vertices (CloudCompare
+/// and MeshLab read it).
+pub fn write_ply_polyline(path: &Path, points: &[Point], to: impl Into<FileCoords>) -> Result<(), CloudError> {
+    let like: FileCoords = to.into();
     let mut ply = Ply::<DefaultElement>::new();
     ply.header.encoding = Encoding::Ascii;
     ply.header.comments.push("bto-sim path".to_string());
+    ply.header.comments.extend(units_comment(&like.units));
+    let frame = like.frame();
     ply.header.elements.add(vertex_def(false));
     let mut edge = ElementDef::new("edge".to_string());
     edge.properties.add(scalar("vertex1", ScalarType::Int));
     edge.properties.add(scalar("vertex2", ScalarType::Int));
     ply.header.elements.add(edge);
-    ply.payload.insert("vertex".to_string(), points.iter().map(|p| vertex(p, origin)).collect());
+    ply.payload.insert("vertex".to_string(), points.iter().map(|p| vertex(p, &frame)).collect());
     let edges = (1..points.len())
         .map(|i| {
             let mut e = DefaultElement::new();
@@ -205,6 +235,8 @@ pub fn write_ply_polyline(path: &Path, points: &[Point], origin: [f64; 3]) -> Re
 pub fn write_ply_cloud(path: &Path, cloud: &PointCloud) -> Result<(), CloudError> {
     let mut ply = Ply::<DefaultElement>::new();
     ply.header.encoding = Encoding::BinaryLittleEndian;
+    ply.header.comments.extend(units_comment(&cloud.units));
+    let frame = cloud.frame();
     let class = cloud.attributes.classification.as_ref();
     ply.header.elements.add(vertex_def(class.is_some()));
     let verts = cloud
@@ -212,7 +244,7 @@ pub fn write_ply_cloud(path: &Path, cloud: &PointCloud) -> Result<(), CloudError
         .iter()
         .enumerate()
         .map(|(i, p)| {
-            let mut e = vertex(&Point::new(p[0] as f64, p[1] as f64, p[2] as f64), cloud.origin);
+            let mut e = vertex(&Point::new(p[0] as f64, p[1] as f64, p[2] as f64), &frame);
             if let Some(c) = class {
                 e.insert("classification".to_string(), Property::UChar(c[i]));
             }

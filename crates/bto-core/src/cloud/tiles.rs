@@ -10,9 +10,10 @@
 use std::io::{Read, Seek};
 use std::path::{Path, PathBuf};
 
-use super::copc::{CopcStats, Region, is_copc_vlrs, read_copc};
+use super::copc::{CopcStats, Region, is_copc_vlrs, read_copc_in};
 use super::las_io::RawVlr;
-use super::{Attributes, CloudError, MAX_LOCAL, PointCloud, ProgressFn};
+use super::units::UnitsOverride;
+use super::{Attributes, CloudError, MAX_LOCAL, PointCloud, ProgressFn, Projection};
 
 /// Is `path` a glob pattern rather than a file (it does not exist and has
 /// `*`, `?` or `[`)?
@@ -65,26 +66,42 @@ pub fn expand_cloud_paths(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, CloudError
 /// Load every file and merge them; one file loads as itself. `progress`
 /// runs over all files together.
 pub fn load_tiles(paths: &[PathBuf], progress: Option<ProgressFn<'_>>) -> Result<PointCloud, CloudError> {
-    Ok(load_tiles_in(paths, None, progress)?.0)
+    Ok(load_tiles_in(paths, None, &UnitsOverride::default(), progress)?.cloud)
+}
+
+/// Tiles loaded as one cloud, and what loading them did.
+#[derive(Debug)]
+pub struct LoadedTiles {
+    pub cloud: PointCloud,
+    /// The COPC read statistics summed over the COPC files, if any was one.
+    pub copc: Option<CopcStats>,
+    /// One line per tile whose units differ from the first tile's (its
+    /// points were converted).
+    pub notes: Vec<String>,
 }
 
 /// [`load_tiles`] keeping only the points inside `region` (file
-/// coordinates). COPC files decode only the octree nodes that meet the
-/// region; other files are read whole and cut. Returns the COPC read
-/// statistics summed over the COPC files, if any was one.
+/// coordinates, file units), every file read in `units` where the user
+/// gave them. COPC files decode only the octree nodes that meet the
+/// region; other files are read whole and cut.
 pub fn load_tiles_in(
     paths: &[PathBuf],
     region: Option<&Region>,
+    units: &UnitsOverride,
     progress: Option<ProgressFn<'_>>,
-) -> Result<(PointCloud, Option<CopcStats>), CloudError> {
+) -> Result<LoadedTiles, CloudError> {
     let files = expand_cloud_paths(paths)?;
     // One look at each file's VLRs: its coordinate system, and whether it is COPC.
     let mut crs: Vec<Option<String>> = Vec::with_capacity(files.len());
     let mut copc: Vec<bool> = Vec::with_capacity(files.len());
+    // Metres per horizontal unit of each file (the region is in the first's).
+    let mut metres: Vec<f64> = Vec::with_capacity(files.len());
     for f in &files {
         let vlrs = file_vlrs(f)?;
         crs.push(vlrs.as_deref().and_then(crs_of_vlrs));
         copc.push(vlrs.as_deref().is_some_and(is_copc_vlrs));
+        let stated = vlrs.as_deref().map(super::las_io::projection_of).and_then(|p| p.units());
+        metres.push(stated.unwrap_or(super::Units::METRES).overridden(units).horizontal.metres());
     }
     check_same_crs(&files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(), &crs)?;
     let n = files.len() as f64;
@@ -96,8 +113,13 @@ pub fn load_tiles_in(
                 p((k as f64 + x) / n);
             }
         };
-        let part = match region {
-            Some(r) if copc[k] => match read_copc(f, Some(r), Some(&cb)) {
+        // The region in this file's units (the same grid in another unit).
+        let scaled = region.map(|r| {
+            let s = metres[0] / metres[k];
+            Region { min: r.min.map(|v| v * s), max: r.max.map(|v| v * s) }
+        });
+        let part = match scaled.as_ref() {
+            Some(r) if copc[k] => match read_copc_in(f, Some(r), units, Some(&cb)) {
                 Ok((c, s)) => {
                     *stats.get_or_insert_with(CopcStats::default) += s;
                     Some(c)
@@ -105,8 +127,8 @@ pub fn load_tiles_in(
                 Err(CloudError::EmptyRegion { .. }) => None,
                 Err(e) => return Err(e),
             },
-            Some(r) => crop_to_region(PointCloud::load(f, Some(&cb))?, r),
-            None => Some(PointCloud::load(f, Some(&cb))?),
+            Some(r) => crop_to_region(PointCloud::load_in_units(f, units, Some(&cb))?, r),
+            None => Some(PointCloud::load_in_units(f, units, Some(&cb))?),
         };
         parts.extend(part);
     }
@@ -116,16 +138,37 @@ pub fn load_tiles_in(
         return Err(CloudError::EmptyRegion { path: names, region });
     }
     if parts.len() == 1 {
-        return Ok((parts.pop().expect("one part"), stats));
+        return Ok(LoadedTiles { cloud: parts.pop().expect("one part"), copc: stats, notes: Vec::new() });
     }
-    Ok((merge(&parts.iter().collect::<Vec<_>>())?, stats))
+    let first = parts[0].units;
+    let notes = files
+        .iter()
+        .zip(&parts)
+        .filter(|(_, p)| p.units.scale() != first.scale())
+        .map(|(f, p)| {
+            format!(
+                "{}: in {} ({}), converted to metres beside tiles in {}",
+                f.display(),
+                p.units.name(),
+                p.units.source.describe(),
+                first.name()
+            )
+        })
+        .collect();
+    Ok(LoadedTiles { cloud: merge(&parts.iter().collect::<Vec<_>>())?, copc: stats, notes })
 }
 
-/// The points of `cloud` inside `region`; `None` if there are none.
+/// The points of `cloud` inside `region` (file coordinates); `None` if there are none.
 pub fn crop_to_region(mut cloud: PointCloud, region: &Region) -> Option<PointCloud> {
-    let o = cloud.origin;
-    let keep: Vec<bool> =
-        cloud.points.iter().map(|p| region.contains(f64::from(p[0]) + o[0], f64::from(p[1]) + o[1])).collect();
+    let f = cloud.frame();
+    let keep: Vec<bool> = cloud
+        .points
+        .iter()
+        .map(|p| {
+            let q = f.to_file(p.map(f64::from));
+            region.contains(q[0], q[1])
+        })
+        .collect();
     let mut k = keep.iter();
     cloud.points.retain(|_| *k.next().expect("one flag per point"));
     cloud.attributes.retain_indices(&keep);
@@ -154,18 +197,27 @@ pub fn check_same_crs(names: &[String], crs: &[Option<String>]) -> Result<(), Cl
 }
 
 /// Merge clouds given in their own local frames into one (a single copy
-/// of the points): the common origin is the smallest origin; attributes
-/// that some tile lacks are dropped for all.
+/// of the points): the common origin is the smallest origin (in metres);
+/// attributes that some tile lacks are dropped for all. The merged cloud's
+/// file coordinates are the first tile's, in its units and coordinate
+/// system; a tile in other units is converted (the same grid in another
+/// unit, as State Plane zones are published in metres and in feet).
 pub fn merge(parts: &[&PointCloud]) -> Result<PointCloud, CloudError> {
     let Some(first) = parts.first() else {
         return Err(CloudError::Empty { path: "(no files)".into() });
     };
-    let mut origin = first.origin;
+    // Origins in metres along each axis.
+    let metric = |p: &PointCloud| [0, 1, 2].map(|k| p.origin[k] * p.units.scale()[k]);
+    let mut origin_m = metric(first);
     for p in parts {
-        for (o, po) in origin.iter_mut().zip(p.origin) {
+        for (o, po) in origin_m.iter_mut().zip(metric(p)) {
             *o = o.min(po);
         }
     }
+    let scale = first.units.scale();
+    let origin = [0, 1, 2].map(|k| origin_m[k] / scale[k]);
+    let projection: Projection =
+        parts.iter().find(|p| !p.projection.is_empty()).map(|p| p.projection.clone()).unwrap_or_default();
     let total: usize = parts.iter().map(|p| p.len()).sum();
     let all = |f: &dyn Fn(&Attributes) -> bool| parts.iter().all(|p| f(&p.attributes));
     let keep_class = all(&|a| a.classification.is_some());
@@ -180,7 +232,7 @@ pub fn merge(parts: &[&PointCloud]) -> Result<PointCloud, CloudError> {
         return_number: keep_ret.then(|| Vec::with_capacity(total)),
     };
     for p in parts {
-        let shift = [0, 1, 2].map(|k| p.origin[k] - origin[k]);
+        let shift = [0, 1, 2].map(|k| metric(p)[k] - origin_m[k]);
         if shift.iter().any(|s| s.abs() > MAX_LOCAL) {
             return Err(CloudError::Extent {
                 path: "(tiles more than 1000 km apart)".into(),
@@ -202,7 +254,7 @@ pub fn merge(parts: &[&PointCloud]) -> Result<PointCloud, CloudError> {
             v.extend_from_slice(x);
         }
     }
-    Ok(PointCloud { origin, points, attributes })
+    Ok(PointCloud { origin, points, attributes, units: first.units, projection })
 }
 
 /// The VLRs of a LAS/LAZ file; `None` for formats without (PLY).
@@ -216,10 +268,31 @@ pub(crate) fn file_vlrs(path: &Path) -> Result<Option<Vec<RawVlr>>, CloudError> 
     super::las_io::read_vlrs(&mut f, &name).map(Some)
 }
 
+/// The units the first of `files` is read in (what the merged scene's
+/// file coordinates are in), `units` applied; PLY files are metres unless
+/// overridden.
+pub fn units_of_files(files: &[PathBuf], units: &UnitsOverride) -> Result<super::Units, CloudError> {
+    let stated = match files.first() {
+        Some(f) => file_vlrs(f)?.map(|v| super::las_io::projection_of(&v)).and_then(|p| p.units()),
+        None => None,
+    };
+    Ok(stated.unwrap_or(super::Units::METRES).overridden(units))
+}
+
 /// The coordinate system a file names, if any: `EPSG:n` from GeoTIFF keys,
 /// else the WKT text. PLY files name none.
 pub fn crs_of_file(path: &Path) -> Result<Option<String>, CloudError> {
     Ok(file_vlrs(path)?.and_then(|v| crs_of_vlrs(&v)))
+}
+
+/// The coordinate system named by a cloud's records (as [`crs_of_file`]).
+pub fn crs_of_projection(p: &Projection) -> Option<String> {
+    let vlrs: Vec<RawVlr> = p
+        .records
+        .iter()
+        .map(|(id, d)| RawVlr { user: "LASF_Projection".into(), record_id: *id, data: d.clone() })
+        .collect();
+    crs_of_vlrs(&vlrs)
 }
 
 /// See [`crs_of_file`]; `read` is a whole LAS/LAZ file.
@@ -241,7 +314,16 @@ pub(crate) fn crs_of_vlrs(vlrs: &[RawVlr]) -> Option<String> {
                 return Some(format!("EPSG:{}", e[3]));
             }
         }
-        return Some(format!("GeoTIFF keys {:02x?}", &keys.data[..keys.data.len().min(32)]));
+        // A user-defined system: its keys, less the units (tiles of one
+        // system in different units merge after conversion).
+        let named: Vec<String> = w
+            .get(4..)
+            .unwrap_or(&[])
+            .chunks_exact(4)
+            .filter(|e| ![3076, 3077, 4099].contains(&e[0]))
+            .map(|e| format!("{}={}", e[0], e[3]))
+            .collect();
+        return Some(format!("GeoTIFF keys [{}]", named.join(", ")));
     }
     let wkt = projection_vlr(vlrs, 2112)?;
     let text = String::from_utf8_lossy(&wkt.data).trim_end_matches('\0').trim().to_string();
@@ -272,6 +354,22 @@ mod tests {
         let wkt2 = r#"PROJCRS["ETRS89 / UTM zone 32N",BASEGEOGCRS["ETRS89",ID["EPSG",4258]],ID["EPSG",25832]]"#;
         assert_eq!(wkt_epsg(wkt2), Some(25832));
         assert_eq!(wkt_epsg("LOCAL_CS[\"site grid\"]"), None);
+    }
+
+    #[test]
+    fn user_defined_keys_differing_only_in_units_are_one_system() {
+        use crate::cloud::units::{LinearUnit, UnitSource, Units};
+        let vlr = |u: LinearUnit, epsg: Option<u16>| {
+            let keys = crate::cloud::units::geotiff_keys_for(
+                &Units { horizontal: u, vertical: u, source: UnitSource::GeotiffKey },
+                epsg,
+            )
+            .0;
+            vec![RawVlr { user: "LASF_Projection".into(), record_id: 34735, data: keys }]
+        };
+        let (m, ft) = (crs_of_vlrs(&vlr(LinearUnit::Metre, None)), crs_of_vlrs(&vlr(LinearUnit::Foot, None)));
+        assert_eq!(m, ft);
+        assert_eq!(crs_of_vlrs(&vlr(LinearUnit::Foot, Some(2229))).as_deref(), Some("EPSG:2229"));
     }
 
     #[test]

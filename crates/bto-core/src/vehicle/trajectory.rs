@@ -236,16 +236,23 @@ impl Trajectory {
         (self.v[i].powi(2) * (1.0 - u) + self.v[i + 1].powi(2) * u).sqrt()
     }
 
-    /// Write `t,s,x,y,z,v,a` every `dt` seconds; positions are shifted by
-    /// `origin` (the cloud's local → file offset).
-    pub fn write_csv<W: std::io::Write>(&self, mut w: W, dt: f64, origin: [f64; 3]) -> std::io::Result<()> {
+    /// Write `t,s,x,y,z,v,a` every `dt` seconds: positions in the file
+    /// coordinates of `frame` (the cloud's local → file conversion, file
+    /// units), `s`, `v` and `a` in metres and seconds.
+    pub fn write_csv<W: std::io::Write>(
+        &self,
+        mut w: W,
+        dt: f64,
+        frame: impl Into<crate::cloud::Frame>,
+    ) -> std::io::Result<()> {
+        let frame = frame.into();
         writeln!(w, "t,s,x,y,z,v,a")?;
         let dt = if dt.is_finite() && dt > 0.0 { dt } else { 0.1 };
         let steps = (self.duration() / dt).ceil() as usize;
         for k in 0..=steps {
             let r = self.sample((k as f64 * dt).min(self.duration()));
-            let p = r.position + Point::from(origin);
-            writeln!(w, "{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4}", r.t, r.s, p.x, p.y, p.z, r.speed, r.accel)?;
+            let p = frame.to_file([r.position.x, r.position.y, r.position.z]);
+            writeln!(w, "{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4}", r.t, r.s, p[0], p[1], p[2], r.speed, r.accel)?;
         }
         Ok(())
     }
