@@ -425,7 +425,7 @@ fn a_city_in_feet_plans_like_the_city_in_metres() {
         let text = String::from_utf8_lossy(&out.stdout).to_string();
         let a = json(&aj);
         let want = if metres == 1.0 {
-            "none (taken as metres)".to_string()
+            "none, taken as metres".to_string()
         } else {
             source.replace("geotiff-key", "GeoTIFF key").replace("wkt", "WKT")
         };
@@ -458,7 +458,7 @@ fn units_option_supplies_what_the_file_lacks() {
     let out = run(&["analyze", bare.to_str().unwrap(), "--quiet"]);
     ok(&out);
     let text = String::from_utf8_lossy(&out.stdout).to_string();
-    assert!(text.contains("none (taken as metres)"), "{text}");
+    assert!(text.contains("none, taken as metres"), "{text}");
     let plan_json = |file: &PathBuf, extra: &[&str], name: &str| {
         let j = tmp(name);
         let mut args = vec!["plan", "--map", file.to_str().unwrap(), "--start", &s, "--goal", &g, "--quiet"];

@@ -163,7 +163,7 @@ impl UnitSource {
             Self::Wkt => "WKT",
             Self::Option => "option",
             Self::PlyComment => "PLY comment",
-            Self::None => "none (taken as metres)",
+            Self::None => "none, taken as metres",
         }
     }
 }
