@@ -4,5 +4,6 @@
 pub mod app;
 pub mod cli;
 pub mod commands;
+pub mod mission;
 pub mod plots;
 pub mod report;

@@ -8,7 +8,7 @@ use bevy::prelude::*;
 use bto_core::{CollisionWorld, Point, StageName};
 use bto_sim::app::cloud::{CloudState, CloudStatus};
 use bto_sim::app::planning::{CancelPlan, PlanRequest, PlanState, PlanStatus};
-use bto_sim::app::scenario::{Scenario, ScenarioParams};
+use bto_sim::mission::scenario::{Scenario, ScenarioParams};
 
 mod common_app;
 use common_app::*;
@@ -157,7 +157,7 @@ fn the_app_and_the_cli_plan_the_same_path_for_the_same_scenario() {
     for planner in ["bto", "rrt-connect"] {
         let mut scenario = Scenario { plan_on_load: true, ..Scenario::default_delft() };
         if planner != "bto" {
-            scenario.planner = bto_sim::app::scenario::PlannerChoice::RrtConnect;
+            scenario.planner = bto_sim::mission::scenario::PlannerChoice::RrtConnect;
         }
         let mut app = app_with(scenario);
         tick_until(&mut app, 4000, |w| w.resource::<PlanState>().outcome.is_some());

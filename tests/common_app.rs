@@ -7,7 +7,7 @@ use std::time::Duration;
 use bevy::prelude::*;
 
 use bto_sim::app::cloud::{CloudState, CloudStatus};
-use bto_sim::app::scenario::Scenario;
+use bto_sim::mission::scenario::Scenario;
 
 pub fn assets() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets")

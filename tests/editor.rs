@@ -8,7 +8,7 @@ use bto_core::{Point, Tree};
 use bto_sim::app::cloud::{AutoMission, CloudState};
 use bto_sim::app::editor::{CheckState, EditorRequest, EditorState, invalidation, placement_from_hit};
 use bto_sim::app::planning::{FailureKind, PlanRequest, PlanState, PlanStatus, TreeView};
-use bto_sim::app::scenario::{PlannerChoice, Scenario};
+use bto_sim::mission::scenario::{PlannerChoice, Scenario};
 
 mod common_app;
 use common_app::*;

@@ -13,9 +13,9 @@ use bto_core::vehicle::{QuadParams, VehicleKind};
 use bto_core::{PipelineResult, PlannerKind, Point, Stage, StageName};
 use bto_sim::app::cloud::{CloudState, CloudStatus};
 use bto_sim::app::planning::{PlanOutcome, PlanState, PlanStatus};
-use bto_sim::app::scenario::Scenario;
 use bto_sim::app::vehicle::{SimEnd, SimState, SimStatus, SimulateRequest};
 use bto_sim::app::{AppMode, build_app};
+use bto_sim::mission::scenario::Scenario;
 
 fn assets() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets")
@@ -164,7 +164,7 @@ fn a_commanded_path_through_a_building_is_a_collision_at_the_facade() {
         smooth_error: None,
         total_time_ms: 0.0,
     };
-    let app_scenario = app.world().resource::<bto_sim::app::scenario::Scenario>().clone();
+    let app_scenario = app.world().resource::<bto_sim::mission::scenario::Scenario>().clone();
     {
         let mut plan = app.world_mut().resource_mut::<PlanState>();
         let scenario = app_scenario.clone();

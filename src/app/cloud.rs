@@ -16,11 +16,12 @@ use bevy::prelude::*;
 use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
 
 use bto_core::cloud::{CloudError, PointCloud, tiles};
-use bto_core::scene::{Scene, SceneOptions, build_scene};
+use bto_core::scene::{Scene, build_scene};
 use bto_core::world::GridWorld;
 
 use super::SimSystems;
-use super::scenario::Scenario;
+use crate::mission::scenario::Scenario;
+use crate::mission::settings::{SceneKey, scene_key};
 
 /// A decoded cloud, and the coordinate system its file names (if any).
 /// A 2D map (BMP/PNG) comes as its occupancy grid, with a cloud of its
@@ -196,94 +197,6 @@ impl Default for CloudState {
     }
 }
 
-/// The scenario settings the scene depends on.
-#[derive(Debug, Clone, PartialEq)]
-struct SceneKey {
-    safe: Option<f64>,
-    step: Option<f64>,
-    vehicle_radius: f64,
-    headroom: f64,
-    max_altitude: Option<f64>,
-    obstacles: bto_core::scene::ObstacleChoice,
-    filters: Filters,
-}
-
-/// The scenario's cloud filters.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Filters {
-    pub crop: Option<[f64; 6]>,
-    pub voxel: Option<f64>,
-    pub drop_classes: Vec<u8>,
-}
-
-impl Filters {
-    pub fn of(s: &Scenario) -> Self {
-        Self { crop: s.params.crop, voxel: s.params.voxel, drop_classes: s.params.drop_classes.clone() }
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.crop.is_none() && self.voxel.is_none() && self.drop_classes.is_empty()
-    }
-
-    /// Apply in the CLI's order: crop, drop classes, voxel.
-    pub fn apply(&self, cloud: &PointCloud) -> Result<PointCloud, String> {
-        let mut c = match self.crop {
-            Some(b) => {
-                let lo = cloud.to_local(&bto_core::Point::new(b[0], b[1], b[2]));
-                let hi = cloud.to_local(&bto_core::Point::new(b[3], b[4], b[5]));
-                bto_core::cloud::filters::crop(cloud, &bto_core::geom::Aabb::new(lo, hi))
-            }
-            None => cloud.clone(),
-        };
-        if !self.drop_classes.is_empty() {
-            c = bto_core::cloud::filters::drop_classes(&c, &self.drop_classes);
-        }
-        if let Some(v) = self.voxel {
-            c = bto_core::cloud::filters::voxel_downsample(&c, v).map_err(|e| e.to_string())?;
-        }
-        if c.is_empty() {
-            return Err("no points left after the scenario's filters (crop, drop_classes, voxel)".into());
-        }
-        Ok(c)
-    }
-}
-
-impl SceneKey {
-    fn of(s: &Scenario) -> Self {
-        Self {
-            safe: s.params.safe_distance,
-            step: s.params.step,
-            vehicle_radius: s.planning_radius(),
-            headroom: s.params.headroom,
-            // A rover drives on the ground: no ceiling.
-            max_altitude: if s.vehicle.kind == bto_core::vehicle::VehicleKind::Rover {
-                None
-            } else {
-                s.params.max_altitude
-            },
-            obstacles: s.params.obstacles,
-            filters: Filters::of(s),
-        }
-    }
-    fn options(&self, cloud: &PointCloud) -> SceneOptions {
-        SceneOptions {
-            safe: self.safe,
-            step: self.step,
-            vehicle_radius: self.vehicle_radius,
-            headroom: self.headroom,
-            max_z: self.max_altitude.map(|z| cloud.z_to_local(z)),
-            obstacles: self.obstacles,
-            ..Default::default()
-        }
-    }
-}
-
-/// Do two scenarios need different scenes (safe distance, step, vehicle
-/// size, headroom, ceiling, obstacle mode, filters)?
-pub fn scene_settings_differ(a: &Scenario, b: &Scenario) -> bool {
-    SceneKey::of(a) != SceneKey::of(b)
-}
-
 /// Sent when a scene is ready to plan in.
 #[derive(Message, Debug, Clone)]
 pub struct SceneReady;
@@ -383,7 +296,7 @@ fn request_cloud(
 ) {
     let files = scenario.cloud_files();
     // Scenarios are validated before they reach the app.
-    let units = scenario.units_override().unwrap_or_default();
+    let units = crate::mission::settings::units(&scenario).unwrap_or_default();
     if state.path.as_ref() == Some(&files) && state.units == units {
         return;
     }
@@ -476,7 +389,7 @@ pub const SCENE_SETTLE: std::time::Duration = std::time::Duration::from_millis(3
 
 fn request_scene(scenario: Res<Scenario>, mut state: ResMut<CloudState>) {
     let Some(cloud) = state.cloud.clone() else { return };
-    let key = SceneKey::of(&scenario);
+    let key = scene_key(&scenario);
     let current = state.scene_options.as_ref() == Some(&key) && (state.scene.is_some() || state.task.is_some());
     if current {
         state.pending = None;
@@ -512,7 +425,8 @@ fn request_scene(scenario: Res<Scenario>, mut state: ResMut<CloudState>) {
     state.scene = None;
     state.planning = None;
     state.task = Some(AsyncComputeTaskPool::get().spawn(async move {
-        let planning = if filters.is_empty() { cloud } else { Arc::new(filters.apply(&cloud)?) };
+        let planning =
+            if filters.is_empty() { cloud } else { Arc::new(filters.apply(&cloud).map_err(|e| e.to_string())?) };
         let scene = build_scene(&planning, &options).map_err(|e| e.to_string())?;
         Ok((scene, planning))
     }));

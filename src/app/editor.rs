@@ -15,7 +15,7 @@ use bto_core::vehicle::VehicleKind;
 use super::SimSystems;
 use super::cloud::{AssetRoot, AutoMission, CloudState};
 use super::headless::{RunOptions, ScenarioReport, run_scenario};
-use super::scenario::Scenario;
+use crate::mission::scenario::Scenario;
 
 /// What a settings change makes out of date.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -33,7 +33,7 @@ pub struct Invalidation {
 /// the pass criteria only affect the simulation.
 pub fn invalidation(old: &Scenario, new: &Scenario) -> Invalidation {
     let cloud = old.cloud_files() != new.cloud_files();
-    let scene = cloud || super::cloud::scene_settings_differ(old, new);
+    let scene = cloud || crate::mission::settings::scene_settings_differ(old, new);
     let planning_part = |s: &Scenario| {
         let mut s = s.clone();
         s.expect = Default::default();

@@ -14,9 +14,9 @@ use bto_core::{CollisionWorld, GridWorld, PipelineResult};
 
 use super::cloud::{CloudState, CloudStatus};
 use super::planning::{PlanState, PlanStatus};
-use super::scenario::{ExpectOutcome, FailReason, Scenario};
 use super::vehicle::{Collision, SimEnd, SimState, SimStatus, write_telemetry_csv};
 use super::{AppMode, build_app};
+use crate::mission::scenario::{ExpectOutcome, FailReason, Scenario};
 
 /// Physics steps per `App::update` in headless runs.
 pub const STEPS_PER_UPDATE: u32 = 48;
@@ -235,9 +235,12 @@ fn run_map2d(scenario: &Scenario, mut r: ScenarioReport, t0: Instant) -> Scenari
         Ok(w) => w,
         Err(e) => return r.error(e.to_string(), t0),
     };
-    let control = bto_core::Control::default().with_time_budget(Duration::from_secs_f64(scenario.params.time_limit));
-    let result = match super::planning::plan_on_map(scenario, &world, &control) {
-        Ok(res) => res,
+    let mut control = bto_core::Control::default();
+    if let Some(b) = crate::mission::settings::time_budget(scenario) {
+        control = control.with_time_budget(b);
+    }
+    let result = match crate::mission::plan::plan_on_map(scenario, &world, &control) {
+        Ok(res) => res.result,
         Err(e) => return r.error(e.message, t0),
     };
     r.planning = planning_report(&result);

@@ -102,7 +102,7 @@ pub enum AppMode {
 /// The one builder of the app: the GUI, the headless runner and the tests
 /// all make their app here, so that they run the same plugins in the same
 /// order.
-pub fn build_app(scenario: scenario::Scenario, asset_root: &std::path::Path, mode: AppMode) -> App {
+pub fn build_app(scenario: crate::mission::scenario::Scenario, asset_root: &std::path::Path, mode: AppMode) -> App {
     let mut app = App::new();
     app.insert_resource(scenario);
     register_asset_sources(&mut app, asset_root);

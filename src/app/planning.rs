@@ -12,13 +12,14 @@ use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
 use bto_core::cloud::PointCloud;
 use bto_core::plan::Progress;
 use bto_core::scene::Scene;
-use bto_core::vehicle::{VehicleKind, ground_plan};
 use bto_core::world::GroundGrid;
-use bto_core::{Control, Pipeline, PipelineParams, PipelineResult, PlanParams, Point, StopReason, Tree};
+use bto_core::{Control, PipelineResult, Point, StopReason, Tree};
 
 use super::SimSystems;
 use super::cloud::{CloudState, SceneReady};
-use super::scenario::Scenario;
+pub use crate::mission::plan::{FailureKind, PlanFailure};
+use crate::mission::plan::{Planned, plan_scenario};
+use crate::mission::scenario::Scenario;
 
 /// Plan the current scenario (cancels a running search first).
 #[derive(Message, Debug, Clone, Default)]
@@ -39,59 +40,6 @@ pub enum PlanStatus {
     NoPath(StopReason),
     Cancelled,
     Failed(PlanFailure),
-}
-
-/// Which part of the scenario a refused plan points at, so the panel can
-/// show the error at that field.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum FailureKind {
-    /// The start: inside an obstacle or the safe distance, outside the
-    /// cloud, above the ceiling, off the ground (rover).
-    Start,
-    Goal,
-    /// A parameter (step, threshold, iterations…).
-    Setting,
-    /// The vehicle's ground grid could not be built.
-    Ground,
-}
-
-/// A plan that was refused before or while searching.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlanFailure {
-    pub kind: FailureKind,
-    pub message: String,
-}
-
-impl std::fmt::Display for PlanFailure {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.message)
-    }
-}
-
-impl PlanFailure {
-    fn from_pipeline(e: &bto_core::PipelineError) -> FailureKind {
-        use bto_core::{PipelineError, PlanError};
-        match e {
-            PipelineError::Plan(PlanError::BadStart { .. }) => FailureKind::Start,
-            PipelineError::Plan(PlanError::BadGoal { .. }) => FailureKind::Goal,
-            _ => FailureKind::Setting,
-        }
-    }
-
-    fn from_ground(e: &ground_plan::GroundPlanError) -> FailureKind {
-        use ground_plan::GroundPlanError as G;
-        match e {
-            G::OffGround { which, .. } | G::NotDrivable { which, .. } => {
-                if *which == "start" {
-                    FailureKind::Start
-                } else {
-                    FailureKind::Goal
-                }
-            }
-            G::Grid(_) => FailureKind::Ground,
-            G::Plan(p) => Self::from_pipeline(p),
-        }
-    }
 }
 
 /// A search tree as drawn: positions and parent links only.
@@ -205,7 +153,7 @@ pub struct PlanOutcome {
 }
 
 /// What a planning task returns.
-type JobResult = Result<(PipelineResult, Option<Arc<GroundGrid>>), PlanFailure>;
+type JobResult = Result<Planned, PlanFailure>;
 
 struct Job {
     scenario: Scenario,
@@ -299,108 +247,6 @@ fn queue_requests(
     }
 }
 
-/// Pipeline parameters for a scenario in a scene.
-pub fn pipeline_params(scenario: &Scenario, scene: &Scene) -> PipelineParams {
-    let p = &scenario.params;
-    let step = p.step.unwrap_or(scene.step);
-    let planner = scenario.planner.into();
-    let mut params = scene.pipeline_params();
-    params.planner = planner;
-    params.plan = PlanParams {
-        max_iters: p.max_iters,
-        threshold: p.threshold.unwrap_or(step / 2.0),
-        random_prob: p.random_prob,
-        ..PlanParams::for_step(step)
-    };
-    params.upsample_iters = p.upsample_iters;
-    params.seed = p.seed;
-    p.apply_search_options(&mut params);
-    params
-}
-
-/// Pipeline parameters for a rover on its ground grid.
-pub fn ground_pipeline_params(scenario: &Scenario, scene: &Scene, grid: &GroundGrid) -> PipelineParams {
-    let p = &scenario.params;
-    let mut params = ground_plan::ground_params(grid, p.step.unwrap_or(scene.step));
-    params.planner = scenario.planner.into();
-    params.plan.max_iters = p.max_iters;
-    params.plan.random_prob = p.random_prob;
-    if let Some(t) = p.threshold {
-        params.plan.threshold = t;
-    }
-    params.upsample_iters = p.upsample_iters;
-    params.seed = p.seed;
-    p.apply_search_options(&mut params);
-    params
-}
-
-/// Pipeline parameters for a 2D map (pixels; step 20 px unless set, as in
-/// the paper).
-fn map2d_params(scenario: &Scenario) -> PipelineParams {
-    let p = &scenario.params;
-    let step = p.step.unwrap_or(20.0);
-    let mut params = PipelineParams {
-        planner: scenario.planner.into(),
-        plan: PlanParams::for_step(step),
-        upsample_iters: p.upsample_iters,
-        seed: p.seed,
-        ..Default::default()
-    };
-    params.plan.max_iters = p.max_iters;
-    params.plan.random_prob = p.random_prob;
-    if let Some(t) = p.threshold {
-        params.plan.threshold = t;
-    }
-    p.apply_search_options(&mut params);
-    params
-}
-
-/// Plan a 2D map's scenario on its grid (pixels), as the app and the
-/// headless runner do.
-pub fn plan_on_map(
-    scenario: &Scenario,
-    grid: &bto_core::GridWorld,
-    control: &Control<'_>,
-) -> Result<PipelineResult, PlanFailure> {
-    let params = map2d_params(scenario);
-    Pipeline::run(grid, scenario.start_point(), scenario.goal_point(), &params, control)
-        .map_err(|e| PlanFailure { kind: PlanFailure::from_pipeline(&e), message: e.to_string() })
-}
-
-/// Plan a scenario: on a 2D map's grid when `grid` is given, else in its
-/// scene in the air, or for a rover on the ground grid (built here). Errors
-/// name points in file coordinates. The app, the headless runner and the
-/// tests all plan through this.
-pub fn plan_scenario(
-    scenario: &Scenario,
-    scene: &Scene,
-    cloud: &PointCloud,
-    grid: Option<&bto_core::GridWorld>,
-    control: &Control<'_>,
-) -> Result<(PipelineResult, Option<Arc<GroundGrid>>), PlanFailure> {
-    if let Some(grid) = grid {
-        return plan_on_map(scenario, grid, control).map(|r| (r, None));
-    }
-    let start = cloud.to_local(&scenario.start_point());
-    let goal = cloud.to_local(&scenario.goal_point());
-    let to_file = |p: &Point| cloud.to_file(p);
-    if scenario.vehicle.kind == VehicleKind::Rover {
-        let margin = bto_core::vehicle::ROVER_TRACKING_MARGIN + scenario.params.vehicle_radius;
-        let grid = ground_plan::ground_grid(cloud, scene, &scenario.vehicle.rover, margin)
-            .map_err(|e| PlanFailure { kind: FailureKind::Ground, message: e.to_string() })?;
-        let params = ground_pipeline_params(scenario, scene, &grid);
-        let r = ground_plan::plan_on_ground(&grid, start, goal, &params, control).map_err(|e| PlanFailure {
-            kind: PlanFailure::from_ground(&e),
-            message: e.map_points(to_file).to_string(),
-        })?;
-        return Ok((r, Some(Arc::new(grid))));
-    }
-    let params = pipeline_params(scenario, scene);
-    Pipeline::run(&scene.world, start, goal, &params, control)
-        .map(|r| (r, None))
-        .map_err(|e| PlanFailure { kind: PlanFailure::from_pipeline(&e), message: e.map_points(to_file).to_string() })
-}
-
 fn start_job(scenario: Res<Scenario>, clouds: Res<CloudState>, mut state: ResMut<PlanState>) {
     if !state.pending {
         return;
@@ -414,7 +260,7 @@ fn start_job(scenario: Res<Scenario>, clouds: Res<CloudState>, mut state: ResMut
     let task_scenario = scenario.clone();
     let task_cloud = cloud.clone();
     let task_grid = clouds.grid.clone();
-    let budget = Duration::from_secs_f64(scenario.params.time_limit);
+    let budget = crate::mission::settings::time_budget(&scenario);
     let cancel = Arc::new(AtomicBool::new(false));
     let live = Arc::new(Mutex::new(LiveTrees::default()));
     state.seen_live = 0;
@@ -426,12 +272,11 @@ fn start_job(scenario: Res<Scenario>, clouds: Res<CloudState>, mut state: ResMut
                 l.sync(p.iteration, p.trees[0], p.trees[1]);
             }
         };
-        let control = Control {
-            cancel: Some(&task_cancel),
-            progress: Some(&report),
-            progress_every: 10,
-            ..Control::default().with_time_budget(budget)
-        };
+        let mut control = Control::default();
+        if let Some(b) = budget {
+            control = control.with_time_budget(b);
+        }
+        let control = Control { cancel: Some(&task_cancel), progress: Some(&report), progress_every: 10, ..control };
         plan_scenario(&task_scenario, &task_scene, &task_cloud, task_grid.as_deref(), &control)
     });
     state.status = PlanStatus::Running;
@@ -464,7 +309,7 @@ fn poll_job(mut state: ResMut<PlanState>) {
             let empty = Tree::default();
             state.live.sync(0, &empty, &empty);
         }
-        Ok((result, ground)) => {
+        Ok(Planned { result, ground, .. }) => {
             let (s, g) = (&result.plan.start_tree, &result.plan.goal_tree);
             state.live.sync(result.plan.iterations, s, g);
             state.status = match result.plan.stop {

@@ -21,9 +21,9 @@ use super::cloud::{AutoMission, CloudState, CloudStatus};
 use super::editor::{self, CheckState, EditorRequest, EditorState, PlaceMode};
 use super::planning::{CancelPlan, FailureKind, PlanRequest, PlanState, PlanStatus};
 use super::points::ColorMode;
-use super::scenario::{ExpectOutcome, PlannerChoice, Scenario};
 use super::vehicle::{ResetSimulation, SimState, SimStatus, SimulateRequest};
 use super::viz::{Layers, Marker};
+use crate::mission::scenario::{ExpectOutcome, PlannerChoice, Scenario};
 
 /// Set while a click places or drags a marker: the camera does not orbit.
 #[derive(Resource, Default)]

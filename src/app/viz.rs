@@ -11,8 +11,8 @@ use super::SimSystems;
 use super::cloud::CloudState;
 use super::planning::{PlanState, TreeView};
 use super::points::{ColorMode, PointMaterial, choose_level, point_chunks};
-use super::scenario::Scenario;
 use super::to_bevy;
+use crate::mission::scenario::Scenario;
 
 /// What is shown.
 #[derive(Resource, Debug, Clone)]

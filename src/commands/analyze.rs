@@ -66,9 +66,10 @@ fn unit_note(c: &bto_core::cloud::PointCloud) -> Option<String> {
 }
 
 pub fn run(args: &AnalyzeArgs) -> Result<ExitCode, CliError> {
-    let loaded = cloud::load(std::slice::from_ref(&args.cloud), &args.cloud_opts, args.output.quiet, false)?;
+    let scenario = cloud::scenario_of(&args.cloud_opts)?;
+    let loaded = cloud::load(std::slice::from_ref(&args.cloud), &scenario, &args.cloud_opts, args.output.quiet, false)?;
     let c = &loaded.cloud;
-    let scene = cloud::scene(c, &args.cloud_opts, None)?;
+    let scene = cloud::scene(c, &scenario)?;
     let b = c.file_bounds();
     let lb = c.local_bounds();
     let size = [0, 1, 2].map(|k| lb.max[k] - lb.min[k]);

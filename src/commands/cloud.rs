@@ -5,12 +5,57 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 
+use bto_core::cloud::PointCloud;
 use bto_core::cloud::copc::{CopcStats, Region};
-use bto_core::cloud::{PointCloud, filters};
-use bto_core::geom::Aabb;
-use bto_core::scene::{Scene, SceneOptions, build_scene};
+use bto_core::scene::{Scene, build_scene};
 
 use crate::cli::{CliError, CloudOptions};
+use crate::mission::scenario::Scenario;
+use crate::mission::settings;
+
+/// Fill the scenario's cloud settings from the flags (their defaults are
+/// the scenario's).
+pub fn fill_scenario(s: &mut Scenario, opts: &CloudOptions) -> Result<(), CliError> {
+    let p = &mut s.params;
+    p.safe_distance = opts.safe;
+    p.vehicle_radius = opts.vehicle_radius;
+    p.headroom = opts.headroom;
+    p.max_altitude = opts.max_altitude;
+    p.obstacles = opts.obstacles;
+    p.solid_resolution = opts.solid_resolution;
+    p.height_threshold = opts.height_threshold;
+    p.crop = match &opts.crop {
+        Some(c) => {
+            let v = parse_numbers("crop", c, 6)?;
+            if !(v[0] < v[3] && v[1] < v[4] && v[2] < v[5]) {
+                return Err(CliError::bad("--crop: the minimum corner must be below the maximum corner"));
+            }
+            Some([v[0], v[1], v[2], v[3], v[4], v[5]])
+        }
+        None => None,
+    };
+    p.voxel = opts.voxel;
+    p.drop_classes = opts.drop_class.clone();
+    p.outliers = match &opts.outliers {
+        Some(o) => {
+            let v = parse_numbers("outliers", o, 2)?;
+            Some([v[0], v[1]])
+        }
+        None => None,
+    };
+    opts.units_override()?;
+    s.units = opts.units.clone();
+    Ok(())
+}
+
+/// A scenario holding only the flags' cloud settings, no vehicle (`analyze`).
+pub fn scenario_of(opts: &CloudOptions) -> Result<Scenario, CliError> {
+    let mut s = Scenario::default_delft();
+    s.vehicle.kind = bto_core::vehicle::VehicleKind::None;
+    s.params = Default::default();
+    fill_scenario(&mut s, opts)?;
+    Ok(s)
+}
 
 /// A cloud with its filters applied, and how long loading took.
 pub struct Loaded {
@@ -62,16 +107,22 @@ pub fn parse_numbers(flag: &str, text: &str, n: usize) -> Result<Vec<f64>, CliEr
 
 /// `planning_only` drops the attributes planning does not use (memory).
 /// Load one cloud, or several tiles (files, folders, glob patterns) merged
-/// into one.
-pub fn load(paths: &[PathBuf], opts: &CloudOptions, quiet: bool, planning_only: bool) -> Result<Loaded, CliError> {
+/// into one, in the scenario's units, with its filters applied.
+pub fn load(
+    paths: &[PathBuf],
+    scenario: &Scenario,
+    opts: &CloudOptions,
+    quiet: bool,
+    planning_only: bool,
+) -> Result<Loaded, CliError> {
     let region = parse_region(opts.region.as_deref())?.flatten();
-    load_in(paths, opts, quiet, planning_only, region.as_ref())
+    load_in(paths, scenario, quiet, planning_only, region.as_ref())
 }
 
 /// [`load`], only the points inside `region` (file coordinates).
 pub fn load_in(
     paths: &[PathBuf],
-    opts: &CloudOptions,
+    scenario: &Scenario,
     quiet: bool,
     planning_only: bool,
     region: Option<&Region>,
@@ -82,7 +133,7 @@ pub fn load_in(
     bar.set_style(ProgressStyle::with_template("loading {msg} {bar:40} {percent}%").expect("valid template"));
     bar.set_message(name.clone());
     let progress = |f: f64| bar.set_position((f * 1000.0) as u64);
-    let units = opts.units_override()?;
+    let units = settings::units(scenario).map_err(CliError::bad)?;
     let tiles = bto_core::cloud::load_tiles_in(paths, region, &units, Some(&progress)).map_err(CliError::bad)?;
     let (mut cloud, copc, notes) = (tiles.cloud, tiles.copc, tiles.notes);
     for n in &notes {
@@ -93,54 +144,17 @@ pub fn load_in(
     }
     bar.finish_and_clear();
     let points_in_file = cloud.len();
-    let cloud = apply_filters(cloud, opts)?;
-    if cloud.is_empty() {
-        return Err(CliError::bad(format!("{name}: no points left after filtering")));
+    let filters = settings::filters(scenario);
+    if !filters.is_empty() {
+        cloud = filters.apply(&cloud).map_err(|e| match e {
+            settings::SettingsError::NothingLeft => CliError::bad(format!("{name}: no points left after filtering")),
+            other => CliError::bad(other),
+        })?;
     }
     Ok(Loaded { cloud, points_in_file, load_ms: t.elapsed().as_secs_f64() * 1e3, copc, notes })
 }
 
-fn apply_filters(mut cloud: PointCloud, opts: &CloudOptions) -> Result<PointCloud, CliError> {
-    if let Some(c) = &opts.crop {
-        let v = parse_numbers("crop", c, 6)?;
-        let lo = cloud.to_local(&bto_core::Point::new(v[0], v[1], v[2]));
-        let hi = cloud.to_local(&bto_core::Point::new(v[3], v[4], v[5]));
-        if !(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z) {
-            return Err(CliError::bad("--crop: the minimum corner must be below the maximum corner"));
-        }
-        cloud = filters::crop(&cloud, &Aabb::new(lo, hi));
-    }
-    if !opts.drop_class.is_empty() {
-        cloud = filters::drop_classes(&cloud, &opts.drop_class);
-    }
-    if let Some(v) = opts.voxel {
-        cloud = filters::voxel_downsample(&cloud, v).map_err(CliError::bad)?;
-    }
-    if let Some(o) = &opts.outliers {
-        let v = parse_numbers("outliers", o, 2)?;
-        if cloud.is_empty() {
-            return Ok(cloud);
-        }
-        let index = bto_core::world::KdIndex::build(&cloud.points).map_err(CliError::bad)?;
-        cloud = filters::remove_outliers(&cloud, &index, v[0] as usize, v[1]).map_err(CliError::bad)?;
-    }
-    Ok(cloud)
-}
-
-pub fn scene_options(cloud: &PointCloud, opts: &CloudOptions, step: Option<f64>) -> SceneOptions {
-    SceneOptions {
-        max_z: opts.max_altitude.map(|z| cloud.z_to_local(z)),
-        safe: opts.safe,
-        step,
-        vehicle_radius: opts.vehicle_radius,
-        headroom: opts.headroom,
-        obstacles: opts.obstacles,
-        resolution: opts.solid_resolution,
-        height_threshold: opts.height_threshold,
-        k: 3,
-    }
-}
-
-pub fn scene(cloud: &PointCloud, opts: &CloudOptions, step: Option<f64>) -> Result<Scene, CliError> {
-    build_scene(cloud, &scene_options(cloud, opts, step)).map_err(CliError::bad)
+/// The scenario's collision scene on a loaded cloud.
+pub fn scene(cloud: &PointCloud, scenario: &Scenario) -> Result<Scene, CliError> {
+    build_scene(cloud, &settings::scene_options(scenario, cloud)).map_err(CliError::bad)
 }

@@ -7,9 +7,9 @@ use std::time::Duration;
 use bevy::prelude::*;
 use bevy::window::WindowResolution;
 
-use crate::app::scenario::Scenario;
 use crate::app::screenshot::AutoExit;
 use crate::cli::{CliError, GuiArgs};
+use crate::mission::scenario::Scenario;
 
 /// Where the assets are: `BTO_SIM_ASSETS`, else `./assets` when it holds
 /// them, else `assets/` beside the executable, else the source tree's.

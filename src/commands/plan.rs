@@ -2,11 +2,11 @@
 
 use std::path::Path;
 use std::process::ExitCode;
-use std::time::Duration;
 
-use bto_core::{CollisionWorld, Control, GridWorld, Pipeline, PipelineParams, PipelineResult, PlanParams, Point};
+use bto_core::{Control, GridWorld, PlannerKind, Point};
 
 use crate::cli::{CliError, PlanArgs, PlanOptions};
+use crate::mission::scenario::Scenario;
 use crate::report::{Pixels, PlanReport};
 
 /// What kind of map a path names.
@@ -45,46 +45,56 @@ pub fn parse_point(what: &str, text: &str, dim: usize) -> Result<Point, CliError
     Ok(Point::from(v))
 }
 
-/// Pipeline parameters from the command line, with world-specific defaults.
-pub fn pipeline_params(
-    opts: &PlanOptions,
-    default_step: f64,
-    default_spacing: f64,
-) -> Result<PipelineParams, CliError> {
-    let step = opts.step.unwrap_or(default_step);
-    let threshold = opts.threshold.unwrap_or(step / 2.0);
-    let defaults = PlanParams::default();
-    let plan = PlanParams {
-        step,
-        threshold,
-        max_iters: opts.max_iters.unwrap_or(if opts.planner == bto_core::PlannerKind::RrtStar {
-            4000
-        } else {
-            defaults.max_iters
-        }),
-        random_prob: opts.random_prob,
-        goal_bias: opts.goal_bias,
-        rrt_star_gamma: 0.0,
-        anytime_iters: 0,
-    };
-    plan.validate().map_err(CliError::bad)?;
-    let spacing = opts.spline_spacing.unwrap_or(default_spacing);
-    if !(spacing.is_finite() && spacing > 0.0) {
-        return Err(CliError::bad(format!("--spline-spacing must be positive, got {spacing}")));
+/// The scenario the flags describe: the same model, through the same
+/// translation ([`crate::mission::settings`]), as a scenario file.
+/// `dim`: 2 for a map's pixels, 3 for a cloud's coordinates.
+pub fn scenario_of(args: &PlanArgs, dim: usize) -> Result<Scenario, CliError> {
+    let mut s = Scenario::default_delft();
+    s.cloud = args.map[0].clone();
+    s.tiles = args.map[1..].to_vec();
+    s.start = parse_point("start", &args.start, dim)?.into();
+    s.goal = parse_point("goal", &args.goal, dim)?.into();
+    s.planner = args.opts.planner.into();
+    s.vehicle.kind = args.vehicle;
+    s.params = Default::default();
+    fill_plan(&mut s, &args.opts)?;
+    if dim == 3 {
+        crate::commands::cloud::fill_scenario(&mut s, &args.cloud_opts)?;
     }
-    let params = PipelineParams {
-        planner: opts.planner,
-        plan,
-        optimize: opts.planner == bto_core::PlannerKind::Bto || opts.optimize,
-        upsample_iters: opts.upsample_iters,
-        upsample_local: !opts.upsample_uniform,
-        trim_key_points: opts.trim_key_points,
-        smooth: bto_core::smooth::SmoothParams { sample_spacing: spacing, ..Default::default() },
-        seed: opts.seed,
-        anytime: opts.anytime(),
+    Ok(s)
+}
+
+/// Fill the scenario's planner settings from the flags.
+fn fill_plan(s: &mut Scenario, opts: &PlanOptions) -> Result<(), CliError> {
+    let p = &mut s.params;
+    p.seed = opts.seed;
+    p.step = opts.step;
+    p.threshold = opts.threshold;
+    // RRT* runs all its iterations: a smaller default budget.
+    p.max_iters = opts.max_iters.unwrap_or(if opts.planner == PlannerKind::RrtStar { 4000 } else { p.max_iters });
+    p.time_limit = match opts.time_limit {
+        None => f64::INFINITY,
+        Some(t) if t.is_finite() && t > 0.0 => t,
+        Some(t) => return Err(CliError::bad(format!("--time-limit must be a positive number of seconds, got {t}"))),
     };
-    Pipeline::validate(&params).map_err(CliError::bad)?;
-    Ok(params)
+    p.upsample_iters = opts.upsample_iters;
+    p.random_prob = opts.random_prob;
+    p.goal_bias = opts.goal_bias;
+    p.optimize_baselines = opts.optimize;
+    p.spline_spacing = opts.spline_spacing;
+    p.upsample_uniform = opts.upsample_uniform;
+    p.trim_key_points = opts.trim_key_points;
+    p.anytime = opts.anytime().is_some();
+    p.anytime_restarts = opts.anytime_restarts;
+    p.anytime_iters = opts.anytime_iters;
+    p.anytime_best = opts.anytime_best;
+    if p.anytime && opts.planner != PlannerKind::Bto {
+        return Err(CliError::bad(format!(
+            "the anytime mode is BTO-RRT's; {} has its own stopping rule",
+            opts.planner
+        )));
+    }
+    Ok(())
 }
 
 /// Refuse an output path that cannot be written, before any work: a missing
@@ -119,29 +129,13 @@ fn check_outputs(args: &PlanArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-pub fn time_budget(opts: &PlanOptions) -> Result<Option<Duration>, CliError> {
-    match opts.time_limit {
-        None => Ok(None),
-        Some(t) if t.is_finite() && t > 0.0 => Ok(Some(Duration::from_secs_f64(t))),
-        Some(t) => Err(CliError::bad(format!("--time-limit must be a positive number of seconds, got {t}"))),
+/// The control of a plan: the scenario's time budget.
+pub fn control(s: &Scenario) -> Control<'static> {
+    let c = Control::default();
+    match crate::mission::settings::time_budget(s) {
+        Some(b) => c.with_time_budget(b),
+        None => c,
     }
-}
-
-/// Run the pipeline and translate planner input errors into CLI errors.
-pub fn run_pipeline(
-    world: &dyn CollisionWorld,
-    start: Point,
-    goal: Point,
-    params: &PipelineParams,
-    budget: Option<Duration>,
-    to_user: &dyn Fn(&Point) -> Point,
-) -> Result<PipelineResult, CliError> {
-    let mut control = Control::default();
-    if let Some(b) = budget {
-        control = control.with_time_budget(b);
-    }
-    // Errors name the start and goal as the user gave them.
-    Pipeline::run(world, start, goal, params, &control).map_err(|e| CliError::bad(e.map_points(to_user)))
 }
 
 /// A human-readable summary on stdout, and the exit code.
@@ -241,12 +235,12 @@ fn reject_cloud_options(args: &PlanArgs) -> Result<(), CliError> {
 }
 
 fn run_2d(args: &PlanArgs) -> Result<ExitCode, CliError> {
+    let scenario = scenario_of(args, 2)?;
     let world = GridWorld::load(&args.map[0]).map_err(CliError::bad)?;
-    let start = parse_point("start", &args.start, 2)?;
-    let goal = parse_point("goal", &args.goal, 2)?;
-    let params = pipeline_params(&args.opts, 20.0, 0.1)?;
-    let budget = time_budget(&args.opts)?;
-    let result = run_pipeline(&world, start, goal, &params, budget, &|p| *p)?;
+    let (start, goal) = (scenario.start_point(), scenario.goal_point());
+    let planned = crate::mission::plan::plan_on_map(&scenario, &world, &control(&scenario))
+        .map_err(|e| CliError::bad(e.message))?;
+    let (params, result) = (planned.params, planned.result);
     let report = PlanReport::new(&args.map_name(), &start, &goal, &params, &result, &Pixels);
     if let Some(png) = &args.output.plot {
         let title = format!("{} {} seed {}", args.map_name(), params.planner, params.seed);

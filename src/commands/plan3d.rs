@@ -5,11 +5,14 @@ use std::process::ExitCode;
 
 use bto_core::cloud::PointCloud;
 use bto_core::cloud::copc::Region;
-use bto_core::vehicle::{QuadParams, ROVER_TRACKING_MARGIN, RoverParams, VehicleKind, ground_plan, planning_margin};
+use bto_core::vehicle::{VehicleKind, planning_margin};
 use bto_core::{Point, StageName};
 
 use crate::cli::{CliError, PlanArgs};
 use crate::commands::{cloud, plan};
+use crate::mission::plan as mission_plan;
+use crate::mission::scenario::Scenario;
+use crate::mission::settings;
 use crate::report::{PlanReport, UserFrame};
 
 /// Cloud file coordinates, `[x, y, z]`.
@@ -23,13 +26,12 @@ impl UserFrame for FileFrame<'_> {
 }
 
 pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
-    let start_file = plan::parse_point("start", &args.start, 3)?;
-    let goal_file = plan::parse_point("goal", &args.goal, 3)?;
-    let regions = regions_to_try(args, &start_file, &goal_file)?;
+    let scenario = plan::scenario_of(args, 3)?;
+    let regions = regions_to_try(args, &scenario.start_point(), &scenario.goal_point())?;
     let mut widened = None;
     for (k, region) in regions.iter().enumerate() {
-        let loaded = cloud::load_in(&args.map, &args.cloud_opts, args.output.quiet, true, region.as_ref())?;
-        let (mut report, result, scene) = plan_once(args, &loaded.cloud, &start_file, &goal_file)?;
+        let loaded = cloud::load_in(&args.map, &scenario, args.output.quiet, true, region.as_ref())?;
+        let (mut report, result, scene) = plan_once(args, &scenario, &loaded.cloud)?;
         if let (Some(r), Some(s)) = (region, loaded.copc) {
             report.notes.extend(loaded.copc_note(r));
             report.copc_read = Some(crate::report::CopcReadReport {
@@ -89,23 +91,15 @@ fn regions_to_try(args: &PlanArgs, start: &Point, goal: &Point) -> Result<Vec<Op
 /// One plan on a loaded cloud: the report, the result and the scene.
 fn plan_once(
     args: &PlanArgs,
+    scenario: &Scenario,
     c: &PointCloud,
-    start_file: &Point,
-    goal_file: &Point,
 ) -> Result<(PlanReport, bto_core::PipelineResult, bto_core::scene::Scene), CliError> {
-    let (quad, rover) = (QuadParams::default(), RoverParams::default());
-    let mut cloud_opts = args.cloud_opts.clone();
-    cloud_opts.vehicle_radius += planning_margin(args.vehicle, &quad, &rover);
-    if args.vehicle == VehicleKind::Rover {
-        cloud_opts.max_altitude = None; // a rover drives on the ground
-    }
-    let scene = cloud::scene(c, &cloud_opts, args.opts.step)?;
-    let start = c.to_local(start_file);
-    let goal = c.to_local(goal_file);
-    let budget = plan::time_budget(&args.opts)?;
-    let (params, result) = if args.vehicle == VehicleKind::Rover {
-        let margin = ROVER_TRACKING_MARGIN + args.cloud_opts.vehicle_radius;
-        let grid = ground_plan::ground_grid(c, &scene, &rover, margin).map_err(CliError::bad)?;
+    let scene = cloud::scene(c, scenario)?;
+    let start = c.to_local(&scenario.start_point());
+    let goal = c.to_local(&scenario.goal_point());
+    let control = plan::control(scenario);
+    let planned = if scenario.vehicle.kind == VehicleKind::Rover {
+        let grid = settings::ground_grid(scenario, &scene, c).map_err(CliError::bad)?;
         let st = &grid.stats;
         eprintln!(
             "ground grid {:.2} m: {:.0} % drivable (blocked cells: {} buildings, {} obstacles, {} too steep, {} water, {} without ground)",
@@ -117,41 +111,29 @@ fn plan_once(
             st.water,
             st.no_data
         );
-        let defaults = ground_plan::ground_params(&grid, args.opts.step.unwrap_or(scene.step));
-        let mut opts = args.opts.clone();
-        opts.step = Some(defaults.plan.step);
-        let params = plan::pipeline_params(&opts, defaults.plan.step, defaults.smooth.sample_spacing)?;
-        let mut control = bto_core::Control::default();
-        if let Some(b) = budget {
-            control = control.with_time_budget(b);
-        }
-        let result = ground_plan::plan_on_ground(&grid, start, goal, &params, &control)
-            .map_err(|e| CliError::bad(e.map_points(|q| c.to_file(q))))?;
-        (params, result)
+        mission_plan::plan_rover(scenario, &scene, c, std::sync::Arc::new(grid), &control)
     } else {
-        let mut opts = args.opts.clone();
-        opts.step = Some(scene.step);
-        let params = plan::pipeline_params(&opts, scene.step, scene.pipeline_params().smooth.sample_spacing)?;
-        let result = plan::run_pipeline(&scene.world, start, goal, &params, budget, &|p| c.to_file(p))?;
-        (params, result)
-    };
+        mission_plan::plan_scenario(scenario, &scene, c, None, &control)
+    }
+    .map_err(|e| CliError::bad(e.message))?;
     let frame = FileFrame(c);
-    let mut report = PlanReport::new(&args.map_name(), &start, &goal, &params, &result, &frame);
+    let mut report = PlanReport::new(&args.map_name(), &start, &goal, &planned.params, &planned.result, &frame);
     report.params.safe_distance = Some(scene.safe);
     report.params.obstacles = Some(scene.world.mode().name().to_string());
     report.units = Some(crate::report::UnitsReport::of(&c.units));
     report.notes.extend(scene.notes.iter().cloned());
-    if args.vehicle != VehicleKind::None {
+    let v = &scenario.vehicle;
+    if v.kind != VehicleKind::None {
         report.notes.push(format!(
             "vehicle: {} (safe distance includes {:.2} m for its size and tracking margin)",
-            args.vehicle.name(),
-            planning_margin(args.vehicle, &quad, &rover)
+            v.kind.name(),
+            planning_margin(v.kind, &v.quadrotor, &v.rover)
         ));
     }
-    if args.cloud_opts.obstacles == bto_core::scene::ObstacleChoice::Auto {
+    if scenario.params.obstacles == bto_core::scene::ObstacleChoice::Auto {
         report.notes.push(format!("obstacles: auto chose {} ({})", scene.auto.mode.name(), scene.auto.reason));
     }
-    Ok((report, result, scene))
+    Ok((report, planned.result, scene))
 }
 
 /// Trajectory, export and plot files, then the summary and exit code.

@@ -15,8 +15,8 @@ use bto_core::{Point, StageName};
 use super::colliders::spawn_obstacles;
 use super::{Mission, PHYSICS_HZ, ResetSimulation, SimEntity, SimState, SimStatus, SimulateRequest, VehicleBody};
 use crate::app::planning::{PlanState, PlanStatus};
-use crate::app::scenario::Scenario;
 use crate::app::{from_bevy_quat, from_bevy_vec, to_bevy, to_bevy_quat, to_bevy_vec};
+use crate::mission::scenario::Scenario;
 
 /// The quadrotor's controller state.
 #[derive(Component)]

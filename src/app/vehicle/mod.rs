@@ -25,7 +25,7 @@ use bto_core::vehicle::{Trajectory, VehicleKind};
 use bto_core::world::GroundGrid;
 
 use super::SimSystems;
-use super::scenario::{Expect, VehicleConfig};
+use crate::mission::scenario::{Expect, VehicleConfig};
 
 pub use monitor::{Collision, SimSummary, TelemetrySample, write_telemetry_csv};
 

@@ -1,0 +1,136 @@
+//! Planning a scenario: on a 2D map's grid, in a cloud's scene in the air,
+//! or for a rover on its drivable ground. The command line, the app, the
+//! headless runner and the tests all plan through [`plan_scenario`].
+
+use std::sync::Arc;
+
+use bto_core::cloud::PointCloud;
+use bto_core::scene::Scene;
+use bto_core::vehicle::{VehicleKind, ground_plan};
+use bto_core::world::GroundGrid;
+use bto_core::{Control, GridWorld, Pipeline, PipelineResult, Point};
+
+use super::scenario::Scenario;
+use super::settings::{self, RunKind};
+
+/// Which part of the scenario a refused plan points at, so the panel can
+/// show the error at that field.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FailureKind {
+    /// The start: inside an obstacle or the safe distance, outside the
+    /// cloud, above the ceiling, off the ground (rover).
+    Start,
+    Goal,
+    /// A parameter (step, threshold, iterations…).
+    Setting,
+    /// The vehicle's ground grid could not be built.
+    Ground,
+}
+
+/// A plan that was refused before or while searching.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanFailure {
+    pub kind: FailureKind,
+    pub message: String,
+}
+
+impl std::fmt::Display for PlanFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl PlanFailure {
+    fn setting(e: &settings::SettingsError) -> Self {
+        Self { kind: FailureKind::Setting, message: e.to_string() }
+    }
+
+    fn kind_of_pipeline(e: &bto_core::PipelineError) -> FailureKind {
+        use bto_core::{PipelineError, PlanError};
+        match e {
+            PipelineError::Plan(PlanError::BadStart { .. }) => FailureKind::Start,
+            PipelineError::Plan(PlanError::BadGoal { .. }) => FailureKind::Goal,
+            _ => FailureKind::Setting,
+        }
+    }
+
+    fn kind_of_ground(e: &ground_plan::GroundPlanError) -> FailureKind {
+        use ground_plan::GroundPlanError as G;
+        match e {
+            G::OffGround { which, .. } | G::NotDrivable { which, .. } => {
+                if *which == "start" {
+                    FailureKind::Start
+                } else {
+                    FailureKind::Goal
+                }
+            }
+            G::Grid(_) => FailureKind::Ground,
+            G::Plan(p) => Self::kind_of_pipeline(p),
+        }
+    }
+}
+
+/// Plan a 2D map's scenario on its grid (pixels).
+pub fn plan_on_map(scenario: &Scenario, grid: &GridWorld, control: &Control<'_>) -> Result<Planned, PlanFailure> {
+    let params = settings::pipeline_params(scenario, RunKind::Map2d).map_err(|e| PlanFailure::setting(&e))?;
+    let result = Pipeline::run(grid, scenario.start_point(), scenario.goal_point(), &params, control)
+        .map_err(|e| PlanFailure { kind: PlanFailure::kind_of_pipeline(&e), message: e.to_string() })?;
+    Ok(Planned { result, params, ground: None })
+}
+
+/// What planning a scenario gave: the result, the parameters it ran with,
+/// and a rover's ground grid (it planned on it).
+pub struct Planned {
+    pub result: PipelineResult,
+    pub params: bto_core::PipelineParams,
+    pub ground: Option<Arc<GroundGrid>>,
+}
+
+/// Plan a scenario: on a 2D map's grid when `grid` is given, else in its
+/// scene in the air, or for a rover on the ground grid (built here). Errors
+/// name points in file coordinates.
+pub fn plan_scenario(
+    scenario: &Scenario,
+    scene: &Scene,
+    cloud: &PointCloud,
+    grid: Option<&GridWorld>,
+    control: &Control<'_>,
+) -> Result<Planned, PlanFailure> {
+    if let Some(grid) = grid {
+        return plan_on_map(scenario, grid, control);
+    }
+    let start = cloud.to_local(&scenario.start_point());
+    let goal = cloud.to_local(&scenario.goal_point());
+    let to_file = |p: &Point| cloud.to_file(p);
+    if scenario.vehicle.kind == VehicleKind::Rover {
+        let grid = settings::ground_grid(scenario, scene, cloud)
+            .map_err(|e| PlanFailure { kind: FailureKind::Ground, message: e.to_string() })?;
+        return plan_rover(scenario, scene, cloud, Arc::new(grid), control);
+    }
+    let params = settings::pipeline_params(scenario, RunKind::Flyer(scene)).map_err(|e| PlanFailure::setting(&e))?;
+    let result = Pipeline::run(&scene.world, start, goal, &params, control).map_err(|e| PlanFailure {
+        kind: PlanFailure::kind_of_pipeline(&e),
+        message: e.map_points(to_file).to_string(),
+    })?;
+    Ok(Planned { result, params, ground: None })
+}
+
+/// A rover's plan on a ground grid already built (from
+/// [`settings::ground_grid`]).
+pub fn plan_rover(
+    scenario: &Scenario,
+    scene: &Scene,
+    cloud: &PointCloud,
+    grid: Arc<GroundGrid>,
+    control: &Control<'_>,
+) -> Result<Planned, PlanFailure> {
+    let start = cloud.to_local(&scenario.start_point());
+    let goal = cloud.to_local(&scenario.goal_point());
+    let params =
+        settings::pipeline_params(scenario, RunKind::Rover(scene, &grid)).map_err(|e| PlanFailure::setting(&e))?;
+    let result = ground_plan::plan_on_ground(&grid, start, goal, &params, control).map_err(|e| PlanFailure {
+        kind: PlanFailure::kind_of_ground(&e),
+        message: e.map_points(|p| cloud.to_file(p)).to_string(),
+    })?;
+    Ok(Planned { result, params, ground: Some(grid) })
+}

@@ -1,0 +1,704 @@
+//! Scenarios: which cloud, where from and to, with which parameters.
+//! Saved as TOML; coordinates are in the cloud file's own system.
+
+use std::path::{Path, PathBuf};
+
+use bevy::prelude::Resource;
+use serde::{Deserialize, Serialize};
+
+use bto_core::PlannerKind;
+use bto_core::scene::ObstacleChoice;
+use bto_core::vehicle::{QuadParams, RoverParams, Se3Gains, TrajectoryLimits, VehicleKind};
+
+/// A scenario as users write it: the mission (cloud, start, goal, planner
+/// and its parameters), the vehicle that flies or drives it, its trajectory
+/// limits and the verdict it must reach. One format for the app and the
+/// headless runner.
+#[derive(Resource, Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Cloud file (.las, .laz, .ply) or 2D map image (.bmp, .png): absolute,
+    /// or relative to the scenario file (or to the assets folder for the
+    /// built-in scenario).
+    pub cloud: PathBuf,
+    /// More tiles of the same scene (LAS/LAZ/PLY files, paths as for
+    /// `cloud`): merged with `cloud` into one cloud in one local frame;
+    /// start and goal may lie in different tiles.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub tiles: Vec<PathBuf>,
+    /// The cloud's linear units where the file does not say (or says
+    /// wrongly): "metre", "foot", "us-foot", or "horizontal,vertical"
+    /// (e.g. "us-foot,metre"). Positions (start, goal, crop, ceiling) are
+    /// in the file's units; every length, speed and limit is metres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub units: Option<String>,
+    /// Start and goal in the cloud's file coordinates; 2D maps take `[x, y]`.
+    #[serde(deserialize_with = "point_2_or_3")]
+    pub start: [f64; 3],
+    #[serde(deserialize_with = "point_2_or_3")]
+    pub goal: [f64; 3],
+    #[serde(default)]
+    pub planner: PlannerChoice,
+    #[serde(default)]
+    pub params: ScenarioParams,
+    /// Plan as soon as the cloud is ready.
+    #[serde(default = "yes")]
+    pub plan_on_load: bool,
+    /// Fly or drive the vehicle as soon as a plan is ready.
+    #[serde(default = "yes")]
+    pub simulate_on_plan: bool,
+    #[serde(default)]
+    pub vehicle: VehicleConfig,
+    #[serde(default)]
+    pub trajectory: TrajectoryConfig,
+    #[serde(default)]
+    pub expect: Expect,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// `[x, y]` (z = 0) or `[x, y, z]`.
+fn point_2_or_3<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
+    let v: Vec<f64> = Vec::deserialize(d)?;
+    match v.as_slice() {
+        [x, y] => Ok([*x, *y, 0.0]),
+        [x, y, z] => Ok([*x, *y, *z]),
+        _ => Err(serde::de::Error::invalid_length(v.len(), &"2 or 3 coordinates")),
+    }
+}
+
+/// The vehicle and its parameters; every field has a default.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct VehicleConfig {
+    /// quadrotor | rover | none (plan only).
+    pub kind: VehicleKind,
+    pub quadrotor: QuadParams,
+    pub gains: Se3Gains,
+    pub rover: RoverParams,
+    pub pursuit: PursuitConfig,
+}
+
+/// Rover steering and speed control.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct PursuitConfig {
+    /// Pure-pursuit lookahead `Ld = lookahead_gain · v + lookahead_min`.
+    pub lookahead_gain: f64,
+    pub lookahead_min: f64,
+    /// PI speed control: N per m/s, N per m.
+    pub speed_kp: f64,
+    pub speed_ki: f64,
+}
+
+impl Default for PursuitConfig {
+    fn default() -> Self {
+        Self { lookahead_gain: 0.5, lookahead_min: 1.0, speed_kp: 60.0, speed_ki: 20.0 }
+    }
+}
+
+/// Trajectory limits; unset fields take the vehicle's defaults
+/// (quadrotor 3 m/s, 2 m/s², 2 m/s²; rover 2 m/s, 1 m/s², 1 m/s²).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrajectoryConfig {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_speed: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_accel: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_lateral_accel: Option<f64>,
+}
+
+impl TrajectoryConfig {
+    pub fn limits(&self, kind: VehicleKind) -> TrajectoryLimits {
+        let d = kind.default_limits();
+        TrajectoryLimits {
+            max_speed: self.max_speed.unwrap_or(d.max_speed),
+            max_accel: self.max_accel.unwrap_or(d.max_accel),
+            max_lateral_accel: self.max_lateral_accel.unwrap_or(d.max_lateral_accel),
+        }
+    }
+}
+
+/// pass | fail.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ExpectOutcome {
+    #[default]
+    Pass,
+    Fail,
+}
+
+/// Why a run fails (or must fail).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Hash, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum FailReason {
+    /// Unspecified (written as "").
+    #[default]
+    #[serde(rename = "")]
+    Unspecified,
+    NoPath,
+    Collision,
+    Timeout,
+    Clearance,
+}
+
+impl FailReason {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FailReason::Unspecified => "",
+            FailReason::NoPath => "no_path",
+            FailReason::Collision => "collision",
+            FailReason::Timeout => "timeout",
+            FailReason::Clearance => "clearance",
+        }
+    }
+}
+
+/// The verdict a scenario must reach.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Expect {
+    pub outcome: ExpectOutcome,
+    /// With `outcome = "fail"`: the reason it must fail for.
+    pub reason: FailReason,
+    /// m
+    pub goal_tolerance: f64,
+    /// Simulated seconds.
+    pub sim_time_limit: f64,
+    /// m, over the whole run.
+    pub min_clearance: f64,
+}
+
+impl Default for Expect {
+    fn default() -> Self {
+        Self {
+            outcome: ExpectOutcome::Pass,
+            reason: FailReason::Unspecified,
+            goal_tolerance: 1.0,
+            sim_time_limit: 120.0,
+            min_clearance: 0.0,
+        }
+    }
+}
+
+/// Planner name as written in a scenario file.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlannerChoice {
+    #[default]
+    Bto,
+    Rrt,
+    Birrt,
+    RrtConnect,
+    RrtStar,
+}
+
+impl From<PlannerChoice> for PlannerKind {
+    fn from(p: PlannerChoice) -> Self {
+        match p {
+            PlannerChoice::Bto => PlannerKind::Bto,
+            PlannerChoice::Rrt => PlannerKind::Rrt,
+            PlannerChoice::Birrt => PlannerKind::Birrt,
+            PlannerChoice::RrtConnect => PlannerKind::RrtConnect,
+            PlannerChoice::RrtStar => PlannerKind::RrtStar,
+        }
+    }
+}
+
+/// The planner's, the scene's and the filters' settings: one field per
+/// parameter, turned into core parameters only by [`crate::mission::settings`]
+/// (the command line's flags fill the same fields).
+impl From<PlannerKind> for PlannerChoice {
+    fn from(p: PlannerKind) -> Self {
+        match p {
+            PlannerKind::Bto => PlannerChoice::Bto,
+            PlannerKind::Rrt => PlannerChoice::Rrt,
+            PlannerKind::Birrt => PlannerChoice::Birrt,
+            PlannerKind::RrtConnect => PlannerChoice::RrtConnect,
+            PlannerKind::RrtStar => PlannerChoice::RrtStar,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ScenarioParams {
+    pub seed: u64,
+    /// `None`: from the density analysis (clouds), 20 px (2D maps).
+    pub step: Option<f64>,
+    pub safe_distance: Option<f64>,
+    pub vehicle_radius: f64,
+    pub headroom: f64,
+    /// Upper limit of the planning volume in the file's z (street level, rovers).
+    pub max_altitude: Option<f64>,
+    pub obstacles: ObstacleChoice,
+    /// Surface-model cell size in metres; `None`: half the safe distance.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub solid_resolution: Option<f64>,
+    /// Unclassified clouds: height above ground that makes a cell a roof (m).
+    pub height_threshold: f64,
+    pub upsample_iters: usize,
+    pub max_iters: usize,
+    /// Wall-clock budget of the core planner, seconds (`inf`: none).
+    pub time_limit: f64,
+    /// Tree-connection threshold; `None`: half the step.
+    pub threshold: Option<f64>,
+    /// BTO-RRT: probability of a random sample even when unblocked.
+    pub random_prob: f64,
+    /// The baselines: probability of sampling the goal.
+    pub goal_bias: f64,
+    /// Spacing of the collision-checked spline samples; `None`: a fifth of
+    /// the safe distance (clouds), half a ground cell (rovers), 0.1 px (maps).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub spline_spacing: Option<f64>,
+    /// BTO-RRT's anytime mode (several searches, each continued after its
+    /// first join; the best wins), with `plan --anytime`'s defaults unless
+    /// the three settings below say otherwise.
+    pub anytime: bool,
+    /// Anytime searches (default 4).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub anytime_restarts: Option<usize>,
+    /// Iterations each anytime search continues after its first join (default 100).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub anytime_iters: Option<usize>,
+    /// Anytime candidates that are up-sampled (default 2).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub anytime_best: Option<usize>,
+    /// Up-sample with the paper's uniform pairs only.
+    pub upsample_uniform: bool,
+    /// Down-sample the up-sampled path once more before the spline.
+    pub trim_key_points: bool,
+    /// Run the three optimisation steps for the baselines too (as
+    /// `plan --optimize`); BTO-RRT always runs them.
+    pub optimize_baselines: bool,
+    /// Crop to a box in file coordinates: `[xmin, ymin, zmin, xmax, ymax, zmax]`.
+    pub crop: Option<[f64; 6]>,
+    /// Voxel-grid downsample to this voxel size (m).
+    pub voxel: Option<f64>,
+    /// Drop points of these classes before planning (e.g. `[7, 18]` noise).
+    pub drop_classes: Vec<u8>,
+    /// Statistical outlier removal: `[k, std_factor]` (e.g. `[8, 3]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub outliers: Option<[f64; 2]>,
+}
+
+impl Default for ScenarioParams {
+    fn default() -> Self {
+        Self {
+            seed: 0,
+            step: None,
+            safe_distance: None,
+            vehicle_radius: 0.0,
+            headroom: bto_core::scene::DEFAULT_HEADROOM,
+            max_altitude: None,
+            obstacles: ObstacleChoice::Auto,
+            solid_resolution: None,
+            height_threshold: bto_core::scene::DEFAULT_HEIGHT_THRESHOLD,
+            upsample_iters: 1000,
+            max_iters: 20_000,
+            time_limit: 30.0,
+            threshold: None,
+            random_prob: 0.0,
+            goal_bias: bto_core::PlanParams::default().goal_bias,
+            spline_spacing: None,
+            anytime: false,
+            anytime_restarts: None,
+            anytime_iters: None,
+            anytime_best: None,
+            upsample_uniform: false,
+            trim_key_points: false,
+            optimize_baselines: false,
+            crop: None,
+            voxel: None,
+            drop_classes: Vec::new(),
+            outliers: None,
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("cannot read scenario {path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("invalid scenario {path}: {reason}")]
+    Invalid { path: String, reason: String },
+    #[error("cannot write scenario {path}: {reason}")]
+    Write { path: String, reason: String },
+}
+
+impl Scenario {
+    /// The built-in scenario: Delft old town, a quadrotor (RotorS iris)
+    /// flying at street level (below 8 m, under the roofs) from above the
+    /// canal in the north-east down a street between row houses to a
+    /// courtyard square in the south.
+    pub fn default_delft() -> Self {
+        Self {
+            cloud: PathBuf::from("clouds/delft_ahn3_1.laz"),
+            tiles: Vec::new(),
+            units: None,
+            start: [84958.0, 447619.0, 4.5],
+            goal: [84960.0, 447520.0, 4.5],
+            planner: PlannerChoice::Bto,
+            params: ScenarioParams { max_altitude: Some(8.0), ..ScenarioParams::default() },
+            plan_on_load: true,
+            simulate_on_plan: true,
+            vehicle: VehicleConfig::default(),
+            trajectory: TrajectoryConfig::default(),
+            expect: Expect::default(),
+        }
+    }
+
+    /// The cloud file and every further tile.
+    pub fn cloud_files(&self) -> Vec<PathBuf> {
+        std::iter::once(self.cloud.clone()).chain(self.tiles.iter().cloned()).collect()
+    }
+
+    /// True when the "cloud" is a 2D map image.
+    pub fn is_map2d(&self) -> bool {
+        matches!(
+            self.cloud.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref(),
+            Some("bmp" | "png")
+        )
+    }
+
+    pub fn start_point(&self) -> bto_core::Point {
+        bto_core::Point::from(self.start)
+    }
+
+    pub fn goal_point(&self) -> bto_core::Point {
+        bto_core::Point::from(self.goal)
+    }
+
+    /// Trajectory limits for the scenario's vehicle.
+    pub fn limits(&self) -> TrajectoryLimits {
+        self.trajectory.limits(self.vehicle.kind)
+    }
+
+    /// What the planner adds to the safe distance: the scenario's
+    /// `vehicle_radius` plus the vehicle's own radius and tracking margin.
+    pub fn planning_radius(&self) -> f64 {
+        let v = &self.vehicle;
+        self.params.vehicle_radius + bto_core::vehicle::planning_margin(v.kind, &v.quadrotor, &v.rover)
+    }
+
+    /// Parse a scenario; errors name the key and its line.
+    pub fn parse(text: &str, name: &str) -> Result<Self, ScenarioError> {
+        let s: Scenario = toml::from_str(text).map_err(|e| {
+            let msg = e.message().replace('\n', " ");
+            let reason = match e.span() {
+                Some(sp) => {
+                    let start = sp.start.min(text.len());
+                    let line = text[..start].matches('\n').count() + 1;
+                    match key_at(text, start) {
+                        Some(key) if !msg.contains(&format!("`{}`", key.rsplit('.').next().unwrap_or(&key))) => {
+                            format!("line {line}: {key}: {msg}")
+                        }
+                        _ => format!("line {line}: {msg}"),
+                    }
+                }
+                None => msg,
+            };
+            ScenarioError::Invalid { path: name.to_string(), reason }
+        })?;
+        s.validate().map_err(|reason| ScenarioError::Invalid { path: name.to_string(), reason })?;
+        Ok(s)
+    }
+
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { path: name.clone(), source })?;
+        let mut s = Self::parse(&text, &name)?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        for p in std::iter::once(&mut s.cloud).chain(s.tiles.iter_mut()) {
+            if p.is_relative() {
+                *p = std::path::absolute(dir.join(&*p)).unwrap_or_else(|_| dir.join(&*p));
+            }
+        }
+        Ok(s)
+    }
+
+    /// Save as TOML. The cloud path is written relative to the scenario
+    /// file; a relative cloud path is taken relative to `asset_root` (the
+    /// built-in scenario's).
+    pub fn save(&self, path: &Path, asset_root: &Path) -> Result<(), ScenarioError> {
+        let err = |reason: String| ScenarioError::Write { path: path.display().to_string(), reason };
+        let mut out = self.clone();
+        let dir = std::path::absolute(path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")))
+            .map_err(|e| err(e.to_string()))?;
+        for p in std::iter::once(&mut out.cloud).chain(out.tiles.iter_mut()) {
+            let abs = if p.is_relative() { asset_root.join(&*p) } else { p.clone() };
+            let abs = std::path::absolute(&abs).map_err(|e| err(e.to_string()))?;
+            *p = relative_path(&abs, &dir);
+        }
+        let text = toml::to_string_pretty(&out).map_err(|e| err(e.to_string()))?;
+        std::fs::write(path, text).map_err(|e| err(e.to_string()))
+    }
+
+    /// The scenario's `units`, parsed (empty: the file decides).
+    pub fn units_override(&self) -> Result<bto_core::cloud::UnitsOverride, String> {
+        match &self.units {
+            None => Ok(Default::default()),
+            Some(t) => bto_core::cloud::UnitsOverride::parse(t).map_err(|_| {
+                format!("units '{t}': expected \"metre\", \"foot\" or \"us-foot\", or \"horizontal,vertical\" (e.g. \"us-foot,metre\")")
+            }),
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), String> {
+        self.units_override()?;
+        if self.units.is_some() && self.is_map2d() {
+            return Err("units: a 2D map is in pixels (only point clouds have units)".into());
+        }
+        if !self.tiles.is_empty() && self.is_map2d() {
+            return Err("tiles: a 2D map cannot have tiles (only point clouds can)".into());
+        }
+        for t in &self.tiles {
+            let ext = t.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+            if !["las", "laz", "ply"].contains(&ext.as_str()) {
+                return Err(format!("tiles: {} is not a .las, .laz or .ply file", t.display()));
+            }
+        }
+        for (what, p) in [("start", self.start), ("goal", self.goal)] {
+            if !p.iter().all(|v| v.is_finite()) {
+                return Err(format!("{what} has a non-finite coordinate"));
+            }
+        }
+        let p = &self.params;
+        let pos = |what: &str, v: Option<f64>| match v {
+            Some(x) if !(x.is_finite() && x > 0.0) => Err(format!("{what} must be positive, got {x}")),
+            _ => Ok(()),
+        };
+        pos("params.step", p.step)?;
+        pos("params.safe_distance", p.safe_distance)?;
+        if p.time_limit.is_nan() || p.time_limit <= 0.0 {
+            return Err(format!("params.time_limit must be positive (or inf), got {}", p.time_limit));
+        }
+        pos("params.threshold", p.threshold)?;
+        pos("params.voxel", p.voxel)?;
+        pos("params.solid_resolution", p.solid_resolution)?;
+        pos("params.spline_spacing", p.spline_spacing)?;
+        if !(0.0..=1.0).contains(&p.goal_bias) {
+            return Err(format!("params.goal_bias must lie in [0, 1], got {}", p.goal_bias));
+        }
+        if !p.height_threshold.is_finite() {
+            return Err(format!("params.height_threshold must be a finite number, got {}", p.height_threshold));
+        }
+        if let Some([k, f]) = p.outliers
+            && !(k >= 1.0 && k.fract() == 0.0 && f.is_finite() && f > 0.0)
+        {
+            return Err(format!(
+                "params.outliers: expected [k, std_factor] with a whole k ≥ 1 and a positive factor, got [{k}, {f}]"
+            ));
+        }
+        if !(p.vehicle_radius.is_finite() && p.vehicle_radius >= 0.0) {
+            return Err(format!("params.vehicle_radius must be ≥ 0, got {}", p.vehicle_radius));
+        }
+        if !(p.headroom.is_finite() && p.headroom >= 0.0) {
+            return Err(format!("params.headroom must be ≥ 0, got {}", p.headroom));
+        }
+        if p.max_iters == 0 {
+            return Err("params.max_iters must be at least 1".into());
+        }
+        if !(0.0..=1.0).contains(&p.random_prob) {
+            return Err(format!("params.random_prob must lie in [0, 1], got {}", p.random_prob));
+        }
+        if let Some(c) = p.crop
+            && !(c.iter().all(|v| v.is_finite()) && c[0] < c[3] && c[1] < c[4] && c[2] < c[5])
+        {
+            return Err("params.crop: the minimum corner must lie below the maximum corner".into());
+        }
+        if let Some(z) = p.max_altitude
+            && !z.is_finite()
+        {
+            return Err("params.max_altitude must be a finite number".into());
+        }
+        let v = &self.vehicle;
+        v.quadrotor.validate()?;
+        v.rover.validate()?;
+        for (what, x) in [
+            ("vehicle.pursuit.lookahead_gain", v.pursuit.lookahead_gain),
+            ("vehicle.pursuit.speed_kp", v.pursuit.speed_kp),
+            ("vehicle.pursuit.speed_ki", v.pursuit.speed_ki),
+        ] {
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(format!("{what} must be ≥ 0, got {x}"));
+            }
+        }
+        pos("vehicle.pursuit.lookahead_min", Some(v.pursuit.lookahead_min))?;
+        self.limits().validate().map_err(|e| e.to_string())?;
+        let e = &self.expect;
+        pos("expect.goal_tolerance", Some(e.goal_tolerance))?;
+        pos("expect.sim_time_limit", Some(e.sim_time_limit))?;
+        if !(e.min_clearance.is_finite() && e.min_clearance >= 0.0) {
+            return Err(format!("expect.min_clearance must be ≥ 0, got {}", e.min_clearance));
+        }
+        if e.outcome == ExpectOutcome::Pass && e.reason != FailReason::Unspecified {
+            return Err("expect.reason is only meaningful with expect.outcome = \"fail\"".into());
+        }
+        if self.is_map2d() {
+            if v.kind != VehicleKind::None {
+                return Err("a 2D map plans only: set vehicle.kind = \"none\"".into());
+            }
+            if self.start[2] != 0.0 || self.goal[2] != 0.0 {
+                return Err("a 2D map takes start and goal as [x, y]".into());
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The dotted key whose line holds byte `at` (`params.seed`), if that line
+/// is a `key = value` line.
+fn key_at(text: &str, at: usize) -> Option<String> {
+    let line_start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[line_start..].lines().next().unwrap_or("");
+    let (key, _) = line.split_once('=')?;
+    let key = key.trim().trim_matches('"');
+    let table = text[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('[') && l.ends_with(']'))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    Some(match table {
+        Some(t) if !t.is_empty() => format!("{t}.{key}"),
+        _ => key.to_string(),
+    })
+}
+
+/// `path` relative to the directory `base` (both absolute).
+pub fn relative_path(path: &Path, base: &Path) -> PathBuf {
+    use std::path::Component;
+    let p: Vec<Component> = path.components().collect();
+    let b: Vec<Component> = base.components().collect();
+    if p.first() != b.first() {
+        return path.to_path_buf(); // another drive or root: keep absolute
+    }
+    let common = p.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    let mut out = PathBuf::new();
+    for _ in common..b.len() {
+        out.push("..");
+    }
+    for c in &p[common..] {
+        out.push(c.as_os_str());
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trips_through_toml() {
+        let s = Scenario::default_delft();
+        let text = toml::to_string_pretty(&s).unwrap();
+        let back = Scenario::parse(&text, "x").unwrap();
+        assert_eq!(s, back);
+    }
+
+    #[test]
+    fn saving_writes_the_cloud_relative_to_the_scenario_and_loads_back_from_anywhere() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+        let dir = std::env::temp_dir().join(format!("bto-sim-save-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("sub")).unwrap();
+        let file = dir.join("sub/mission.toml");
+        let s = Scenario::default_delft();
+        s.save(&file, &root).unwrap();
+        let text = std::fs::read_to_string(&file).unwrap();
+        assert!(text.contains("cloud = \"../"), "relative, not absolute:\n{text}");
+        let back = Scenario::load(&file).unwrap();
+        assert!(back.cloud.exists(), "{}", back.cloud.display());
+        assert_eq!(std::fs::canonicalize(&back.cloud).unwrap(), std::fs::canonicalize(root.join(&s.cloud)).unwrap());
+        assert_eq!(Scenario { cloud: s.cloud.clone(), ..back }, s);
+        std::fs::remove_dir_all(dir).ok();
+    }
+
+    #[test]
+    fn tiles_save_relative_and_load_back_and_bad_tiles_are_refused() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+        let dir = std::env::temp_dir().join(format!("bto-sim-tiles-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("two.toml");
+        let s = Scenario { tiles: vec![PathBuf::from("clouds/delft_ahn3_2.laz")], ..Scenario::default_delft() };
+        s.save(&file, &root).unwrap();
+        let text = std::fs::read_to_string(&file).unwrap();
+        assert!(text.contains("tiles = [") && text.contains("delft_ahn3_2.laz"), "{text}");
+        let back = Scenario::load(&file).unwrap();
+        let files = back.cloud_files();
+        assert_eq!(files.len(), 2);
+        assert_eq!(std::fs::canonicalize(&files[1]).unwrap(), std::fs::canonicalize(root.join(&s.tiles[0])).unwrap());
+        let bad = "cloud = \"a.laz\"\ntiles = [\"b.bmp\"]\nstart = [0.0, 0.0, 0.0]\ngoal = [1.0, 1.0, 1.0]\n";
+        let e = Scenario::parse(bad, "bad.toml").unwrap_err().to_string();
+        assert!(e.contains("tiles") && e.contains("b.bmp"), "{e}");
+        std::fs::remove_dir_all(dir).ok();
+    }
+
+    #[test]
+    fn relative_paths() {
+        assert_eq!(relative_path(Path::new("/a/b/c.laz"), Path::new("/a/d")), PathBuf::from("../b/c.laz"));
+        assert_eq!(relative_path(Path::new("/a/b/c.laz"), Path::new("/a/b")), PathBuf::from("c.laz"));
+    }
+
+    #[test]
+    fn errors_name_the_key_and_its_line() {
+        let unknown = "cloud = 'x.laz'\nstart = [0, 0, 0]\ngoal = [1, 1, 1]\ncolour = 3\n";
+        let e = Scenario::parse(unknown, "s.toml").unwrap_err().to_string();
+        assert!(e.contains("line 4") && e.contains("colour"), "{e}");
+        let wrong = "cloud = 'x.laz'\nstart = [0, 0, 0]\ngoal = [1, 1, 1]\n[params]\nseed = 'one'\n";
+        let e = Scenario::parse(wrong, "s.toml").unwrap_err().to_string();
+        assert!(e.contains("line 5") && e.contains("params.seed"), "{e}");
+        assert!(!e.contains('\n'), "one line: {e}");
+        let nested = "cloud = 'x.laz'\nstart = [0, 0, 0]\ngoal = [1, 1, 1]\n[vehicle]\nkind = 'boat'\n";
+        let e = Scenario::parse(nested, "s.toml").unwrap_err().to_string();
+        assert!(e.contains("line 5") && e.contains("boat"), "{e}");
+        let short = "cloud = 'x.laz'\nstart = [0]\ngoal = [1, 1, 1]\n";
+        assert!(Scenario::parse(short, "s").unwrap_err().to_string().contains("line 2"));
+    }
+
+    #[test]
+    fn maps_take_two_coordinates_and_plan_only() {
+        let ok = "cloud = 'map1.bmp'\nstart = [10, 10]\ngoal = [490, 490]\n[vehicle]\nkind = 'none'\n";
+        let s = Scenario::parse(ok, "m").unwrap();
+        assert!(s.is_map2d());
+        assert_eq!(s.start, [10.0, 10.0, 0.0]);
+        let flying = "cloud = 'map1.bmp'\nstart = [10, 10]\ngoal = [490, 490]\n";
+        assert!(Scenario::parse(flying, "m").unwrap_err().to_string().contains("vehicle.kind"));
+    }
+
+    #[test]
+    fn the_vehicle_widens_the_planning_radius() {
+        let mut s = Scenario::default_delft();
+        s.vehicle.kind = VehicleKind::Quadrotor;
+        let quad = s.planning_radius();
+        assert!((quad - (0.348 + bto_core::vehicle::QUAD_TRACKING_MARGIN)).abs() < 1e-9);
+        s.vehicle.kind = VehicleKind::None;
+        assert_eq!(s.planning_radius(), 0.0);
+        s.vehicle.kind = VehicleKind::Rover;
+        assert_eq!(s.limits(), TrajectoryLimits::ROVER);
+    }
+
+    #[test]
+    fn invalid_values_are_rejected_with_reasons() {
+        let mut s = Scenario::default_delft();
+        s.params.step = Some(-1.0);
+        assert!(s.validate().unwrap_err().contains("step"));
+        s.params.step = None;
+        s.start[0] = f64::NAN;
+        assert!(s.validate().unwrap_err().contains("start"));
+        let mut s = Scenario::default_delft();
+        s.trajectory.max_speed = Some(0.0);
+        assert!(s.validate().unwrap_err().contains("max_speed"));
+        let mut s = Scenario::default_delft();
+        s.expect.reason = FailReason::NoPath;
+        assert!(s.validate().unwrap_err().contains("expect.reason"));
+    }
+}

@@ -1,0 +1,238 @@
+//! The one translation from what a user says (a [`Scenario`], which the
+//! command line's flags fill too) to what the core needs: the cloud's units
+//! and filters, the scene options, and the pipeline parameters of each kind
+//! of run (a 2D map, a flyer in a cloud, a rover on its ground).
+//!
+//! Adding a parameter (docs/architecture.md): one field in
+//! [`ScenarioParams`](super::scenario::ScenarioParams) with its default and
+//! validation, its use in one function here, and, for the command line, a
+//! flag that fills the field in `commands/plan.rs::scenario_of`.
+
+use bto_core::cloud::{CloudError, PointCloud, UnitsOverride, filters};
+use bto_core::geom::Aabb;
+use bto_core::scene::{Scene, SceneOptions};
+use bto_core::smooth::SmoothParams;
+use bto_core::vehicle::{VehicleKind, ground_plan};
+use bto_core::world::GroundGrid;
+use bto_core::{AnytimeParams, PipelineParams, PlanParams, PlannerKind, Point};
+
+use super::scenario::Scenario;
+
+/// The step on 2D maps unless the scenario sets one (the paper's 20 px).
+pub const MAP2D_STEP: f64 = 20.0;
+
+/// What a run plans in.
+#[derive(Clone, Copy)]
+pub enum RunKind<'a> {
+    /// A 2D map's occupancy grid (pixels).
+    Map2d,
+    /// A flyer (or no vehicle) in a cloud's scene.
+    Flyer(&'a Scene),
+    /// A rover on the drivable ground of a cloud's scene.
+    Rover(&'a Scene, &'a GroundGrid),
+}
+
+/// Settings the core cannot use.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SettingsError {
+    #[error("{what} must be positive, got {value}")]
+    NotPositive { what: &'static str, value: f64 },
+    #[error("units '{0}': expected metre, foot or us-foot, or horizontal,vertical (e.g. us-foot,metre)")]
+    Units(String),
+    #[error("invalid filter: {0}")]
+    Filter(String),
+    #[error("no points left after the filters (crop, drop_classes, voxel, outliers)")]
+    NothingLeft,
+}
+
+impl From<CloudError> for SettingsError {
+    fn from(e: CloudError) -> Self {
+        SettingsError::Filter(e.to_string())
+    }
+}
+
+/// The scenario's word on the cloud's units (empty: the file decides).
+pub fn units(s: &Scenario) -> Result<UnitsOverride, SettingsError> {
+    match &s.units {
+        None => Ok(UnitsOverride::default()),
+        Some(t) => UnitsOverride::parse(t).map_err(|_| SettingsError::Units(t.clone())),
+    }
+}
+
+/// The cloud filters, in the order they are applied: crop, drop classes,
+/// voxel grid, outliers.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Filters {
+    /// File coordinates: `[xmin, ymin, zmin, xmax, ymax, zmax]`.
+    pub crop: Option<[f64; 6]>,
+    pub drop_classes: Vec<u8>,
+    pub voxel: Option<f64>,
+    /// `[k, std_factor]`.
+    pub outliers: Option<[f64; 2]>,
+}
+
+/// The scenario's filters.
+pub fn filters(s: &Scenario) -> Filters {
+    let p = &s.params;
+    Filters { crop: p.crop, drop_classes: p.drop_classes.clone(), voxel: p.voxel, outliers: p.outliers }
+}
+
+impl Filters {
+    pub fn is_empty(&self) -> bool {
+        *self == Filters::default()
+    }
+
+    /// The filtered cloud; one with no point left is an error.
+    pub fn apply(&self, cloud: &PointCloud) -> Result<PointCloud, SettingsError> {
+        let mut c = match self.crop {
+            Some(b) => {
+                let lo = cloud.to_local(&Point::new(b[0], b[1], b[2]));
+                let hi = cloud.to_local(&Point::new(b[3], b[4], b[5]));
+                if !(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z) {
+                    return Err(SettingsError::Filter(
+                        "crop: the minimum corner must be below the maximum corner".into(),
+                    ));
+                }
+                filters::crop(cloud, &Aabb::new(lo, hi))
+            }
+            None => cloud.clone(),
+        };
+        if !self.drop_classes.is_empty() {
+            c = filters::drop_classes(&c, &self.drop_classes);
+        }
+        if let Some(v) = self.voxel {
+            c = filters::voxel_downsample(&c, v)?;
+        }
+        if let Some([k, f]) = self.outliers
+            && !c.is_empty()
+        {
+            let index = bto_core::world::KdIndex::build(&c.points).map_err(|e| SettingsError::Filter(e.to_string()))?;
+            c = filters::remove_outliers(&c, &index, k as usize, f)?;
+        }
+        if c.is_empty() {
+            return Err(SettingsError::NothingLeft);
+        }
+        Ok(c)
+    }
+}
+
+/// Everything a collision scene is built from: two scenarios with equal
+/// keys share a scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneKey {
+    pub safe: Option<f64>,
+    pub step: Option<f64>,
+    /// The scenario's radius plus the vehicle's size and tracking margin.
+    pub vehicle_radius: f64,
+    pub headroom: f64,
+    /// File z; a rover drives on the ground: none.
+    pub ceiling: Option<f64>,
+    pub obstacles: bto_core::scene::ObstacleChoice,
+    pub resolution: Option<f64>,
+    pub height_threshold: f64,
+    pub filters: Filters,
+}
+
+/// What the scenario's scene is built from.
+pub fn scene_key(s: &Scenario) -> SceneKey {
+    let p = &s.params;
+    SceneKey {
+        safe: p.safe_distance,
+        step: p.step,
+        vehicle_radius: s.planning_radius(),
+        headroom: p.headroom,
+        ceiling: if s.vehicle.kind == VehicleKind::Rover { None } else { p.max_altitude },
+        obstacles: p.obstacles,
+        resolution: p.solid_resolution,
+        height_threshold: p.height_threshold,
+        filters: filters(s),
+    }
+}
+
+impl SceneKey {
+    /// The scene options on `cloud` (the ceiling in its local frame).
+    pub fn options(&self, cloud: &PointCloud) -> SceneOptions {
+        SceneOptions {
+            safe: self.safe,
+            step: self.step,
+            vehicle_radius: self.vehicle_radius,
+            headroom: self.headroom,
+            max_z: self.ceiling.map(|z| cloud.z_to_local(z)),
+            obstacles: self.obstacles,
+            resolution: self.resolution,
+            height_threshold: self.height_threshold,
+            ..SceneOptions::default()
+        }
+    }
+}
+
+/// The collision scene's options for the scenario on `cloud`.
+pub fn scene_options(s: &Scenario, cloud: &PointCloud) -> SceneOptions {
+    scene_key(s).options(cloud)
+}
+
+/// Do two scenarios need different scenes?
+pub fn scene_settings_differ(a: &Scenario, b: &Scenario) -> bool {
+    scene_key(a) != scene_key(b)
+}
+
+/// The rover's ground grid in a scene (its tracking margin and the
+/// scenario's vehicle radius keep it off obstacles).
+pub fn ground_grid(
+    s: &Scenario,
+    scene: &Scene,
+    cloud: &PointCloud,
+) -> Result<GroundGrid, bto_core::world::ground::GroundError> {
+    let margin = bto_core::vehicle::ROVER_TRACKING_MARGIN + s.params.vehicle_radius;
+    ground_plan::ground_grid(cloud, scene, &s.vehicle.rover, margin)
+}
+
+/// The wall-clock budget of the core planner (`None`: unlimited).
+pub fn time_budget(s: &Scenario) -> Option<std::time::Duration> {
+    let t = s.params.time_limit;
+    (t.is_finite() && t > 0.0).then(|| std::time::Duration::from_secs_f64(t))
+}
+
+/// The pipeline parameters of the scenario for a kind of run. The core
+/// validates them when it runs.
+pub fn pipeline_params(s: &Scenario, kind: RunKind<'_>) -> Result<PipelineParams, SettingsError> {
+    let p = &s.params;
+    let (step, default_spacing) = match kind {
+        RunKind::Map2d => (p.step.unwrap_or(MAP2D_STEP), SmoothParams::default().sample_spacing),
+        RunKind::Flyer(scene) => (p.step.unwrap_or(scene.step), scene.pipeline_params().smooth.sample_spacing),
+        RunKind::Rover(scene, grid) => {
+            let d = ground_plan::ground_params(grid, p.step.unwrap_or(scene.step));
+            (d.plan.step, d.smooth.sample_spacing)
+        }
+    };
+    let spacing = p.spline_spacing.unwrap_or(default_spacing);
+    if !(spacing.is_finite() && spacing > 0.0) {
+        return Err(SettingsError::NotPositive { what: "the spline spacing", value: spacing });
+    }
+    let planner: PlannerKind = s.planner.into();
+    let plan = PlanParams {
+        step,
+        threshold: p.threshold.unwrap_or(step / 2.0),
+        max_iters: p.max_iters,
+        random_prob: p.random_prob,
+        goal_bias: p.goal_bias,
+        ..PlanParams::for_step(step)
+    };
+    let d = AnytimeParams::default();
+    let anytime = (planner == PlannerKind::Bto && p.anytime).then(|| AnytimeParams {
+        restarts: p.anytime_restarts.unwrap_or(d.restarts),
+        extra_iters: p.anytime_iters.unwrap_or(d.extra_iters),
+        upsample_best: p.anytime_best.unwrap_or(d.upsample_best),
+    });
+    Ok(PipelineParams {
+        planner,
+        plan,
+        optimize: planner == PlannerKind::Bto || p.optimize_baselines,
+        upsample_iters: p.upsample_iters,
+        upsample_local: !p.upsample_uniform,
+        smooth: SmoothParams { sample_spacing: spacing, ..SmoothParams::default() },
+        trim_key_points: p.trim_key_points,
+        seed: p.seed,
+        anytime,
+    })
+}
