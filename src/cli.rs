@@ -396,15 +396,19 @@ pub struct PlanArgs {
     pub corridor_margin: Option<f64>,
 }
 
-fn parse_vehicle(s: &str) -> Result<bto_core::vehicle::VehicleKind, String> {
+fn parse_vehicle(s: &str) -> Result<bto_core::vehicle::VehicleKind, UnknownVehicle> {
     use bto_core::vehicle::VehicleKind;
     match s {
         "quadrotor" => Ok(VehicleKind::Quadrotor),
         "rover" => Ok(VehicleKind::Rover),
         "none" => Ok(VehicleKind::None),
-        _ => Err(format!("unknown vehicle '{s}' (expected quadrotor, rover or none)")),
+        _ => Err(UnknownVehicle(s.to_string())),
     }
 }
+
+#[derive(Debug, thiserror::Error)]
+#[error("unknown vehicle '{0}' (expected quadrotor, rover or none)")]
+pub struct UnknownVehicle(String);
 
 /// Where results go (plan and analyze).
 #[derive(Args, Debug, Clone, Default)]

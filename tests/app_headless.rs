@@ -5,8 +5,9 @@ use std::path::PathBuf;
 
 use bevy::prelude::*;
 
+use bto_core::world::Invalid;
 use bto_core::{CollisionWorld, Point, StageName};
-use bto_sim::app::cloud::{CloudState, CloudStatus};
+use bto_sim::app::cloud::{CloudState, CloudStatus, PlacementProblem};
 use bto_sim::app::planning::{CancelPlan, PlanRequest, PlanState, PlanStatus};
 use bto_sim::mission::scenario::{Scenario, ScenarioParams};
 
@@ -224,9 +225,9 @@ fn invalid_placements_are_flagged_with_their_reason() {
     assert_eq!(bto_sim::app::cloud::placement_problem(s, ok.start), None);
     assert_eq!(bto_sim::app::cloud::placement_problem(s, ok.goal), None);
     let outside = bto_sim::app::cloud::placement_problem(s, [80_000.0, 447_500.0, 4.5]).unwrap();
-    assert!(outside.contains("outside"), "{outside}");
+    assert_eq!(outside, PlacementProblem::Invalid(Invalid::OutsideCloud));
     let above = bto_sim::app::cloud::placement_problem(s, [84_958.0, 447_619.0, 9.0]).unwrap();
-    assert!(above.contains("ceiling"), "{above}");
+    assert!(matches!(above, PlacementProblem::AboveCeiling { top } if (top - 8.0).abs() < 1e-9), "{above:?}");
     // Low inside a roofed block: a solid building column or the safe distance.
     let scene = s.scene.as_ref().unwrap();
     let cloud = s.planning.as_ref().unwrap();
@@ -236,5 +237,8 @@ fn invalid_placements_are_flagged_with_their_reason() {
     let local = Point::new(b.origin[0] + (cx as f64 + 0.5) * b.cell, b.origin[1] + (cy as f64 + 0.5) * b.cell, 1.0);
     let file = cloud.to_file(&local);
     let inside = bto_sim::app::cloud::placement_problem(s, [file.x, file.y, file.z]).unwrap();
-    assert!(inside.contains("building") || inside.contains("safe distance"), "{inside}");
+    assert!(
+        matches!(inside, PlacementProblem::Invalid(Invalid::InsideBuilding { .. } | Invalid::TooClose { .. })),
+        "{inside:?}"
+    );
 }

@@ -232,7 +232,7 @@ fn the_headless_check_gives_the_cli_verdict() {
     let cli = &v["scenarios"][0];
     assert_eq!(out.status.code(), Some(if r.passed { 0 } else { 1 }));
     assert_eq!(cli["passed"].as_bool().unwrap(), r.passed);
-    assert_eq!(cli["fail_reason"].as_str().unwrap(), r.fail_reason);
+    assert_eq!(cli["fail_reason"].as_str().unwrap(), r.fail_reason.as_str());
     let lengths = |s: &serde_json::Value| {
         s["planning"]["stages"].as_array().unwrap().iter().map(|x| x["length"].as_f64().unwrap()).collect::<Vec<_>>()
     };

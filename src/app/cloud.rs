@@ -23,11 +23,11 @@ use super::SimSystems;
 use crate::mission::scenario::Scenario;
 use crate::mission::settings::{SceneKey, scene_key};
 
-/// A decoded cloud, and the coordinate system its file names (if any).
-/// A 2D map (BMP/PNG) comes as its occupancy grid, with a cloud of its
-/// obstacle cells (pixel centres at z = 0, pixel coordinates) to draw.
+/// A decoded cloud (its coordinate-system records inside). A 2D map
+/// (BMP/PNG) comes as its occupancy grid, with a cloud of its obstacle
+/// cells (pixel centres at z = 0, pixel coordinates) to draw.
 #[derive(Asset, TypePath, Debug, Clone)]
-pub struct CloudAsset(pub Arc<PointCloud>, pub Option<String>, pub Option<Arc<GridWorld>>);
+pub struct CloudAsset(pub Arc<PointCloud>, pub Option<Arc<GridWorld>>);
 
 /// The obstacle cells of a map as points (x = column + 0.5, y = row + 0.5).
 pub fn map_cloud(grid: &GridWorld) -> PointCloud {
@@ -60,12 +60,38 @@ pub struct CloudLoader;
 
 #[derive(Debug, thiserror::Error)]
 pub enum CloudLoadError {
-    #[error("cannot read the file: {0}")]
-    Io(#[from] std::io::Error),
+    #[error("cannot read {path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
     #[error("{0}")]
     Cloud(#[from] CloudError),
     #[error("{0}")]
-    Map(String),
+    Map(#[from] bto_core::world::GridError),
+}
+
+/// The file an asset path names, as the user wrote it: `fs://tmp/a.laz`
+/// is `/tmp/a.laz`; a path under the asset root stays relative.
+pub fn file_name_of(path: &bevy::asset::AssetPath<'_>) -> String {
+    let p = path.path().to_string_lossy().into_owned();
+    match path.source() {
+        bevy::asset::io::AssetSourceId::Name(n) if n.as_ref() == "fs" => format!("/{p}"),
+        _ => p,
+    }
+}
+
+/// One line for a failed load: the file and the reason (the loader's own
+/// error, without Bevy's wording or backtrace around it).
+pub fn load_failure_message(files: &[PathBuf], error: &bevy::asset::AssetLoadError) -> String {
+    if let bevy::asset::AssetLoadError::AssetLoaderError(e) = error
+        && let Some(ours) = e.error().downcast_ref::<CloudLoadError>()
+    {
+        return ours.to_string();
+    }
+    let names = files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(" + ");
+    format!("cannot load {names}: {error}")
 }
 
 impl AssetLoader for CloudLoader {
@@ -79,22 +105,20 @@ impl AssetLoader for CloudLoader {
         _settings: &(),
         load_context: &mut LoadContext<'_>,
     ) -> Result<Self::Asset, Self::Error> {
+        let name = file_name_of(load_context.path());
         let mut bytes = Vec::new();
-        reader.read_to_end(&mut bytes).await?;
-        let name = load_context.path().to_string();
+        reader.read_to_end(&mut bytes).await.map_err(|source| CloudLoadError::Io { path: name.clone(), source })?;
         let lower = name.to_ascii_lowercase();
         if lower.ends_with(".bmp") || lower.ends_with(".png") {
-            let grid = GridWorld::from_image_bytes(&bytes, &name).map_err(|e| CloudLoadError::Map(e.to_string()))?;
+            let grid = GridWorld::from_image_bytes(&bytes, &name)?;
             let cloud = map_cloud(&grid);
-            return Ok(CloudAsset(Arc::new(cloud), None, Some(Arc::new(grid))));
+            return Ok(CloudAsset(Arc::new(cloud), Some(Arc::new(grid))));
         }
-        let is_las = !name.to_ascii_lowercase().ends_with(".ply");
-        let crs = if is_las { tiles::crs_of(&mut std::io::Cursor::new(&bytes), &name)? } else { None };
         let progress = LoadProgress::start(&name);
         let report = |f: f64| progress.store((f.clamp(0.0, 1.0) * 1000.0) as u32, Ordering::Relaxed);
         let cloud = PointCloud::from_bytes_with_progress(bytes, &name, Some(&report));
         LoadProgress::finish(&name);
-        Ok(CloudAsset(Arc::new(cloud?), crs, None))
+        Ok(CloudAsset(Arc::new(cloud?), None))
     }
 
     fn extensions(&self) -> &[&str] {
@@ -169,11 +193,20 @@ pub struct CloudState {
     /// Changed scene settings waiting to settle, and since when.
     pending: Option<(SceneKey, std::time::Instant)>,
     task: Option<SceneTask>,
-    merge: Option<Task<Result<PointCloud, String>>>,
+    merge: Option<Task<Result<PointCloud, CloudError>>>,
 }
 
 /// Builds the scene from the (filtered) cloud.
-type SceneTask = Task<Result<(Scene, Arc<PointCloud>), String>>;
+type SceneTask = Task<Result<(Scene, Arc<PointCloud>), SceneBuildError>>;
+
+/// Why a collision scene could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneBuildError {
+    #[error(transparent)]
+    Filters(#[from] crate::mission::settings::SettingsError),
+    #[error(transparent)]
+    Scene(#[from] bto_core::scene::SceneError),
+}
 
 impl Default for CloudState {
     fn default() -> Self {
@@ -223,20 +256,32 @@ impl Plugin for CloudPlugin {
 /// scene — inside the safe distance, inside a building, below the terrain,
 /// outside the cloud or above the ceiling — or `None` when it can (or no
 /// scene is ready yet). The panel shows it before any planning.
-pub fn placement_problem(state: &CloudState, file_point: [f64; 3]) -> Option<String> {
+pub fn placement_problem(state: &CloudState, file_point: [f64; 3]) -> Option<PlacementProblem> {
     use bto_core::CollisionWorld;
     if let Some(grid) = &state.grid {
-        return grid.why_invalid(&bto_core::Point::new(file_point[0], file_point[1], 0.0));
+        return grid
+            .why_invalid(&bto_core::Point::new(file_point[0], file_point[1], 0.0))
+            .map(PlacementProblem::Invalid);
     }
     let (scene, cloud) = (state.scene.as_ref()?, state.planning.as_ref()?);
     let p = cloud.to_local(&bto_core::Point::from(file_point));
     let reason = scene.world.why_invalid(&p)?;
     let top = cloud.to_file(&bto_core::Point::new(0.0, 0.0, scene.world.bounds().max[2])).z;
-    Some(if reason.contains("outside") && file_point[2] > top && p.z > scene.world.bounds().max[2] {
-        format!("is above the ceiling of the planning volume (z {top:.2})")
+    Some(if reason.is_outside() && file_point[2] > top && p.z > scene.world.bounds().max[2] {
+        PlacementProblem::AboveCeiling { top }
     } else {
-        reason
+        PlacementProblem::Invalid(reason)
     })
+}
+
+/// Why a placement cannot be used (the messages complete "start …").
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlacementProblem {
+    #[error("{0}")]
+    Invalid(bto_core::world::Invalid),
+    /// Above the top of the planning volume (`top`: file z).
+    #[error("is above the ceiling of the planning volume (z {top:.2})")]
+    AboveCeiling { top: f64 },
 }
 
 /// A cloud opened without a mission (`gui --cloud other.laz`): once its
@@ -325,7 +370,7 @@ fn watch_cloud(
 ) {
     for f in failures.read() {
         if state.handles.iter().any(|h| h.id() == f.id) {
-            let msg = format!("cannot load {}: {}", f.path, f.error);
+            let msg = load_failure_message(state.path.as_deref().unwrap_or(&[]), &f.error);
             error!("{msg}");
             state.status = CloudStatus::Failed(msg);
             state.merge = None;
@@ -339,7 +384,8 @@ fn watch_cloud(
         state.merge = None;
         match result {
             Ok(cloud) => loaded(&mut state, Arc::new(cloud)),
-            Err(msg) => {
+            Err(e) => {
+                let msg = e.to_string();
                 error!("{msg}");
                 state.status = CloudStatus::Failed(msg);
             }
@@ -356,13 +402,13 @@ fn watch_cloud(
     };
     if let [one] = parts.as_slice() {
         let cloud = in_units(&one.0);
-        state.grid = one.2.clone();
+        state.grid = one.1.clone();
         loaded(&mut state, cloud);
         return;
     }
     // Several tiles: check their coordinate systems, merge off the main thread.
     let names: Vec<String> = state.path.iter().flatten().map(|p| p.display().to_string()).collect();
-    let crs: Vec<Option<String>> = parts.iter().map(|a| a.1.clone()).collect();
+    let crs: Vec<Option<tiles::Crs>> = parts.iter().map(|a| tiles::crs_of_projection(&a.0.projection)).collect();
     if let Err(e) = tiles::check_same_crs(&names, &crs) {
         let msg = e.to_string();
         error!("{msg}");
@@ -370,9 +416,10 @@ fn watch_cloud(
         return;
     }
     let clouds: Vec<Arc<PointCloud>> = parts.iter().map(|a| in_units(&a.0)).collect();
-    state.merge = Some(AsyncComputeTaskPool::get().spawn(async move {
-        tiles::merge(&clouds.iter().map(|c| &**c).collect::<Vec<_>>()).map_err(|e| e.to_string())
-    }));
+    state.merge = Some(
+        AsyncComputeTaskPool::get()
+            .spawn(async move { tiles::merge(&clouds.iter().map(|c| &**c).collect::<Vec<_>>()) }),
+    );
 }
 
 fn loaded(state: &mut CloudState, cloud: Arc<PointCloud>) {
@@ -425,9 +472,8 @@ fn request_scene(scenario: Res<Scenario>, mut state: ResMut<CloudState>) {
     state.scene = None;
     state.planning = None;
     state.task = Some(AsyncComputeTaskPool::get().spawn(async move {
-        let planning =
-            if filters.is_empty() { cloud } else { Arc::new(filters.apply(&cloud).map_err(|e| e.to_string())?) };
-        let scene = build_scene(&planning, &options).map_err(|e| e.to_string())?;
+        let planning = if filters.is_empty() { cloud } else { Arc::new(filters.apply(&cloud)?) };
+        let scene = build_scene(&planning, &options)?;
         Ok((scene, planning))
     }));
 }

@@ -212,12 +212,15 @@ fn is_cloud_or_map(path: &Path) -> bool {
 /// Point the scenario at another cloud (or 2D map). A cloud gets its own
 /// mission once its scene is ready (start and goal at the ends of its
 /// diagonal, no ceiling, the density analysis' step and safe distance).
-pub fn open_cloud(scenario: &mut Scenario, auto: &mut AutoMission, path: &Path) -> Result<String, String> {
+pub fn open_cloud(scenario: &mut Scenario, auto: &mut AutoMission, path: &Path) -> Result<String, EditorError> {
+    if path.is_dir() {
+        return Err(EditorError::Folder(path.display().to_string()));
+    }
     if !is_cloud_or_map(path) {
-        return Err(format!("{}: expected a .las, .laz, .ply cloud or a .bmp, .png map", path.display()));
+        return Err(EditorError::NotACloud(path.display().to_string()));
     }
     if !path.is_file() {
-        return Err(format!("{}: no such file", path.display()));
+        return Err(EditorError::Missing(path.display().to_string()));
     }
     scenario.cloud = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
     scenario.tiles.clear();
@@ -260,11 +263,14 @@ pub fn placement_from_hit(clouds: &CloudState, hit: &Point, kind: VehicleKind, h
 /// Start the headless check of `scenario` on its own thread: the scenario
 /// is written to a temporary file and run by the same function as
 /// `bto-sim headless`, so the verdict is the CLI's.
-pub fn start_check(scenario: &Scenario, asset_root: &Path) -> Result<std::thread::JoinHandle<ScenarioReport>, String> {
+pub fn start_check(
+    scenario: &Scenario,
+    asset_root: &Path,
+) -> Result<std::thread::JoinHandle<ScenarioReport>, EditorError> {
     let dir = std::env::temp_dir().join(format!("bto-sim-check-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).map_err(|e| format!("cannot write the check's scenario: {e}"))?;
+    std::fs::create_dir_all(&dir).map_err(|e| EditorError::CheckIo(e.to_string()))?;
     let path = dir.join("edited-scenario.toml");
-    scenario.save(&path, asset_root).map_err(|e| e.to_string())?;
+    scenario.save(&path, asset_root)?;
     let opts = RunOptions {
         asset_root: asset_root.to_path_buf(),
         csv_dir: None,
@@ -273,7 +279,22 @@ pub fn start_check(scenario: &Scenario, asset_root: &Path) -> Result<std::thread
     std::thread::Builder::new()
         .name("headless-check".into())
         .spawn(move || run_scenario(&path, &opts, "check.csv"))
-        .map_err(|e| format!("cannot start the check: {e}"))
+        .map_err(|e| EditorError::CheckIo(e.to_string()))
+}
+
+/// What the editor could not do.
+#[derive(Debug, thiserror::Error)]
+pub enum EditorError {
+    #[error("{0}: is a folder; open a .las, .laz, .ply cloud or a .bmp, .png map in it")]
+    Folder(String),
+    #[error("{0}: expected a .las, .laz, .ply cloud or a .bmp, .png map")]
+    NotACloud(String),
+    #[error("{0}: no such file")]
+    Missing(String),
+    #[error("cannot run the check: {0}")]
+    CheckIo(String),
+    #[error(transparent)]
+    Scenario(#[from] crate::mission::scenario::ScenarioError),
 }
 
 /// One line for a check's verdict.
@@ -303,7 +324,7 @@ fn handle_requests(
                         state.remember(path);
                         state.ok(msg);
                     }
-                    Err(e) => state.err(e),
+                    Err(e) => state.err(e.to_string()),
                 }
             }
             EditorRequest::OpenScenario(path) => match Scenario::load(path) {
@@ -332,7 +353,7 @@ fn handle_requests(
                 }
                 match start_check(&scenario, &root) {
                     Ok(h) => state.check = CheckState::Running(h),
-                    Err(e) => state.err(e),
+                    Err(e) => state.err(e.to_string()),
                 }
             }
         }

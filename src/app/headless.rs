@@ -52,7 +52,7 @@ pub struct CollisionReport {
     pub t: f64,
     pub position: [f64; 3],
     /// "contact" (rapier) or "clearance" (the monitor).
-    pub kind: String,
+    pub kind: crate::app::vehicle::monitor::CollisionKind,
     /// terrain, building, cloud points, or obstacle.
     pub with: String,
 }
@@ -68,7 +68,7 @@ pub struct ScenarioReport {
     /// One line: why it failed, or what it reached.
     pub reason: String,
     /// `no_path`, `collision`, `timeout`, `clearance`, or "" when it passed.
-    pub fail_reason: String,
+    pub fail_reason: FailReason,
     pub expected: String,
     pub reached_goal: bool,
     pub collisions: Vec<CollisionReport>,
@@ -101,7 +101,7 @@ impl ScenarioReport {
             passed: false,
             outcome: Outcome::Error,
             reason: String::new(),
-            fail_reason: String::new(),
+            fail_reason: FailReason::Unspecified,
             expected: String::new(),
             reached_goal: false,
             collisions: Vec::new(),
@@ -173,7 +173,8 @@ pub fn run_scenario(path: &Path, opts: &RunOptions, csv_name: &str) -> ScenarioR
         Err(e) => return report.error(e.to_string(), t0),
     };
     if let Some(missing) = scenario.cloud_files().into_iter().find(|c| !c.is_file()) {
-        return report.error(format!("{}: cloud {}: no such file", path.display(), missing.display()), t0);
+        let what = if missing.is_dir() { "is a folder, not a cloud file" } else { "no such file" };
+        return report.error(format!("{}: cloud {}: {what}", path.display(), missing.display()), t0);
     }
     let mut report = report;
     report.seed = scenario.params.seed;
@@ -218,7 +219,7 @@ fn judge(scenario: &Scenario, mut r: ScenarioReport, failure: Option<(FailReason
         }
         Some((why, msg)) => {
             r.outcome = Outcome::Fail;
-            r.fail_reason = why.as_str().to_string();
+            r.fail_reason = why;
             r.passed = e.outcome == ExpectOutcome::Fail && (e.reason == FailReason::Unspecified || e.reason == why);
             r.reason = if e.outcome == ExpectOutcome::Fail && !r.passed {
                 format!("expected to fail with {} but failed with {}: {msg}", e.reason.as_str(), why.as_str())
@@ -283,8 +284,8 @@ fn run_app(
             _ => {}
         }
         let sim = w.resource::<SimState>();
-        if let SimStatus::Failed(msg) = &sim.status {
-            return r.error(msg.clone(), t0);
+        if let SimStatus::Failed(e) = &sim.status {
+            return r.error(e.to_string(), t0);
         }
         if sim.status == SimStatus::Running && sim_started.is_none() {
             sim_started = Some(Instant::now());
@@ -351,7 +352,12 @@ fn run_app(
                 FailReason::Collision,
                 format!(
                     "collision ({} with {}) at t = {:.2} s at [{:.2}, {:.2}, {:.2}]",
-                    c.kind, c.with, c.t, c.position[0], c.position[1], c.position[2]
+                    c.kind,
+                    c.with_name(),
+                    c.t,
+                    c.position[0],
+                    c.position[1],
+                    c.position[2]
                 ),
             ))
         }
@@ -382,5 +388,5 @@ fn run_app(
 }
 
 fn collision_report(c: &Collision) -> CollisionReport {
-    CollisionReport { t: c.t, position: c.position, kind: c.kind.to_string(), with: c.with.to_string() }
+    CollisionReport { t: c.t, position: c.position, kind: c.kind, with: c.with_name().to_string() }
 }

@@ -609,7 +609,7 @@ fn vehicle_section(
         }
     });
     let status = match &sim.status {
-        SimStatus::Failed(e) => e.clone(),
+        SimStatus::Failed(e) => e.to_string(),
         s => format!("{s:?}"),
     };
     ui.label(status);
@@ -849,7 +849,7 @@ fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions) -
                 match sc.validate() {
                     Ok(()) => **scenario = sc,
                     Err(e) => {
-                        ui.colored_label(RED, e);
+                        ui.colored_label(RED, e.to_string());
                     }
                 }
             }

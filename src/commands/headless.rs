@@ -137,10 +137,10 @@ pub fn write_junit(path: &Path, report: &Report) -> Result<(), CliError> {
             _ => {
                 let mut st = TestCaseStatus::non_success(NonSuccessKind::Failure);
                 st.set_message(s.reason.clone());
-                st.set_type(if s.fail_reason.is_empty() {
+                st.set_type(if s.fail_reason == crate::mission::scenario::FailReason::Unspecified {
                     "unexpected_pass".to_string()
                 } else {
-                    s.fail_reason.clone()
+                    s.fail_reason.as_str().to_string()
                 });
                 st
             }

@@ -57,13 +57,10 @@ impl PlanFailure {
     fn kind_of_ground(e: &ground_plan::GroundPlanError) -> FailureKind {
         use ground_plan::GroundPlanError as G;
         match e {
-            G::OffGround { which, .. } | G::NotDrivable { which, .. } => {
-                if *which == "start" {
-                    FailureKind::Start
-                } else {
-                    FailureKind::Goal
-                }
-            }
+            G::OffGround { which, .. } | G::NotDrivable { which, .. } => match which {
+                ground_plan::End::Start => FailureKind::Start,
+                ground_plan::End::Goal => FailureKind::Goal,
+            },
             G::Grid(_) => FailureKind::Ground,
             G::Plan(p) => Self::kind_of_pipeline(p),
         }

@@ -328,8 +328,11 @@ pub enum ScenarioError {
         #[source]
         source: std::io::Error,
     },
+    /// Not TOML, or not a scenario (the toml crate's words, with the line).
     #[error("invalid scenario {path}: {reason}")]
     Invalid { path: String, reason: String },
+    #[error("invalid scenario {path}: {error}")]
+    Setting { path: String, error: SettingError },
     #[error("cannot write scenario {path}: {reason}")]
     Write { path: String, reason: String },
 }
@@ -408,7 +411,7 @@ impl Scenario {
             };
             ScenarioError::Invalid { path: name.to_string(), reason }
         })?;
-        s.validate().map_err(|reason| ScenarioError::Invalid { path: name.to_string(), reason })?;
+        s.validate().map_err(|error| ScenarioError::Setting { path: name.to_string(), error })?;
         Ok(s)
     }
 
@@ -442,117 +445,135 @@ impl Scenario {
         std::fs::write(path, text).map_err(|e| err(e.to_string()))
     }
 
-    /// The scenario's `units`, parsed (empty: the file decides).
-    pub fn units_override(&self) -> Result<bto_core::cloud::UnitsOverride, String> {
-        match &self.units {
-            None => Ok(Default::default()),
-            Some(t) => bto_core::cloud::UnitsOverride::parse(t).map_err(|_| {
-                format!("units '{t}': expected \"metre\", \"foot\" or \"us-foot\", or \"horizontal,vertical\" (e.g. \"us-foot,metre\")")
-            }),
-        }
-    }
-
-    pub fn validate(&self) -> Result<(), String> {
-        self.units_override()?;
+    pub fn validate(&self) -> Result<(), SettingError> {
+        use SettingError as E;
+        crate::mission::settings::units(self).map_err(E::Units)?;
         if self.units.is_some() && self.is_map2d() {
-            return Err("units: a 2D map is in pixels (only point clouds have units)".into());
+            return Err(E::MapUnits);
         }
         if !self.tiles.is_empty() && self.is_map2d() {
-            return Err("tiles: a 2D map cannot have tiles (only point clouds can)".into());
+            return Err(E::MapTiles);
         }
         for t in &self.tiles {
             let ext = t.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
             if !["las", "laz", "ply"].contains(&ext.as_str()) {
-                return Err(format!("tiles: {} is not a .las, .laz or .ply file", t.display()));
+                return Err(E::TileFormat(t.display().to_string()));
             }
         }
         for (what, p) in [("start", self.start), ("goal", self.goal)] {
             if !p.iter().all(|v| v.is_finite()) {
-                return Err(format!("{what} has a non-finite coordinate"));
+                return Err(E::NonFiniteCoordinate(what));
             }
         }
         let p = &self.params;
-        let pos = |what: &str, v: Option<f64>| match v {
-            Some(x) if !(x.is_finite() && x > 0.0) => Err(format!("{what} must be positive, got {x}")),
+        let pos = |key: &'static str, v: Option<f64>| match v {
+            Some(value) if !(value.is_finite() && value > 0.0) => Err(E::NotPositive { key, value }),
             _ => Ok(()),
+        };
+        let non_negative = |key: &'static str, value: f64| {
+            if value.is_finite() && value >= 0.0 { Ok(()) } else { Err(E::Negative { key, value }) }
+        };
+        let within = |key: &'static str, value: f64, min: f64, max: f64| {
+            if (min..=max).contains(&value) { Ok(()) } else { Err(E::OutOfRange { key, min, max, value }) }
         };
         pos("params.step", p.step)?;
         pos("params.safe_distance", p.safe_distance)?;
         if p.time_limit.is_nan() || p.time_limit <= 0.0 {
-            return Err(format!("params.time_limit must be positive (or inf), got {}", p.time_limit));
+            return Err(E::NotPositive { key: "params.time_limit", value: p.time_limit });
         }
         pos("params.threshold", p.threshold)?;
         pos("params.voxel", p.voxel)?;
         pos("params.solid_resolution", p.solid_resolution)?;
         pos("params.spline_spacing", p.spline_spacing)?;
-        if !(0.0..=1.0).contains(&p.goal_bias) {
-            return Err(format!("params.goal_bias must lie in [0, 1], got {}", p.goal_bias));
-        }
+        within("params.goal_bias", p.goal_bias, 0.0, 1.0)?;
+        within("params.random_prob", p.random_prob, 0.0, 1.0)?;
         if !p.height_threshold.is_finite() {
-            return Err(format!("params.height_threshold must be a finite number, got {}", p.height_threshold));
+            return Err(E::NotFinite { key: "params.height_threshold", value: p.height_threshold });
         }
         if let Some([k, f]) = p.outliers
             && !(k >= 1.0 && k.fract() == 0.0 && f.is_finite() && f > 0.0)
         {
-            return Err(format!(
-                "params.outliers: expected [k, std_factor] with a whole k ≥ 1 and a positive factor, got [{k}, {f}]"
-            ));
+            return Err(E::Outliers { k, factor: f });
         }
-        if !(p.vehicle_radius.is_finite() && p.vehicle_radius >= 0.0) {
-            return Err(format!("params.vehicle_radius must be ≥ 0, got {}", p.vehicle_radius));
-        }
-        if !(p.headroom.is_finite() && p.headroom >= 0.0) {
-            return Err(format!("params.headroom must be ≥ 0, got {}", p.headroom));
-        }
+        non_negative("params.vehicle_radius", p.vehicle_radius)?;
+        non_negative("params.headroom", p.headroom)?;
         if p.max_iters == 0 {
-            return Err("params.max_iters must be at least 1".into());
-        }
-        if !(0.0..=1.0).contains(&p.random_prob) {
-            return Err(format!("params.random_prob must lie in [0, 1], got {}", p.random_prob));
+            return Err(E::NoIterations);
         }
         if let Some(c) = p.crop
             && !(c.iter().all(|v| v.is_finite()) && c[0] < c[3] && c[1] < c[4] && c[2] < c[5])
         {
-            return Err("params.crop: the minimum corner must lie below the maximum corner".into());
+            return Err(E::CropCorners);
         }
         if let Some(z) = p.max_altitude
             && !z.is_finite()
         {
-            return Err("params.max_altitude must be a finite number".into());
+            return Err(E::NotFinite { key: "params.max_altitude", value: z });
         }
         let v = &self.vehicle;
-        v.quadrotor.validate()?;
-        v.rover.validate()?;
-        for (what, x) in [
-            ("vehicle.pursuit.lookahead_gain", v.pursuit.lookahead_gain),
-            ("vehicle.pursuit.speed_kp", v.pursuit.speed_kp),
-            ("vehicle.pursuit.speed_ki", v.pursuit.speed_ki),
-        ] {
-            if !(x.is_finite() && x >= 0.0) {
-                return Err(format!("{what} must be ≥ 0, got {x}"));
-            }
-        }
+        v.quadrotor.validate().map_err(|error| E::Vehicle { table: "vehicle.quadrotor", error })?;
+        v.rover.validate().map_err(|error| E::Vehicle { table: "vehicle.rover", error })?;
+        non_negative("vehicle.pursuit.lookahead_gain", v.pursuit.lookahead_gain)?;
+        non_negative("vehicle.pursuit.speed_kp", v.pursuit.speed_kp)?;
+        non_negative("vehicle.pursuit.speed_ki", v.pursuit.speed_ki)?;
         pos("vehicle.pursuit.lookahead_min", Some(v.pursuit.lookahead_min))?;
-        self.limits().validate().map_err(|e| e.to_string())?;
+        self.limits().validate().map_err(E::Limits)?;
         let e = &self.expect;
         pos("expect.goal_tolerance", Some(e.goal_tolerance))?;
         pos("expect.sim_time_limit", Some(e.sim_time_limit))?;
-        if !(e.min_clearance.is_finite() && e.min_clearance >= 0.0) {
-            return Err(format!("expect.min_clearance must be ≥ 0, got {}", e.min_clearance));
-        }
+        non_negative("expect.min_clearance", e.min_clearance)?;
         if e.outcome == ExpectOutcome::Pass && e.reason != FailReason::Unspecified {
-            return Err("expect.reason is only meaningful with expect.outcome = \"fail\"".into());
+            return Err(E::ReasonWithoutFail);
         }
         if self.is_map2d() {
             if v.kind != VehicleKind::None {
-                return Err("a 2D map plans only: set vehicle.kind = \"none\"".into());
+                return Err(E::MapVehicle);
             }
             if self.start[2] != 0.0 || self.goal[2] != 0.0 {
-                return Err("a 2D map takes start and goal as [x, y]".into());
+                return Err(E::MapPoints);
             }
         }
         Ok(())
     }
+}
+
+/// A scenario setting that cannot be used; the message names its key.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SettingError {
+    #[error("{key} must be positive, got {value}")]
+    NotPositive { key: &'static str, value: f64 },
+    #[error("{key} must be ≥ 0, got {value}")]
+    Negative { key: &'static str, value: f64 },
+    #[error("{key} must lie in [{min}, {max}], got {value}")]
+    OutOfRange { key: &'static str, min: f64, max: f64, value: f64 },
+    #[error("{key} must be a finite number, got {value}")]
+    NotFinite { key: &'static str, value: f64 },
+    #[error("{0} has a non-finite coordinate")]
+    NonFiniteCoordinate(&'static str),
+    #[error("params.max_iters must be at least 1")]
+    NoIterations,
+    #[error("params.crop: the minimum corner must lie below the maximum corner")]
+    CropCorners,
+    #[error("params.outliers: expected [k, std_factor] with a whole k ≥ 1 and a positive factor, got [{k}, {factor}]")]
+    Outliers { k: f64, factor: f64 },
+    #[error("{table}.{error}")]
+    Vehicle { table: &'static str, error: bto_core::vehicle::ParamError },
+    #[error("{0}")]
+    Limits(bto_core::vehicle::TrajectoryError),
+    #[error("{0}")]
+    Units(crate::mission::settings::SettingsError),
+    #[error("expect.reason is only meaningful with expect.outcome = \"fail\"")]
+    ReasonWithoutFail,
+    #[error("a 2D map plans only: set vehicle.kind = \"none\"")]
+    MapVehicle,
+    #[error("a 2D map takes start and goal as [x, y]")]
+    MapPoints,
+    #[error("tiles: a 2D map cannot have tiles (only point clouds can)")]
+    MapTiles,
+    #[error("tiles: {0} is not a .las, .laz or .ply file")]
+    TileFormat(String),
+    #[error("units: a 2D map is in pixels (only point clouds have units)")]
+    MapUnits,
 }
 
 /// The dotted key whose line holds byte `at` (`params.seed`), if that line
@@ -690,15 +711,21 @@ mod tests {
     fn invalid_values_are_rejected_with_reasons() {
         let mut s = Scenario::default_delft();
         s.params.step = Some(-1.0);
-        assert!(s.validate().unwrap_err().contains("step"));
+        assert_eq!(s.validate(), Err(SettingError::NotPositive { key: "params.step", value: -1.0 }));
         s.params.step = None;
         s.start[0] = f64::NAN;
-        assert!(s.validate().unwrap_err().contains("start"));
+        assert_eq!(s.validate(), Err(SettingError::NonFiniteCoordinate("start")));
         let mut s = Scenario::default_delft();
         s.trajectory.max_speed = Some(0.0);
-        assert!(s.validate().unwrap_err().contains("max_speed"));
+        assert!(matches!(s.validate(), Err(SettingError::Limits(_))));
         let mut s = Scenario::default_delft();
         s.expect.reason = FailReason::NoPath;
-        assert!(s.validate().unwrap_err().contains("expect.reason"));
+        assert_eq!(s.validate(), Err(SettingError::ReasonWithoutFail));
+        let mut s = Scenario::default_delft();
+        s.vehicle.quadrotor.mass = 0.0;
+        assert!(matches!(s.validate(), Err(SettingError::Vehicle { table: "vehicle.quadrotor", .. })));
+        let mut s = Scenario::default_delft();
+        s.units = Some("furlong".into());
+        assert!(matches!(s.validate(), Err(SettingError::Units(_))));
     }
 }

@@ -154,6 +154,10 @@ fn truncated_laz_is_an_error_not_a_panic() {
         let r = load_bytes(bytes[..cut].to_vec(), "cut.laz");
         assert!(r.is_err(), "a LAZ cut at {cut} bytes loaded");
     }
+    // Cut inside the points: named as a truncated file, not by the LAZ
+    // decoder's I/O error.
+    let r = load_bytes(bytes[..bytes.len() / 2].to_vec(), "cut.laz");
+    assert!(matches!(r, Err(CloudError::EndsEarly { .. } | CloudError::Truncated { .. })), "{:?}", r.map(|c| c.len()));
 }
 
 fn ply_ascii(n_claimed: usize, rows: &[&str], extra_header: &str) -> Vec<u8> {

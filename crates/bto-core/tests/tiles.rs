@@ -112,7 +112,7 @@ fn tiles_in_different_coordinate_systems_are_an_error_naming_both() {
     let a = las_with_epsg("rd.las", 28992, 85_000.0);
     let b = las_with_epsg("rd2.las", 28992, 85_100.0);
     let c = las_with_epsg("utm.las", 25832, 85_200.0);
-    assert_eq!(crs_of_file(&a).unwrap().as_deref(), Some("EPSG:28992"));
+    assert_eq!(crs_of_file(&a).unwrap().map(|c| c.0).as_deref(), Some("EPSG:28992"));
     assert_eq!(load_tiles(&[a.clone(), b.clone()], None).unwrap().len(), 100);
     let e = load_tiles(&[a.clone(), b, c.clone()], None).unwrap_err();
     assert!(matches!(e, CloudError::CrsMismatch { .. }), "{e}");

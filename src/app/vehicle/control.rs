@@ -13,7 +13,9 @@ use bto_core::vehicle::{
 use bto_core::{Point, StageName};
 
 use super::colliders::spawn_obstacles;
-use super::{Mission, PHYSICS_HZ, ResetSimulation, SimEntity, SimState, SimStatus, SimulateRequest, VehicleBody};
+use super::{
+    Mission, MissionError, PHYSICS_HZ, ResetSimulation, SimEntity, SimState, SimStatus, SimulateRequest, VehicleBody,
+};
 use crate::app::planning::{PlanState, PlanStatus};
 use crate::app::{from_bevy_quat, from_bevy_vec, to_bevy, to_bevy_quat, to_bevy_vec};
 use crate::mission::scenario::Scenario;
@@ -110,20 +112,17 @@ pub fn start_or_reset(
     }
 }
 
-fn mission(plan: &PlanState, scenario: &Scenario) -> Result<Mission, String> {
+fn mission(plan: &PlanState, scenario: &Scenario) -> Result<Mission, MissionError> {
     let kind = scenario.vehicle.kind;
     if scenario.is_map2d() {
-        return Err("2D maps are planned, not flown: the vehicles fly point clouds".into());
+        return Err(MissionError::Map2d);
     }
     if kind == VehicleKind::None {
-        return Err("the scenario has no vehicle (vehicle.kind = \"none\")".into());
+        return Err(MissionError::NoVehicle);
     }
-    let outcome = plan.outcome.as_ref().filter(|_| plan.status == PlanStatus::Done).ok_or("no finished plan")?;
-    let stage = outcome
-        .result
-        .stage(StageName::Smoothed)
-        .ok_or_else(|| "the plan has no smoothed path to follow".to_string())?;
-    let trajectory = Trajectory::new(&stage.points, scenario.limits()).map_err(|e| e.to_string())?;
+    let outcome = plan.outcome.as_ref().filter(|_| plan.status == PlanStatus::Done).ok_or(MissionError::NoPlan)?;
+    let stage = outcome.result.stage(StageName::Smoothed).ok_or(MissionError::NoSmoothedPath)?;
+    let trajectory = Trajectory::new(&stage.points, scenario.limits())?;
     let v = &scenario.vehicle;
     let body_radius = match kind {
         VehicleKind::Rover => v.rover.half_width(),

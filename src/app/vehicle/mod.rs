@@ -66,7 +66,22 @@ pub enum SimStatus {
     Running,
     Finished(SimEnd),
     /// The plan could not be turned into a trajectory or a vehicle.
-    Failed(String),
+    Failed(MissionError),
+}
+
+/// Why a plan cannot be flown or driven.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MissionError {
+    #[error("2D maps are planned, not flown: the vehicles fly point clouds")]
+    Map2d,
+    #[error("the scenario has no vehicle (vehicle.kind = \"none\")")]
+    NoVehicle,
+    #[error("no finished plan")]
+    NoPlan,
+    #[error("the plan has no smoothed path to follow")]
+    NoSmoothedPath,
+    #[error("{0}")]
+    Trajectory(#[from] bto_core::vehicle::TrajectoryError),
 }
 
 /// What a simulation flies or drives, in the cloud's local frame.
@@ -120,11 +135,14 @@ pub struct SimEntity;
 pub struct VehicleBody;
 
 /// An obstacle collider (contact with it is a collision), and what it is.
-#[derive(Component, Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Component, Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub enum Obstacle {
+    #[serde(rename = "terrain")]
     Terrain,
+    #[serde(rename = "building")]
     Buildings,
     /// The cloud's points as voxels.
+    #[serde(rename = "cloud points")]
     Points,
 }
 

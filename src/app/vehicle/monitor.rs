@@ -40,11 +40,36 @@ pub struct Collision {
     pub t: f64,
     /// File coordinates.
     pub position: [f64; 3],
-    /// "contact" or "clearance".
-    pub kind: &'static str,
-    /// What was hit: terrain, building, cloud points (contacts), or
-    /// "obstacle" (clearance).
-    pub with: &'static str,
+    pub kind: CollisionKind,
+    /// What was touched (contacts); `None`: the clearance fell below the
+    /// vehicle's size near some obstacle.
+    pub with: Option<super::Obstacle>,
+}
+
+impl Collision {
+    /// What was hit, as reports name it: terrain, building, cloud points, or obstacle.
+    pub fn with_name(&self) -> &'static str {
+        self.with.map_or("obstacle", super::Obstacle::name)
+    }
+}
+
+/// How a collision was detected.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CollisionKind {
+    /// A rapier contact with an obstacle's collider.
+    Contact,
+    /// The monitor's clearance fell below the vehicle's size.
+    Clearance,
+}
+
+impl std::fmt::Display for CollisionKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            CollisionKind::Contact => "contact",
+            CollisionKind::Clearance => "clearance",
+        })
+    }
 }
 
 /// The run in numbers.
@@ -142,10 +167,20 @@ pub fn sense(
     };
     let mut end = None;
     if let Some(o) = touched {
-        sim.collisions.push(Collision { t: time, position: file(&position), kind: "contact", with: o.name() });
+        sim.collisions.push(Collision {
+            t: time,
+            position: file(&position),
+            kind: CollisionKind::Contact,
+            with: Some(o),
+        });
     }
     if clearance < m.body_radius {
-        sim.collisions.push(Collision { t: time, position: file(&position), kind: "clearance", with: "obstacle" });
+        sim.collisions.push(Collision {
+            t: time,
+            position: file(&position),
+            kind: CollisionKind::Clearance,
+            with: None,
+        });
     }
     if !sim.collisions.is_empty() {
         end = Some(SimEnd::Collision);
@@ -173,10 +208,10 @@ pub fn sense(
 /// Telemetry as CSV: positions (`x,y,z`, `ref_x,ref_y,ref_z`) in file
 /// coordinates and units, velocities, clearance and tracking error in
 /// metres (per second), then the vehicle's commands.
-pub fn write_telemetry_csv(path: &std::path::Path, sim: &SimState) -> Result<(), String> {
+pub fn write_telemetry_csv(path: &std::path::Path, sim: &SimState) -> Result<(), csv::Error> {
     let frame = sim.mission.as_ref().map_or(bto_core::cloud::Frame::from([0.0; 3]), |m| m.cloud.frame());
     let to_file = |p: &Point| Point::from(frame.to_file([p.x, p.y, p.z]));
-    let mut w = csv::Writer::from_path(path).map_err(|e| e.to_string())?;
+    let mut w = csv::Writer::from_path(path)?;
     w.write_record([
         "t",
         "x",
@@ -197,8 +232,7 @@ pub fn write_telemetry_csv(path: &std::path::Path, sim: &SimState) -> Result<(),
         "steer",
         "engine_force",
         "speed",
-    ])
-    .map_err(|e| e.to_string())?;
+    ])?;
     for s in &sim.telemetry {
         let p = to_file(&s.position);
         let r = to_file(&s.reference);
@@ -224,7 +258,8 @@ pub fn write_telemetry_csv(path: &std::path::Path, sim: &SimState) -> Result<(),
             s.engine,
             s.speed,
         ];
-        w.write_record(row.iter().map(|x| format!("{x:.4}"))).map_err(|e| e.to_string())?;
+        w.write_record(row.iter().map(|x| format!("{x:.4}")))?;
     }
-    w.flush().map_err(|e| e.to_string())
+    w.flush()?;
+    Ok(())
 }

@@ -142,7 +142,7 @@ pub fn source_quantization(path: &Path) -> Result<Option<Quantization>, CloudErr
 /// coordinate system, so that converting loses nothing; plus a warning
 /// when the source names its system by GeoTIFF keys, which LAS 1.4 point
 /// formats 6-10 cannot carry (the output then has none).
-pub fn options_for_source(path: &Path) -> Result<(CopcWriteOptions, Option<String>), CloudError> {
+pub fn options_for_source(path: &Path) -> Result<(CopcWriteOptions, Option<CopcWarning>), CloudError> {
     let mut opts = CopcWriteOptions::default();
     if let Some((scale, offset)) = source_quantization(path)? {
         opts.scale = scale;
@@ -151,17 +151,20 @@ pub fn options_for_source(path: &Path) -> Result<(CopcWriteOptions, Option<Strin
         if let Some(wkt) = super::tiles::projection_vlr(&vlrs, 2112) {
             opts.wkt = Some(wkt.data.clone());
         } else if super::tiles::projection_vlr(&vlrs, 34735).is_some() {
-            let crs = super::tiles::crs_of_vlrs(&vlrs).unwrap_or_else(|| "GeoTIFF keys".into());
-            let name = path.display();
-            return Ok((
-                opts,
-                Some(format!(
-                    "{name} names its coordinate system ({crs}) by GeoTIFF keys, which COPC (LAS 1.4 point format 6/7) cannot carry: the output has none (a units-only WKT where the units are not metres); assign it with e.g. PDAL's a_srs"
-                )),
-            ));
+            let crs = super::tiles::crs_of_vlrs(&vlrs).map_or_else(|| "GeoTIFF keys".into(), |c| c.0);
+            return Ok((opts, Some(CopcWarning::GeotiffKeysDropped { file: path.display().to_string(), crs })));
         }
     }
     Ok((opts, None))
+}
+
+/// What a COPC output loses of its source.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum CopcWarning {
+    #[error(
+        "{file} names its coordinate system ({crs}) by GeoTIFF keys, which COPC (LAS 1.4 point format 6/7) cannot carry: the output has none (a units-only WKT where the units are not metres); assign it with e.g. PDAL's a_srs"
+    )]
+    GeotiffKeysDropped { file: String, crs: String },
 }
 
 /// Read a COPC file: every node, or only the nodes that meet `region`, and
@@ -438,15 +441,16 @@ pub fn write_copc(path: &Path, cloud: &PointCloud, opts: &CopcWriteOptions) -> R
     // The coordinate system as WKT (LAS 1.4 point formats 6-10 carry no
     // GeoTIFF keys): the source's, else one stating only the units, so that
     // a cloud in feet is never read back as metres.
-    let wkt: Option<Vec<u8>> =
-        opts.wkt.clone().or_else(|| cloud.projection.record(super::Projection::WKT).map(<[u8]>::to_vec)).or_else(
-            || {
-                (!cloud.units.is_metres()).then(|| {
-                    let name = super::tiles::crs_of_projection(&cloud.projection).unwrap_or_else(|| "unknown".into());
-                    super::Projection::from_wkt(&super::units::local_wkt_for(&cloud.units, &name)).records[0].1.clone()
-                })
-            },
-        );
+    let wkt: Option<Vec<u8>> = opts
+        .wkt
+        .clone()
+        .or_else(|| cloud.projection.record(super::Projection::WKT).map(<[u8]>::to_vec))
+        .or_else(|| {
+            (!cloud.units.is_metres()).then(|| {
+                let name = super::tiles::crs_of_projection(&cloud.projection).map_or_else(|| "unknown".into(), |c| c.0);
+                super::Projection::from_wkt(&super::units::local_wkt_for(&cloud.units, &name)).records[0].1.clone()
+            })
+        });
     let transforms = Vector {
         x: Transform { scale: scale[0], offset: offset[0] },
         y: Transform { scale: scale[1], offset: offset[1] },

@@ -376,7 +376,8 @@ fn read_checked<R: Read + Seek + Send + Sync + 'static>(
 ) -> Result<PointCloud, CloudError> {
     let scale = file.units.scale();
     let las_err = |e: las::Error| CloudError::Las { path: name.to_string(), reason: e.to_string() };
-    let mut reader = Reader::new(read).map_err(las_err)?;
+    let mut reader = Reader::new(read)
+        .map_err(|e| if ends_early(&e) { CloudError::EndsEarly { path: name.to_string() } } else { las_err(e) })?;
     let claimed = reader.header().number_of_points();
     if claimed == 0 {
         return Err(CloudError::Empty { path: name.to_string() });
@@ -422,17 +423,11 @@ fn read_checked<R: Read + Seek + Send + Sync + 'static>(
             let got = match reader.fill_points(n, &mut buffers[filled]) {
                 Ok(got) => got,
                 Err(e) => {
-                    let msg = e.to_string();
-                    stop = Some(
-                        if msg.contains("failed to fill whole buffer")
-                            || msg.contains("UnexpectedEof")
-                            || msg.contains("end of file")
-                        {
-                            CloudError::Truncated { path: name.to_string(), claimed, found: queued }
-                        } else {
-                            las_err(e)
-                        },
-                    );
+                    stop = Some(if ends_early(&e) {
+                        CloudError::Truncated { path: name.to_string(), claimed, found: queued }
+                    } else {
+                        las_err(e)
+                    });
                     break;
                 }
             };
@@ -467,6 +462,15 @@ fn read_checked<R: Read + Seek + Send + Sync + 'static>(
         }
     }
     Ok(cols.into_cloud(origin, file))
+}
+
+/// Did reading stop at the end of the file (a truncated file)?
+fn ends_early(e: &las::Error) -> bool {
+    let io = match e {
+        las::Error::Io(io) | las::Error::LasZipError(laz::LasZipError::IoError(io)) => Some(io),
+        _ => None,
+    };
+    io.is_some_and(|io| io.kind() == std::io::ErrorKind::UnexpectedEof)
 }
 
 /// Append the batches of `group`, in order, converted on one thread each

@@ -164,6 +164,8 @@ pub enum CloudError {
     Ply { path: String, reason: String },
     #[error("{path}: the header claims {claimed} points but the file holds only {found}")]
     Truncated { path: String, claimed: u64, found: u64 },
+    #[error("{path}: the file ends before its header, tables or points do (a truncated copy or download?)")]
+    EndsEarly { path: String },
     #[error("{path}: the cloud is empty (0 points)")]
     Empty { path: String },
     #[error("{path}: no point lies in the region {region} (x0,y0,x1,y1 in the file's coordinates)")]

@@ -92,7 +92,7 @@ pub fn load_tiles_in(
 ) -> Result<LoadedTiles, CloudError> {
     let files = expand_cloud_paths(paths)?;
     // One look at each file's VLRs: its coordinate system, and whether it is COPC.
-    let mut crs: Vec<Option<String>> = Vec::with_capacity(files.len());
+    let mut crs: Vec<Option<Crs>> = Vec::with_capacity(files.len());
     let mut copc: Vec<bool> = Vec::with_capacity(files.len());
     // Metres per horizontal unit of each file (the region is in the first's).
     let mut metres: Vec<f64> = Vec::with_capacity(files.len());
@@ -175,9 +175,20 @@ pub fn crop_to_region(mut cloud: PointCloud, region: &Region) -> Option<PointClo
     (!cloud.points.is_empty()).then_some(cloud)
 }
 
+/// A coordinate system as a file names it: `EPSG:n` (GeoTIFF keys or a
+/// WKT's outermost code), else the WKT text or the user-defined keys.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Crs(pub String);
+
+impl std::fmt::Display for Crs {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
 /// Refuse tiles that name different coordinate systems.
-pub fn check_same_crs(names: &[String], crs: &[Option<String>]) -> Result<(), CloudError> {
-    let mut first: Option<(usize, &String)> = None;
+pub fn check_same_crs(names: &[String], crs: &[Option<Crs>]) -> Result<(), CloudError> {
+    let mut first: Option<(usize, &Crs)> = None;
     for (k, c) in crs.iter().enumerate() {
         let Some(c) = c else { continue };
         match first {
@@ -185,9 +196,9 @@ pub fn check_same_crs(names: &[String], crs: &[Option<String>]) -> Result<(), Cl
             Some((j, fc)) if fc != c => {
                 return Err(CloudError::CrsMismatch {
                     a: names[j].clone(),
-                    a_crs: fc.clone(),
+                    a_crs: fc.0.clone(),
                     b: names[k].clone(),
-                    b_crs: c.clone(),
+                    b_crs: c.0.clone(),
                 });
             }
             _ => {}
@@ -281,12 +292,12 @@ pub fn units_of_files(files: &[PathBuf], units: &UnitsOverride) -> Result<super:
 
 /// The coordinate system a file names, if any: `EPSG:n` from GeoTIFF keys,
 /// else the WKT text. PLY files name none.
-pub fn crs_of_file(path: &Path) -> Result<Option<String>, CloudError> {
+pub fn crs_of_file(path: &Path) -> Result<Option<Crs>, CloudError> {
     Ok(file_vlrs(path)?.and_then(|v| crs_of_vlrs(&v)))
 }
 
 /// The coordinate system named by a cloud's records (as [`crs_of_file`]).
-pub fn crs_of_projection(p: &Projection) -> Option<String> {
+pub fn crs_of_projection(p: &Projection) -> Option<Crs> {
     let vlrs: Vec<RawVlr> = p
         .records
         .iter()
@@ -296,7 +307,7 @@ pub fn crs_of_projection(p: &Projection) -> Option<String> {
 }
 
 /// See [`crs_of_file`]; `read` is a whole LAS/LAZ file.
-pub fn crs_of<R: Read + Seek>(read: &mut R, name: &str) -> Result<Option<String>, CloudError> {
+pub fn crs_of<R: Read + Seek>(read: &mut R, name: &str) -> Result<Option<Crs>, CloudError> {
     Ok(crs_of_vlrs(&super::las_io::read_vlrs(read, name)?))
 }
 
@@ -305,13 +316,13 @@ pub(crate) fn projection_vlr(vlrs: &[RawVlr], record_id: u16) -> Option<&RawVlr>
     vlrs.iter().find(|v| v.user == "LASF_Projection" && v.record_id == record_id)
 }
 
-pub(crate) fn crs_of_vlrs(vlrs: &[RawVlr]) -> Option<String> {
+pub(crate) fn crs_of_vlrs(vlrs: &[RawVlr]) -> Option<Crs> {
     if let Some(keys) = projection_vlr(vlrs, 34735) {
         let w: Vec<u16> = keys.data.chunks_exact(2).map(|c| u16::from_le_bytes([c[0], c[1]])).collect();
         // Header (4 values), then (key, location, count, value) per key.
         for e in w.get(4..).unwrap_or(&[]).chunks_exact(4) {
             if (e[0] == 3072 || e[0] == 2048) && e[1] == 0 && e[3] != 0 && e[3] != 32767 {
-                return Some(format!("EPSG:{}", e[3]));
+                return Some(Crs(format!("EPSG:{}", e[3])));
             }
         }
         // A user-defined system: its keys, less the units (tiles of one
@@ -323,11 +334,11 @@ pub(crate) fn crs_of_vlrs(vlrs: &[RawVlr]) -> Option<String> {
             .filter(|e| ![3076, 3077, 4099].contains(&e[0]))
             .map(|e| format!("{}={}", e[0], e[3]))
             .collect();
-        return Some(format!("GeoTIFF keys [{}]", named.join(", ")));
+        return Some(Crs(format!("GeoTIFF keys [{}]", named.join(", "))));
     }
     let wkt = projection_vlr(vlrs, 2112)?;
     let text = String::from_utf8_lossy(&wkt.data).trim_end_matches('\0').trim().to_string();
-    (!text.is_empty()).then(|| wkt_epsg(&text).map_or(text, |c| format!("EPSG:{c}")))
+    (!text.is_empty()).then(|| Crs(wkt_epsg(&text).map_or(text, |c| format!("EPSG:{c}"))))
 }
 
 /// The outermost EPSG code of a WKT 1 (`AUTHORITY["EPSG","28992"]`, the
@@ -369,15 +380,15 @@ mod tests {
         };
         let (m, ft) = (crs_of_vlrs(&vlr(LinearUnit::Metre, None)), crs_of_vlrs(&vlr(LinearUnit::Foot, None)));
         assert_eq!(m, ft);
-        assert_eq!(crs_of_vlrs(&vlr(LinearUnit::Foot, Some(2229))).as_deref(), Some("EPSG:2229"));
+        assert_eq!(crs_of_vlrs(&vlr(LinearUnit::Foot, Some(2229))), Some(Crs("EPSG:2229".into())));
     }
 
     #[test]
     fn different_systems_are_an_error_naming_both_files() {
         let names = vec!["a.laz".to_string(), "b.ply".to_string(), "c.laz".to_string()];
-        let same = [Some("EPSG:28992".to_string()), None, Some("EPSG:28992".to_string())];
+        let same = [Some(Crs("EPSG:28992".into())), None, Some(Crs("EPSG:28992".into()))];
         assert!(check_same_crs(&names, &same).is_ok());
-        let diff = [Some("EPSG:28992".to_string()), None, Some("EPSG:25832".to_string())];
+        let diff = [Some(Crs("EPSG:28992".into())), None, Some(Crs("EPSG:25832".into()))];
         let e = check_same_crs(&names, &diff).unwrap_err().to_string();
         assert!(e.contains("a.laz") && e.contains("c.laz") && e.contains("EPSG:25832"), "{e}");
     }

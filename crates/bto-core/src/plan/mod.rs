@@ -254,9 +254,9 @@ pub struct PlanOutput {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlanError {
     #[error("start {} {reason}", fmt_point(point, *dim))]
-    BadStart { point: Point, dim: usize, reason: String },
+    BadStart { point: Point, dim: usize, reason: crate::world::Invalid },
     #[error("goal {} {reason}", fmt_point(point, *dim))]
-    BadGoal { point: Point, dim: usize, reason: String },
+    BadGoal { point: Point, dim: usize, reason: crate::world::Invalid },
     #[error("invalid planner parameter: {0}")]
     BadParam(String),
 }
@@ -300,7 +300,11 @@ pub fn validate_query<W: CollisionWorld + ?Sized>(
         return Err(PlanError::BadGoal { point: *goal, dim: world.dim(), reason });
     }
     if (start - goal).norm() < 1e-9 {
-        return Err(PlanError::BadGoal { point: *goal, dim: world.dim(), reason: "coincides with the start".into() });
+        return Err(PlanError::BadGoal {
+            point: *goal,
+            dim: world.dim(),
+            reason: crate::world::Invalid::CoincidesWithStart,
+        });
     }
     Ok(())
 }

@@ -14,6 +14,22 @@ use super::rover::RoverParams;
 /// A rover's start or goal may lie this far above or below the terrain, m.
 pub const GROUND_Z_TOLERANCE: f64 = 2.0;
 
+/// Which end of a mission.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum End {
+    Start,
+    Goal,
+}
+
+impl std::fmt::Display for End {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            End::Start => "start",
+            End::Goal => "goal",
+        })
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GroundPlanError {
     #[error(transparent)]
@@ -21,9 +37,9 @@ pub enum GroundPlanError {
     #[error(
         "the rover's {which} must lie on the ground: its z is {z:.2} but the terrain there is at {ground:.2} (at most {GROUND_Z_TOLERANCE} m apart)"
     )]
-    OffGround { which: &'static str, z: f64, ground: f64 },
+    OffGround { which: End, z: f64, ground: f64 },
     #[error("the rover's {which} {reason}{}", nearest.map_or(String::new(), |q| format!("; the nearest drivable point is ({:.2}, {:.2}, {:.2})", q.x, q.y, q.z)))]
-    NotDrivable { which: &'static str, reason: String, nearest: Option<Point> },
+    NotDrivable { which: End, reason: crate::world::Invalid, nearest: Option<Point> },
     #[error(transparent)]
     Plan(#[from] PipelineError),
 }
@@ -87,14 +103,14 @@ pub fn plan_on_ground(
     params: &PipelineParams,
     control: &Control<'_>,
 ) -> Result<PipelineResult, GroundPlanError> {
-    for (which, p) in [("start", start), ("goal", goal)] {
+    for (which, p) in [(End::Start, start), (End::Goal, goal)] {
         let ground = grid.ground_at(p.x, p.y);
         let off = (p.z - ground).abs();
         if off.is_nan() || off > GROUND_Z_TOLERANCE {
             return Err(GroundPlanError::OffGround { which, z: p.z, ground });
         }
     }
-    for (which, p) in [("start", start), ("goal", goal)] {
+    for (which, p) in [(End::Start, start), (End::Goal, goal)] {
         if let Some(reason) = grid.why_blocked(&p) {
             return Err(GroundPlanError::NotDrivable { which, reason, nearest: grid.nearest_drivable(&p, 25.0) });
         }

@@ -75,10 +75,9 @@ impl QuadParams {
         Matrix3::from_diagonal(&Vector3::from(self.inertia))
     }
 
-    pub fn validate(&self) -> Result<(), String> {
-        let pos = |what: &str, v: f64| {
-            if v.is_finite() && v > 0.0 { Ok(()) } else { Err(format!("vehicle.{what} must be positive, got {v}")) }
-        };
+    pub fn validate(&self) -> Result<(), super::ParamError> {
+        use super::ParamError;
+        let pos = |field: &str, v: f64| ParamError::positive(field, v);
         pos("mass", self.mass)?;
         for (i, j) in self.inertia.iter().enumerate() {
             pos(&format!("inertia[{i}]"), *j)?;
@@ -90,21 +89,21 @@ impl QuadParams {
         pos("motor_tau_up", self.motor_tau_up)?;
         pos("motor_tau_down", self.motor_tau_down)?;
         pos("max_tilt_deg", self.max_tilt_deg)?;
-        if !(self.prop_radius.is_finite() && self.prop_radius >= 0.0) {
-            return Err(format!("vehicle.prop_radius must be ≥ 0, got {}", self.prop_radius));
-        }
+        ParamError::non_negative("prop_radius", self.prop_radius)?;
         if !(self.rotor_min.is_finite() && (0.0..self.rotor_max).contains(&self.rotor_min)) {
-            return Err(format!("vehicle.rotor_min must lie in [0, rotor_max), got {}", self.rotor_min));
+            return Err(ParamError::OutOfRange {
+                field: "rotor_min",
+                min: 0.0,
+                max: self.rotor_max,
+                value: self.rotor_min,
+            });
         }
-        if self.drag.iter().any(|d| !(d.is_finite() && *d >= 0.0)) {
-            return Err("vehicle.drag must be ≥ 0 on every axis".into());
+        for (k, d) in self.drag.iter().enumerate() {
+            ParamError::non_negative(format!("drag[{k}]"), *d)?;
         }
         let hover = self.mass * GRAVITY / (4.0 * self.k_thrust * self.rotor_max * self.rotor_max);
         if hover >= 0.9 {
-            return Err(format!(
-                "the rotors cannot lift this vehicle: hover needs {:.0} % of full thrust (at most 90 %)",
-                hover * 100.0
-            ));
+            return Err(super::ParamError::CannotHover { hover });
         }
         Ok(())
     }
@@ -421,7 +420,7 @@ mod tests {
         assert!(hover > 600.0 && hover < 700.0, "{hover}");
         assert!((p.radius() - 0.348).abs() < 1e-9);
         let heavy = QuadParams { mass: 30.0, ..p };
-        assert!(heavy.validate().unwrap_err().contains("cannot lift"));
+        assert!(matches!(heavy.validate(), Err(crate::vehicle::ParamError::CannotHover { hover }) if hover >= 0.9));
     }
 
     #[test]

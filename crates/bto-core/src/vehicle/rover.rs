@@ -79,7 +79,8 @@ impl RoverParams {
         self.max_steer_deg.to_radians()
     }
 
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), super::ParamError> {
+        use super::ParamError;
         for (what, v) in [
             ("length", self.length),
             ("width", self.width),
@@ -98,15 +99,26 @@ impl RoverParams {
             ("max_slope_deg", self.max_slope_deg),
             ("step_height", self.step_height),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("vehicle.{what} must be positive, got {v}"));
-            }
+            ParamError::positive(what, v)?;
         }
-        if self.max_steer_deg >= 80.0 || self.max_slope_deg >= 60.0 {
-            return Err("vehicle.max_steer_deg must be < 80 and vehicle.max_slope_deg < 60".into());
+        if self.max_steer_deg >= 80.0 {
+            return Err(ParamError::OutOfRange {
+                field: "max_steer_deg",
+                min: 0.0,
+                max: 80.0,
+                value: self.max_steer_deg,
+            });
+        }
+        if self.max_slope_deg >= 60.0 {
+            return Err(ParamError::OutOfRange {
+                field: "max_slope_deg",
+                min: 0.0,
+                max: 60.0,
+                value: self.max_slope_deg,
+            });
         }
         if self.wheelbase > self.length {
-            return Err("vehicle.wheelbase cannot exceed vehicle.length".into());
+            return Err(ParamError::WheelbaseTooLong { wheelbase: self.wheelbase, length: self.length });
         }
         Ok(())
     }
@@ -378,7 +390,13 @@ mod tests {
         let p = RoverParams::default();
         p.validate().unwrap();
         assert_eq!(p.half_width(), 0.25);
-        assert!(RoverParams { wheelbase: 2.0, ..p }.validate().is_err());
-        assert!(RoverParams { mass: f64::NAN, ..p }.validate().unwrap_err().contains("mass"));
+        assert!(matches!(
+            RoverParams { wheelbase: 2.0, ..p }.validate(),
+            Err(crate::vehicle::ParamError::WheelbaseTooLong { .. })
+        ));
+        assert!(matches!(
+            RoverParams { mass: f64::NAN, ..p }.validate(),
+            Err(crate::vehicle::ParamError::NotPositive { ref field, .. }) if field == "mass"
+        ));
     }
 }

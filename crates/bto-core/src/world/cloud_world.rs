@@ -7,7 +7,7 @@ use serde::Serialize;
 use super::kd::KdIndex;
 use super::surface::{ColumnGrid, SurfaceModel};
 use crate::geom::{Aabb, Point};
-use crate::world::CollisionWorld;
+use crate::world::{CollisionWorld, Invalid};
 
 /// Which obstacle model to plan against.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
@@ -217,25 +217,25 @@ impl CollisionWorld for CloudWorld {
         out
     }
 
-    fn why_invalid(&self, p: &Point) -> Option<String> {
+    fn why_invalid(&self, p: &Point) -> Option<Invalid> {
         if !crate::geom::is_finite(p) {
-            return Some("has a non-finite coordinate".into());
+            return Some(Invalid::NonFinite);
         }
         if !self.bounds.contains(p) {
-            return Some("is outside the cloud's planning volume".into());
+            return Some(Invalid::OutsideCloud);
         }
         let top = self.columns.top_at(p.x, p.y);
         if p.z < top {
             return Some(if self.columns.solid[self.column_index(p)] {
-                format!("is inside a solid building column (top {top:.2} m in the local frame, safe distance included)")
+                Invalid::InsideBuilding { top }
             } else {
-                format!("is below the terrain floor (ground + safe distance = {top:.2} m in the local frame)")
+                Invalid::BelowTerrain { top }
             });
         }
         if let Some(d) = self.index.nearest_within(p, self.safe + self.tol)
             && d <= self.safe + self.tol
         {
-            return Some(format!("is {d:.2} m from the nearest point, inside the safe distance {:.2} m", self.safe));
+            return Some(Invalid::TooClose { distance: d, safe: self.safe });
         }
         None
     }

@@ -15,7 +15,7 @@
 use crate::cloud::PointCloud;
 use crate::geom::{Aabb, Point};
 use crate::world::surface::SurfaceModel;
-use crate::world::{CollisionWorld, GridWorld};
+use crate::world::{CollisionWorld, GridWorld, Invalid};
 
 pub const CLASS_WATER: u8 = 9;
 
@@ -281,17 +281,17 @@ impl GroundGrid {
     }
 
     /// Why a ground position (local frame, z ignored) is not drivable.
-    pub fn why_blocked(&self, p: &Point) -> Option<String> {
+    pub fn why_blocked(&self, p: &Point) -> Option<Invalid> {
         let c = self.to_cell(p);
         if c.x < 0.0 || c.y < 0.0 || c.x >= self.nx as f64 || c.y >= self.ny as f64 {
-            return Some("is outside the cloud".into());
+            return Some(Invalid::OffGround);
         }
         let i = c.y as usize * self.nx + c.x as usize;
         if let Some(b) = Blocked::from_code(self.reason[i]) {
-            return Some(format!("is not drivable: {}", b.describe()));
+            return Some(Invalid::NotDrivable(b));
         }
         if !self.grid.is_free(&c) {
-            return Some("is too close to an obstacle for the rover's width".into());
+            return Some(Invalid::TooNarrow);
         }
         None
     }
@@ -315,9 +315,9 @@ impl CollisionWorld for GroundGrid {
     fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
         self.grid.first_hit(&self.to_cell(a), &self.to_cell(b))
     }
-    fn why_invalid(&self, p: &Point) -> Option<String> {
+    fn why_invalid(&self, p: &Point) -> Option<Invalid> {
         if !crate::geom::is_finite(p) {
-            return Some("has a non-finite coordinate".into());
+            return Some(Invalid::NonFinite);
         }
         self.why_blocked(p)
     }
@@ -423,11 +423,14 @@ mod tests {
         assert!(g.segment_free(&local(10.0, 17.0), &local(25.0, 17.0)));
         assert!((g.obstacle_distance(local(18.0, 5.0).x, local(18.0, 5.0).y, 5.0) - 2.0).abs() < 0.3);
         assert!(
-            g.why_invalid(&local(20.0, 5.0)).unwrap().contains("obstacle"),
+            matches!(
+                g.why_invalid(&local(20.0, 5.0)),
+                Some(Invalid::NotDrivable(Blocked::Obstacle) | Invalid::TooNarrow)
+            ),
             "{:?}",
             g.why_invalid(&local(20.0, 5.0))
         );
-        assert!(g.why_invalid(&local(7.0, 14.0)).unwrap().contains("water"));
+        assert_eq!(g.why_invalid(&local(7.0, 14.0)), Some(Invalid::NotDrivable(Blocked::Water)));
     }
 
     #[test]

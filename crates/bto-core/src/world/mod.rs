@@ -20,6 +20,47 @@ pub use surface::{ColumnGrid, SurfaceModel, SurfaceParams};
 
 use crate::geom::{Aabb, Point};
 
+/// Why a point cannot be a start or goal (the messages complete "start
+/// (x, y, z) …").
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Invalid {
+    #[error("has a non-finite coordinate")]
+    NonFinite,
+    #[error(
+        "is outside the planning volume [{:.3}, {:.3}] x [{:.3}, {:.3}] x [{:.3}, {:.3}]",
+        bounds.min[0], bounds.max[0], bounds.min[1], bounds.max[1], bounds.min[2], bounds.max[2]
+    )]
+    OutsideVolume { bounds: Aabb },
+    /// Outside the cloud's planning volume (its bounds, ceiling included).
+    #[error("is outside the cloud's planning volume")]
+    OutsideCloud,
+    #[error("is inside an obstacle")]
+    InsideObstacle,
+    /// `top`: the column's top in the local frame, safe distance included.
+    #[error("is inside a solid building column (top {top:.2} m in the local frame, safe distance included)")]
+    InsideBuilding { top: f64 },
+    #[error("is below the terrain floor (ground + safe distance = {top:.2} m in the local frame)")]
+    BelowTerrain { top: f64 },
+    #[error("is {distance:.2} m from the nearest point, inside the safe distance {safe:.2} m")]
+    TooClose { distance: f64, safe: f64 },
+    /// A rover's point off its ground grid.
+    #[error("is outside the cloud")]
+    OffGround,
+    #[error("is not drivable: {}", .0.describe())]
+    NotDrivable(ground::Blocked),
+    #[error("is too close to an obstacle for the rover's width")]
+    TooNarrow,
+    #[error("coincides with the start")]
+    CoincidesWithStart,
+}
+
+impl Invalid {
+    /// Outside the volume planned in (rather than blocked inside it).
+    pub fn is_outside(&self) -> bool {
+        matches!(self, Invalid::OutsideVolume { .. } | Invalid::OutsideCloud | Invalid::OffGround)
+    }
+}
+
 /// What a planner needs to know about obstacles.
 pub trait CollisionWorld: Send + Sync {
     /// The planning volume. Random samples are drawn inside it and every
@@ -51,19 +92,15 @@ pub trait CollisionWorld: Send + Sync {
     }
 
     /// Why `p` is not a valid start or goal, or `None` when it is.
-    fn why_invalid(&self, p: &Point) -> Option<String> {
+    fn why_invalid(&self, p: &Point) -> Option<Invalid> {
         if !crate::geom::is_finite(p) {
-            return Some("has a non-finite coordinate".into());
+            return Some(Invalid::NonFinite);
         }
         if !self.bounds().contains(p) {
-            let b = self.bounds();
-            return Some(format!(
-                "is outside the planning volume [{:.3}, {:.3}] x [{:.3}, {:.3}] x [{:.3}, {:.3}]",
-                b.min[0], b.max[0], b.min[1], b.max[1], b.min[2], b.max[2]
-            ));
+            return Some(Invalid::OutsideVolume { bounds: self.bounds() });
         }
         if !self.is_free(p) {
-            return Some("is inside an obstacle".into());
+            return Some(Invalid::InsideObstacle);
         }
         None
     }
