@@ -11,8 +11,8 @@ use bto_sim::app::cloud::{CloudState, CloudStatus, PlacementProblem};
 use bto_sim::app::planning::{CancelPlan, PlanRequest, PlanState, PlanStatus};
 use bto_sim::mission::scenario::{Scenario, ScenarioParams};
 
-mod common_app;
-use common_app::*;
+mod common;
+use common::*;
 
 #[test]
 fn plan_request_on_the_real_delft_cloud_gives_four_collision_free_stages() {

@@ -10,8 +10,8 @@ use bto_sim::app::editor::{CheckState, EditorRequest, EditorState, invalidation,
 use bto_sim::app::planning::{FailureKind, PlanRequest, PlanState, PlanStatus, TreeView};
 use bto_sim::mission::scenario::{PlannerChoice, Scenario};
 
-mod common_app;
-use common_app::*;
+mod common;
+use common::*;
 
 #[test]
 fn editing_a_field_invalidates_exactly_what_depends_on_it() {
@@ -167,6 +167,12 @@ fn a_refused_plan_points_at_the_start() {
 fn opening_a_different_cloud_gives_a_plannable_default_mission() {
     let mut app = app_with(Scenario::default_delft());
     app.update();
+    let field = app.world().resource::<EditorState>().cloud_path.clone();
+    assert!(field.ends_with("delft_ahn3_1.laz"), "the cloud field shows the loaded cloud: '{field}'");
+    app.world_mut().write_message(EditorRequest::OpenCloud(assets().join("clouds")));
+    app.update();
+    let n = app.world().resource::<EditorState>().note.clone().unwrap();
+    assert!(n.error && n.text.contains("folder"), "{n:?}");
     app.world_mut().write_message(EditorRequest::OpenCloud(assets().join("clouds/nope.laz")));
     app.world_mut().write_message(EditorRequest::OpenCloud(assets().join("scenarios/map1.toml")));
     app.update();
@@ -186,6 +192,8 @@ fn opening_a_different_cloud_gives_a_plannable_default_mission() {
     assert!(s.start[0] > 85000.0 && s.goal[0] > 85000.0, "{:?} {:?}", s.start, s.goal);
     let ed = app.world().resource::<EditorState>();
     assert_eq!(ed.recent.first().unwrap().file_name().unwrap(), "delft_ahn3_2.laz");
+    // Opening, and the start and goal it placed, are not unsaved edits.
+    assert!(!ed.is_dirty(s), "opening a cloud marked the scenario unsaved");
 }
 
 /// A click ray becomes a start above the surface for the quadrotor and on

@@ -55,8 +55,12 @@ pub fn map_cloud(grid: &GridWorld) -> PointCloud {
     }
 }
 
-#[derive(Default, TypePath)]
-pub struct CloudLoader;
+/// Decodes clouds and maps; reports decoding progress to its app's
+/// [`LoadProgress`].
+#[derive(TypePath)]
+pub struct CloudLoader {
+    progress: LoadProgress,
+}
 
 #[derive(Debug, thiserror::Error)]
 pub enum CloudLoadError {
@@ -114,10 +118,10 @@ impl AssetLoader for CloudLoader {
             let cloud = map_cloud(&grid);
             return Ok(CloudAsset(Arc::new(cloud), Some(Arc::new(grid))));
         }
-        let progress = LoadProgress::start(&name);
+        let progress = self.progress.start(&name);
         let report = |f: f64| progress.store((f.clamp(0.0, 1.0) * 1000.0) as u32, Ordering::Relaxed);
         let cloud = PointCloud::from_bytes_with_progress(bytes, &name, Some(&report));
-        LoadProgress::finish(&name);
+        self.progress.finish(&name);
         Ok(CloudAsset(Arc::new(cloud?), None))
     }
 
@@ -126,34 +130,46 @@ impl AssetLoader for CloudLoader {
     }
 }
 
-/// Decoding progress of the clouds being loaded (the loaders run on
-/// Bevy's asset threads; the panel reads this), per asset path, in ‰.
-pub struct LoadProgress;
-
-static LOADING: std::sync::LazyLock<Mutex<HashMap<String, Arc<AtomicU32>>>> =
-    std::sync::LazyLock::new(|| Mutex::new(HashMap::new()));
+/// Decoding progress of the clouds this app is loading, per file, in ‰:
+/// shared by the app's loader (on Bevy's asset threads) and the panel.
+/// Each app has its own (`headless --jobs` runs several in one process).
+#[derive(Resource, Clone, Default)]
+pub struct LoadProgress(Arc<Mutex<HashMap<String, Arc<AtomicU32>>>>);
 
 impl LoadProgress {
-    fn start(name: &str) -> Arc<AtomicU32> {
+    fn start(&self, name: &str) -> Arc<AtomicU32> {
         let p = Arc::new(AtomicU32::new(0));
-        if let Ok(mut m) = LOADING.lock() {
+        if let Ok(mut m) = self.0.lock() {
             m.insert(name.to_string(), p.clone());
         }
         p
     }
-    fn finish(name: &str) {
-        if let Ok(mut m) = LOADING.lock() {
+    fn finish(&self, name: &str) {
+        if let Ok(mut m) = self.0.lock() {
             m.remove(name);
         }
     }
     /// Mean fraction decoded over the files still decoding, if any.
-    pub fn fraction() -> Option<f32> {
-        let m = LOADING.lock().ok()?;
+    pub fn fraction(&self) -> Option<f32> {
+        let m = self.0.lock().ok()?;
         if m.is_empty() {
             return None;
         }
         let sum: u32 = m.values().map(|p| p.load(Ordering::Relaxed)).sum();
         Some(sum as f32 / (1000.0 * m.len() as f32))
+    }
+}
+
+impl CloudStatus {
+    /// What the panel says.
+    pub fn label(&self) -> String {
+        match self {
+            CloudStatus::Idle => "no cloud".into(),
+            CloudStatus::Loading => "loading".into(),
+            CloudStatus::BuildingScene => "building the collision scene".into(),
+            CloudStatus::Ready => "ready".into(),
+            CloudStatus::Failed(e) => e.clone(),
+        }
     }
 }
 
@@ -238,8 +254,10 @@ pub struct CloudPlugin;
 
 impl Plugin for CloudPlugin {
     fn build(&self, app: &mut App) {
+        let progress = LoadProgress::default();
         app.init_asset::<CloudAsset>()
-            .init_asset_loader::<CloudLoader>()
+            .register_asset_loader(CloudLoader { progress: progress.clone() })
+            .insert_resource(progress)
             .init_resource::<CloudState>()
             .init_resource::<AutoMission>()
             .add_message::<SceneReady>()

@@ -94,6 +94,9 @@ pub struct EditorState {
     /// The marker being dragged.
     pub dragging: Option<PlaceMode>,
     pub check: CheckState,
+    /// A cloud was opened and its own start and goal are still to come:
+    /// once they are placed, that scenario counts as the saved one.
+    pub rebase_after_auto: bool,
 }
 
 impl Default for EditorState {
@@ -109,6 +112,7 @@ impl Default for EditorState {
             place_height: 5.0,
             dragging: None,
             check: CheckState::Idle,
+            rebase_after_auto: false,
         }
     }
 }
@@ -163,13 +167,29 @@ impl Plugin for EditorPlugin {
         app.add_message::<EditorRequest>()
             .init_resource::<EditorState>()
             .add_systems(Startup, remember_initial_scenario)
-            .add_systems(Update, (handle_requests, poll_check).chain().in_set(SimSystems::Input));
+            .add_systems(Update, (handle_requests, poll_check).chain().in_set(SimSystems::Input))
+            .add_systems(Update, rebase_after_auto_mission.in_set(SimSystems::Plan));
     }
 }
 
-/// The scenario the app started with counts as saved.
-fn remember_initial_scenario(mut state: ResMut<EditorState>, scenario: Res<Scenario>) {
+/// The scenario the app started with counts as saved (with the start and
+/// goal a cloud opened on the command line gets); the cloud field shows
+/// its cloud.
+fn remember_initial_scenario(mut state: ResMut<EditorState>, scenario: Res<Scenario>, auto: Option<Res<AutoMission>>) {
     if state.saved.is_none() {
+        state.saved = Some(scenario.clone());
+        state.rebase_after_auto = auto.is_some_and(|a| a.pending);
+    }
+    if state.cloud_path.is_empty() {
+        state.cloud_path = scenario.cloud.display().to_string();
+    }
+}
+
+/// An opened cloud's own start and goal are part of opening it, not an
+/// edit: once placed, that scenario is the saved one.
+fn rebase_after_auto_mission(mut state: ResMut<EditorState>, scenario: Res<Scenario>, auto: Res<AutoMission>) {
+    if state.rebase_after_auto && !auto.pending {
+        state.rebase_after_auto = false;
         state.saved = Some(scenario.clone());
     }
 }
@@ -300,7 +320,7 @@ pub enum EditorError {
 /// One line for a check's verdict.
 pub fn verdict_line(r: &ScenarioReport) -> String {
     let word = if r.passed { "PASS" } else { "FAIL" };
-    format!("{word} ({:?}, expected {}): {}", r.outcome, r.expected, r.reason)
+    format!("{word} ({}, expected {}): {}", r.outcome.as_str(), r.expected, r.reason)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -319,6 +339,10 @@ fn handle_requests(
                 let mut sc = scenario.clone();
                 match open_cloud(&mut sc, &mut auto, path) {
                     Ok(msg) => {
+                        // Opening is not an edit: the opened scenario (and,
+                        // once placed, its own start and goal) counts as saved.
+                        state.saved = Some(sc.clone());
+                        state.rebase_after_auto = auto.pending;
                         *scenario = sc;
                         state.cloud_path = path.display().to_string();
                         state.remember(path);
@@ -329,6 +353,7 @@ fn handle_requests(
             }
             EditorRequest::OpenScenario(path) => match Scenario::load(path) {
                 Ok(s) => {
+                    state.cloud_path = s.cloud.display().to_string();
                     *scenario = s.clone();
                     state.saved = Some(s);
                     state.scenario_path = path.display().to_string();

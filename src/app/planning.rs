@@ -29,6 +29,24 @@ pub struct PlanRequest;
 #[derive(Message, Debug, Clone, Default)]
 pub struct CancelPlan;
 
+impl PlanStatus {
+    /// What the panel says.
+    pub fn label(&self) -> String {
+        match self {
+            PlanStatus::Idle => "not planned".into(),
+            PlanStatus::Queued => "waiting for the scene".into(),
+            PlanStatus::Running => "searching".into(),
+            PlanStatus::Cancelling => "cancelling".into(),
+            PlanStatus::Done => "path found".into(),
+            PlanStatus::NoPath(StopReason::IterationBudget) => "no path within the iteration budget".into(),
+            PlanStatus::NoPath(StopReason::TimeBudget) => "no path within the time limit".into(),
+            PlanStatus::NoPath(s) => format!("no path ({s:?})"),
+            PlanStatus::Cancelled => "cancelled".into(),
+            PlanStatus::Failed(f) => f.message.clone(),
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub enum PlanStatus {
     Idle,

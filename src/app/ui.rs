@@ -21,7 +21,7 @@ use super::cloud::{AutoMission, CloudState, CloudStatus};
 use super::editor::{self, CheckState, EditorRequest, EditorState, PlaceMode};
 use super::planning::{CancelPlan, FailureKind, PlanRequest, PlanState, PlanStatus};
 use super::points::ColorMode;
-use super::vehicle::{ResetSimulation, SimState, SimStatus, SimulateRequest};
+use super::vehicle::{ResetSimulation, SimState, SimulateRequest};
 use super::viz::{Layers, Marker};
 use crate::mission::scenario::{ExpectOutcome, PlannerChoice, Scenario};
 
@@ -280,7 +280,13 @@ fn files_section(ui: &mut egui::Ui, ed: &mut EditorState, dirty: bool, tx: &mut 
     }
 }
 
-fn cloud_section(ui: &mut egui::Ui, clouds: &CloudState, layers: &mut Layers, auto: &AutoMission) {
+fn cloud_section(
+    ui: &mut egui::Ui,
+    clouds: &CloudState,
+    progress: &super::cloud::LoadProgress,
+    layers: &mut Layers,
+    auto: &AutoMission,
+) {
     ui.label(clouds.path.as_ref().map_or("—".into(), |p| {
         p.iter()
             .map(|f| f.file_name().map_or_else(|| f.display().to_string(), |n| n.to_string_lossy().into_owned()))
@@ -293,7 +299,7 @@ fn cloud_section(ui: &mut egui::Ui, clouds: &CloudState, layers: &mut Layers, au
         }
         CloudStatus::Loading => {
             // Decoding runs on the asset threads; show how far it got.
-            match super::cloud::LoadProgress::fraction() {
+            match progress.fraction() {
                 Some(f) => ui.add(egui::ProgressBar::new(f).text(format!("decoding {:.0} %", f * 100.0))),
                 None => ui.label("reading the file…"),
             };
@@ -302,7 +308,7 @@ fn cloud_section(ui: &mut egui::Ui, clouds: &CloudState, layers: &mut Layers, au
             ui.add(egui::ProgressBar::new(0.0).animate(true).text("building the collision scene"));
         }
         s => {
-            ui.label(format!("{s:?}"));
+            ui.label(s.label());
         }
     }
     if let Some(c) = &clouds.cloud
@@ -449,9 +455,9 @@ fn density_plot(ui: &mut egui::Ui, d: &bto_core::cloud::DensityReport) {
 /// What the collision scene is built from (auto values shown).
 fn scene_section(ui: &mut egui::Ui, sc: &mut Scenario, clouds: &CloudState) {
     let scene = clouds.scene.as_deref();
-    egui::ComboBox::from_label("obstacles").selected_text(format!("{:?}", sc.params.obstacles)).show_ui(ui, |ui| {
+    egui::ComboBox::from_label("obstacles").selected_text(sc.params.obstacles.name()).show_ui(ui, |ui| {
         for o in [ObstacleChoice::Auto, ObstacleChoice::Solid, ObstacleChoice::Points] {
-            ui.selectable_value(&mut sc.params.obstacles, o, format!("{o:?}"));
+            ui.selectable_value(&mut sc.params.obstacles, o, o.name());
         }
     });
     let p = &mut sc.params;
@@ -608,11 +614,7 @@ fn vehicle_section(
             }
         }
     });
-    let status = match &sim.status {
-        SimStatus::Failed(e) => e.to_string(),
-        s => format!("{s:?}"),
-    };
-    ui.label(status);
+    ui.label(sim.status.label());
     if plan_stale && sim.mission.is_some() {
         ui.colored_label(egui::Color32::YELLOW, "this run flies a plan of older settings (stale)");
     }
@@ -668,7 +670,7 @@ fn plan_section(ui: &mut egui::Ui, plan: &PlanState, sc: &Scenario, stale: bool,
             ui.colored_label(RED, &f.message);
         }
         s => {
-            ui.label(format!("{s:?}"));
+            ui.label(s.label());
         }
     }
     ui.label(format!("trees {} + {} nodes", plan.live.start.len(), plan.live.goal.len()));
@@ -805,6 +807,7 @@ struct PanelState<'w> {
     ed: ResMut<'w, EditorState>,
     clouds: Res<'w, CloudState>,
     auto: Res<'w, AutoMission>,
+    progress: Res<'w, super::cloud::LoadProgress>,
     plan: Res<'w, PlanState>,
     sim: Res<'w, SimState>,
     layers: ResMut<'w, Layers>,
@@ -820,7 +823,7 @@ fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions) -
     let height = ctx.viewport_rect().height() - 16.0;
     egui::Window::new("BTO-RRT").default_pos([8.0, 8.0]).default_width(340.0).default_height(height).show(ctx, |ui| {
         egui::ScrollArea::vertical().show(ui, |ui| {
-            let PanelState { scenario, ed, clouds, auto, plan, sim, layers, time } = &mut st;
+            let PanelState { scenario, ed, clouds, auto, progress, plan, sim, layers, time } = &mut st;
             let section = |ui: &mut egui::Ui, title: &str, open: bool, body: &mut dyn FnMut(&mut egui::Ui)| {
                 egui::CollapsingHeader::new(egui::RichText::new(title).heading())
                     .default_open(open)
@@ -831,7 +834,7 @@ fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions) -
             section(ui, if dirty { "Files •" } else { "Files" }, true, &mut |ui| {
                 files_section(ui, ed, dirty, &mut actions.editor)
             });
-            section(ui, "Cloud", true, &mut |ui| cloud_section(ui, clouds, layers, auto));
+            section(ui, "Cloud", true, &mut |ui| cloud_section(ui, clouds, progress, layers, auto));
             // Edit a copy; only a valid scenario replaces the current one.
             let mut sc = (**scenario).clone();
             let failure = failure.as_ref().map(|(k, m)| (*k, m.as_str()));

@@ -65,8 +65,11 @@ fn spawn_trail(mut commands: Commands, mut gizmos: ResMut<Assets<GizmoAsset>>) {
         Trail,
         Gizmo {
             handle: gizmos.add(GizmoAsset::new()),
-            line_config: GizmoLineConfig { width: 3.0, ..default() },
-            depth_bias: -0.02,
+            // Thinner than the path stages and not pulled in front of them
+            // (their depth bias wins where they overlap): the plan stays
+            // visible under the flown trail.
+            line_config: GizmoLineConfig { width: 1.5, ..default() },
+            depth_bias: 0.0,
         },
         Transform::default(),
     ));

@@ -20,6 +20,17 @@ pub enum ObstacleChoice {
     Auto,
 }
 
+impl ObstacleChoice {
+    /// The name the command line and scenarios use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Points => "points",
+            Self::Solid => "solid",
+            Self::Auto => "auto",
+        }
+    }
+}
+
 impl std::str::FromStr for ObstacleChoice {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {

@@ -1,10 +1,10 @@
 //! Readers against independently built files: exact counts, bounds,
 //! attributes; every kind of bad file gets its error, never a panic.
 
-mod common_cloud;
+mod common;
 
 use bto_core::cloud::{CloudError, PointCloud};
-use common_cloud::*;
+use common::cloud::*;
 
 fn check_fixture(fx: &LasFixture, name: &str) {
     let path = tmp(name);

@@ -1,7 +1,7 @@
 //! The point-cloud collision world, the density analysis and 3D planning
 //! on real and generated cities, checked by brute force.
 
-mod common_cloud;
+mod common;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -14,7 +14,7 @@ use bto_core::world::surface::{SurfaceModel, SurfaceParams};
 use bto_core::world::verify::{BruteForceClearance, RoofCheck};
 use bto_core::world::{CloudWorld, KdIndex, ObstacleMode};
 use bto_core::{CollisionWorld, Control, Pipeline, PipelineParams, PlanParams, Point, StageName};
-use common_cloud::*;
+use common::cloud::*;
 
 fn cloud_from(points: Vec<[f64; 3]>) -> PointCloud {
     let n = points.len();

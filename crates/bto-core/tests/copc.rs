@@ -1,13 +1,13 @@
 //! COPC: written by us, read back by the las crate's plain LAZ reader and by
 //! its COPC reader, region reads equal to the whole read cut to the region.
 
-mod common_cloud;
+mod common;
 
 use bto_core::Point;
 use bto_core::cloud::city::{CityParams, generate};
 use bto_core::cloud::copc::{CopcWriteOptions, Region, is_copc_file, read_copc, source_quantization, write_copc};
 use bto_core::cloud::{CloudError, PointCloud, read_las, write_las_points};
-use common_cloud::*;
+use common::cloud::*;
 
 /// A generated city with RGB, intensity and return numbers, as LAS on
 /// disk (1 mm grid), and that file read back.

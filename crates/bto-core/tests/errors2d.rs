@@ -1,12 +1,12 @@
 //! Bad input and hopeless queries: clear errors, bounded loops, no panics.
 
-mod common_grid;
+mod common;
 
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 use bto_core::{Control, GridWorld, Pipeline, PipelineParams, PlanError, PlanParams, PlannerKind, StopReason};
-use common_grid::*;
+use common::grid::*;
 
 fn params() -> PipelineParams {
     PipelineParams { plan: PlanParams::paper_2d(), ..Default::default() }

@@ -1,12 +1,12 @@
 //! The BTO-RRT pipeline on the paper's eight maps: every stage checked
 //! independently of the planner's own collision test.
 
-mod common_grid;
+mod common;
 
 use bto_core::experiments::PAPER_MAPS;
 use bto_core::geom::path_length;
 use bto_core::{Control, Pipeline, PipelineParams, PlanParams, PlannerKind, StageName, StopReason};
-use common_grid::*;
+use common::grid::*;
 
 fn params(seed: u64) -> PipelineParams {
     PipelineParams { plan: PlanParams::paper_2d(), seed, ..Default::default() }

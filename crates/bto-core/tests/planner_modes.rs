@@ -1,7 +1,7 @@
 //! BTO-RRT's anytime mode, the up-sampling pairs, and the edge-case defects
 //! of the planner core, each with a test that fails on the old behaviour.
 
-mod common_grid;
+mod common;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -16,7 +16,7 @@ use bto_core::{
     AnytimeParams, CollisionWorld, Control, Pipeline, PipelineError, PipelineParams, PlanParams, PlannerKind,
     StageName, StopReason,
 };
-use common_grid::*;
+use common::grid::*;
 
 fn params() -> PipelineParams {
     PipelineParams { plan: PlanParams::paper_2d(), ..Default::default() }

@@ -3,13 +3,13 @@
 //! truncations must give an error or a cloud — never a panic, hang or
 //! out-of-memory. (`fuzz/` has the same as a cargo-fuzz target.)
 
-mod common_cloud;
+mod common;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use bto_core::cloud::PointCloud;
-use common_cloud::*;
+use common::cloud::*;
 
 fn mutate(base: &[u8], rng: &mut ChaCha8Rng, header_len: usize) -> Vec<u8> {
     let mut b = base.to_vec();

@@ -1,13 +1,13 @@
 //! Several tiles, one scene: the two adjacent Delft AHN3 tiles as separate
 //! files, merged in one local frame, with a path from one to the other.
 
-mod common_cloud;
+mod common;
 
 use bto_core::cloud::tiles::{crs_of_file, expand_cloud_paths, merge};
 use bto_core::cloud::{CloudError, PointCloud, load_tiles};
 use bto_core::scene::{SceneOptions, build_scene};
 use bto_core::{CollisionWorld, Control, Pipeline, Point, StageName};
-use common_cloud::*;
+use common::cloud::*;
 
 fn tiles() -> Vec<std::path::PathBuf> {
     vec![assets().join("clouds/delft_ahn3_1.laz"), assets().join("clouds/delft_ahn3_2.laz")]

@@ -2,7 +2,7 @@
 //! PLY comment, or given by the user; points in metres in the local frame,
 //! positions back in the file's units; files written keep their units.
 
-mod common_cloud;
+mod common;
 
 use bto_core::Point;
 use bto_core::cloud::city::{CityParams, generate};
@@ -12,7 +12,7 @@ use bto_core::cloud::units::{US_FOOT, projected_wkt_for};
 use bto_core::cloud::{
     LinearUnit, PointCloud, Projection, UnitSource, Units, UnitsOverride, read_las, write_las_points, write_ply_cloud,
 };
-use common_cloud::*;
+use common::cloud::*;
 
 fn small_city() -> PointCloud {
     let p = CityParams { spacing: 1.5, facade_spacing: None, ..Default::default() };

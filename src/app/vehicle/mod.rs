@@ -59,6 +59,20 @@ pub enum SimEnd {
     Timeout,
 }
 
+impl SimStatus {
+    /// What the panel says.
+    pub fn label(&self) -> String {
+        match self {
+            SimStatus::Idle => "not started".into(),
+            SimStatus::Running => "running".into(),
+            SimStatus::Finished(SimEnd::ReachedGoal) => "reached the goal".into(),
+            SimStatus::Finished(SimEnd::Collision) => "ended in a collision".into(),
+            SimStatus::Finished(SimEnd::Timeout) => "timed out before the goal".into(),
+            SimStatus::Failed(e) => e.to_string(),
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Default)]
 pub enum SimStatus {
     #[default]
