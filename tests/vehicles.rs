@@ -14,8 +14,9 @@ use bto_core::{PipelineResult, PlannerKind, Point, Stage, StageName};
 use bto_sim::app::cloud::{CloudState, CloudStatus};
 use bto_sim::app::planning::{PlanOutcome, PlanState, PlanStatus};
 use bto_sim::app::vehicle::{SimEnd, SimState, SimStatus, SimulateRequest};
+use bto_sim::app::verdict::{Outcome, Verdict};
 use bto_sim::app::{AppMode, build_app};
-use bto_sim::mission::scenario::Scenario;
+use bto_sim::mission::scenario::{FailReason, Scenario};
 
 fn assets() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets")
@@ -101,6 +102,9 @@ fn quadrotor_flies_the_default_street_level_delft_path() {
     // rapier's collision messages are cleared every frame, not kept.
     let messages = app.world().resource::<Messages<CollisionEvent>>();
     assert!(messages.len() < 100, "{} collision messages retained", messages.len());
+    // The one verdict, as the headless runner reads it.
+    let v = app.world().resource::<Verdict>().0.clone().expect("a verdict once the run ended");
+    assert_eq!((v.outcome, v.passed, v.fail_reason), (Outcome::Pass, true, FailReason::Unspecified), "{v:?}");
 }
 
 #[test]
@@ -189,4 +193,6 @@ fn a_commanded_path_through_a_building_is_a_collision_at_the_facade() {
     // At the west facade: within the rotor radius plus a margin of it.
     assert!((at.x - t.min[0]).abs() < 1.0, "collision at x = {} (facade at {})", at.x, t.min[0]);
     assert!((at.y - y).abs() < 0.5 && (at.z - 20.0).abs() < 0.5, "{at:?}");
+    let v = app.world().resource::<Verdict>().0.clone().expect("a verdict once the run ended");
+    assert_eq!((v.outcome, v.passed, v.fail_reason), (Outcome::Fail, false, FailReason::Collision), "{v:?}");
 }

@@ -12,9 +12,10 @@ use serde::{Deserialize, Serialize};
 use bto_core::vehicle::VehicleKind;
 use bto_core::{CollisionWorld, GridWorld, PipelineResult};
 
-use super::cloud::{CloudState, CloudStatus};
-use super::planning::{PlanState, PlanStatus};
-use super::vehicle::{Collision, SimEnd, SimState, SimStatus, write_telemetry_csv};
+use super::cloud::CloudState;
+use super::planning::PlanState;
+use super::vehicle::{Collision, SimState, SimStatus, write_telemetry_csv};
+use super::verdict::{RunVerdict, Verdict, against_expect};
 use super::{AppMode, build_app};
 use crate::mission::scenario::{ExpectOutcome, FailReason, Scenario};
 
@@ -22,24 +23,7 @@ use crate::mission::scenario::{ExpectOutcome, FailReason, Scenario};
 pub const STEPS_PER_UPDATE: u32 = 48;
 
 /// How a scenario's run ended, before comparing with its `[expect]`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Outcome {
-    Pass,
-    Fail,
-    /// Bad input: the scenario, its cloud or a parameter cannot be used.
-    Error,
-}
-
-impl Outcome {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Outcome::Pass => "pass",
-            Outcome::Fail => "fail",
-            Outcome::Error => "error",
-        }
-    }
-}
+pub use super::verdict::Outcome;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StageReport {
@@ -134,6 +118,31 @@ impl ScenarioReport {
         }
     }
 
+    /// The verdict's outcome and reason.
+    fn with_verdict(mut self, v: RunVerdict) -> Self {
+        self.outcome = v.outcome;
+        self.passed = v.passed;
+        self.fail_reason = v.fail_reason;
+        self.reason = v.reason;
+        self
+    }
+
+    /// The flight's numbers from the simulation.
+    fn fill_from(&mut self, sim: &SimState) {
+        let s = &sim.summary;
+        self.reached_goal = s.reached_goal;
+        self.collisions = sim.collisions.iter().map(collision_report).collect();
+        self.min_clearance_m = Some(s.min_clearance_m);
+        self.final_distance_to_goal_m = Some(s.final_distance_to_goal_m);
+        self.max_tracking_error_m = Some(s.max_tracking_error_m);
+        self.rms_tracking_error_m = Some(s.rms_tracking_error_m);
+        self.distance_m = Some(s.distance_m);
+        self.time_to_goal_s = s.time_to_goal_s;
+        self.rotor_min_rad_s = s.rotor_min_rad_s;
+        self.rotor_max_rad_s = s.rotor_max_rad_s;
+        self.sim_time_s = s.sim_time_s;
+    }
+
     fn error(mut self, msg: String, t0: Instant) -> Self {
         self.outcome = Outcome::Error;
         self.passed = false;
@@ -216,31 +225,6 @@ fn planning_report(result: &PipelineResult) -> PlanningReport {
     }
 }
 
-/// Compare what happened with the scenario's `[expect]`.
-fn judge(scenario: &Scenario, mut r: ScenarioReport, failure: Option<(FailReason, String)>) -> ScenarioReport {
-    let e = &scenario.expect;
-    match failure {
-        None => {
-            r.outcome = Outcome::Pass;
-            r.passed = e.outcome == ExpectOutcome::Pass;
-            if !r.passed {
-                r.reason = format!("expected to fail ({}) but it passed: {}", e.reason.as_str(), r.reason);
-            }
-        }
-        Some((why, msg)) => {
-            r.outcome = Outcome::Fail;
-            r.fail_reason = why;
-            r.passed = e.outcome == ExpectOutcome::Fail && (e.reason == FailReason::Unspecified || e.reason == why);
-            r.reason = if e.outcome == ExpectOutcome::Fail && !r.passed {
-                format!("expected to fail with {} but failed with {}: {msg}", e.reason.as_str(), why.as_str())
-            } else {
-                msg
-            };
-        }
-    }
-    r
-}
-
 fn run_map2d(scenario: &Scenario, mut r: ScenarioReport, t0: Instant) -> ScenarioReport {
     let world = match GridWorld::load(&scenario.cloud) {
         Ok(w) => w,
@@ -255,21 +239,21 @@ fn run_map2d(scenario: &Scenario, mut r: ScenarioReport, t0: Instant) -> Scenari
         Err(e) => return r.error(e.message, t0),
     };
     r.planning = planning_report(&result);
-    let failure = match result.best() {
+    let happened = match result.best() {
         Some(best) if world.path_free(&best.points) => {
-            r.reason = format!("path found: {} {:.1} px", best.name.as_str(), best.length);
             r.reached_goal = true;
-            None
+            Ok(format!("path found: {} {:.1} px", best.name.as_str(), best.length))
         }
-        Some(_) => Some((FailReason::Collision, "the planned path collides".to_string())),
-        None => Some((
+        Some(_) => Err((FailReason::Collision, "the planned path collides".to_string())),
+        None => Err((
             FailReason::NoPath,
             format!("no path ({:?}) after {} iterations", result.plan.stop, result.plan.iterations),
         )),
     };
-    judge(scenario, r, failure)
+    r.with_verdict(against_expect(&scenario.expect, happened))
 }
 
+/// Run the app until its [`Verdict`] is written.
 fn run_app(
     scenario: &Scenario,
     csv_name: &str,
@@ -280,73 +264,39 @@ fn run_app(
     let mut app =
         build_app(scenario.clone(), &opts.asset_root, AppMode::Headless { steps_per_update: STEPS_PER_UPDATE });
     let mut sim_started: Option<Instant> = None;
-    loop {
+    let verdict = loop {
         app.update();
         let w = app.world();
-        if let CloudStatus::Failed(msg) = &w.resource::<CloudState>().status {
-            return r.error(msg.clone(), t0);
+        if let Some(v) = &w.resource::<Verdict>().0 {
+            break v.clone();
         }
-        let plan = w.resource::<PlanState>();
-        match &plan.status {
-            PlanStatus::Failed(f) => return r.error(f.message.clone(), t0),
-            PlanStatus::NoPath(_) | PlanStatus::Cancelled => break,
-            PlanStatus::Done if scenario.vehicle.kind == VehicleKind::None => break,
-            _ => {}
-        }
-        let sim = w.resource::<SimState>();
-        if let SimStatus::Failed(e) = &sim.status {
-            return r.error(e.to_string(), t0);
-        }
-        if sim.status == SimStatus::Running && sim_started.is_none() {
+        let running = w.resource::<SimState>().status == SimStatus::Running;
+        if running && sim_started.is_none() {
             sim_started = Some(Instant::now());
-        }
-        if sim.finished() {
-            break;
         }
         if t0.elapsed() > opts.wall_limit {
             return r.error(format!("gave up after {:.0} s of wall time", opts.wall_limit.as_secs_f64()), t0);
         }
-        if sim.status != SimStatus::Running {
-            // Planning runs on the task pool: leave it the CPU.
+        if !running {
+            // Loading and planning run on the task pools: leave them the CPU.
             std::thread::sleep(Duration::from_millis(2));
         }
+    };
+    if verdict.outcome == Outcome::Error {
+        return r.error(verdict.reason, t0);
     }
     let w = app.world();
     r.units = w.resource::<CloudState>().cloud.as_ref().map(|c| crate::report::UnitsReport::of(&c.units));
-    let plan = w.resource::<PlanState>();
-    if let Some(o) = &plan.outcome {
+    if let Some(o) = &w.resource::<PlanState>().outcome {
         r.planning = planning_report(&o.result);
     }
-    if plan.status != PlanStatus::Done {
-        let msg = match &plan.status {
-            PlanStatus::NoPath(stop) => format!(
-                "no path: {stop:?} after {} iterations",
-                plan.outcome.as_ref().map_or(0, |o| o.result.plan.iterations)
-            ),
-            other => format!("no path: {other:?}"),
-        };
-        return judge(scenario, r, Some((FailReason::NoPath, msg)));
-    }
-    if scenario.vehicle.kind == VehicleKind::None {
-        let best = plan.outcome.as_ref().and_then(|o| o.result.best().map(|s| (s.name, s.length)));
-        r.reason = best.map_or("path found".into(), |(n, l)| format!("path found: {} {l:.1} m", n.as_str()));
-        r.reached_goal = true;
-        return judge(scenario, r, None);
-    }
     let sim = w.resource::<SimState>();
-    let s = &sim.summary;
-    r.reached_goal = s.reached_goal;
-    r.collisions = sim.collisions.iter().map(collision_report).collect();
-    r.min_clearance_m = Some(s.min_clearance_m);
-    r.final_distance_to_goal_m = Some(s.final_distance_to_goal_m);
-    r.max_tracking_error_m = Some(s.max_tracking_error_m);
-    r.rms_tracking_error_m = Some(s.rms_tracking_error_m);
-    r.distance_m = Some(s.distance_m);
-    r.time_to_goal_s = s.time_to_goal_s;
-    r.rotor_min_rad_s = s.rotor_min_rad_s;
-    r.rotor_max_rad_s = s.rotor_max_rad_s;
-    r.sim_time_s = s.sim_time_s;
-    r.real_time_factor = sim_started.map(|t| s.sim_time_s / t.elapsed().as_secs_f64().max(1e-9));
+    if scenario.vehicle.kind == VehicleKind::None || sim.mission.is_none() {
+        r.reached_goal = verdict.outcome == Outcome::Pass;
+        return r.with_verdict(verdict);
+    }
+    r.fill_from(sim);
+    r.real_time_factor = sim_started.map(|t| sim.summary.sim_time_s / t.elapsed().as_secs_f64().max(1e-9));
     if let Some(dir) = &opts.csv_dir {
         let file = dir.join(csv_name);
         if let Err(e) = write_telemetry_csv(&file, sim) {
@@ -354,47 +304,7 @@ fn run_app(
         }
         r.telemetry_csv = Some(file.display().to_string());
     }
-    let min_clear = scenario.expect.min_clearance;
-    let failure = match sim.status {
-        SimStatus::Finished(SimEnd::Collision) => {
-            let c = &sim.collisions[0];
-            Some((
-                FailReason::Collision,
-                format!(
-                    "collision ({} with {}) at t = {:.2} s at [{:.2}, {:.2}, {:.2}]",
-                    c.kind,
-                    c.with_name(),
-                    c.t,
-                    c.position[0],
-                    c.position[1],
-                    c.position[2]
-                ),
-            ))
-        }
-        SimStatus::Finished(SimEnd::Timeout) => Some((
-            FailReason::Timeout,
-            format!(
-                "did not reach the goal within {:.0} s (simulated); {:.2} m from it",
-                scenario.expect.sim_time_limit, s.final_distance_to_goal_m
-            ),
-        )),
-        SimStatus::Finished(SimEnd::ReachedGoal) if s.min_clearance_m < min_clear => Some((
-            FailReason::Clearance,
-            format!("clearance fell to {:.2} m, below the required {min_clear:.2} m", s.min_clearance_m),
-        )),
-        SimStatus::Finished(SimEnd::ReachedGoal) => {
-            r.reason = format!(
-                "reached the goal in {:.1} s (simulated), {:.2} m from it; min clearance {:.2} m, max tracking error {:.2} m",
-                s.time_to_goal_s.unwrap_or(s.sim_time_s),
-                s.final_distance_to_goal_m,
-                s.min_clearance_m,
-                s.max_tracking_error_m
-            );
-            None
-        }
-        _ => return r.error("the simulation did not finish".into(), t0),
-    };
-    judge(scenario, r, failure)
+    r.with_verdict(verdict)
 }
 
 fn collision_report(c: &Collision) -> CollisionReport {

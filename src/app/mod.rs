@@ -18,6 +18,7 @@ pub mod screenshot;
 pub mod ui;
 pub mod vehicle;
 pub mod vehicle_viz;
+pub mod verdict;
 pub mod viz;
 
 use bevy::app::PluginGroupBuilder;
@@ -37,6 +38,8 @@ pub enum SimSystems {
     Plan,
     /// Start and reset simulations (the physics itself runs in `FixedUpdate`).
     Simulate,
+    /// Judge the run against the scenario's `[expect]` (one verdict).
+    Verdict,
     /// Turn results into things to draw.
     Present,
 }
@@ -52,6 +55,7 @@ impl PluginGroup for HeadlessPlugins {
             .add(scenario::ScenarioPlugin)
             .add(planning::PlanningPlugin)
             .add(vehicle::VehiclePlugin)
+            .add(verdict::VerdictPlugin)
             .add(editor::EditorPlugin)
     }
 }
@@ -77,7 +81,15 @@ impl Plugin for SetsPlugin {
     fn build(&self, app: &mut App) {
         app.configure_sets(
             Update,
-            (SimSystems::Input, SimSystems::Load, SimSystems::Plan, SimSystems::Simulate, SimSystems::Present).chain(),
+            (
+                SimSystems::Input,
+                SimSystems::Load,
+                SimSystems::Plan,
+                SimSystems::Simulate,
+                SimSystems::Verdict,
+                SimSystems::Present,
+            )
+                .chain(),
         );
     }
 }

@@ -582,6 +582,14 @@ fn limits_section(ui: &mut egui::Ui, sc: &mut Scenario) {
 }
 
 /// Vehicle choice and the simulation: simulate, reset, pause, speed.
+/// The run's verdict against the scenario's `[expect]`, once it ended.
+fn verdict_line(ui: &mut egui::Ui, verdict: &super::verdict::Verdict) {
+    if let Some(v) = &verdict.0 {
+        let (word, colour) = if v.passed { ("PASS", egui::Color32::LIGHT_GREEN) } else { ("FAIL", RED) };
+        ui.colored_label(colour, format!("verdict: {word} ({}) — {}", v.outcome.as_str(), v.reason));
+    }
+}
+
 fn vehicle_section(
     ui: &mut egui::Ui,
     sc: &mut Scenario,
@@ -809,6 +817,7 @@ struct PanelState<'w> {
     auto: Res<'w, AutoMission>,
     progress: Res<'w, super::cloud::LoadProgress>,
     plan: Res<'w, PlanState>,
+    verdict: Res<'w, super::verdict::Verdict>,
     sim: Res<'w, SimState>,
     layers: ResMut<'w, Layers>,
     time: ResMut<'w, Time<Virtual>>,
@@ -823,7 +832,7 @@ fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions) -
     let height = ctx.viewport_rect().height() - 16.0;
     egui::Window::new("BTO-RRT").default_pos([8.0, 8.0]).default_width(340.0).default_height(height).show(ctx, |ui| {
         egui::ScrollArea::vertical().show(ui, |ui| {
-            let PanelState { scenario, ed, clouds, auto, progress, plan, sim, layers, time } = &mut st;
+            let PanelState { scenario, ed, clouds, auto, progress, plan, sim, verdict, layers, time } = &mut st;
             let section = |ui: &mut egui::Ui, title: &str, open: bool, body: &mut dyn FnMut(&mut egui::Ui)| {
                 egui::CollapsingHeader::new(egui::RichText::new(title).heading())
                     .default_open(open)
@@ -844,7 +853,8 @@ fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions) -
                 check_section(ui, ed, &mut actions.editor);
             });
             section(ui, "Vehicle and simulation", true, &mut |ui| {
-                vehicle_section(ui, &mut sc, sim, plan_stale, time, &mut actions)
+                vehicle_section(ui, &mut sc, sim, plan_stale, time, &mut actions);
+                verdict_line(ui, verdict);
             });
             section(ui, "Planner", false, &mut |ui| search_section(ui, &mut sc, clouds));
             section(ui, "Scene", false, &mut |ui| scene_section(ui, &mut sc, clouds));

@@ -198,7 +198,9 @@ impl Plugin for VehiclePlugin {
                 (
                     (control::quad_control, control::rover_steer).in_set(VehicleSet::Control),
                     control::rover_wheels.in_set(VehicleSet::Drive),
-                    monitor::sense.in_set(VehicleSet::Sense),
+                    (monitor::record_telemetry, monitor::detect_collisions, monitor::check_end)
+                        .chain()
+                        .in_set(VehicleSet::Sense),
                 ),
             );
     }

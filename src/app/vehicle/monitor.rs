@@ -1,6 +1,7 @@
-//! After each physics step: clearance to the nearest obstacle (the core's
-//! k-d tree and building columns, or the rover's ground grid), rapier
-//! contacts with obstacle colliders, telemetry, and the verdict.
+//! After each physics step, in order: telemetry (with the clearance to the
+//! nearest obstacle: the core's k-d tree and building columns, or the
+//! rover's ground grid), collisions (rapier contacts with obstacle
+//! colliders, or too little clearance), and the end of the run.
 
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
@@ -91,19 +92,22 @@ pub struct SimSummary {
     sq_error_sum: f64,
 }
 
-#[allow(clippy::type_complexity)]
-pub fn sense(
-    mut sim: ResMut<SimState>,
-    vehicles: Query<(Entity, &Transform, &Velocity, Option<&QuadBrain>, Option<&RoverBrain>), With<VehicleBody>>,
-    obstacles: Query<&Obstacle>,
-    mut contacts: MessageReader<CollisionEvent>,
-) {
-    let events: Vec<CollisionEvent> = contacts.read().copied().collect();
+/// What the vehicle's body is and does this step.
+type VehicleQuery<'w, 's> = Query<
+    'w,
+    's,
+    (Entity, &'static Transform, &'static Velocity, Option<&'static QuadBrain>, Option<&'static RoverBrain>),
+    With<VehicleBody>,
+>;
+
+/// After each physics step: one telemetry sample (position, velocity, the
+/// reference, tracking error, clearance, commands) and the run's statistics.
+pub fn record_telemetry(mut sim: ResMut<SimState>, vehicles: VehicleQuery) {
     if sim.status != SimStatus::Running {
         return;
     }
     let Some(m) = sim.mission.clone() else { return };
-    let Ok((me, t, v, quad, rover)) = vehicles.single() else { return };
+    let Ok((_, t, v, quad, rover)) = vehicles.single() else { return };
     sim.steps += 1;
     let time = sim.time();
     let position = from_bevy_vec(t.translation);
@@ -155,50 +159,63 @@ pub fn sense(
         s.rotor_min_rad_s = Some(s.rotor_min_rad_s.map_or(lo, |x| x.min(lo)));
         s.rotor_max_rad_s = Some(s.rotor_max_rad_s.map_or(hi, |x| x.max(hi)));
     }
-    // Collisions: rapier contacts with obstacles, or too little clearance.
+}
+
+/// Collisions this step: rapier contacts of the vehicle with an obstacle
+/// collider, or a clearance below the vehicle's size (file coordinates).
+pub fn detect_collisions(
+    mut sim: ResMut<SimState>,
+    vehicles: VehicleQuery,
+    obstacles: Query<&Obstacle>,
+    mut contacts: MessageReader<CollisionEvent>,
+) {
+    // Read every step, so that no contact of an earlier run is seen later.
+    let events: Vec<CollisionEvent> = contacts.read().copied().collect();
+    if sim.status != SimStatus::Running {
+        return;
+    }
+    let (Some(m), Some(last)) = (sim.mission.clone(), sim.telemetry.last().copied()) else { return };
+    let Ok((me, ..)) = vehicles.single() else { return };
     let touched = events.iter().find_map(|e| match e {
         CollisionEvent::Started(a, b, _) if *a == me => obstacles.get(*b).ok().copied(),
         CollisionEvent::Started(a, b, _) if *b == me => obstacles.get(*a).ok().copied(),
         _ => None,
     });
-    let file = |p: &Point| {
-        let q = m.cloud.to_file(p);
-        [q.x, q.y, q.z]
-    };
-    let mut end = None;
+    let q = m.cloud.to_file(&last.position);
+    let position = [q.x, q.y, q.z];
     if let Some(o) = touched {
-        sim.collisions.push(Collision {
-            t: time,
-            position: file(&position),
-            kind: CollisionKind::Contact,
-            with: Some(o),
-        });
+        sim.collisions.push(Collision { t: last.t, position, kind: CollisionKind::Contact, with: Some(o) });
     }
-    if clearance < m.body_radius {
-        sim.collisions.push(Collision {
-            t: time,
-            position: file(&position),
-            kind: CollisionKind::Clearance,
-            with: None,
-        });
+    if last.clearance < m.body_radius {
+        sim.collisions.push(Collision { t: last.t, position, kind: CollisionKind::Clearance, with: None });
     }
-    if !sim.collisions.is_empty() {
-        end = Some(SimEnd::Collision);
+    sim.summary.collisions = sim.collisions.len();
+}
+
+/// The end of a run: a collision, the goal reached (at rest, after the
+/// trajectory's time for flyers), or the simulated time limit.
+pub fn check_end(mut sim: ResMut<SimState>) {
+    if sim.status != SimStatus::Running {
+        return;
     }
+    let (Some(m), Some(last)) = (sim.mission.clone(), sim.telemetry.last().copied()) else { return };
+    let (time, position, velocity) = (last.t, last.position, last.velocity);
     let tol = m.expect.goal_tolerance;
     let at_goal = match m.kind {
         VehicleKind::Rover => (position - m.goal).xy().norm() <= tol && velocity.norm() < 0.1,
         _ => time >= m.trajectory.duration() && (position - m.goal).norm() <= tol && velocity.norm() < 0.25,
     };
-    if end.is_none() && at_goal {
+    let end = if !sim.collisions.is_empty() {
+        Some(SimEnd::Collision)
+    } else if at_goal {
         sim.summary.reached_goal = true;
         sim.summary.time_to_goal_s = Some(time);
-        end = Some(SimEnd::ReachedGoal);
-    }
-    if end.is_none() && time >= m.expect.sim_time_limit {
-        end = Some(SimEnd::Timeout);
-    }
-    sim.summary.collisions = sim.collisions.len();
+        Some(SimEnd::ReachedGoal)
+    } else if time >= m.expect.sim_time_limit {
+        Some(SimEnd::Timeout)
+    } else {
+        None
+    };
     if let Some(e) = end {
         info!("simulation ended after {time:.2} s: {e:?}");
         sim.status = SimStatus::Finished(e);

@@ -1,0 +1,171 @@
+//! One verdict: what a run came to, judged against the scenario's
+//! `[expect]`. A system in its own set ([`SimSystems::Verdict`]) writes it
+//! once the run has ended; the headless runner, the panel and the tests
+//! read the [`Verdict`] resource.
+
+use bevy::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use bto_core::vehicle::VehicleKind;
+
+use super::SimSystems;
+use super::cloud::{CloudState, CloudStatus};
+use super::planning::{PlanState, PlanStatus};
+use super::vehicle::{SimEnd, SimState, SimStatus};
+use crate::mission::scenario::{Expect, ExpectOutcome, FailReason, Scenario};
+
+/// What happened.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    Pass,
+    Fail,
+    /// Bad input: the scenario, its cloud or a parameter cannot be used.
+    Error,
+}
+
+impl Outcome {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Outcome::Pass => "pass",
+            Outcome::Fail => "fail",
+            Outcome::Error => "error",
+        }
+    }
+}
+
+/// A run's verdict.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunVerdict {
+    pub outcome: Outcome,
+    /// It met the scenario's `[expect]`.
+    pub passed: bool,
+    /// Why it failed (`Unspecified` unless the outcome is `Fail`).
+    pub fail_reason: FailReason,
+    /// One line: why it failed, what it reached, or the error.
+    pub reason: String,
+}
+
+impl RunVerdict {
+    /// Bad input: never passes.
+    pub fn error(reason: String) -> Self {
+        Self { outcome: Outcome::Error, passed: false, fail_reason: FailReason::Unspecified, reason }
+    }
+}
+
+/// The current run's verdict; `None` while it is still going (or before
+/// anything ran).
+#[derive(Resource, Default, Debug, Clone, PartialEq)]
+pub struct Verdict(pub Option<RunVerdict>);
+
+/// Compare what happened (`Ok`: what it reached; `Err`: why it failed)
+/// with `[expect]`.
+pub fn against_expect(e: &Expect, happened: Result<String, (FailReason, String)>) -> RunVerdict {
+    match happened {
+        Ok(reached) => {
+            let passed = e.outcome == ExpectOutcome::Pass;
+            let reason = if passed {
+                reached
+            } else {
+                format!("expected to fail ({}) but it passed: {reached}", e.reason.as_str())
+            };
+            RunVerdict { outcome: Outcome::Pass, passed, fail_reason: FailReason::Unspecified, reason }
+        }
+        Err((why, msg)) => {
+            let passed = e.outcome == ExpectOutcome::Fail && (e.reason == FailReason::Unspecified || e.reason == why);
+            let reason = if e.outcome == ExpectOutcome::Fail && !passed {
+                format!("expected to fail with {} but failed with {}: {msg}", e.reason.as_str(), why.as_str())
+            } else {
+                msg
+            };
+            RunVerdict { outcome: Outcome::Fail, passed, fail_reason: why, reason }
+        }
+    }
+}
+
+/// What the app's state says of the run: `None` while it goes on.
+pub fn decide(scenario: &Scenario, clouds: &CloudState, plan: &PlanState, sim: &SimState) -> Option<RunVerdict> {
+    if let CloudStatus::Failed(msg) = &clouds.status {
+        return Some(RunVerdict::error(msg.clone()));
+    }
+    let iterations = plan.outcome.as_ref().map_or(0, |o| o.result.plan.iterations);
+    let e = &scenario.expect;
+    match &plan.status {
+        PlanStatus::Failed(f) => return Some(RunVerdict::error(f.message.clone())),
+        PlanStatus::NoPath(stop) => {
+            let msg = format!("no path: {stop:?} after {iterations} iterations");
+            return Some(against_expect(e, Err((FailReason::NoPath, msg))));
+        }
+        PlanStatus::Cancelled => {
+            return Some(against_expect(e, Err((FailReason::NoPath, "no path: Cancelled".into()))));
+        }
+        PlanStatus::Done if scenario.vehicle.kind == VehicleKind::None => {
+            let best = plan.outcome.as_ref().and_then(|o| o.result.best().map(|s| (s.name, s.length)));
+            let reached = best.map_or("path found".into(), |(n, l)| format!("path found: {} {l:.1} m", n.as_str()));
+            return Some(against_expect(e, Ok(reached)));
+        }
+        PlanStatus::Done => {}
+        _ => return None,
+    }
+    let s = &sim.summary;
+    let happened = match &sim.status {
+        SimStatus::Failed(err) => return Some(RunVerdict::error(err.to_string())),
+        SimStatus::Finished(SimEnd::Collision) => {
+            let c = sim.collisions.first()?;
+            Err((
+                FailReason::Collision,
+                format!(
+                    "collision ({} with {}) at t = {:.2} s at [{:.2}, {:.2}, {:.2}]",
+                    c.kind,
+                    c.with_name(),
+                    c.t,
+                    c.position[0],
+                    c.position[1],
+                    c.position[2]
+                ),
+            ))
+        }
+        SimStatus::Finished(SimEnd::Timeout) => Err((
+            FailReason::Timeout,
+            format!(
+                "did not reach the goal within {:.0} s (simulated); {:.2} m from it",
+                e.sim_time_limit, s.final_distance_to_goal_m
+            ),
+        )),
+        SimStatus::Finished(SimEnd::ReachedGoal) if s.min_clearance_m < e.min_clearance => Err((
+            FailReason::Clearance,
+            format!("clearance fell to {:.2} m, below the required {:.2} m", s.min_clearance_m, e.min_clearance),
+        )),
+        SimStatus::Finished(SimEnd::ReachedGoal) => Ok(format!(
+            "reached the goal in {:.1} s (simulated), {:.2} m from it; min clearance {:.2} m, max tracking error {:.2} m",
+            s.time_to_goal_s.unwrap_or(s.sim_time_s),
+            s.final_distance_to_goal_m,
+            s.min_clearance_m,
+            s.max_tracking_error_m
+        )),
+        SimStatus::Idle | SimStatus::Running => return None,
+    };
+    Some(against_expect(e, happened))
+}
+
+fn judge_run(
+    scenario: Res<Scenario>,
+    clouds: Res<CloudState>,
+    plan: Res<PlanState>,
+    sim: Res<SimState>,
+    mut verdict: ResMut<Verdict>,
+) {
+    let v = decide(&scenario, &clouds, &plan, &sim);
+    // Written only when it changes: readers react through change detection.
+    if verdict.0 != v {
+        verdict.0 = v;
+    }
+}
+
+pub struct VerdictPlugin;
+
+impl Plugin for VerdictPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<Verdict>().add_systems(Update, judge_run.in_set(SimSystems::Verdict));
+    }
+}
