@@ -3,12 +3,14 @@
 
 use std::path::PathBuf;
 
+use bevy::ecs::schedule::{LogLevel, ScheduleBuildSettings, ScheduleLabel};
 use bevy::prelude::*;
 
 use bto_core::world::Invalid;
 use bto_core::{CollisionWorld, Point, StageName};
 use bto_sim::app::cloud::{CloudState, CloudStatus, PlacementProblem};
 use bto_sim::app::planning::{CancelPlan, PlanRequest, PlanState, PlanStatus};
+use bto_sim::app::{AppMode, build_app};
 use bto_sim::mission::scenario::{Scenario, ScenarioParams};
 
 mod common;
@@ -241,4 +243,69 @@ fn invalid_placements_are_flagged_with_their_reason() {
         matches!(inside, PlacementProblem::Invalid(Invalid::InsideBuilding { .. } | Invalid::TooClose { .. })),
         "{inside:?}"
     );
+}
+
+/// The headless app's schedules (ours, rapier's and Bevy's systems in the
+/// update and fixed-update schedules) have no ambiguities: every pair of
+/// systems that touch the same data in conflicting ways is ordered.
+#[test]
+fn the_headless_schedules_have_no_ambiguities() {
+    let assets = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets");
+    let mut app = build_app(Scenario::default_delft(), &assets, AppMode::Headless { steps_per_update: 1 });
+    let settings = ScheduleBuildSettings { ambiguity_detection: LogLevel::Error, ..default() };
+    let labels = [
+        PreUpdate.intern(),
+        Update.intern(),
+        PostUpdate.intern(),
+        FixedPreUpdate.intern(),
+        FixedUpdate.intern(),
+        FixedPostUpdate.intern(),
+    ];
+    for label in labels {
+        app.edit_schedule(label, |s| {
+            s.set_build_settings(settings.clone());
+        });
+    }
+    // Building a schedule with an ambiguity is an error: the update panics
+    // naming the conflicting systems and what they both touch.
+    for _ in 0..3 {
+        app.update();
+    }
+}
+
+#[derive(Resource, Default)]
+struct Counter(u32);
+
+fn bump(mut c: ResMut<Counter>) {
+    c.0 += 1;
+}
+
+fn double(mut c: ResMut<Counter>) {
+    c.0 *= 2;
+}
+
+/// The check can fail: two unordered systems writing one resource (the
+/// fixed schedule runs in these updates too).
+fn with_ambiguity(label: impl ScheduleLabel + Clone) {
+    let assets = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets");
+    let mut app = build_app(Scenario::default_delft(), &assets, AppMode::Headless { steps_per_update: 1 });
+    app.init_resource::<Counter>().add_systems(label.clone(), (bump, double));
+    app.edit_schedule(label, |s| {
+        s.set_build_settings(ScheduleBuildSettings { ambiguity_detection: LogLevel::Error, ..default() });
+    });
+    for _ in 0..3 {
+        app.update();
+    }
+}
+
+#[test]
+#[should_panic(expected = "conflicting data access")]
+fn an_ambiguity_in_update_is_caught() {
+    with_ambiguity(Update);
+}
+
+#[test]
+#[should_panic(expected = "conflicting data access")]
+fn an_ambiguity_in_fixed_update_is_caught() {
+    with_ambiguity(FixedUpdate);
 }
