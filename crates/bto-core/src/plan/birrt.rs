@@ -4,20 +4,13 @@
 
 use rand::Rng;
 
-use super::{Control, PlanOutput, PlanParams, PlannerKind, StopReason, Tree, index_cell, join_trees, random_sample};
-use crate::geom::{Point, steer};
+use super::{PlanOutput, PlannerKind, Search, StopReason, join_trees, random_sample, search_tree};
+use crate::geom::steer;
 use crate::world::CollisionWorld;
 
-pub(super) fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(
-    world: &W,
-    start: Point,
-    goal: Point,
-    params: &PlanParams,
-    rng: &mut R,
-    control: &Control<'_>,
-) -> PlanOutput {
-    let cell = index_cell(params);
-    let mut trees = [Tree::with_index(start, cell), Tree::with_index(goal, cell)];
+pub(super) fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(search: Search<'_, '_, W, R>) -> PlanOutput {
+    let Search { world, start, goal, params, rng, control } = search;
+    let mut trees = [search_tree(start, params), search_tree(goal, params)];
     let mut stop = StopReason::IterationBudget;
     let mut path = None;
     let mut iterations = 0;

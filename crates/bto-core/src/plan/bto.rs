@@ -16,7 +16,7 @@
 use rand::Rng;
 
 use super::{
-    Control, NearestCache, PlanOutput, PlanParams, PlannerKind, StopReason, Tree, index_cell, join_trees, random_sample,
+    NearestCache, PlanOutput, PlanParams, PlannerKind, Search, StopReason, Tree, join_trees, random_sample, search_tree,
 };
 use crate::geom::{Point, steer};
 use crate::world::CollisionWorld;
@@ -29,16 +29,10 @@ struct Join {
     cost: f64,
 }
 
-pub(super) fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(
-    world: &W,
-    start: Point,
-    goal: Point,
-    params: &PlanParams,
-    rng: &mut R,
-    control: &Control<'_>,
-) -> PlanOutput {
-    let mut ta = Tree::with_index(start, index_cell(params));
-    let mut tb = Tree::with_index(goal, index_cell(params));
+pub(super) fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(search: Search<'_, '_, W, R>) -> PlanOutput {
+    let Search { world, start, goal, params, rng, control } = search;
+    let mut ta = search_tree(start, params);
+    let mut tb = search_tree(goal, params);
     let mut newest_a = 0;
     let mut stop = StopReason::IterationBudget;
     let mut best: Option<Join> = None;

@@ -327,12 +327,13 @@ pub fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(
             params.threshold, params.step
         )));
     }
+    let search = Search { world, start, goal, params, rng, control };
     let mut out = match kind {
-        PlannerKind::Bto => bto::plan(world, start, goal, params, rng, control),
-        PlannerKind::Rrt => rrt::plan(world, start, goal, params, rng, control),
-        PlannerKind::Birrt => birrt::plan(world, start, goal, params, rng, control),
-        PlannerKind::RrtConnect => connect::plan(world, start, goal, params, rng, control),
-        PlannerKind::RrtStar => rrt_star::plan(world, start, goal, params, rng, control),
+        PlannerKind::Bto => bto::plan(search),
+        PlannerKind::Rrt => rrt::plan(search),
+        PlannerKind::Birrt => birrt::plan(search),
+        PlannerKind::RrtConnect => connect::plan(search),
+        PlannerKind::RrtStar => rrt_star::plan(search),
     };
     if let Some(path) = out.path.as_mut() {
         crate::geom::dedup_path(path, 1e-9);
@@ -341,6 +342,23 @@ pub fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(
         debug_assert_eq!(path.last(), Some(&goal));
     }
     Ok(out)
+}
+
+/// One search, as every planner gets it: the world, the (validated) start
+/// and goal, the parameters, the seeded random numbers and the control
+/// (cancel, budgets, progress).
+pub(crate) struct Search<'a, 'c, W: ?Sized, R: ?Sized> {
+    pub world: &'a W,
+    pub start: Point,
+    pub goal: Point,
+    pub params: &'a PlanParams,
+    pub rng: &'a mut R,
+    pub control: &'a Control<'c>,
+}
+
+/// A search tree rooted at `root`, with the spatial hash every planner uses.
+pub(crate) fn search_tree(root: Point, params: &PlanParams) -> Tree {
+    Tree::with_index(root, index_cell(params))
 }
 
 /// Join a path from the start tree (ending at node `a`) with one from the

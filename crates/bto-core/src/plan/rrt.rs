@@ -2,19 +2,13 @@
 
 use rand::Rng;
 
-use super::{Control, PlanOutput, PlanParams, PlannerKind, StopReason, Tree, index_cell, random_sample};
-use crate::geom::{Point, steer};
+use super::{PlanOutput, PlannerKind, Search, StopReason, Tree, random_sample, search_tree};
+use crate::geom::steer;
 use crate::world::CollisionWorld;
 
-pub(super) fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(
-    world: &W,
-    start: Point,
-    goal: Point,
-    params: &PlanParams,
-    rng: &mut R,
-    control: &Control<'_>,
-) -> PlanOutput {
-    let mut tree = Tree::with_index(start, index_cell(params));
+pub(super) fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(search: Search<'_, '_, W, R>) -> PlanOutput {
+    let Search { world, start, goal, params, rng, control } = search;
+    let mut tree = search_tree(start, params);
     let empty = Tree::default();
     let mut out = PlanOutput {
         planner: PlannerKind::Rrt,

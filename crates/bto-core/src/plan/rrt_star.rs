@@ -6,8 +6,8 @@
 
 use rand::Rng;
 
-use super::{Control, PlanOutput, PlanParams, PlannerKind, StopReason, Tree, index_cell, random_sample};
-use crate::geom::{Point, steer};
+use super::{PlanOutput, PlannerKind, Search, StopReason, Tree, random_sample, search_tree};
+use crate::geom::steer;
 use crate::world::CollisionWorld;
 
 /// Karaman & Frazzoli's γ* for the volume of the bounds.
@@ -22,17 +22,11 @@ fn gamma_star<W: CollisionWorld + ?Sized>(world: &W) -> f64 {
     2.0 * (1.0 + 1.0 / d).powf(1.0 / d) * (volume / unit_ball).powf(1.0 / d)
 }
 
-pub(super) fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(
-    world: &W,
-    start: Point,
-    goal: Point,
-    params: &PlanParams,
-    rng: &mut R,
-    control: &Control<'_>,
-) -> PlanOutput {
+pub(super) fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(search: Search<'_, '_, W, R>) -> PlanOutput {
+    let Search { world, start, goal, params, rng, control } = search;
     let gamma = if params.rrt_star_gamma > 0.0 { params.rrt_star_gamma } else { gamma_star(world) };
     let d = world.dim() as f64;
-    let mut tree = Tree::with_index(start, index_cell(params));
+    let mut tree = search_tree(start, params);
     let mut children: Vec<Vec<usize>> = vec![Vec::new()];
     // Nodes that connect to the goal through a free segment.
     let mut goal_links: Vec<usize> = Vec::new();
