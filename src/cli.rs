@@ -2,11 +2,8 @@
 //! was found), 1 = no path within the budget, 2 = bad input.
 
 use std::path::PathBuf;
-use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
-
-use crate::commands;
 
 #[derive(Parser, Debug)]
 #[command(name = "bto-sim", version, about = "BTO-RRT path planning on 2D maps and 3D point clouds")]
@@ -467,31 +464,5 @@ pub enum CliError {
 impl CliError {
     pub fn bad(msg: impl std::fmt::Display) -> Self {
         CliError::BadInput(msg.to_string())
-    }
-}
-
-pub fn main() -> ExitCode {
-    let cli = Cli::parse();
-    let result = match cli.command.unwrap_or(Command::Gui(GuiArgs {
-        after_frames: 10,
-        size: "1280x720".into(),
-        timeout: 600.0,
-        ..Default::default()
-    })) {
-        Command::Gui(a) => commands::gui::run(&a),
-        Command::Plan(a) => commands::plan::run(&a),
-        Command::Bench(a) => commands::bench::run(&a),
-        Command::Analyze(a) => commands::analyze::run(&a),
-        Command::GenCity(a) => commands::gen_city::run(&a),
-        Command::Convert(a) => commands::convert::run(&a),
-        Command::Headless(a) => commands::headless::run(&a),
-        Command::Report { command: ReportCommand::Merge(a) } => commands::headless::merge(&a),
-    };
-    match result {
-        Ok(code) => code,
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(2)
-        }
     }
 }

@@ -1,3 +1,3 @@
 fn main() -> std::process::ExitCode {
-    bto_sim::cli::main()
+    bto_sim::commands::main()
 }

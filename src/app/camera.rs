@@ -9,9 +9,9 @@ use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll};
 use bevy::prelude::*;
 use bevy_egui::input::{egui_wants_any_keyboard_input, egui_wants_any_pointer_input};
 
-use super::SimSystems;
 use super::cloud::CloudState;
-use super::to_bevy;
+use super::frame::to_bevy;
+use super::sets::SimSystems;
 
 #[derive(Component, Debug, Clone, Copy)]
 pub struct OrbitCamera {
@@ -42,6 +42,18 @@ impl OrbitCamera {
     }
 }
 
+/// Set while another tool holds the pointer (the panel placing or dragging
+/// a marker): the camera does not orbit.
+#[derive(Resource, Default)]
+pub struct PointerCapture(pub bool);
+
+/// The camera's systems, for others to order against.
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub enum CameraSet {
+    /// Mouse and keyboard orbit, pan and zoom (reads the input).
+    Orbit,
+}
+
 /// Frame the cloud (F key, or when a new cloud arrives).
 #[derive(Message, Debug, Clone, Default)]
 pub struct FrameCloud;
@@ -55,6 +67,7 @@ impl Plugin for CameraPlugin {
     fn build(&self, app: &mut App) {
         app.add_message::<FrameCloud>()
             .init_resource::<FramedVersion>()
+            .init_resource::<PointerCapture>()
             .add_systems(Startup, spawn_camera)
             .add_systems(
                 Update,
@@ -62,7 +75,8 @@ impl Plugin for CameraPlugin {
                     (mouse_orbit, keyboard_orbit)
                         .run_if(not(egui_wants_any_pointer_input))
                         .run_if(not(egui_wants_any_keyboard_input))
-                        .in_set(SimSystems::Input),
+                        .in_set(SimSystems::Input)
+                        .in_set(CameraSet::Orbit),
                     (frame_on_load, apply_orbit).chain().in_set(SimSystems::Present),
                 ),
             );
@@ -83,7 +97,7 @@ pub(crate) fn mouse_orbit(
     buttons: Res<ButtonInput<MouseButton>>,
     motion: Res<AccumulatedMouseMotion>,
     scroll: Res<AccumulatedMouseScroll>,
-    capture: Option<Res<super::ui::PointerCapture>>,
+    capture: Option<Res<PointerCapture>>,
     mut cams: Query<&mut OrbitCamera>,
 ) {
     // A click that places or drags a marker does not move the camera.

@@ -15,11 +15,11 @@ use bevy::asset::{AssetLoadFailedEvent, AssetLoader, LoadContext};
 use bevy::prelude::*;
 use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
 
-use bto_core::cloud::{CloudError, PointCloud, tiles};
+use bto_core::cloud::{CloudError, PointCloud, crs, tiles};
 use bto_core::scene::{Scene, build_scene};
 use bto_core::world::GridWorld;
 
-use super::SimSystems;
+use super::sets::SimSystems;
 use crate::mission::scenario::Scenario;
 use crate::mission::settings::{SceneKey, scene_key};
 
@@ -426,8 +426,8 @@ fn watch_cloud(
     }
     // Several tiles: check their coordinate systems, merge off the main thread.
     let names: Vec<String> = state.path.iter().flatten().map(|p| p.display().to_string()).collect();
-    let crs: Vec<Option<tiles::Crs>> = parts.iter().map(|a| tiles::crs_of_projection(&a.0.projection)).collect();
-    if let Err(e) = tiles::check_same_crs(&names, &crs) {
+    let crs: Vec<Option<crs::Crs>> = parts.iter().map(|a| crs::crs_of_projection(&a.0.projection)).collect();
+    if let Err(e) = crs::check_same_crs(&names, &crs) {
         let msg = e.to_string();
         error!("{msg}");
         state.status = CloudStatus::Failed(msg);

@@ -12,9 +12,9 @@ use bevy::prelude::*;
 use bto_core::Point;
 use bto_core::vehicle::VehicleKind;
 
-use super::SimSystems;
 use super::cloud::{AssetRoot, AutoMission, CloudState};
 use super::headless::{RunOptions, ScenarioReport, run_scenario};
+use super::sets::SimSystems;
 use crate::mission::scenario::Scenario;
 
 /// What a settings change makes out of date.

@@ -34,10 +34,16 @@ struct Progress {
     started: Option<Instant>,
 }
 
-pub struct ScreenshotPlugin;
+pub struct ScreenshotPlugin {
+    /// Take a screenshot or measure frames per second, then exit.
+    pub auto_exit: Option<AutoExit>,
+}
 
 impl Plugin for ScreenshotPlugin {
     fn build(&self, app: &mut App) {
+        if let Some(a) = &self.auto_exit {
+            app.insert_resource(a.clone());
+        }
         app.init_resource::<Progress>().add_systems(Last, drive.run_if(resource_exists::<AutoExit>));
     }
 }

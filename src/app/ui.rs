@@ -16,7 +16,7 @@ use bto_core::scene::ObstacleChoice;
 use bto_core::vehicle::VehicleKind;
 use bto_core::{CollisionWorld, StageName};
 
-use super::camera::FrameCloud;
+use super::camera::{CameraSet, FrameCloud, PointerCapture};
 use super::cloud::{AutoMission, CloudState, CloudStatus};
 use super::editor::{self, CheckState, EditorRequest, EditorState, PlaceMode};
 use super::planning::{CancelPlan, FailureKind, PlanRequest, PlanState, PlanStatus};
@@ -24,10 +24,6 @@ use super::points::ColorMode;
 use super::vehicle::{ResetSimulation, SimState, SimulateRequest};
 use super::viz::{Layers, Marker};
 use crate::mission::scenario::{ExpectOutcome, PlannerChoice, Scenario};
-
-/// Set while a click places or drags a marker: the camera does not orbit.
-#[derive(Resource, Default)]
-pub struct PointerCapture(pub bool);
 
 pub struct UiPlugin;
 
@@ -37,18 +33,15 @@ impl Plugin for UiPlugin {
             app.add_plugins(EguiPlugin::default());
         }
         // The desktop app remembers recent files between sessions.
-        app.insert_resource(EditorState::for_user())
-            .init_resource::<PointerCapture>()
-            .add_systems(EguiPrimaryContextPass, panel)
-            .add_systems(
-                Update,
-                (
-                    shortcuts.run_if(not(egui_wants_any_keyboard_input)),
-                    dropped_files,
-                    place_and_drag.before(super::camera::mouse_orbit),
-                )
-                    .in_set(super::SimSystems::Input),
-            );
+        app.insert_resource(EditorState::for_user()).add_systems(EguiPrimaryContextPass, panel).add_systems(
+            Update,
+            (
+                shortcuts.run_if(not(egui_wants_any_keyboard_input)),
+                dropped_files,
+                place_and_drag.before(CameraSet::Orbit),
+            )
+                .in_set(super::sets::SimSystems::Input),
+        );
     }
 }
 
@@ -185,8 +178,8 @@ fn place_and_drag(
     capture.0 = true;
     let Some(scene) = clouds.scene.as_ref() else { return };
     let Ok(ray) = cam.viewport_to_world(cam_tf, cursor) else { return };
-    let origin = super::from_bevy(ray.origin);
-    let dir = super::from_bevy_vec(ray.direction.as_vec3());
+    let origin = super::frame::from_bevy(ray.origin);
+    let dir = super::frame::from_bevy_vec(ray.direction.as_vec3());
     let Some(hit) = scene.surface.ray_hit(&origin, &dir, 100_000.0) else { return };
     let Some(p) = editor::placement_from_hit(&clouds, &hit, scenario.vehicle.kind, ed.place_height) else { return };
     match which {

@@ -8,9 +8,9 @@ use bevy_rapier3d::render::{DebugRenderContext, RapierDebugRenderPlugin};
 
 use bto_core::vehicle::VehicleKind;
 
-use super::SimSystems;
 use super::camera::OrbitCamera;
-use super::to_bevy;
+use super::frame::to_bevy;
+use super::sets::SimSystems;
 use super::vehicle::control::{QuadBrain, RoverBrain};
 use super::vehicle::{SimState, VehicleBody};
 
@@ -33,12 +33,15 @@ struct Wheel {
 #[derive(Component)]
 struct Trail;
 
-pub struct VehicleVizPlugin;
+pub struct VehicleVizPlugin {
+    /// Start with the camera following the vehicle.
+    pub follow: bool,
+}
 
 impl Plugin for VehicleVizPlugin {
     fn build(&self, app: &mut App) {
         app.add_plugins(RapierDebugRenderPlugin::default().disabled())
-            .init_resource::<FollowVehicle>()
+            .insert_resource(FollowVehicle(self.follow))
             .add_systems(Startup, spawn_trail)
             .add_systems(
                 Update,

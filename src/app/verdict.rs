@@ -8,9 +8,9 @@ use serde::{Deserialize, Serialize};
 
 use bto_core::vehicle::VehicleKind;
 
-use super::SimSystems;
 use super::cloud::{CloudState, CloudStatus};
 use super::planning::{PlanState, PlanStatus};
+use super::sets::SimSystems;
 use super::vehicle::{SimEnd, SimState, SimStatus};
 use crate::mission::scenario::{Expect, ExpectOutcome, FailReason, Scenario};
 

@@ -7,11 +7,11 @@ use bevy::prelude::*;
 
 use bto_core::{Point, StageName};
 
-use super::SimSystems;
 use super::cloud::CloudState;
+use super::frame::to_bevy;
 use super::planning::{PlanState, TreeView};
 use super::points::{ColorMode, PointMaterial, choose_level, point_chunks};
-use super::to_bevy;
+use super::sets::SimSystems;
 use crate::mission::scenario::Scenario;
 
 /// What is shown.
@@ -111,11 +111,14 @@ pub struct FirstPathShown(pub std::time::Duration);
 #[derive(Resource, Debug, Clone, Copy)]
 pub struct LaunchInstant(pub std::time::Instant);
 
-pub struct VizPlugin;
+pub struct VizPlugin {
+    /// Start with the solid-building layer shown.
+    pub show_solid: bool,
+}
 
 impl Plugin for VizPlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<Layers>()
+        app.insert_resource(Layers { solid: self.show_solid, ..Layers::default() })
             .init_resource::<Drawn>()
             .insert_resource(LaunchInstant(std::time::Instant::now()))
             .add_systems(Startup, spawn_static)

@@ -59,7 +59,7 @@ fn unit_note(c: &bto_core::cloud::PointCloud) -> Option<String> {
     if c.units.source != bto_core::cloud::UnitSource::None {
         return None;
     }
-    let crs = bto_core::cloud::tiles::crs_of_projection(&c.projection)?;
+    let crs = bto_core::cloud::crs::crs_of_projection(&c.projection)?;
     Some(format!(
         "the file names {crs} but states no linear unit; taken as metres (EPSG codes are not looked up): pass --units foot or --units us-foot if it is in feet"
     ))

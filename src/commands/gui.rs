@@ -67,23 +67,16 @@ pub fn run(args: &GuiArgs) -> Result<ExitCode, CliError> {
         resolution: WindowResolution::new(w, h),
         ..default()
     };
-    let mut app = crate::app::build_app(scenario, &root, crate::app::AppMode::Window(Box::new(window)));
-    app.insert_resource(auto);
-    if args.follow {
-        app.insert_resource(crate::app::vehicle_viz::FollowVehicle(true));
-    }
-    if args.show_solid {
-        app.world_mut().resource_mut::<crate::app::viz::Layers>().solid = true;
-    }
-    if args.screenshot.is_some() || args.fps_frames.is_some() {
-        app.insert_resource(AutoExit {
-            screenshot: args.screenshot.clone(),
-            after_frames: args.after_frames,
-            fps_frames: args.fps_frames,
-            timeout: Some(Duration::from_secs_f64(args.timeout)),
-            after_sim_seconds: args.after_sim_seconds,
-        });
-    }
+    let auto_exit = (args.screenshot.is_some() || args.fps_frames.is_some()).then(|| AutoExit {
+        screenshot: args.screenshot.clone(),
+        after_frames: args.after_frames,
+        fps_frames: args.fps_frames,
+        timeout: Some(Duration::from_secs_f64(args.timeout)),
+        after_sim_seconds: args.after_sim_seconds,
+    });
+    let view = crate::app::ViewSettings { follow: args.follow, show_solid: args.show_solid, auto_exit };
+    let mode = crate::app::AppMode::Window(Box::new(window), view);
+    let mut app = crate::app::build_app_with(scenario, auto, &root, mode);
     Ok(match app.run() {
         AppExit::Success => ExitCode::SUCCESS,
         AppExit::Error(code) => ExitCode::from(code.get()),

@@ -10,6 +10,12 @@ pub mod headless;
 pub mod plan;
 pub mod plan3d;
 
+use std::process::ExitCode;
+
+use clap::Parser;
+
+use crate::cli::{Cli, Command, GuiArgs, ReportCommand};
+
 /// A path as given when it exists; otherwise, for a path under `assets/`
 /// (the defaults), the same file under the asset root, so that commands
 /// work from any working directory.
@@ -23,5 +29,33 @@ pub fn resolve_asset(path: &std::path::Path) -> std::path::PathBuf {
             if p.exists() { p } else { path.to_path_buf() }
         }
         Err(_) => path.to_path_buf(),
+    }
+}
+
+/// Parse the command line and run the subcommand (the app without one);
+/// bad input prints one line and exits 2.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command.unwrap_or(Command::Gui(GuiArgs {
+        after_frames: 10,
+        size: "1280x720".into(),
+        timeout: 600.0,
+        ..Default::default()
+    })) {
+        Command::Gui(a) => gui::run(&a),
+        Command::Plan(a) => plan::run(&a),
+        Command::Bench(a) => bench::run(&a),
+        Command::Analyze(a) => analyze::run(&a),
+        Command::GenCity(a) => gen_city::run(&a),
+        Command::Convert(a) => convert::run(&a),
+        Command::Headless(a) => headless::run(&a),
+        Command::Report { command: ReportCommand::Merge(a) } => headless::merge(&a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
     }
 }

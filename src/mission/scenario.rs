@@ -210,7 +210,7 @@ impl From<PlannerChoice> for PlannerKind {
 }
 
 /// The planner's, the scene's and the filters' settings: one field per
-/// parameter, turned into core parameters only by [`crate::mission::settings`]
+/// parameter, turned into core parameters only by `mission::settings`
 /// (the command line's flags fill the same fields).
 impl From<PlannerKind> for PlannerChoice {
     fn from(p: PlannerKind) -> Self {
@@ -447,7 +447,11 @@ impl Scenario {
 
     pub fn validate(&self) -> Result<(), SettingError> {
         use SettingError as E;
-        crate::mission::settings::units(self).map_err(E::Units)?;
+        if let Some(u) = &self.units
+            && bto_core::cloud::UnitsOverride::parse(u).is_err()
+        {
+            return Err(E::Units(u.clone()));
+        }
         if self.units.is_some() && self.is_map2d() {
             return Err(E::MapUnits);
         }
@@ -560,8 +564,8 @@ pub enum SettingError {
     Vehicle { table: &'static str, error: bto_core::vehicle::ParamError },
     #[error("{0}")]
     Limits(bto_core::vehicle::TrajectoryError),
-    #[error("{0}")]
-    Units(crate::mission::settings::SettingsError),
+    #[error("units '{0}': expected metre, foot or us-foot, or horizontal,vertical (e.g. us-foot,metre)")]
+    Units(String),
     #[error("expect.reason is only meaningful with expect.outcome = \"fail\"")]
     ReasonWithoutFail,
     #[error("a 2D map plans only: set vehicle.kind = \"none\"")]

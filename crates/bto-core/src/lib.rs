@@ -14,6 +14,7 @@
 pub mod cloud;
 pub mod experiments;
 pub mod geom;
+pub mod kd;
 pub mod par;
 pub mod pipeline;
 pub mod plan;

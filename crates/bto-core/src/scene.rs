@@ -7,8 +7,9 @@ use serde::Serialize;
 
 use crate::cloud::{DensityReport, PointCloud, analyze_density};
 use crate::geom::Aabb;
+use crate::kd::IndexError;
 use crate::world::surface::{CLASS_BUILDING, CLASS_GROUND, SurfaceError, SurfaceModel, SurfaceParams};
-use crate::world::{CloudWorld, KdIndex, ObstacleMode, kd::IndexError};
+use crate::world::{CloudWorld, KdIndex, ObstacleMode};
 
 /// `--obstacles points|solid|auto`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize, Default)]

@@ -3,7 +3,8 @@
 
 mod common;
 
-use bto_core::cloud::tiles::{crs_of_file, expand_cloud_paths, merge};
+use bto_core::cloud::crs::crs_of_file;
+use bto_core::cloud::tiles::{expand_cloud_paths, merge};
 use bto_core::cloud::{CloudError, PointCloud, load_tiles};
 use bto_core::scene::{SceneOptions, build_scene};
 use bto_core::{CollisionWorld, Control, Pipeline, Point, StageName};

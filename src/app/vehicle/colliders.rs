@@ -12,7 +12,7 @@ use bto_core::vehicle::VehicleKind;
 use bto_core::world::ObstacleMode;
 
 use super::{Mission, Obstacle, SimEntity};
-use crate::app::to_bevy;
+use crate::app::frame::to_bevy;
 
 /// Horizontal half-width of the collider corridor around the path, m.
 pub const CORRIDOR: f64 = 12.0;

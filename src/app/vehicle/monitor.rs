@@ -12,7 +12,7 @@ use bto_core::vehicle::{VehicleKind, air_clearance};
 
 use super::control::{QuadBrain, RoverBrain};
 use super::{Obstacle, SimEnd, SimState, SimStatus, VehicleBody};
-use crate::app::from_bevy_vec;
+use crate::app::frame::from_bevy_vec;
 
 /// Obstacles farther than this are reported as this far, m.
 pub const CLEARANCE_CAP: f64 = 5.0;

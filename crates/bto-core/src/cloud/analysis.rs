@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 use super::PointCloud;
-use crate::world::KdIndex;
+use crate::kd::KdIndex;
 
 #[derive(Debug, Clone, Serialize)]
 pub struct HistogramBin {

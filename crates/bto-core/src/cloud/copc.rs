@@ -110,7 +110,7 @@ impl CopcStats {
 
 /// Is this a COPC file (a LAS file whose first VLR is the COPC info)?
 pub fn is_copc_file(path: &Path) -> Result<bool, CloudError> {
-    Ok(super::tiles::file_vlrs(path)?.as_deref().is_some_and(is_copc_vlrs))
+    Ok(super::crs::file_vlrs(path)?.as_deref().is_some_and(is_copc_vlrs))
 }
 
 /// Do these VLRs (in file order) make a COPC file?
@@ -147,11 +147,11 @@ pub fn options_for_source(path: &Path) -> Result<(CopcWriteOptions, Option<CopcW
     if let Some((scale, offset)) = source_quantization(path)? {
         opts.scale = scale;
         opts.offset = Some(offset);
-        let vlrs = super::tiles::file_vlrs(path)?.unwrap_or_default();
-        if let Some(wkt) = super::tiles::projection_vlr(&vlrs, 2112) {
+        let vlrs = super::crs::file_vlrs(path)?.unwrap_or_default();
+        if let Some(wkt) = super::crs::projection_vlr(&vlrs, 2112) {
             opts.wkt = Some(wkt.data.clone());
-        } else if super::tiles::projection_vlr(&vlrs, 34735).is_some() {
-            let crs = super::tiles::crs_of_vlrs(&vlrs).map_or_else(|| "GeoTIFF keys".into(), |c| c.0);
+        } else if super::crs::projection_vlr(&vlrs, 34735).is_some() {
+            let crs = super::crs::crs_of_vlrs(&vlrs).map_or_else(|| "GeoTIFF keys".into(), |c| c.0);
             return Ok((opts, Some(CopcWarning::GeotiffKeysDropped { file: path.display().to_string(), crs })));
         }
     }
@@ -447,7 +447,7 @@ pub fn write_copc(path: &Path, cloud: &PointCloud, opts: &CopcWriteOptions) -> R
         .or_else(|| cloud.projection.record(super::Projection::WKT).map(<[u8]>::to_vec))
         .or_else(|| {
             (!cloud.units.is_metres()).then(|| {
-                let name = super::tiles::crs_of_projection(&cloud.projection).map_or_else(|| "unknown".into(), |c| c.0);
+                let name = super::crs::crs_of_projection(&cloud.projection).map_or_else(|| "unknown".into(), |c| c.0);
                 super::Projection::from_wkt(&super::units::local_wkt_for(&cloud.units, &name)).records[0].1.clone()
             })
         });

@@ -3,7 +3,7 @@
 
 use super::{CloudError, PointCloud};
 use crate::geom::Aabb;
-use crate::world::KdIndex;
+use crate::kd::KdIndex;
 
 fn retain(cloud: &PointCloud, keep: &[bool]) -> PointCloud {
     let points = cloud.points.iter().zip(keep).filter(|(_, k)| **k).map(|(p, _)| *p).collect();

@@ -14,6 +14,7 @@
 pub mod analysis;
 pub mod city;
 pub mod copc;
+pub mod crs;
 pub mod filters;
 mod las_io;
 mod ply_io;

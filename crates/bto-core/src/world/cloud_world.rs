@@ -4,9 +4,9 @@
 
 use serde::Serialize;
 
-use super::kd::KdIndex;
 use super::surface::{ColumnGrid, SurfaceModel};
 use crate::geom::{Aabb, Point};
+use crate::kd::KdIndex;
 use crate::world::{CollisionWorld, Invalid};
 
 /// Which obstacle model to plan against.

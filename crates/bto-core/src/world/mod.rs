@@ -7,15 +7,16 @@
 mod cloud_world;
 mod grid;
 pub mod ground;
-pub mod kd;
 pub mod surface;
 pub mod traverse;
 pub mod verify;
 
+/// The k-d index is a spatial utility below the pipeline (the cloud's
+/// density analysis and filters use it too).
+pub use crate::kd::KdIndex;
 pub use cloud_world::{CloudWorld, ObstacleMode};
 pub use grid::{GridError, GridWorld};
 pub use ground::{GroundGrid, GroundParams};
-pub use kd::KdIndex;
 pub use surface::{ColumnGrid, SurfaceModel, SurfaceParams};
 
 use crate::geom::{Aabb, Point};
