@@ -88,72 +88,92 @@ fn dress_vehicle(
 ) {
     let Some(m) = &sim.mission else { return };
     for e in &added {
-        let dark = materials.add(StandardMaterial { base_color: Color::srgb(0.15, 0.15, 0.17), ..default() });
-        let orange = materials.add(StandardMaterial { base_color: Color::srgb(1.0, 0.55, 0.1), ..default() });
-        let rotor_mat = materials.add(StandardMaterial {
-            base_color: Color::srgba(0.8, 0.85, 0.9, 0.6),
-            alpha_mode: AlphaMode::Blend,
-            ..default()
-        });
+        let look = Look {
+            dark: materials.add(StandardMaterial { base_color: Color::srgb(0.15, 0.15, 0.17), ..default() }),
+            orange: materials.add(StandardMaterial { base_color: Color::srgb(1.0, 0.55, 0.1), ..default() }),
+            rotor: materials.add(StandardMaterial {
+                base_color: Color::srgba(0.8, 0.85, 0.9, 0.6),
+                alpha_mode: AlphaMode::Blend,
+                ..default()
+            }),
+        };
         match m.kind {
-            VehicleKind::Quadrotor => {
-                let q = &m.vehicle.quadrotor;
-                let arm = q.arm_length as f32;
-                let body = meshes.add(Cuboid::new(0.18, 0.08, 0.12));
-                let arm_mesh = meshes.add(Cuboid::new(2.0 * arm, 0.02, 0.02));
-                let prop = meshes.add(Cylinder::new(q.prop_radius as f32, 0.01));
-                let blade = meshes.add(Cuboid::new(2.0 * q.prop_radius as f32, 0.012, 0.03));
-                commands.entity(e).with_children(|c| {
-                    c.spawn((Mesh3d(body), MeshMaterial3d(orange.clone()), Transform::default()));
-                    for a in [45f32, 135.0] {
-                        c.spawn((
-                            Mesh3d(arm_mesh.clone()),
-                            MeshMaterial3d(dark.clone()),
-                            Transform::from_rotation(Quat::from_rotation_y(a.to_radians())),
-                        ));
-                    }
-                    // Rotors at 45°, 135°, 225°, 315° from the nose (FLU), in
-                    // Bevy's body axes (x forward, y up, z right).
-                    let mixer = bto_core::vehicle::Mixer::new(q);
-                    for (i, r) in mixer.positions.iter().enumerate() {
-                        let at = Vec3::new(r.x as f32, 0.05, -(r.y as f32));
-                        c.spawn((
-                            Mesh3d(prop.clone()),
-                            MeshMaterial3d(rotor_mat.clone()),
-                            Transform::from_translation(at),
-                        ));
-                        c.spawn((
-                            Rotor { index: i, spin: mixer.spin[i] as f32 },
-                            Mesh3d(blade.clone()),
-                            MeshMaterial3d(dark.clone()),
-                            Transform::from_translation(at + Vec3::Y * 0.01),
-                        ));
-                    }
-                });
-            }
-            VehicleKind::Rover => {
-                let p = &m.vehicle.rover;
-                let chassis = meshes.add(Cuboid::new(p.length as f32, p.chassis_height as f32, p.width as f32));
-                let r = p.wheel_radius as f32;
-                let wheel = meshes.add(Cylinder::new(r, 0.08));
-                let (hx, hz) = ((p.wheelbase / 2.0) as f32, (p.width / 2.0) as f32 + 0.05);
-                let y = -(p.chassis_height / 2.0 + p.suspension_rest * 0.7) as f32;
-                commands.entity(e).with_children(|c| {
-                    c.spawn((Mesh3d(chassis), MeshMaterial3d(orange.clone()), Transform::default()));
-                    for (x, z, front) in [(hx, -hz, true), (hx, hz, true), (-hx, -hz, false), (-hx, hz, false)] {
-                        c.spawn((
-                            Wheel { front, radius: r },
-                            Mesh3d(wheel.clone()),
-                            MeshMaterial3d(dark.clone()),
-                            Transform::from_xyz(x, y, z)
-                                .with_rotation(Quat::from_rotation_x(std::f32::consts::FRAC_PI_2)),
-                        ));
-                    }
-                });
-            }
+            VehicleKind::Quadrotor => dress_quadrotor(&mut commands, e, &m.vehicle.quadrotor, &mut meshes, &look),
+            VehicleKind::Rover => dress_rover(&mut commands, e, &m.vehicle.rover, &mut meshes, &look),
             VehicleKind::None => {}
         }
     }
+}
+
+/// The vehicle models' materials.
+struct Look {
+    dark: Handle<StandardMaterial>,
+    orange: Handle<StandardMaterial>,
+    rotor: Handle<StandardMaterial>,
+}
+
+/// Body, arms, rotor discs and spinning blades, at true scale.
+fn dress_quadrotor(
+    commands: &mut Commands,
+    e: Entity,
+    q: &bto_core::vehicle::QuadParams,
+    meshes: &mut Assets<Mesh>,
+    look: &Look,
+) {
+    let arm = q.arm_length as f32;
+    let body = meshes.add(Cuboid::new(0.18, 0.08, 0.12));
+    let arm_mesh = meshes.add(Cuboid::new(2.0 * arm, 0.02, 0.02));
+    let prop = meshes.add(Cylinder::new(q.prop_radius as f32, 0.01));
+    let blade = meshes.add(Cuboid::new(2.0 * q.prop_radius as f32, 0.012, 0.03));
+    commands.entity(e).with_children(|c| {
+        c.spawn((Mesh3d(body), MeshMaterial3d(look.orange.clone()), Transform::default()));
+        for a in [45f32, 135.0] {
+            c.spawn((
+                Mesh3d(arm_mesh.clone()),
+                MeshMaterial3d(look.dark.clone()),
+                Transform::from_rotation(Quat::from_rotation_y(a.to_radians())),
+            ));
+        }
+        // Rotors at 45°, 135°, 225°, 315° from the nose (FLU), in Bevy's
+        // body axes (x forward, y up, z right).
+        let mixer = bto_core::vehicle::Mixer::new(q);
+        for (i, r) in mixer.positions.iter().enumerate() {
+            let at = Vec3::new(r.x as f32, 0.05, -(r.y as f32));
+            c.spawn((Mesh3d(prop.clone()), MeshMaterial3d(look.rotor.clone()), Transform::from_translation(at)));
+            c.spawn((
+                Rotor { index: i, spin: mixer.spin[i] as f32 },
+                Mesh3d(blade.clone()),
+                MeshMaterial3d(look.dark.clone()),
+                Transform::from_translation(at + Vec3::Y * 0.01),
+            ));
+        }
+    });
+}
+
+/// Chassis and four wheels (the front pair steers), at true scale.
+fn dress_rover(
+    commands: &mut Commands,
+    e: Entity,
+    p: &bto_core::vehicle::RoverParams,
+    meshes: &mut Assets<Mesh>,
+    look: &Look,
+) {
+    let chassis = meshes.add(Cuboid::new(p.length as f32, p.chassis_height as f32, p.width as f32));
+    let r = p.wheel_radius as f32;
+    let wheel = meshes.add(Cylinder::new(r, 0.08));
+    let (hx, hz) = ((p.wheelbase / 2.0) as f32, (p.width / 2.0) as f32 + 0.05);
+    let y = -(p.chassis_height / 2.0 + p.suspension_rest * 0.7) as f32;
+    commands.entity(e).with_children(|c| {
+        c.spawn((Mesh3d(chassis), MeshMaterial3d(look.orange.clone()), Transform::default()));
+        for (x, z, front) in [(hx, -hz, true), (hx, hz, true), (-hx, -hz, false), (-hx, hz, false)] {
+            c.spawn((
+                Wheel { front, radius: r },
+                Mesh3d(wheel.clone()),
+                MeshMaterial3d(look.dark.clone()),
+                Transform::from_xyz(x, y, z).with_rotation(Quat::from_rotation_x(std::f32::consts::FRAC_PI_2)),
+            ));
+        }
+    });
 }
 
 fn spin_rotors(time: Res<Time>, brains: Query<&QuadBrain>, mut rotors: Query<(&Rotor, &mut Transform)>) {
