@@ -8,8 +8,8 @@ use bevy::prelude::*;
 
 use bto_core::world::Invalid;
 use bto_core::{CollisionWorld, Point, StageName};
-use bto_sim::app::cloud::{CloudState, CloudStatus, PlacementProblem};
-use bto_sim::app::planning::{CancelPlan, PlanRequest, PlanState, PlanStatus};
+use bto_sim::app::sim::cloud::{CloudState, CloudStatus, PlacementProblem};
+use bto_sim::app::sim::planning::{CancelPlan, PlanRequest, PlanState, PlanStatus};
 use bto_sim::app::{AppMode, build_app};
 use bto_sim::mission::scenario::{Scenario, ScenarioParams};
 
@@ -138,9 +138,9 @@ fn another_real_cloud_gets_a_plannable_default_mission() {
     scenario.params.max_altitude = None;
     scenario.simulate_on_plan = false;
     let mut app = bto_sim::app::build_app(scenario, &assets(), bto_sim::app::AppMode::Headless { steps_per_update: 1 });
-    app.insert_resource(bto_sim::app::cloud::AutoMission { pending: true, note: None });
+    app.insert_resource(bto_sim::app::sim::cloud::AutoMission { pending: true, note: None });
     tick_until(&mut app, 4000, |w| w.resource::<PlanState>().outcome.is_some());
-    let note = app.world().resource::<bto_sim::app::cloud::AutoMission>().note.clone().unwrap();
+    let note = app.world().resource::<bto_sim::app::sim::cloud::AutoMission>().note.clone().unwrap();
     assert!(note.contains("default mission") && note.contains("start ("), "{note}");
     let plan = app.world().resource::<PlanState>();
     assert_eq!(plan.status, PlanStatus::Done, "{note}");
@@ -224,11 +224,11 @@ fn invalid_placements_are_flagged_with_their_reason() {
     tick_until(&mut app, 4000, cloud_ready);
     let s = app.world().resource::<CloudState>();
     let ok = Scenario::default_delft();
-    assert_eq!(bto_sim::app::cloud::placement_problem(s, ok.start), None);
-    assert_eq!(bto_sim::app::cloud::placement_problem(s, ok.goal), None);
-    let outside = bto_sim::app::cloud::placement_problem(s, [80_000.0, 447_500.0, 4.5]).unwrap();
+    assert_eq!(bto_sim::app::sim::cloud::placement_problem(s, ok.start), None);
+    assert_eq!(bto_sim::app::sim::cloud::placement_problem(s, ok.goal), None);
+    let outside = bto_sim::app::sim::cloud::placement_problem(s, [80_000.0, 447_500.0, 4.5]).unwrap();
     assert_eq!(outside, PlacementProblem::Invalid(Invalid::OutsideCloud));
-    let above = bto_sim::app::cloud::placement_problem(s, [84_958.0, 447_619.0, 9.0]).unwrap();
+    let above = bto_sim::app::sim::cloud::placement_problem(s, [84_958.0, 447_619.0, 9.0]).unwrap();
     assert!(matches!(above, PlacementProblem::AboveCeiling { top } if (top - 8.0).abs() < 1e-9), "{above:?}");
     // Low inside a roofed block: a solid building column or the safe distance.
     let scene = s.scene.as_ref().unwrap();
@@ -238,7 +238,7 @@ fn invalid_placements_are_flagged_with_their_reason() {
     let (cx, cy) = (solid % b.nx, solid / b.nx);
     let local = Point::new(b.origin[0] + (cx as f64 + 0.5) * b.cell, b.origin[1] + (cy as f64 + 0.5) * b.cell, 1.0);
     let file = cloud.to_file(&local);
-    let inside = bto_sim::app::cloud::placement_problem(s, [file.x, file.y, file.z]).unwrap();
+    let inside = bto_sim::app::sim::cloud::placement_problem(s, [file.x, file.y, file.z]).unwrap();
     assert!(
         matches!(inside, PlacementProblem::Invalid(Invalid::InsideBuilding { .. } | Invalid::TooClose { .. })),
         "{inside:?}"

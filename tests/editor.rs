@@ -5,9 +5,9 @@ use bevy::prelude::*;
 
 use bto_core::vehicle::VehicleKind;
 use bto_core::{Point, Tree};
-use bto_sim::app::cloud::{AutoMission, CloudState};
-use bto_sim::app::editor::{CheckState, EditorRequest, EditorState, invalidation, placement_from_hit};
-use bto_sim::app::planning::{FailureKind, PlanRequest, PlanState, PlanStatus, TreeView};
+use bto_sim::app::sim::cloud::{AutoMission, CloudState};
+use bto_sim::app::sim::editor::{CheckState, EditorRequest, EditorState, invalidation, placement_from_hit};
+use bto_sim::app::sim::planning::{FailureKind, PlanRequest, PlanState, PlanStatus, TreeView};
 use bto_sim::mission::scenario::{PlannerChoice, Scenario};
 
 mod common;
@@ -152,7 +152,8 @@ fn a_refused_plan_points_at_the_start() {
     let local = Point::new(b.origin[0] + (cx as f64 + 0.5) * b.cell, b.origin[1] + (cy as f64 + 0.5) * b.cell, 1.0);
     let file = cloud.to_file(&local);
     app.world_mut().resource_mut::<Scenario>().start = [file.x, file.y, file.z];
-    let why = bto_sim::app::cloud::placement_problem(app.world().resource::<CloudState>(), [file.x, file.y, file.z]);
+    let why =
+        bto_sim::app::sim::cloud::placement_problem(app.world().resource::<CloudState>(), [file.x, file.y, file.z]);
     assert!(why.is_some(), "flagged before planning");
     app.world_mut().write_message(PlanRequest);
     tick_until(&mut app, 4000, |w| matches!(w.resource::<PlanState>().status, PlanStatus::Failed(_)));
@@ -211,7 +212,7 @@ fn a_click_on_the_cloud_places_a_usable_start() {
     assert!((hit.x - start.x).abs() < 1.0 && (hit.y - start.y).abs() < 0.1, "{hit:?}");
     let quad = placement_from_hit(s, &hit, VehicleKind::Quadrotor, 3.0).unwrap();
     assert!((quad[2] - cloud.to_file(&hit).z - 3.0).abs() < 1e-9);
-    assert_eq!(bto_sim::app::cloud::placement_problem(s, quad), None, "{quad:?}");
+    assert_eq!(bto_sim::app::sim::cloud::placement_problem(s, quad), None, "{quad:?}");
     let rover = placement_from_hit(s, &hit, VehicleKind::Rover, 3.0).unwrap();
     let ground = scene.surface.ground_at(hit.x, hit.y) + cloud.origin[2];
     assert!((rover[2] - ground).abs() < 1e-9);
@@ -277,14 +278,14 @@ fn a_refused_replan_stops_the_flight_of_the_old_plan() {
     let mut scenario = Scenario::default_delft();
     scenario.simulate_on_plan = true;
     let mut app = bto_sim::app::build_app(scenario, &assets(), bto_sim::app::AppMode::Headless { steps_per_update: 1 });
-    tick_until(&mut app, 6000, |w| w.resource::<bto_sim::app::vehicle::SimState>().mission.is_some());
+    tick_until(&mut app, 6000, |w| w.resource::<bto_sim::app::sim::vehicle::SimState>().mission.is_some());
     // The start moved outside the cloud, then planned: refused.
     app.world_mut().resource_mut::<Scenario>().start = [80_000.0, 447_500.0, 4.5];
     app.world_mut().write_message(PlanRequest);
     tick_until(&mut app, 4000, |w| matches!(w.resource::<PlanState>().status, PlanStatus::Failed(_)));
     app.update();
     app.update();
-    let sim = app.world().resource::<bto_sim::app::vehicle::SimState>();
+    let sim = app.world().resource::<bto_sim::app::sim::vehicle::SimState>();
     assert!(sim.mission.is_none(), "the old flight goes on: {:?}", sim.status);
 }
 
@@ -310,10 +311,10 @@ fn a_2d_map_opens_and_plans_as_the_cli_does() {
     let (w, h) = (grid.width(), grid.height());
     let blocked = (0..w * h).find(|&i| grid.cell_blocked((i % w) as i64, (i / w) as i64)).unwrap();
     let inside = [(blocked % w) as f64 + 0.5, (blocked / w) as f64 + 0.5, 0.0];
-    assert!(bto_sim::app::cloud::placement_problem(clouds, inside).is_some());
-    assert_eq!(bto_sim::app::cloud::placement_problem(clouds, [10.0, 10.0, 0.0]), None);
+    assert!(bto_sim::app::sim::cloud::placement_problem(clouds, inside).is_some());
+    assert_eq!(bto_sim::app::sim::cloud::placement_problem(clouds, [10.0, 10.0, 0.0]), None);
     // No vehicle flies a map.
-    assert!(app.world().resource::<bto_sim::app::vehicle::SimState>().mission.is_none());
+    assert!(app.world().resource::<bto_sim::app::sim::vehicle::SimState>().mission.is_none());
     // Opened from the editor: the map replaces the cloud, without a vehicle.
     let mut app = app_with(Scenario { plan_on_load: false, ..Scenario::default_delft() });
     app.update();

@@ -11,10 +11,10 @@ use bto_core::cloud::city::{CityParams, generate};
 use bto_core::plan::{PlanOutput, StopReason, Tree};
 use bto_core::vehicle::{QuadParams, VehicleKind};
 use bto_core::{PipelineResult, PlannerKind, Point, Stage, StageName};
-use bto_sim::app::cloud::{CloudState, CloudStatus};
-use bto_sim::app::planning::{PlanOutcome, PlanState, PlanStatus};
-use bto_sim::app::vehicle::{SimEnd, SimState, SimStatus, SimulateRequest};
-use bto_sim::app::verdict::{Outcome, Verdict};
+use bto_sim::app::sim::cloud::{CloudState, CloudStatus};
+use bto_sim::app::sim::planning::{PlanOutcome, PlanState, PlanStatus};
+use bto_sim::app::sim::vehicle::{SimEnd, SimState, SimStatus, SimulateRequest};
+use bto_sim::app::sim::verdict::{Outcome, Verdict};
 use bto_sim::app::{AppMode, build_app};
 use bto_sim::mission::scenario::{FailReason, Scenario};
 

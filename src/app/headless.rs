@@ -12,18 +12,18 @@ use serde::{Deserialize, Serialize};
 use bto_core::vehicle::VehicleKind;
 use bto_core::{CollisionWorld, GridWorld, PipelineResult};
 
-use super::cloud::CloudState;
-use super::planning::PlanState;
-use super::vehicle::{Collision, SimState, SimStatus, write_telemetry_csv};
-use super::verdict::{RunVerdict, Verdict, against_expect};
-use super::{AppMode, build_app};
+use crate::app::sim::cloud::CloudState;
+use crate::app::sim::planning::PlanState;
+use crate::app::sim::vehicle::{Collision, SimState, SimStatus, write_telemetry_csv};
+use crate::app::sim::verdict::{RunVerdict, Verdict, against_expect};
+use crate::app::{AppMode, build_app};
 use crate::mission::scenario::{ExpectOutcome, FailReason, Scenario};
 
 /// Physics steps per `App::update` in headless runs.
 pub const STEPS_PER_UPDATE: u32 = 48;
 
 /// How a scenario's run ended, before comparing with its `[expect]`.
-pub use super::verdict::Outcome;
+pub use crate::app::sim::verdict::Outcome;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StageReport {
@@ -46,7 +46,7 @@ pub struct CollisionReport {
     pub t: f64,
     pub position: [f64; 3],
     /// "contact" (rapier) or "clearance" (the monitor).
-    pub kind: crate::app::vehicle::monitor::CollisionKind,
+    pub kind: crate::app::sim::vehicle::monitor::CollisionKind,
     /// terrain, building, cloud points, or obstacle.
     pub with: String,
 }

@@ -6,21 +6,11 @@
 //! [`VisualPlugins`] adds rendering, camera, UI and screenshots on top.
 //! The frame's sets are in [`sets`], the ENU ↔ Bevy conversion in [`frame`].
 
-pub mod camera;
-pub mod cloud;
-pub mod editor;
 pub mod frame;
 pub mod headless;
-pub mod planning;
-pub mod points;
-pub mod scenario;
-pub mod screenshot;
 pub mod sets;
-pub mod ui;
-pub mod vehicle;
-pub mod vehicle_viz;
-pub mod verdict;
-pub mod viz;
+pub mod sim;
+pub mod view;
 
 use bevy::app::PluginGroupBuilder;
 use bevy::prelude::*;
@@ -32,12 +22,12 @@ impl PluginGroup for HeadlessPlugins {
     fn build(self) -> PluginGroupBuilder {
         PluginGroupBuilder::start::<Self>()
             .add(sets::SetsPlugin)
-            .add(cloud::CloudPlugin)
-            .add(scenario::ScenarioPlugin)
-            .add(planning::PlanningPlugin)
-            .add(vehicle::VehiclePlugin)
-            .add(verdict::VerdictPlugin)
-            .add(editor::EditorPlugin)
+            .add(sim::cloud::CloudPlugin)
+            .add(sim::scenario::ScenarioPlugin)
+            .add(sim::planning::PlanningPlugin)
+            .add(sim::vehicle::VehiclePlugin)
+            .add(sim::verdict::VerdictPlugin)
+            .add(sim::editor::EditorPlugin)
     }
 }
 
@@ -55,19 +45,19 @@ pub struct ViewSettings {
     /// The solid-building layer is shown.
     pub show_solid: bool,
     /// Take a screenshot or measure frames per second, then exit.
-    pub auto_exit: Option<screenshot::AutoExit>,
+    pub auto_exit: Option<view::screenshot::AutoExit>,
 }
 
 impl PluginGroup for VisualPlugins {
     fn build(self) -> PluginGroupBuilder {
         let v = self.view;
         PluginGroupBuilder::start::<Self>()
-            .add(points::PointsPlugin)
-            .add(viz::VizPlugin { show_solid: v.show_solid })
-            .add(vehicle_viz::VehicleVizPlugin { follow: v.follow })
-            .add(camera::CameraPlugin)
-            .add(ui::UiPlugin)
-            .add(screenshot::ScreenshotPlugin { auto_exit: v.auto_exit })
+            .add(view::points::PointsPlugin)
+            .add(view::viz::VizPlugin { show_solid: v.show_solid })
+            .add(view::vehicle_viz::VehicleVizPlugin { follow: v.follow })
+            .add(view::camera::CameraPlugin)
+            .add(view::ui::UiPlugin)
+            .add(view::screenshot::ScreenshotPlugin { auto_exit: v.auto_exit })
     }
 }
 
@@ -75,7 +65,7 @@ impl PluginGroup for VisualPlugins {
 /// the asset folder for relative paths, and `fs://` for clouds anywhere on
 /// disk.
 pub fn register_asset_sources(app: &mut App, asset_root: &std::path::Path) {
-    app.insert_resource(cloud::AssetRoot(asset_root.to_path_buf()));
+    app.insert_resource(sim::cloud::AssetRoot(asset_root.to_path_buf()));
     app.register_asset_source("fs", bevy::asset::io::AssetSourceBuilder::platform_default("/", None));
 }
 
@@ -92,14 +82,14 @@ pub enum AppMode {
 /// all make their app here, so that they run the same plugins in the same
 /// order.
 pub fn build_app(scenario: crate::mission::scenario::Scenario, asset_root: &std::path::Path, mode: AppMode) -> App {
-    build_app_with(scenario, cloud::AutoMission::default(), asset_root, mode)
+    build_app_with(scenario, sim::cloud::AutoMission::default(), asset_root, mode)
 }
 
 /// [`build_app`] for a cloud that gets its own mission (`auto.pending`:
 /// start and goal are placed once its scene is ready).
 pub fn build_app_with(
     scenario: crate::mission::scenario::Scenario,
-    auto: cloud::AutoMission,
+    auto: sim::cloud::AutoMission,
     asset_root: &std::path::Path,
     mode: AppMode,
 ) -> App {

@@ -7,7 +7,7 @@ use std::time::Duration;
 use bevy::prelude::*;
 use bevy::window::WindowResolution;
 
-use crate::app::screenshot::AutoExit;
+use crate::app::view::screenshot::AutoExit;
 use crate::cli::{CliError, GuiArgs};
 use crate::mission::scenario::Scenario;
 
@@ -47,9 +47,9 @@ pub fn run(args: &GuiArgs) -> Result<ExitCode, CliError> {
     };
     // Another cloud: its own mission (start and goal from its extent, no
     // ceiling, step and safe distance from its density), as the panel's Open.
-    let mut auto = crate::app::cloud::AutoMission::default();
+    let mut auto = crate::app::sim::cloud::AutoMission::default();
     if let Some(c) = &args.cloud {
-        crate::app::editor::open_cloud(&mut scenario, &mut auto, c)
+        crate::app::sim::editor::open_cloud(&mut scenario, &mut auto, c)
             .map_err(|e| CliError::bad(format!("--cloud: {e}")))?;
     }
     if let Some(u) = &args.units {

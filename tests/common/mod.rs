@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use bevy::prelude::*;
 
-use bto_sim::app::cloud::{CloudState, CloudStatus};
+use bto_sim::app::sim::cloud::{CloudState, CloudStatus};
 use bto_sim::mission::scenario::Scenario;
 
 pub fn assets() -> PathBuf {

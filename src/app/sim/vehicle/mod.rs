@@ -24,7 +24,7 @@ use bto_core::scene::Scene;
 use bto_core::vehicle::{Trajectory, VehicleKind};
 use bto_core::world::GroundGrid;
 
-use super::sets::SimSystems;
+use crate::app::sets::SimSystems;
 use crate::mission::scenario::{Expect, VehicleConfig};
 
 pub use monitor::{Collision, SimSummary, TelemetrySample, write_telemetry_csv};

@@ -19,7 +19,7 @@ use bto_core::cloud::{CloudError, PointCloud, crs, tiles};
 use bto_core::scene::{Scene, build_scene};
 use bto_core::world::GridWorld;
 
-use super::sets::SimSystems;
+use crate::app::sets::SimSystems;
 use crate::mission::scenario::Scenario;
 use crate::mission::settings::{SceneKey, scene_key};
 

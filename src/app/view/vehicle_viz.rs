@@ -8,11 +8,11 @@ use bevy_rapier3d::render::{DebugRenderContext, RapierDebugRenderPlugin};
 
 use bto_core::vehicle::VehicleKind;
 
-use super::camera::OrbitCamera;
-use super::frame::to_bevy;
-use super::sets::SimSystems;
-use super::vehicle::control::{QuadBrain, RoverBrain};
-use super::vehicle::{SimState, VehicleBody};
+use crate::app::frame::to_bevy;
+use crate::app::sets::SimSystems;
+use crate::app::sim::vehicle::control::{QuadBrain, RoverBrain};
+use crate::app::sim::vehicle::{SimState, VehicleBody};
+use crate::app::view::camera::OrbitCamera;
 
 /// Follow the vehicle with the camera.
 #[derive(Resource, Default)]

@@ -12,9 +12,9 @@ use bevy::prelude::*;
 use bto_core::Point;
 use bto_core::vehicle::VehicleKind;
 
-use super::cloud::{AssetRoot, AutoMission, CloudState};
-use super::headless::{RunOptions, ScenarioReport, run_scenario};
-use super::sets::SimSystems;
+use crate::app::headless::{RunOptions, ScenarioReport, run_scenario};
+use crate::app::sets::SimSystems;
+use crate::app::sim::cloud::{AssetRoot, AutoMission, CloudState};
 use crate::mission::scenario::Scenario;
 
 /// What a settings change makes out of date.
@@ -330,7 +330,7 @@ fn handle_requests(
     mut scenario: ResMut<Scenario>,
     mut auto: ResMut<AutoMission>,
     root: Option<Res<AssetRoot>>,
-    mut plan: MessageWriter<super::planning::PlanRequest>,
+    mut plan: MessageWriter<crate::app::sim::planning::PlanRequest>,
 ) {
     let root = root.map_or_else(|| PathBuf::from("assets"), |r| r.0.clone());
     for r in requests.read() {
@@ -359,7 +359,7 @@ fn handle_requests(
                     state.scenario_path = path.display().to_string();
                     state.remember(path);
                     state.ok(format!("opened {}", path.display()));
-                    plan.write(super::planning::PlanRequest);
+                    plan.write(crate::app::sim::planning::PlanRequest);
                 }
                 Err(e) => state.err(e.to_string()),
             },

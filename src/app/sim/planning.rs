@@ -15,8 +15,8 @@ use bto_core::scene::Scene;
 use bto_core::world::GroundGrid;
 use bto_core::{Control, PipelineResult, Point, StopReason, Tree};
 
-use super::cloud::{CloudState, SceneReady};
-use super::sets::SimSystems;
+use crate::app::sets::SimSystems;
+use crate::app::sim::cloud::{CloudState, SceneReady};
 pub use crate::mission::plan::{FailureKind, PlanFailure};
 use crate::mission::plan::{Planned, plan_scenario};
 use crate::mission::scenario::Scenario;

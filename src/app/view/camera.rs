@@ -9,9 +9,9 @@ use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll};
 use bevy::prelude::*;
 use bevy_egui::input::{egui_wants_any_keyboard_input, egui_wants_any_pointer_input};
 
-use super::cloud::CloudState;
-use super::frame::to_bevy;
-use super::sets::SimSystems;
+use crate::app::frame::to_bevy;
+use crate::app::sets::SimSystems;
+use crate::app::sim::cloud::CloudState;
 
 #[derive(Component, Debug, Clone, Copy)]
 pub struct OrbitCamera {

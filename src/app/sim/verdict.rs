@@ -8,10 +8,10 @@ use serde::{Deserialize, Serialize};
 
 use bto_core::vehicle::VehicleKind;
 
-use super::cloud::{CloudState, CloudStatus};
-use super::planning::{PlanState, PlanStatus};
-use super::sets::SimSystems;
-use super::vehicle::{SimEnd, SimState, SimStatus};
+use crate::app::sets::SimSystems;
+use crate::app::sim::cloud::{CloudState, CloudStatus};
+use crate::app::sim::planning::{PlanState, PlanStatus};
+use crate::app::sim::vehicle::{SimEnd, SimState, SimStatus};
 use crate::mission::scenario::{Expect, ExpectOutcome, FailReason, Scenario};
 
 /// What happened.

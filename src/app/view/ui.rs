@@ -1,6 +1,6 @@
 //! The egui panel: one small function per section (files, cloud, mission,
 //! planner, vehicle, plan, check, plots, layers) over the plain state
-//! functions of [`super::editor`]. It reads state, edits the scenario and
+//! functions of [`crate::app::sim::editor`]. It reads state, edits the scenario and
 //! sends messages; the other plugins do the work (file I/O included).
 //! Also here: keyboard shortcuts, dropped files, and placing or dragging
 //! start and goal on the cloud with the mouse.
@@ -16,13 +16,13 @@ use bto_core::scene::ObstacleChoice;
 use bto_core::vehicle::VehicleKind;
 use bto_core::{CollisionWorld, StageName};
 
-use super::camera::{CameraSet, FrameCloud, PointerCapture};
-use super::cloud::{AutoMission, CloudState, CloudStatus};
-use super::editor::{self, CheckState, EditorRequest, EditorState, PlaceMode};
-use super::planning::{CancelPlan, FailureKind, PlanRequest, PlanState, PlanStatus};
-use super::points::ColorMode;
-use super::vehicle::{ResetSimulation, SimState, SimulateRequest};
-use super::viz::{Layers, Marker};
+use crate::app::sim::cloud::{AutoMission, CloudState, CloudStatus};
+use crate::app::sim::editor::{self, CheckState, EditorRequest, EditorState, PlaceMode};
+use crate::app::sim::planning::{CancelPlan, FailureKind, PlanRequest, PlanState, PlanStatus};
+use crate::app::sim::vehicle::{ResetSimulation, SimState, SimulateRequest};
+use crate::app::view::camera::{CameraSet, FrameCloud, PointerCapture};
+use crate::app::view::points::ColorMode;
+use crate::app::view::viz::{Layers, Marker};
 use crate::mission::scenario::{ExpectOutcome, PlannerChoice, Scenario};
 
 pub struct UiPlugin;
@@ -40,7 +40,7 @@ impl Plugin for UiPlugin {
                 dropped_files,
                 place_and_drag.before(CameraSet::Orbit),
             )
-                .in_set(super::sets::SimSystems::Input),
+                .in_set(crate::app::sets::SimSystems::Input),
         );
     }
 }
@@ -178,8 +178,8 @@ fn place_and_drag(
     capture.0 = true;
     let Some(scene) = clouds.scene.as_ref() else { return };
     let Ok(ray) = cam.viewport_to_world(cam_tf, cursor) else { return };
-    let origin = super::frame::from_bevy(ray.origin);
-    let dir = super::frame::from_bevy_vec(ray.direction.as_vec3());
+    let origin = crate::app::frame::from_bevy(ray.origin);
+    let dir = crate::app::frame::from_bevy_vec(ray.direction.as_vec3());
     let Some(hit) = scene.surface.ray_hit(&origin, &dir, 100_000.0) else { return };
     let Some(p) = editor::placement_from_hit(&clouds, &hit, scenario.vehicle.kind, ed.place_height) else { return };
     match which {
@@ -276,7 +276,7 @@ fn files_section(ui: &mut egui::Ui, ed: &mut EditorState, dirty: bool, tx: &mut 
 fn cloud_section(
     ui: &mut egui::Ui,
     clouds: &CloudState,
-    progress: &super::cloud::LoadProgress,
+    progress: &crate::app::sim::cloud::LoadProgress,
     layers: &mut Layers,
     auto: &AutoMission,
 ) {
@@ -373,7 +373,7 @@ fn mission_section(
             }
         });
         // An unusable placement is flagged before any planning.
-        if let Some(why) = super::cloud::placement_problem(clouds, *p) {
+        if let Some(why) = crate::app::sim::cloud::placement_problem(clouds, *p) {
             ui.colored_label(RED, format!("{name} {why}"));
         } else if let Some((k, msg)) = failure
             && k == kind
@@ -576,7 +576,7 @@ fn limits_section(ui: &mut egui::Ui, sc: &mut Scenario) {
 
 /// Vehicle choice and the simulation: simulate, reset, pause, speed.
 /// The run's verdict against the scenario's `[expect]`, once it ended.
-fn verdict_line(ui: &mut egui::Ui, verdict: &super::verdict::Verdict) {
+fn verdict_line(ui: &mut egui::Ui, verdict: &crate::app::sim::verdict::Verdict) {
     if let Some(v) = &verdict.0 {
         let (word, colour) = if v.passed { ("PASS", egui::Color32::LIGHT_GREEN) } else { ("FAIL", RED) };
         ui.colored_label(colour, format!("verdict: {word} ({}) — {}", v.outcome.as_str(), v.reason));
@@ -768,7 +768,7 @@ fn plots_section(ui: &mut egui::Ui, plan: &PlanState, sim: &SimState) {
     }
     egui::CollapsingHeader::new("plot: speed, tracking error, clearance").default_open(true).show(ui, |ui| {
         let every = (sim.telemetry.len() / 1500).max(1);
-        let series = |f: &dyn Fn(&super::vehicle::monitor::TelemetrySample) -> f64| -> Vec<[f64; 2]> {
+        let series = |f: &dyn Fn(&crate::app::sim::vehicle::monitor::TelemetrySample) -> f64| -> Vec<[f64; 2]> {
             sim.telemetry.iter().step_by(every).map(|s| [s.t, f(s)]).collect()
         };
         Plot::new("sim").height(140.0).legend(Legend::default()).x_axis_label("t (s)").show(ui, |pu| {
@@ -808,9 +808,9 @@ struct PanelState<'w> {
     ed: ResMut<'w, EditorState>,
     clouds: Res<'w, CloudState>,
     auto: Res<'w, AutoMission>,
-    progress: Res<'w, super::cloud::LoadProgress>,
+    progress: Res<'w, crate::app::sim::cloud::LoadProgress>,
     plan: Res<'w, PlanState>,
-    verdict: Res<'w, super::verdict::Verdict>,
+    verdict: Res<'w, crate::app::sim::verdict::Verdict>,
     sim: Res<'w, SimState>,
     layers: ResMut<'w, Layers>,
     time: ResMut<'w, Time<Virtual>>,

@@ -9,8 +9,8 @@ use std::time::{Duration, Instant};
 use bevy::prelude::*;
 use bevy::render::view::screenshot::{Capturing, Screenshot, save_to_disk};
 
-use super::cloud::{CloudState, CloudStatus};
-use super::planning::{PlanState, PlanStatus};
+use crate::app::sim::cloud::{CloudState, CloudStatus};
+use crate::app::sim::planning::{PlanState, PlanStatus};
 
 /// What the run should do before exiting on its own.
 #[derive(Resource, Debug, Clone, Default)]
@@ -62,7 +62,7 @@ fn drive(
     plan: Res<PlanState>,
     mut p: ResMut<Progress>,
     capturing: Query<(), With<Capturing>>,
-    sim: Option<Res<super::vehicle::SimState>>,
+    sim: Option<Res<crate::app::sim::vehicle::SimState>>,
     mut exit: MessageWriter<AppExit>,
 ) {
     let started = *p.started.get_or_insert_with(Instant::now);

@@ -17,7 +17,7 @@ use super::{
     Mission, MissionError, PHYSICS_HZ, ResetSimulation, SimEntity, SimState, SimStatus, SimulateRequest, VehicleBody,
 };
 use crate::app::frame::{from_bevy_quat, from_bevy_vec, to_bevy, to_bevy_quat, to_bevy_vec};
-use crate::app::planning::{PlanState, PlanStatus};
+use crate::app::sim::planning::{PlanState, PlanStatus};
 use crate::mission::scenario::Scenario;
 
 /// The quadrotor's controller state.

@@ -7,11 +7,11 @@ use bevy::prelude::*;
 
 use bto_core::{Point, StageName};
 
-use super::cloud::CloudState;
-use super::frame::to_bevy;
-use super::planning::{PlanState, TreeView};
-use super::points::{ColorMode, PointMaterial, choose_level, point_chunks};
-use super::sets::SimSystems;
+use crate::app::frame::to_bevy;
+use crate::app::sets::SimSystems;
+use crate::app::sim::cloud::CloudState;
+use crate::app::sim::planning::{PlanState, TreeView};
+use crate::app::view::points::{ColorMode, PointMaterial, choose_level, point_chunks};
 use crate::mission::scenario::Scenario;
 
 /// What is shown.
@@ -279,7 +279,8 @@ fn draw_stages(
         return;
     }
     // A plan of older settings is drawn grey (the panel says it is stale).
-    let stale_now = plan.outcome.as_ref().is_some_and(|o| super::editor::invalidation(&o.scenario, &scenario).plan);
+    let stale_now =
+        plan.outcome.as_ref().is_some_and(|o| crate::app::sim::editor::invalidation(&o.scenario, &scenario).plan);
     if drawn.outcome == plan.outcome_version && drawn.stale == stale_now {
         return;
     }

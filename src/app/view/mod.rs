@@ -1,0 +1,10 @@
+//! The view plugins: rendering, camera, panel and screenshots. They read
+//! the simulation's state and send its messages; nothing here is needed
+//! to plan or fly.
+
+pub mod camera;
+pub mod points;
+pub mod screenshot;
+pub mod ui;
+pub mod vehicle_viz;
+pub mod viz;
