@@ -212,11 +212,7 @@ impl ConvertArgs {
 pub fn parse_units(text: Option<&str>) -> Result<bto_core::cloud::UnitsOverride, CliError> {
     match text {
         None => Ok(Default::default()),
-        Some(t) => bto_core::cloud::UnitsOverride::parse(t).map_err(|_| {
-            CliError::bad(format!(
-                "--units '{t}': expected metre, foot or us-foot, or horizontal,vertical (e.g. us-foot,metre)"
-            ))
-        }),
+        Some(t) => bto_core::cloud::UnitsOverride::parse(t).map_err(|e| CliError::bad(format!("--{e}"))),
     }
 }
 

@@ -96,14 +96,14 @@ pub fn plan_scenario(
     if let Some(grid) = grid {
         return plan_on_map(scenario, grid, control);
     }
-    let start = cloud.to_local(&scenario.start_point());
-    let goal = cloud.to_local(&scenario.goal_point());
-    let to_file = |p: &Point| cloud.to_file(p);
     if scenario.vehicle.kind == VehicleKind::Rover {
         let grid = settings::ground_grid(scenario, scene, cloud)
             .map_err(|e| PlanFailure { kind: FailureKind::Ground, message: e.to_string() })?;
         return plan_rover(scenario, scene, cloud, Arc::new(grid), control);
     }
+    let start = cloud.to_local(&scenario.start_point());
+    let goal = cloud.to_local(&scenario.goal_point());
+    let to_file = |p: &Point| cloud.to_file(p);
     let params = settings::pipeline_params(scenario, RunKind::Flyer(scene)).map_err(|e| PlanFailure::setting(&e))?;
     let result = Pipeline::run(&scene.world, start, goal, &params, control).map_err(|e| PlanFailure {
         kind: PlanFailure::kind_of_pipeline(&e),

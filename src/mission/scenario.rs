@@ -447,10 +447,8 @@ impl Scenario {
 
     pub fn validate(&self) -> Result<(), SettingError> {
         use SettingError as E;
-        if let Some(u) = &self.units
-            && bto_core::cloud::UnitsOverride::parse(u).is_err()
-        {
-            return Err(E::Units(u.clone()));
+        if let Some(u) = &self.units {
+            bto_core::cloud::UnitsOverride::parse(u).map_err(E::Units)?;
         }
         if self.units.is_some() && self.is_map2d() {
             return Err(E::MapUnits);
@@ -564,8 +562,8 @@ pub enum SettingError {
     Vehicle { table: &'static str, error: bto_core::vehicle::ParamError },
     #[error("{0}")]
     Limits(bto_core::vehicle::TrajectoryError),
-    #[error("units '{0}': expected metre, foot or us-foot, or horizontal,vertical (e.g. us-foot,metre)")]
-    Units(String),
+    #[error(transparent)]
+    Units(bto_core::cloud::units::UnknownUnits),
     #[error("expect.reason is only meaningful with expect.outcome = \"fail\"")]
     ReasonWithoutFail,
     #[error("a 2D map plans only: set vehicle.kind = \"none\"")]

@@ -37,8 +37,8 @@ pub enum RunKind<'a> {
 pub enum SettingsError {
     #[error("{what} must be positive, got {value}")]
     NotPositive { what: &'static str, value: f64 },
-    #[error("units '{0}': expected metre, foot or us-foot, or horizontal,vertical (e.g. us-foot,metre)")]
-    Units(String),
+    #[error(transparent)]
+    Units(#[from] bto_core::cloud::units::UnknownUnits),
     #[error("invalid filter: {0}")]
     Filter(String),
     #[error("no points left after the filters (crop, drop_classes, voxel, outliers)")]
@@ -55,7 +55,7 @@ impl From<CloudError> for SettingsError {
 pub fn units(s: &Scenario) -> Result<UnitsOverride, SettingsError> {
     match &s.units {
         None => Ok(UnitsOverride::default()),
-        Some(t) => UnitsOverride::parse(t).map_err(|_| SettingsError::Units(t.clone())),
+        Some(t) => Ok(UnitsOverride::parse(t)?),
     }
 }
 

@@ -155,6 +155,10 @@ fn judge_run(
     sim: Res<SimState>,
     mut verdict: ResMut<Verdict>,
 ) {
+    // Nothing it depends on changed: the verdict stands (no work per idle frame).
+    if !(scenario.is_changed() || clouds.is_changed() || plan.is_changed() || sim.is_changed()) {
+        return;
+    }
     let v = decide(&scenario, &clouds, &plan, &sim);
     // Written only when it changes: readers react through change detection.
     if verdict.0 != v {

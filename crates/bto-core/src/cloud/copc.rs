@@ -138,20 +138,18 @@ pub fn source_quantization(path: &Path) -> Result<Option<Quantization>, CloudErr
     Ok(Some(([t.x.scale, t.y.scale, t.z.scale], [t.x.offset, t.y.offset, t.z.offset])))
 }
 
-/// Write options that keep a LAS/LAZ source's scale, offset and WKT
-/// coordinate system, so that converting loses nothing; plus a warning
-/// when the source names its system by GeoTIFF keys, which LAS 1.4 point
-/// formats 6-10 cannot carry (the output then has none).
+/// Write options that keep a LAS/LAZ source's scale and offset, so that
+/// converting loses nothing (its WKT travels with the loaded cloud); plus
+/// a warning when the source names its system by GeoTIFF keys, which LAS
+/// 1.4 point formats 6-10 cannot carry (the output then has none).
 pub fn options_for_source(path: &Path) -> Result<(CopcWriteOptions, Option<CopcWarning>), CloudError> {
     let mut opts = CopcWriteOptions::default();
     if let Some((scale, offset)) = source_quantization(path)? {
         opts.scale = scale;
         opts.offset = Some(offset);
-        let vlrs = super::crs::file_vlrs(path)?.unwrap_or_default();
-        if let Some(wkt) = super::crs::projection_vlr(&vlrs, 2112) {
-            opts.wkt = Some(wkt.data.clone());
-        } else if super::crs::projection_vlr(&vlrs, 34735).is_some() {
-            let crs = super::crs::crs_of_vlrs(&vlrs).map_or_else(|| "GeoTIFF keys".into(), |c| c.0);
+        let p = super::las_io::projection_of(&super::crs::file_vlrs(path)?.unwrap_or_default());
+        if p.record(super::Projection::WKT).is_none() && p.record(super::Projection::GEOTIFF_KEYS).is_some() {
+            let crs = super::crs::crs_of_projection(&p).map_or_else(|| "GeoTIFF keys".into(), |c| c.0);
             return Ok((opts, Some(CopcWarning::GeotiffKeysDropped { file: path.display().to_string(), crs })));
         }
     }
@@ -191,8 +189,7 @@ pub fn read_copc_in(
     let name = path.display().to_string();
     let file = {
         let mut f = std::fs::File::open(path).map_err(|source| CloudError::Io { path: name.clone(), source })?;
-        let (projection, units) = super::las_io::file_units(&mut f, &name, units)?;
-        FileUnits { units, projection }
+        super::las_io::file_units(&super::las_io::read_vlrs(&mut f, &name)?, units)
     };
     super::las_io::guarded(&name, || read_copc_guarded(path, &name, region, file, progress))
 }

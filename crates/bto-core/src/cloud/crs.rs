@@ -57,29 +57,11 @@ pub fn crs_of_file(path: &Path) -> Result<Option<Crs>, CloudError> {
     Ok(file_vlrs(path)?.and_then(|v| crs_of_vlrs(&v)))
 }
 
-/// The coordinate system named by a cloud's records (as [`crs_of_file`]).
+/// The coordinate system named by a cloud's records (as [`crs_of_file`]):
+/// `EPSG:n` from GeoTIFF keys, else the WKT text.
 pub fn crs_of_projection(p: &Projection) -> Option<Crs> {
-    let vlrs: Vec<RawVlr> = p
-        .records
-        .iter()
-        .map(|(id, d)| RawVlr { user: "LASF_Projection".into(), record_id: *id, data: d.clone() })
-        .collect();
-    crs_of_vlrs(&vlrs)
-}
-
-/// See [`crs_of_file`]; `read` is a whole LAS/LAZ file.
-pub fn crs_of<R: Read + Seek>(read: &mut R, name: &str) -> Result<Option<Crs>, CloudError> {
-    Ok(crs_of_vlrs(&super::las_io::read_vlrs(read, name)?))
-}
-
-/// The projection VLR with this record id (34735 GeoTIFF keys, 2112 WKT).
-pub(crate) fn projection_vlr(vlrs: &[RawVlr], record_id: u16) -> Option<&RawVlr> {
-    vlrs.iter().find(|v| v.user == "LASF_Projection" && v.record_id == record_id)
-}
-
-pub(crate) fn crs_of_vlrs(vlrs: &[RawVlr]) -> Option<Crs> {
-    if let Some(keys) = projection_vlr(vlrs, 34735) {
-        let w: Vec<u16> = keys.data.chunks_exact(2).map(|c| u16::from_le_bytes([c[0], c[1]])).collect();
+    if let Some(keys) = p.record(Projection::GEOTIFF_KEYS) {
+        let w: Vec<u16> = keys.chunks_exact(2).map(|c| u16::from_le_bytes([c[0], c[1]])).collect();
         // Header (4 values), then (key, location, count, value) per key.
         for e in w.get(4..).unwrap_or(&[]).chunks_exact(4) {
             if (e[0] == 3072 || e[0] == 2048) && e[1] == 0 && e[3] != 0 && e[3] != 32767 {
@@ -97,9 +79,18 @@ pub(crate) fn crs_of_vlrs(vlrs: &[RawVlr]) -> Option<Crs> {
             .collect();
         return Some(Crs(format!("GeoTIFF keys [{}]", named.join(", "))));
     }
-    let wkt = projection_vlr(vlrs, 2112)?;
-    let text = String::from_utf8_lossy(&wkt.data).trim_end_matches('\0').trim().to_string();
-    (!text.is_empty()).then(|| Crs(wkt_epsg(&text).map_or(text, |c| format!("EPSG:{c}"))))
+    let text = p.wkt_text()?;
+    Some(Crs(wkt_epsg(&text).map_or(text, |c| format!("EPSG:{c}"))))
+}
+
+/// See [`crs_of_file`]; `read` is a whole LAS/LAZ file.
+pub fn crs_of<R: Read + Seek>(read: &mut R, name: &str) -> Result<Option<Crs>, CloudError> {
+    Ok(crs_of_vlrs(&super::las_io::read_vlrs(read, name)?))
+}
+
+/// The coordinate system a file's VLRs name.
+pub(crate) fn crs_of_vlrs(vlrs: &[RawVlr]) -> Option<Crs> {
+    crs_of_projection(&super::las_io::projection_of(vlrs))
 }
 
 /// The outermost EPSG code of a WKT 1 (`AUTHORITY["EPSG","28992"]`, the

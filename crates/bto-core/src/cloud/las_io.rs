@@ -41,14 +41,10 @@ pub(crate) fn projection_of(vlrs: &[RawVlr]) -> Projection {
 }
 
 /// A file's coordinate-system records and the units to read it in.
-pub(crate) fn file_units<R: Read + Seek>(
-    read: &mut R,
-    name: &str,
-    units: &UnitsOverride,
-) -> Result<(Projection, Units), CloudError> {
-    let projection = projection_of(&read_vlrs(read, name)?);
+pub(crate) fn file_units(vlrs: &[RawVlr], units: &UnitsOverride) -> FileUnits {
+    let projection = projection_of(vlrs);
     let stated = projection.units().unwrap_or(Units::METRES);
-    Ok((projection, stated.overridden(units)))
+    FileUnits { units: stated.overridden(units), projection }
 }
 
 /// The public-header fields that size the point data (LAS 1.0–1.4).
@@ -121,12 +117,12 @@ pub(crate) fn read_las_from<R: Read + Seek + Send + Sync + 'static>(
     progress: Option<ProgressFn<'_>>,
 ) -> Result<PointCloud, CloudError> {
     let data_bytes = precheck(&mut read, name)?;
-    let (projection, units) = file_units(&mut read, name, units)?;
-    let frame = FileUnits { units, projection };
+    let vlrs = read_vlrs(&mut read, name)?;
+    let frame = file_units(&vlrs, units);
     // Point-wise LAZ (older LAStools output) is valid but neither of the
     // laz crate's decompressors takes it: decode it here, sequentially, to
     // an uncompressed copy that takes the usual path.
-    if let Some(plain) = guarded(name, || pointwise_to_plain(&mut read, name))? {
+    if let Some(plain) = guarded(name, || pointwise_to_plain(&mut read, &vlrs, name))? {
         let data_bytes = plain.len() as u64;
         return guarded(name, || read_checked(std::io::Cursor::new(plain), name, data_bytes, frame, progress));
     }
@@ -209,7 +205,11 @@ const COMPRESSOR_POINTWISE: u16 = 1;
 /// For a point-wise LAZ file: the same file uncompressed, in memory (header
 /// and VLRs copied, the compression bits cleared, EVLRs dropped). `None` for
 /// every other file.
-fn pointwise_to_plain<R: Read + Seek>(read: &mut R, name: &str) -> Result<Option<Vec<u8>>, CloudError> {
+fn pointwise_to_plain<R: Read + Seek>(
+    read: &mut R,
+    vlrs: &[RawVlr],
+    name: &str,
+) -> Result<Option<Vec<u8>>, CloudError> {
     let bad = |reason: String| CloudError::Las { path: name.to_string(), reason };
     let io = |e: std::io::Error| bad(e.to_string());
     read.seek(SeekFrom::Start(0)).map_err(io)?;
@@ -221,8 +221,7 @@ fn pointwise_to_plain<R: Read + Seek>(read: &mut R, name: &str) -> Result<Option
         read.seek(SeekFrom::Start(0)).map_err(io)?;
         return Ok(None);
     }
-    let vlrs = read_vlrs(read, name)?;
-    let laszip = vlrs.into_iter().find(|v| v.user == laz::LazVlr::USER_ID && v.record_id == laz::LazVlr::RECORD_ID);
+    let laszip = vlrs.iter().find(|v| v.user == laz::LazVlr::USER_ID && v.record_id == laz::LazVlr::RECORD_ID);
     read.seek(SeekFrom::Start(0)).map_err(io)?;
     let Some(RawVlr { data, .. }) = laszip else { return Ok(None) };
     if data.len() < 2 || u16::from_le_bytes([data[0], data[1]]) != COMPRESSOR_POINTWISE {

@@ -260,7 +260,7 @@ impl PointCloud {
     pub fn with_units(mut self, o: &UnitsOverride) -> Self {
         let units = self.units.overridden(o);
         if units.scale() == self.units.scale() {
-            self.units = if o.is_empty() { self.units } else { units };
+            self.units = units;
             return self;
         }
         let old = self.frame();

@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 
 use super::copc::{CopcStats, Region, is_copc_vlrs, read_copc_in};
 use super::crs::{Crs, check_same_crs, crs_of_vlrs, file_vlrs};
+use super::las_io::RawVlr;
 use super::units::UnitsOverride;
 use super::{Attributes, CloudError, MAX_LOCAL, PointCloud, ProgressFn, Projection};
 
@@ -99,8 +100,7 @@ pub fn load_tiles_in(
         let vlrs = file_vlrs(f)?;
         crs.push(vlrs.as_deref().and_then(crs_of_vlrs));
         copc.push(vlrs.as_deref().is_some_and(is_copc_vlrs));
-        let stated = vlrs.as_deref().map(super::las_io::projection_of).and_then(|p| p.units());
-        metres.push(stated.unwrap_or(super::Units::METRES).overridden(units).horizontal.metres());
+        metres.push(read_units(vlrs.as_deref(), units).horizontal.metres());
     }
     check_same_crs(&files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(), &crs)?;
     let n = files.len() as f64;
@@ -239,9 +239,14 @@ pub fn merge(parts: &[&PointCloud]) -> Result<PointCloud, CloudError> {
 /// file coordinates are in), `units` applied; PLY files are metres unless
 /// overridden.
 pub fn units_of_files(files: &[PathBuf], units: &UnitsOverride) -> Result<super::Units, CloudError> {
-    let stated = match files.first() {
-        Some(f) => file_vlrs(f)?.map(|v| super::las_io::projection_of(&v)).and_then(|p| p.units()),
+    let vlrs = match files.first() {
+        Some(f) => file_vlrs(f)?,
         None => None,
     };
-    Ok(stated.unwrap_or(super::Units::METRES).overridden(units))
+    Ok(read_units(vlrs.as_deref(), units))
+}
+
+/// The units a file with these VLRs (none: PLY) is read in.
+fn read_units(vlrs: Option<&[RawVlr]>, units: &UnitsOverride) -> super::Units {
+    vlrs.map_or_else(|| super::Units::METRES.overridden(units), |v| super::las_io::file_units(v, units).units)
 }

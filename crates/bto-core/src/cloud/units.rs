@@ -241,14 +241,15 @@ pub struct UnitsOverride {
     pub vertical: Option<LinearUnit>,
 }
 
+/// A units text that names no unit the tool knows.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("units '{0}': expected metre, foot or us-foot, or horizontal,vertical (e.g. us-foot,metre)")]
+pub struct UnknownUnits(pub String);
+
 impl UnitsOverride {
     /// Parse `H` or `H,V` (metre, foot, us-foot).
-    pub fn parse(text: &str) -> Result<Self, super::CloudError> {
-        let bad = || {
-            super::CloudError::BadFilter(format!(
-                "units '{text}': expected metre, foot or us-foot, or horizontal,vertical (e.g. us-foot,metre)"
-            ))
-        };
+    pub fn parse(text: &str) -> Result<Self, UnknownUnits> {
+        let bad = || UnknownUnits(text.to_string());
         let parts: Vec<&str> = text.split(',').collect();
         let unit = |s: &str| LinearUnit::parse(s).ok_or_else(bad);
         match parts.as_slice() {

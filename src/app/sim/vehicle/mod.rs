@@ -149,14 +149,11 @@ pub struct SimEntity;
 pub struct VehicleBody;
 
 /// An obstacle collider (contact with it is a collision), and what it is.
-#[derive(Component, Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Component, Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Obstacle {
-    #[serde(rename = "terrain")]
     Terrain,
-    #[serde(rename = "building")]
     Buildings,
     /// The cloud's points as voxels.
-    #[serde(rename = "cloud points")]
     Points,
 }
 

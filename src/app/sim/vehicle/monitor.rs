@@ -36,7 +36,7 @@ pub struct TelemetrySample {
 
 /// A collision: a contact with an obstacle collider, or a clearance below
 /// the vehicle's radius.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Collision {
     pub t: f64,
     /// File coordinates.
@@ -65,6 +65,7 @@ pub enum CollisionKind {
 }
 
 impl std::fmt::Display for CollisionKind {
+    /// As reports name it (the serde name).
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
             CollisionKind::Contact => "contact",
