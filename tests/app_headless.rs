@@ -8,7 +8,9 @@ use bevy::prelude::*;
 
 use bto_core::world::Invalid;
 use bto_core::{CollisionWorld, Point, StageName};
-use bto_sim::app::sim::cloud::{CloudState, CloudStatus, PlacementProblem};
+use bto_sim::app::sim::cloud::{
+    CloudStatus, LoadedCloud, PlacementProblem, PlanningScene, SceneBuildStarted, SceneReady,
+};
 use bto_sim::app::sim::planning::{CancelPlan, PlanRequest, PlanState, PlanStatus};
 use bto_sim::app::{AppMode, build_app};
 use bto_sim::mission::scenario::{Scenario, ScenarioParams};
@@ -32,11 +34,12 @@ fn plan_request_on_the_real_delft_cloud_gives_four_collision_free_stages() {
     let smooth = o.result.stage(StageName::Smoothed).unwrap();
     assert!(o.scene.world.path_free(&smooth.points), "smoothed path collides");
     // Endpoints are the scenario's, in file coordinates.
-    let cloud = app.world().resource::<CloudState>().cloud.clone().unwrap();
+    let cloud = app.world().resource::<LoadedCloud>().cloud.clone().unwrap();
     let end = cloud.to_file(smooth.points.last().unwrap());
     assert!((end - Point::from(Scenario::default_delft().goal)).norm() < 1e-6);
     // The live trees the UI draws are the final trees.
-    assert_eq!(plan.live.start.len(), o.result.plan.start_tree.len());
+    let trees = app.world().resource::<bto_sim::app::sim::planning::LiveTrees>();
+    assert_eq!(trees.start.len(), o.result.plan.start_tree.len());
 }
 
 /// A ground plane and a closed box around the goal: no path exists.
@@ -96,7 +99,7 @@ fn cancel_stops_a_hopeless_search_within_a_few_frames() {
     let mut app = app_with(hopeless_scenario());
     tick_until(&mut app, 4000, |w| w.resource::<PlanState>().status == PlanStatus::Running);
     // Let it search for a while, trees streaming back.
-    tick_until(&mut app, 4000, |w| w.resource::<PlanState>().live.iteration > 200);
+    tick_until(&mut app, 4000, |w| w.resource::<bto_sim::app::sim::planning::LiveTrees>().iteration > 200);
     app.world_mut().write_message(CancelPlan);
     let frames = tick_until(&mut app, 200, |w| w.resource::<PlanState>().status == PlanStatus::Cancelled);
     assert!(frames <= 20, "cancel took {frames} frames");
@@ -123,8 +126,8 @@ fn a_corrupt_cloud_file_fails_with_its_name_and_reason() {
     std::fs::write(&path, b"LASF but not really a point cloud").unwrap();
     let scenario = Scenario { cloud: path.clone(), ..Scenario::default_delft() };
     let mut app = app_with(scenario);
-    tick_until(&mut app, 2000, |w| matches!(w.resource::<CloudState>().status, CloudStatus::Failed(_)));
-    let CloudStatus::Failed(msg) = &app.world().resource::<CloudState>().status else { unreachable!() };
+    tick_until(&mut app, 2000, |w| matches!(w.resource::<CloudStatus>(), CloudStatus::Failed(_)));
+    let CloudStatus::Failed(msg) = app.world().resource::<CloudStatus>() else { unreachable!() };
     assert!(msg.contains("bto-sim-corrupt"), "{msg}");
 }
 
@@ -196,23 +199,34 @@ fn the_app_and_the_cli_plan_the_same_path_for_the_same_scenario() {
 #[test]
 fn a_setting_dragged_over_several_frames_rebuilds_the_scene_once() {
     let mut app = app_with(Scenario { plan_on_load: false, ..Scenario::default_delft() });
+    // Count the builds started and the scenes made, from their messages.
+    #[derive(Resource, Default)]
+    struct Counts {
+        started: usize,
+        ready: usize,
+    }
+    fn count(mut c: ResMut<Counts>, mut s: MessageReader<SceneBuildStarted>, mut r: MessageReader<SceneReady>) {
+        c.started += s.read().count();
+        c.ready += r.read().count();
+    }
+    app.init_resource::<Counts>().add_systems(Update, count.after(bto_sim::app::sets::SimSystems::Load));
     tick_until(&mut app, 4000, cloud_ready);
-    let before = app.world().resource::<CloudState>().scene_version;
-    let builds = app.world().resource::<CloudState>().builds_started;
+    let (builds, before) = (app.world().resource::<Counts>().started, app.world().resource::<Counts>().ready);
+    assert_eq!((builds, before), (1, 1), "the first scene");
     for k in 1..=8 {
         app.world_mut().resource_mut::<Scenario>().params.vehicle_radius = 0.01 * k as f64;
         app.update();
-        let s = app.world().resource::<CloudState>();
+        let s = app.world().resource::<PlanningScene>();
         assert!(s.scene.is_none(), "a scene of old settings is still current after tick {k}");
     }
     // A plan asked for now waits for the new scene.
     app.world_mut().write_message(PlanRequest);
     tick_until(&mut app, 4000, |w| w.resource::<PlanState>().outcome.is_some());
-    let s = app.world().resource::<CloudState>();
-    assert_eq!(s.builds_started, builds + 1, "one build started, not one per tick");
-    assert_eq!(s.scene_version, before + 1);
+    let c = app.world().resource::<Counts>();
+    assert_eq!(c.started, builds + 1, "one build started, not one per tick");
+    assert_eq!(c.ready, before + 1);
     let o = app.world().resource::<PlanState>().outcome.as_ref().unwrap();
-    let scene = s.scene.as_ref().unwrap();
+    let scene = app.world().resource::<PlanningScene>().scene.as_ref().unwrap();
     assert!(std::sync::Arc::ptr_eq(&o.scene, scene), "the plan used the new scene");
 }
 
@@ -222,23 +236,24 @@ fn a_setting_dragged_over_several_frames_rebuilds_the_scene_once() {
 fn invalid_placements_are_flagged_with_their_reason() {
     let mut app = app_with(Scenario { plan_on_load: false, ..Scenario::default_delft() });
     tick_until(&mut app, 4000, cloud_ready);
-    let s = app.world().resource::<CloudState>();
+    let w = app.world();
     let ok = Scenario::default_delft();
-    assert_eq!(bto_sim::app::sim::cloud::placement_problem(s, ok.start), None);
-    assert_eq!(bto_sim::app::sim::cloud::placement_problem(s, ok.goal), None);
-    let outside = bto_sim::app::sim::cloud::placement_problem(s, [80_000.0, 447_500.0, 4.5]).unwrap();
+    assert_eq!(placement(w, ok.start), None);
+    assert_eq!(placement(w, ok.goal), None);
+    let outside = placement(w, [80_000.0, 447_500.0, 4.5]).unwrap();
     assert_eq!(outside, PlacementProblem::Invalid(Invalid::OutsideCloud));
-    let above = bto_sim::app::sim::cloud::placement_problem(s, [84_958.0, 447_619.0, 9.0]).unwrap();
+    let above = placement(w, [84_958.0, 447_619.0, 9.0]).unwrap();
     assert!(matches!(above, PlacementProblem::AboveCeiling { top } if (top - 8.0).abs() < 1e-9), "{above:?}");
     // Low inside a roofed block: a solid building column or the safe distance.
+    let s = w.resource::<PlanningScene>();
     let scene = s.scene.as_ref().unwrap();
-    let cloud = s.planning.as_ref().unwrap();
+    let cloud = s.cloud.as_ref().unwrap();
     let b = scene.world.columns();
     let solid = (0..b.solid.len()).find(|&i| b.solid[i]).unwrap();
     let (cx, cy) = (solid % b.nx, solid / b.nx);
     let local = Point::new(b.origin[0] + (cx as f64 + 0.5) * b.cell, b.origin[1] + (cy as f64 + 0.5) * b.cell, 1.0);
     let file = cloud.to_file(&local);
-    let inside = bto_sim::app::sim::cloud::placement_problem(s, [file.x, file.y, file.z]).unwrap();
+    let inside = placement(w, [file.x, file.y, file.z]).unwrap();
     assert!(
         matches!(inside, PlacementProblem::Invalid(Invalid::InsideBuilding { .. } | Invalid::TooClose { .. })),
         "{inside:?}"

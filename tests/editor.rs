@@ -5,7 +5,7 @@ use bevy::prelude::*;
 
 use bto_core::vehicle::VehicleKind;
 use bto_core::{Point, Tree};
-use bto_sim::app::sim::cloud::{AutoMission, CloudState};
+use bto_sim::app::sim::cloud::{AutoMission, LoadedCloud, PlanningScene};
 use bto_sim::app::sim::editor::{CheckState, EditorRequest, EditorState, invalidation, placement_from_hit};
 use bto_sim::app::sim::planning::{FailureKind, PlanRequest, PlanState, PlanStatus, TreeView};
 use bto_sim::mission::scenario::{PlannerChoice, Scenario};
@@ -71,10 +71,10 @@ fn a_finished_plan_turns_stale_when_its_settings_change() {
     app.world_mut().resource_mut::<Scenario>().params.seed = 4;
     app.update();
     assert!(stale(&app));
-    assert!(app.world().resource::<CloudState>().scene.is_some(), "a seed needs no new scene");
+    assert!(app.world().resource::<PlanningScene>().scene.is_some(), "a seed needs no new scene");
     app.world_mut().resource_mut::<Scenario>().params.safe_distance = Some(1.2);
     app.update();
-    assert!(app.world().resource::<CloudState>().scene.is_none(), "the old scene is not current");
+    assert!(app.world().resource::<PlanningScene>().scene.is_none(), "the old scene is not current");
     // Planning again makes it current.
     app.world_mut().write_message(PlanRequest);
     tick_until(&mut app, 4000, |w| {
@@ -144,16 +144,15 @@ fn save_and_load_round_trip_from_any_working_directory() {
 fn a_refused_plan_points_at_the_start() {
     let mut app = app_with(Scenario { plan_on_load: false, ..Scenario::default_delft() });
     tick_until(&mut app, 4000, cloud_ready);
-    let s = app.world().resource::<CloudState>();
-    let (scene, cloud) = (s.scene.clone().unwrap(), s.planning.clone().unwrap());
+    let s = app.world().resource::<PlanningScene>();
+    let (scene, cloud) = (s.scene.clone().unwrap(), s.cloud.clone().unwrap());
     let b = scene.world.columns();
     let solid = (0..b.solid.len()).find(|&i| b.solid[i]).unwrap();
     let (cx, cy) = (solid % b.nx, solid / b.nx);
     let local = Point::new(b.origin[0] + (cx as f64 + 0.5) * b.cell, b.origin[1] + (cy as f64 + 0.5) * b.cell, 1.0);
     let file = cloud.to_file(&local);
     app.world_mut().resource_mut::<Scenario>().start = [file.x, file.y, file.z];
-    let why =
-        bto_sim::app::sim::cloud::placement_problem(app.world().resource::<CloudState>(), [file.x, file.y, file.z]);
+    let why = placement(app.world(), [file.x, file.y, file.z]);
     assert!(why.is_some(), "flagged before planning");
     app.world_mut().write_message(PlanRequest);
     tick_until(&mut app, 4000, |w| matches!(w.resource::<PlanState>().status, PlanStatus::Failed(_)));
@@ -203,17 +202,17 @@ fn opening_a_different_cloud_gives_a_plannable_default_mission() {
 fn a_click_on_the_cloud_places_a_usable_start() {
     let mut app = app_with(Scenario { plan_on_load: false, ..Scenario::default_delft() });
     tick_until(&mut app, 4000, cloud_ready);
-    let s = app.world().resource::<CloudState>();
-    let (scene, cloud) = (s.scene.clone().unwrap(), s.planning.clone().unwrap());
+    let s = app.world().resource::<PlanningScene>();
+    let (scene, cloud) = (s.scene.clone().unwrap(), s.cloud.clone().unwrap());
     let start = cloud.to_local(&Scenario::default_delft().start_point());
     // Looking down at the street from 60 m, slightly oblique.
     let eye = Point::new(start.x - 5.0, start.y, 60.0);
     let hit = scene.surface.ray_hit(&eye, &(Point::new(start.x, start.y, 0.0) - eye), 1000.0).unwrap();
     assert!((hit.x - start.x).abs() < 1.0 && (hit.y - start.y).abs() < 0.1, "{hit:?}");
-    let quad = placement_from_hit(s, &hit, VehicleKind::Quadrotor, 3.0).unwrap();
+    let quad = placement_from_hit(app.world().resource::<LoadedCloud>(), s, &hit, VehicleKind::Quadrotor, 3.0).unwrap();
     assert!((quad[2] - cloud.to_file(&hit).z - 3.0).abs() < 1e-9);
-    assert_eq!(bto_sim::app::sim::cloud::placement_problem(s, quad), None, "{quad:?}");
-    let rover = placement_from_hit(s, &hit, VehicleKind::Rover, 3.0).unwrap();
+    assert_eq!(placement(app.world(), quad), None, "{quad:?}");
+    let rover = placement_from_hit(app.world().resource::<LoadedCloud>(), s, &hit, VehicleKind::Rover, 3.0).unwrap();
     let ground = scene.surface.ground_at(hit.x, hit.y) + cloud.origin[2];
     assert!((rover[2] - ground).abs() < 1e-9);
 }
@@ -304,21 +303,21 @@ fn a_2d_map_opens_and_plans_as_the_cli_does() {
     let v = cli_plan(&args, "map1.json");
     let mine: Vec<f64> = o.result.stages.iter().map(|s| s.length).collect();
     assert_same_lengths(&stage_lengths(&v), &mine, "map1");
-    let clouds = app.world().resource::<CloudState>();
+    let clouds = app.world().resource::<LoadedCloud>();
     let grid = clouds.grid.clone().expect("the map's grid");
     assert!(clouds.cloud.as_ref().unwrap().len() > 1000, "obstacle pixels drawn");
     // A pixel inside an obstacle is flagged; the map's own start is fine.
     let (w, h) = (grid.width(), grid.height());
     let blocked = (0..w * h).find(|&i| grid.cell_blocked((i % w) as i64, (i / w) as i64)).unwrap();
     let inside = [(blocked % w) as f64 + 0.5, (blocked / w) as f64 + 0.5, 0.0];
-    assert!(bto_sim::app::sim::cloud::placement_problem(clouds, inside).is_some());
-    assert_eq!(bto_sim::app::sim::cloud::placement_problem(clouds, [10.0, 10.0, 0.0]), None);
+    assert!(placement(app.world(), inside).is_some());
+    assert_eq!(placement(app.world(), [10.0, 10.0, 0.0]), None);
     // No vehicle flies a map.
     assert!(app.world().resource::<bto_sim::app::sim::vehicle::SimState>().mission.is_none());
     // Opened from the editor: the map replaces the cloud, without a vehicle.
     let mut app = app_with(Scenario { plan_on_load: false, ..Scenario::default_delft() });
     app.update();
     app.world_mut().write_message(EditorRequest::OpenCloud(assets().join("maps2d/map3.bmp")));
-    tick_until(&mut app, 4000, |w| w.resource::<CloudState>().grid.is_some());
+    tick_until(&mut app, 4000, |w| w.resource::<LoadedCloud>().grid.is_some());
     assert_eq!(app.world().resource::<Scenario>().vehicle.kind, VehicleKind::None);
 }

@@ -11,7 +11,7 @@ use bto_core::cloud::city::{CityParams, generate};
 use bto_core::plan::{PlanOutput, StopReason, Tree};
 use bto_core::vehicle::{QuadParams, VehicleKind};
 use bto_core::{PipelineResult, PlannerKind, Point, Stage, StageName};
-use bto_sim::app::sim::cloud::{CloudState, CloudStatus};
+use bto_sim::app::sim::cloud::{CloudStatus, PlanningScene};
 use bto_sim::app::sim::planning::{PlanOutcome, PlanState, PlanStatus};
 use bto_sim::app::sim::vehicle::{SimEnd, SimState, SimStatus, SimulateRequest};
 use bto_sim::app::sim::verdict::{Outcome, Verdict};
@@ -33,7 +33,7 @@ fn run_to_end(app: &mut App, frames: usize) -> &SimState {
         let w = app.world();
         let plan = w.resource::<PlanState>();
         assert!(!matches!(plan.status, PlanStatus::Failed(_) | PlanStatus::NoPath(_)), "{:?}", plan.status);
-        assert!(!matches!(w.resource::<CloudState>().status, CloudStatus::Failed(_)));
+        assert!(!matches!(w.resource::<CloudStatus>(), CloudStatus::Failed(_)));
         let sim = w.resource::<SimState>();
         assert!(!matches!(sim.status, SimStatus::Failed(_)), "{:?}", sim.status);
         if sim.finished() {
@@ -145,13 +145,13 @@ fn a_commanded_path_through_a_building_is_a_collision_at_the_facade() {
     let mut app = app(s);
     for _ in 0..4000 {
         app.update();
-        if app.world().resource::<CloudState>().status == CloudStatus::Ready {
+        if *app.world().resource::<CloudStatus>() == CloudStatus::Ready {
             break;
         }
         std::thread::sleep(std::time::Duration::from_millis(2));
     }
-    let clouds = app.world().resource::<CloudState>();
-    let (scene, planning) = (clouds.scene.clone().unwrap(), clouds.planning.clone().unwrap());
+    let clouds = app.world().resource::<PlanningScene>();
+    let (scene, planning) = (clouds.scene.clone().unwrap(), clouds.cloud.clone().unwrap());
     let line: Vec<Point> = (0..=200).map(|i| a + (b - a) * (i as f64 / 200.0)).collect();
     let stage = |name| Stage { name, points: line.clone(), length: (b - a).norm(), time_ms: 0.0 };
     let result = PipelineResult {
@@ -182,7 +182,6 @@ fn a_commanded_path_through_a_building_is_a_collision_at_the_facade() {
             goal: b,
             elapsed: Default::default(),
         }));
-        plan.outcome_version += 1;
         plan.status = PlanStatus::Done;
     }
     app.world_mut().write_message(SimulateRequest);

@@ -12,15 +12,19 @@ use serde::{Deserialize, Serialize};
 use bto_core::vehicle::VehicleKind;
 use bto_core::{CollisionWorld, GridWorld, PipelineResult};
 
-use crate::app::sim::cloud::CloudState;
+use crate::app::sim::cloud::LoadedCloud;
 use crate::app::sim::planning::PlanState;
 use crate::app::sim::vehicle::{Collision, SimState, SimStatus, write_telemetry_csv};
 use crate::app::sim::verdict::{RunVerdict, Verdict, against_expect};
+use crate::app::wake::TaskWake;
 use crate::app::{AppMode, build_app};
 use crate::mission::scenario::{ExpectOutcome, FailReason, Scenario};
 
 /// Physics steps per `App::update` in headless runs.
 pub const STEPS_PER_UPDATE: u32 = 48;
+
+/// The longest the runner waits between frames for a background task.
+const IDLE_WAIT: Duration = Duration::from_millis(10);
 
 /// How a scenario's run ended, before comparing with its `[expect]`.
 pub use crate::app::sim::verdict::Outcome;
@@ -263,8 +267,10 @@ fn run_app(
 ) -> ScenarioReport {
     let mut app =
         build_app(scenario.clone(), &opts.asset_root, AppMode::Headless { steps_per_update: STEPS_PER_UPDATE });
+    let wake = app.world().resource::<TaskWake>().clone();
     let mut sim_started: Option<Instant> = None;
     let verdict = loop {
+        let finished = wake.finished();
         app.update();
         let w = app.world();
         if let Some(v) = &w.resource::<Verdict>().0 {
@@ -278,15 +284,17 @@ fn run_app(
             return r.error(format!("gave up after {:.0} s of wall time", opts.wall_limit.as_secs_f64()), t0);
         }
         if !running {
-            // Loading and planning run on the task pools: leave them the CPU.
-            std::thread::sleep(Duration::from_millis(2));
+            // Loading and planning run on the task pools: leave them the
+            // CPU until one of them finishes (a task signals just before
+            // its result lands, hence the short bound).
+            wake.wait_past(finished, IDLE_WAIT);
         }
     };
     if verdict.outcome == Outcome::Error {
         return r.error(verdict.reason, t0);
     }
     let w = app.world();
-    r.units = w.resource::<CloudState>().cloud.as_ref().map(|c| crate::report::UnitsReport::of(&c.units));
+    r.units = w.resource::<LoadedCloud>().cloud.as_ref().map(|c| crate::report::UnitsReport::of(&c.units));
     if let Some(o) = &w.resource::<PlanState>().outcome {
         r.planning = planning_report(&o.result);
     }

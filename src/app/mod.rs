@@ -11,6 +11,7 @@ pub mod headless;
 pub mod sets;
 pub mod sim;
 pub mod view;
+pub mod wake;
 
 use bevy::app::PluginGroupBuilder;
 use bevy::prelude::*;

@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use bevy::prelude::*;
 
-use bto_sim::app::sim::cloud::{CloudState, CloudStatus};
+use bto_sim::app::sim::cloud::{CloudStatus, LoadedCloud, PlacementProblem, PlanningScene};
 use bto_sim::mission::scenario::Scenario;
 
 pub fn assets() -> PathBuf {
@@ -38,9 +38,14 @@ pub fn tick_until(app: &mut App, max_frames: usize, done: impl Fn(&World) -> boo
 }
 
 pub fn cloud_ready(w: &World) -> bool {
-    let s = w.resource::<CloudState>();
-    assert!(!matches!(s.status, CloudStatus::Failed(_)), "{:?}", s.status);
-    s.status == CloudStatus::Ready
+    let s = w.resource::<CloudStatus>();
+    assert!(!matches!(s, CloudStatus::Failed(_)), "{s:?}");
+    *s == CloudStatus::Ready
+}
+
+/// Why the panel would flag a start or goal at `file_point` (file coordinates).
+pub fn placement(w: &World, file_point: [f64; 3]) -> Option<PlacementProblem> {
+    bto_sim::app::sim::cloud::placement_problem(w.resource::<LoadedCloud>(), w.resource::<PlanningScene>(), file_point)
 }
 
 /// `bto-sim plan <args> --json …` from the crate root; its JSON report.

@@ -20,6 +20,7 @@ use bto_core::scene::{Scene, build_scene};
 use bto_core::world::GridWorld;
 
 use crate::app::sets::SimSystems;
+use crate::app::wake::TaskWake;
 use crate::mission::scenario::Scenario;
 use crate::mission::settings::{SceneKey, scene_key};
 
@@ -60,6 +61,7 @@ pub fn map_cloud(grid: &GridWorld) -> PointCloud {
 #[derive(TypePath)]
 pub struct CloudLoader {
     progress: LoadProgress,
+    wake: TaskWake,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -109,6 +111,7 @@ impl AssetLoader for CloudLoader {
         _settings: &(),
         load_context: &mut LoadContext<'_>,
     ) -> Result<Self::Asset, Self::Error> {
+        let _done = self.wake.on_drop();
         let name = file_name_of(load_context.path());
         let mut bytes = Vec::new();
         reader.read_to_end(&mut bytes).await.map_err(|source| CloudLoadError::Io { path: name.clone(), source })?;
@@ -173,9 +176,10 @@ impl CloudStatus {
     }
 }
 
-/// Where the cloud and its scene are.
-#[derive(Debug, Clone, PartialEq)]
+/// Where the cloud and its scene are (changes only on a transition).
+#[derive(Resource, Debug, Clone, PartialEq, Default)]
 pub enum CloudStatus {
+    #[default]
     Idle,
     Loading,
     BuildingScene,
@@ -183,28 +187,45 @@ pub enum CloudStatus {
     Failed(String),
 }
 
-/// The loaded cloud and its collision scene.
-#[derive(Resource)]
-pub struct CloudState {
+/// The cloud as loaded, and the files and units it was asked for. Written
+/// only when other files are asked for or a cloud arrives: the views redraw
+/// on its change detection.
+#[derive(Resource, Default)]
+pub struct LoadedCloud {
     /// The cloud file and any further tiles.
     pub path: Option<Vec<PathBuf>>,
     /// The scenario's word on the units the cloud was loaded in.
     pub units: bto_core::cloud::UnitsOverride,
-    pub handles: Vec<Handle<CloudAsset>>,
-    pub status: CloudStatus,
     pub cloud: Option<Arc<PointCloud>>,
-    pub scene: Option<Arc<Scene>>,
-    /// The cloud the scene was built from: `cloud` after the scenario's
-    /// filters (crop, classes, voxel).
-    pub planning: Option<Arc<PointCloud>>,
     /// A 2D map's occupancy grid (the planner's world for maps).
     pub grid: Option<Arc<GridWorld>>,
-    /// Bumped whenever `cloud` changes (for redraws).
-    pub cloud_version: u64,
-    /// Bumped whenever `scene` changes.
-    pub scene_version: u64,
-    /// Scene builds started (finished or not).
-    pub builds_started: u64,
+}
+
+/// The collision scene to plan in. Written only when a scene is dropped
+/// (other settings) or a new one is ready.
+#[derive(Resource, Default)]
+pub struct PlanningScene {
+    pub scene: Option<Arc<Scene>>,
+    /// The cloud the scene was built from: the loaded cloud after the
+    /// scenario's filters (crop, classes, voxel).
+    pub cloud: Option<Arc<PointCloud>>,
+}
+
+/// Everything the views and the panel read about the cloud, in one
+/// parameter.
+#[derive(bevy::ecs::system::SystemParam)]
+pub struct Clouds<'w> {
+    pub status: Res<'w, CloudStatus>,
+    pub loaded: Res<'w, LoadedCloud>,
+    pub planning: Res<'w, PlanningScene>,
+}
+
+/// The loading and building under way (asset handles and tasks): the
+/// cloud plugin's own bookkeeping.
+#[derive(Resource, Default)]
+pub struct CloudJobs {
+    handles: Vec<Handle<CloudAsset>>,
+    /// The settings of the scene built or being built.
     scene_options: Option<SceneKey>,
     /// Changed scene settings waiting to settle, and since when.
     pending: Option<(SceneKey, std::time::Instant)>,
@@ -224,27 +245,14 @@ pub enum SceneBuildError {
     Scene(#[from] bto_core::scene::SceneError),
 }
 
-impl Default for CloudState {
-    fn default() -> Self {
-        Self {
-            path: None,
-            units: Default::default(),
-            handles: Vec::new(),
-            status: CloudStatus::Idle,
-            cloud: None,
-            scene: None,
-            planning: None,
-            grid: None,
-            cloud_version: 0,
-            scene_version: 0,
-            builds_started: 0,
-            scene_options: None,
-            pending: None,
-            task: None,
-            merge: None,
-        }
-    }
-}
+/// Sent when a cloud has been loaded (and merged, for tiles).
+#[derive(Message, Debug, Clone)]
+pub struct CloudLoaded;
+
+/// Sent when a scene build starts (one per settled change of the scene
+/// settings).
+#[derive(Message, Debug, Clone)]
+pub struct SceneBuildStarted;
 
 /// Sent when a scene is ready to plan in.
 #[derive(Message, Debug, Clone)]
@@ -255,11 +263,17 @@ pub struct CloudPlugin;
 impl Plugin for CloudPlugin {
     fn build(&self, app: &mut App) {
         let progress = LoadProgress::default();
+        let wake = app.world_mut().get_resource_or_init::<TaskWake>().clone();
         app.init_asset::<CloudAsset>()
-            .register_asset_loader(CloudLoader { progress: progress.clone() })
+            .register_asset_loader(CloudLoader { progress: progress.clone(), wake })
             .insert_resource(progress)
-            .init_resource::<CloudState>()
+            .init_resource::<CloudStatus>()
+            .init_resource::<LoadedCloud>()
+            .init_resource::<PlanningScene>()
+            .init_resource::<CloudJobs>()
             .init_resource::<AutoMission>()
+            .add_message::<CloudLoaded>()
+            .add_message::<SceneBuildStarted>()
             .add_message::<SceneReady>()
             .add_systems(
                 Update,
@@ -274,14 +288,18 @@ impl Plugin for CloudPlugin {
 /// scene — inside the safe distance, inside a building, below the terrain,
 /// outside the cloud or above the ceiling — or `None` when it can (or no
 /// scene is ready yet). The panel shows it before any planning.
-pub fn placement_problem(state: &CloudState, file_point: [f64; 3]) -> Option<PlacementProblem> {
+pub fn placement_problem(
+    loaded: &LoadedCloud,
+    state: &PlanningScene,
+    file_point: [f64; 3],
+) -> Option<PlacementProblem> {
     use bto_core::CollisionWorld;
-    if let Some(grid) = &state.grid {
+    if let Some(grid) = &loaded.grid {
         return grid
             .why_invalid(&bto_core::Point::new(file_point[0], file_point[1], 0.0))
             .map(PlacementProblem::Invalid);
     }
-    let (scene, cloud) = (state.scene.as_ref()?, state.planning.as_ref()?);
+    let (scene, cloud) = (state.scene.as_ref()?, state.cloud.as_ref()?);
     let p = cloud.to_local(&bto_core::Point::from(file_point));
     let reason = scene.world.why_invalid(&p)?;
     let top = cloud.to_file(&bto_core::Point::new(0.0, 0.0, scene.world.bounds().max[2])).z;
@@ -312,11 +330,11 @@ pub struct AutoMission {
     pub note: Option<String>,
 }
 
-fn apply_default_mission(mut auto: ResMut<AutoMission>, state: Res<CloudState>, mut scenario: ResMut<Scenario>) {
+fn apply_default_mission(mut auto: ResMut<AutoMission>, state: Res<PlanningScene>, mut scenario: ResMut<Scenario>) {
     if !auto.pending {
         return;
     }
-    let (Some(scene), Some(cloud)) = (state.scene.as_ref(), state.planning.as_ref()) else { return };
+    let (Some(scene), Some(cloud)) = (state.scene.as_ref(), state.cloud.as_ref()) else { return };
     auto.pending = false;
     let Some(m) = bto_core::scene::default_mission(scene, 2.0 + scene.safe) else {
         let msg = "no valid start and goal found along the cloud's diagonal: place them by hand".to_string();
@@ -354,97 +372,104 @@ pub struct AssetRoot(pub PathBuf);
 fn request_cloud(
     scenario: Res<Scenario>,
     root: Option<Res<AssetRoot>>,
-    mut state: ResMut<CloudState>,
+    mut loaded: ResMut<LoadedCloud>,
+    mut planning: ResMut<PlanningScene>,
+    mut status: ResMut<CloudStatus>,
+    mut jobs: ResMut<CloudJobs>,
     server: Res<AssetServer>,
 ) {
     let files = scenario.cloud_files();
     // Scenarios are validated before they reach the app.
     let units = crate::mission::settings::units(&scenario).unwrap_or_default();
-    if state.path.as_ref() == Some(&files) && state.units == units {
+    if loaded.path.as_ref() == Some(&files) && loaded.units == units {
         return;
     }
-    state.units = units;
     let root = root.map(|r| r.0.clone()).unwrap_or_else(|| PathBuf::from("assets"));
     for f in &files {
         info!("loading cloud {}", f.display());
     }
-    state.handles = files.iter().map(|f| server.load::<CloudAsset>(asset_path_for(f, &root))).collect();
-    state.path = Some(files);
-    state.merge = None;
-    state.status = CloudStatus::Loading;
-    state.cloud = None;
-    state.grid = None;
-    state.scene = None;
-    state.planning = None;
-    state.task = None;
-    state.scene_options = None;
-    state.pending = None;
+    *jobs = CloudJobs {
+        handles: files.iter().map(|f| server.load::<CloudAsset>(asset_path_for(f, &root))).collect(),
+        ..default()
+    };
+    *loaded = LoadedCloud { path: Some(files), units, cloud: None, grid: None };
+    *planning = PlanningScene::default();
+    *status = CloudStatus::Loading;
+}
+
+/// A load that failed: the reason, once, in the log and the status.
+fn failed(status: &mut CloudStatus, msg: String) {
+    error!("{msg}");
+    *status = CloudStatus::Failed(msg);
 }
 
 fn watch_cloud(
-    mut state: ResMut<CloudState>,
+    mut loaded: ResMut<LoadedCloud>,
+    mut status: ResMut<CloudStatus>,
+    mut jobs: ResMut<CloudJobs>,
+    wake: Res<TaskWake>,
     assets: Res<Assets<CloudAsset>>,
     mut failures: MessageReader<AssetLoadFailedEvent<CloudAsset>>,
+    mut arrived: MessageWriter<CloudLoaded>,
 ) {
     for f in failures.read() {
-        if state.handles.iter().any(|h| h.id() == f.id) {
-            let msg = load_failure_message(state.path.as_deref().unwrap_or(&[]), &f.error);
-            error!("{msg}");
-            state.status = CloudStatus::Failed(msg);
-            state.merge = None;
+        if jobs.handles.iter().any(|h| h.id() == f.id) {
+            failed(&mut status, load_failure_message(loaded.path.as_deref().unwrap_or(&[]), &f.error));
+            jobs.merge = None;
         }
     }
-    if state.status != CloudStatus::Loading {
+    if *status != CloudStatus::Loading {
         return;
     }
-    if let Some(task) = state.merge.as_mut() {
+    if let Some(task) = jobs.merge.as_mut() {
         let Some(result) = check_ready(task) else { return };
-        state.merge = None;
+        jobs.merge = None;
         match result {
-            Ok(cloud) => loaded(&mut state, Arc::new(cloud)),
-            Err(e) => {
-                let msg = e.to_string();
-                error!("{msg}");
-                state.status = CloudStatus::Failed(msg);
-            }
+            Ok(cloud) => arrive(&mut loaded, &mut status, &mut arrived, Arc::new(cloud), None),
+            Err(e) => failed(&mut status, e.to_string()),
         }
         return;
     }
-    let parts: Option<Vec<&CloudAsset>> = state.handles.iter().map(|h| assets.get(h)).collect();
+    let parts: Option<Vec<&CloudAsset>> = jobs.handles.iter().map(|h| assets.get(h)).collect();
     let Some(parts) = parts else { return };
     // The scenario's units, where it gives them (the assets hold what the
     // files state).
-    let units = state.units;
+    let units = loaded.units;
     let in_units = |c: &Arc<PointCloud>| {
         if units.is_empty() { c.clone() } else { Arc::new((**c).clone().with_units(&units)) }
     };
     if let [one] = parts.as_slice() {
-        let cloud = in_units(&one.0);
-        state.grid = one.1.clone();
-        loaded(&mut state, cloud);
+        let (cloud, grid) = (in_units(&one.0), one.1.clone());
+        arrive(&mut loaded, &mut status, &mut arrived, cloud, grid);
         return;
     }
     // Several tiles: check their coordinate systems, merge off the main thread.
-    let names: Vec<String> = state.path.iter().flatten().map(|p| p.display().to_string()).collect();
+    let names: Vec<String> = loaded.path.iter().flatten().map(|p| p.display().to_string()).collect();
     let crs: Vec<Option<crs::Crs>> = parts.iter().map(|a| crs::crs_of_projection(&a.0.projection)).collect();
     if let Err(e) = crs::check_same_crs(&names, &crs) {
-        let msg = e.to_string();
-        error!("{msg}");
-        state.status = CloudStatus::Failed(msg);
+        failed(&mut status, e.to_string());
         return;
     }
     let clouds: Vec<Arc<PointCloud>> = parts.iter().map(|a| in_units(&a.0)).collect();
-    state.merge = Some(
-        AsyncComputeTaskPool::get()
-            .spawn(async move { tiles::merge(&clouds.iter().map(|c| &**c).collect::<Vec<_>>()) }),
-    );
+    let done = wake.on_drop();
+    jobs.merge = Some(AsyncComputeTaskPool::get().spawn(async move {
+        let _done = done;
+        tiles::merge(&clouds.iter().map(|c| &**c).collect::<Vec<_>>())
+    }));
 }
 
-fn loaded(state: &mut CloudState, cloud: Arc<PointCloud>) {
+fn arrive(
+    loaded: &mut LoadedCloud,
+    status: &mut CloudStatus,
+    arrived: &mut MessageWriter<CloudLoaded>,
+    cloud: Arc<PointCloud>,
+    grid: Option<Arc<GridWorld>>,
+) {
     info!("cloud loaded: {} points", cloud.len());
-    state.cloud = Some(cloud);
-    state.cloud_version += 1;
-    state.status = CloudStatus::BuildingScene;
+    loaded.cloud = Some(cloud);
+    loaded.grid = grid;
+    *status = CloudStatus::BuildingScene;
+    arrived.write(CloudLoaded);
 }
 
 /// (Re)build the scene when the cloud arrives or a scene setting changes.
@@ -452,17 +477,31 @@ fn loaded(state: &mut CloudState, cloud: Arc<PointCloud>) {
 /// (typing or dragging a value rebuilds once, not on every tick).
 pub const SCENE_SETTLE: std::time::Duration = std::time::Duration::from_millis(300);
 
-fn request_scene(scenario: Res<Scenario>, mut state: ResMut<CloudState>) {
-    let Some(cloud) = state.cloud.clone() else { return };
+fn request_scene(
+    scenario: Res<Scenario>,
+    loaded: Res<LoadedCloud>,
+    mut planning: ResMut<PlanningScene>,
+    mut status: ResMut<CloudStatus>,
+    mut jobs: ResMut<CloudJobs>,
+    wake: Res<TaskWake>,
+    mut started: MessageWriter<SceneBuildStarted>,
+) {
+    let Some(cloud) = loaded.cloud.clone() else { return };
     let key = scene_key(&scenario);
-    let current = state.scene_options.as_ref() == Some(&key) && (state.scene.is_some() || state.task.is_some());
+    // Built, being built, or failed with these very settings (not retried
+    // until they change).
+    let failed_here = matches!(*status, CloudStatus::Failed(_));
+    let current =
+        jobs.scene_options.as_ref() == Some(&key) && (planning.scene.is_some() || jobs.task.is_some() || failed_here);
     if current {
-        state.pending = None;
+        if jobs.pending.is_some() {
+            jobs.pending = None;
+        }
         return;
     }
     let now = std::time::Instant::now();
-    let first = state.scene_options.is_none();
-    match &state.pending {
+    let first = jobs.scene_options.is_none();
+    match &jobs.pending {
         Some((k, since)) if *k == key => {
             if !first && now.duration_since(*since) < SCENE_SETTLE {
                 return;
@@ -471,54 +510,60 @@ fn request_scene(scenario: Res<Scenario>, mut state: ResMut<CloudState>) {
         _ => {
             // The settings changed: nothing built from the old ones stays
             // current (a plan request now waits for the new scene).
-            state.pending = Some((key.clone(), now));
-            state.status = CloudStatus::BuildingScene;
-            state.scene = None;
-            state.planning = None;
-            state.task = None;
+            jobs.pending = Some((key.clone(), now));
+            jobs.task = None;
+            drop_scene(&mut planning, &mut status);
             if !first {
                 return;
             }
         }
     }
-    state.pending = None;
-    state.builds_started += 1;
+    jobs.pending = None;
+    started.write(SceneBuildStarted);
     let options = key.options(&cloud);
     let filters = key.filters.clone();
-    state.scene_options = Some(key);
-    state.status = CloudStatus::BuildingScene;
-    state.scene = None;
-    state.planning = None;
-    state.task = Some(AsyncComputeTaskPool::get().spawn(async move {
+    jobs.scene_options = Some(key);
+    drop_scene(&mut planning, &mut status);
+    let done = wake.on_drop();
+    jobs.task = Some(AsyncComputeTaskPool::get().spawn(async move {
+        let _done = done;
         let planning = if filters.is_empty() { cloud } else { Arc::new(filters.apply(&cloud)?) };
         let scene = build_scene(&planning, &options)?;
         Ok((scene, planning))
     }));
 }
 
-fn poll_scene(mut state: ResMut<CloudState>, mut ready: MessageWriter<SceneReady>) {
-    let Some(task) = state.task.as_mut() else { return };
+/// No scene is current (written only if one was, so that change detection
+/// sees real changes only).
+fn drop_scene(planning: &mut ResMut<PlanningScene>, status: &mut ResMut<CloudStatus>) {
+    if planning.scene.is_some() || planning.cloud.is_some() {
+        **planning = PlanningScene::default();
+    }
+    status.set_if_neq(CloudStatus::BuildingScene);
+}
+
+fn poll_scene(
+    mut jobs: ResMut<CloudJobs>,
+    mut planning: ResMut<PlanningScene>,
+    mut status: ResMut<CloudStatus>,
+    mut ready: MessageWriter<SceneReady>,
+) {
+    let Some(task) = jobs.task.as_mut() else { return };
     let Some(result) = check_ready(task) else { return };
-    state.task = None;
+    jobs.task = None;
     match result {
-        Ok((scene, planning)) => {
+        Ok((scene, cloud)) => {
             info!(
                 "scene ready: {} obstacles, step {:.2} m, safe distance {:.2} m",
                 scene.world.mode().name(),
                 scene.step,
                 scene.safe
             );
-            state.scene = Some(Arc::new(scene));
-            state.planning = Some(planning);
-            state.scene_version += 1;
-            state.status = CloudStatus::Ready;
+            *planning = PlanningScene { scene: Some(Arc::new(scene)), cloud: Some(cloud) };
+            *status = CloudStatus::Ready;
             ready.write(SceneReady);
         }
-        Err(e) => {
-            let msg = format!("cannot build the collision scene: {e}");
-            error!("{msg}");
-            state.status = CloudStatus::Failed(msg);
-        }
+        Err(e) => failed(&mut status, format!("cannot build the collision scene: {e}")),
     }
 }
 

@@ -14,7 +14,7 @@ use bto_core::vehicle::VehicleKind;
 
 use crate::app::headless::{RunOptions, ScenarioReport, run_scenario};
 use crate::app::sets::SimSystems;
-use crate::app::sim::cloud::{AssetRoot, AutoMission, CloudState};
+use crate::app::sim::cloud::{AssetRoot, AutoMission, LoadedCloud, PlanningScene};
 use crate::mission::scenario::Scenario;
 
 /// What a settings change makes out of date.
@@ -267,11 +267,17 @@ pub fn open_cloud(scenario: &mut Scenario, auto: &mut AutoMission, path: &Path) 
 /// Where a click on the surface puts a start or goal (file coordinates):
 /// `height` above the picked point for flying vehicles, on the terrain for
 /// the rover, the pixel itself on a 2D map. `None` before a scene is ready.
-pub fn placement_from_hit(clouds: &CloudState, hit: &Point, kind: VehicleKind, height: f64) -> Option<[f64; 3]> {
-    if clouds.grid.is_some() {
+pub fn placement_from_hit(
+    loaded: &LoadedCloud,
+    planning: &PlanningScene,
+    hit: &Point,
+    kind: VehicleKind,
+    height: f64,
+) -> Option<[f64; 3]> {
+    if loaded.grid.is_some() {
         return Some([hit.x, hit.y, 0.0]);
     }
-    let (scene, cloud) = (clouds.scene.as_ref()?, clouds.planning.as_ref()?);
+    let (scene, cloud) = (planning.scene.as_ref()?, planning.cloud.as_ref()?);
     let local = if kind == VehicleKind::Rover {
         Point::new(hit.x, hit.y, scene.surface.ground_at(hit.x, hit.y))
     } else {

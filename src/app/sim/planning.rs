@@ -16,7 +16,8 @@ use bto_core::world::GroundGrid;
 use bto_core::{Control, PipelineResult, Point, StopReason, Tree};
 
 use crate::app::sets::SimSystems;
-use crate::app::sim::cloud::{CloudState, SceneReady};
+use crate::app::sim::cloud::{LoadedCloud, PlanningScene, SceneReady};
+use crate::app::wake::TaskWake;
 pub use crate::mission::plan::{FailureKind, PlanFailure};
 use crate::mission::plan::{Planned, plan_scenario};
 use crate::mission::scenario::Scenario;
@@ -116,11 +117,11 @@ impl TreeView {
     }
 }
 
-/// Trees as they grow, shared with the planning task; updated in place
-/// with only what changed (see [`TreeView::sync`]).
-#[derive(Default, Clone, Debug)]
+/// The search trees as they grow (from the running or the last search):
+/// updated in place with only what changed (see [`TreeView::sync`]), and
+/// only when something did, so that its change detection says when to redraw.
+#[derive(Resource, Default, Clone, Debug)]
 pub struct LiveTrees {
-    pub version: u64,
     pub iteration: usize,
     pub start: TreeView,
     pub goal: TreeView,
@@ -151,8 +152,15 @@ impl LiveTrees {
             }
         }
         self.iteration = iteration;
-        self.version += 1;
     }
+}
+
+/// The trees the planning task reports into, and whether it has since the
+/// app last copied them.
+#[derive(Default)]
+struct SharedTrees {
+    trees: LiveTrees,
+    fresh: bool,
 }
 
 /// A finished search.
@@ -177,7 +185,7 @@ struct Job {
     scenario: Scenario,
     task: Task<JobResult>,
     cancel: Arc<AtomicBool>,
-    live: Arc<Mutex<LiveTrees>>,
+    live: Arc<Mutex<SharedTrees>>,
     scene: Arc<Scene>,
     cloud: Arc<PointCloud>,
     start: Point,
@@ -185,43 +193,36 @@ struct Job {
     started: Instant,
 }
 
+/// Where planning is, and the last finished plan: they change together
+/// (a search ends with both), and only on a transition.
 #[derive(Resource)]
 pub struct PlanState {
     pub status: PlanStatus,
-    /// Latest tree snapshot (from the running or last search).
-    pub live: LiveTrees,
     pub outcome: Option<Arc<PlanOutcome>>,
-    /// Bumped when `outcome` changes.
-    pub outcome_version: u64,
-    pending: bool,
-    auto_planned: bool,
-    /// Version of the task's live trees last copied.
-    seen_live: u64,
-    job: Option<Job>,
-    /// Jobs cancelled but not yet finished (dropped when they end).
-    draining: Vec<Job>,
 }
 
 impl Default for PlanState {
     fn default() -> Self {
-        Self {
-            status: PlanStatus::Idle,
-            live: LiveTrees::default(),
-            outcome: None,
-            outcome_version: 0,
-            pending: false,
-            auto_planned: false,
-            seen_live: 0,
-            job: None,
-            draining: Vec::new(),
-        }
+        Self { status: PlanStatus::Idle, outcome: None }
     }
 }
 
 impl PlanState {
+    /// A search task is running (it may be winding down after a cancel).
     pub fn is_running(&self) -> bool {
-        self.job.is_some()
+        matches!(self.status, PlanStatus::Running | PlanStatus::Cancelling)
     }
+}
+
+/// The planning plugin's own bookkeeping: the queued request, the running
+/// task and the cancelled ones still winding down.
+#[derive(Resource, Default)]
+pub struct PlanJobs {
+    pending: bool,
+    auto_planned: bool,
+    job: Option<Job>,
+    /// Jobs cancelled but not yet finished (dropped when they end).
+    draining: Vec<Job>,
 }
 
 pub struct PlanningPlugin;
@@ -231,14 +232,16 @@ impl Plugin for PlanningPlugin {
         app.add_message::<PlanRequest>()
             .add_message::<CancelPlan>()
             .init_resource::<PlanState>()
+            .init_resource::<LiveTrees>()
+            .init_resource::<PlanJobs>()
             .add_systems(Update, (queue_requests, start_job, poll_job).chain().in_set(SimSystems::Plan));
     }
 }
 
-fn cancel_running(state: &mut PlanState) {
-    if let Some(job) = state.job.take() {
+fn cancel_running(jobs: &mut PlanJobs) {
+    if let Some(job) = jobs.job.take() {
         job.cancel.store(true, Ordering::Relaxed);
-        state.draining.push(job);
+        jobs.draining.push(job);
     }
 }
 
@@ -248,46 +251,56 @@ fn queue_requests(
     mut ready: MessageReader<SceneReady>,
     scenario: Res<Scenario>,
     mut state: ResMut<PlanState>,
+    mut jobs: ResMut<PlanJobs>,
 ) {
-    if cancels.read().count() > 0 && state.job.is_some() {
-        if let Some(job) = &state.job {
-            job.cancel.store(true, Ordering::Relaxed);
-        }
+    if cancels.read().count() > 0
+        && let Some(job) = &jobs.job
+    {
+        job.cancel.store(true, Ordering::Relaxed);
         state.status = PlanStatus::Cancelling;
     }
     let scene_ready = ready.read().count() > 0;
-    let auto = scene_ready && scenario.plan_on_load && !state.auto_planned;
+    let auto = scene_ready && scenario.plan_on_load && !jobs.auto_planned;
     if requests.read().count() > 0 || auto {
-        state.auto_planned = true;
-        cancel_running(&mut state);
-        state.pending = true;
+        jobs.auto_planned = true;
+        cancel_running(&mut jobs);
+        jobs.pending = true;
         state.status = PlanStatus::Queued;
     }
 }
 
-fn start_job(scenario: Res<Scenario>, clouds: Res<CloudState>, mut state: ResMut<PlanState>) {
-    if !state.pending {
+fn start_job(
+    scenario: Res<Scenario>,
+    loaded: Res<LoadedCloud>,
+    planning: Res<PlanningScene>,
+    mut state: ResMut<PlanState>,
+    mut jobs: ResMut<PlanJobs>,
+    wake: Res<TaskWake>,
+) {
+    if !jobs.pending {
         return;
     }
-    let (Some(scene), Some(cloud)) = (clouds.scene.clone(), clouds.planning.clone()) else {
+    let (Some(scene), Some(cloud)) = (planning.scene.clone(), planning.cloud.clone()) else {
         return; // stays queued until the scene is ready
     };
-    state.pending = false;
+    jobs.pending = false;
     let start = cloud.to_local(&scenario.start_point());
     let goal = cloud.to_local(&scenario.goal_point());
     let task_scenario = scenario.clone();
     let task_cloud = cloud.clone();
-    let task_grid = clouds.grid.clone();
+    let task_grid = loaded.grid.clone();
     let budget = crate::mission::settings::time_budget(&scenario);
     let cancel = Arc::new(AtomicBool::new(false));
-    let live = Arc::new(Mutex::new(LiveTrees::default()));
-    state.seen_live = 0;
+    let live = Arc::new(Mutex::new(SharedTrees::default()));
     let (task_scene, task_cancel, task_live) = (scene.clone(), cancel.clone(), live.clone());
+    let done = wake.on_drop();
     let task = AsyncComputeTaskPool::get().spawn(async move {
+        let _done = done;
         // Only the new nodes (and rewired links) are copied.
         let report = |p: &Progress<'_>| {
             if let Ok(mut l) = task_live.lock() {
-                l.sync(p.iteration, p.trees[0], p.trees[1]);
+                l.trees.sync(p.iteration, p.trees[0], p.trees[1]);
+                l.fresh = true;
             }
         };
         let mut control = Control::default();
@@ -299,60 +312,41 @@ fn start_job(scenario: Res<Scenario>, clouds: Res<CloudState>, mut state: ResMut
     });
     state.status = PlanStatus::Running;
     let scenario = scenario.clone();
-    state.job = Some(Job { scenario, task, cancel, live, scene, cloud, start, goal, started: Instant::now() });
+    jobs.job = Some(Job { scenario, task, cancel, live, scene, cloud, start, goal, started: Instant::now() });
 }
 
-fn poll_job(mut state: ResMut<PlanState>) {
+fn poll_job(mut state: ResMut<PlanState>, mut jobs: ResMut<PlanJobs>, mut trees: ResMut<LiveTrees>) {
     // Finished cancelled jobs are simply dropped.
-    state.draining.retain_mut(|j| check_ready(&mut j.task).is_none());
-    let Some(job) = state.job.as_mut() else { return };
+    jobs.draining.retain_mut(|j| check_ready(&mut j.task).is_none());
+    let Some(job) = jobs.job.as_mut() else { return };
     // Copy what changed since the last frame, and only when something did.
-    let shared = job.live.clone();
-    if let Ok(l) = shared.lock()
-        && l.version != state.seen_live
+    if let Ok(mut l) = job.live.lock()
+        && l.fresh
     {
-        state.seen_live = l.version;
-        state.live.sync_from(&l);
+        l.fresh = false;
+        trees.sync_from(&l.trees);
     }
-    let job = state.job.as_mut().expect("checked above");
     let Some(result) = check_ready(&mut job.task) else { return };
-    let job = state.job.take().expect("checked above");
+    let job = jobs.job.take().expect("checked above");
     match result {
         Err(e) => {
             warn!("planning refused: {e}");
-            state.status = PlanStatus::Failed(e);
             // Nothing older than the refused request stays on screen.
-            state.outcome = None;
-            state.outcome_version += 1;
+            *state = PlanState { status: PlanStatus::Failed(e), outcome: None };
             let empty = Tree::default();
-            state.live.sync(0, &empty, &empty);
+            trees.sync(0, &empty, &empty);
         }
         Ok(Planned { result, ground, .. }) => {
             let (s, g) = (&result.plan.start_tree, &result.plan.goal_tree);
-            state.live.sync(result.plan.iterations, s, g);
-            state.status = match result.plan.stop {
+            trees.sync(result.plan.iterations, s, g);
+            let status = match result.plan.stop {
                 StopReason::Found => PlanStatus::Done,
                 StopReason::Cancelled => PlanStatus::Cancelled,
                 other => PlanStatus::NoPath(other),
             };
             let elapsed = job.started.elapsed();
-            match &state.status {
-                PlanStatus::Done => info!(
-                    "path found in {:.0} ms: {}",
-                    elapsed.as_secs_f64() * 1e3,
-                    result
-                        .stages
-                        .iter()
-                        .map(|s| format!("{} {:.1} m", s.name.as_str(), s.length))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-                s => warn!("no path: {s:?} after {} iterations", result.plan.iterations),
-            }
-            if let Some(e) = &result.smooth_error {
-                warn!("{e}");
-            }
-            state.outcome = Some(Arc::new(PlanOutcome {
+            log_finished(&status, &result, elapsed);
+            let outcome = Arc::new(PlanOutcome {
                 scenario: job.scenario,
                 result,
                 scene: job.scene,
@@ -361,8 +355,27 @@ fn poll_job(mut state: ResMut<PlanState>) {
                 start: job.start,
                 goal: job.goal,
                 elapsed,
-            }));
-            state.outcome_version += 1;
+            });
+            *state = PlanState { status, outcome: Some(outcome) };
         }
+    }
+}
+
+fn log_finished(status: &PlanStatus, result: &PipelineResult, elapsed: Duration) {
+    match status {
+        PlanStatus::Done => info!(
+            "path found in {:.0} ms: {}",
+            elapsed.as_secs_f64() * 1e3,
+            result
+                .stages
+                .iter()
+                .map(|s| format!("{} {:.1} m", s.name.as_str(), s.length))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        s => warn!("no path: {s:?} after {} iterations", result.plan.iterations),
+    }
+    if let Some(e) = &result.smooth_error {
+        warn!("{e}");
     }
 }

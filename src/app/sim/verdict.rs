@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use bto_core::vehicle::VehicleKind;
 
 use crate::app::sets::SimSystems;
-use crate::app::sim::cloud::{CloudState, CloudStatus};
+use crate::app::sim::cloud::CloudStatus;
 use crate::app::sim::planning::{PlanState, PlanStatus};
 use crate::app::sim::vehicle::{SimEnd, SimState, SimStatus};
 use crate::mission::scenario::{Expect, ExpectOutcome, FailReason, Scenario};
@@ -84,8 +84,8 @@ pub fn against_expect(e: &Expect, happened: Result<String, (FailReason, String)>
 }
 
 /// What the app's state says of the run: `None` while it goes on.
-pub fn decide(scenario: &Scenario, clouds: &CloudState, plan: &PlanState, sim: &SimState) -> Option<RunVerdict> {
-    if let CloudStatus::Failed(msg) = &clouds.status {
+pub fn decide(scenario: &Scenario, cloud: &CloudStatus, plan: &PlanState, sim: &SimState) -> Option<RunVerdict> {
+    if let CloudStatus::Failed(msg) = cloud {
         return Some(RunVerdict::error(msg.clone()));
     }
     let iterations = plan.outcome.as_ref().map_or(0, |o| o.result.plan.iterations);
@@ -150,16 +150,16 @@ pub fn decide(scenario: &Scenario, clouds: &CloudState, plan: &PlanState, sim: &
 
 fn judge_run(
     scenario: Res<Scenario>,
-    clouds: Res<CloudState>,
+    cloud: Res<CloudStatus>,
     plan: Res<PlanState>,
     sim: Res<SimState>,
     mut verdict: ResMut<Verdict>,
 ) {
     // Nothing it depends on changed: the verdict stands (no work per idle frame).
-    if !(scenario.is_changed() || clouds.is_changed() || plan.is_changed() || sim.is_changed()) {
+    if !(scenario.is_changed() || cloud.is_changed() || plan.is_changed() || sim.is_changed()) {
         return;
     }
-    let v = decide(&scenario, &clouds, &plan, &sim);
+    let v = decide(&scenario, &cloud, &plan, &sim);
     // Written only when it changes: readers react through change detection.
     if verdict.0 != v {
         verdict.0 = v;

@@ -11,7 +11,7 @@ use bevy_egui::input::{egui_wants_any_keyboard_input, egui_wants_any_pointer_inp
 
 use crate::app::frame::to_bevy;
 use crate::app::sets::SimSystems;
-use crate::app::sim::cloud::CloudState;
+use crate::app::sim::cloud::LoadedCloud;
 
 #[derive(Component, Debug, Clone, Copy)]
 pub struct OrbitCamera {
@@ -58,15 +58,11 @@ pub enum CameraSet {
 #[derive(Message, Debug, Clone, Default)]
 pub struct FrameCloud;
 
-#[derive(Resource, Default)]
-struct FramedVersion(u64);
-
 pub struct CameraPlugin;
 
 impl Plugin for CameraPlugin {
     fn build(&self, app: &mut App) {
         app.add_message::<FrameCloud>()
-            .init_resource::<FramedVersion>()
             .init_resource::<PointerCapture>()
             .add_systems(Startup, spawn_camera)
             .add_systems(
@@ -169,18 +165,13 @@ fn keyboard_orbit(
     }
 }
 
-fn frame_on_load(
-    clouds: Res<CloudState>,
-    mut framed: ResMut<FramedVersion>,
-    mut requests: MessageReader<FrameCloud>,
-    mut cams: Query<&mut OrbitCamera>,
-) {
+/// Frame the cloud when one arrives, and when asked (F).
+fn frame_on_load(loaded: Res<LoadedCloud>, mut requests: MessageReader<FrameCloud>, mut cams: Query<&mut OrbitCamera>) {
     let asked = requests.read().count() > 0;
-    let Some(cloud) = clouds.cloud.as_ref() else { return };
-    if !asked && framed.0 == clouds.cloud_version {
+    if !(asked || loaded.is_changed()) {
         return;
     }
-    framed.0 = clouds.cloud_version;
+    let Some(cloud) = loaded.cloud.as_ref() else { return };
     let b = cloud.local_bounds();
     let (a, c) = (to_bevy(&b.min()), to_bevy(&b.max()));
     for mut cam in &mut cams {

@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 use bevy::prelude::*;
 use bevy::render::view::screenshot::{Capturing, Screenshot, save_to_disk};
 
-use crate::app::sim::cloud::{CloudState, CloudStatus};
+use crate::app::sim::cloud::{CloudStatus, LoadedCloud};
 use crate::app::sim::planning::{PlanState, PlanStatus};
 
 /// What the run should do before exiting on its own.
@@ -48,17 +48,44 @@ impl Plugin for ScreenshotPlugin {
     }
 }
 
-fn settled(clouds: &CloudState, plan: &PlanState) -> bool {
-    let cloud_done = matches!(clouds.status, CloudStatus::Ready | CloudStatus::Failed(_));
+fn settled(cloud: &CloudStatus, plan: &PlanState) -> bool {
+    let cloud_done = matches!(cloud, CloudStatus::Ready | CloudStatus::Failed(_));
     let plan_done = !matches!(plan.status, PlanStatus::Queued | PlanStatus::Running | PlanStatus::Cancelling);
     cloud_done && plan_done
+}
+
+/// Where the frame-rate measurement is.
+enum Timing {
+    NotYet,
+    Measuring,
+    Done,
+}
+
+/// Warm up (mesh uploads of big clouds take frames), then time `n` frames
+/// and print the rate.
+fn time_frames(p: &mut Progress, n: u32, points: usize) -> Timing {
+    if p.settled_frames == 40 {
+        p.fps_start = Some(Instant::now());
+        p.fps_count = 0;
+        return Timing::Measuring;
+    }
+    let Some(t0) = p.fps_start else { return Timing::NotYet };
+    p.fps_count += 1;
+    if p.fps_count < n {
+        return Timing::Measuring;
+    }
+    let s = t0.elapsed().as_secs_f64();
+    println!("fps: {:.2} over {n} frames ({:.1} ms per frame, {points} points)", n as f64 / s, 1e3 * s / n as f64);
+    p.fps_start = None;
+    Timing::Done
 }
 
 #[allow(clippy::too_many_arguments)]
 fn drive(
     mut commands: Commands,
     auto: Res<AutoExit>,
-    clouds: Res<CloudState>,
+    cloud: Res<CloudStatus>,
+    loaded: Res<LoadedCloud>,
     plan: Res<PlanState>,
     mut p: ResMut<Progress>,
     capturing: Query<(), With<Capturing>>,
@@ -67,7 +94,7 @@ fn drive(
 ) {
     let started = *p.started.get_or_insert_with(Instant::now);
     let timed_out = auto.timeout.is_some_and(|t| started.elapsed() > t);
-    if !settled(&clouds, &plan) && !timed_out {
+    if !settled(&cloud, &plan) && !timed_out {
         return;
     }
     // Optionally wait until the simulation has flown this long.
@@ -79,26 +106,14 @@ fn drive(
     }
     p.settled_frames += 1;
     if let Some(n) = auto.fps_frames {
-        // Warm up (mesh uploads of big clouds take frames), then time n frames.
-        if p.settled_frames == 40 {
-            p.fps_start = Some(Instant::now());
-            p.fps_count = 0;
-        } else if let Some(t0) = p.fps_start {
-            p.fps_count += 1;
-            if p.fps_count == n {
-                let s = t0.elapsed().as_secs_f64();
-                let points = clouds.cloud.as_ref().map_or(0, |c| c.len());
-                println!(
-                    "fps: {:.2} over {n} frames ({:.1} ms per frame, {points} points)",
-                    n as f64 / s,
-                    1e3 * s / n as f64
-                );
-                p.fps_start = None;
-                if auto.screenshot.is_none() {
-                    exit.write(AppExit::Success);
-                }
+        let points = loaded.cloud.as_ref().map_or(0, |c| c.len());
+        match time_frames(&mut p, n, points) {
+            Timing::Measuring => return,
+            Timing::Done if auto.screenshot.is_none() => {
+                exit.write(AppExit::Success);
+                return;
             }
-            return;
+            Timing::Done | Timing::NotYet => {}
         }
     }
     let Some(path) = &auto.screenshot else { return };

@@ -16,9 +16,9 @@ use bto_core::scene::ObstacleChoice;
 use bto_core::vehicle::VehicleKind;
 use bto_core::{CollisionWorld, StageName};
 
-use crate::app::sim::cloud::{AutoMission, CloudState, CloudStatus};
+use crate::app::sim::cloud::{AutoMission, CloudStatus, Clouds};
 use crate::app::sim::editor::{self, CheckState, EditorRequest, EditorState, PlaceMode};
-use crate::app::sim::planning::{CancelPlan, FailureKind, PlanRequest, PlanState, PlanStatus};
+use crate::app::sim::planning::{CancelPlan, FailureKind, LiveTrees, PlanRequest, PlanState, PlanStatus};
 use crate::app::sim::vehicle::{ResetSimulation, SimState, SimulateRequest};
 use crate::app::view::camera::{CameraSet, FrameCloud, PointerCapture};
 use crate::app::view::points::ColorMode;
@@ -139,7 +139,7 @@ fn place_and_drag(
     window: Query<&Window, With<PrimaryWindow>>,
     camera: Query<(&Camera, &GlobalTransform)>,
     markers: Query<(&Marker, &GlobalTransform)>,
-    clouds: Res<CloudState>,
+    clouds: Clouds,
     mut ed: ResMut<EditorState>,
     mut scenario: ResMut<Scenario>,
     mut capture: ResMut<PointerCapture>,
@@ -176,12 +176,16 @@ fn place_and_drag(
     }
     let Some(which) = ed.dragging else { return };
     capture.0 = true;
-    let Some(scene) = clouds.scene.as_ref() else { return };
+    let Some(scene) = clouds.planning.scene.as_ref() else { return };
     let Ok(ray) = cam.viewport_to_world(cam_tf, cursor) else { return };
     let origin = crate::app::frame::from_bevy(ray.origin);
     let dir = crate::app::frame::from_bevy_vec(ray.direction.as_vec3());
     let Some(hit) = scene.surface.ray_hit(&origin, &dir, 100_000.0) else { return };
-    let Some(p) = editor::placement_from_hit(&clouds, &hit, scenario.vehicle.kind, ed.place_height) else { return };
+    let Some(p) =
+        editor::placement_from_hit(&clouds.loaded, &clouds.planning, &hit, scenario.vehicle.kind, ed.place_height)
+    else {
+        return;
+    };
     match which {
         PlaceMode::Start => scenario.start = p,
         PlaceMode::Goal => scenario.goal = p,
@@ -275,18 +279,18 @@ fn files_section(ui: &mut egui::Ui, ed: &mut EditorState, dirty: bool, tx: &mut 
 
 fn cloud_section(
     ui: &mut egui::Ui,
-    clouds: &CloudState,
+    clouds: &Clouds,
     progress: &crate::app::sim::cloud::LoadProgress,
     layers: &mut Layers,
     auto: &AutoMission,
 ) {
-    ui.label(clouds.path.as_ref().map_or("—".into(), |p| {
+    ui.label(clouds.loaded.path.as_ref().map_or("—".into(), |p| {
         p.iter()
             .map(|f| f.file_name().map_or_else(|| f.display().to_string(), |n| n.to_string_lossy().into_owned()))
             .collect::<Vec<_>>()
             .join(" + ")
     }));
-    match &clouds.status {
+    match &*clouds.status {
         CloudStatus::Failed(e) => {
             ui.colored_label(RED, e);
         }
@@ -304,14 +308,14 @@ fn cloud_section(
             ui.label(s.label());
         }
     }
-    if let Some(c) = &clouds.cloud
-        && clouds.grid.is_none()
+    if let Some(c) = &clouds.loaded.cloud
+        && clouds.loaded.grid.is_none()
     {
         ui.label(format!("units: {} · positions in {}, lengths in m", c.units.note(), c.units.symbol())).on_hover_text(
             "from the file's GeoTIFF keys or WKT, or the scenario's `units`; the simulation runs in metres",
         );
     }
-    if let Some(c) = &clouds.cloud {
+    if let Some(c) = &clouds.loaded.cloud {
         ui.horizontal(|ui| {
             ui.label(format!("{} points, colour by", c.len()));
             egui::ComboBox::from_id_salt("color").selected_text(layers.color_mode.label()).show_ui(ui, |ui| {
@@ -327,14 +331,14 @@ fn cloud_section(
     if let Some(note) = &auto.note {
         ui.label(note);
     }
-    if let Some(g) = &clouds.grid {
+    if let Some(g) = &clouds.loaded.grid {
         ui.label(format!(
             "2D map {} × {} px, {:.0} % blocked (x = column, y = row from the top)",
             g.width(),
             g.height(),
             g.obstacle_fraction() * 100.0
         ));
-    } else if let Some(s) = &clouds.scene {
+    } else if let Some(s) = &clouds.planning.scene {
         ui.label(format!("obstacles: {} · step {:.2} m · safe {:.2} m", s.world.mode().name(), s.step, s.safe));
     }
 }
@@ -343,7 +347,7 @@ fn cloud_section(
 fn mission_section(
     ui: &mut egui::Ui,
     sc: &mut Scenario,
-    clouds: &CloudState,
+    clouds: &Clouds,
     ed: &mut EditorState,
     failure: Option<(FailureKind, &str)>,
 ) {
@@ -373,7 +377,7 @@ fn mission_section(
             }
         });
         // An unusable placement is flagged before any planning.
-        if let Some(why) = crate::app::sim::cloud::placement_problem(clouds, *p) {
+        if let Some(why) = crate::app::sim::cloud::placement_problem(&clouds.loaded, &clouds.planning, *p) {
             ui.colored_label(RED, format!("{name} {why}"));
         } else if let Some((k, msg)) = failure
             && k == kind
@@ -418,8 +422,8 @@ fn units_choice(ui: &mut egui::Ui, sc: &mut Scenario) {
 }
 
 /// The suffix of a position typed in file coordinates: " ft", " m", " px".
-fn position_unit(clouds: &CloudState) -> String {
-    match (&clouds.grid, &clouds.cloud) {
+fn position_unit(clouds: &Clouds) -> String {
+    match (&clouds.loaded.grid, &clouds.loaded.cloud) {
         (Some(_), _) => " px".into(),
         (None, Some(c)) => format!(" {}", c.units.horizontal.symbol()),
         (None, None) => String::new(),
@@ -446,8 +450,8 @@ fn density_plot(ui: &mut egui::Ui, d: &bto_core::cloud::DensityReport) {
 }
 
 /// What the collision scene is built from (auto values shown).
-fn scene_section(ui: &mut egui::Ui, sc: &mut Scenario, clouds: &CloudState) {
-    let scene = clouds.scene.as_deref();
+fn scene_section(ui: &mut egui::Ui, sc: &mut Scenario, clouds: &Clouds) {
+    let scene = clouds.planning.scene.as_deref();
     egui::ComboBox::from_label("obstacles").selected_text(sc.params.obstacles.name()).show_ui(ui, |ui| {
         for o in [ObstacleChoice::Auto, ObstacleChoice::Solid, ObstacleChoice::Points] {
             ui.selectable_value(&mut sc.params.obstacles, o, o.name());
@@ -474,12 +478,13 @@ fn scene_section(ui: &mut egui::Ui, sc: &mut Scenario, clouds: &CloudState) {
             // The top of the planning volume, in the file's z.
             let top = |s: &bto_core::scene::Scene| {
                 let local = bto_core::Point::new(0.0, 0.0, s.world.bounds().max[2]);
-                clouds.planning.as_ref().map_or(local.z, |c| c.to_file(&local).z)
+                clouds.planning.cloud.as_ref().map_or(local.z, |c| c.to_file(&local).z)
             };
             p.max_altitude = ceiling.then(|| scene.map_or(50.0, top));
         }
         if let Some(z) = p.max_altitude.as_mut() {
-            let unit = clouds.cloud.as_ref().map_or(" m".to_string(), |c| format!(" {}", c.units.vertical.symbol()));
+            let unit =
+                clouds.loaded.cloud.as_ref().map_or(" m".to_string(), |c| format!(" {}", c.units.vertical.symbol()));
             ui.add(egui::DragValue::new(z).speed(0.5).suffix(unit)).on_hover_text("file z");
         }
         ui.label("headroom");
@@ -492,7 +497,7 @@ fn scene_section(ui: &mut egui::Ui, sc: &mut Scenario, clouds: &CloudState) {
 }
 
 /// The planner and its search parameters.
-fn search_section(ui: &mut egui::Ui, sc: &mut Scenario, clouds: &CloudState) {
+fn search_section(ui: &mut egui::Ui, sc: &mut Scenario, clouds: &Clouds) {
     egui::ComboBox::from_label("planner").selected_text(planner_label(sc.planner)).show_ui(ui, |ui| {
         for p in [
             PlannerChoice::Bto,
@@ -505,7 +510,7 @@ fn search_section(ui: &mut egui::Ui, sc: &mut Scenario, clouds: &CloudState) {
         }
     });
     let p = &mut sc.params;
-    let half_step = p.step.or(clouds.scene.as_ref().map(|s| s.step)).map(|s| s / 2.0);
+    let half_step = p.step.or(clouds.planning.scene.as_ref().map(|s| s.step)).map(|s| s / 2.0);
     auto_value(ui, "threshold", &mut p.threshold, half_step, "tree-connection threshold; auto: half the step");
     ui.horizontal(|ui| {
         ui.label("seed");
@@ -644,7 +649,14 @@ fn vehicle_section(
 }
 
 /// Plan / cancel, progress, and the result of the last plan.
-fn plan_section(ui: &mut egui::Ui, plan: &PlanState, sc: &Scenario, stale: bool, actions: &mut Actions) {
+fn plan_section(
+    ui: &mut egui::Ui,
+    plan: &PlanState,
+    trees: &LiveTrees,
+    sc: &Scenario,
+    stale: bool,
+    actions: &mut Actions,
+) {
     let unit = if sc.is_map2d() { "px" } else { "m" };
     ui.horizontal(|ui| {
         if ui.button("Plan").on_hover_text("plan the scenario (P)").clicked() {
@@ -658,11 +670,11 @@ fn plan_section(ui: &mut egui::Ui, plan: &PlanState, sc: &Scenario, stale: bool,
         }
     });
     if plan.is_running() || plan.status == PlanStatus::Queued {
-        let f = plan.live.iteration as f32 / sc.params.max_iters.max(1) as f32;
+        let f = trees.iteration as f32 / sc.params.max_iters.max(1) as f32;
         let text = if plan.status == PlanStatus::Queued {
             "waiting for the scene".to_string()
         } else {
-            format!("iteration {} of at most {}", plan.live.iteration, sc.params.max_iters)
+            format!("iteration {} of at most {}", trees.iteration, sc.params.max_iters)
         };
         ui.add(egui::ProgressBar::new(f.min(1.0)).text(text));
     }
@@ -674,7 +686,7 @@ fn plan_section(ui: &mut egui::Ui, plan: &PlanState, sc: &Scenario, stale: bool,
             ui.label(s.label());
         }
     }
-    ui.label(format!("trees {} + {} nodes", plan.live.start.len(), plan.live.goal.len()));
+    ui.label(format!("trees {} + {} nodes", trees.start.len(), trees.goal.len()));
     if let Some(o) = &plan.outcome {
         if stale {
             ui.colored_label(
@@ -806,10 +818,11 @@ fn layers_section(ui: &mut egui::Ui, layers: &mut Layers) {
 struct PanelState<'w> {
     scenario: ResMut<'w, Scenario>,
     ed: ResMut<'w, EditorState>,
-    clouds: Res<'w, CloudState>,
+    clouds: Clouds<'w>,
     auto: Res<'w, AutoMission>,
     progress: Res<'w, crate::app::sim::cloud::LoadProgress>,
     plan: Res<'w, PlanState>,
+    trees: Res<'w, LiveTrees>,
     verdict: Res<'w, crate::app::sim::verdict::Verdict>,
     sim: Res<'w, SimState>,
     layers: ResMut<'w, Layers>,
@@ -825,7 +838,7 @@ fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions) -
     let height = ctx.viewport_rect().height() - 16.0;
     egui::Window::new("BTO-RRT").default_pos([8.0, 8.0]).default_width(340.0).default_height(height).show(ctx, |ui| {
         egui::ScrollArea::vertical().show(ui, |ui| {
-            let PanelState { scenario, ed, clouds, auto, progress, plan, sim, verdict, layers, time } = &mut st;
+            let PanelState { scenario, ed, clouds, auto, progress, plan, trees, sim, verdict, layers, time } = &mut st;
             let section = |ui: &mut egui::Ui, title: &str, open: bool, body: &mut dyn FnMut(&mut egui::Ui)| {
                 egui::CollapsingHeader::new(egui::RichText::new(title).heading())
                     .default_open(open)
@@ -842,7 +855,7 @@ fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions) -
             let failure = failure.as_ref().map(|(k, m)| (*k, m.as_str()));
             section(ui, "Start and goal", true, &mut |ui| mission_section(ui, &mut sc, clouds, ed, failure));
             section(ui, "Plan", true, &mut |ui| {
-                plan_section(ui, plan, &sc, plan_stale, &mut actions);
+                plan_section(ui, plan, trees, &sc, plan_stale, &mut actions);
                 check_section(ui, ed, &mut actions.editor);
             });
             section(ui, "Vehicle and simulation", true, &mut |ui| {

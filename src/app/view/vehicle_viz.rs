@@ -11,7 +11,7 @@ use bto_core::vehicle::VehicleKind;
 use crate::app::frame::to_bevy;
 use crate::app::sets::SimSystems;
 use crate::app::sim::vehicle::control::{QuadBrain, RoverBrain};
-use crate::app::sim::vehicle::{SimState, VehicleBody};
+use crate::app::sim::vehicle::{Mission, SimState, VehicleBody};
 use crate::app::view::camera::OrbitCamera;
 
 /// Follow the vehicle with the camera.
@@ -211,12 +211,14 @@ fn draw_trail(
     sim: Res<SimState>,
     trail: Query<&Gizmo, With<Trail>>,
     mut assets: ResMut<Assets<GizmoAsset>>,
-    mut drawn: Local<(u64, usize)>,
+    mut drawn: Local<(std::sync::Weak<Mission>, usize)>,
 ) {
-    if *drawn == (sim.run, sim.telemetry.len()) {
+    // The run (its mission) and how much of it is on screen.
+    let run = sim.mission.as_ref().map_or_else(std::sync::Weak::new, std::sync::Arc::downgrade);
+    if drawn.0.ptr_eq(&run) && drawn.1 == sim.telemetry.len() {
         return;
     }
-    *drawn = (sim.run, sim.telemetry.len());
+    *drawn = (run, sim.telemetry.len());
     let Ok(g) = trail.single() else { return };
     let Some(mut a) = assets.get_mut(&g.handle) else { return };
     let mut asset = GizmoAsset::new();

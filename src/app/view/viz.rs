@@ -9,8 +9,8 @@ use bto_core::{Point, StageName};
 
 use crate::app::frame::to_bevy;
 use crate::app::sets::SimSystems;
-use crate::app::sim::cloud::CloudState;
-use crate::app::sim::planning::{PlanState, TreeView};
+use crate::app::sim::cloud::{LoadedCloud, PlanningScene};
+use crate::app::sim::planning::{LiveTrees, PlanState, TreeView};
 use crate::app::view::points::{ColorMode, PointMaterial, choose_level, point_chunks};
 use crate::mission::scenario::Scenario;
 
@@ -92,15 +92,13 @@ pub enum Marker {
 #[derive(Component)]
 pub struct SolidLayer;
 
-/// Which versions are on screen.
+/// What is on screen where the sim's resources cannot say it (their
+/// change detection says when the rest must be redrawn).
 #[derive(Resource, Default)]
 struct Drawn {
-    cloud: u64,
     color_mode: ColorMode,
-    tree: u64,
-    outcome: u64,
+    /// The stage lines are drawn grey (a plan of older settings).
     stale: bool,
-    scene: u64,
     material: Option<Handle<PointMaterial>>,
 }
 
@@ -168,7 +166,7 @@ fn spawn_static(
 
 fn draw_cloud(
     mut commands: Commands,
-    clouds: Res<CloudState>,
+    loaded: Res<LoadedCloud>,
     layers: Res<Layers>,
     mut drawn: ResMut<Drawn>,
     old: Query<Entity, With<CloudChunk>>,
@@ -184,20 +182,19 @@ fn draw_cloud(
     {
         m.settings.x = layers.point_size;
     }
-    let Some(cloud) = clouds.cloud.as_ref() else { return };
-    if drawn.cloud == clouds.cloud_version && drawn.color_mode == layers.color_mode {
+    if !loaded.is_changed() && drawn.color_mode == layers.color_mode {
         return;
     }
     for e in &old {
         commands.entity(e).despawn();
     }
+    drawn.color_mode = layers.color_mode;
+    let Some(cloud) = loaded.cloud.as_ref() else { return };
     for c in point_chunks(cloud, layers.color_mode) {
         let lod = CloudChunk { level: c.level, levels: c.levels, full: c.full, center: c.center, radius: c.radius };
         let vis = if c.level == 0 { Visibility::Inherited } else { Visibility::Hidden };
         commands.spawn((lod, Mesh3d(meshes.add(c.mesh)), MeshMaterial3d(material.clone()), Transform::default(), vis));
     }
-    drawn.cloud = clouds.cloud_version;
-    drawn.color_mode = layers.color_mode;
 }
 
 fn chunk_asset(tree: &TreeView, chunk: usize, color: Color) -> GizmoAsset {
@@ -212,21 +209,19 @@ fn chunk_asset(tree: &TreeView, chunk: usize, color: Color) -> GizmoAsset {
 /// into the last chunk; an RRT* rewiring redraws from its lowest node).
 fn draw_trees(
     mut commands: Commands,
-    mut plan: ResMut<PlanState>,
-    mut drawn: ResMut<Drawn>,
+    mut trees: ResMut<LiveTrees>,
     chunks: Query<(&TreeChunk, &Gizmo)>,
     mut assets: ResMut<Assets<GizmoAsset>>,
 ) {
-    if drawn.tree == plan.live.version {
+    if !trees.is_changed() {
         return;
     }
-    drawn.tree = plan.live.version;
-    let dirty = std::mem::take(&mut plan.live.dirty_from);
+    let dirty = std::mem::take(&mut trees.dirty_from);
     for (k, side) in [TreeSide::Start, TreeSide::Goal].into_iter().enumerate() {
         let Some(from) = dirty[k] else { continue };
         let (tree, color) = match side {
-            TreeSide::Start => (&plan.live.start, START_TREE),
-            TreeSide::Goal => (&plan.live.goal, GOAL_TREE),
+            TreeSide::Start => (&trees.start, START_TREE),
+            TreeSide::Goal => (&trees.goal, GOAL_TREE),
         };
         let mut have: Vec<Option<&Handle<GizmoAsset>>> = Vec::new();
         for (c, g) in &chunks {
@@ -275,16 +270,15 @@ fn draw_stages(
     shown: Option<Res<FirstPathShown>>,
 ) {
     // Staleness can only change with the scenario or the outcome.
-    if drawn.outcome == plan.outcome_version && !scenario.is_changed() {
+    if !plan.is_changed() && !scenario.is_changed() {
         return;
     }
     // A plan of older settings is drawn grey (the panel says it is stale).
     let stale_now =
         plan.outcome.as_ref().is_some_and(|o| crate::app::sim::editor::invalidation(&o.scenario, &scenario).plan);
-    if drawn.outcome == plan.outcome_version && drawn.stale == stale_now {
+    if !plan.is_changed() && drawn.stale == stale_now {
         return;
     }
-    drawn.outcome = plan.outcome_version;
     drawn.stale = stale_now;
     let outcome = plan.outcome.as_ref();
     for (line, gizmo) in &lines {
@@ -306,20 +300,18 @@ fn draw_stages(
 
 fn draw_solid(
     mut commands: Commands,
-    clouds: Res<CloudState>,
-    mut drawn: ResMut<Drawn>,
+    planning: Res<PlanningScene>,
     old: Query<Entity, With<SolidLayer>>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<StandardMaterial>>,
 ) {
-    if drawn.scene == clouds.scene_version {
+    if !planning.is_changed() {
         return;
     }
-    drawn.scene = clouds.scene_version;
     for e in &old {
         commands.entity(e).despawn();
     }
-    let Some(scene) = clouds.scene.as_ref() else { return };
+    let Some(scene) = planning.scene.as_ref() else { return };
     let (pos, idx) = scene.world.columns().solid_mesh();
     if idx.is_empty() {
         return;
@@ -347,20 +339,20 @@ fn draw_solid(
 
 fn place_markers(
     scenario: Res<Scenario>,
-    clouds: Res<CloudState>,
-    mut placed: Local<(u64, u64)>,
+    loaded: Res<LoadedCloud>,
+    planning: Res<PlanningScene>,
     mut markers: Query<(&Marker, &mut Transform)>,
 ) {
-    let Some(cloud) = clouds.cloud.as_ref() else { return };
-    // Only when the scenario or the scene changed (the bounds walk the cloud).
-    if !scenario.is_changed() && *placed == (clouds.cloud_version, clouds.scene_version) {
+    // Only when the scenario, the cloud or the scene changed (the bounds
+    // walk the cloud).
+    if !(scenario.is_changed() || loaded.is_changed() || planning.is_changed()) {
         return;
     }
-    *placed = (clouds.cloud_version, clouds.scene_version);
+    let Some(cloud) = loaded.cloud.as_ref() else { return };
     // Visible from the framed view, never smaller than the safe distance.
     let b = cloud.local_bounds();
     let extent = (b.max[0] - b.min[0]).max(b.max[1] - b.min[1]);
-    let radius = clouds.scene.as_ref().map_or(1.0, |s| s.safe).max(extent * 0.01) as f32;
+    let radius = planning.scene.as_ref().map_or(1.0, |s| s.safe).max(extent * 0.01) as f32;
     for (m, mut t) in &mut markers {
         let p = match m {
             Marker::Start => scenario.start,
@@ -374,7 +366,7 @@ fn place_markers(
 #[allow(clippy::type_complexity)]
 fn apply_layers(
     layers: Res<Layers>,
-    clouds: Res<CloudState>,
+    loaded: Res<LoadedCloud>,
     mut q: ParamSet<(
         Query<(&TreeSide, &mut Visibility)>,
         Query<(&StageLine, &mut Visibility)>,
@@ -393,7 +385,7 @@ fn apply_layers(
         let i = StageName::ALL.iter().position(|s| *s == line.0).unwrap_or(0);
         v.set_if_neq(vis(layers.stages[i]));
     }
-    let have_cloud = clouds.cloud.is_some();
+    let have_cloud = loaded.cloud.is_some();
     for mut v in &mut q.p2() {
         v.set_if_neq(vis(layers.markers && have_cloud));
     }

@@ -17,7 +17,7 @@ use super::{
     Mission, MissionError, PHYSICS_HZ, ResetSimulation, SimEntity, SimState, SimStatus, SimulateRequest, VehicleBody,
 };
 use crate::app::frame::{from_bevy_quat, from_bevy_vec, to_bevy, to_bevy_quat, to_bevy_vec};
-use crate::app::sim::planning::{PlanState, PlanStatus};
+use crate::app::sim::planning::{PlanOutcome, PlanState, PlanStatus};
 use crate::mission::scenario::Scenario;
 
 /// The quadrotor's controller state.
@@ -57,11 +57,20 @@ pub fn auto_simulate(
         return;
     }
     if plan.status == PlanStatus::Done
-        && plan.outcome_version != sim.plan_version
+        && !same_plan(plan.outcome.as_ref(), sim.plan.as_ref())
         && scenario.simulate_on_plan
         && scenario.vehicle.kind != VehicleKind::None
     {
         requests.write(SimulateRequest);
+    }
+}
+
+/// The same plan (not an equal one: each search makes its own).
+fn same_plan(a: Option<&Arc<PlanOutcome>>, b: Option<&Arc<PlanOutcome>>) -> bool {
+    match (a, b) {
+        (Some(a), Some(b)) => Arc::ptr_eq(a, b),
+        (None, None) => true,
+        _ => false,
     }
 }
 
@@ -85,8 +94,7 @@ pub fn start_or_reset(
     for e in &old {
         commands.entity(e).despawn();
     }
-    let run = sim.run + 1;
-    *sim = SimState { run, plan_version: plan.outcome_version, ..Default::default() };
+    *sim = SimState { plan: plan.outcome.clone(), ..Default::default() };
     if !start {
         return;
     }

@@ -125,10 +125,9 @@ pub struct SimState {
     pub telemetry: Vec<TelemetrySample>,
     pub collisions: Vec<Collision>,
     pub summary: SimSummary,
-    /// The plan outcome this simulation flies.
-    pub plan_version: u64,
-    /// Bumped on every (re)start.
-    pub run: u64,
+    /// The plan this simulation flies, or the one it was reset on (a new
+    /// plan is a different one: it starts a new run).
+    pub plan: Option<Arc<crate::app::sim::planning::PlanOutcome>>,
 }
 
 impl SimState {
