@@ -225,6 +225,7 @@ fn the_headless_check_gives_the_cli_verdict() {
     let scenario = Scenario::load(&path).unwrap();
     let mut app = app_with(Scenario { plan_on_load: false, ..scenario });
     app.update();
+    app.world_mut().resource_mut::<EditorState>().check_program = Some(env!("CARGO_BIN_EXE_bto-sim").into());
     app.world_mut().write_message(EditorRequest::RunCheck);
     tick_until(&mut app, 20_000, |w| matches!(w.resource::<EditorState>().check, CheckState::Done(_)));
     let CheckState::Done(r) = &app.world().resource::<EditorState>().check else { unreachable!() };
@@ -246,6 +247,23 @@ fn the_headless_check_gives_the_cli_verdict() {
     };
     let mine = serde_json::to_value(r.as_ref()).unwrap();
     assert_eq!(lengths(cli), lengths(&mine));
+}
+
+/// A check whose runner cannot be started says so in the panel's note,
+/// and the app goes on.
+#[test]
+fn a_check_that_cannot_run_says_why() {
+    let mut app =
+        app_with(Scenario { plan_on_load: false, ..Scenario::load(&assets().join("scenarios/map2.toml")).unwrap() });
+    app.update();
+    let missing = tmp("no-such-program");
+    app.world_mut().resource_mut::<EditorState>().check_program = Some(missing.clone());
+    app.world_mut().write_message(EditorRequest::RunCheck);
+    tick_until(&mut app, 20_000, |w| w.resource::<EditorState>().note.as_ref().is_some_and(|n| n.error));
+    let st = app.world().resource::<EditorState>();
+    assert!(matches!(st.check, CheckState::Idle));
+    let note = &st.note.as_ref().unwrap().text;
+    assert!(note.contains("no-such-program"), "{note}");
 }
 
 /// The live trees copy only what changed: new nodes, and rewired parents.

@@ -7,18 +7,18 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use bevy::prelude::*;
-use serde::{Deserialize, Serialize};
 
 use bto_core::vehicle::VehicleKind;
-use bto_core::{CollisionWorld, GridWorld, PipelineResult};
+use bto_core::{CollisionWorld, GridWorld};
 
 use crate::app::sim::cloud::LoadedCloud;
 use crate::app::sim::planning::PlanState;
-use crate::app::sim::vehicle::{Collision, SimState, SimStatus, write_telemetry_csv};
-use crate::app::sim::verdict::{RunVerdict, Verdict, against_expect};
+use crate::app::sim::vehicle::{SimState, SimStatus, write_telemetry_csv};
+use crate::app::sim::verdict::{Verdict, against_expect};
 use crate::app::wake::TaskWake;
 use crate::app::{AppMode, build_app};
 use crate::mission::scenario::{ExpectOutcome, FailReason, Scenario};
+use crate::report::scenario::{PlanningReport, ScenarioReport};
 
 /// Physics steps per `App::update` in headless runs.
 pub const STEPS_PER_UPDATE: u32 = 48;
@@ -28,133 +28,6 @@ const IDLE_WAIT: Duration = Duration::from_millis(10);
 
 /// How a scenario's run ended, before comparing with its `[expect]`.
 pub use crate::app::sim::verdict::Outcome;
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct StageReport {
-    pub name: String,
-    pub points: usize,
-    pub length: f64,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
-pub struct PlanningReport {
-    pub success: bool,
-    pub time_ms: f64,
-    pub stages: Vec<StageReport>,
-    pub nodes: usize,
-    pub iterations: usize,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct CollisionReport {
-    pub t: f64,
-    pub position: [f64; 3],
-    /// "contact" (rapier) or "clearance" (the monitor).
-    pub kind: crate::app::sim::vehicle::monitor::CollisionKind,
-    /// terrain, building, cloud points, or obstacle.
-    pub with: String,
-}
-
-/// One scenario's verdict, as the JSON report holds it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ScenarioReport {
-    pub scenario: String,
-    /// Met its `[expect]`.
-    pub passed: bool,
-    /// What happened: pass, fail or error.
-    pub outcome: Outcome,
-    /// One line: why it failed, or what it reached.
-    pub reason: String,
-    /// `no_path`, `collision`, `timeout`, `clearance`, or "" when it passed.
-    pub fail_reason: FailReason,
-    pub expected: String,
-    pub reached_goal: bool,
-    pub collisions: Vec<CollisionReport>,
-    pub min_clearance_m: Option<f64>,
-    pub final_distance_to_goal_m: Option<f64>,
-    pub max_tracking_error_m: Option<f64>,
-    pub rms_tracking_error_m: Option<f64>,
-    pub distance_m: Option<f64>,
-    pub time_to_goal_s: Option<f64>,
-    pub rotor_min_rad_s: Option<f64>,
-    pub rotor_max_rad_s: Option<f64>,
-    pub sim_time_s: f64,
-    pub wall_time_s: f64,
-    /// Simulated seconds per wall second of the simulation phase.
-    pub real_time_factor: Option<f64>,
-    pub seed: u64,
-    pub vehicle: String,
-    pub planning: PlanningReport,
-    pub telemetry_csv: Option<String>,
-    /// Lengths, distances, speeds in metres; collision positions in the
-    /// cloud's file units (absent for 2D maps and runs that loaded no cloud).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub units: Option<crate::report::UnitsReport>,
-}
-
-impl ScenarioReport {
-    fn new(scenario: &Path) -> Self {
-        Self {
-            scenario: scenario.display().to_string(),
-            passed: false,
-            outcome: Outcome::Error,
-            reason: String::new(),
-            fail_reason: FailReason::Unspecified,
-            expected: String::new(),
-            reached_goal: false,
-            collisions: Vec::new(),
-            min_clearance_m: None,
-            final_distance_to_goal_m: None,
-            max_tracking_error_m: None,
-            rms_tracking_error_m: None,
-            distance_m: None,
-            time_to_goal_s: None,
-            rotor_min_rad_s: None,
-            rotor_max_rad_s: None,
-            sim_time_s: 0.0,
-            wall_time_s: 0.0,
-            real_time_factor: None,
-            seed: 0,
-            vehicle: String::new(),
-            planning: PlanningReport::default(),
-            telemetry_csv: None,
-            units: None,
-        }
-    }
-
-    /// The verdict's outcome and reason.
-    fn with_verdict(mut self, v: RunVerdict) -> Self {
-        self.outcome = v.outcome;
-        self.passed = v.passed;
-        self.fail_reason = v.fail_reason;
-        self.reason = v.reason;
-        self
-    }
-
-    /// The flight's numbers from the simulation.
-    fn fill_from(&mut self, sim: &SimState) {
-        let s = &sim.summary;
-        self.reached_goal = s.reached_goal;
-        self.collisions = sim.collisions.iter().map(collision_report).collect();
-        self.min_clearance_m = Some(s.min_clearance_m);
-        self.final_distance_to_goal_m = Some(s.final_distance_to_goal_m);
-        self.max_tracking_error_m = Some(s.max_tracking_error_m);
-        self.rms_tracking_error_m = Some(s.rms_tracking_error_m);
-        self.distance_m = Some(s.distance_m);
-        self.time_to_goal_s = s.time_to_goal_s;
-        self.rotor_min_rad_s = s.rotor_min_rad_s;
-        self.rotor_max_rad_s = s.rotor_max_rad_s;
-        self.sim_time_s = s.sim_time_s;
-    }
-
-    fn error(mut self, msg: String, t0: Instant) -> Self {
-        self.outcome = Outcome::Error;
-        self.passed = false;
-        self.reason = msg;
-        self.wall_time_s = t0.elapsed().as_secs_f64();
-        self
-    }
-}
 
 /// Options of a headless run.
 #[derive(Debug, Clone)]
@@ -215,20 +88,6 @@ pub fn run_scenario(path: &Path, opts: &RunOptions, csv_name: &str) -> ScenarioR
     r
 }
 
-fn planning_report(result: &PipelineResult) -> PlanningReport {
-    PlanningReport {
-        success: result.success(),
-        time_ms: result.total_time_ms,
-        stages: result
-            .stages
-            .iter()
-            .map(|s| StageReport { name: s.name.as_str().to_string(), points: s.points.len(), length: s.length })
-            .collect(),
-        nodes: result.plan.start_tree.len() + result.plan.goal_tree.len(),
-        iterations: result.plan.iterations,
-    }
-}
-
 fn run_map2d(scenario: &Scenario, mut r: ScenarioReport, t0: Instant) -> ScenarioReport {
     let world = match GridWorld::load(&scenario.cloud) {
         Ok(w) => w,
@@ -242,7 +101,7 @@ fn run_map2d(scenario: &Scenario, mut r: ScenarioReport, t0: Instant) -> Scenari
         Ok(res) => res.result,
         Err(e) => return r.error(e.message, t0),
     };
-    r.planning = planning_report(&result);
+    r.planning = PlanningReport::of(&result);
     let happened = match result.best() {
         Some(best) if world.path_free(&best.points) => {
             r.reached_goal = true;
@@ -296,7 +155,7 @@ fn run_app(
     let w = app.world();
     r.units = w.resource::<LoadedCloud>().cloud.as_ref().map(|c| crate::report::UnitsReport::of(&c.units));
     if let Some(o) = &w.resource::<PlanState>().outcome {
-        r.planning = planning_report(&o.result);
+        r.planning = PlanningReport::of(&o.result);
     }
     let sim = w.resource::<SimState>();
     if scenario.vehicle.kind == VehicleKind::None || sim.mission.is_none() {
@@ -313,8 +172,4 @@ fn run_app(
         r.telemetry_csv = Some(file.display().to_string());
     }
     r.with_verdict(verdict)
-}
-
-fn collision_report(c: &Collision) -> CollisionReport {
-    CollisionReport { t: c.t, position: c.position, kind: c.kind, with: c.with_name().to_string() }
 }

@@ -78,7 +78,7 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode, CliError> {
     if queries.is_empty() {
         return Err(CliError::bad(format!("--only {:?} names none of map1 … map8", args.only)));
     }
-    let maps_dir = crate::commands::resolve_asset(&args.maps);
+    let maps_dir = crate::commands::assets::resolve_asset(&args.maps);
     let mut worlds = Vec::new();
     for q in &queries {
         let path = maps_dir.join(format!("{}.bmp", q.name));

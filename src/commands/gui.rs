@@ -1,6 +1,5 @@
 //! `bto-sim gui` (and no subcommand): the desktop app.
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -9,26 +8,8 @@ use bevy::window::WindowResolution;
 
 use crate::app::view::screenshot::AutoExit;
 use crate::cli::{CliError, GuiArgs};
+use crate::commands::assets::asset_root;
 use crate::mission::scenario::Scenario;
-
-/// Where the assets are: `BTO_SIM_ASSETS`, else `./assets` when it holds
-/// them, else `assets/` beside the executable, else the source tree's.
-pub fn asset_root() -> PathBuf {
-    if let Ok(p) = std::env::var("BTO_SIM_ASSETS") {
-        return PathBuf::from(p);
-    }
-    let cwd = PathBuf::from("assets");
-    if cwd.join("shaders").is_dir() {
-        return std::path::absolute(&cwd).unwrap_or(cwd);
-    }
-    // Beside the executable (an installed copy).
-    if let Some(dir) = std::env::current_exe().ok().and_then(|e| e.parent().map(|p| p.join("assets")))
-        && dir.join("shaders").is_dir()
-    {
-        return dir;
-    }
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets")
-}
 
 fn parse_size(s: &str) -> Result<(u32, u32), CliError> {
     let bad = || CliError::bad(format!("--size '{s}': expected WIDTHxHEIGHT, e.g. 1280x720"));

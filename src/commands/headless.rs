@@ -11,8 +11,9 @@ use std::time::Duration;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 
-use crate::app::headless::{Outcome, RunOptions, ScenarioReport, run_scenario, telemetry_file_names};
+use crate::app::headless::{Outcome, RunOptions, run_scenario, telemetry_file_names};
 use crate::cli::{CliError, HeadlessArgs, MergeArgs};
+use crate::report::scenario::ScenarioReport;
 
 /// The JSON report.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -186,7 +187,7 @@ pub fn run(args: &HeadlessArgs) -> Result<ExitCode, CliError> {
         return Err(CliError::bad("--wall-limit must be a positive number of seconds"));
     }
     let opts = RunOptions {
-        asset_root: crate::commands::gui::asset_root(),
+        asset_root: crate::commands::assets::asset_root(),
         csv_dir: args.csv.clone(),
         wall_limit: Duration::from_secs_f64(args.wall_limit),
     };

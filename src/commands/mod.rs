@@ -1,6 +1,7 @@
 //! One module per subcommand; each `run` returns the exit code.
 
 pub mod analyze;
+pub mod assets;
 pub mod bench;
 pub mod cloud;
 pub mod convert;
@@ -16,22 +17,6 @@ use clap::Parser;
 
 use crate::cli::{Cli, Command, GuiArgs, ReportCommand};
 
-/// A path as given when it exists; otherwise, for a path under `assets/`
-/// (the defaults), the same file under the asset root, so that commands
-/// work from any working directory.
-pub fn resolve_asset(path: &std::path::Path) -> std::path::PathBuf {
-    if path.exists() {
-        return path.to_path_buf();
-    }
-    match path.strip_prefix("assets") {
-        Ok(rest) => {
-            let p = gui::asset_root().join(rest);
-            if p.exists() { p } else { path.to_path_buf() }
-        }
-        Err(_) => path.to_path_buf(),
-    }
-}
-
 /// Parse the command line and run the subcommand (the app without one);
 /// bad input prints one line and exits 2.
 pub fn main() -> ExitCode {
@@ -43,7 +28,10 @@ pub fn main() -> ExitCode {
         ..Default::default()
     })) {
         Command::Gui(a) => gui::run(&a),
-        Command::Plan(a) => plan::run(&a),
+        Command::Plan(a) => plan::checked(&a).and_then(|kind| match kind {
+            plan::MapKind::Image => plan::run_2d(&a),
+            plan::MapKind::Cloud => plan3d::run(&a),
+        }),
         Command::Bench(a) => bench::run(&a),
         Command::Analyze(a) => analyze::run(&a),
         Command::GenCity(a) => gen_city::run(&a),

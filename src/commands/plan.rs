@@ -185,16 +185,15 @@ fn maps_kind(maps: &[std::path::PathBuf]) -> Result<MapKind, CliError> {
     Ok(MapKind::Cloud)
 }
 
-pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
+/// What `plan` is given to plan on, once its options and outputs are
+/// checked (a 2D map runs [`run_2d`], a cloud the 3D planning command).
+pub fn checked(args: &PlanArgs) -> Result<MapKind, CliError> {
     let kind = maps_kind(&args.map)?;
     if matches!(kind, MapKind::Image) {
         reject_cloud_options(args)?;
     }
     check_outputs(args)?;
-    match kind {
-        MapKind::Image => run_2d(args),
-        MapKind::Cloud => crate::commands::plan3d::run(args),
-    }
+    Ok(kind)
 }
 
 /// Options that only mean something on a point cloud: refuse them on a 2D
@@ -234,7 +233,7 @@ fn reject_cloud_options(args: &PlanArgs) -> Result<(), CliError> {
     }
 }
 
-fn run_2d(args: &PlanArgs) -> Result<ExitCode, CliError> {
+pub fn run_2d(args: &PlanArgs) -> Result<ExitCode, CliError> {
     let scenario = scenario_of(args, 2)?;
     let world = GridWorld::load(&args.map[0]).map_err(CliError::bad)?;
     let (start, goal) = (scenario.start_point(), scenario.goal_point());

@@ -12,10 +12,11 @@ use bevy::prelude::*;
 use bto_core::Point;
 use bto_core::vehicle::VehicleKind;
 
-use crate::app::headless::{RunOptions, ScenarioReport, run_scenario};
 use crate::app::sets::SimSystems;
 use crate::app::sim::cloud::{AssetRoot, AutoMission, LoadedCloud, PlanningScene};
+use crate::app::sim::planning::PlanState;
 use crate::mission::scenario::Scenario;
+use crate::report::scenario::ScenarioReport;
 
 /// What a settings change makes out of date.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -71,7 +72,7 @@ pub struct Note {
 pub enum CheckState {
     #[default]
     Idle,
-    Running(std::thread::JoinHandle<ScenarioReport>),
+    Running(std::thread::JoinHandle<Result<ScenarioReport, EditorError>>),
     Done(Box<ScenarioReport>),
 }
 
@@ -94,6 +95,9 @@ pub struct EditorState {
     /// The marker being dragged.
     pub dragging: Option<PlaceMode>,
     pub check: CheckState,
+    /// The program the check runs as `<program> headless`: this executable
+    /// (`bto-sim`) unless set otherwise.
+    pub check_program: Option<PathBuf>,
     /// A cloud was opened and its own start and goal are still to come:
     /// once they are placed, that scenario counts as the saved one.
     pub rebase_after_auto: bool,
@@ -112,6 +116,7 @@ impl Default for EditorState {
             place_height: 5.0,
             dragging: None,
             check: CheckState::Idle,
+            check_program: None,
             rebase_after_auto: false,
         }
     }
@@ -168,8 +173,23 @@ impl Plugin for EditorPlugin {
             .init_resource::<EditorState>()
             .add_systems(Startup, remember_initial_scenario)
             .add_systems(Update, (handle_requests, poll_check).chain().in_set(SimSystems::Input))
-            .add_systems(Update, rebase_after_auto_mission.in_set(SimSystems::Plan));
+            .init_resource::<StalePlan>()
+            .add_systems(Update, rebase_after_auto_mission.in_set(SimSystems::Plan))
+            .add_systems(Update, judge_staleness.in_set(SimSystems::Verdict));
     }
+}
+
+/// The plan on screen was made from other settings than the scenario's
+/// now (drawn grey, flagged in the panel). Written only when it changes.
+#[derive(Resource, Default, Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StalePlan(pub bool);
+
+fn judge_staleness(plan: Res<PlanState>, scenario: Res<Scenario>, mut stale: ResMut<StalePlan>) {
+    if !(plan.is_changed() || scenario.is_changed()) {
+        return;
+    }
+    let now = plan.outcome.as_ref().is_some_and(|o| invalidation(&o.scenario, &scenario).plan);
+    stale.set_if_neq(StalePlan(now));
 }
 
 /// The scenario the app started with counts as saved (with the start and
@@ -286,26 +306,55 @@ pub fn placement_from_hit(
     Some(cloud.to_file(&local).into())
 }
 
-/// Start the headless check of `scenario` on its own thread: the scenario
-/// is written to a temporary file and run by the same function as
-/// `bto-sim headless`, so the verdict is the CLI's.
+/// Start the headless check of `scenario`: the scenario is written to a
+/// temporary file and run by `<program> headless` in its own process (a
+/// thread waits for it), so the verdict is the CLI's, and a check that
+/// fails badly cannot take the app down.
 pub fn start_check(
     scenario: &Scenario,
     asset_root: &Path,
-) -> Result<std::thread::JoinHandle<ScenarioReport>, EditorError> {
-    let dir = std::env::temp_dir().join(format!("bto-sim-check-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).map_err(|e| EditorError::CheckIo(e.to_string()))?;
-    let path = dir.join("edited-scenario.toml");
+    program: Option<&Path>,
+) -> Result<std::thread::JoinHandle<Result<ScenarioReport, EditorError>>, EditorError> {
+    let io = |e: std::io::Error| EditorError::CheckIo(e.to_string());
+    static CHECKS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let k = CHECKS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("bto-sim-check-{}-{k}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(io)?;
+    let (path, report) = (dir.join("edited-scenario.toml"), dir.join("check-report.json"));
     scenario.save(&path, asset_root)?;
-    let opts = RunOptions {
-        asset_root: asset_root.to_path_buf(),
-        csv_dir: None,
-        wall_limit: std::time::Duration::from_secs(600),
+    let program = match program {
+        Some(p) => p.to_path_buf(),
+        None => std::env::current_exe().map_err(io)?,
     };
+    let root = asset_root.to_path_buf();
     std::thread::Builder::new()
         .name("headless-check".into())
-        .spawn(move || run_scenario(&path, &opts, "check.csv"))
-        .map_err(|e| EditorError::CheckIo(e.to_string()))
+        .spawn(move || {
+            let _ = std::fs::remove_file(&report);
+            let out = std::process::Command::new(&program)
+                .arg("headless")
+                .arg(&path)
+                .arg("--report")
+                .arg(&report)
+                .env("BTO_SIM_ASSETS", &root)
+                .output()
+                .map_err(|e| EditorError::CheckIo(format!("{}: {e}", program.display())))?;
+            read_check_report(&report, &String::from_utf8_lossy(&out.stderr))
+        })
+        .map_err(io)
+}
+
+/// The one scenario of a check's report; without a report, the last line
+/// the runner printed.
+fn read_check_report(path: &Path, stderr: &str) -> Result<ScenarioReport, EditorError> {
+    #[derive(serde::Deserialize)]
+    struct Report {
+        scenarios: Vec<ScenarioReport>,
+    }
+    let last = || stderr.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("no output").to_string();
+    let text = std::fs::read_to_string(path).map_err(|_| EditorError::CheckIo(last()))?;
+    let report: Report = serde_json::from_str(&text).map_err(|e| EditorError::CheckIo(e.to_string()))?;
+    report.scenarios.into_iter().next().ok_or_else(|| EditorError::CheckIo(last()))
 }
 
 /// What the editor could not do.
@@ -382,7 +431,7 @@ fn handle_requests(
                 if matches!(state.check, CheckState::Running(_)) {
                     continue;
                 }
-                match start_check(&scenario, &root) {
+                match start_check(&scenario, &root, state.check_program.as_deref()) {
                     Ok(h) => state.check = CheckState::Running(h),
                     Err(e) => state.err(e.to_string()),
                 }
@@ -397,10 +446,11 @@ fn poll_check(mut state: ResMut<EditorState>) {
     }
     let CheckState::Running(h) = std::mem::take(&mut state.check) else { return };
     match h.join() {
-        Ok(r) => {
+        Ok(Ok(r)) => {
             info!("headless check: {}", verdict_line(&r));
             state.check = CheckState::Done(Box::new(r));
         }
+        Ok(Err(e)) => state.err(e.to_string()),
         Err(_) => state.err("the headless check crashed".into()),
     }
 }

@@ -780,7 +780,7 @@ fn plots_section(ui: &mut egui::Ui, plan: &PlanState, sim: &SimState) {
     }
     egui::CollapsingHeader::new("plot: speed, tracking error, clearance").default_open(true).show(ui, |ui| {
         let every = (sim.telemetry.len() / 1500).max(1);
-        let series = |f: &dyn Fn(&crate::app::sim::vehicle::monitor::TelemetrySample) -> f64| -> Vec<[f64; 2]> {
+        let series = |f: &dyn Fn(&crate::app::sim::vehicle::TelemetrySample) -> f64| -> Vec<[f64; 2]> {
             sim.telemetry.iter().step_by(every).map(|s| [s.t, f(s)]).collect()
         };
         Plot::new("sim").height(140.0).legend(Legend::default()).x_axis_label("t (s)").show(ui, |pu| {
@@ -822,6 +822,7 @@ struct PanelState<'w> {
     auto: Res<'w, AutoMission>,
     progress: Res<'w, crate::app::sim::cloud::LoadProgress>,
     plan: Res<'w, PlanState>,
+    stale: Res<'w, editor::StalePlan>,
     trees: Res<'w, LiveTrees>,
     verdict: Res<'w, crate::app::sim::verdict::Verdict>,
     sim: Res<'w, SimState>,
@@ -838,14 +839,15 @@ fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions) -
     let height = ctx.viewport_rect().height() - 16.0;
     egui::Window::new("BTO-RRT").default_pos([8.0, 8.0]).default_width(340.0).default_height(height).show(ctx, |ui| {
         egui::ScrollArea::vertical().show(ui, |ui| {
-            let PanelState { scenario, ed, clouds, auto, progress, plan, trees, sim, verdict, layers, time } = &mut st;
+            let PanelState { scenario, ed, clouds, auto, progress, plan, stale, trees, sim, verdict, layers, time } =
+                &mut st;
             let section = |ui: &mut egui::Ui, title: &str, open: bool, body: &mut dyn FnMut(&mut egui::Ui)| {
                 egui::CollapsingHeader::new(egui::RichText::new(title).heading())
                     .default_open(open)
                     .show(ui, |ui| body(ui));
             };
             let dirty = ed.is_dirty(scenario);
-            let plan_stale = plan.outcome.as_ref().is_some_and(|o| editor::invalidation(&o.scenario, scenario).plan);
+            let plan_stale = stale.0;
             section(ui, if dirty { "Files •" } else { "Files" }, true, &mut |ui| {
                 files_section(ui, ed, dirty, &mut actions.editor)
             });

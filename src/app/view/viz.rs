@@ -10,6 +10,7 @@ use bto_core::{Point, StageName};
 use crate::app::frame::to_bevy;
 use crate::app::sets::SimSystems;
 use crate::app::sim::cloud::{LoadedCloud, PlanningScene};
+use crate::app::sim::editor::StalePlan;
 use crate::app::sim::planning::{LiveTrees, PlanState, TreeView};
 use crate::app::view::points::{ColorMode, PointMaterial, choose_level, point_chunks};
 use crate::mission::scenario::Scenario;
@@ -97,8 +98,6 @@ pub struct SolidLayer;
 #[derive(Resource, Default)]
 struct Drawn {
     color_mode: ColorMode,
-    /// The stage lines are drawn grey (a plan of older settings).
-    stale: bool,
     material: Option<Handle<PointMaterial>>,
 }
 
@@ -122,7 +121,13 @@ impl Plugin for VizPlugin {
             .add_systems(Startup, spawn_static)
             .add_systems(
                 Update,
-                (draw_cloud, draw_trees, draw_stages, draw_solid, place_markers, apply_layers, choose_cloud_lod)
+                (
+                    // Independent of each other;
+                    (draw_cloud, draw_trees, draw_stages, draw_solid, place_markers),
+                    // the layer switches and the level of detail then see
+                    // what they spawned.
+                    (apply_layers, choose_cloud_lod).chain(),
+                )
                     .chain()
                     .in_set(SimSystems::Present),
             );
@@ -262,24 +267,17 @@ fn draw_trees(
 fn draw_stages(
     mut commands: Commands,
     plan: Res<PlanState>,
-    scenario: Res<Scenario>,
-    mut drawn: ResMut<Drawn>,
+    stale: Res<StalePlan>,
     lines: Query<(&StageLine, &Gizmo)>,
     mut assets: ResMut<Assets<GizmoAsset>>,
     launch: Res<LaunchInstant>,
     shown: Option<Res<FirstPathShown>>,
 ) {
-    // Staleness can only change with the scenario or the outcome.
-    if !plan.is_changed() && !scenario.is_changed() {
+    if !(plan.is_changed() || stale.is_changed()) {
         return;
     }
     // A plan of older settings is drawn grey (the panel says it is stale).
-    let stale_now =
-        plan.outcome.as_ref().is_some_and(|o| crate::app::sim::editor::invalidation(&o.scenario, &scenario).plan);
-    if !plan.is_changed() && drawn.stale == stale_now {
-        return;
-    }
-    drawn.stale = stale_now;
+    let stale_now = stale.0;
     let outcome = plan.outcome.as_ref();
     for (line, gizmo) in &lines {
         let mut g = GizmoAsset::new();

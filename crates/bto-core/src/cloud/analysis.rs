@@ -3,7 +3,7 @@
 
 use serde::Serialize;
 
-use super::PointCloud;
+use super::point_cloud::PointCloud;
 use crate::kd::KdIndex;
 
 #[derive(Debug, Clone, Serialize)]

@@ -12,7 +12,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use super::{Attributes, PointCloud};
+use super::point_cloud::{Attributes, PointCloud};
 use crate::geom::Point;
 
 pub const BLOCK: f64 = 40.0;

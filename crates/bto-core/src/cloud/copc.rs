@@ -24,8 +24,8 @@ use las::copc::{CopcInfoVlr, Entry, VoxelKey};
 use las::{Builder, CopcReader, Transform, Vector};
 
 use super::las_io::{Columns, FileUnits};
+use super::point_cloud::{CloudError, PointCloud, ProgressFn};
 use super::units::{Frame, UnitsOverride};
-use super::{CloudError, PointCloud, ProgressFn};
 
 /// Cells per node axis (2⁷).
 const GRID_BITS: u32 = 7;
@@ -148,7 +148,9 @@ pub fn options_for_source(path: &Path) -> Result<(CopcWriteOptions, Option<CopcW
         opts.scale = scale;
         opts.offset = Some(offset);
         let p = super::las_io::projection_of(&super::crs::file_vlrs(path)?.unwrap_or_default());
-        if p.record(super::Projection::WKT).is_none() && p.record(super::Projection::GEOTIFF_KEYS).is_some() {
+        if p.record(super::projection::Projection::WKT).is_none()
+            && p.record(super::projection::Projection::GEOTIFF_KEYS).is_some()
+        {
             let crs = super::crs::crs_of_projection(&p).map_or_else(|| "GeoTIFF keys".into(), |c| c.0);
             return Ok((opts, Some(CopcWarning::GeotiffKeysDropped { file: path.display().to_string(), crs })));
         }
@@ -441,11 +443,13 @@ pub fn write_copc(path: &Path, cloud: &PointCloud, opts: &CopcWriteOptions) -> R
     let wkt: Option<Vec<u8>> = opts
         .wkt
         .clone()
-        .or_else(|| cloud.projection.record(super::Projection::WKT).map(<[u8]>::to_vec))
+        .or_else(|| cloud.projection.record(super::projection::Projection::WKT).map(<[u8]>::to_vec))
         .or_else(|| {
             (!cloud.units.is_metres()).then(|| {
                 let name = super::crs::crs_of_projection(&cloud.projection).map_or_else(|| "unknown".into(), |c| c.0);
-                super::Projection::from_wkt(&super::units::local_wkt_for(&cloud.units, &name)).records[0].1.clone()
+                super::projection::Projection::from_wkt(&super::units::local_wkt_for(&cloud.units, &name)).records[0]
+                    .1
+                    .clone()
             })
         });
     let transforms = Vector {

@@ -6,7 +6,8 @@ use std::io::{Read, Seek};
 use std::path::Path;
 
 use super::las_io::RawVlr;
-use super::{CloudError, Projection};
+use super::point_cloud::CloudError;
+use super::projection::Projection;
 
 /// A coordinate system as a file names it: `EPSG:n` (GeoTIFF keys or a
 /// WKT's outermost code), else the WKT text or the user-defined keys.

@@ -1,7 +1,7 @@
 //! Filters users need before planning. Each returns a new cloud and keeps
 //! the attributes of the points it keeps.
 
-use super::{CloudError, PointCloud};
+use super::point_cloud::{CloudError, PointCloud};
 use crate::geom::Aabb;
 use crate::kd::KdIndex;
 

@@ -5,8 +5,9 @@ use std::path::Path;
 
 use las::{Builder, Point as LasPoint, Reader, Transform, Vector, Writer};
 
+use super::point_cloud::{Attributes, CloudError, PointCloud, ProgressFn};
+use super::projection::Projection;
 use super::units::{FileCoords, Frame, Units, UnitsOverride};
-use super::{Attributes, CloudError, PointCloud, ProgressFn, Projection};
 use crate::geom::Point;
 
 const BATCH: u64 = 1 << 20;
@@ -312,7 +313,7 @@ impl Columns {
                 return Err(CloudError::NonFinite { path: name.to_string(), index, x, y, z });
             }
             let local = [(x - origin[0]) * scale[0], (y - origin[1]) * scale[1], (z - origin[2]) * scale[2]];
-            if local.iter().any(|d| d.abs() > super::MAX_LOCAL) {
+            if local.iter().any(|d| d.abs() > super::point_cloud::MAX_LOCAL) {
                 return Err(CloudError::Extent {
                     path: name.to_string(),
                     index: self.first_index + self.points.len() as u64,

@@ -14,8 +14,8 @@ use ply_rs_bw::ply::{
 };
 use ply_rs_bw::writer::Writer;
 
+use super::point_cloud::{Attributes, CloudError, PointCloud};
 use super::units::{FileCoords, Frame, Units, UnitsOverride};
-use super::{Attributes, CloudError, PointCloud};
 use crate::geom::Point;
 
 /// One vertex as read; which fields were present is tracked per field.
@@ -161,7 +161,7 @@ const UNITS_COMMENT: &str = "units ";
 fn units_of_comments(comments: &[String]) -> Option<Units> {
     let text = comments.iter().find_map(|c| c.trim().strip_prefix(UNITS_COMMENT))?;
     let o = UnitsOverride::parse(text).ok()?;
-    Some(Units { horizontal: o.horizontal?, vertical: o.vertical?, source: crate::cloud::UnitSource::PlyComment })
+    Some(Units { horizontal: o.horizontal?, vertical: o.vertical?, source: super::units::UnitSource::PlyComment })
 }
 
 /// The comment stating `units` (none for metres, PLY's usual reading).

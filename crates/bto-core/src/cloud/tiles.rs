@@ -12,8 +12,9 @@ use std::path::{Path, PathBuf};
 use super::copc::{CopcStats, Region, is_copc_vlrs, read_copc_in};
 use super::crs::{Crs, check_same_crs, crs_of_vlrs, file_vlrs};
 use super::las_io::RawVlr;
+use super::point_cloud::{Attributes, CloudError, MAX_LOCAL, PointCloud, ProgressFn};
+use super::projection::Projection;
 use super::units::UnitsOverride;
-use super::{Attributes, CloudError, MAX_LOCAL, PointCloud, ProgressFn, Projection};
 
 /// Is `path` a glob pattern rather than a file (it does not exist and has
 /// `*`, `?` or `[`)?
@@ -238,7 +239,7 @@ pub fn merge(parts: &[&PointCloud]) -> Result<PointCloud, CloudError> {
 /// The units the first of `files` is read in (what the merged scene's
 /// file coordinates are in), `units` applied; PLY files are metres unless
 /// overridden.
-pub fn units_of_files(files: &[PathBuf], units: &UnitsOverride) -> Result<super::Units, CloudError> {
+pub fn units_of_files(files: &[PathBuf], units: &UnitsOverride) -> Result<super::units::Units, CloudError> {
     let vlrs = match files.first() {
         Some(f) => file_vlrs(f)?,
         None => None,
@@ -247,6 +248,6 @@ pub fn units_of_files(files: &[PathBuf], units: &UnitsOverride) -> Result<super:
 }
 
 /// The units a file with these VLRs (none: PLY) is read in.
-fn read_units(vlrs: Option<&[RawVlr]>, units: &UnitsOverride) -> super::Units {
-    vlrs.map_or_else(|| super::Units::METRES.overridden(units), |v| super::las_io::file_units(v, units).units)
+fn read_units(vlrs: Option<&[RawVlr]>, units: &UnitsOverride) -> super::units::Units {
+    vlrs.map_or_else(|| super::units::Units::METRES.overridden(units), |v| super::las_io::file_units(v, units).units)
 }

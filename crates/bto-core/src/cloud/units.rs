@@ -19,6 +19,8 @@ use std::fmt;
 
 use serde::{Serialize, Serializer};
 
+use super::projection::Projection;
+
 /// A linear unit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum LinearUnit {
@@ -316,7 +318,7 @@ impl From<[f64; 3]> for Frame {
 pub struct FileCoords {
     pub origin: [f64; 3],
     pub units: Units,
-    pub projection: super::Projection,
+    pub projection: Projection,
 }
 
 impl FileCoords {
@@ -329,12 +331,6 @@ impl From<[f64; 3]> for FileCoords {
     /// Metres, no coordinate system, this origin.
     fn from(origin: [f64; 3]) -> Self {
         Self { origin, ..Default::default() }
-    }
-}
-
-impl From<&super::PointCloud> for FileCoords {
-    fn from(c: &super::PointCloud) -> Self {
-        Self { origin: c.origin, units: c.units, projection: c.projection.clone() }
     }
 }
 
@@ -570,6 +566,28 @@ pub fn projected_wkt_for(units: &Units, name: &str) -> String {
         unit(units.vertical),
         name = name
     )
+}
+
+impl Projection {
+    /// GeoTIFF keys stating `units` (and the EPSG code of the projected
+    /// system, if known).
+    pub fn geotiff_for(units: &Units, epsg: Option<u16>) -> Self {
+        let (keys, doubles) = geotiff_keys_for(units, epsg);
+        let mut records = vec![(Self::GEOTIFF_KEYS, keys)];
+        records.extend(doubles.map(|d| (Self::GEOTIFF_DOUBLES, d)));
+        Self { records }
+    }
+
+    /// The units these records state: GeoTIFF keys first (as the
+    /// coordinate-system check reads them), else the WKT.
+    pub fn units(&self) -> Option<Units> {
+        if let Some(keys) = self.record(Self::GEOTIFF_KEYS)
+            && let Some(u) = units_of_geotiff(keys, self.record(Self::GEOTIFF_DOUBLES))
+        {
+            return Some(u);
+        }
+        units_of_wkt(&self.wkt_text()?)
+    }
 }
 
 #[cfg(test)]

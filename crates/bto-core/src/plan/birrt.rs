@@ -4,7 +4,7 @@
 
 use rand::Rng;
 
-use super::{PlanOutput, PlannerKind, Search, StopReason, join_trees, random_sample, search_tree};
+use super::search::{PlanOutput, PlannerKind, Search, StopReason, join_trees, random_sample, search_tree};
 use crate::geom::steer;
 use crate::world::CollisionWorld;
 

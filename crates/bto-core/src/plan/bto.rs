@@ -15,9 +15,8 @@
 
 use rand::Rng;
 
-use super::{
-    NearestCache, PlanOutput, PlanParams, PlannerKind, Search, StopReason, Tree, join_trees, random_sample, search_tree,
-};
+use super::search::{PlanOutput, PlanParams, PlannerKind, Search, StopReason, join_trees, random_sample, search_tree};
+use super::tree::{NearestCache, Tree};
 use crate::geom::{Point, steer};
 use crate::world::CollisionWorld;
 

@@ -3,7 +3,8 @@
 
 use rand::Rng;
 
-use super::{PlanOutput, PlannerKind, Search, StopReason, Tree, join_trees, random_sample, search_tree};
+use super::search::{PlanOutput, PlannerKind, Search, StopReason, join_trees, random_sample, search_tree};
+use super::tree::Tree;
 use crate::geom::{Point, steer};
 use crate::world::CollisionWorld;
 

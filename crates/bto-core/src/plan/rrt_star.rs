@@ -6,7 +6,8 @@
 
 use rand::Rng;
 
-use super::{PlanOutput, PlannerKind, Search, StopReason, Tree, random_sample, search_tree};
+use super::search::{PlanOutput, PlannerKind, Search, StopReason, random_sample, search_tree};
+use super::tree::Tree;
 use crate::geom::steer;
 use crate::world::CollisionWorld;
 

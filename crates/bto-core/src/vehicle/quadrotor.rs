@@ -75,8 +75,8 @@ impl QuadParams {
         Matrix3::from_diagonal(&Vector3::from(self.inertia))
     }
 
-    pub fn validate(&self) -> Result<(), super::ParamError> {
-        use super::ParamError;
+    pub fn validate(&self) -> Result<(), super::error::ParamError> {
+        use super::error::ParamError;
         let pos = |field: &str, v: f64| ParamError::positive(field, v);
         pos("mass", self.mass)?;
         for (i, j) in self.inertia.iter().enumerate() {
@@ -103,7 +103,7 @@ impl QuadParams {
         }
         let hover = self.mass * GRAVITY / (4.0 * self.k_thrust * self.rotor_max * self.rotor_max);
         if hover >= 0.9 {
-            return Err(super::ParamError::CannotHover { hover });
+            return Err(super::error::ParamError::CannotHover { hover });
         }
         Ok(())
     }

@@ -79,8 +79,8 @@ impl RoverParams {
         self.max_steer_deg.to_radians()
     }
 
-    pub fn validate(&self) -> Result<(), super::ParamError> {
-        use super::ParamError;
+    pub fn validate(&self) -> Result<(), super::error::ParamError> {
+        use super::error::ParamError;
         for (what, v) in [
             ("length", self.length),
             ("width", self.width),

@@ -4,10 +4,10 @@
 
 use serde::Serialize;
 
+use super::collision::{CollisionWorld, Invalid};
 use super::surface::{ColumnGrid, SurfaceModel};
 use crate::geom::{Aabb, Point};
 use crate::kd::KdIndex;
-use crate::world::{CollisionWorld, Invalid};
 
 /// Which obstacle model to plan against.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]

@@ -6,8 +6,8 @@
 
 use std::path::Path;
 
+use super::collision::CollisionWorld;
 use crate::geom::{Aabb, Point, floor_i64};
-use crate::world::CollisionWorld;
 
 #[derive(Debug, thiserror::Error)]
 pub enum GridError {

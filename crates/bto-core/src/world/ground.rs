@@ -12,10 +12,11 @@
 //! The blocked cells are then widened by the rover's half-width plus a
 //! margin, so that the planned centre line leaves room for the chassis.
 
+use super::collision::{CollisionWorld, Invalid};
+use super::grid::GridWorld;
+use super::surface::SurfaceModel;
 use crate::cloud::PointCloud;
 use crate::geom::{Aabb, Point};
-use crate::world::surface::SurfaceModel;
-use crate::world::{CollisionWorld, GridWorld, Invalid};
 
 pub const CLASS_WATER: u8 = 9;
 
@@ -32,31 +33,7 @@ pub struct GroundParams {
     pub inflate: f64,
 }
 
-/// Why a cell is blocked.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u8)]
-pub enum Blocked {
-    Obstacle = 1,
-    Building = 2,
-    Water = 3,
-    NoGround = 4,
-    Steep = 5,
-}
-
-impl Blocked {
-    fn from_code(c: u8) -> Option<Self> {
-        [Self::Obstacle, Self::Building, Self::Water, Self::NoGround, Self::Steep].into_iter().find(|b| *b as u8 == c)
-    }
-    pub fn describe(self) -> &'static str {
-        match self {
-            Blocked::Obstacle => "an obstacle between the rover's step height and its height",
-            Blocked::Building => "a building",
-            Blocked::Water => "water",
-            Blocked::NoGround => "no ground in the scan (a canal or a gap)",
-            Blocked::Steep => "terrain steeper than the rover's slope limit",
-        }
-    }
-}
+pub use super::collision::Blocked;
 
 /// Why cells are blocked, for reports.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]

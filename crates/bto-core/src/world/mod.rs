@@ -5,6 +5,7 @@
 //! point cloud with solid building columns.
 
 mod cloud_world;
+mod collision;
 mod grid;
 pub mod ground;
 pub mod surface;
@@ -15,135 +16,7 @@ pub mod verify;
 /// density analysis and filters use it too).
 pub use crate::kd::KdIndex;
 pub use cloud_world::{CloudWorld, ObstacleMode};
+pub use collision::{CollisionWorld, Invalid};
 pub use grid::{GridError, GridWorld};
 pub use ground::{GroundGrid, GroundParams};
 pub use surface::{ColumnGrid, SurfaceModel, SurfaceParams};
-
-use crate::geom::{Aabb, Point};
-
-/// Why a point cannot be a start or goal (the messages complete "start
-/// (x, y, z) …").
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum Invalid {
-    #[error("has a non-finite coordinate")]
-    NonFinite,
-    #[error(
-        "is outside the planning volume [{:.3}, {:.3}] x [{:.3}, {:.3}] x [{:.3}, {:.3}]",
-        bounds.min[0], bounds.max[0], bounds.min[1], bounds.max[1], bounds.min[2], bounds.max[2]
-    )]
-    OutsideVolume { bounds: Aabb },
-    /// Outside the cloud's planning volume (its bounds, ceiling included).
-    #[error("is outside the cloud's planning volume")]
-    OutsideCloud,
-    #[error("is inside an obstacle")]
-    InsideObstacle,
-    /// `top`: the column's top in the local frame, safe distance included.
-    #[error("is inside a solid building column (top {top:.2} m in the local frame, safe distance included)")]
-    InsideBuilding { top: f64 },
-    #[error("is below the terrain floor (ground + safe distance = {top:.2} m in the local frame)")]
-    BelowTerrain { top: f64 },
-    #[error("is {distance:.2} m from the nearest point, inside the safe distance {safe:.2} m")]
-    TooClose { distance: f64, safe: f64 },
-    /// A rover's point off its ground grid.
-    #[error("is outside the cloud")]
-    OffGround,
-    #[error("is not drivable: {}", .0.describe())]
-    NotDrivable(ground::Blocked),
-    #[error("is too close to an obstacle for the rover's width")]
-    TooNarrow,
-    #[error("coincides with the start")]
-    CoincidesWithStart,
-}
-
-impl Invalid {
-    /// Outside the volume planned in (rather than blocked inside it).
-    pub fn is_outside(&self) -> bool {
-        matches!(self, Invalid::OutsideVolume { .. } | Invalid::OutsideCloud | Invalid::OffGround)
-    }
-}
-
-/// What a planner needs to know about obstacles.
-pub trait CollisionWorld: Send + Sync {
-    /// The planning volume. Random samples are drawn inside it and every
-    /// valid position lies inside it.
-    fn bounds(&self) -> Aabb;
-
-    /// 2 for planar worlds (z is always 0), 3 otherwise.
-    fn dim(&self) -> usize;
-
-    /// True when `p` is inside the bounds and collision free.
-    fn is_free(&self, p: &Point) -> bool;
-
-    /// Where the straight segment `a → b` first becomes blocked, as the
-    /// fraction `t ∈ [0, 1]` of the way from `a` to `b`; `None` when the
-    /// whole segment is free. Must be exact for the world's obstacle model
-    /// (no fixed-count sampling that can jump over a thin wall).
-    fn first_hit(&self, a: &Point, b: &Point) -> Option<f64>;
-
-    /// True when every point of the segment `a → b` is free.
-    fn segment_free(&self, a: &Point, b: &Point) -> bool {
-        self.first_hit(a, b).is_none()
-    }
-
-    /// [`CollisionWorld::segment_free`] for each segment of the polyline
-    /// `pts`, in order (worlds may share work between neighbours; the
-    /// answers are the same).
-    fn segments_free(&self, pts: &[Point]) -> Vec<bool> {
-        pts.windows(2).map(|w| self.segment_free(&w[0], &w[1])).collect()
-    }
-
-    /// Why `p` is not a valid start or goal, or `None` when it is.
-    fn why_invalid(&self, p: &Point) -> Option<Invalid> {
-        if !crate::geom::is_finite(p) {
-            return Some(Invalid::NonFinite);
-        }
-        if !self.bounds().contains(p) {
-            return Some(Invalid::OutsideVolume { bounds: self.bounds() });
-        }
-        if !self.is_free(p) {
-            return Some(Invalid::InsideObstacle);
-        }
-        None
-    }
-
-    /// True when every segment of the polyline is free.
-    fn path_free(&self, path: &[Point]) -> bool {
-        path.iter().all(|p| self.is_free(p)) && path.windows(2).all(|w| self.segment_free(&w[0], &w[1]))
-    }
-}
-
-impl<W: CollisionWorld + ?Sized> CollisionWorld for &W {
-    fn bounds(&self) -> Aabb {
-        (**self).bounds()
-    }
-    fn dim(&self) -> usize {
-        (**self).dim()
-    }
-    fn is_free(&self, p: &Point) -> bool {
-        (**self).is_free(p)
-    }
-    fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
-        (**self).first_hit(a, b)
-    }
-    fn segments_free(&self, pts: &[Point]) -> Vec<bool> {
-        (**self).segments_free(pts)
-    }
-}
-
-impl<W: CollisionWorld + ?Sized> CollisionWorld for Box<W> {
-    fn bounds(&self) -> Aabb {
-        (**self).bounds()
-    }
-    fn dim(&self) -> usize {
-        (**self).dim()
-    }
-    fn is_free(&self, p: &Point) -> bool {
-        (**self).is_free(p)
-    }
-    fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
-        (**self).first_hit(a, b)
-    }
-    fn segments_free(&self, pts: &[Point]) -> Vec<bool> {
-        (**self).segments_free(pts)
-    }
-}

@@ -11,7 +11,7 @@ use bevy_rapier3d::prelude::*;
 use bto_core::vehicle::VehicleKind;
 use bto_core::world::ObstacleMode;
 
-use super::{Mission, Obstacle, SimEntity};
+use super::state::{Mission, Obstacle, SimEntity};
 use crate::app::frame::to_bevy;
 
 /// Horizontal half-width of the collider corridor around the path, m.

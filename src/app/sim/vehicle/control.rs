@@ -13,7 +13,7 @@ use bto_core::vehicle::{
 use bto_core::{Point, StageName};
 
 use super::colliders::spawn_obstacles;
-use super::{
+use super::state::{
     Mission, MissionError, PHYSICS_HZ, ResetSimulation, SimEntity, SimState, SimStatus, SimulateRequest, VehicleBody,
 };
 use crate::app::frame::{from_bevy_quat, from_bevy_vec, to_bevy, to_bevy_quat, to_bevy_vec};

@@ -13,24 +13,15 @@
 pub mod colliders;
 pub mod control;
 pub mod monitor;
-
-use std::sync::Arc;
+pub mod state;
 
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
 
-use bto_core::Point;
-use bto_core::scene::Scene;
-use bto_core::vehicle::{Trajectory, VehicleKind};
-use bto_core::world::GroundGrid;
-
 use crate::app::sets::SimSystems;
-use crate::mission::scenario::{Expect, VehicleConfig};
 
-pub use monitor::{Collision, SimSummary, TelemetrySample, write_telemetry_csv};
-
-/// Physics rate.
-pub const PHYSICS_HZ: f64 = 240.0;
+pub use monitor::write_telemetry_csv;
+pub use state::*;
 
 #[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
 pub enum VehicleSet {
@@ -40,130 +31,6 @@ pub enum VehicleSet {
     Drive,
     /// After rapier's writeback: clearance, contacts, telemetry, verdict.
     Sense,
-}
-
-/// Fly or drive the current plan (restarts a running simulation).
-#[derive(Message, Debug, Clone, Default)]
-pub struct SimulateRequest;
-
-/// Remove the vehicle and its colliders.
-#[derive(Message, Debug, Clone, Default)]
-pub struct ResetSimulation;
-
-/// Why a simulation ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum SimEnd {
-    ReachedGoal,
-    Collision,
-    Timeout,
-}
-
-impl SimStatus {
-    /// What the panel says.
-    pub fn label(&self) -> String {
-        match self {
-            SimStatus::Idle => "not started".into(),
-            SimStatus::Running => "running".into(),
-            SimStatus::Finished(SimEnd::ReachedGoal) => "reached the goal".into(),
-            SimStatus::Finished(SimEnd::Collision) => "ended in a collision".into(),
-            SimStatus::Finished(SimEnd::Timeout) => "timed out before the goal".into(),
-            SimStatus::Failed(e) => e.to_string(),
-        }
-    }
-}
-
-#[derive(Debug, Clone, PartialEq, Default)]
-pub enum SimStatus {
-    #[default]
-    Idle,
-    Running,
-    Finished(SimEnd),
-    /// The plan could not be turned into a trajectory or a vehicle.
-    Failed(MissionError),
-}
-
-/// Why a plan cannot be flown or driven.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum MissionError {
-    #[error("2D maps are planned, not flown: the vehicles fly point clouds")]
-    Map2d,
-    #[error("the scenario has no vehicle (vehicle.kind = \"none\")")]
-    NoVehicle,
-    #[error("no finished plan")]
-    NoPlan,
-    #[error("the plan has no smoothed path to follow")]
-    NoSmoothedPath,
-    #[error("{0}")]
-    Trajectory(#[from] bto_core::vehicle::TrajectoryError),
-}
-
-/// What a simulation flies or drives, in the cloud's local frame.
-pub struct Mission {
-    pub kind: VehicleKind,
-    pub vehicle: VehicleConfig,
-    pub trajectory: Trajectory,
-    pub scene: Arc<Scene>,
-    /// The rover's drivable ground.
-    pub ground: Option<Arc<GroundGrid>>,
-    /// The cloud planned in (its origin maps local → file coordinates).
-    pub cloud: Arc<bto_core::cloud::PointCloud>,
-    pub goal: Point,
-    pub expect: Expect,
-    /// A clearance below this is a collision (rotor tips, half-width).
-    pub body_radius: f64,
-}
-
-/// The simulation's state, telemetry and verdict (read by the UI and the
-/// headless runner).
-#[derive(Resource, Default)]
-pub struct SimState {
-    pub status: SimStatus,
-    pub mission: Option<Arc<Mission>>,
-    /// Physics steps taken.
-    pub steps: u64,
-    pub telemetry: Vec<TelemetrySample>,
-    pub collisions: Vec<Collision>,
-    pub summary: SimSummary,
-    /// The plan this simulation flies, or the one it was reset on (a new
-    /// plan is a different one: it starts a new run).
-    pub plan: Option<Arc<crate::app::sim::planning::PlanOutcome>>,
-}
-
-impl SimState {
-    pub fn time(&self) -> f64 {
-        self.steps as f64 / PHYSICS_HZ
-    }
-    pub fn finished(&self) -> bool {
-        matches!(self.status, SimStatus::Finished(_) | SimStatus::Failed(_))
-    }
-}
-
-/// Everything a simulation spawned (despawned on reset).
-#[derive(Component)]
-pub struct SimEntity;
-
-/// The simulated vehicle's body.
-#[derive(Component)]
-pub struct VehicleBody;
-
-/// An obstacle collider (contact with it is a collision), and what it is.
-#[derive(Component, Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Obstacle {
-    Terrain,
-    Buildings,
-    /// The cloud's points as voxels.
-    Points,
-}
-
-impl Obstacle {
-    pub fn name(self) -> &'static str {
-        match self {
-            Obstacle::Terrain => "terrain",
-            Obstacle::Buildings => "building",
-            Obstacle::Points => "cloud points",
-        }
-    }
 }
 
 pub struct VehiclePlugin;

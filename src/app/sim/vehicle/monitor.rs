@@ -5,93 +5,16 @@
 
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
-use serde::Serialize;
 
 use bto_core::Point;
 use bto_core::vehicle::{VehicleKind, air_clearance};
 
 use super::control::{QuadBrain, RoverBrain};
-use super::{Obstacle, SimEnd, SimState, SimStatus, VehicleBody};
+use super::state::{Collision, CollisionKind, Obstacle, SimEnd, SimState, SimStatus, TelemetrySample, VehicleBody};
 use crate::app::frame::from_bevy_vec;
 
 /// Obstacles farther than this are reported as this far, m.
 pub const CLEARANCE_CAP: f64 = 5.0;
-
-/// One physics step, local frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TelemetrySample {
-    pub t: f64,
-    pub position: Point,
-    pub velocity: Point,
-    pub reference: Point,
-    pub tracking_error: f64,
-    pub clearance: f64,
-    /// Quadrotor: commanded rotor speeds, rad/s.
-    pub rotors: [f64; 4],
-    /// Rover: steering angle (rad), engine force per driven wheel (N), speed (m/s).
-    pub steer: f64,
-    pub engine: f64,
-    pub speed: f64,
-}
-
-/// A collision: a contact with an obstacle collider, or a clearance below
-/// the vehicle's radius.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Collision {
-    pub t: f64,
-    /// File coordinates.
-    pub position: [f64; 3],
-    pub kind: CollisionKind,
-    /// What was touched (contacts); `None`: the clearance fell below the
-    /// vehicle's size near some obstacle.
-    pub with: Option<super::Obstacle>,
-}
-
-impl Collision {
-    /// What was hit, as reports name it: terrain, building, cloud points, or obstacle.
-    pub fn with_name(&self) -> &'static str {
-        self.with.map_or("obstacle", super::Obstacle::name)
-    }
-}
-
-/// How a collision was detected.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum CollisionKind {
-    /// A rapier contact with an obstacle's collider.
-    Contact,
-    /// The monitor's clearance fell below the vehicle's size.
-    Clearance,
-}
-
-impl std::fmt::Display for CollisionKind {
-    /// As reports name it (the serde name).
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            CollisionKind::Contact => "contact",
-            CollisionKind::Clearance => "clearance",
-        })
-    }
-}
-
-/// The run in numbers.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
-pub struct SimSummary {
-    pub reached_goal: bool,
-    pub time_to_goal_s: Option<f64>,
-    pub collisions: usize,
-    pub min_clearance_m: f64,
-    pub max_tracking_error_m: f64,
-    pub rms_tracking_error_m: f64,
-    pub distance_m: f64,
-    pub final_distance_to_goal_m: f64,
-    pub sim_time_s: f64,
-    /// Quadrotor: the lowest and highest commanded rotor speed, rad/s.
-    pub rotor_min_rad_s: Option<f64>,
-    pub rotor_max_rad_s: Option<f64>,
-    #[serde(skip)]
-    sq_error_sum: f64,
-}
 
 /// What the vehicle's body is and does this step.
 type VehicleQuery<'w, 's> = Query<

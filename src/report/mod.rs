@@ -1,4 +1,7 @@
-//! JSON reports written by `plan` (the contract checked from outside).
+//! JSON reports (the contract checked from outside): `plan --json` here,
+//! a headless scenario's in [`scenario`].
+
+pub mod scenario;
 
 use serde::Serialize;
 

@@ -1,0 +1,159 @@
+//! The JSON report of one headless scenario run (`bto-sim headless
+//! --report`), as CI scripts and the editor's check read it.
+
+use std::path::Path;
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::app::sim::vehicle::{Collision, SimState};
+use crate::app::sim::verdict::{Outcome, RunVerdict};
+use crate::mission::scenario::FailReason;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StageReport {
+    pub name: String,
+    pub points: usize,
+    pub length: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct PlanningReport {
+    pub success: bool,
+    pub time_ms: f64,
+    pub stages: Vec<StageReport>,
+    pub nodes: usize,
+    pub iterations: usize,
+}
+
+impl PlanningReport {
+    /// The planning numbers of a pipeline result.
+    pub fn of(result: &bto_core::PipelineResult) -> Self {
+        PlanningReport {
+            success: result.success(),
+            time_ms: result.total_time_ms,
+            stages: result
+                .stages
+                .iter()
+                .map(|s| StageReport { name: s.name.as_str().to_string(), points: s.points.len(), length: s.length })
+                .collect(),
+            nodes: result.plan.start_tree.len() + result.plan.goal_tree.len(),
+            iterations: result.plan.iterations,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CollisionReport {
+    pub t: f64,
+    pub position: [f64; 3],
+    /// "contact" (rapier) or "clearance" (the monitor).
+    pub kind: crate::app::sim::vehicle::CollisionKind,
+    /// terrain, building, cloud points, or obstacle.
+    pub with: String,
+}
+
+/// One scenario's verdict, as the JSON report holds it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScenarioReport {
+    pub scenario: String,
+    /// Met its `[expect]`.
+    pub passed: bool,
+    /// What happened: pass, fail or error.
+    pub outcome: Outcome,
+    /// One line: why it failed, or what it reached.
+    pub reason: String,
+    /// `no_path`, `collision`, `timeout`, `clearance`, or "" when it passed.
+    pub fail_reason: FailReason,
+    pub expected: String,
+    pub reached_goal: bool,
+    pub collisions: Vec<CollisionReport>,
+    pub min_clearance_m: Option<f64>,
+    pub final_distance_to_goal_m: Option<f64>,
+    pub max_tracking_error_m: Option<f64>,
+    pub rms_tracking_error_m: Option<f64>,
+    pub distance_m: Option<f64>,
+    pub time_to_goal_s: Option<f64>,
+    pub rotor_min_rad_s: Option<f64>,
+    pub rotor_max_rad_s: Option<f64>,
+    pub sim_time_s: f64,
+    pub wall_time_s: f64,
+    /// Simulated seconds per wall second of the simulation phase.
+    pub real_time_factor: Option<f64>,
+    pub seed: u64,
+    pub vehicle: String,
+    pub planning: PlanningReport,
+    pub telemetry_csv: Option<String>,
+    /// Lengths, distances, speeds in metres; collision positions in the
+    /// cloud's file units (absent for 2D maps and runs that loaded no cloud).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub units: Option<super::UnitsReport>,
+}
+
+impl ScenarioReport {
+    pub fn new(scenario: &Path) -> Self {
+        Self {
+            scenario: scenario.display().to_string(),
+            passed: false,
+            outcome: Outcome::Error,
+            reason: String::new(),
+            fail_reason: FailReason::Unspecified,
+            expected: String::new(),
+            reached_goal: false,
+            collisions: Vec::new(),
+            min_clearance_m: None,
+            final_distance_to_goal_m: None,
+            max_tracking_error_m: None,
+            rms_tracking_error_m: None,
+            distance_m: None,
+            time_to_goal_s: None,
+            rotor_min_rad_s: None,
+            rotor_max_rad_s: None,
+            sim_time_s: 0.0,
+            wall_time_s: 0.0,
+            real_time_factor: None,
+            seed: 0,
+            vehicle: String::new(),
+            planning: PlanningReport::default(),
+            telemetry_csv: None,
+            units: None,
+        }
+    }
+
+    /// The verdict's outcome and reason.
+    pub fn with_verdict(mut self, v: RunVerdict) -> Self {
+        self.outcome = v.outcome;
+        self.passed = v.passed;
+        self.fail_reason = v.fail_reason;
+        self.reason = v.reason;
+        self
+    }
+
+    /// The flight's numbers from the simulation.
+    pub fn fill_from(&mut self, sim: &SimState) {
+        let s = &sim.summary;
+        self.reached_goal = s.reached_goal;
+        self.collisions = sim.collisions.iter().map(collision_report).collect();
+        self.min_clearance_m = Some(s.min_clearance_m);
+        self.final_distance_to_goal_m = Some(s.final_distance_to_goal_m);
+        self.max_tracking_error_m = Some(s.max_tracking_error_m);
+        self.rms_tracking_error_m = Some(s.rms_tracking_error_m);
+        self.distance_m = Some(s.distance_m);
+        self.time_to_goal_s = s.time_to_goal_s;
+        self.rotor_min_rad_s = s.rotor_min_rad_s;
+        self.rotor_max_rad_s = s.rotor_max_rad_s;
+        self.sim_time_s = s.sim_time_s;
+    }
+
+    pub fn error(mut self, msg: String, t0: Instant) -> Self {
+        self.outcome = Outcome::Error;
+        self.passed = false;
+        self.reason = msg;
+        self.wall_time_s = t0.elapsed().as_secs_f64();
+        self
+    }
+}
+
+fn collision_report(c: &Collision) -> CollisionReport {
+    CollisionReport { t: c.t, position: c.position, kind: c.kind, with: c.with_name().to_string() }
+}
