@@ -4,8 +4,7 @@
 
 use rand::Rng;
 
-use super::search::{PlanOutput, PlannerKind, Search, StopReason, join_trees, random_sample, search_tree};
-use crate::geom::steer;
+use super::search::{PlanOutput, PlannerKind, Search, StopReason, extend_once, join_trees, random_sample, search_tree};
 use crate::world::CollisionWorld;
 
 pub(super) fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(search: Search<'_, '_, W, R>) -> PlanOutput {
@@ -23,14 +22,8 @@ pub(super) fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(search: Search<'
         for side in 0..2 {
             let other_root = trees[1 - side].nodes[0];
             let sample = if rng.random::<f64>() < params.goal_bias { other_root } else { random_sample(world, rng) };
-            let tree = &mut trees[side];
-            let near = tree.nearest(&sample);
-            let x_near = tree.nodes[near];
-            let x_new = steer(&x_near, &sample, params.step);
-            if x_new == x_near || !world.segment_free(&x_near, &x_new) {
-                continue;
-            }
-            let i = tree.push(x_new, near);
+            let Some(i) = extend_once(world, &mut trees[side], &sample, params.step) else { continue };
+            let x_new = trees[side].nodes[i];
             let other = &trees[1 - side];
             let j = other.nearest(&x_new);
             if (other.nodes[j] - x_new).norm() <= params.threshold && world.segment_free(&x_new, &other.nodes[j]) {

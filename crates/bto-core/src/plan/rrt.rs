@@ -2,9 +2,8 @@
 
 use rand::Rng;
 
-use super::search::{PlanOutput, PlannerKind, Search, StopReason, random_sample, search_tree};
+use super::search::{PlanOutput, PlannerKind, Search, StopReason, extend_once, random_sample, search_tree};
 use super::tree::Tree;
-use crate::geom::steer;
 use crate::world::CollisionWorld;
 
 pub(super) fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(search: Search<'_, '_, W, R>) -> PlanOutput {
@@ -33,13 +32,8 @@ pub(super) fn plan<W: CollisionWorld + ?Sized, R: Rng + ?Sized>(search: Search<'
         }
         out.iterations = it;
         let sample = if rng.random::<f64>() < params.goal_bias { goal } else { random_sample(world, rng) };
-        let near = tree.nearest(&sample);
-        let x_near = tree.nodes[near];
-        let x_new = steer(&x_near, &sample, params.step);
-        if x_new == x_near || !world.segment_free(&x_near, &x_new) {
-            continue;
-        }
-        let i = tree.push(x_new, near);
+        let Some(i) = extend_once(world, &mut tree, &sample, params.step) else { continue };
+        let x_new = tree.nodes[i];
         if (x_new - goal).norm() <= params.threshold && world.segment_free(&x_new, &goal) {
             let mut path = tree.branch(i);
             path.reverse();

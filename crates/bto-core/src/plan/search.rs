@@ -315,6 +315,24 @@ pub(crate) fn search_tree(root: Point, params: &PlanParams) -> Tree {
     Tree::with_index(root, index_cell(params))
 }
 
+/// One RRT extension: from the node of `tree` nearest `sample`, a step of
+/// at most `step` toward it; the new node's index when that segment is
+/// free (`None`: no progress, or blocked).
+pub(crate) fn extend_once<W: CollisionWorld + ?Sized>(
+    world: &W,
+    tree: &mut Tree,
+    sample: &Point,
+    step: f64,
+) -> Option<usize> {
+    let near = tree.nearest(sample);
+    let x_near = tree.nodes[near];
+    let x_new = crate::geom::steer(&x_near, sample, step);
+    if x_new == x_near || !world.segment_free(&x_near, &x_new) {
+        return None;
+    }
+    Some(tree.push(x_new, near))
+}
+
 /// Join a path from the start tree (ending at node `a`) with one from the
 /// goal tree (starting at node `b`): start … a, b … goal.
 pub(crate) fn join_trees(ta: &Tree, a: usize, tb: &Tree, b: usize) -> Vec<Point> {

@@ -94,41 +94,30 @@ pub trait CollisionWorld: Send + Sync {
     }
 }
 
-impl<W: CollisionWorld + ?Sized> CollisionWorld for &W {
-    fn bounds(&self) -> Aabb {
-        (**self).bounds()
-    }
-    fn dim(&self) -> usize {
-        (**self).dim()
-    }
-    fn is_free(&self, p: &Point) -> bool {
-        (**self).is_free(p)
-    }
-    fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
-        (**self).first_hit(a, b)
-    }
-    fn segments_free(&self, pts: &[Point]) -> Vec<bool> {
-        (**self).segments_free(pts)
-    }
+/// References and boxes of a world are that world.
+macro_rules! forward_collision_world {
+    ($($ty:ty),*) => {$(
+        impl<W: CollisionWorld + ?Sized> CollisionWorld for $ty {
+            fn bounds(&self) -> Aabb {
+                (**self).bounds()
+            }
+            fn dim(&self) -> usize {
+                (**self).dim()
+            }
+            fn is_free(&self, p: &Point) -> bool {
+                (**self).is_free(p)
+            }
+            fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
+                (**self).first_hit(a, b)
+            }
+            fn segments_free(&self, pts: &[Point]) -> Vec<bool> {
+                (**self).segments_free(pts)
+            }
+        }
+    )*};
 }
 
-impl<W: CollisionWorld + ?Sized> CollisionWorld for Box<W> {
-    fn bounds(&self) -> Aabb {
-        (**self).bounds()
-    }
-    fn dim(&self) -> usize {
-        (**self).dim()
-    }
-    fn is_free(&self, p: &Point) -> bool {
-        (**self).is_free(p)
-    }
-    fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
-        (**self).first_hit(a, b)
-    }
-    fn segments_free(&self, pts: &[Point]) -> Vec<bool> {
-        (**self).segments_free(pts)
-    }
-}
+forward_collision_world!(&W, Box<W>);
 
 /// Why a cell is blocked.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
