@@ -13,6 +13,7 @@
 
 pub mod cloud;
 pub mod experiments;
+pub mod geo;
 pub mod geom;
 pub mod kd;
 pub mod par;

@@ -9,6 +9,7 @@ pub mod ground_plan;
 pub mod quadrotor;
 pub mod rover;
 pub mod trajectory;
+pub mod waypoints;
 
 use serde::{Deserialize, Serialize};
 
