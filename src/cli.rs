@@ -31,6 +31,9 @@ pub enum Command {
     /// Run scenarios to their verdict without a window (exit 0 all met
     /// their [expect], 1 some missed it, 2 bad input).
     Headless(HeadlessArgs),
+    /// Fly a mission file (.plan, .waypoints) over a scanned cloud as the
+    /// autopilot would, and judge it like a headless scenario.
+    Fly(FlyArgs),
     /// Work with headless reports.
     Report {
         #[command(subcommand)]
@@ -67,6 +70,31 @@ pub struct HeadlessArgs {
     /// Give up on a scenario after this many seconds of wall time.
     #[arg(long, default_value_t = 900.0)]
     pub wall_limit: f64,
+    /// Export each planned scenario's mission into this folder
+    /// (`<stem>.plan`, with the scenario's `[export]` settings).
+    #[arg(long)]
+    pub mission: Option<PathBuf>,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct FlyArgs {
+    /// The mission file: .plan (QGroundControl) or .waypoints (QGC WPL 110).
+    pub mission: PathBuf,
+    /// The scanned area (LAS/LAZ/PLY; more tiles with more --cloud).
+    #[arg(long, required = true)]
+    pub cloud: Vec<PathBuf>,
+    /// The cloud's coordinate system where it names none: EPSG:<code>.
+    #[arg(long)]
+    pub crs: Option<String>,
+    /// The vehicle: quadrotor (default; rover for a rover mission).
+    #[arg(long, value_parser = parse_vehicle)]
+    pub vehicle: Option<bto_core::vehicle::VehicleKind>,
+    /// Write the JSON report here.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Write the flight's telemetry CSV into this folder.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -120,6 +148,43 @@ pub struct GuiArgs {
     pub timeout: f64,
 }
 
+/// Mission export: waypoints an autopilot flies, in WGS84 (the scenario's
+/// `[export]`).
+#[derive(Args, Debug, Clone, Default)]
+pub struct MissionOptions {
+    /// Export the planned mission: .plan (QGroundControl), .waypoints
+    /// (ArduPilot's QGC WPL 110) or .geojson (maps), by its extension.
+    #[arg(long)]
+    pub mission: Option<PathBuf>,
+    /// The autopilot: px4 or ardupilot.
+    #[arg(long, value_parser = parse_firmware)]
+    pub firmware: Option<crate::mission::export::Firmware>,
+    /// The autopilot's acceptance radius, m (corners it cuts are checked).
+    #[arg(long)]
+    pub acceptance: Option<f64>,
+    /// At the goal: land, loiter or rtl.
+    #[arg(long, value_parser = parse_at_goal)]
+    pub at_goal: Option<crate::mission::export::AtGoal>,
+    /// Altitudes: relative (to home, the default) or amsl (orthometric datums only).
+    #[arg(long, value_parser = parse_altitude)]
+    pub altitude: Option<crate::mission::export::AltitudeRef>,
+}
+
+fn parse_firmware(s: &str) -> Result<crate::mission::export::Firmware, String> {
+    serde_plain(s, "px4 or ardupilot")
+}
+fn parse_at_goal(s: &str) -> Result<crate::mission::export::AtGoal, String> {
+    serde_plain(s, "land, loiter or rtl")
+}
+fn parse_altitude(s: &str) -> Result<crate::mission::export::AltitudeRef, String> {
+    serde_plain(s, "relative or amsl")
+}
+/// A lower-case word as the scenario file writes it.
+fn serde_plain<T: serde::de::DeserializeOwned>(s: &str, expected: &str) -> Result<T, String> {
+    T::deserialize(serde::de::value::StrDeserializer::<serde::de::value::Error>::new(s))
+        .map_err(|_| format!("'{s}': expected {expected}"))
+}
+
 /// Cloud loading, filtering and obstacle-model options (plan and analyze).
 #[derive(Args, Debug, Clone, Default)]
 pub struct CloudOptions {
@@ -168,6 +233,11 @@ pub struct CloudOptions {
     /// file's units; lengths and speeds are metres.
     #[arg(long)]
     pub units: Option<String>,
+    /// The cloud's coordinate system where its file names none (or names
+    /// it wrongly), for mission export: EPSG:<code>, e.g. EPSG:7415 (RD New
+    /// + NAP), EPSG:2056, EPSG:32617 (the scenario's `crs`).
+    #[arg(long)]
+    pub crs: Option<String>,
 }
 
 impl CloudOptions {
@@ -387,6 +457,8 @@ pub struct PlanArgs {
     /// the margin is tripled and the plan retried once.
     #[arg(long)]
     pub corridor_margin: Option<f64>,
+    #[command(flatten)]
+    pub mission: MissionOptions,
 }
 
 fn parse_vehicle(s: &str) -> Result<bto_core::vehicle::VehicleKind, UnknownVehicle> {

@@ -37,6 +37,8 @@ pub struct RunOptions {
     pub csv_dir: Option<PathBuf>,
     /// Give up on a scenario after this much wall time.
     pub wall_limit: Duration,
+    /// Export each planned mission into this folder (`<stem>.plan`).
+    pub mission_dir: Option<PathBuf>,
 }
 
 /// Telemetry file names for a list of scenarios: `<stem>.csv`, or
@@ -63,14 +65,24 @@ pub fn telemetry_file_names(paths: &[PathBuf]) -> Vec<String> {
 /// `Error` outcome with the reason.
 pub fn run_scenario(path: &Path, opts: &RunOptions, csv_name: &str) -> ScenarioReport {
     let t0 = Instant::now();
+    match Scenario::load(path) {
+        Ok(s) => run_loaded(&s, path, opts, csv_name),
+        Err(e) => ScenarioReport::new(path).error(e.to_string(), t0),
+    }
+}
+
+/// [`run_scenario`] for a scenario already in hand (`label`: the name its
+/// report carries).
+pub fn run_loaded(scenario: &Scenario, path: &Path, opts: &RunOptions, csv_name: &str) -> ScenarioReport {
+    let t0 = Instant::now();
     let report = ScenarioReport::new(path);
-    let scenario = match Scenario::load(path) {
-        Ok(s) => s,
-        Err(e) => return report.error(e.to_string(), t0),
-    };
+    let scenario = scenario.clone();
     if let Some(missing) = scenario.cloud_files().into_iter().find(|c| !c.is_file()) {
         let what = if missing.is_dir() { "is a folder, not a cloud file" } else { "no such file" };
         return report.error(format!("{}: cloud {}: {what}", path.display(), missing.display()), t0);
+    }
+    if let Some(m) = scenario.mission.as_ref().filter(|m| !m.is_file()) {
+        return report.error(format!("{}: mission {}: no such file", path.display(), m.display()), t0);
     }
     let mut report = report;
     report.seed = scenario.params.seed;
@@ -156,6 +168,15 @@ fn run_app(
     r.units = w.resource::<LoadedCloud>().cloud.as_ref().map(|c| crate::report::UnitsReport::of(&c.units));
     if let Some(o) = &w.resource::<PlanState>().outcome {
         r.planning = PlanningReport::of(&o.result);
+        if let Some(dir) = opts.mission_dir.as_ref().filter(|_| o.result.success() && scenario.mission.is_none()) {
+            let file = dir.join(Path::new(csv_name).with_extension("plan"));
+            let ground = o.ground.as_deref();
+            if let Err(e) = crate::mission::export::export_plan(scenario, &o.scene, &o.cloud, &o.result, ground, &file)
+            {
+                return r.error(format!("mission export: {e}"), t0);
+            }
+            r.mission_file = Some(file.display().to_string());
+        }
     }
     let sim = w.resource::<SimState>();
     if scenario.vehicle.kind == VehicleKind::None || sim.mission.is_none() {

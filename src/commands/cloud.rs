@@ -45,6 +45,8 @@ pub fn fill_scenario(s: &mut Scenario, opts: &CloudOptions) -> Result<(), CliErr
     };
     opts.units_override()?;
     s.units = opts.units.clone();
+    s.crs = opts.crs.clone();
+    s.validate().map_err(CliError::bad)?;
     Ok(())
 }
 

@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::app::headless::{Outcome, RunOptions, run_scenario, telemetry_file_names};
 use crate::cli::{CliError, HeadlessArgs, MergeArgs};
+use crate::mission::scenario::Scenario;
 use crate::report::scenario::ScenarioReport;
 
 /// The JSON report.
@@ -179,7 +180,7 @@ pub fn run(args: &HeadlessArgs) -> Result<ExitCode, CliError> {
     for p in args.report.iter().chain(&args.junit) {
         check_writable(p)?;
     }
-    if let Some(dir) = &args.csv {
+    for dir in args.csv.iter().chain(&args.mission) {
         std::fs::create_dir_all(dir)
             .map_err(|e| CliError::Output { path: dir.display().to_string(), reason: e.to_string() })?;
     }
@@ -190,6 +191,7 @@ pub fn run(args: &HeadlessArgs) -> Result<ExitCode, CliError> {
         asset_root: crate::commands::assets::asset_root(),
         csv_dir: args.csv.clone(),
         wall_limit: Duration::from_secs_f64(args.wall_limit),
+        mission_dir: args.mission.clone(),
     };
     let bar = ProgressBar::new(paths.len() as u64);
     bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} scenarios {elapsed}").expect("valid template"));
@@ -202,6 +204,40 @@ pub fn run(args: &HeadlessArgs) -> Result<ExitCode, CliError> {
     }
     if let Some(p) = &args.junit {
         write_junit(p, &report)?;
+    }
+    Ok(report.exit_code())
+}
+
+/// `bto-sim fly`: a mission file over a cloud, as one headless scenario.
+pub fn fly(args: &crate::cli::FlyArgs) -> Result<ExitCode, CliError> {
+    let mission = crate::mission::export::read(&args.mission).map_err(CliError::bad)?;
+    let mut s = Scenario::default_delft();
+    s.cloud = std::path::absolute(&args.cloud[0]).unwrap_or_else(|_| args.cloud[0].clone());
+    s.tiles = args.cloud[1..].to_vec();
+    s.crs = args.crs.clone();
+    s.mission = Some(args.mission.clone());
+    s.vehicle.kind = args.vehicle.unwrap_or(mission.vehicle);
+    s.params = Default::default();
+    s.validate().map_err(CliError::bad)?;
+    if let Some(dir) = &args.csv {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::Output { path: dir.display().to_string(), reason: e.to_string() })?;
+    }
+    if let Some(p) = &args.report {
+        check_writable(p)?;
+    }
+    let opts = RunOptions {
+        asset_root: crate::commands::assets::asset_root(),
+        csv_dir: args.csv.clone(),
+        wall_limit: Duration::from_secs(900),
+        mission_dir: None,
+    };
+    let csv = args.mission.file_stem().map_or("flight".into(), |s| format!("{}.csv", s.to_string_lossy()));
+    let r = crate::app::headless::run_loaded(&s, &args.mission, &opts, &csv);
+    eprintln!("{}", summary_line(&r));
+    let report = Report::new(vec![r]);
+    if let Some(p) = &args.report {
+        write_json(p, &report)?;
     }
     Ok(report.exit_code())
 }

@@ -37,6 +37,7 @@ pub fn main() -> ExitCode {
         Command::GenCity(a) => gen_city::run(&a),
         Command::Convert(a) => convert::run(&a),
         Command::Headless(a) => headless::run(&a),
+        Command::Fly(a) => headless::fly(&a),
         Command::Report { command: ReportCommand::Merge(a) } => headless::merge(&a),
     };
     match result {

@@ -60,8 +60,27 @@ pub fn scenario_of(args: &PlanArgs, dim: usize) -> Result<Scenario, CliError> {
     fill_plan(&mut s, &args.opts)?;
     if dim == 3 {
         crate::commands::cloud::fill_scenario(&mut s, &args.cloud_opts)?;
+        fill_export(&mut s, &args.mission)?;
     }
     Ok(s)
+}
+
+/// Fill the scenario's `[export]` from the mission flags.
+pub fn fill_export(s: &mut Scenario, o: &crate::cli::MissionOptions) -> Result<(), CliError> {
+    let e = &mut s.export;
+    if let Some(f) = o.firmware {
+        e.firmware = f;
+    }
+    if let Some(a) = o.acceptance {
+        e.acceptance = a;
+    }
+    if let Some(g) = o.at_goal {
+        e.at_goal = g;
+    }
+    if let Some(a) = o.altitude {
+        e.altitude = a;
+    }
+    s.validate().map_err(CliError::bad)
 }
 
 /// Fill the scenario's planner settings from the flags.
@@ -222,6 +241,8 @@ fn reject_cloud_options(args: &PlanArgs) -> Result<(), CliError> {
     flag(args.export_stage.is_some(), "--export-stage");
     flag(args.vehicle != bto_core::vehicle::VehicleKind::None, "--vehicle");
     flag(args.trajectory_csv.is_some(), "--trajectory-csv");
+    flag(args.mission.mission.is_some(), "--mission");
+    flag(args.cloud_opts.crs.is_some(), "--crs");
     if used.is_empty() {
         Ok(())
     } else {

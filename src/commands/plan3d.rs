@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use bto_core::cloud::PointCloud;
 use bto_core::cloud::copc::Region;
 use bto_core::vehicle::{VehicleKind, planning_margin};
+use bto_core::world::GroundGrid;
 use bto_core::{Point, StageName};
 
 use crate::cli::{CliError, PlanArgs};
@@ -31,7 +32,13 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
     let mut widened = None;
     for (k, region) in regions.iter().enumerate() {
         let loaded = cloud::load_in(&args.map, &scenario, args.output.quiet, true, region.as_ref())?;
-        let (mut report, result, scene) = plan_once(args, &scenario, &loaded.cloud)?;
+        if let Some(m) = &args.mission.mission {
+            // Refuse an export that cannot be made before planning.
+            crate::mission::export::Format::of(m).map_err(CliError::bad)?;
+            crate::mission::export::georef(scenario.crs.as_deref(), &loaded.cloud).map_err(CliError::bad)?;
+            plan::check_writable("--mission", m)?;
+        }
+        let (mut report, result, scene, ground) = plan_once(args, &scenario, &loaded.cloud)?;
         if let (Some(r), Some(s)) = (region, loaded.copc) {
             report.notes.extend(loaded.copc_note(r));
             report.copc_read = Some(crate::report::CopcReadReport {
@@ -51,7 +58,7 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
             widened = Some(format!("no path inside the corridor {r}: widened to {next}"));
             continue;
         }
-        return finish_outputs(args, &loaded.cloud, report, &result, &scene);
+        return finish_outputs(args, &scenario, &loaded.cloud, report, &result, &scene, ground.as_deref());
     }
     unreachable!("at least one region is tried")
 }
@@ -89,11 +96,10 @@ fn regions_to_try(args: &PlanArgs, start: &Point, goal: &Point) -> Result<Vec<Op
 }
 
 /// One plan on a loaded cloud: the report, the result and the scene.
-fn plan_once(
-    args: &PlanArgs,
-    scenario: &Scenario,
-    c: &PointCloud,
-) -> Result<(PlanReport, bto_core::PipelineResult, bto_core::scene::Scene), CliError> {
+/// One plan's report, result, scene and (rover) ground grid.
+type PlannedOnce = (PlanReport, bto_core::PipelineResult, bto_core::scene::Scene, Option<std::sync::Arc<GroundGrid>>);
+
+fn plan_once(args: &PlanArgs, scenario: &Scenario, c: &PointCloud) -> Result<PlannedOnce, CliError> {
     let scene = cloud::scene(c, scenario)?;
     let start = c.to_local(&scenario.start_point());
     let goal = c.to_local(&scenario.goal_point());
@@ -133,17 +139,32 @@ fn plan_once(
     if scenario.params.obstacles == bto_core::scene::ObstacleChoice::Auto {
         report.notes.push(format!("obstacles: auto chose {} ({})", scene.auto.mode.name(), scene.auto.reason));
     }
-    Ok((report, planned.result, scene))
+    Ok((report, planned.result, scene, planned.ground))
 }
 
 /// Trajectory, export and plot files, then the summary and exit code.
 fn finish_outputs(
     args: &PlanArgs,
+    scenario: &Scenario,
     c: &PointCloud,
-    report: PlanReport,
+    mut report: PlanReport,
     result: &bto_core::PipelineResult,
     scene: &bto_core::scene::Scene,
+    ground: Option<&GroundGrid>,
 ) -> Result<ExitCode, CliError> {
+    if let Some(path) = args.mission.mission.as_ref().filter(|_| result.success()) {
+        let s = crate::mission::export::export_plan(scenario, scene, c, result, ground, path).map_err(CliError::bad)?;
+        let note = format!(
+            "mission: {} waypoints from {} smoothed points over {:.0} m ({:.1} per km) in {}",
+            s.waypoints,
+            s.smoothed_points,
+            s.length_m,
+            s.waypoints as f64 / (s.length_m / 1000.0).max(1e-9),
+            path.display()
+        );
+        eprintln!("{note}");
+        report.notes.push(note);
+    }
     if let Some(path) = &args.trajectory_csv {
         write_trajectory(path, args.vehicle, result, c)?;
     }

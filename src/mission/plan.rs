@@ -25,6 +25,8 @@ pub enum FailureKind {
     Setting,
     /// The vehicle's ground grid could not be built.
     Ground,
+    /// The mission file to fly cannot be read or placed in the cloud.
+    Mission,
 }
 
 /// A plan that was refused before or while searching.
@@ -72,7 +74,7 @@ pub fn plan_on_map(scenario: &Scenario, grid: &GridWorld, control: &Control<'_>)
     let params = settings::pipeline_params(scenario, RunKind::Map2d).map_err(|e| PlanFailure::setting(&e))?;
     let result = Pipeline::run(grid, scenario.start_point(), scenario.goal_point(), &params, control)
         .map_err(|e| PlanFailure { kind: PlanFailure::kind_of_pipeline(&e), message: e.to_string() })?;
-    Ok(Planned { result, params, ground: None })
+    Ok(Planned { result, params, ground: None, speed: None })
 }
 
 /// What planning a scenario gave: the result, the parameters it ran with,
@@ -81,6 +83,8 @@ pub struct Planned {
     pub result: PipelineResult,
     pub params: bto_core::PipelineParams,
     pub ground: Option<Arc<GroundGrid>>,
+    /// A mission file's cruise speed, m/s (flown instead of the trajectory's).
+    pub speed: Option<f64>,
 }
 
 /// Plan a scenario: on a 2D map's grid when `grid` is given, else in its
@@ -96,6 +100,9 @@ pub fn plan_scenario(
     if let Some(grid) = grid {
         return plan_on_map(scenario, grid, control);
     }
+    if let Some(file) = &scenario.mission {
+        return fly_mission(scenario, file, scene, cloud);
+    }
     if scenario.vehicle.kind == VehicleKind::Rover {
         let grid = settings::ground_grid(scenario, scene, cloud)
             .map_err(|e| PlanFailure { kind: FailureKind::Ground, message: e.to_string() })?;
@@ -109,7 +116,7 @@ pub fn plan_scenario(
         kind: PlanFailure::kind_of_pipeline(&e),
         message: e.map_points(to_file).to_string(),
     })?;
-    Ok(Planned { result, params, ground: None })
+    Ok(Planned { result, params, ground: None, speed: None })
 }
 
 /// A rover's plan on a ground grid already built (from
@@ -129,5 +136,45 @@ pub fn plan_rover(
         kind: PlanFailure::kind_of_ground(&e),
         message: e.map_points(|p| cloud.to_file(p)).to_string(),
     })?;
-    Ok(Planned { result, params, ground: Some(grid) })
+    Ok(Planned { result, params, ground: Some(grid), speed: None })
+}
+
+/// A mission file flown as an autopilot flies it: the route (takeoff,
+/// straight legs cut within each waypoint's acceptance radius, landing) is
+/// the "smoothed" stage the vehicle follows, the waypoints the raw one.
+fn fly_mission(
+    scenario: &Scenario,
+    file: &std::path::Path,
+    scene: &Scene,
+    cloud: &PointCloud,
+) -> Result<Planned, PlanFailure> {
+    use super::export;
+    use bto_core::{PlanOutput, PlannerKind, Stage, StageName, StopReason, Tree};
+    let fail = |message: String| PlanFailure { kind: FailureKind::Mission, message };
+    let m = export::read(file).map_err(|e| fail(e.to_string()))?;
+    let geo = export::georef(scenario.crs.as_deref(), cloud).map_err(|e| fail(e.to_string()))?;
+    let r = export::route(&m, &geo, cloud, scene).map_err(|e| fail(format!("{}: {e}", file.display())))?;
+    let flown = bto_core::vehicle::waypoints::flown_route(&r.points, &r.acceptance);
+    let stage = |name, points: Vec<Point>| {
+        let length = points.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+        Stage { name, points, length, time_ms: 0.0 }
+    };
+    let (start, goal) = (flown[0], *flown.last().expect("a route has two points"));
+    let raw = std::iter::once(start).chain(r.waypoints.iter().copied()).chain(std::iter::once(goal)).collect();
+    let result = PipelineResult {
+        plan: PlanOutput {
+            planner: PlannerKind::Bto,
+            path: Some(flown.clone()),
+            start_tree: Tree::new(start),
+            goal_tree: Tree::new(goal),
+            iterations: 0,
+            stop: StopReason::Found,
+        },
+        stages: vec![stage(StageName::Raw, raw), stage(StageName::Smoothed, flown)],
+        smoothed: None,
+        smooth_error: None,
+        total_time_ms: 0.0,
+    };
+    let params = settings::pipeline_params(scenario, RunKind::Flyer(scene)).map_err(|e| PlanFailure::setting(&e))?;
+    Ok(Planned { result, params, ground: None, speed: r.speed })
 }

@@ -53,6 +53,23 @@ pub struct Scenario {
     pub trajectory: TrajectoryConfig,
     #[serde(default)]
     pub expect: Expect,
+    /// The cloud's coordinate system, where the file names none (or names
+    /// it wrongly): "EPSG:7415" (RD New + NAP), "EPSG:32617", … Needed to
+    /// export or fly a mission in latitude and longitude.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub crs: Option<String>,
+    /// Fly this mission file (.plan or .waypoints) as an autopilot would,
+    /// instead of planning: path relative to the scenario file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mission: Option<PathBuf>,
+    /// How the planned mission is exported (`plan --mission`, `headless
+    /// --mission`, the panel's Export).
+    #[serde(default, skip_serializing_if = "is_default_export")]
+    pub export: crate::mission::export::ExportConfig,
+}
+
+fn is_default_export(e: &crate::mission::export::ExportConfig) -> bool {
+    *e == crate::mission::export::ExportConfig::default()
 }
 
 fn yes() -> bool {
@@ -356,6 +373,10 @@ impl Scenario {
             vehicle: VehicleConfig::default(),
             trajectory: TrajectoryConfig::default(),
             expect: Expect::default(),
+            // The AHN tiles name no system; they are RD New with NAP heights.
+            crs: Some("EPSG:7415".into()),
+            mission: None,
+            export: Default::default(),
         }
     }
 
@@ -420,7 +441,7 @@ impl Scenario {
         let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { path: name.clone(), source })?;
         let mut s = Self::parse(&text, &name)?;
         let dir = path.parent().unwrap_or(Path::new("."));
-        for p in std::iter::once(&mut s.cloud).chain(s.tiles.iter_mut()) {
+        for p in std::iter::once(&mut s.cloud).chain(s.tiles.iter_mut()).chain(s.mission.iter_mut()) {
             if p.is_relative() {
                 *p = std::path::absolute(dir.join(&*p)).unwrap_or_else(|_| dir.join(&*p));
             }
@@ -436,7 +457,7 @@ impl Scenario {
         let mut out = self.clone();
         let dir = std::path::absolute(path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new(".")))
             .map_err(|e| err(e.to_string()))?;
-        for p in std::iter::once(&mut out.cloud).chain(out.tiles.iter_mut()) {
+        for p in std::iter::once(&mut out.cloud).chain(out.tiles.iter_mut()).chain(out.mission.iter_mut()) {
             let abs = if p.is_relative() { asset_root.join(&*p) } else { p.clone() };
             let abs = std::path::absolute(&abs).map_err(|e| err(e.to_string()))?;
             *p = relative_path(&abs, &dir);
@@ -455,6 +476,18 @@ impl Scenario {
         }
         if !self.tiles.is_empty() && self.is_map2d() {
             return Err(E::MapTiles);
+        }
+        if let Some(c) = &self.crs {
+            bto_core::geo::GeoCrs::parse(c).map_err(E::Crs)?;
+        }
+        let x = &self.export;
+        if !(x.acceptance.is_finite() && x.acceptance > 0.0) {
+            return Err(E::NotPositive { key: "export.acceptance", value: x.acceptance });
+        }
+        for (key, value) in [("export.hold_s", x.hold_s), ("export.margin", x.margin)] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(E::Negative { key, value });
+            }
         }
         for t in &self.tiles {
             let ext = t.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
@@ -542,6 +575,8 @@ impl Scenario {
 /// A scenario setting that cannot be used; the message names its key.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SettingError {
+    #[error("crs: {0}")]
+    Crs(bto_core::geo::GeoError),
     #[error("{key} must be positive, got {value}")]
     NotPositive { key: &'static str, value: f64 },
     #[error("{key} must be ≥ 0, got {value}")]

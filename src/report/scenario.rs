@@ -84,6 +84,9 @@ pub struct ScenarioReport {
     pub vehicle: String,
     pub planning: PlanningReport,
     pub telemetry_csv: Option<String>,
+    /// The exported mission (`headless --mission DIR`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mission_file: Option<String>,
     /// Lengths, distances, speeds in metres; collision positions in the
     /// cloud's file units (absent for 2D maps and runs that loaded no cloud).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -116,6 +119,7 @@ impl ScenarioReport {
             vehicle: String::new(),
             planning: PlanningReport::default(),
             telemetry_csv: None,
+            mission_file: None,
             units: None,
         }
     }

@@ -264,8 +264,9 @@ pub fn open_cloud(scenario: &mut Scenario, auto: &mut AutoMission, path: &Path) 
     }
     scenario.cloud = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
     scenario.tiles.clear();
-    // Another file states its own units.
+    // Another file states its own units and coordinate system.
     scenario.units = None;
+    scenario.crs = None;
     let p = &mut scenario.params;
     p.max_altitude = None;
     p.step = None;

@@ -173,6 +173,8 @@ pub struct PlanOutcome {
     pub cloud: Arc<PointCloud>,
     /// A rover's drivable ground (it planned on it).
     pub ground: Option<Arc<GroundGrid>>,
+    /// A flown mission file's cruise speed, m/s.
+    pub speed: Option<f64>,
     pub start: Point,
     pub goal: Point,
     pub elapsed: Duration,
@@ -336,7 +338,7 @@ fn poll_job(mut state: ResMut<PlanState>, mut jobs: ResMut<PlanJobs>, mut trees:
             let empty = Tree::default();
             trees.sync(0, &empty, &empty);
         }
-        Ok(Planned { result, ground, .. }) => {
+        Ok(Planned { result, ground, speed, .. }) => {
             let (s, g) = (&result.plan.start_tree, &result.plan.goal_tree);
             trees.sync(result.plan.iterations, s, g);
             let status = match result.plan.stop {
@@ -352,6 +354,7 @@ fn poll_job(mut state: ResMut<PlanState>, mut jobs: ResMut<PlanJobs>, mut trees:
                 scene: job.scene,
                 cloud: job.cloud,
                 ground,
+                speed,
                 start: job.start,
                 goal: job.goal,
                 elapsed,

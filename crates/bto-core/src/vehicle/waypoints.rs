@@ -96,13 +96,21 @@ pub struct Decimated {
 }
 
 /// The fewest points of `path` such that every straight leg between them
-/// and every corner the autopilot cuts within its acceptance radius passes
-/// `clear`. Consecutive points of the path are always kept as a leg (the
-/// planner checked them), so where nothing coarser is safe the mission
-/// keeps the path's own points; where even those would cut a corner too
-/// close, that waypoint's acceptance radius shrinks (to 0: flown through).
-pub fn decimate(path: &[Point], o: &WaypointOptions, clear: &dyn Fn(&Point, &Point) -> bool) -> Decimated {
-    let keep = decimate_points(path, o, clear);
+/// passes `strict` (the safe distance plus a margin) — or, where the path
+/// itself runs closer than that so that no leg longer than one step would,
+/// `clear` (the planner's own safe distance) — and every corner the
+/// autopilot cuts within its acceptance radius passes `clear`.
+/// Consecutive points of the path are always kept as a leg (the planner
+/// checked them), so where nothing coarser is safe the mission keeps the
+/// path's own points; where even those would cut a corner too close, that
+/// waypoint's acceptance radius shrinks (to 0: flown through).
+pub fn decimate(
+    path: &[Point],
+    o: &WaypointOptions,
+    strict: &dyn Fn(&Point, &Point) -> bool,
+    clear: &dyn Fn(&Point, &Point) -> bool,
+) -> Decimated {
+    let keep = decimate_points(path, o, strict, clear);
     let pts: Vec<Point> = keep.iter().map(|&k| path[k]).collect();
     let mut acceptance = vec![o.acceptance; keep.len()];
     for _ in 0..8 * keep.len() {
@@ -117,7 +125,12 @@ pub fn decimate(path: &[Point], o: &WaypointOptions, clear: &dyn Fn(&Point, &Poi
     Decimated { keep, acceptance }
 }
 
-fn decimate_points(path: &[Point], o: &WaypointOptions, clear: &dyn Fn(&Point, &Point) -> bool) -> Vec<usize> {
+fn decimate_points(
+    path: &[Point],
+    o: &WaypointOptions,
+    strict: &dyn Fn(&Point, &Point) -> bool,
+    clear: &dyn Fn(&Point, &Point) -> bool,
+) -> Vec<usize> {
     if path.len() <= 2 {
         return (0..path.len()).collect();
     }
@@ -127,8 +140,13 @@ fn decimate_points(path: &[Point], o: &WaypointOptions, clear: &dyn Fn(&Point, &
     let mut i = 0;
     while i + 1 < path.len() {
         let mut j = i + 1;
-        while j + 1 < path.len() && clear(&path[i], &path[j + 1]) {
+        while j + 1 < path.len() && strict(&path[i], &path[j + 1]) {
             j += 1;
+        }
+        if j == i + 1 {
+            while j + 1 < path.len() && clear(&path[i], &path[j + 1]) {
+                j += 1;
+            }
         }
         keep.push(j);
         i = j;
@@ -182,12 +200,12 @@ mod tests {
     fn a_straight_path_keeps_its_ends_and_a_bent_one_its_corner() {
         let line: Vec<Point> = (0..=20).map(|i| Point::new(0.0, i as f64, 0.0)).collect();
         let o = WaypointOptions { acceptance: 1.0 };
-        assert_eq!(decimate(&line, &o, &|_, _| true).keep, vec![0, 20]);
+        assert_eq!(decimate(&line, &o, &|_, _| true, &|_, _| true).keep, vec![0, 20]);
         // Up x = 2, over the wall's end at y = 9, down x = 8.
         let mut bent: Vec<Point> = (0..=9).map(|i| Point::new(2.0, i as f64, 0.0)).collect();
         bent.extend((1..=6).map(|i| Point::new(2.0 + i as f64, 9.0, 0.0)));
         bent.extend((0..9).rev().map(|i| Point::new(8.0, i as f64, 0.0)));
-        let d = decimate(&bent, &o, &clear_of_wall);
+        let d = decimate(&bent, &o, &clear_of_wall, &clear_of_wall);
         assert!(d.keep.len() < bent.len() / 3, "{:?}", d.keep);
         let pts: Vec<Point> = d.keep.iter().map(|&k| bent[k]).collect();
         assert!(route_problems(&pts, &d.acceptance, &clear_of_wall).is_empty());
@@ -198,8 +216,8 @@ mod tests {
         let mut bent: Vec<Point> = (0..=90).map(|i| Point::new(2.0, i as f64 * 0.1, 0.0)).collect();
         bent.extend((1..=60).map(|i| Point::new(2.0 + i as f64 * 0.1, 9.0, 0.0)));
         bent.extend((0..90).rev().map(|i| Point::new(8.0, i as f64 * 0.1, 0.0)));
-        let narrow = decimate(&bent, &WaypointOptions { acceptance: 0.2 }, &clear_of_wall);
-        let wide = decimate(&bent, &WaypointOptions { acceptance: 3.0 }, &clear_of_wall);
+        let narrow = decimate(&bent, &WaypointOptions { acceptance: 0.2 }, &clear_of_wall, &clear_of_wall);
+        let wide = decimate(&bent, &WaypointOptions { acceptance: 3.0 }, &clear_of_wall, &clear_of_wall);
         assert!(wide.keep.len() > narrow.keep.len(), "{} vs {}", wide.keep.len(), narrow.keep.len());
         let pts: Vec<Point> = wide.keep.iter().map(|&k| bent[k]).collect();
         assert!(route_problems(&pts, &wide.acceptance, &clear_of_wall).is_empty());
@@ -238,7 +256,7 @@ mod tests {
                 continue;
             }
             let o = WaypointOptions { acceptance: rng.random_range(0.2..2.0) };
-            let d = decimate(&path, &o, &clear);
+            let d = decimate(&path, &o, &clear, &clear);
             let pts: Vec<Point> = d.keep.iter().map(|&k| path[k]).collect();
             assert_eq!((d.keep[0], *d.keep.last().unwrap()), (0, path.len() - 1));
             // From the first switch point on, what is flown; and every leg.

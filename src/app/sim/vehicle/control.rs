@@ -130,7 +130,11 @@ fn mission(plan: &PlanState, scenario: &Scenario) -> Result<Mission, MissionErro
     }
     let outcome = plan.outcome.as_ref().filter(|_| plan.status == PlanStatus::Done).ok_or(MissionError::NoPlan)?;
     let stage = outcome.result.stage(StageName::Smoothed).ok_or(MissionError::NoSmoothedPath)?;
-    let trajectory = Trajectory::new(&stage.points, scenario.limits())?;
+    let mut limits = scenario.limits();
+    if let Some(s) = outcome.speed {
+        limits.max_speed = s;
+    }
+    let trajectory = Trajectory::new(&stage.points, limits)?;
     let v = &scenario.vehicle;
     let body_radius = match kind {
         VehicleKind::Rover => v.rover.half_width(),
