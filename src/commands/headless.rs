@@ -213,7 +213,7 @@ pub fn fly(args: &crate::cli::FlyArgs) -> Result<ExitCode, CliError> {
     let mission = crate::mission::export::read(&args.mission).map_err(CliError::bad)?;
     let mut s = Scenario::default_delft();
     s.cloud = std::path::absolute(&args.cloud[0]).unwrap_or_else(|_| args.cloud[0].clone());
-    s.tiles = args.cloud[1..].to_vec();
+    s.tiles = args.cloud[1..].iter().map(|t| std::path::absolute(t).unwrap_or_else(|_| t.clone())).collect();
     s.crs = args.crs.clone();
     s.mission = Some(args.mission.clone());
     s.vehicle.kind = args.vehicle.unwrap_or(mission.vehicle);

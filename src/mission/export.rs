@@ -24,7 +24,7 @@ use bto_core::cloud::PointCloud;
 use bto_core::geo::{GeoCrs, GeoError, Georef};
 use bto_core::scene::Scene;
 use bto_core::vehicle::VehicleKind;
-use bto_core::vehicle::waypoints::{WaypointOptions, air_leg_check, decimate};
+use bto_core::vehicle::waypoints::{MIN_ACCEPTANCE, WaypointOptions, air_leg_check, decimate};
 use bto_core::world::GroundGrid;
 use bto_core::{CollisionWorld, Point};
 
@@ -161,12 +161,62 @@ pub enum ExportError {
     NotOrthometric(GeoCrs),
     #[error("the plan has no smoothed path to export")]
     NoPath,
+    #[error(
+        "no {end} spot within {PAD_SEARCH_M} m of ({:.2}, {:.2}, {:.2}) has open sky between the ground and the plan's altitude (trees, overhangs, roofs): move the plan's {end} end",
+        near[0], near[1], near[2]
+    )]
+    NoPad { end: End, near: [f64; 3] },
     #[error("cannot write {path}: {reason}")]
     Write { path: String, reason: String },
     #[error("cannot read the mission {path}: {reason}")]
     Read { path: String, reason: String },
     #[error("{0}: unknown mission format (expected .plan, .waypoints or .geojson)")]
     Format(String),
+}
+
+/// Which end of a flight a pad is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum End {
+    Takeoff,
+    Landing,
+}
+
+impl std::fmt::Display for End {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            End::Takeoff => "takeoff",
+            End::Landing => "landing",
+        })
+    }
+}
+
+/// How far from a plan's end a takeoff or landing spot is looked for, m.
+pub const PAD_SEARCH_M: f64 = 30.0;
+
+/// Where a flyer can climb from the ground straight up to `q` (or come
+/// down from it): below `q` if that column is clear, else the nearest
+/// clear column within [`PAD_SEARCH_M`] whose level leg to `q` is clear.
+/// The column is checked from the safe distance above the ground up (the
+/// ground itself is where it stands).
+pub fn find_pad(scene: &Scene, q: &Point) -> Option<Point> {
+    let clear = air_leg_check(scene, 0.0);
+    let ground = |x: f64, y: f64| scene.surface.ground_at(x, y);
+    let column_clear = |x: f64, y: f64| {
+        let z0 = ground(x, y) + scene.safe + 0.05;
+        z0 >= q.z || clear(&Point::new(x, y, z0), &Point::new(x, y, q.z))
+    };
+    for r in 0..=PAD_SEARCH_M as usize {
+        let n = (8 * r).max(1);
+        for k in 0..n {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            let (x, y) = (q.x + r as f64 * a.cos(), q.y + r as f64 * a.sin());
+            let level = Point::new(x, y, q.z);
+            if column_clear(x, y) && (r == 0 || clear(&level, q)) {
+                return Some(Point::new(x, y, ground(x, y)));
+            }
+        }
+    }
+    None
 }
 
 /// The coordinate system positions are exported in: the scenario's `crs`,
@@ -211,8 +261,30 @@ pub fn build(p: &Planned<'_>, geo: &Georef, o: &ExportConfig) -> Result<(Mission
     };
     let cloud = p.cloud;
     let vmetres = cloud.units.vertical.metres();
-    let start = p.path[0];
-    let home_local = Point::new(start.x, start.y, p.scene.surface.ground_at(start.x, start.y));
+    let flying = p.kind != VehicleKind::Rover;
+    let mut pts: Vec<Point> = kept.keep.iter().map(|&k| p.path[k]).collect();
+    let mut radii = kept.acceptance.clone();
+    // A flyer climbs from the ground and descends to it: straight below the
+    // plan's ends, or from the nearest spot with open sky.
+    let (start, goal) = (pts[0], *pts.last().expect("two points at least"));
+    let (home_local, land) = if flying {
+        let at = |q: &Point, end: End| -> Result<Point, ExportError> {
+            let file = cloud.to_file(q);
+            find_pad(p.scene, q).ok_or(ExportError::NoPad { end, near: [file.x, file.y, file.z] })
+        };
+        let (home, land) = (at(&start, End::Takeoff)?, at(&goal, End::Landing)?);
+        if (home.xy() - start.xy()).norm() > 1e-6 {
+            pts.insert(0, Point::new(home.x, home.y, start.z));
+            radii.insert(0, MIN_ACCEPTANCE);
+        }
+        if (land.xy() - goal.xy()).norm() > 1e-6 {
+            pts.push(Point::new(land.x, land.y, goal.z));
+            radii.push(MIN_ACCEPTANCE);
+        }
+        (home, land)
+    } else {
+        (Point::new(start.x, start.y, p.scene.surface.ground_at(start.x, start.y)), goal)
+    };
     let ll = |q: &Point| -> Result<(f64, f64), ExportError> {
         let f = cloud.to_file(q);
         Ok(geo.to_wgs84(f.x, f.y)?)
@@ -227,9 +299,7 @@ pub fn build(p: &Planned<'_>, geo: &Georef, o: &ExportConfig) -> Result<(Mission
             (FRAME_GLOBAL, Box::new(move |q: &Point| cloud.to_file(q).z * vmetres) as Box<dyn Fn(&Point) -> f64>)
         }
     };
-    let pts: Vec<Point> = kept.keep.iter().map(|&k| p.path[k]).collect();
     let mut items = Vec::new();
-    let flying = p.kind != VehicleKind::Rover;
     if flying {
         items.push(Item {
             command: NAV_TAKEOFF,
@@ -260,12 +330,12 @@ pub fn build(p: &Planned<'_>, geo: &Georef, o: &ExportConfig) -> Result<(Mission
         items.push(Item {
             command: NAV_WAYPOINT,
             frame,
-            params: [Some(o.hold_s), Some(kept.acceptance[k]), Some(0.0), yaw, Some(lat), Some(lon), Some(alt)],
+            params: [Some(o.hold_s), Some(radii[k]), Some(0.0), yaw, Some(lat), Some(lon), Some(alt)],
             auto_continue: true,
         });
     }
     let goal = *pts.last().expect("two points at least");
-    let (glat, glon) = ll(&goal)?;
+    let (glat, glon) = ll(&land)?;
     if flying {
         items.push(match o.at_goal {
             AtGoal::Land => Item {

@@ -85,6 +85,11 @@ pub fn route_problems(
     out
 }
 
+/// The smallest acceptance radius a mission asks for, m: autopilots read
+/// 0 as "use my default" (PX4's NAV_ACC_RAD, ArduPilot's WPNAV_RADIUS,
+/// both about 2 m), so a waypoint to be flown through gets this instead.
+pub const MIN_ACCEPTANCE: f64 = 0.1;
+
 /// Kept points of a path and the acceptance radius of each.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Decimated {
@@ -103,7 +108,7 @@ pub struct Decimated {
 /// Consecutive points of the path are always kept as a leg (the planner
 /// checked them), so where nothing coarser is safe the mission keeps the
 /// path's own points; where even those would cut a corner too close, that
-/// waypoint's acceptance radius shrinks (to 0: flown through).
+/// waypoint's acceptance radius shrinks (to [`MIN_ACCEPTANCE`]).
 pub fn decimate(
     path: &[Point],
     o: &WaypointOptions,
@@ -120,7 +125,10 @@ pub fn decimate(
         });
         let Some(at) = corner else { break };
         let r = &mut acceptance[at];
-        *r = if *r > 0.05 { *r / 2.0 } else { 0.0 };
+        if *r <= MIN_ACCEPTANCE {
+            break;
+        }
+        *r = (*r / 2.0).max(MIN_ACCEPTANCE);
     }
     Decimated { keep, acceptance }
 }
