@@ -263,12 +263,14 @@ pub fn slopes(path: &Path, title: &str, up: &[(f64, f64)], smooth: &[(f64, f64)]
 }
 
 /// Top view of a cloud (highest point per pixel, coloured by height), with
-/// the solid columns outlined, both trees and every path stage.
+/// the solid columns outlined, both trees, every path stage and, when
+/// given, a mission's waypoints (local frame) joined by its straight legs.
 pub fn draw_cloud_top(
     path: &Path,
     cloud: &bto_core::cloud::PointCloud,
     solid: Option<&bto_core::world::ColumnGrid>,
     result: Option<&PipelineResult>,
+    waypoints: &[Point],
     title: &str,
 ) -> PlotResult {
     ensure_font();
@@ -332,6 +334,14 @@ pub fn draw_cloud_top(
         let to_px = |p: &Point| (((p.x - b.min[0]) / px) as i32, (h as i32 - 1) - ((p.y - b.min[1]) / px) as i32);
         if let Some(r) = result {
             draw_search(&area, r, &to_px)?;
+        }
+        if !waypoints.is_empty() {
+            let legs: Vec<(i32, i32)> = waypoints.iter().map(&to_px).collect();
+            area.draw(&PathElement::new(legs.clone(), WHITE.stroke_width(2)))?;
+            for c in legs {
+                area.draw(&Circle::new(c, 4, WHITE.filled()))?;
+                area.draw(&Circle::new(c, 4, BLACK.stroke_width(1)))?;
+            }
         }
         root.present()?;
     }

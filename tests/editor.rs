@@ -339,3 +339,24 @@ fn a_2d_map_opens_and_plans_as_the_cli_does() {
     tick_until(&mut app, 4000, |w| w.resource::<LoadedCloud>().grid.is_some());
     assert_eq!(app.world().resource::<Scenario>().vehicle.kind, VehicleKind::None);
 }
+
+/// The panel's Export writes the last plan's mission with the scenario's
+/// coordinate system; without a plan it says what to do.
+#[test]
+fn the_panel_exports_the_last_plan() {
+    let mut app = app_with(Scenario { plan_on_load: false, ..Scenario::default_delft() });
+    app.update();
+    let file = tmp("panel.plan");
+    app.world_mut().write_message(EditorRequest::ExportMission(file.clone()));
+    app.update();
+    let note = app.world().resource::<EditorState>().note.clone().unwrap();
+    assert!(note.error && note.text.contains("plan first"), "{note:?}");
+    app.world_mut().write_message(bto_sim::app::sim::planning::PlanRequest);
+    tick_until(&mut app, 4000, |w| w.resource::<PlanState>().outcome.is_some());
+    app.world_mut().write_message(EditorRequest::ExportMission(file.clone()));
+    app.update();
+    let note = app.world().resource::<EditorState>().note.clone().unwrap();
+    assert!(!note.error, "{note:?}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    assert_eq!(v["fileType"], "Plan");
+}

@@ -147,7 +147,7 @@ pub fn run(args: &AnalyzeArgs) -> Result<ExitCode, CliError> {
         println!("  note: {n}");
     }
     if let Some(png) = &args.output.plot {
-        crate::plots::draw_cloud_top(png, c, Some(&solid), None, &report.file)
+        crate::plots::draw_cloud_top(png, c, Some(&solid), None, &[], &report.file)
             .map_err(|e| CliError::Output { path: png.display().to_string(), reason: e.to_string() })?;
     }
     if let Some(path) = &args.output.json {

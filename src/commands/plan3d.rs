@@ -152,6 +152,7 @@ fn finish_outputs(
     scene: &bto_core::scene::Scene,
     ground: Option<&GroundGrid>,
 ) -> Result<ExitCode, CliError> {
+    let mut waypoints = Vec::new();
     if let Some(path) = args.mission.mission.as_ref().filter(|_| result.success()) {
         let s = crate::mission::export::export_plan(scenario, scene, c, result, ground, path).map_err(CliError::bad)?;
         let note = format!(
@@ -164,6 +165,7 @@ fn finish_outputs(
         );
         eprintln!("{note}");
         report.notes.push(note);
+        waypoints = s.at;
     }
     if let Some(path) = &args.trajectory_csv {
         write_trajectory(path, args.vehicle, result, c)?;
@@ -174,7 +176,7 @@ fn finish_outputs(
     if let Some(png) = &args.output.plot {
         let title = format!("{} ({}), {}", args.map_name(), scene.world.mode().name(), report.planner);
         let solid = (scene.world.mode() == bto_core::world::ObstacleMode::Solid).then(|| scene.world.columns());
-        crate::plots::draw_cloud_top(png, c, solid, Some(result), &title)
+        crate::plots::draw_cloud_top(png, c, solid, Some(result), &waypoints, &title)
             .map_err(|e| CliError::Output { path: png.display().to_string(), reason: e.to_string() })?;
     }
     plan::finish(&report, args.output.json.as_deref())

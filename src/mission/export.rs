@@ -140,11 +140,14 @@ pub struct MissionFile {
 }
 
 /// What an export kept.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ExportSummary {
     pub waypoints: usize,
     pub smoothed_points: usize,
     pub length_m: f64,
+    /// The waypoints, local frame (for plots).
+    #[serde(skip)]
+    pub at: Vec<Point>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -380,7 +383,7 @@ pub fn build(p: &Planned<'_>, geo: &Georef, o: &ExportConfig) -> Result<(Mission
         max_altitude: b.max[2] - home_local.z,
         path,
     };
-    Ok((file, ExportSummary { waypoints: pts.len(), smoothed_points: p.path.len(), length_m }))
+    Ok((file, ExportSummary { waypoints: pts.len(), smoothed_points: p.path.len(), length_m, at: pts }))
 }
 
 /// Export a finished plan of `scenario` to `path` (the format from its

@@ -98,6 +98,8 @@ pub struct EditorState {
     /// The program the check runs as `<program> headless`: this executable
     /// (`bto-sim`) unless set otherwise.
     pub check_program: Option<PathBuf>,
+    /// The mission export field.
+    pub mission_path: String,
     /// A cloud was opened and its own start and goal are still to come:
     /// once they are placed, that scenario counts as the saved one.
     pub rebase_after_auto: bool,
@@ -117,6 +119,7 @@ impl Default for EditorState {
             dragging: None,
             check: CheckState::Idle,
             check_program: None,
+            mission_path: "mission.plan".into(),
             rebase_after_auto: false,
         }
     }
@@ -163,6 +166,8 @@ pub enum EditorRequest {
     SaveScenario(PathBuf),
     /// Run the edited scenario headless, as `bto-sim headless` would.
     RunCheck,
+    /// Export the last plan's mission (.plan, .waypoints, .geojson).
+    ExportMission(PathBuf),
 }
 
 pub struct EditorPlugin;
@@ -307,6 +312,27 @@ pub fn placement_from_hit(
     Some(cloud.to_file(&local).into())
 }
 
+/// Export the last finished plan's mission with the scenario's `crs` and
+/// `[export]` settings as they are now.
+fn export_mission(planned: &PlanState, scenario: &Scenario, path: &Path) -> Result<String, String> {
+    let o = planned.outcome.as_ref().filter(|o| o.result.success()).ok_or("no finished plan to export: plan first")?;
+    if scenario.is_map2d() {
+        return Err("2D maps have no geographic coordinates to export".into());
+    }
+    let mut sc = o.scenario.clone();
+    sc.crs = scenario.crs.clone();
+    sc.export = scenario.export;
+    let s = crate::mission::export::export_plan(&sc, &o.scene, &o.cloud, &o.result, o.ground.as_deref(), path)
+        .map_err(|e| e.to_string())?;
+    Ok(format!(
+        "exported {} waypoints ({} smoothed points, {:.0} m) to {}",
+        s.waypoints,
+        s.smoothed_points,
+        s.length_m,
+        path.display()
+    ))
+}
+
 /// Start the headless check of `scenario`: the scenario is written to a
 /// temporary file and run by `<program> headless` in its own process (a
 /// thread waits for it), so the verdict is the CLI's, and a check that
@@ -387,6 +413,7 @@ fn handle_requests(
     mut auto: ResMut<AutoMission>,
     root: Option<Res<AssetRoot>>,
     mut plan: MessageWriter<crate::app::sim::planning::PlanRequest>,
+    planned: Res<PlanState>,
 ) {
     let root = root.map_or_else(|| PathBuf::from("assets"), |r| r.0.clone());
     for r in requests.read() {
@@ -427,6 +454,10 @@ fn handle_requests(
                     state.ok(format!("saved {}", path.display()));
                 }
                 Err(e) => state.err(e.to_string()),
+            },
+            EditorRequest::ExportMission(path) => match export_mission(&planned, &scenario, path) {
+                Ok(msg) => state.ok(msg),
+                Err(e) => state.err(e),
             },
             EditorRequest::RunCheck => {
                 if matches!(state.check, CheckState::Running(_)) {

@@ -715,6 +715,30 @@ fn plan_section(
 }
 
 /// The headless verdict of the edited scenario, from the CLI's runner.
+/// The coordinate system, and the mission export of the last plan.
+fn export_section(ui: &mut egui::Ui, sc: &mut Scenario, ed: &mut EditorState, tx: &mut MessageWriter<EditorRequest>) {
+    ui.horizontal(|ui| {
+        ui.label("crs");
+        let mut text = sc.crs.clone().unwrap_or_default();
+        let hint = "EPSG:7415";
+        if ui
+            .add(egui::TextEdit::singleline(&mut text).desired_width(90.0).hint_text(hint))
+            .on_hover_text("the cloud's coordinate system where its file names none, e.g. EPSG:7415 (RD New + NAP)")
+            .changed()
+        {
+            sc.crs = (!text.trim().is_empty()).then(|| text.trim().to_string());
+        }
+        ui.add(egui::TextEdit::singleline(&mut ed.mission_path).desired_width(110.0));
+        if ui
+            .button("Export")
+            .on_hover_text("export the plan's mission: .plan (QGroundControl), .waypoints (ArduPilot) or .geojson")
+            .clicked()
+        {
+            tx.write(EditorRequest::ExportMission(ed.mission_path.clone().into()));
+        }
+    });
+}
+
 fn check_section(ui: &mut egui::Ui, ed: &EditorState, tx: &mut MessageWriter<EditorRequest>) {
     ui.horizontal(|ui| {
         let running = matches!(ed.check, CheckState::Running(_));
@@ -859,6 +883,9 @@ fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions) -
             section(ui, "Plan", true, &mut |ui| {
                 plan_section(ui, plan, trees, &sc, plan_stale, &mut actions);
                 check_section(ui, ed, &mut actions.editor);
+                if !sc.is_map2d() {
+                    export_section(ui, &mut sc, ed, &mut actions.editor);
+                }
             });
             section(ui, "Vehicle and simulation", true, &mut |ui| {
                 vehicle_section(ui, &mut sc, sim, plan_stale, time, &mut actions);
