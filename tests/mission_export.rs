@@ -118,6 +118,21 @@ fn the_export_flies_and_a_mission_across_a_building_does_not() {
     assert_eq!(r["outcome"], "pass", "{r}");
     assert!(r["collisions"].as_array().unwrap().is_empty());
 
+    // A speed change half-way (1 m/s from there on) is flown: slower.
+    let mut slow = json(&plan);
+    let mut items = slow["mission"]["items"].as_array().unwrap().clone();
+    let mut change = items[1].clone();
+    assert_eq!(change["command"], 178);
+    change["params"][1] = serde_json::json!(1.0);
+    items.insert(items.len() / 2, change);
+    slow["mission"]["items"] = serde_json::Value::Array(items);
+    let slow_file = tmp("slow.plan");
+    std::fs::write(&slow_file, serde_json::to_string(&slow).unwrap()).unwrap();
+    let (code, s) = fly(&slow_file, &tmp("slow.json"));
+    assert_eq!(code, Some(0), "{s}");
+    let (fast_t, slow_t) = (r["time_to_goal_s"].as_f64().unwrap(), s["time_to_goal_s"].as_f64().unwrap());
+    assert!(slow_t > fast_t + 10.0, "{fast_t} s, then {slow_t} s with the speed change");
+
     let mut v = json(&plan);
     let items = v["mission"]["items"].as_array().unwrap().clone();
     let wps: Vec<serde_json::Value> = items.iter().filter(|i| i["command"] == 16).cloned().collect();

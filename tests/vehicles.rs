@@ -178,7 +178,7 @@ fn a_commanded_path_through_a_building_is_a_collision_at_the_facade() {
             scene,
             cloud: planning,
             ground: None,
-            speed: None,
+            speeds: None,
             start: a,
             goal: b,
             elapsed: Default::default(),

@@ -171,8 +171,7 @@ fn run_app(
         if let Some(dir) = opts.mission_dir.as_ref().filter(|_| o.result.success() && scenario.mission.is_none()) {
             let file = dir.join(Path::new(csv_name).with_extension("plan"));
             let ground = o.ground.as_deref();
-            if let Err(e) = crate::mission::export::export_plan(scenario, &o.scene, &o.cloud, &o.result, ground, &file)
-            {
+            if let Err(e) = crate::mission::plan::export_plan(scenario, &o.scene, &o.cloud, &o.result, ground, &file) {
                 return r.error(format!("mission export: {e}"), t0);
             }
             r.mission_file = Some(file.display().to_string());

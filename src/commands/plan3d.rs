@@ -154,7 +154,7 @@ fn finish_outputs(
 ) -> Result<ExitCode, CliError> {
     let mut waypoints = Vec::new();
     if let Some(path) = args.mission.mission.as_ref().filter(|_| result.success()) {
-        let s = crate::mission::export::export_plan(scenario, scene, c, result, ground, path).map_err(CliError::bad)?;
+        let s = crate::mission::plan::export_plan(scenario, scene, c, result, ground, path).map_err(CliError::bad)?;
         let note = format!(
             "mission: {} waypoints from {} smoothed points over {:.0} m ({:.1} per km) in {}",
             s.waypoints,

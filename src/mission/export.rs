@@ -386,32 +386,6 @@ pub fn build(p: &Planned<'_>, geo: &Georef, o: &ExportConfig) -> Result<(Mission
     Ok((file, ExportSummary { waypoints: pts.len(), smoothed_points: p.path.len(), length_m, at: pts }))
 }
 
-/// Export a finished plan of `scenario` to `path` (the format from its
-/// extension), with the scenario's `crs` and `[export]` settings.
-pub fn export_plan(
-    scenario: &crate::mission::scenario::Scenario,
-    scene: &Scene,
-    cloud: &PointCloud,
-    result: &bto_core::PipelineResult,
-    ground: Option<&GroundGrid>,
-    path: &Path,
-) -> Result<ExportSummary, ExportError> {
-    Format::of(path)?;
-    let geo = georef(scenario.crs.as_deref(), cloud)?;
-    let smoothed = result.stage(bto_core::StageName::Smoothed).ok_or(ExportError::NoPath)?;
-    let p = Planned {
-        kind: scenario.vehicle.kind,
-        scene,
-        cloud,
-        ground,
-        path: &smoothed.points,
-        speed: scenario.limits().max_speed,
-    };
-    let (m, summary) = build(&p, &geo, &scenario.export)?;
-    write(&m, path)?;
-    Ok(summary)
-}
-
 /// The format a file name asks for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
@@ -659,10 +633,11 @@ pub struct Route {
     pub points: Vec<Point>,
     /// Acceptance radius per point, m.
     pub acceptance: Vec<f64>,
+    /// The speed in effect on the way to each point, m/s (the latest speed
+    /// change, else the plan's cruise speed; NaN: none given).
+    pub speeds: Vec<f64>,
     /// The waypoints' own positions (for drawing).
     pub waypoints: Vec<Point>,
-    /// Cruise speed, m/s (the first speed change, else the plan's cruise speed).
-    pub speed: Option<f64>,
 }
 
 /// Height above the ground at which a flyer's simulated flight starts and
@@ -696,7 +671,8 @@ pub fn route(m: &MissionFile, geo: &Georef, cloud: &PointCloud, scene: &Scene) -
     let mut pts = vec![Point::new(home.x, home.y, home.z + lift)];
     let mut acc = vec![0.0];
     let mut waypoints = Vec::new();
-    let mut speed = None;
+    let mut speed = if m.cruise_speed > 0.0 { m.cruise_speed } else { f64::NAN };
+    let mut speeds = vec![speed];
     let default_acceptance = 2.0;
     for (k, it) in m.items.iter().enumerate() {
         let here = *pts.last().expect("starts at home");
@@ -711,6 +687,7 @@ pub fn route(m: &MissionFile, geo: &Georef, cloud: &PointCloud, scene: &Scene) -
                 let p = Point::new(here.x, here.y, z_of(it, &here));
                 pts.push(p);
                 acc.push(0.0);
+                speeds.push(speed);
             }
             NAV_WAYPOINT | NAV_LOITER_UNLIM => {
                 let mut p = at(it)?;
@@ -719,6 +696,7 @@ pub fn route(m: &MissionFile, geo: &Georef, cloud: &PointCloud, scene: &Scene) -
                 pts.push(p);
                 let r = it.params[1].unwrap_or(0.0);
                 acc.push(if r > 0.0 { r } else { default_acceptance });
+                speeds.push(speed);
             }
             NAV_LAND => {
                 let mut p = at(it)?;
@@ -726,20 +704,25 @@ pub fn route(m: &MissionFile, geo: &Georef, cloud: &PointCloud, scene: &Scene) -
                 if (above - here).norm() > 1e-6 {
                     pts.push(above);
                     acc.push(0.0);
+                    speeds.push(speed);
                 }
                 p.z = ground_at(&p) + lift;
                 pts.push(p);
                 acc.push(0.0);
+                speeds.push(speed);
             }
             NAV_RETURN_TO_LAUNCH => {
                 pts.push(Point::new(home.x, home.y, here.z));
                 acc.push(0.0);
+                speeds.push(speed);
                 pts.push(Point::new(home.x, home.y, home.z + lift));
                 acc.push(0.0);
+                speeds.push(speed);
             }
             DO_CHANGE_SPEED => {
-                if speed.is_none() {
-                    speed = it.params[1].filter(|s| *s > 0.0);
+                // -1 (or 0) leaves the speed unchanged.
+                if let Some(s) = it.params[1].filter(|s| *s > 0.0) {
+                    speed = s;
                 }
             }
             other => return Err(format!("item {}: command {other} is not one the simulator flies", k + 1)),
@@ -748,8 +731,7 @@ pub fn route(m: &MissionFile, geo: &Georef, cloud: &PointCloud, scene: &Scene) -
     if pts.len() < 2 {
         return Err("the mission has no item to fly".into());
     }
-    let speed = speed.or(Some(m.cruise_speed).filter(|s| *s > 0.0));
-    Ok(Route { points: pts, acceptance: acc, waypoints, speed })
+    Ok(Route { points: pts, acceptance: acc, speeds, waypoints })
 }
 
 #[cfg(test)]

@@ -10,6 +10,7 @@ use bto_core::vehicle::{VehicleKind, ground_plan};
 use bto_core::world::GroundGrid;
 use bto_core::{Control, GridWorld, Pipeline, PipelineResult, Point};
 
+use super::export;
 use super::scenario::Scenario;
 use super::settings::{self, RunKind};
 
@@ -74,7 +75,7 @@ pub fn plan_on_map(scenario: &Scenario, grid: &GridWorld, control: &Control<'_>)
     let params = settings::pipeline_params(scenario, RunKind::Map2d).map_err(|e| PlanFailure::setting(&e))?;
     let result = Pipeline::run(grid, scenario.start_point(), scenario.goal_point(), &params, control)
         .map_err(|e| PlanFailure { kind: PlanFailure::kind_of_pipeline(&e), message: e.to_string() })?;
-    Ok(Planned { result, params, ground: None, speed: None })
+    Ok(Planned { result, params, ground: None, speeds: None })
 }
 
 /// What planning a scenario gave: the result, the parameters it ran with,
@@ -83,8 +84,9 @@ pub struct Planned {
     pub result: PipelineResult,
     pub params: bto_core::PipelineParams,
     pub ground: Option<Arc<GroundGrid>>,
-    /// A mission file's cruise speed, m/s (flown instead of the trajectory's).
-    pub speed: Option<f64>,
+    /// A mission file's speed per segment of the smoothed stage, m/s
+    /// (flown instead of the trajectory's; NaN: the trajectory's).
+    pub speeds: Option<Vec<f64>>,
 }
 
 /// Plan a scenario: on a 2D map's grid when `grid` is given, else in its
@@ -116,7 +118,7 @@ pub fn plan_scenario(
         kind: PlanFailure::kind_of_pipeline(&e),
         message: e.map_points(to_file).to_string(),
     })?;
-    Ok(Planned { result, params, ground: None, speed: None })
+    Ok(Planned { result, params, ground: None, speeds: None })
 }
 
 /// A rover's plan on a ground grid already built (from
@@ -136,7 +138,7 @@ pub fn plan_rover(
         kind: PlanFailure::kind_of_ground(&e),
         message: e.map_points(|p| cloud.to_file(p)).to_string(),
     })?;
-    Ok(Planned { result, params, ground: Some(grid), speed: None })
+    Ok(Planned { result, params, ground: Some(grid), speeds: None })
 }
 
 /// A mission file flown as an autopilot flies it: the route (takeoff,
@@ -148,7 +150,6 @@ fn fly_mission(
     scene: &Scene,
     cloud: &PointCloud,
 ) -> Result<Planned, PlanFailure> {
-    use super::export;
     use bto_core::{PlanOutput, PlannerKind, Stage, StageName, StopReason, Tree};
     let fail = |message: String| PlanFailure { kind: FailureKind::Mission, message };
     let m = export::read(file).map_err(|e| fail(e.to_string()))?;
@@ -176,5 +177,31 @@ fn fly_mission(
         total_time_ms: 0.0,
     };
     let params = settings::pipeline_params(scenario, RunKind::Flyer(scene)).map_err(|e| PlanFailure::setting(&e))?;
-    Ok(Planned { result, params, ground: None, speed: r.speed })
+    Ok(Planned { result, params, ground: None, speeds: Some(r.speeds[1..].to_vec()) })
+}
+
+/// Export a finished plan of `scenario` to `path` (the format from its
+/// extension), with the scenario's `crs` and `[export]` settings.
+pub fn export_plan(
+    scenario: &Scenario,
+    scene: &Scene,
+    cloud: &PointCloud,
+    result: &PipelineResult,
+    ground: Option<&GroundGrid>,
+    path: &std::path::Path,
+) -> Result<export::ExportSummary, export::ExportError> {
+    export::Format::of(path)?;
+    let geo = export::georef(scenario.crs.as_deref(), cloud)?;
+    let smoothed = result.stage(bto_core::StageName::Smoothed).ok_or(export::ExportError::NoPath)?;
+    let p = export::Planned {
+        kind: scenario.vehicle.kind,
+        scene,
+        cloud,
+        ground,
+        path: &smoothed.points,
+        speed: scenario.limits().max_speed,
+    };
+    let (m, summary) = export::build(&p, &geo, &scenario.export)?;
+    export::write(&m, path)?;
+    Ok(summary)
 }

@@ -322,7 +322,7 @@ fn export_mission(planned: &PlanState, scenario: &Scenario, path: &Path) -> Resu
     let mut sc = o.scenario.clone();
     sc.crs = scenario.crs.clone();
     sc.export = scenario.export;
-    let s = crate::mission::export::export_plan(&sc, &o.scene, &o.cloud, &o.result, o.ground.as_deref(), path)
+    let s = crate::mission::plan::export_plan(&sc, &o.scene, &o.cloud, &o.result, o.ground.as_deref(), path)
         .map_err(|e| e.to_string())?;
     Ok(format!(
         "exported {} waypoints ({} smoothed points, {:.0} m) to {}",

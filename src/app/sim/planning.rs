@@ -173,8 +173,8 @@ pub struct PlanOutcome {
     pub cloud: Arc<PointCloud>,
     /// A rover's drivable ground (it planned on it).
     pub ground: Option<Arc<GroundGrid>>,
-    /// A flown mission file's cruise speed, m/s.
-    pub speed: Option<f64>,
+    /// A flown mission file's speed per segment of the smoothed stage, m/s.
+    pub speeds: Option<Vec<f64>>,
     pub start: Point,
     pub goal: Point,
     pub elapsed: Duration,
@@ -338,7 +338,7 @@ fn poll_job(mut state: ResMut<PlanState>, mut jobs: ResMut<PlanJobs>, mut trees:
             let empty = Tree::default();
             trees.sync(0, &empty, &empty);
         }
-        Ok(Planned { result, ground, speed, .. }) => {
+        Ok(Planned { result, ground, speeds, .. }) => {
             let (s, g) = (&result.plan.start_tree, &result.plan.goal_tree);
             trees.sync(result.plan.iterations, s, g);
             let status = match result.plan.stop {
@@ -354,7 +354,7 @@ fn poll_job(mut state: ResMut<PlanState>, mut jobs: ResMut<PlanJobs>, mut trees:
                 scene: job.scene,
                 cloud: job.cloud,
                 ground,
-                speed,
+                speeds,
                 start: job.start,
                 goal: job.goal,
                 elapsed,

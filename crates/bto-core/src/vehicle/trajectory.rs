@@ -103,6 +103,17 @@ pub const RESAMPLE_SPACING: f64 = 0.1;
 impl Trajectory {
     /// Time-parameterise `path` (at least two distinct points).
     pub fn new(path: &[Point], limits: TrajectoryLimits) -> Result<Self, TrajectoryError> {
+        Self::with_segment_speeds(path, limits, &[])
+    }
+
+    /// [`Trajectory::new`] with a speed limit per segment of `path`
+    /// (`caps[i]` from point `i` to `i + 1`, below `limits.max_speed`; a
+    /// mission's speed changes): empty for none.
+    pub fn with_segment_speeds(
+        path: &[Point],
+        limits: TrajectoryLimits,
+        caps: &[f64],
+    ) -> Result<Self, TrajectoryError> {
         limits.validate()?;
         if path.iter().any(|p| !crate::geom::is_finite(p)) {
             return Err(TrajectoryError::NonFinite);
@@ -111,7 +122,7 @@ impl Trajectory {
         if path.len() < 2 || total <= 1e-9 {
             return Err(TrajectoryError::Degenerate);
         }
-        let points = resample(path, total);
+        let (points, segment) = resample(path, total);
         let n = points.len();
         let s = crate::geom::cumulative_length(&points);
         // Tangent and curvature by central differences on the arc length.
@@ -135,6 +146,11 @@ impl Trajectory {
                 if k > 1e-9 { limits.max_speed.min((limits.max_lateral_accel / k).sqrt()) } else { limits.max_speed }
             })
             .collect();
+        for (vi, j) in v.iter_mut().zip(&segment) {
+            if let Some(c) = caps.get(*j).filter(|c| c.is_finite() && **c > 0.0) {
+                *vi = vi.min(*c);
+            }
+        }
         v[0] = 0.0;
         v[n - 1] = 0.0;
         for i in 0..n - 1 {
@@ -260,11 +276,14 @@ impl Trajectory {
 
 /// Resample at [`RESAMPLE_SPACING`] (at least 10 segments), keeping every
 /// point on the original polyline and both endpoints exact.
-fn resample(path: &[Point], total: f64) -> Vec<Point> {
+/// Points every about `RESAMPLE_SPACING` along `path`, and the index of
+/// the path segment each lies on.
+fn resample(path: &[Point], total: f64) -> (Vec<Point>, Vec<usize>) {
     let segments = ((total / RESAMPLE_SPACING).ceil() as usize).max(10);
     let ds = total / segments as f64;
     let cum = crate::geom::cumulative_length(path);
     let mut out = Vec::with_capacity(segments + 1);
+    let mut on = Vec::with_capacity(segments + 1);
     let mut j = 0;
     for k in 0..=segments {
         let s = (k as f64 * ds).min(total);
@@ -274,9 +293,10 @@ fn resample(path: &[Point], total: f64) -> Vec<Point> {
         let len = cum[j + 1] - cum[j];
         let u = if len > 0.0 { ((s - cum[j]) / len).clamp(0.0, 1.0) } else { 0.0 };
         out.push(path[j] + (path[j + 1] - path[j]) * u);
+        on.push(j);
     }
     out[segments] = *path.last().expect("checked");
-    out
+    (out, on)
 }
 
 /// Curvature vector of the circle through three points (zero when they are
@@ -296,6 +316,29 @@ fn menger_curvature(a: &Point, b: &Point, c: &Point) -> Point {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn segment_speed_limits_hold_on_their_segments() {
+        let path = [Point::new(0.0, 0.0, 0.0), Point::new(50.0, 0.0, 0.0), Point::new(100.0, 0.0, 0.0)];
+        let limits = TrajectoryLimits { max_speed: 5.0, max_accel: 2.0, max_lateral_accel: 2.0 };
+        let t = Trajectory::with_segment_speeds(&path, limits, &[1.0, 4.0]).unwrap();
+        let (mut first, mut second) = (0.0f64, 0.0f64);
+        let mut time = 0.0;
+        while time < t.duration() {
+            let r = t.sample(time);
+            if r.position.x < 50.0 {
+                first = first.max(r.speed)
+            } else {
+                second = second.max(r.speed)
+            }
+            time += 0.05;
+        }
+        assert!(first <= 1.0 + 1e-9, "{first}");
+        assert!((second - 4.0).abs() < 0.05, "{second}");
+        let plain = Trajectory::new(&path, limits).unwrap();
+        assert!(plain.duration() < t.duration());
+    }
+
     use super::*;
 
     fn circle_path(r: f64, turns: f64) -> Vec<Point> {

@@ -131,10 +131,12 @@ fn mission(plan: &PlanState, scenario: &Scenario) -> Result<Mission, MissionErro
     let outcome = plan.outcome.as_ref().filter(|_| plan.status == PlanStatus::Done).ok_or(MissionError::NoPlan)?;
     let stage = outcome.result.stage(StageName::Smoothed).ok_or(MissionError::NoSmoothedPath)?;
     let mut limits = scenario.limits();
-    if let Some(s) = outcome.speed {
-        limits.max_speed = s;
+    let caps = outcome.speeds.as_deref().unwrap_or(&[]);
+    // A mission's own speeds, as its speed changes give them.
+    if let Some(top) = caps.iter().copied().filter(|s| s.is_finite()).reduce(f64::max) {
+        limits.max_speed = top;
     }
-    let trajectory = Trajectory::new(&stage.points, limits)?;
+    let trajectory = Trajectory::with_segment_speeds(&stage.points, limits, caps)?;
     let v = &scenario.vehicle;
     let body_radius = match kind {
         VehicleKind::Rover => v.rover.half_width(),
