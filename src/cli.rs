@@ -527,6 +527,9 @@ pub enum CliError {
     BadInput(String),
     #[error("cannot write {path}: {reason}")]
     Output { path: String, reason: String },
+    /// No path can exist (exit 1, like a search that found none).
+    #[error("{0}")]
+    NoPath(String),
 }
 
 impl CliError {

@@ -121,7 +121,10 @@ fn plan_once(args: &PlanArgs, scenario: &Scenario, c: &PointCloud) -> Result<Pla
     } else {
         mission_plan::plan_scenario(scenario, &scene, c, None, &control)
     }
-    .map_err(|e| CliError::bad(e.message))?;
+    .map_err(|e| match e.kind {
+        mission_plan::FailureKind::Unreachable => CliError::NoPath(e.message),
+        _ => CliError::bad(e.message),
+    })?;
     let frame = FileFrame(c);
     let mut report = PlanReport::new(&args.map_name(), &start, &goal, &planned.params, &planned.result, &frame);
     report.params.safe_distance = Some(scene.safe);

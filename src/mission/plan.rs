@@ -28,6 +28,9 @@ pub enum FailureKind {
     Ground,
     /// The mission file to fly cannot be read or placed in the cloud.
     Mission,
+    /// Start and goal lie in different drivable components (a rover): no
+    /// path can exist.
+    Unreachable,
 }
 
 /// A plan that was refused before or while searching.
@@ -65,6 +68,7 @@ impl PlanFailure {
                 ground_plan::End::Goal => FailureKind::Goal,
             },
             G::Grid(_) => FailureKind::Ground,
+            G::Unreachable { .. } => FailureKind::Unreachable,
             G::Plan(p) => Self::kind_of_pipeline(p),
         }
     }

@@ -161,6 +161,8 @@ pub enum FailReason {
     Collision,
     Timeout,
     Clearance,
+    /// A rover's start and goal lie in different drivable components.
+    Unreachable,
 }
 
 impl FailReason {
@@ -171,6 +173,7 @@ impl FailReason {
             FailReason::Collision => "collision",
             FailReason::Timeout => "timeout",
             FailReason::Clearance => "clearance",
+            FailReason::Unreachable => "unreachable",
         }
     }
 }

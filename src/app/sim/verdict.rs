@@ -91,6 +91,9 @@ pub fn decide(scenario: &Scenario, cloud: &CloudStatus, plan: &PlanState, sim: &
     let iterations = plan.outcome.as_ref().map_or(0, |o| o.result.plan.iterations);
     let e = &scenario.expect;
     match &plan.status {
+        PlanStatus::Failed(f) if f.kind == crate::mission::plan::FailureKind::Unreachable => {
+            return Some(against_expect(e, Err((FailReason::Unreachable, f.message.clone()))));
+        }
         PlanStatus::Failed(f) => return Some(RunVerdict::error(f.message.clone())),
         PlanStatus::NoPath(stop) => {
             let msg = format!("no path: {stop:?} after {iterations} iterations");

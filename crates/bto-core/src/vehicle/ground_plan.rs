@@ -40,6 +40,12 @@ pub enum GroundPlanError {
     OffGround { which: End, z: f64, ground: f64 },
     #[error("the rover's {which} {reason}{}", nearest.map_or(String::new(), |q| format!("; the nearest drivable point is ({:.2}, {:.2}, {:.2})", q.x, q.y, q.z)))]
     NotDrivable { which: End, reason: crate::world::Invalid, nearest: Option<Point> },
+    /// Start and goal lie in different drivable components: no path exists.
+    #[error(
+        "the goal cannot be reached on the ground from the start: {separated_by} lies between them; the nearest reachable point to the goal is ({:.2}, {:.2}, {:.2})",
+        nearest.x, nearest.y, nearest.z
+    )]
+    Unreachable { separated_by: String, nearest: Point },
     #[error(transparent)]
     Plan(#[from] PipelineError),
 }
@@ -51,6 +57,9 @@ impl GroundPlanError {
             GroundPlanError::OffGround { which, z, ground } => {
                 let (a, b) = (f(&Point::new(0.0, 0.0, z)), f(&Point::new(0.0, 0.0, ground)));
                 GroundPlanError::OffGround { which, z: a.z, ground: b.z }
+            }
+            GroundPlanError::Unreachable { separated_by, nearest } => {
+                GroundPlanError::Unreachable { separated_by, nearest: f(&nearest) }
             }
             GroundPlanError::NotDrivable { which, reason, nearest } => {
                 GroundPlanError::NotDrivable { which, reason, nearest: nearest.map(|q| f(&q)) }
@@ -114,6 +123,11 @@ pub fn plan_on_ground(
         if let Some(reason) = grid.why_blocked(&p) {
             return Err(GroundPlanError::NotDrivable { which, reason, nearest: grid.nearest_drivable(&p, 25.0) });
         }
+    }
+    // Know before searching: start and goal in different components.
+    if !grid.connected(&start, &goal) {
+        let nearest = grid.nearest_reachable(&start, &goal).unwrap_or(start);
+        return Err(GroundPlanError::Unreachable { separated_by: grid.separation(&start, &goal), nearest });
     }
     let flat = |p: Point| Point::new(p.x, p.y, 0.0);
     let mut r = Pipeline::run(grid, flat(start), flat(goal), params, control)?;

@@ -35,6 +35,36 @@ pub struct GroundParams {
 
 pub use super::collision::Blocked;
 
+/// Label the 8-connected components of the free cells (1, 2, …; 0 blocked).
+fn label_components(blocked: &[bool], nx: usize, ny: usize) -> Vec<u32> {
+    let mut label = vec![0u32; blocked.len()];
+    let mut next = 0u32;
+    let mut stack = Vec::new();
+    for seed in 0..blocked.len() {
+        if blocked[seed] || label[seed] != 0 {
+            continue;
+        }
+        next += 1;
+        label[seed] = next;
+        stack.push(seed);
+        while let Some(c) = stack.pop() {
+            let (x, y) = ((c % nx) as i64, (c / nx) as i64);
+            for (dx, dy) in [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
+                let (u, v) = (x + dx, y + dy);
+                if u < 0 || v < 0 || u >= nx as i64 || v >= ny as i64 {
+                    continue;
+                }
+                let k = v as usize * nx + u as usize;
+                if !blocked[k] && label[k] == 0 {
+                    label[k] = next;
+                    stack.push(k);
+                }
+            }
+        }
+    }
+    label
+}
+
 /// Why cells are blocked, for reports.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 pub struct GroundStats {
@@ -70,6 +100,9 @@ pub struct GroundGrid {
     reason: Vec<u8>,
     /// The inflated grid the planner uses, in cell units.
     grid: GridWorld,
+    /// Connected drivable component of each cell (8-neighbour, on the
+    /// inflated grid), 0 for blocked cells.
+    component: Vec<u32>,
     pub stats: GroundStats,
 }
 
@@ -170,8 +203,69 @@ impl GroundGrid {
         let r = (p.inflate / p.cell).ceil() as i64;
         let inflated = dilate_disc(&blocked, nx, ny, r, p.inflate / p.cell);
         stats.blocked_after_inflation = inflated.iter().filter(|b| **b).count();
+        let component = label_components(&inflated, nx, ny);
         let grid = GridWorld::from_cells(nx, ny, inflated).expect("sizes match and are non-zero");
-        Ok(Self { origin, cell: p.cell, nx, ny, ground, blocked, reason, grid, stats })
+        Ok(Self { origin, cell: p.cell, nx, ny, ground, blocked, reason, grid, component, stats })
+    }
+
+    fn cell_index(&self, p: &Point) -> Option<usize> {
+        let c = self.to_cell(p);
+        let inside = c.x >= 0.0 && c.y >= 0.0 && c.x < self.nx as f64 && c.y < self.ny as f64;
+        inside.then(|| c.y as usize * self.nx + c.x as usize)
+    }
+
+    /// The drivable component a ground position lies in (`None`: blocked or off the grid).
+    pub fn component_at(&self, p: &Point) -> Option<u32> {
+        self.cell_index(p).map(|i| self.component[i]).filter(|c| *c != 0)
+    }
+
+    /// Can the rover get from `a` to `b` at all (the same drivable component)?
+    pub fn connected(&self, a: &Point, b: &Point) -> bool {
+        matches!((self.component_at(a), self.component_at(b)), (Some(x), Some(y)) if x == y)
+    }
+
+    /// The cell centre of `a`'s component nearest to `target` (on the terrain).
+    pub fn nearest_reachable(&self, a: &Point, target: &Point) -> Option<Point> {
+        let label = self.component_at(a)?;
+        let (tx, ty) = ((target.x - self.origin[0]) / self.cell, (target.y - self.origin[1]) / self.cell);
+        let best = (0..self.component.len()).filter(|&i| self.component[i] == label).min_by(|&i, &j| {
+            let d = |k: usize| ((k % self.nx) as f64 + 0.5 - tx).hypot((k / self.nx) as f64 + 0.5 - ty);
+            d(i).total_cmp(&d(j))
+        })?;
+        let x = self.origin[0] + ((best % self.nx) as f64 + 0.5) * self.cell;
+        let y = self.origin[1] + ((best / self.nx) as f64 + 0.5) * self.cell;
+        Some(Point::new(x, y, self.ground_at(x, y)))
+    }
+
+    /// What lies between `a` and `b` along the straight line: the most
+    /// common reason its blocked cells are blocked, and over what length —
+    /// e.g. "water along 40 m".
+    pub fn separation(&self, a: &Point, b: &Point) -> String {
+        let len = (b.xy() - a.xy()).norm();
+        let n = (len / (self.cell / 2.0)).ceil().max(1.0) as usize;
+        let mut along = [0usize; 7];
+        for k in 0..=n {
+            let p = a + (b - a) * (k as f64 / n as f64);
+            let Some(i) = self.cell_index(&p) else {
+                along[6] += 1;
+                continue;
+            };
+            if self.component[i] == 0 {
+                along[usize::from(self.reason[i])] += 1;
+            }
+        }
+        let step = len / n as f64;
+        // A blocked cell's own reason first; cells blocked only by the
+        // rover's width (0) when nothing else lies on the line.
+        let real = along.iter().enumerate().skip(1).filter(|(_, c)| **c > 0).max_by_key(|(_, c)| **c);
+        let (k, count) = real.unwrap_or((0, &along[0]));
+        let what = match Blocked::from_code(k as u8) {
+            Some(b) => b.describe().to_string(),
+            None if k == 6 => "the edge of the scan".to_string(),
+            None if *count > 0 => "ground too narrow for the rover".to_string(),
+            None => return "blocked ground around one of them (no straight crossing)".into(),
+        };
+        format!("{what} along {:.0} m", (*count as f64 * step).max(self.cell))
     }
 
     fn to_cell(&self, p: &Point) -> Point {
@@ -375,6 +469,55 @@ mod tests {
         }
         let attributes = crate::cloud::Attributes { classification: Some(cls), ..Default::default() };
         PointCloud::from_file_coords("yard", pts.iter().map(|p| [p.x, p.y, p.z]), pts.len(), attributes).unwrap()
+    }
+
+    /// A flat 40 × 20 m yard split by a 1 m wall across x = 20, with or
+    /// without a gap at y > 14.
+    fn split_yard(gap: bool) -> PointCloud {
+        let mut pts = Vec::new();
+        for i in 0..160 {
+            for j in 0..80 {
+                pts.push(Point::new(i as f64 * 0.25, j as f64 * 0.25, 0.0));
+            }
+        }
+        let n_ground = pts.len();
+        let wall_to = if gap { 56 } else { 80 };
+        for j in 0..wall_to {
+            for k in 1..5 {
+                pts.push(Point::new(20.0, j as f64 * 0.25, k as f64 * 0.25));
+            }
+        }
+        let cls: Vec<u8> = (0..pts.len()).map(|k| if k < n_ground { 2 } else { 1 }).collect();
+        let attributes = crate::cloud::Attributes { classification: Some(cls), ..Default::default() };
+        PointCloud::from_file_coords("split", pts.iter().map(|p| [p.x, p.y, p.z]), pts.len(), attributes).unwrap()
+    }
+
+    #[test]
+    fn components_say_when_the_goal_cannot_be_reached_and_why() {
+        for gap in [true, false] {
+            let cloud = split_yard(gap);
+            let g = grid(&cloud);
+            let local = |x: f64, y: f64| cloud.to_local(&Point::new(x, y, 0.0));
+            let (a, b) = (local(10.0, 5.0), local(30.0, 5.0));
+            assert_eq!(g.connected(&a, &b), gap, "gap {gap}");
+            assert!(g.connected(&a, &local(15.0, 15.0)));
+            if !gap {
+                let why = g.separation(&a, &b);
+                assert!(why.starts_with("an obstacle") && why.ends_with(" m"), "{why}");
+                let near = g.nearest_reachable(&a, &b).unwrap();
+                assert!(near.x < b.x && (b.x - near.x) > 10.0 && (near.x - local(20.0, 0.0).x).abs() < 1.5, "{near:?}");
+                // The planner is not even started.
+                let params = crate::vehicle::ground_plan::ground_params(&g, 1.0);
+                let t0 = std::time::Instant::now();
+                let r = crate::vehicle::ground_plan::plan_on_ground(&g, a, b, &params, &crate::Control::default());
+                assert!(
+                    matches!(&r, Err(crate::vehicle::ground_plan::GroundPlanError::Unreachable { .. })),
+                    "{:?}",
+                    r.as_ref().err()
+                );
+                assert!(t0.elapsed().as_secs_f64() < 5.0);
+            }
+        }
     }
 
     fn grid(cloud: &PointCloud) -> GroundGrid {
