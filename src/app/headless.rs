@@ -76,7 +76,6 @@ pub fn run_scenario(path: &Path, opts: &RunOptions, csv_name: &str) -> ScenarioR
 pub fn run_loaded(scenario: &Scenario, path: &Path, opts: &RunOptions, csv_name: &str) -> ScenarioReport {
     let t0 = Instant::now();
     let report = ScenarioReport::new(path);
-    let scenario = scenario.clone();
     if let Some(missing) = scenario.cloud_files().into_iter().find(|c| !c.is_file()) {
         let what = if missing.is_dir() { "is a folder, not a cloud file" } else { "no such file" };
         return report.error(format!("{}: cloud {}: {what}", path.display(), missing.display()), t0);
@@ -92,9 +91,9 @@ pub fn run_loaded(scenario: &Scenario, path: &Path, opts: &RunOptions, csv_name:
         ExpectOutcome::Fail => format!("fail {}", scenario.expect.reason.as_str()).trim().to_string(),
     };
     let mut r = if scenario.is_map2d() {
-        run_map2d(&scenario, report, t0)
+        run_map2d(scenario, report, t0)
     } else {
-        run_app(&scenario, csv_name, report, opts, t0)
+        run_app(scenario, csv_name, report, opts, t0)
     };
     r.wall_time_s = t0.elapsed().as_secs_f64();
     r

@@ -46,7 +46,6 @@ pub fn fill_scenario(s: &mut Scenario, opts: &CloudOptions) -> Result<(), CliErr
     opts.units_override()?;
     s.units = opts.units.clone();
     s.crs = opts.crs.clone();
-    s.validate().map_err(CliError::bad)?;
     Ok(())
 }
 
@@ -56,6 +55,7 @@ pub fn scenario_of(opts: &CloudOptions) -> Result<Scenario, CliError> {
     s.vehicle.kind = bto_core::vehicle::VehicleKind::None;
     s.params = Default::default();
     fill_scenario(&mut s, opts)?;
+    s.validate().map_err(CliError::bad)?;
     Ok(s)
 }
 

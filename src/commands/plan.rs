@@ -60,13 +60,14 @@ pub fn scenario_of(args: &PlanArgs, dim: usize) -> Result<Scenario, CliError> {
     fill_plan(&mut s, &args.opts)?;
     if dim == 3 {
         crate::commands::cloud::fill_scenario(&mut s, &args.cloud_opts)?;
-        fill_export(&mut s, &args.mission)?;
+        fill_export(&mut s, &args.mission);
+        s.validate().map_err(CliError::bad)?;
     }
     Ok(s)
 }
 
 /// Fill the scenario's `[export]` from the mission flags.
-pub fn fill_export(s: &mut Scenario, o: &crate::cli::MissionOptions) -> Result<(), CliError> {
+pub fn fill_export(s: &mut Scenario, o: &crate::cli::MissionOptions) {
     let e = &mut s.export;
     if let Some(f) = o.firmware {
         e.firmware = f;
@@ -80,7 +81,6 @@ pub fn fill_export(s: &mut Scenario, o: &crate::cli::MissionOptions) -> Result<(
     if let Some(a) = o.altitude {
         e.altitude = a;
     }
-    s.validate().map_err(CliError::bad)
 }
 
 /// Fill the scenario's planner settings from the flags.

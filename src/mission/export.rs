@@ -294,13 +294,10 @@ pub fn build(p: &Planned<'_>, geo: &Georef, o: &ExportConfig) -> Result<(Mission
     };
     let (hlat, hlon) = ll(&home_local)?;
     let home_alt = cloud.to_file(&home_local).z * vmetres;
-    let (frame, alt_of) = match o.altitude {
-        AltitudeRef::Relative => {
-            (FRAME_RELATIVE, Box::new(move |q: &Point| q.z - home_local.z) as Box<dyn Fn(&Point) -> f64>)
-        }
-        AltitudeRef::Amsl => {
-            (FRAME_GLOBAL, Box::new(move |q: &Point| cloud.to_file(q).z * vmetres) as Box<dyn Fn(&Point) -> f64>)
-        }
+    let frame = if o.altitude == AltitudeRef::Amsl { FRAME_GLOBAL } else { FRAME_RELATIVE };
+    let alt_of = |q: &Point| match o.altitude {
+        AltitudeRef::Relative => q.z - home_local.z,
+        AltitudeRef::Amsl => cloud.to_file(q).z * vmetres,
     };
     let mut items = Vec::new();
     if flying {

@@ -54,18 +54,16 @@ impl GeoCrs {
 
     /// The system a cloud's records name: `Ok(None)` when they name none.
     pub fn of_projection(p: &Projection) -> Result<Option<Self>, GeoError> {
-        if let Some(keys) = p.record(Projection::GEOTIFF_KEYS) {
-            return Self::of_geotiff(keys);
+        if p.record(Projection::GEOTIFF_KEYS).is_some() {
+            return Self::of_geotiff(&p.geotiff_entries());
         }
         let Some(wkt) = p.wkt_text() else { return Ok(None) };
         Ok(wkt_codes(&wkt))
     }
 
-    fn of_geotiff(keys: &[u8]) -> Result<Option<Self>, GeoError> {
-        let w: Vec<u16> = keys.chunks_exact(2).map(|c| u16::from_le_bytes([c[0], c[1]])).collect();
+    fn of_geotiff(entries: &[[u16; 4]]) -> Result<Option<Self>, GeoError> {
         let (mut projected, mut vertical, mut transform) = (None, None, None);
-        // Header (4 values), then (key, location, count, value) per key.
-        for e in w.get(4..).unwrap_or(&[]).chunks_exact(4) {
+        for e in entries {
             match (e[0], e[1]) {
                 (3072, 0) => projected = Some(e[3]),
                 (4096, 0) => vertical = Some(e[3]).filter(|v| *v != 32767 && *v != 0),
@@ -110,14 +108,7 @@ fn transform_name(code: Option<u16>) -> String {
 /// The EPSG codes a WKT text names: a compound system's parts, or the
 /// outermost code.
 fn wkt_codes(wkt: &str) -> Option<GeoCrs> {
-    let codes: Vec<u16> = [r#"AUTHORITY["EPSG",""#, r#"ID["EPSG","#]
-        .iter()
-        .flat_map(|tag| wkt.match_indices(tag).map(move |(i, _)| i + tag.len()))
-        .filter_map(|i| {
-            let d: String = wkt[i..].trim_start_matches('"').chars().take_while(char::is_ascii_digit).collect();
-            d.parse().ok()
-        })
-        .collect();
+    let codes: Vec<u16> = crate::cloud::wkt_epsg_codes(wkt).into_iter().filter_map(|c| u16::try_from(c).ok()).collect();
     let last = *codes.last()?;
     if let Some(&(_, h, v)) = COMPOUND.iter().find(|c| c.0 == last) {
         return Some(GeoCrs { horizontal: h, vertical: Some(v) });
@@ -207,32 +198,32 @@ impl Georef {
     }
 }
 
-/// The projection alone, without a datum shift: geographic coordinates on
-/// the system's own ellipsoid → projected (as the EPSG guidance examples
-/// give them).
-pub fn project_on_own_ellipsoid(definition: &str, lat: f64, lon: f64) -> Result<(f64, f64), String> {
-    let own: Vec<&str> = definition
-        .split_whitespace()
-        .filter(|t| !t.starts_with("+towgs84") && !t.starts_with("+nadgrids"))
-        .map(|t| match t {
-            "+datum=NAD27" => "+ellps=clrk66",
-            "+datum=NAD83" => "+ellps=GRS80",
-            "+datum=WGS84" => "+ellps=WGS84",
-            "+datum=OSGB36" => "+ellps=airy",
-            other => other,
-        })
-        .collect();
-    let ellps = own.iter().find(|t| t.starts_with("+ellps=")).ok_or("no ellipsoid")?;
-    let proj = Proj::from_proj_string(&own.join(" ")).map_err(|e| e.to_string())?;
-    let geo = Proj::from_proj_string(&format!("+proj=longlat {ellps} +no_defs")).map_err(|e| e.to_string())?;
-    let mut p = (lon.to_radians(), lat.to_radians(), 0.0);
-    proj4rs::transform::transform(&geo, &proj, &mut p).map_err(|e| e.to_string())?;
-    Ok((p.0, p.1))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The projection alone, without a datum shift: geographic coordinates on
+    /// the system's own ellipsoid → projected (as the EPSG guidance examples
+    /// give them).
+    pub fn project_on_own_ellipsoid(definition: &str, lat: f64, lon: f64) -> Result<(f64, f64), String> {
+        let own: Vec<&str> = definition
+            .split_whitespace()
+            .filter(|t| !t.starts_with("+towgs84") && !t.starts_with("+nadgrids"))
+            .map(|t| match t {
+                "+datum=NAD27" => "+ellps=clrk66",
+                "+datum=NAD83" => "+ellps=GRS80",
+                "+datum=WGS84" => "+ellps=WGS84",
+                "+datum=OSGB36" => "+ellps=airy",
+                other => other,
+            })
+            .collect();
+        let ellps = own.iter().find(|t| t.starts_with("+ellps=")).ok_or("no ellipsoid")?;
+        let proj = Proj::from_proj_string(&own.join(" ")).map_err(|e| e.to_string())?;
+        let geo = Proj::from_proj_string(&format!("+proj=longlat {ellps} +no_defs")).map_err(|e| e.to_string())?;
+        let mut p = (lon.to_radians(), lat.to_radians(), 0.0);
+        proj4rs::transform::transform(&geo, &proj, &mut p).map_err(|e| e.to_string())?;
+        Ok((p.0, p.1))
+    }
 
     fn dms(d: f64, m: f64, s: f64) -> f64 {
         d.signum() * (d.abs() + m / 60.0 + s / 3600.0)

@@ -494,9 +494,7 @@ fn request_scene(
     let current =
         jobs.scene_options.as_ref() == Some(&key) && (planning.scene.is_some() || jobs.task.is_some() || failed_here);
     if current {
-        if jobs.pending.is_some() {
-            jobs.pending = None;
-        }
+        jobs.pending = None;
         return;
     }
     let now = std::time::Instant::now();

@@ -61,20 +61,17 @@ pub fn crs_of_file(path: &Path) -> Result<Option<Crs>, CloudError> {
 /// The coordinate system named by a cloud's records (as [`crs_of_file`]):
 /// `EPSG:n` from GeoTIFF keys, else the WKT text.
 pub fn crs_of_projection(p: &Projection) -> Option<Crs> {
-    if let Some(keys) = p.record(Projection::GEOTIFF_KEYS) {
-        let w: Vec<u16> = keys.chunks_exact(2).map(|c| u16::from_le_bytes([c[0], c[1]])).collect();
-        // Header (4 values), then (key, location, count, value) per key.
-        for e in w.get(4..).unwrap_or(&[]).chunks_exact(4) {
+    if p.record(Projection::GEOTIFF_KEYS).is_some() {
+        let entries = p.geotiff_entries();
+        for e in &entries {
             if (e[0] == 3072 || e[0] == 2048) && e[1] == 0 && e[3] != 0 && e[3] != 32767 {
                 return Some(Crs(format!("EPSG:{}", e[3])));
             }
         }
         // A user-defined system: its keys, less the units (tiles of one
         // system in different units merge after conversion).
-        let named: Vec<String> = w
-            .get(4..)
-            .unwrap_or(&[])
-            .chunks_exact(4)
+        let named: Vec<String> = entries
+            .iter()
             .filter(|e| ![3076, 3077, 4099].contains(&e[0]))
             .map(|e| format!("{}={}", e[0], e[3]))
             .collect();
@@ -94,16 +91,9 @@ pub(crate) fn crs_of_vlrs(vlrs: &[RawVlr]) -> Option<Crs> {
     crs_of_projection(&super::las_io::projection_of(vlrs))
 }
 
-/// The outermost EPSG code of a WKT 1 (`AUTHORITY["EPSG","28992"]`, the
-/// last one) or WKT 2 (`ID["EPSG",28992]`) text.
+/// The outermost EPSG code of a WKT 1 or WKT 2 text (its last one).
 fn wkt_epsg(wkt: &str) -> Option<u32> {
-    let after = [r#"AUTHORITY["EPSG",""#, r#"ID["EPSG","#]
-        .iter()
-        .filter_map(|tag| wkt.rfind(tag).map(|i| (i, &wkt[i + tag.len()..])))
-        .max_by_key(|(i, _)| *i)?
-        .1;
-    let digits: String = after.trim_start_matches('"').chars().take_while(char::is_ascii_digit).collect();
-    digits.parse().ok()
+    super::projection::wkt_epsg_codes(wkt).last().copied()
 }
 
 #[cfg(test)]

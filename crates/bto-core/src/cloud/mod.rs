@@ -28,6 +28,7 @@ pub use las_io::{read_las, write_las_points};
 pub use ply_io::{read_ply, write_ply_cloud, write_ply_polyline};
 pub use point_cloud::{Attributes, CloudError, MAX_LOCAL, PointCloud, ProgressFn};
 pub use projection::Projection;
+pub(crate) use projection::wkt_epsg_codes;
 pub use tiles::{expand_cloud_paths, load_tiles, load_tiles_in};
 pub use units::{FileCoords, Frame, LinearUnit, UnitSource, Units, UnitsOverride};
 

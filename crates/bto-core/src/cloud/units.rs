@@ -337,7 +337,6 @@ impl From<[f64; 3]> for FileCoords {
 /// The units GeoTIFF keys state (`keys`: the GeoKeyDirectory VLR 34735,
 /// `doubles`: the GeoDoubleParams VLR 34736), or `None` if they state none.
 pub fn units_of_geotiff(keys: &[u8], doubles: Option<&[u8]>) -> Option<Units> {
-    let w: Vec<u16> = keys.chunks_exact(2).map(|c| u16::from_le_bytes([c[0], c[1]])).collect();
     let double_at = |i: usize| -> Option<f64> {
         let d = doubles?;
         let b = d.get(8 * i..8 * i + 8)?;
@@ -346,8 +345,7 @@ pub fn units_of_geotiff(keys: &[u8], doubles: Option<&[u8]>) -> Option<Units> {
     let mut linear: Option<u16> = None;
     let mut linear_size: Option<f64> = None;
     let mut vertical: Option<u16> = None;
-    // Header (4 values), then (key, location, count, value) per key.
-    for e in w.get(4..).unwrap_or(&[]).chunks_exact(4) {
+    for e in super::projection::geotiff_entries(keys) {
         match (e[0], e[1]) {
             (3076, 0) => linear = Some(e[3]),
             (3077, 34736) => linear_size = double_at(usize::from(e[3])),

@@ -115,35 +115,61 @@ pub fn decimate(
     strict: &dyn Fn(&Point, &Point) -> bool,
     clear: &dyn Fn(&Point, &Point) -> bool,
 ) -> Decimated {
-    let keep = decimate_points(path, o, strict, clear);
-    let pts: Vec<Point> = keep.iter().map(|&k| path[k]).collect();
+    let mut keep = farthest_legs(path, strict, clear);
     let mut acceptance = vec![o.acceptance; keep.len()];
-    for _ in 0..8 * keep.len() {
-        let corner = route_problems(&pts, &acceptance, clear).into_iter().find_map(|p| match p {
-            RouteProblem::Corner { at } => Some(at),
-            RouteProblem::Leg { .. } => None,
-        });
-        let Some(at) = corner else { break };
-        let r = &mut acceptance[at];
-        if *r <= MIN_ACCEPTANCE {
+    // Corners the autopilot would cut into an obstacle: keep more of the
+    // path's points around them until they clear, up to the first corner
+    // where nothing is left to add. A change at `at` also moves the corner
+    // before it, so the search resumes there.
+    let mut from = 1;
+    loop {
+        let pts: Vec<Point> = keep.iter().map(|&k| path[k]).collect();
+        let Some(at) = first_bad_corner(&pts, &acceptance, clear, from) else { break };
+        let before = added_between(&mut keep, &mut acceptance, at - 1, o.acceptance);
+        let after = added_between(&mut keep, &mut acceptance, at + usize::from(before), o.acceptance);
+        if !(before || after) {
             break;
         }
-        *r = (*r / 2.0).max(MIN_ACCEPTANCE);
+        from = at.saturating_sub(1).max(1);
+    }
+    // Where that is not enough: a smaller acceptance radius (radii only
+    // shrink, so this ends).
+    let pts: Vec<Point> = keep.iter().map(|&k| path[k]).collect();
+    let mut from = 1;
+    while let Some(at) = first_bad_corner(&pts, &acceptance, clear, from) {
+        if acceptance[at] <= MIN_ACCEPTANCE {
+            from = at + 1;
+            continue;
+        }
+        acceptance[at] = (acceptance[at] / 2.0).max(MIN_ACCEPTANCE);
+        from = at.saturating_sub(1).max(1);
     }
     Decimated { keep, acceptance }
 }
 
-fn decimate_points(
+/// The first waypoint from `from` on whose cut corner (the flown leg from
+/// its switch point) fails `clear`.
+fn first_bad_corner(
+    waypoints: &[Point],
+    acceptance: &[f64],
+    clear: &dyn Fn(&Point, &Point) -> bool,
+    from: usize,
+) -> Option<usize> {
+    let route = flown_route(waypoints, acceptance);
+    (from.max(1)..route.len().saturating_sub(1))
+        .find(|&k| (route[k + 1] - route[k]).norm() > 1e-9 && !clear(&route[k], &route[k + 1]))
+}
+
+/// Greedy: from each kept point, the farthest point reachable by one leg
+/// that passes `strict` (or, when not even two steps do, `clear`).
+fn farthest_legs(
     path: &[Point],
-    o: &WaypointOptions,
     strict: &dyn Fn(&Point, &Point) -> bool,
     clear: &dyn Fn(&Point, &Point) -> bool,
 ) -> Vec<usize> {
     if path.len() <= 2 {
         return (0..path.len()).collect();
     }
-    // Greedy: from each kept point, the farthest point reachable by one
-    // clear leg (extending while the leg stays clear).
     let mut keep = vec![0usize];
     let mut i = 0;
     while i + 1 < path.len() {
@@ -159,32 +185,18 @@ fn decimate_points(
         keep.push(j);
         i = j;
     }
-    // Corners the autopilot would cut into an obstacle: keep more points
-    // around them until they clear (or nothing is left to add).
-    for _ in 0..path.len() {
-        let pts: Vec<Point> = keep.iter().map(|&k| path[k]).collect();
-        let corner = route_problems(&pts, &vec![o.acceptance; pts.len()], clear).into_iter().find_map(|p| match p {
-            RouteProblem::Corner { at } => Some(at),
-            RouteProblem::Leg { .. } => None,
-        });
-        let Some(at) = corner else { break };
-        let before = added_between(&mut keep, at - 1);
-        let after = added_between(&mut keep, at + usize::from(before));
-        if !(before || after) {
-            break;
-        }
-    }
     keep
 }
 
-/// Put the path point halfway between kept points `k` and `k + 1` back in;
-/// `false` when they are neighbours on the path.
-fn added_between(keep: &mut Vec<usize>, k: usize) -> bool {
+/// Put the path point halfway between kept points `k` and `k + 1` back in
+/// (with acceptance radius `r`); `false` when they are neighbours on the path.
+fn added_between(keep: &mut Vec<usize>, acceptance: &mut Vec<f64>, k: usize, r: f64) -> bool {
     let (a, b) = (keep[k], keep[k + 1]);
     if b - a < 2 {
         return false;
     }
     keep.insert(k + 1, (a + b) / 2);
+    acceptance.insert(k + 1, r);
     true
 }
 
