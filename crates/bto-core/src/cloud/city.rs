@@ -36,7 +36,18 @@ pub struct CityParams {
     pub seed: u64,
     /// File coordinates of the local origin (large, like a real CRS).
     pub origin: [f64; 3],
+    /// Pavements this much higher than the road (kerbs), 0 = none: the
+    /// blocks and a pavement of [`PAVEMENT`] around them are raised, the
+    /// road is the rest of each street, m.
+    pub kerb_height: f64,
+    /// Normal noise on the ground's heights (σ), m.
+    pub ground_noise: f64,
+    /// Block (2, 2) holds a building around a closed courtyard.
+    pub courtyard: bool,
 }
+
+/// Width of the raised pavement along each block, m.
+pub const PAVEMENT: f64 = 2.5;
 
 impl Default for CityParams {
     fn default() -> Self {
@@ -50,6 +61,9 @@ impl Default for CityParams {
             tower_height: 60.0,
             seed: 1,
             origin: [100_000.0, 400_000.0, 0.0],
+            kerb_height: 0.0,
+            ground_noise: 0.0,
+            courtyard: false,
         }
     }
 }
@@ -72,6 +86,8 @@ pub struct CityLayout {
     /// x range, y range and clear height of the covered passage.
     pub tunnel: ([f64; 2], [f64; 2], f64),
     pub trees: Vec<[f64; 3]>,
+    /// The closed courtyard's x and y ranges, when there is one.
+    pub courtyard: Option<([f64; 2], [f64; 2])>,
 }
 
 struct Sampler {
@@ -94,6 +110,13 @@ impl Sampler {
                 self.class.push(class);
             }
         }
+    }
+
+    /// A standard normal draw (Box–Muller).
+    fn normal(&mut self) -> f64 {
+        let u1: f64 = self.rng.random_range(1e-12..1.0);
+        let u2: f64 = self.rng.random();
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
     }
 
     fn roof(&mut self, b: &Building, spacing: f64, class: u8) {
@@ -152,6 +175,7 @@ pub fn generate(p: &CityParams) -> (PointCloud, CityLayout) {
     let mut buildings = Vec::new();
     let mut decks = Vec::new();
     let mut park_blocks = Vec::new();
+    let mut courtyard = None;
     // Tower.
     let (lo, hi) = block(1, 1);
     let tower = Building { min: lo, max: hi, height: p.tower_height };
@@ -177,7 +201,21 @@ pub fn generate(p: &CityParams) -> (PointCloud, CityLayout) {
                 continue;
             }
             let (lo, hi) = block(i, j);
-            if (i, j) == (0, 1) || rng.random::<f64>() < 0.2 {
+            if (i, j) == (2, 2) && p.courtyard {
+                // Drawn as any block would be (the others stay the same),
+                // then a ring of four wings around a 16 m courtyard.
+                if rng.random::<f64>() >= 0.2 {
+                    let _: f64 = rng.random_range(8.0..30.0);
+                }
+                let h = 15.0;
+                let (a, b) = ([lo[0] + 2.0, lo[1] + 2.0], [hi[0] - 2.0, hi[1] - 2.0]);
+                let (c0, c1) = ([lo[0] + 12.0, lo[1] + 12.0], [hi[0] - 12.0, hi[1] - 12.0]);
+                buildings.push(Building { min: a, max: [b[0], c0[1]], height: h });
+                buildings.push(Building { min: [a[0], c1[1]], max: b, height: h });
+                buildings.push(Building { min: [a[0], c0[1]], max: [c0[0], c1[1]], height: h });
+                buildings.push(Building { min: [c1[0], c0[1]], max: [b[0], c1[1]], height: h });
+                courtyard = Some(([c0[0], c1[0]], [c0[1], c1[1]]));
+            } else if (i, j) == (0, 1) || rng.random::<f64>() < 0.2 {
                 park_blocks.push((lo, hi));
             } else {
                 let h = rng.random_range(8.0..30.0f64).round();
@@ -194,6 +232,14 @@ pub fn generate(p: &CityParams) -> (PointCloud, CityLayout) {
     let covered = |x: f64, y: f64| {
         buildings.iter().chain(&decks).any(|b| x >= b.min[0] && x < b.max[0] && y >= b.min[1] && y < b.max[1])
     };
+    // Within a block or its pavement (everywhere when there are no kerbs).
+    let pavement = |x: f64, y: f64| {
+        let near = |v: f64| {
+            let r = (v - STREET).rem_euclid(PITCH);
+            !(BLOCK + PAVEMENT..=PITCH - PAVEMENT).contains(&r)
+        };
+        p.kerb_height > 0.0 && near(x) && near(y)
+    };
     let tile = 4.0;
     let (ntx, nty) = ((size[0] / tile).ceil() as usize, (size[1] / tile).ceil() as usize);
     for i in 0..ntx {
@@ -202,13 +248,16 @@ pub fn generate(p: &CityParams) -> (PointCloud, CityLayout) {
             let (tw, th) = ((size[0] - x0).min(tile), (size[1] - y0).min(tile));
             let start = s.xyz.len();
             s.rect(Point::new(x0, y0, 0.0), Point::new(tw, 0.0, 0.0), Point::new(0.0, th, 0.0), p.spacing, 2);
-            // Drop the samples that fall under a roof.
+            // Drop the samples that fall under a roof; raise the pavements.
             let mut k = start;
             while k < s.xyz.len() {
-                if covered(s.xyz[k][0], s.xyz[k][1]) {
+                let [x, y, _] = s.xyz[k];
+                if covered(x, y) {
                     s.xyz.swap_remove(k);
                     s.class.swap_remove(k);
                 } else {
+                    let noise = if p.ground_noise > 0.0 { p.ground_noise * s.normal() } else { 0.0 };
+                    s.xyz[k][2] = if pavement(x, y) { p.kerb_height } else { 0.0 } + noise;
                     k += 1;
                 }
             }
@@ -266,6 +315,9 @@ pub fn generate(p: &CityParams) -> (PointCloud, CityLayout) {
             tunnel.2 + p.origin[2] - cloud.origin[2],
         ),
         trees: trees.iter().map(|t| [t[0] + shift[0], t[1] + shift[1], t[2] + p.origin[2] - cloud.origin[2]]).collect(),
+        courtyard: courtyard.map(|(x, y): ([f64; 2], [f64; 2])| {
+            ([x[0] + shift[0], x[1] + shift[0]], [y[0] + shift[1], y[1] + shift[1]])
+        }),
     };
     (cloud, layout)
 }

@@ -70,26 +70,32 @@ impl GroundPlanError {
     }
 }
 
-/// The ground grid for a rover in a scene: cells of a quarter metre (at
-/// most 4 M cells), obstacles between the rover's step height and its
-/// height, inflated by its half-width plus `margin`.
+/// The ground grid for a rover in a scene (see [`rover_ground_params`]).
 pub fn ground_grid(
     cloud: &PointCloud,
     scene: &Scene,
     rover: &RoverParams,
     margin: f64,
 ) -> Result<GroundGrid, GroundError> {
+    GroundGrid::build(cloud, &scene.surface, &rover_ground_params(cloud, rover, margin))
+}
+
+/// The ground-grid settings for a rover on a cloud: cells of a quarter
+/// metre (at most 4 M cells); obstacles and kerbs above the step it
+/// climbs; slope and roughness over its footprint; blocked cells widened by
+/// its half-width plus `margin`.
+pub fn rover_ground_params(cloud: &PointCloud, rover: &RoverParams, margin: f64) -> GroundParams {
     let b = cloud.local_bounds();
     let area = (b.max[0] - b.min[0]).max(1.0) * (b.max[1] - b.min[1]).max(1.0);
-    let cell = 0.25f64.max((area / 4.0e6).sqrt());
-    let p = GroundParams {
-        cell,
-        step_height: rover.step_height,
+    GroundParams {
+        cell: 0.25f64.max((area / 4.0e6).sqrt()),
+        step_height: rover.climb_height(),
         vehicle_height: rover.height,
         max_slope_deg: rover.max_slope_deg,
         inflate: rover.half_width() + margin,
-    };
-    GroundGrid::build(cloud, &scene.surface, &p)
+        max_gap: rover.max_gap,
+        footprint: rover.footprint(),
+    }
 }
 
 /// Pipeline parameters for the ground: the scene's step (at least four

@@ -38,9 +38,17 @@ pub struct RoverParams {
     pub friction_slip: f64,
     /// Steepest drivable slope, degrees.
     pub max_slope_deg: f64,
-    /// Highest kerb or step the wheels climb, m.
-    pub step_height: f64,
+    /// Highest kerb or step the wheels climb, m; absent: three quarters of
+    /// the wheel radius ([`RoverParams::climb_height`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub step_height: Option<f64>,
+    /// Holes in the scan's ground up to this wide are interpolated and
+    /// driven over; wider ones (canals, the edge of the scan) are not, m.
+    pub max_gap: f64,
 }
+
+/// The share of its wheel radius a rover climbs by default.
+pub const CLIMB_PER_WHEEL_RADIUS: f64 = 0.75;
 
 impl Default for RoverParams {
     fn default() -> Self {
@@ -60,12 +68,26 @@ impl Default for RoverParams {
             suspension_damping: 4.0,
             friction_slip: 1.5,
             max_slope_deg: 15.0,
-            step_height: 0.1,
+            step_height: None,
+            max_gap: 4.0,
         }
     }
 }
 
 impl RoverParams {
+    /// The highest step the wheels climb: `step_height`, or three quarters
+    /// of the wheel radius (a wheel driven against a kerb climbs a little
+    /// less than its radius), m.
+    pub fn climb_height(&self) -> f64 {
+        self.step_height.unwrap_or(CLIMB_PER_WHEEL_RADIUS * self.wheel_radius)
+    }
+
+    /// The side of the square the ground's slope and roughness are judged
+    /// over: the wheelbase or the track, whichever is longer, m.
+    pub fn footprint(&self) -> f64 {
+        self.wheelbase.max(self.width)
+    }
+
     pub fn half_width(&self) -> f64 {
         0.5 * self.width
     }
@@ -97,9 +119,12 @@ impl RoverParams {
             ("suspension_damping", self.suspension_damping),
             ("friction_slip", self.friction_slip),
             ("max_slope_deg", self.max_slope_deg),
-            ("step_height", self.step_height),
+            ("step_height", self.climb_height()),
         ] {
             ParamError::positive(what, v)?;
+        }
+        if !(self.max_gap.is_finite() && self.max_gap >= 0.0) {
+            return Err(ParamError::OutOfRange { field: "max_gap", min: 0.0, max: f64::INFINITY, value: self.max_gap });
         }
         if self.max_steer_deg >= 80.0 {
             return Err(ParamError::OutOfRange {

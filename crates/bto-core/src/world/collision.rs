@@ -128,11 +128,15 @@ pub enum Blocked {
     Water = 3,
     NoGround = 4,
     Steep = 5,
+    Step = 6,
+    Rough = 7,
 }
 
 impl Blocked {
-    pub(super) fn from_code(c: u8) -> Option<Self> {
-        [Self::Obstacle, Self::Building, Self::Water, Self::NoGround, Self::Steep].into_iter().find(|b| *b as u8 == c)
+    pub const ALL: [Blocked; 7] =
+        [Self::Obstacle, Self::Building, Self::Water, Self::NoGround, Self::Steep, Self::Step, Self::Rough];
+    pub fn from_code(c: u8) -> Option<Self> {
+        Self::ALL.into_iter().find(|b| *b as u8 == c)
     }
     pub fn describe(self) -> &'static str {
         match self {
@@ -141,6 +145,8 @@ impl Blocked {
             Blocked::Water => "water",
             Blocked::NoGround => "no ground in the scan (a canal or a gap)",
             Blocked::Steep => "terrain steeper than the rover's slope limit",
+            Blocked::Step => "a step (kerb) higher than the rover climbs",
+            Blocked::Rough => "ground rougher than the rover's wheels climb",
         }
     }
 }

@@ -1,36 +1,50 @@
 //! Drivable ground for a rover: a 2D occupancy grid derived from the cloud
-//! and its terrain model, in metres, behind the same [`CollisionWorld`]
-//! trait (so BTO-RRT and the three optimisation steps run on it unchanged).
+//! and its terrain (see [`super::terrain`]), in metres, behind the same
+//! [`CollisionWorld`] trait (so BTO-RRT and the three optimisation steps
+//! run on it unchanged).
 //!
 //! A cell is blocked when
-//! - points lie between `step_height` above the ground and the rover's
-//!   height (walls, cars, bollards, low branches),
-//! - the terrain is steeper than the rover's slope limit,
-//! - there is no ground to drive on: water (class 9), or no point at all in
-//!   the cell and its neighbours (canals leave such gaps in airborne scans).
+//! - it lies under a roof (airborne scans barely see walls),
+//! - a return that is not ground stands above the terrain's plane by more
+//!   than the rover climbs and less than its height (walls, cars, bollards,
+//!   low branches); ground returns never block by themselves,
+//! - there is no ground to drive on: water, or a gap in the scan wider than
+//!   the maximum gap (canals, the edge of the scan),
+//! - one of its edges has a step (a kerb) higher than the rover climbs,
+//! - the plane over the rover's footprint is steeper than its slope limit,
+//!   or the ground about it rougher (RMS) than the step it climbs.
 //!
 //! The blocked cells are then widened by the rover's half-width plus a
-//! margin, so that the planned centre line leaves room for the chassis.
+//! margin, so that the planned centre line leaves room for the chassis, and
+//! the free cells are labelled in connected components, so that a goal the
+//! rover cannot reach is known before any search.
 
 use super::collision::{CollisionWorld, Invalid};
 use super::grid::GridWorld;
 use super::surface::SurfaceModel;
+use super::terrain::{self, Cells, GroundSource, Role, TerrainParams};
 use crate::cloud::PointCloud;
 use crate::geom::{Aabb, Point};
 
-pub const CLASS_WATER: u8 = 9;
+pub use super::terrain::CLASS_WATER;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GroundParams {
     /// Cell size, m.
     pub cell: f64,
-    /// Obstacles start this far above the ground, m.
+    /// The highest step the wheels climb: obstacles start this far above
+    /// the terrain, and higher kerbs block, m.
     pub step_height: f64,
     /// ... and end at the vehicle's height, m.
     pub vehicle_height: f64,
     pub max_slope_deg: f64,
     /// Widening of the blocked cells: half-width + margin, m.
     pub inflate: f64,
+    /// Holes in the scan up to this wide are interpolated, m.
+    pub max_gap: f64,
+    /// Slope and roughness are judged over a square of this side (the
+    /// rover's wheelbase or track, whichever is longer), m.
+    pub footprint: f64,
 }
 
 pub use super::collision::Blocked;
@@ -74,7 +88,18 @@ pub struct GroundStats {
     pub slope: usize,
     pub water: usize,
     pub no_data: usize,
+    /// Kerbs and other steps higher than the rover climbs.
+    pub step: usize,
+    pub rough: usize,
     pub blocked_after_inflation: usize,
+    /// Cells whose ground was interpolated (hidden, or a narrow hole).
+    pub filled: usize,
+    /// The street area: cells with ground returns, not under a roof...
+    pub street_cells: usize,
+    /// ... and those of them the planner may use.
+    pub street_drivable: usize,
+    /// Drivable connected components.
+    pub components: usize,
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -98,11 +123,17 @@ pub struct GroundGrid {
     pub blocked: Vec<bool>,
     /// Why each cell is blocked (see [`Blocked`]), 0 when it is not.
     reason: Vec<u8>,
+    /// The largest step at each cell's edges, m.
+    step: Vec<f32>,
+    /// The step the rover climbs, m.
+    climb: f64,
     /// The inflated grid the planner uses, in cell units.
     grid: GridWorld,
     /// Connected drivable component of each cell (8-neighbour, on the
     /// inflated grid), 0 for blocked cells.
     component: Vec<u32>,
+    /// The ground came from a ground filter (the cloud has no ground class).
+    pub ground_filtered: bool,
     pub stats: GroundStats,
 }
 
@@ -119,8 +150,11 @@ impl GroundGrid {
         pos("step height", p.step_height)?;
         pos("vehicle height", p.vehicle_height)?;
         pos("max slope", p.max_slope_deg)?;
-        if !(p.inflate.is_finite() && p.inflate >= 0.0) {
-            return Err(GroundError::BadSetting(format!("inflation must be ≥ 0, got {}", p.inflate)));
+        pos("footprint", p.footprint)?;
+        for (what, v) in [("inflation", p.inflate), ("maximum gap", p.max_gap)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(GroundError::BadSetting(format!("{what} must be ≥ 0, got {v}")));
+            }
         }
         if p.vehicle_height <= p.step_height {
             return Err(GroundError::BadSetting("the vehicle height must exceed the step height".into()));
@@ -131,69 +165,56 @@ impl GroundGrid {
         if nx.saturating_mul(ny) > 50_000_000 {
             return Err(GroundError::TooLarge(nx.saturating_mul(ny)));
         }
-        let origin = [b.min[0], b.min[1]];
+        let cells = Cells { origin: [b.min[0], b.min[1]], cell: p.cell, nx, ny };
         let n = nx * ny;
-        let centre =
-            |c: usize| (origin[0] + ((c % nx) as f64 + 0.5) * p.cell, origin[1] + ((c / nx) as f64 + 0.5) * p.cell);
-        let ground: Vec<f32> = (0..n)
-            .map(|c| {
-                let (x, y) = centre(c);
-                surface.ground_at(x, y) as f32
-            })
-            .collect();
+        let (roles, filtered) = terrain::roles(cloud, surface);
+        let tp = TerrainParams { max_gap: p.max_gap, footprint: p.footprint };
+        let t = terrain::estimate(cloud, surface, (&roles, filtered), &cells, &tp);
+        // Returns other than ground and water that stand above the terrain
+        // by more than the rover climbs and less than its height.
         let mut obstacle = vec![false; n];
-        let mut water = vec![false; n];
-        let mut has_data = vec![false; n];
-        let class = cloud.attributes.classification.as_deref();
-        for (i, q) in cloud.points.iter().enumerate() {
-            let cx = ((q[0] as f64 - origin[0]) / p.cell).floor();
-            let cy = ((q[1] as f64 - origin[1]) / p.cell).floor();
-            if cx < 0.0 || cy < 0.0 || cx >= nx as f64 || cy >= ny as f64 {
+        for (q, role) in cloud.points.iter().zip(&roles) {
+            if matches!(role, Role::Ground | Role::Water) {
                 continue;
             }
-            let c = cy as usize * nx + cx as usize;
-            has_data[c] = true;
-            if class.is_some_and(|k| k[i] == CLASS_WATER) {
-                water[c] = true;
-                continue;
-            }
-            let h = q[2] as f64 - ground[c] as f64;
+            let (x, y) = (q[0] as f64, q[1] as f64);
+            let Some(c) = cells.index(x, y) else { continue };
+            let h = q[2] as f64 - t.plane_at(&cells, c, x, y).max(t.ground[c] as f64);
             if h > p.step_height && h < p.vehicle_height {
                 obstacle[c] = true;
             }
         }
-        // Small holes in the coverage are not gaps in the ground.
-        let data = dilate(&has_data, nx, ny, 1);
-        let max_grad = p.max_slope_deg.to_radians().tan();
-        let mut stats = GroundStats { cells: n, ..Default::default() };
+        let max_grad = p.max_slope_deg.to_radians().tan() as f32;
+        let mut stats = GroundStats { cells: n, filled: t.filled, ..Default::default() };
         let mut blocked = vec![false; n];
         let mut reason = vec![0u8; n];
+        let mut street = vec![false; n];
         for c in 0..n {
-            let (ix, iy) = (c % nx, c / nx);
-            let g = |x: usize, y: usize| ground[y * nx + x] as f64;
-            let (x0, x1) = (ix.saturating_sub(1), (ix + 1).min(nx - 1));
-            let (y0, y1) = (iy.saturating_sub(1), (iy + 1).min(ny - 1));
-            let gx = if x1 > x0 { (g(x1, iy) - g(x0, iy)) / ((x1 - x0) as f64 * p.cell) } else { 0.0 };
-            let gy = if y1 > y0 { (g(ix, y1) - g(ix, y0)) / ((y1 - y0) as f64 * p.cell) } else { 0.0 };
-            let steep = gx.hypot(gy) > max_grad;
-            let (x, y) = centre(c);
-            // Airborne scans barely see walls: roofs block the cells under them.
+            let (x, y) = cells.centre(c);
             let building = surface.cell_of(x, y).is_some_and(|k| !surface.roof[k].is_nan());
+            street[c] = !building && t.source[c] == GroundSource::Returns;
+            let [gx, gy] = t.gradient[c];
             let why = if building {
                 stats.building += 1;
                 Some(Blocked::Building)
             } else if obstacle[c] {
                 stats.obstacle += 1;
                 Some(Blocked::Obstacle)
-            } else if water[c] {
+            } else if t.source[c] == GroundSource::Water {
                 stats.water += 1;
                 Some(Blocked::Water)
-            } else if !data[c] {
+            } else if t.source[c] == GroundSource::Gap {
                 stats.no_data += 1;
                 Some(Blocked::NoGround)
-            } else if steep {
+            } else if t.step[c] as f64 > p.step_height {
+                stats.step += 1;
+                Some(Blocked::Step)
+            } else if gx.hypot(gy) > max_grad {
                 stats.slope += 1;
                 Some(Blocked::Steep)
+            } else if t.roughness[c] as f64 > p.step_height {
+                stats.rough += 1;
+                Some(Blocked::Rough)
             } else {
                 None
             };
@@ -203,9 +224,44 @@ impl GroundGrid {
         let r = (p.inflate / p.cell).ceil() as i64;
         let inflated = dilate_disc(&blocked, nx, ny, r, p.inflate / p.cell);
         stats.blocked_after_inflation = inflated.iter().filter(|b| **b).count();
+        stats.street_cells = street.iter().filter(|s| **s).count();
+        stats.street_drivable = (0..n).filter(|&c| street[c] && !inflated[c]).count();
         let component = label_components(&inflated, nx, ny);
+        stats.components = component.iter().copied().max().unwrap_or(0) as usize;
         let grid = GridWorld::from_cells(nx, ny, inflated).expect("sizes match and are non-zero");
-        Ok(Self { origin, cell: p.cell, nx, ny, ground, blocked, reason, grid, component, stats })
+        Ok(Self {
+            origin: cells.origin,
+            cell: p.cell,
+            nx,
+            ny,
+            ground: t.ground,
+            blocked,
+            reason,
+            step: t.step,
+            climb: p.step_height,
+            grid,
+            component,
+            ground_filtered: filtered,
+            stats,
+        })
+    }
+
+    /// The drivable share of the street area (cells with ground returns,
+    /// not under a roof).
+    pub fn street_drivable_fraction(&self) -> f64 {
+        self.stats.street_drivable as f64 / self.stats.street_cells.max(1) as f64
+    }
+
+    /// Why each cell is blocked before inflation ([`Blocked`]; `None`
+    /// free or blocked only by the rover's width), row by row from the
+    /// origin, for drawing.
+    pub fn cell_reason(&self, c: usize) -> Option<Blocked> {
+        Blocked::from_code(self.reason[c])
+    }
+
+    /// The drivable component of cell `c` (0: not drivable).
+    pub fn cell_component(&self, c: usize) -> u32 {
+        self.component[c]
     }
 
     fn cell_index(&self, p: &Point) -> Option<usize> {
@@ -237,35 +293,64 @@ impl GroundGrid {
         Some(Point::new(x, y, self.ground_at(x, y)))
     }
 
-    /// What lies between `a` and `b` along the straight line: the most
-    /// common reason its blocked cells are blocked, and over what length —
-    /// e.g. "water along 40 m".
+    /// What separates `a` from `b`: along the crossing that passes the
+    /// fewest blocked cells (a 0-1 breadth-first search, free cells cost
+    /// nothing), the most common reason its blocked cells are blocked and
+    /// over what length — e.g. "no ground (a canal or a gap) along 12 m",
+    /// or "a 0.30 m step (the rover climbs 0.09 m)".
     pub fn separation(&self, a: &Point, b: &Point) -> String {
-        let len = (b.xy() - a.xy()).norm();
-        let n = (len / (self.cell / 2.0)).ceil().max(1.0) as usize;
-        let mut along = [0usize; 7];
-        for k in 0..=n {
-            let p = a + (b - a) * (k as f64 / n as f64);
-            let Some(i) = self.cell_index(&p) else {
-                along[6] += 1;
-                continue;
-            };
-            if self.component[i] == 0 {
-                along[usize::from(self.reason[i])] += 1;
+        let (Some(from), Some(to)) = (self.cell_index(a), self.cell_index(b)) else {
+            return "the edge of the scan".into();
+        };
+        let (nx, ny) = (self.nx as i64, self.ny as i64);
+        let mut cost = vec![u32::MAX; self.component.len()];
+        let mut parent = vec![usize::MAX; self.component.len()];
+        let mut queue = std::collections::VecDeque::from([from]);
+        cost[from] = 0;
+        while let Some(c) = queue.pop_front() {
+            if c == to {
+                break;
+            }
+            let (x, y) = ((c % self.nx) as i64, (c / self.nx) as i64);
+            for (dx, dy) in [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1)] {
+                let (u, v) = (x + dx, y + dy);
+                if u < 0 || v < 0 || u >= nx || v >= ny {
+                    continue;
+                }
+                let k = (v * nx + u) as usize;
+                let step = u32::from(self.component[k] == 0);
+                if cost[c] + step < cost[k] {
+                    cost[k] = cost[c] + step;
+                    parent[k] = c;
+                    if step == 0 { queue.push_front(k) } else { queue.push_back(k) }
+                }
             }
         }
-        let step = len / n as f64;
+        let mut along = [0usize; 8];
+        let mut highest_step = 0.0f32;
+        let mut c = to;
+        while c != from && c != usize::MAX {
+            if self.component[c] == 0 {
+                along[usize::from(self.reason[c])] += 1;
+                if self.reason[c] == Blocked::Step as u8 {
+                    highest_step = highest_step.max(self.step[c]);
+                }
+            }
+            c = parent[c];
+        }
         // A blocked cell's own reason first; cells blocked only by the
-        // rover's width (0) when nothing else lies on the line.
+        // rover's width (0) when nothing else lies on the crossing.
         let real = along.iter().enumerate().skip(1).filter(|(_, c)| **c > 0).max_by_key(|(_, c)| **c);
         let (k, count) = real.unwrap_or((0, &along[0]));
         let what = match Blocked::from_code(k as u8) {
+            Some(Blocked::Step) => {
+                return format!("a {highest_step:.2} m step (the rover climbs {:.2} m)", self.climb);
+            }
             Some(b) => b.describe().to_string(),
-            None if k == 6 => "the edge of the scan".to_string(),
             None if *count > 0 => "ground too narrow for the rover".to_string(),
-            None => return "blocked ground around one of them (no straight crossing)".into(),
+            None => return "blocked ground around one of them".into(),
         };
-        format!("{what} along {:.0} m", (*count as f64 * step).max(self.cell))
+        format!("{what} along {:.0} m", (*count as f64 * self.cell).max(self.cell))
     }
 
     fn to_cell(&self, p: &Point) -> Point {
@@ -394,22 +479,6 @@ impl CollisionWorld for GroundGrid {
     }
 }
 
-fn dilate(v: &[bool], nx: usize, ny: usize, r: usize) -> Vec<bool> {
-    let mut out = v.to_vec();
-    for y in 0..ny {
-        for x in 0..nx {
-            if v[y * nx + x] {
-                for j in y.saturating_sub(r)..=(y + r).min(ny - 1) {
-                    for i in x.saturating_sub(r)..=(x + r).min(nx - 1) {
-                        out[j * nx + i] = true;
-                    }
-                }
-            }
-        }
-    }
-    out
-}
-
 /// Widen blocked cells by a disc of `radius` cells (cell-to-cell distance
 /// measured between the nearest points of the two cells).
 fn dilate_disc(v: &[bool], nx: usize, ny: usize, r: i64, radius: f64) -> Vec<bool> {
@@ -522,7 +591,15 @@ mod tests {
 
     fn grid(cloud: &PointCloud) -> GroundGrid {
         let surface = SurfaceModel::build(cloud, &SurfaceParams::for_safe_distance(1.0)).unwrap();
-        let p = GroundParams { cell: 0.25, step_height: 0.1, vehicle_height: 0.6, max_slope_deg: 15.0, inflate: 0.4 };
+        let p = GroundParams {
+            cell: 0.25,
+            step_height: 0.09,
+            vehicle_height: 0.6,
+            max_slope_deg: 15.0,
+            inflate: 0.4,
+            max_gap: 3.0,
+            footprint: 0.6,
+        };
         GroundGrid::build(cloud, &surface, &p).unwrap()
     }
 

@@ -9,6 +9,7 @@ mod collision;
 mod grid;
 pub mod ground;
 pub mod surface;
+pub mod terrain;
 pub mod traverse;
 pub mod verify;
 

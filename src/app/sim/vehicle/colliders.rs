@@ -151,7 +151,7 @@ fn spawn_buildings(commands: &mut Commands, m: &Mission, corridor: &Corridor) ->
 /// kerbs it can climb) as voxels of about the point spacing.
 fn spawn_voxels(commands: &mut Commands, m: &Mission, corridor: &Corridor) -> usize {
     let above = match m.kind {
-        VehicleKind::Rover => m.vehicle.rover.step_height,
+        VehicleKind::Rover => m.vehicle.rover.climb_height(),
         _ => 0.15,
     };
     let pts: Vec<Vec3> = m
