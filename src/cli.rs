@@ -252,6 +252,10 @@ impl CloudOptions {
 pub struct AnalyzeArgs {
     /// The cloud (.las, .laz, .ply).
     pub cloud: PathBuf,
+    /// `rover`: also build the rover's drivable-ground grid, report it, and
+    /// draw it with --plot (blocked cells by reason, the components).
+    #[arg(long, default_value = "none", value_parser = parse_vehicle)]
+    pub vehicle: bto_core::vehicle::VehicleKind,
     #[command(flatten)]
     pub cloud_opts: CloudOptions,
     #[command(flatten)]
@@ -313,6 +317,16 @@ pub struct GenCityArgs {
     /// Width of the covered passage (tunnel), metres.
     #[arg(long, default_value_t = 6.0)]
     pub tunnel_width: f64,
+    /// Raise the blocks and a 2.5 m pavement around them this much above
+    /// the road (kerbs), metres; 0: flat streets.
+    #[arg(long, default_value_t = 0.0)]
+    pub kerb: f64,
+    /// Normal noise on the ground's heights (σ), metres.
+    #[arg(long, default_value_t = 0.0)]
+    pub ground_noise: f64,
+    /// Put a building around a closed courtyard in block (2, 2).
+    #[arg(long)]
+    pub courtyard: bool,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Also write the layout (buildings, street, tunnel) as JSON.

@@ -347,3 +347,141 @@ pub fn draw_cloud_top(
     }
     image_save(path, &buf, w, h + header)
 }
+
+/// The colour of each kind of ground cell, in the ground plot and the
+/// app's overlay: blocked ones by reason, free ones by component.
+pub mod ground_colours {
+    use bto_core::world::GroundGrid;
+    use bto_core::world::ground::Blocked;
+
+    pub fn blocked(b: Blocked) -> [u8; 3] {
+        match b {
+            Blocked::Building => [128, 128, 128],
+            Blocked::Obstacle => [200, 50, 50],
+            Blocked::Water => [50, 90, 210],
+            Blocked::NoGround => [25, 25, 25],
+            Blocked::Step => [240, 200, 0],
+            Blocked::Steep => [240, 120, 30],
+            Blocked::Rough => [150, 70, 190],
+        }
+    }
+
+    /// Free, but too close to blocked cells for the rover's width.
+    pub const TOO_NARROW: [u8; 3] = [235, 185, 185];
+    /// The component the start lies in (or the largest).
+    pub const MAIN: [u8; 3] = [80, 190, 80];
+    /// Other components, in turn.
+    pub const OTHERS: [[u8; 3]; 4] = [[150, 215, 190], [190, 210, 120], [210, 190, 140], [170, 200, 150]];
+
+    /// The short name of a reason, for legends.
+    pub fn name(b: Blocked) -> &'static str {
+        match b {
+            Blocked::Building => "building",
+            Blocked::Obstacle => "obstacle",
+            Blocked::Water => "water",
+            Blocked::NoGround => "no ground",
+            Blocked::Step => "step (kerb)",
+            Blocked::Steep => "too steep",
+            Blocked::Rough => "too rough",
+        }
+    }
+
+    /// The largest drivable component (0 if none).
+    pub fn largest_component(g: &GroundGrid) -> u32 {
+        let mut sizes = vec![0usize; g.stats.components + 1];
+        for c in 0..g.nx * g.ny {
+            sizes[g.cell_component(c) as usize] += 1;
+        }
+        (1..sizes.len()).max_by_key(|&k| sizes[k]).unwrap_or(0) as u32
+    }
+
+    /// Cell `c`'s colour, `main` the component drawn as the main one.
+    pub fn cell(g: &GroundGrid, c: usize, main: u32) -> [u8; 3] {
+        match (g.cell_reason(c), g.cell_component(c)) {
+            (Some(b), _) => blocked(b),
+            (None, 0) => TOO_NARROW,
+            (None, k) if k == main => MAIN,
+            (None, k) => OTHERS[k as usize % OTHERS.len()],
+        }
+    }
+}
+
+/// The rover's drivable-ground grid from above, coloured by the reason each
+/// cell is blocked and by drivable component (the start's, or the largest,
+/// green), with a legend of the blocked cells' counts and, when given, the
+/// plan's trees and stages (local frame).
+pub fn draw_ground(
+    path: &Path,
+    g: &bto_core::world::GroundGrid,
+    result: Option<&PipelineResult>,
+    start: Option<&Point>,
+    title: &str,
+) -> PlotResult {
+    use bto_core::world::ground::Blocked;
+    ensure_font();
+    // About 900 pixels across: whole cells per pixel or pixels per cell.
+    let longest = g.nx.max(g.ny) as f64;
+    let scale = 900.0 / longest;
+    let (w, h) = (((g.nx as f64) * scale).ceil() as u32, ((g.ny as f64) * scale).ceil() as u32);
+    let header = 52u32;
+    let main = start.and_then(|s| g.component_at(s)).unwrap_or_else(|| ground_colours::largest_component(g));
+    let mut buf = vec![255u8; (w * (h + header) * 3) as usize];
+    for y in 0..h {
+        for x in 0..w {
+            let cx = ((x as f64 + 0.5) / scale) as usize;
+            let cy = (((h - 1 - y) as f64 + 0.5) / scale) as usize;
+            let c = cy.min(g.ny - 1) * g.nx + cx.min(g.nx - 1);
+            let i = (((y + header) * w + x) * 3) as usize;
+            buf[i..i + 3].copy_from_slice(&ground_colours::cell(g, c, main));
+        }
+    }
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h + header)).into_drawing_area();
+        root.draw(&Text::new(title.to_string(), (6, 4), ("sans-serif", 15).into_font()))?;
+        let s = &g.stats;
+        let counts = [
+            (Blocked::Building, s.building),
+            (Blocked::Obstacle, s.obstacle),
+            (Blocked::Water, s.water),
+            (Blocked::NoGround, s.no_data),
+            (Blocked::Step, s.step),
+            (Blocked::Steep, s.slope),
+            (Blocked::Rough, s.rough),
+        ];
+        let mut items: Vec<([u8; 3], String)> = vec![
+            (ground_colours::MAIN, format!("drivable ({:.0} %)", 100.0 * g.drivable_fraction())),
+            (ground_colours::OTHERS[1], format!("other components ({})", s.components.saturating_sub(1))),
+            (ground_colours::TOO_NARROW, "too narrow".into()),
+        ];
+        items.extend(
+            counts
+                .iter()
+                .filter(|(_, n)| *n > 0)
+                .map(|(b, n)| (ground_colours::blocked(*b), format!("{} {n}", ground_colours::name(*b)))),
+        );
+        let (mut x, mut y) = (6i32, 24i32);
+        for (colour, label) in items {
+            let width = 18 + 7 * label.len() as i32;
+            if x + width > w as i32 {
+                (x, y) = (6, y + 14);
+            }
+            let [r, gr, b] = colour;
+            root.draw(&Rectangle::new([(x, y + 2), (x + 10, y + 12)], RGBColor(r, gr, b).filled()))?;
+            root.draw(&Rectangle::new([(x, y + 2), (x + 10, y + 12)], BLACK))?;
+            root.draw(&Text::new(label, (x + 14, y), ("sans-serif", 12).into_font()))?;
+            x += width;
+        }
+        let area = root.margin(header, 0, 0, 0);
+        let to_px = |p: &Point| {
+            let (fx, fy) = ((p.x - g.origin[0]) / g.cell * scale, (p.y - g.origin[1]) / g.cell * scale);
+            (fx as i32, h as i32 - 1 - fy as i32)
+        };
+        if let Some(r) = result {
+            draw_search(&area, r, &to_px)?;
+        } else if let Some(s) = start {
+            area.draw(&Circle::new(to_px(s), 5, RGBColor(0, 0, 255).filled()))?;
+        }
+        root.present()?;
+    }
+    image_save(path, &buf, w, h + header)
+}

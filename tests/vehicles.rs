@@ -115,6 +115,9 @@ fn rover_drives_a_planned_street_path_on_a_delft_tile() {
     // Along the street from the square in the north-east, on the ground.
     s.start = [84964.4, 447598.9, 0.5];
     s.goal = [84960.0, 447520.0, -0.3];
+    // The goal lies on the roundabout between kerbs: the route goes round
+    // its island (as in the shipped delft_rover_street scenario).
+    s.params.max_iters = 100_000;
     let mut app = app(s);
     let sim = run_to_end(&mut app, 20_000);
     let st = &sim.summary;
@@ -181,6 +184,7 @@ fn a_commanded_path_through_a_building_is_a_collision_at_the_facade() {
             speeds: None,
             start: a,
             goal: b,
+            notes: Vec::new(),
             elapsed: Default::default(),
         }));
         plan.status = PlanStatus::Done;

@@ -11,7 +11,7 @@ use bevy::prelude::*;
 use bto_core::vehicle::VehicleKind;
 use bto_core::{CollisionWorld, GridWorld};
 
-use crate::app::sim::cloud::LoadedCloud;
+use crate::app::sim::cloud::{LoadedCloud, PlanningScene};
 use crate::app::sim::planning::PlanState;
 use crate::app::sim::vehicle::{SimState, SimStatus, write_telemetry_csv};
 use crate::app::sim::verdict::{Verdict, against_expect};
@@ -167,6 +167,7 @@ fn run_app(
     r.units = w.resource::<LoadedCloud>().cloud.as_ref().map(|c| crate::report::UnitsReport::of(&c.units));
     if let Some(o) = &w.resource::<PlanState>().outcome {
         r.planning = PlanningReport::of(&o.result);
+        r.planning.notes = o.notes.clone();
         if let Some(dir) = opts.mission_dir.as_ref().filter(|_| o.result.success() && scenario.mission.is_none()) {
             let file = dir.join(Path::new(csv_name).with_extension("plan"));
             let ground = o.ground.as_deref();
@@ -175,6 +176,9 @@ fn run_app(
             }
             r.mission_file = Some(file.display().to_string());
         }
+    }
+    if let Some(Ok(g)) = &w.resource::<PlanningScene>().ground {
+        r.planning.ground = Some(crate::report::ground::GroundReport::of(g));
     }
     let sim = w.resource::<SimState>();
     if scenario.vehicle.kind == VehicleKind::None || sim.mission.is_none() {

@@ -50,6 +50,9 @@ struct AnalyzeReport {
     obstacles: Obstacles,
     load_ms: f64,
     timings: SceneTimings,
+    /// The rover's drivable ground (`--vehicle rover`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    ground: Option<crate::report::ground::GroundReport>,
     notes: Vec<String>,
 }
 
@@ -66,7 +69,8 @@ fn unit_note(c: &bto_core::cloud::PointCloud) -> Option<String> {
 }
 
 pub fn run(args: &AnalyzeArgs) -> Result<ExitCode, CliError> {
-    let scenario = cloud::scenario_of(&args.cloud_opts)?;
+    let mut scenario = cloud::scenario_of(&args.cloud_opts)?;
+    scenario.vehicle.kind = args.vehicle;
     let loaded = cloud::load(std::slice::from_ref(&args.cloud), &scenario, &args.cloud_opts, args.output.quiet, false)?;
     let c = &loaded.cloud;
     let scene = cloud::scene(c, &scenario)?;
@@ -85,6 +89,14 @@ pub fn run(args: &AnalyzeArgs) -> Result<ExitCode, CliError> {
     let solid = match scene.world.mode() {
         bto_core::world::ObstacleMode::Solid => scene.world.columns().clone(),
         bto_core::world::ObstacleMode::Points => bto_core::world::ColumnGrid::new(&scene.surface, scene.safe, true),
+    };
+    let ground = match args.vehicle {
+        bto_core::vehicle::VehicleKind::Rover => {
+            let t = std::time::Instant::now();
+            let g = crate::mission::settings::ground_grid(&scenario, &scene, c).map_err(CliError::bad)?;
+            Some((g, t.elapsed().as_secs_f64() * 1e3))
+        }
+        _ => None,
     };
     let report = AnalyzeReport {
         file: args.cloud.display().to_string(),
@@ -106,6 +118,7 @@ pub fn run(args: &AnalyzeArgs) -> Result<ExitCode, CliError> {
         },
         load_ms: loaded.load_ms,
         timings: scene.timings.clone(),
+        ground: ground.as_ref().map(|(g, _)| crate::report::ground::GroundReport::of(g)),
         notes: loaded.notes.iter().chain(&scene.notes).cloned().chain(unit_note(c)).collect(),
     };
     println!("{}", report.file);
@@ -143,12 +156,21 @@ pub fn run(args: &AnalyzeArgs) -> Result<ExitCode, CliError> {
         "  time          load {:.0} ms, k-d tree {:.0} ms, analysis {:.0} ms, surface {:.0} ms",
         report.load_ms, report.timings.kd_tree_ms, report.timings.analysis_ms, report.timings.surface_ms
     );
+    if let Some((g, ms)) = &ground {
+        println!("  rover         {} (built in {ms:.0} ms)", crate::report::ground::describe(g));
+    }
     for n in &report.notes {
         println!("  note: {n}");
     }
     if let Some(png) = &args.output.plot {
-        crate::plots::draw_cloud_top(png, c, Some(&solid), None, &[], &report.file)
-            .map_err(|e| CliError::Output { path: png.display().to_string(), reason: e.to_string() })?;
+        let drawn = match &ground {
+            Some((g, _)) => {
+                let title = format!("{}: the rover's drivable ground ({:.2} m cells)", report.file, g.cell);
+                crate::plots::draw_ground(png, g, None, None, &title)
+            }
+            None => crate::plots::draw_cloud_top(png, c, Some(&solid), None, &[], &report.file),
+        };
+        drawn.map_err(|e| CliError::Output { path: png.display().to_string(), reason: e.to_string() })?;
     }
     if let Some(path) = &args.output.json {
         let text = serde_json::to_string_pretty(&report).map_err(|e| CliError::bad(e.to_string()))?;

@@ -21,6 +21,14 @@ pub fn run(args: &GenCityArgs) -> Result<ExitCode, CliError> {
             return Err(CliError::bad(format!("--{flag} must be between 0 and 30 m, got {v}")));
         }
     }
+    for (flag, v) in [("kerb", args.kerb), ("ground-noise", args.ground_noise)] {
+        if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+            return Err(CliError::bad(format!("--{flag} must be between 0 and 1 m, got {v}")));
+        }
+    }
+    p.kerb_height = args.kerb;
+    p.ground_noise = args.ground_noise;
+    p.courtyard = args.courtyard;
     p.spacing = match (args.spacing, args.points) {
         (Some(s), _) => s,
         (None, Some(n)) => spacing_for_points(&p, n),

@@ -106,27 +106,27 @@ fn plan_once(args: &PlanArgs, scenario: &Scenario, c: &PointCloud) -> Result<Pla
     let control = plan::control(scenario);
     let planned = if scenario.vehicle.kind == VehicleKind::Rover {
         let grid = settings::ground_grid(scenario, &scene, c).map_err(CliError::bad)?;
-        let st = &grid.stats;
-        eprintln!(
-            "ground grid {:.2} m: {:.0} % drivable (blocked cells: {} buildings, {} obstacles, {} too steep, {} water, {} without ground)",
-            grid.cell,
-            grid.drivable_fraction() * 100.0,
-            st.building,
-            st.obstacle,
-            st.slope,
-            st.water,
-            st.no_data
-        );
+        eprintln!("{}", crate::report::ground::describe(&grid));
         mission_plan::plan_rover(scenario, &scene, c, std::sync::Arc::new(grid), &control)
     } else {
-        mission_plan::plan_scenario(scenario, &scene, c, None, &control)
+        mission_plan::plan_scenario(scenario, &scene, c, None, None, &control)
     }
     .map_err(|e| match e.kind {
         mission_plan::FailureKind::Unreachable => CliError::NoPath(e.message),
         _ => CliError::bad(e.message),
     })?;
     let frame = FileFrame(c);
+    let [start, goal] = planned.ends.unwrap_or([start, goal]);
     let mut report = PlanReport::new(&args.map_name(), &start, &goal, &planned.params, &planned.result, &frame);
+    for n in &planned.notes {
+        eprintln!("note: {n}");
+    }
+    report.notes.extend(planned.notes.iter().cloned());
+    report.ground = planned.ground.as_deref().map(crate::report::ground::GroundReport::of);
+    if let Some(h) = mission_plan::rover_budget_hint(planned.ground.as_deref(), &planned.result) {
+        eprintln!("note: {h}");
+        report.notes.push(h);
+    }
     report.params.safe_distance = Some(scene.safe);
     report.params.obstacles = Some(scene.world.mode().name().to_string());
     report.units = Some(crate::report::UnitsReport::of(&c.units));
@@ -179,8 +179,15 @@ fn finish_outputs(
     if let Some(png) = &args.output.plot {
         let title = format!("{} ({}), {}", args.map_name(), scene.world.mode().name(), report.planner);
         let solid = (scene.world.mode() == bto_core::world::ObstacleMode::Solid).then(|| scene.world.columns());
-        crate::plots::draw_cloud_top(png, c, solid, Some(result), &waypoints, &title)
-            .map_err(|e| CliError::Output { path: png.display().to_string(), reason: e.to_string() })?;
+        let drawn = match ground {
+            // A rover's plan over its ground grid.
+            Some(g) => {
+                let start = result.stages.first().and_then(|s| s.points.first()).copied();
+                crate::plots::draw_ground(png, g, Some(result), start.as_ref(), &format!("{title}, on the ground grid"))
+            }
+            None => crate::plots::draw_cloud_top(png, c, solid, Some(result), &waypoints, &title),
+        };
+        drawn.map_err(|e| CliError::Output { path: png.display().to_string(), reason: e.to_string() })?;
     }
     plan::finish(&report, args.output.json.as_deref())
 }

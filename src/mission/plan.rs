@@ -79,7 +79,7 @@ pub fn plan_on_map(scenario: &Scenario, grid: &GridWorld, control: &Control<'_>)
     let params = settings::pipeline_params(scenario, RunKind::Map2d).map_err(|e| PlanFailure::setting(&e))?;
     let result = Pipeline::run(grid, scenario.start_point(), scenario.goal_point(), &params, control)
         .map_err(|e| PlanFailure { kind: PlanFailure::kind_of_pipeline(&e), message: e.to_string() })?;
-    Ok(Planned { result, params, ground: None, speeds: None })
+    Ok(Planned::new(result, params))
 }
 
 /// What planning a scenario gave: the result, the parameters it ran with,
@@ -91,16 +91,28 @@ pub struct Planned {
     /// A mission file's speed per segment of the smoothed stage, m/s
     /// (flown instead of the trajectory's; NaN: the trajectory's).
     pub speeds: Option<Vec<f64>>,
+    /// Start and goal as planned (local frame), when they differ from the
+    /// scenario's: a rover's moved onto the drivable ground.
+    pub ends: Option<[Point; 2]>,
+    /// What the user should know (a moved start or goal), in file coordinates.
+    pub notes: Vec<String>,
+}
+
+impl Planned {
+    fn new(result: PipelineResult, params: bto_core::PipelineParams) -> Self {
+        Planned { result, params, ground: None, speeds: None, ends: None, notes: Vec::new() }
+    }
 }
 
 /// Plan a scenario: on a 2D map's grid when `grid` is given, else in its
-/// scene in the air, or for a rover on the ground grid (built here). Errors
-/// name points in file coordinates.
+/// scene in the air, or for a rover on its ground grid (`ground`, built
+/// with the scene, or built here). Errors name points in file coordinates.
 pub fn plan_scenario(
     scenario: &Scenario,
     scene: &Scene,
     cloud: &PointCloud,
     grid: Option<&GridWorld>,
+    ground: Option<Arc<GroundGrid>>,
     control: &Control<'_>,
 ) -> Result<Planned, PlanFailure> {
     if let Some(grid) = grid {
@@ -110,9 +122,14 @@ pub fn plan_scenario(
         return fly_mission(scenario, file, scene, cloud);
     }
     if scenario.vehicle.kind == VehicleKind::Rover {
-        let grid = settings::ground_grid(scenario, scene, cloud)
-            .map_err(|e| PlanFailure { kind: FailureKind::Ground, message: e.to_string() })?;
-        return plan_rover(scenario, scene, cloud, Arc::new(grid), control);
+        let grid = match ground {
+            Some(g) => g,
+            None => Arc::new(
+                settings::ground_grid(scenario, scene, cloud)
+                    .map_err(|e| PlanFailure { kind: FailureKind::Ground, message: e.to_string() })?,
+            ),
+        };
+        return plan_rover(scenario, scene, cloud, grid, control);
     }
     let start = cloud.to_local(&scenario.start_point());
     let goal = cloud.to_local(&scenario.goal_point());
@@ -122,7 +139,20 @@ pub fn plan_scenario(
         kind: PlanFailure::kind_of_pipeline(&e),
         message: e.map_points(to_file).to_string(),
     })?;
-    Ok(Planned { result, params, ground: None, speeds: None })
+    Ok(Planned::new(result, params))
+}
+
+/// Why a rover's search that ran out of iterations should be given more:
+/// start and goal lie in one drivable component, so a path exists.
+pub fn rover_budget_hint(ground: Option<&GroundGrid>, result: &PipelineResult) -> Option<String> {
+    let (g, raw) = (ground?, result.plan.start_tree.nodes.first()?);
+    let goal = result.plan.goal_tree.nodes.first()?;
+    (result.plan.stop == bto_core::StopReason::IterationBudget && g.connected(raw, goal)).then(|| {
+        format!(
+            "start and goal lie in one drivable component, so a path exists, but {} iterations did not find it (the route winds): raise params.max_iters (--max-iters)",
+            result.plan.iterations
+        )
+    })
 }
 
 /// A rover's plan on a ground grid already built (from
@@ -138,11 +168,17 @@ pub fn plan_rover(
     let goal = cloud.to_local(&scenario.goal_point());
     let params =
         settings::pipeline_params(scenario, RunKind::Rover(scene, &grid)).map_err(|e| PlanFailure::setting(&e))?;
-    let result = ground_plan::plan_on_ground(&grid, start, goal, &params, control).map_err(|e| PlanFailure {
+    let to_file = |p: &Point| cloud.to_file(p);
+    let refused = |e: ground_plan::GroundPlanError| PlanFailure {
         kind: PlanFailure::kind_of_ground(&e),
-        message: e.map_points(|p| cloud.to_file(p)).to_string(),
-    })?;
-    Ok(Planned { result, params, ground: Some(grid), speeds: None })
+        message: e.map_points(to_file).to_string(),
+    };
+    let ([start, goal], snaps) =
+        ground_plan::place_on_ground(&grid, start, goal, scenario.vehicle.rover.length).map_err(refused)?;
+    let result = ground_plan::plan_on_ground(&grid, start, goal, &params, control).map_err(refused)?;
+    let notes = snaps.iter().map(|s| s.describe(to_file)).collect();
+    let ends = (!snaps.is_empty()).then_some([start, goal]);
+    Ok(Planned { ground: Some(grid), ends, notes, ..Planned::new(result, params) })
 }
 
 /// A mission file flown as an autopilot flies it: the route (takeoff,
@@ -181,7 +217,7 @@ fn fly_mission(
         total_time_ms: 0.0,
     };
     let params = settings::pipeline_params(scenario, RunKind::Flyer(scene)).map_err(|e| PlanFailure::setting(&e))?;
-    Ok(Planned { result, params, ground: None, speeds: Some(r.speeds[1..].to_vec()) })
+    Ok(Planned { speeds: Some(r.speeds[1..].to_vec()), ..Planned::new(result, params) })
 }
 
 /// Export a finished plan of `scenario` to `path` (the format from its

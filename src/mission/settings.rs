@@ -12,7 +12,7 @@ use bto_core::cloud::{CloudError, PointCloud, UnitsOverride, filters};
 use bto_core::geom::Aabb;
 use bto_core::scene::{Scene, SceneOptions};
 use bto_core::smooth::SmoothParams;
-use bto_core::vehicle::{VehicleKind, ground_plan};
+use bto_core::vehicle::{RoverParams, VehicleKind, ground_plan};
 use bto_core::world::GroundGrid;
 use bto_core::{AnytimeParams, PipelineParams, PlanParams, PlannerKind, Point};
 
@@ -131,6 +131,39 @@ pub struct SceneKey {
     pub resolution: Option<f64>,
     pub height_threshold: f64,
     pub filters: Filters,
+    /// A rover's ground grid is built with the scene.
+    pub ground: Option<GroundKey>,
+}
+
+/// What a rover's ground grid is built from: the rover's dimensions and
+/// limits that shape it, and the margin its blocked cells are widened by.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroundKey {
+    rover: RoverParams,
+    margin: f64,
+}
+
+impl GroundKey {
+    pub fn of(s: &Scenario) -> Option<Self> {
+        let r = &s.vehicle.rover;
+        (s.vehicle.kind == VehicleKind::Rover).then(|| GroundKey {
+            rover: RoverParams {
+                width: r.width,
+                height: r.height,
+                wheel_radius: r.wheel_radius,
+                wheelbase: r.wheelbase,
+                max_slope_deg: r.max_slope_deg,
+                step_height: r.step_height,
+                max_gap: r.max_gap,
+                ..RoverParams::default()
+            },
+            margin: bto_core::vehicle::ROVER_TRACKING_MARGIN + s.params.vehicle_radius,
+        })
+    }
+
+    pub fn build(&self, scene: &Scene, cloud: &PointCloud) -> Result<GroundGrid, bto_core::world::ground::GroundError> {
+        ground_plan::ground_grid(cloud, scene, &self.rover, self.margin)
+    }
 }
 
 /// What the scenario's scene is built from.
@@ -146,6 +179,7 @@ pub fn scene_key(s: &Scenario) -> SceneKey {
         resolution: p.solid_resolution,
         height_threshold: p.height_threshold,
         filters: filters(s),
+        ground: GroundKey::of(s),
     }
 }
 
@@ -183,8 +217,10 @@ pub fn ground_grid(
     scene: &Scene,
     cloud: &PointCloud,
 ) -> Result<GroundGrid, bto_core::world::ground::GroundError> {
-    let margin = bto_core::vehicle::ROVER_TRACKING_MARGIN + s.params.vehicle_radius;
-    ground_plan::ground_grid(cloud, scene, &s.vehicle.rover, margin)
+    match GroundKey::of(s) {
+        Some(key) => key.build(scene, cloud),
+        None => ground_plan::ground_grid(cloud, scene, &s.vehicle.rover, bto_core::vehicle::ROVER_TRACKING_MARGIN),
+    }
 }
 
 /// The wall-clock budget of the core planner (`None`: unlimited).

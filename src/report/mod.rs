@@ -1,6 +1,7 @@
 //! JSON reports (the contract checked from outside): `plan --json` here,
 //! a headless scenario's in [`scenario`].
 
+pub mod ground;
 pub mod scenario;
 
 use serde::Serialize;
@@ -31,6 +32,9 @@ pub struct PlanReport {
     /// metres, positions in the file's units (absent for 2D maps: pixels).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub units: Option<UnitsReport>,
+    /// A rover's ground grid: drivable shares, blocked cells by reason.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ground: Option<ground::GroundReport>,
     /// Anything the user should know about how the result was obtained.
     pub notes: Vec<String>,
 }
@@ -181,6 +185,7 @@ impl PlanReport {
             smoothing_error: result.smooth_error.as_ref().map(|e| e.to_string()),
             copc_read: None,
             units: None,
+            ground: None,
             notes: Vec::new(),
         }
     }

@@ -24,6 +24,12 @@ pub struct PlanningReport {
     pub stages: Vec<StageReport>,
     pub nodes: usize,
     pub iterations: usize,
+    /// A rover's ground grid: drivable shares, blocked cells by reason.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ground: Option<super::ground::GroundReport>,
+    /// What the user should know (a start or goal moved onto the ground).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
 }
 
 impl PlanningReport {
@@ -39,6 +45,8 @@ impl PlanningReport {
                 .collect(),
             nodes: result.plan.start_tree.len() + result.plan.goal_tree.len(),
             iterations: result.plan.iterations,
+            ground: None,
+            notes: Vec::new(),
         }
     }
 }

@@ -43,9 +43,17 @@ pub fn cloud_ready(w: &World) -> bool {
     *s == CloudStatus::Ready
 }
 
-/// Why the panel would flag a start or goal at `file_point` (file coordinates).
+/// Why the panel would flag a start or goal at `file_point` (file
+/// coordinates), for the scenario's vehicle.
 pub fn placement(w: &World, file_point: [f64; 3]) -> Option<PlacementProblem> {
-    bto_sim::app::sim::cloud::placement_problem(w.resource::<LoadedCloud>(), w.resource::<PlanningScene>(), file_point)
+    let sc = w.resource::<bto_sim::mission::scenario::Scenario>();
+    let rover = (sc.vehicle.kind == bto_core::vehicle::VehicleKind::Rover).then_some(sc.vehicle.rover.length);
+    bto_sim::app::sim::cloud::placement_problem(
+        w.resource::<LoadedCloud>(),
+        w.resource::<PlanningScene>(),
+        file_point,
+        rover,
+    )
 }
 
 /// `bto-sim plan <args> --json …` from the crate root; its JSON report.

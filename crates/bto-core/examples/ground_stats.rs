@@ -43,6 +43,26 @@ fn main() {
                 free += usize::from(g.is_free(&q));
             }
         }
+        if let Ok(q) = std::env::var("GROUND_AT") {
+            // x,y,r: the cells around a file position, by reason.
+            let v: Vec<f64> = q.split(',').map(|t| t.parse().unwrap()).collect();
+            let p = cloud.to_local(&Point::new(v[0], v[1], 0.0));
+            let r = v[2] as i64;
+            let (cx, cy) = (((p.x - g.origin[0]) / g.cell) as i64, ((p.y - g.origin[1]) / g.cell) as i64);
+            for y in (cy - r..=cy + r).rev() {
+                let row: String = (cx - r..=cx + r)
+                    .map(|x| {
+                        let c = y as usize * g.nx + x as usize;
+                        match g.cell_reason(c) {
+                            Some(b) => ['o', 'B', 'w', '#', 'S', '/', 'r'][b as usize - 1],
+                            None if g.cell_component(c) == 0 => ',',
+                            None => '.',
+                        }
+                    })
+                    .collect();
+                println!("{row}");
+            }
+        }
         if let Ok(dir) = std::env::var("GROUND_PNG") {
             let mut img = image::RgbImage::new(g.nx as u32, g.ny as u32);
             for c in 0..g.nx * g.ny {

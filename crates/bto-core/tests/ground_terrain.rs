@@ -293,3 +293,49 @@ fn the_ground_filter_of_an_unclassified_city_agrees_with_its_classes() {
     assert!(agree > 0.95, "agreement {agree}: {:?} vs {:?}", a.stats, b.stats);
     assert!(b.stats.step > 0, "the filter keeps the kerbs: {:?}", b.stats);
 }
+
+#[test]
+fn a_start_or_goal_a_little_off_the_drivable_ground_moves_onto_it_and_farther_off_is_refused() {
+    use bto_core::vehicle::ground_plan::{End, place_on_ground};
+    let mut t = Terrain::default();
+    t.sample(&mut rng(), [0.0, 30.0, 0.0, 20.0], 10.0, 0.01, GROUND, |_, _| Some(0.0));
+    t.wall([15.0, 0.0], [15.0, 20.0]);
+    let cloud = t.cloud(true);
+    let rover = RoverParams::default();
+    let g = grid(&cloud, &rover);
+    let on = |x: f64, y: f64| {
+        let p = at(&cloud, x, y);
+        Point::new(p.x, p.y, g.ground_at(p.x, p.y))
+    };
+    // 0.4 m from the wall: inside the rover's half-width + margin (0.45 m
+    // plus the wall's own cell), so not drivable, but within its length.
+    let (start, goal) = (on(5.0, 10.0), on(14.6, 10.0));
+    assert!(g.why_invalid(&goal).is_some());
+    let ([s, gl], snaps) = place_on_ground(&g, start, goal, rover.length).unwrap();
+    assert_eq!(s, start);
+    assert_eq!(snaps.len(), 1);
+    assert_eq!(snaps[0].which, End::Goal);
+    assert!(snaps[0].distance() <= rover.length && g.is_free(&gl), "{:?}", snaps[0]);
+    assert!(g.connected(&s, &gl));
+    let text = snaps[0].describe(|p| cloud.to_file(p));
+    assert!(text.starts_with("the rover's goal") && text.contains("moved"), "{text}");
+    // On top of the wall, 2 m from drivable ground: refused, naming the
+    // nearest drivable point.
+    let mut t2 = Terrain::default();
+    t2.sample(&mut rng(), [0.0, 30.0, 0.0, 20.0], 10.0, 0.01, GROUND, |_, _| Some(0.0));
+    for k in 0..12 {
+        t2.wall([13.0 + 0.33 * k as f64, 0.0], [13.0 + 0.33 * k as f64, 20.0]);
+    }
+    let cloud2 = t2.cloud(true);
+    let g2 = grid(&cloud2, &rover);
+    let p = cloud2.to_local(&Point::new(15.0 + OFFSET[0], 10.0 + OFFSET[1], 0.0));
+    let p = Point::new(p.x, p.y, g2.ground_at(p.x, p.y));
+    let s2 = cloud2.to_local(&Point::new(5.0 + OFFSET[0], 10.0 + OFFSET[1], 0.0));
+    let s2 = Point::new(s2.x, s2.y, g2.ground_at(s2.x, s2.y));
+    let r = place_on_ground(&g2, s2, p, rover.length);
+    assert!(
+        matches!(&r, Err(GroundPlanError::NotDrivable { which: End::Goal, nearest: Some(_), .. })),
+        "{:?}",
+        r.as_ref().err()
+    );
+}

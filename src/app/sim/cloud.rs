@@ -209,6 +209,8 @@ pub struct PlanningScene {
     /// The cloud the scene was built from: the loaded cloud after the
     /// scenario's filters (crop, classes, voxel).
     pub cloud: Option<Arc<PointCloud>>,
+    /// A rover's drivable ground, built with the scene (or why it could not be).
+    pub ground: Option<Result<Arc<bto_core::world::GroundGrid>, String>>,
 }
 
 /// Everything the views and the panel read about the cloud, in one
@@ -234,7 +236,9 @@ pub struct CloudJobs {
 }
 
 /// Builds the scene from the (filtered) cloud.
-type SceneTask = Task<Result<(Scene, Arc<PointCloud>), SceneBuildError>>;
+type SceneTask = Task<Result<(Scene, Arc<PointCloud>, GroundResult), SceneBuildError>>;
+/// A rover's ground grid built with its scene (`None`: not a rover).
+type GroundResult = Option<Result<Arc<bto_core::world::GroundGrid>, String>>;
 
 /// Why a collision scene could not be built.
 #[derive(Debug, thiserror::Error)]
@@ -287,11 +291,14 @@ impl Plugin for CloudPlugin {
 /// Why a start or goal (file coordinates) cannot be used in the current
 /// scene — inside the safe distance, inside a building, below the terrain,
 /// outside the cloud or above the ceiling — or `None` when it can (or no
-/// scene is ready yet). The panel shows it before any planning.
+/// scene is ready yet). The panel shows it before any planning. A rover
+/// (`rover_snap`: its length) is judged on its ground grid, where a point
+/// that near the drivable ground will be moved onto it.
 pub fn placement_problem(
     loaded: &LoadedCloud,
     state: &PlanningScene,
     file_point: [f64; 3],
+    rover_snap: Option<f64>,
 ) -> Option<PlacementProblem> {
     use bto_core::CollisionWorld;
     if let Some(grid) = &loaded.grid {
@@ -301,6 +308,17 @@ pub fn placement_problem(
     }
     let (scene, cloud) = (state.scene.as_ref()?, state.cloud.as_ref()?);
     let p = cloud.to_local(&bto_core::Point::from(file_point));
+    if let (Some(radius), Some(Ok(g))) = (rover_snap, &state.ground) {
+        let why = g.why_invalid(&p)?;
+        return Some(match g.nearest_drivable(&p, radius) {
+            Some(to) if !why.is_outside() => {
+                let distance = (to.xy() - p.xy()).norm();
+                let to = cloud.to_file(&to);
+                PlacementProblem::WillMove { why, distance, to: [to.x, to.y, to.z] }
+            }
+            _ => PlacementProblem::Invalid(why),
+        });
+    }
     let reason = scene.world.why_invalid(&p)?;
     let top = cloud.to_file(&bto_core::Point::new(0.0, 0.0, scene.world.bounds().max[2])).z;
     Some(if reason.is_outside() && file_point[2] > top && p.z > scene.world.bounds().max[2] {
@@ -318,6 +336,17 @@ pub enum PlacementProblem {
     /// Above the top of the planning volume (`top`: file z).
     #[error("is above the ceiling of the planning volume (z {top:.2})")]
     AboveCeiling { top: f64 },
+    /// A rover's start or goal a little off the drivable ground: planning
+    /// moves it there (file coordinates).
+    #[error("{why}: planning moves it {distance:.2} m to the nearest drivable point ({:.2}, {:.2}, {:.2})", to[0], to[1], to[2])]
+    WillMove { why: bto_core::world::Invalid, distance: f64, to: [f64; 3] },
+}
+
+impl PlacementProblem {
+    /// Planning goes ahead (with the point moved).
+    pub fn is_warning(&self) -> bool {
+        matches!(self, PlacementProblem::WillMove { .. })
+    }
 }
 
 /// A cloud opened without a mission (`gui --cloud other.laz`): once its
@@ -520,6 +549,7 @@ fn request_scene(
     started.write(SceneBuildStarted);
     let options = key.options(&cloud);
     let filters = key.filters.clone();
+    let ground = key.ground.clone();
     jobs.scene_options = Some(key);
     drop_scene(&mut planning, &mut status);
     let done = wake.on_drop();
@@ -527,7 +557,8 @@ fn request_scene(
         let _done = done;
         let planning = if filters.is_empty() { cloud } else { Arc::new(filters.apply(&cloud)?) };
         let scene = build_scene(&planning, &options)?;
-        Ok((scene, planning))
+        let ground = ground.map(|g| g.build(&scene, &planning).map(Arc::new).map_err(|e| e.to_string()));
+        Ok((scene, planning, ground))
     }));
 }
 
@@ -550,19 +581,26 @@ fn poll_scene(
     let Some(result) = check_ready(task) else { return };
     jobs.task = None;
     match result {
-        Ok((scene, cloud)) => {
+        Ok((scene, cloud, ground)) => {
             info!(
                 "scene ready: {} obstacles, step {:.2} m, safe distance {:.2} m",
                 scene.world.mode().name(),
                 scene.step,
                 scene.safe
             );
-            *planning = PlanningScene { scene: Some(Arc::new(scene)), cloud: Some(cloud) };
+            if let Some(Ok(g)) = &ground {
+                log_ground(g);
+            }
+            *planning = PlanningScene { scene: Some(Arc::new(scene)), cloud: Some(cloud), ground };
             *status = CloudStatus::Ready;
             ready.write(SceneReady);
         }
         Err(e) => failed(&mut status, format!("cannot build the collision scene: {e}")),
     }
+}
+
+fn log_ground(g: &bto_core::world::GroundGrid) {
+    info!("{}", crate::report::ground::describe(g));
 }
 
 #[cfg(test)]

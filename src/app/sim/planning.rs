@@ -177,6 +177,8 @@ pub struct PlanOutcome {
     pub speeds: Option<Vec<f64>>,
     pub start: Point,
     pub goal: Point,
+    /// What the user should know about the plan (a moved start or goal).
+    pub notes: Vec<String>,
     pub elapsed: Duration,
 }
 
@@ -291,6 +293,7 @@ fn start_job(
     let task_scenario = scenario.clone();
     let task_cloud = cloud.clone();
     let task_grid = loaded.grid.clone();
+    let task_ground = planning.ground.as_ref().and_then(|g| g.as_ref().ok().cloned());
     let budget = crate::mission::settings::time_budget(&scenario);
     let cancel = Arc::new(AtomicBool::new(false));
     let live = Arc::new(Mutex::new(SharedTrees::default()));
@@ -310,7 +313,7 @@ fn start_job(
             control = control.with_time_budget(b);
         }
         let control = Control { cancel: Some(&task_cancel), progress: Some(&report), progress_every: 10, ..control };
-        plan_scenario(&task_scenario, &task_scene, &task_cloud, task_grid.as_deref(), &control)
+        plan_scenario(&task_scenario, &task_scene, &task_cloud, task_grid.as_deref(), task_ground, &control)
     });
     state.status = PlanStatus::Running;
     let scenario = scenario.clone();
@@ -338,7 +341,10 @@ fn poll_job(mut state: ResMut<PlanState>, mut jobs: ResMut<PlanJobs>, mut trees:
             let empty = Tree::default();
             trees.sync(0, &empty, &empty);
         }
-        Ok(Planned { result, ground, speeds, .. }) => {
+        Ok(Planned { result, ground, speeds, ends, notes, .. }) => {
+            for n in &notes {
+                info!("{n}");
+            }
             let (s, g) = (&result.plan.start_tree, &result.plan.goal_tree);
             trees.sync(result.plan.iterations, s, g);
             let status = match result.plan.stop {
@@ -355,8 +361,9 @@ fn poll_job(mut state: ResMut<PlanState>, mut jobs: ResMut<PlanJobs>, mut trees:
                 cloud: job.cloud,
                 ground,
                 speeds,
-                start: job.start,
-                goal: job.goal,
+                start: ends.map_or(job.start, |e| e[0]),
+                goal: ends.map_or(job.goal, |e| e[1]),
+                notes,
                 elapsed,
             });
             *state = PlanState { status, outcome: Some(outcome) };

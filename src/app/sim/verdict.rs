@@ -96,7 +96,14 @@ pub fn decide(scenario: &Scenario, cloud: &CloudStatus, plan: &PlanState, sim: &
         }
         PlanStatus::Failed(f) => return Some(RunVerdict::error(f.message.clone())),
         PlanStatus::NoPath(stop) => {
-            let msg = format!("no path: {stop:?} after {iterations} iterations");
+            let mut msg = format!("no path: {stop:?} after {iterations} iterations");
+            let hint = plan
+                .outcome
+                .as_ref()
+                .and_then(|o| crate::mission::plan::rover_budget_hint(o.ground.as_deref(), &o.result));
+            if let Some(h) = hint {
+                msg = format!("{msg} ({h})");
+            }
             return Some(against_expect(e, Err((FailReason::NoPath, msg))));
         }
         PlanStatus::Cancelled => {

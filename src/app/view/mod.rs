@@ -3,6 +3,7 @@
 //! to plan or fly.
 
 pub mod camera;
+pub mod ground_viz;
 pub mod points;
 pub mod screenshot;
 pub mod ui;

@@ -113,6 +113,9 @@ fn shortcuts(
     if keys.just_pressed(KeyCode::KeyB) {
         layers.solid = !layers.solid;
     }
+    if keys.just_pressed(KeyCode::KeyN) {
+        layers.ground = !layers.ground;
+    }
 }
 
 /// A file dropped on the window: a scenario (.toml) or a cloud / map.
@@ -377,8 +380,10 @@ fn mission_section(
             }
         });
         // An unusable placement is flagged before any planning.
-        if let Some(why) = crate::app::sim::cloud::placement_problem(&clouds.loaded, &clouds.planning, *p) {
-            ui.colored_label(RED, format!("{name} {why}"));
+        let rover_snap = (sc.vehicle.kind == VehicleKind::Rover).then_some(sc.vehicle.rover.length);
+        if let Some(why) = crate::app::sim::cloud::placement_problem(&clouds.loaded, &clouds.planning, *p, rover_snap) {
+            let colour = if why.is_warning() { egui::Color32::YELLOW } else { RED };
+            ui.colored_label(colour, format!("{name} {why}"));
         } else if let Some((k, msg)) = failure
             && k == kind
         {
@@ -831,11 +836,61 @@ fn layers_section(ui: &mut egui::Ui, layers: &mut Layers) {
     ui.horizontal(|ui| {
         ui.checkbox(&mut layers.markers, "start / goal");
         ui.checkbox(&mut layers.solid, "solid buildings").on_hover_text("B");
+        ui.checkbox(&mut layers.ground, "drivable ground")
+            .on_hover_text("N: a rover's ground grid, blocked cells by reason, components");
     });
     ui.small("mouse: left orbit · right pan · wheel zoom · Shift/Alt + click: place start/goal");
     ui.small(
-        "keys: WASD Q/E +/- R F · P plan · Esc cancel · G simulate · Space pause · H check · 1/2 place · Ctrl+S save",
+        "keys: WASD Q/E +/- R F · P plan · Esc cancel · G simulate · Space pause · H check · 1/2 place · B/N layers · Ctrl+S save",
     );
+}
+
+/// The rover's ground grid: drivable shares, blocked cells by reason (in
+/// the overlay's colours), components.
+fn ground_section(ui: &mut egui::Ui, planning: &crate::app::sim::cloud::PlanningScene) {
+    use crate::plots::ground_colours;
+    use bto_core::world::ground::Blocked;
+    let g = match &planning.ground {
+        None => {
+            ui.label("built with the scene…");
+            return;
+        }
+        Some(Err(e)) => {
+            ui.colored_label(RED, format!("no ground grid: {e}"));
+            return;
+        }
+        Some(Ok(g)) => g,
+    };
+    let s = &g.stats;
+    ui.label(format!(
+        "{:.2} m cells: {:.0} % drivable, {:.0} % of the street area; {} component{}",
+        g.cell,
+        100.0 * g.drivable_fraction(),
+        100.0 * g.street_drivable_fraction(),
+        s.components,
+        if s.components == 1 { "" } else { "s" }
+    ));
+    if g.ground_filtered {
+        ui.small("no ground class in the cloud: the ground comes from the surface filter");
+    }
+    let rows = [
+        (Blocked::Building, s.building),
+        (Blocked::Obstacle, s.obstacle),
+        (Blocked::Water, s.water),
+        (Blocked::NoGround, s.no_data),
+        (Blocked::Step, s.step),
+        (Blocked::Steep, s.slope),
+        (Blocked::Rough, s.rough),
+    ];
+    egui::Grid::new("ground_reasons").num_columns(2).show(ui, |ui| {
+        for (b, n) in rows {
+            let [r, gr, bl] = ground_colours::blocked(b);
+            ui.colored_label(egui::Color32::from_rgb(r, gr, bl), "■");
+            ui.label(format!("{} {n} cells", ground_colours::name(b)));
+            ui.end_row();
+        }
+    });
+    ui.small(format!("{} cells interpolated (hidden ground, narrow holes) · N toggles the overlay", s.filled));
 }
 
 #[derive(SystemParam)]
@@ -891,6 +946,9 @@ fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions) -
                 vehicle_section(ui, &mut sc, sim, plan_stale, time, &mut actions);
                 verdict_line(ui, verdict);
             });
+            if sc.vehicle.kind == VehicleKind::Rover {
+                section(ui, "Drivable ground", false, &mut |ui| ground_section(ui, &clouds.planning));
+            }
             section(ui, "Planner", false, &mut |ui| search_section(ui, &mut sc, clouds));
             section(ui, "Scene", false, &mut |ui| scene_section(ui, &mut sc, clouds));
             if sc != **scenario {

@@ -24,6 +24,8 @@ pub struct Layers {
     pub stages: [bool; 4],
     pub markers: bool,
     pub solid: bool,
+    /// A rover's drivable-ground overlay.
+    pub ground: bool,
     pub point_size: f32,
     pub color_mode: ColorMode,
 }
@@ -37,6 +39,7 @@ impl Default for Layers {
             stages: [true; 4],
             markers: true,
             solid: false,
+            ground: true,
             point_size: 2.0,
             color_mode: ColorMode::Height,
         }

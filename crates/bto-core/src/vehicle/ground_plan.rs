@@ -109,6 +109,83 @@ pub fn ground_params(grid: &GroundGrid, scene_step: f64) -> PipelineParams {
     }
 }
 
+/// A start or goal a little off the drivable ground, moved onto it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snap {
+    pub which: End,
+    pub from: Point,
+    pub to: Point,
+    /// Why `from` could not be used.
+    pub why: crate::world::Invalid,
+}
+
+impl Snap {
+    pub fn distance(&self) -> f64 {
+        (self.to.xy() - self.from.xy()).norm()
+    }
+
+    /// "the goal is too close to an obstacle …: moved 0.33 m to (…)", with
+    /// the points mapped by `f` (local → file).
+    pub fn describe(&self, f: impl Fn(&Point) -> Point) -> String {
+        let (a, b) = (f(&self.from), f(&self.to));
+        format!(
+            "the rover's {} ({:.2}, {:.2}) {}: moved {:.2} m to the nearest drivable point ({:.2}, {:.2}, {:.2})",
+            self.which,
+            a.x,
+            a.y,
+            self.why,
+            self.distance(),
+            b.x,
+            b.y,
+            b.z
+        )
+    }
+}
+
+/// Put `start` and `goal` (local frame) on the drivable ground: one that
+/// lies on it stays; one off it by at most `snap_radius` (the rover's
+/// length) moves to the nearest drivable cell centre — the goal's in the
+/// start's component when there is one that near; one farther off is
+/// refused with the nearest drivable point. Each point ends on the terrain.
+pub fn place_on_ground(
+    grid: &GroundGrid,
+    start: Point,
+    goal: Point,
+    snap_radius: f64,
+) -> Result<([Point; 2], Vec<Snap>), GroundPlanError> {
+    let mut snaps = Vec::new();
+    let mut placed = [start, goal];
+    for (k, which) in [End::Start, End::Goal].into_iter().enumerate() {
+        let p = placed[k];
+        let ground = grid.ground_at(p.x, p.y);
+        let off = (p.z - ground).abs();
+        if off.is_nan() || off > GROUND_Z_TOLERANCE {
+            return Err(GroundPlanError::OffGround { which, z: p.z, ground });
+        }
+        let Some(why) = grid.why_blocked(&p) else { continue };
+        let near = match which {
+            End::Goal => grid
+                .nearest_drivable_in(&p, snap_radius, grid.component_at(&placed[0]))
+                .or_else(|| grid.nearest_drivable(&p, snap_radius)),
+            End::Start => grid.nearest_drivable(&p, snap_radius),
+        };
+        match near {
+            Some(to) if !why.is_outside() => {
+                snaps.push(Snap { which, from: p, to, why: why.clone() });
+                placed[k] = to;
+            }
+            _ => {
+                return Err(GroundPlanError::NotDrivable {
+                    which,
+                    reason: why,
+                    nearest: grid.nearest_drivable(&p, 25.0),
+                });
+            }
+        }
+    }
+    Ok((placed, snaps))
+}
+
 /// Plan from `start` to `goal` (local frame, z on the terrain) and lift
 /// every stage and both trees onto the terrain.
 pub fn plan_on_ground(

@@ -374,30 +374,56 @@ impl GroundGrid {
     }
 
     /// Horizontal distance from `(x, y)` to the nearest blocked cell (before
-    /// inflation), searched up to `cap` metres (returns `cap` beyond).
+    /// inflation; outside the grid counts as blocked), searched up to `cap`
+    /// metres (returns `cap` beyond). Exact: rings of cells outward, ending
+    /// once no farther ring can be nearer.
     pub fn obstacle_distance(&self, x: f64, y: f64, cap: f64) -> f64 {
-        let r = (cap / self.cell).ceil() as i64 + 1;
-        let cx = ((x - self.origin[0]) / self.cell).floor() as i64;
-        let cy = ((y - self.origin[1]) / self.cell).floor() as i64;
-        let mut best = cap;
-        for j in cy - r..=cy + r {
-            for i in cx - r..=cx + r {
-                let outside = i < 0 || j < 0 || i >= self.nx as i64 || j >= self.ny as i64;
-                if !outside && !self.blocked[j as usize * self.nx + i as usize] {
-                    continue;
+        let rings = (cap / self.cell).ceil() as i64 + 1;
+        let (fx, fy) = ((x - self.origin[0]) / self.cell, (y - self.origin[1]) / self.cell);
+        let (cx, cy) = (fx.floor() as i64, fy.floor() as i64);
+        // Squared distance in cells from (fx, fy) to cell (i, j)'s square.
+        let d2 = |i: i64, j: i64| {
+            let dx = (i as f64 - fx).max(0.0).max(fx - (i + 1) as f64);
+            let dy = (j as f64 - fy).max(0.0).max(fy - (j + 1) as f64);
+            dx * dx + dy * dy
+        };
+        let blocked = |i: i64, j: i64| {
+            i < 0
+                || j < 0
+                || i >= self.nx as i64
+                || j >= self.ny as i64
+                || self.blocked[j as usize * self.nx + i as usize]
+        };
+        let cap_cells = cap / self.cell;
+        let mut best = cap_cells * cap_cells;
+        for r in 0..=rings {
+            // Every cell of ring r lies at least r - 1 cells away.
+            let near = (r - 1).max(0) as f64;
+            if near * near >= best {
+                break;
+            }
+            for j in cy - r..=cy + r {
+                let step = if j == cy - r || j == cy + r { 1 } else { (2 * r).max(1) };
+                let mut i = cx - r;
+                while i <= cx + r {
+                    if blocked(i, j) {
+                        best = best.min(d2(i, j));
+                    }
+                    i += step;
                 }
-                let x0 = self.origin[0] + i as f64 * self.cell;
-                let y0 = self.origin[1] + j as f64 * self.cell;
-                let dx = (x0 - x).max(0.0).max(x - (x0 + self.cell));
-                let dy = (y0 - y).max(0.0).max(y - (y0 + self.cell));
-                best = best.min(dx.hypot(dy));
             }
         }
-        best
+        (best.sqrt() * self.cell).min(cap)
     }
 
     /// The drivable cell centre nearest to `p` within `max_r` metres.
     pub fn nearest_drivable(&self, p: &Point, max_r: f64) -> Option<Point> {
+        self.nearest_drivable_in(p, max_r, None)
+    }
+
+    /// The drivable cell centre nearest to `p` within `max_r` metres, in
+    /// drivable component `component` when one is given.
+    pub fn nearest_drivable_in(&self, p: &Point, max_r: f64, component: Option<u32>) -> Option<Point> {
         let c = self.to_cell(p);
         let (cx, cy) = (c.x.floor() as i64, c.y.floor() as i64);
         let rings = (max_r / self.cell).ceil() as i64;
@@ -416,7 +442,8 @@ impl GroundGrid {
                         self.origin[1] + (j as f64 + 0.5) * self.cell,
                         0.0,
                     );
-                    if self.is_free(&q) {
+                    let k = j as usize * self.nx + i as usize;
+                    if self.is_free(&q) && component.is_none_or(|c| self.component[k] == c) {
                         let d = (q - Point::new(p.x, p.y, 0.0)).norm();
                         if best.is_none_or(|(bd, _)| d < bd) {
                             best = Some((d, q));
@@ -601,6 +628,38 @@ mod tests {
             footprint: 0.6,
         };
         GroundGrid::build(cloud, &surface, &p).unwrap()
+    }
+
+    #[test]
+    fn the_obstacle_distance_matches_a_brute_force_search() {
+        use rand::{Rng, SeedableRng};
+        let cloud = yard();
+        let g = grid(&cloud);
+        let brute = |x: f64, y: f64, cap: f64| {
+            let mut best = cap;
+            for j in -2..g.ny as i64 + 2 {
+                for i in -2..g.nx as i64 + 2 {
+                    let inside = i >= 0 && j >= 0 && i < g.nx as i64 && j < g.ny as i64;
+                    if inside && !g.blocked[j as usize * g.nx + i as usize] {
+                        continue;
+                    }
+                    let (x0, y0) = (g.origin[0] + i as f64 * g.cell, g.origin[1] + j as f64 * g.cell);
+                    let dx = (x0 - x).max(0.0).max(x - (x0 + g.cell));
+                    let dy = (y0 - y).max(0.0).max(y - (y0 + g.cell));
+                    best = best.min(dx.hypot(dy));
+                }
+            }
+            best
+        };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let b = g.bounds();
+        for _ in 0..300 {
+            let (x, y) = (rng.random_range(b.min[0]..b.max[0]), rng.random_range(b.min[1]..b.max[1]));
+            for cap in [1.0, 5.0] {
+                let (fast, slow) = (g.obstacle_distance(x, y, cap), brute(x, y, cap));
+                assert!((fast - slow).abs() < 1e-9, "({x}, {y}) cap {cap}: {fast} vs {slow}");
+            }
+        }
     }
 
     #[test]

@@ -423,16 +423,19 @@ fn footprint_planes(ground: &[f32], g: &Cells, footprint: f64) -> (Vec<f32>, Vec
     (plane, gradient, rough)
 }
 
-/// The weights that give the step of a two-level, one-slope fit to `2w`
-/// samples, the edge between samples `w - 1` and `w`.
+/// The weights that give the step of a two-level, one-slope fit to the
+/// `w` samples each side of a middle one (which gets no weight: the step
+/// may lie anywhere in it, and a cell that straddles a kerb holds returns
+/// of both levels).
 fn step_kernel(w: usize) -> Vec<f64> {
     use nalgebra::{DMatrix, Matrix3};
-    let n = 2 * w;
+    let n = 2 * w + 1;
     let x = DMatrix::from_fn(n, 3, |i, j| {
-        let u = i as f64 - w as f64 + 0.5;
-        match j {
-            0 => 1.0,
-            1 => u,
+        let u = i as f64 - w as f64;
+        match (j, u == 0.0) {
+            (_, true) => 0.0,
+            (0, _) => 1.0,
+            (1, _) => u,
             _ => f64::from(u8::from(u > 0.0)),
         }
     });
@@ -441,26 +444,48 @@ fn step_kernel(w: usize) -> Vec<f64> {
     (0..n).map(|i| (0..3).map(|j| inv[(2, j)] * x[(i, j)]).sum()).collect()
 }
 
-/// The mean of `v` over the `2l + 1` cells around each cell along y
-/// (`along_y`) or x, of those on the grid.
-fn mean_along(v: &[f64], nx: usize, ny: usize, l: usize, along_y: bool) -> Vec<f64> {
-    let (lines, len) = if along_y { (nx, ny) } else { (ny, nx) };
-    let at = |line: usize, i: usize| if along_y { i * nx + line } else { line * nx + i };
+/// The mean of `v` over the cells from `before` cells before each cell to
+/// `after` cells after it, along y (`along_y`) or x, of those on the grid;
+/// NaN where fewer than `min` of them are. (Row-major throughout.)
+fn mean_along(v: &[f64], nx: usize, ny: usize, (before, after, min): (usize, usize, usize), along_y: bool) -> Vec<f64> {
     let mut out = vec![0.0; v.len()];
-    let mut prefix = vec![0.0; len + 1];
-    for line in 0..lines {
-        for i in 0..len {
-            prefix[i + 1] = prefix[i] + v[at(line, i)];
+    let window = |i: usize, len: usize| (i.saturating_sub(before), (i + after + 1).min(len));
+    if along_y {
+        let mut prefix = vec![0.0; (ny + 1) * nx];
+        for y in 0..ny {
+            for x in 0..nx {
+                prefix[(y + 1) * nx + x] = prefix[y * nx + x] + v[y * nx + x];
+            }
         }
-        for i in 0..len {
-            let (lo, hi) = (i.saturating_sub(l), (i + l + 1).min(len));
-            out[at(line, i)] = (prefix[hi] - prefix[lo]) / (hi - lo) as f64;
+        for y in 0..ny {
+            let (lo, hi) = window(y, ny);
+            for x in 0..nx {
+                out[y * nx + x] = if hi - lo >= min {
+                    (prefix[hi * nx + x] - prefix[lo * nx + x]) / (hi - lo) as f64
+                } else {
+                    f64::NAN
+                };
+            }
+        }
+    } else {
+        let mut prefix = vec![0.0; nx + 1];
+        for y in 0..ny {
+            let row = &v[y * nx..(y + 1) * nx];
+            for x in 0..nx {
+                prefix[x + 1] = prefix[x] + row[x];
+            }
+            for x in 0..nx {
+                let (lo, hi) = window(x, nx);
+                out[y * nx + x] = if hi - lo >= min { (prefix[hi] - prefix[lo]) / (hi - lo) as f64 } else { f64::NAN };
+            }
         }
     }
     out
 }
 
-/// The largest step at each cell's four edges, m. An edge is judged only
+/// The largest step across each cell, in x or in y, m: the jump between
+/// the levels either side of it, averaged along the step over a window
+/// centred on the cell or ending at it either way. A cell is judged only
 /// where the fit's window across it lies on the grid (along it, the window
 /// is cut at the grid's edge).
 fn steps(ground: &[f32], g: &Cells) -> Vec<f32> {
@@ -470,23 +495,37 @@ fn steps(ground: &[f32], g: &Cells) -> Vec<f32> {
     let k = step_kernel(w);
     let z: Vec<f64> = ground.iter().map(|&v| v as f64).collect();
     let mut step = vec![0.0f32; z.len()];
-    // The edge between cells i and i + 1 of a line: taps i + 1 - w ..= i + w.
-    let mut judge = |means: &[f64], along_y_edges: bool| {
-        let (lines, len) = if along_y_edges { (ny, nx) } else { (nx, ny) };
-        let at = |line: usize, i: usize| if along_y_edges { line * nx + i } else { i * nx + line };
-        for line in 0..lines {
-            for i in (w - 1)..len.saturating_sub(w) {
-                let s: f64 = k.iter().enumerate().map(|(t, kt)| kt * means[at(line, i + 1 + t - w)]).sum();
-                let s = s.abs() as f32;
-                let (a, b) = (at(line, i), at(line, i + 1));
-                step[a] = step[a].max(s);
-                step[b] = step[b].max(s);
-            }
+    let mut keep = |c: usize, s: f64| {
+        if !s.is_nan() {
+            step[c] = step[c].max(s.abs() as f32);
         }
     };
-    // Edges across x average along y, and the other way round.
-    judge(&mean_along(&z, nx, ny, l, true), true);
-    judge(&mean_along(&z, nx, ny, l, false), false);
+    // (Near the grid's edge the centred window may be cut to l + 1 cells;
+    // the one-sided ones must be whole.)
+    for along in [(l, l, l + 1), (2 * l, 0, 2 * l + 1), (0, 2 * l, 2 * l + 1)] {
+        // Steps across x: means along y, the kernel along each row.
+        let means = mean_along(&z, nx, ny, along, true);
+        for y in 0..ny {
+            let row = &means[y * nx..(y + 1) * nx];
+            for x in w..nx.saturating_sub(w) {
+                keep(y * nx + x, k.iter().zip(&row[x - w..=x + w]).map(|(a, b)| a * b).sum());
+            }
+        }
+        // Steps across y: means along x, the kernel down the columns (a
+        // row of sums at a time).
+        let means = mean_along(&z, nx, ny, along, false);
+        let mut acc = vec![0.0; nx];
+        for y in w..ny.saturating_sub(w) {
+            acc.iter_mut().for_each(|a| *a = 0.0);
+            for (t, kt) in k.iter().enumerate() {
+                let row = &means[(y + t - w) * nx..(y + t - w + 1) * nx];
+                acc.iter_mut().zip(row).for_each(|(a, m)| *a += kt * m);
+            }
+            for (x, s) in acc.iter().enumerate() {
+                keep(y * nx + x, *s);
+            }
+        }
+    }
     step
 }
 
@@ -517,11 +556,22 @@ mod tests {
     fn the_step_kernel_measures_steps_and_ignores_slopes() {
         let w = 6;
         let k = step_kernel(w);
-        let u = |i: usize| i as f64 - w as f64 + 0.5;
-        let slope: f64 = (0..2 * w).map(|i| k[i] * (3.0 + 0.7 * u(i))).sum();
-        let step: f64 = (0..2 * w).map(|i| k[i] * (0.2 * u(i) + if u(i) > 0.0 { 0.12 } else { 0.0 })).sum();
+        let u = |i: usize| i as f64 - w as f64;
+        let slope: f64 = (0..=2 * w).map(|i| k[i] * (3.0 + 0.7 * u(i))).sum();
+        // The middle sample may hold anything (both levels).
+        let level = |u: f64| {
+            if u > 0.0 {
+                0.12
+            } else if u == 0.0 {
+                0.07
+            } else {
+                0.0
+            }
+        };
+        let step: f64 = (0..=2 * w).map(|i| k[i] * (0.2 * u(i) + level(u(i)))).sum();
         assert!(slope.abs() < 1e-9, "{slope}");
         assert!((step - 0.12).abs() < 1e-9, "{step}");
+        assert_eq!(k[w], 0.0);
     }
 
     #[test]

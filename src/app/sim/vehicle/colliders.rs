@@ -147,21 +147,32 @@ fn spawn_buildings(commands: &mut Commands, m: &Mission, corridor: &Corridor) ->
     n
 }
 
-/// The cloud's points above the ground (and, for the rover, above the
-/// kerbs it can climb) as voxels of about the point spacing.
+/// The cloud's points above the ground (for the rover: above the kerbs it
+/// climbs and below a metre over its height; its ground returns never, as
+/// in its ground grid) as voxels of about the point spacing.
 fn spawn_voxels(commands: &mut Commands, m: &Mission, corridor: &Corridor) -> usize {
-    let above = match m.kind {
-        VehicleKind::Rover => m.vehicle.rover.climb_height(),
-        _ => 0.15,
+    use bto_core::world::terrain::{Role, roles};
+    // A rover touches nothing higher than a metre over its own height
+    // (roofs and crowns above stay out of its wheels' ray casts).
+    let (above, below, ground_returns) = match m.kind {
+        VehicleKind::Rover => {
+            let r = &m.vehicle.rover;
+            (r.climb_height(), r.height + 1.0, Some(roles(&m.cloud, &m.scene.surface).0))
+        }
+        _ => (0.15, f64::INFINITY, None),
     };
     let pts: Vec<Vec3> = m
         .cloud
         .points
         .iter()
-        .filter(|p| {
+        .enumerate()
+        .filter(|(i, p)| {
             let (x, y, z) = (p[0] as f64, p[1] as f64, p[2] as f64);
-            corridor.contains(x, y) && z - ground_at(m, x, y) > above
+            let ground = ground_returns.as_ref().is_some_and(|r| matches!(r[*i], Role::Ground | Role::Water));
+            let h = z - ground_at(m, x, y);
+            !ground && corridor.contains(x, y) && h > above && h < below
         })
+        .map(|(_, p)| p)
         .map(|p| to_bevy(&bto_core::Point::new(p[0] as f64, p[1] as f64, p[2] as f64)))
         .collect();
     if pts.is_empty() {

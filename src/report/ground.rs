@@ -1,0 +1,94 @@
+//! What a rover's ground grid says, for reports, the panel and the log:
+//! the drivable share, the blocked cells by reason, the components.
+
+use serde::{Deserialize, Serialize};
+
+use bto_core::world::GroundGrid;
+use bto_core::world::ground::GroundStats;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GroundReport {
+    /// Cell size, m.
+    pub cell_m: f64,
+    pub cells: usize,
+    /// The share of all cells the planner may use.
+    pub drivable_fraction: f64,
+    /// The share of the street area (cells with ground returns, not under a
+    /// roof) the planner may use.
+    pub street_drivable_fraction: f64,
+    /// Blocked cells (before the rover's width widens them), by reason.
+    pub blocked: BlockedCells,
+    /// Cells whose ground was interpolated (hidden, or a narrow hole).
+    pub filled_cells: usize,
+    /// Connected drivable components.
+    pub components: usize,
+    /// The cloud had no ground class: the ground came from the filter.
+    pub ground_filtered: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BlockedCells {
+    pub building: usize,
+    pub obstacle: usize,
+    pub water: usize,
+    pub no_ground: usize,
+    pub step: usize,
+    pub steep: usize,
+    pub rough: usize,
+}
+
+impl GroundReport {
+    pub fn of(g: &GroundGrid) -> Self {
+        let s = &g.stats;
+        GroundReport {
+            cell_m: g.cell,
+            cells: s.cells,
+            drivable_fraction: g.drivable_fraction(),
+            street_drivable_fraction: g.street_drivable_fraction(),
+            blocked: BlockedCells {
+                building: s.building,
+                obstacle: s.obstacle,
+                water: s.water,
+                no_ground: s.no_data,
+                step: s.step,
+                steep: s.slope,
+                rough: s.rough,
+            },
+            filled_cells: s.filled,
+            components: s.components,
+            ground_filtered: g.ground_filtered,
+        }
+    }
+}
+
+/// "blocked cells: 3 buildings, 12 obstacles, …" (the reasons present).
+pub fn blocked_summary(s: &GroundStats) -> String {
+    let parts: Vec<String> = [
+        (s.building, "under roofs"),
+        (s.obstacle, "obstacles"),
+        (s.water, "water"),
+        (s.no_data, "without ground"),
+        (s.step, "steps (kerbs)"),
+        (s.slope, "too steep"),
+        (s.rough, "too rough"),
+    ]
+    .iter()
+    .filter(|(n, _)| *n > 0)
+    .map(|(n, what)| format!("{n} {what}"))
+    .collect();
+    if parts.is_empty() { "no blocked cells".into() } else { format!("blocked cells: {}", parts.join(", ")) }
+}
+
+/// One line for the log and the command line.
+pub fn describe(g: &GroundGrid) -> String {
+    format!(
+        "ground grid {:.2} m: {:.0} % drivable, {:.0} % of the street area; {}; {} drivable component{}{}",
+        g.cell,
+        100.0 * g.drivable_fraction(),
+        100.0 * g.street_drivable_fraction(),
+        blocked_summary(&g.stats),
+        g.stats.components,
+        if g.stats.components == 1 { "" } else { "s" },
+        if g.ground_filtered { " (no ground class: ground from the filter)" } else { "" }
+    )
+}
