@@ -475,3 +475,80 @@ fn units_option_supplies_what_the_file_lacks() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("us-foot"));
 }
+
+#[test]
+fn the_rovers_ground_from_the_command_line_analyze_plot_snap_and_unreachable() {
+    // A generated city with kerbs, noise and a closed courtyard.
+    let (laz, layout) = city("kerbs.laz", &["--kerb", "0.12", "--ground-noise", "0.02", "--courtyard"]);
+    let origin = layout["origin"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect::<Vec<_>>();
+    let court = &layout["layout"]["courtyard"];
+    let cx = (court[0][0].as_f64().unwrap() + court[0][1].as_f64().unwrap()) / 2.0 + origin[0];
+    let cy = (court[1][0].as_f64().unwrap() + court[1][1].as_f64().unwrap()) / 2.0 + origin[1];
+    let (j, png) = (tmp("ground.json"), tmp("ground.png"));
+    let out = run(&[
+        "analyze",
+        laz.to_str().unwrap(),
+        "--vehicle",
+        "rover",
+        "--quiet",
+        "--json",
+        j.to_str().unwrap(),
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    ok(&out);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("steps (kerbs)") && text.contains("drivable"), "{text}");
+    let g = &json(&j)["ground"];
+    assert!(g["blocked"]["step"].as_u64().unwrap() > 1000, "{g}");
+    assert!(g["blocked"]["building"].as_u64().unwrap() > 0);
+    assert!(g["components"].as_u64().unwrap() > 1, "the kerbs split road from pavements");
+    let f = g["street_drivable_fraction"].as_f64().unwrap();
+    assert!(f > 0.5 && f < 1.0, "{f}");
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    let width = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
+    assert!(width > 500, "{width}");
+    // Road (x 58, a street's middle) to the courtyard: unreachable, exit 1.
+    let start = format!("{},{},0", origin[0] + 58.0, origin[1] + 20.0);
+    let goal = format!("{cx},{cy},0.12");
+    let out = run(&[
+        "plan",
+        "--map",
+        laz.to_str().unwrap(),
+        "--start",
+        &start,
+        "--goal",
+        &goal,
+        "--vehicle",
+        "rover",
+        "--quiet",
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("cannot be reached") && err.contains("building"), "{err}");
+    // A goal on the kerb's edge of the road (within the rover's length of
+    // the drivable road) moves onto it, and the report says so.
+    let j = tmp("snap.json");
+    let edge = format!("{},{},0", origin[0] + 55.0, origin[1] + 30.0);
+    let out = run(&[
+        "plan",
+        "--map",
+        laz.to_str().unwrap(),
+        "--start",
+        &start,
+        "--goal",
+        &edge,
+        "--vehicle",
+        "rover",
+        "--quiet",
+        "--json",
+        j.to_str().unwrap(),
+    ]);
+    ok(&out);
+    let v = json(&j);
+    let notes: Vec<&str> = v["notes"].as_array().unwrap().iter().filter_map(|n| n.as_str()).collect();
+    assert!(notes.iter().any(|n| n.starts_with("the rover's goal") && n.contains("moved")), "{notes:?}");
+    let gx = v["goal"][0].as_f64().unwrap();
+    assert!(gx > origin[0] + 55.0, "moved into the road: {gx}");
+}
