@@ -64,9 +64,14 @@ pub struct HeadlessArgs {
     /// Write one telemetry CSV per scenario into this folder.
     #[arg(long)]
     pub csv: Option<PathBuf>,
-    /// Run only the K-th of N deterministic slices of the scenario list.
+    /// Run only the K-th of N deterministic slices of the (scenario, run)
+    /// list: a campaign's runs spread over the shards.
     #[arg(long)]
     pub shard: Option<String>,
+    /// Runs of every campaign (overrides `[campaign] runs`; scenarios
+    /// without a `[campaign]` run once).
+    #[arg(long)]
+    pub runs: Option<usize>,
     /// Give up on a scenario after this many seconds of wall time.
     #[arg(long, default_value_t = 900.0)]
     pub wall_limit: f64,

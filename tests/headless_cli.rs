@@ -41,6 +41,13 @@ fn without_wall_times(mut v: serde_json::Value) -> serde_json::Value {
         o.remove("real_time_factor");
         o.remove("telemetry_csv");
         o["planning"].as_object_mut().unwrap().remove("time_ms");
+        if let Some(runs) = o.get_mut("runs").and_then(|r| r.as_array_mut()) {
+            for r in runs {
+                let r = r.as_object_mut().unwrap();
+                r.remove("wall_time_s");
+                r.remove("telemetry_csv");
+            }
+        }
     }
     v
 }
@@ -78,8 +85,17 @@ fn every_shipped_scenario_meets_its_verdict_and_jobs_do_not_change_results() {
     for s in scen.iter().filter(|s| s["vehicle"] != "none" && s["expected"] == "pass") {
         assert_eq!(s["reached_goal"], true, "{s}");
         assert!(s["collisions"].as_array().unwrap().is_empty(), "{s}");
-        let csv = s["telemetry_csv"].as_str().unwrap();
-        let text = std::fs::read_to_string(csv).unwrap();
+        // A campaign keeps the telemetry of its worst run (and failed ones).
+        let csv = match s["runs"].as_array() {
+            Some(runs) => {
+                let kept: Vec<&str> = runs.iter().filter_map(|r| r["telemetry_csv"].as_str()).collect();
+                let on_disk: Vec<&&str> = kept.iter().filter(|f| std::path::Path::new(f).is_file()).collect();
+                assert_eq!(on_disk.len(), 1, "the worst run's only: {kept:?}");
+                on_disk[0].to_string()
+            }
+            None => s["telemetry_csv"].as_str().unwrap().to_string(),
+        };
+        let text = std::fs::read_to_string(&csv).unwrap();
         assert!(text.starts_with("t,x,y,z,vx,vy,vz,ref_x,ref_y,ref_z,clearance"), "{csv}");
     }
     for k in 1..=8 {

@@ -13,7 +13,7 @@ use bto_core::{CollisionWorld, GridWorld};
 
 use crate::app::sim::cloud::{LoadedCloud, PlanningScene};
 use crate::app::sim::planning::PlanState;
-use crate::app::sim::vehicle::{SimState, SimStatus, write_telemetry_csv};
+use crate::app::sim::vehicle::{CampaignRun, SimState, SimStatus, write_telemetry_csv};
 use crate::app::sim::verdict::{Verdict, against_expect};
 use crate::app::wake::TaskWake;
 use crate::app::{AppMode, build_app};
@@ -71,9 +71,32 @@ pub fn run_scenario(path: &Path, opts: &RunOptions, csv_name: &str) -> ScenarioR
     }
 }
 
+/// Run `run` of a campaign of `scenario`: its wind from stream `run` of
+/// the scenario's seed; with `replan_each_run`, planned with seed
+/// `params.seed + run`.
+pub fn run_campaign_run(
+    scenario: &Scenario,
+    path: &Path,
+    opts: &RunOptions,
+    csv_name: &str,
+    run: u64,
+) -> ScenarioReport {
+    let mut s = scenario.clone();
+    let seed = s.params.seed;
+    if s.campaign.is_some_and(|c| c.replan_each_run) {
+        s.params.seed = seed.wrapping_add(run);
+    }
+    let campaign = CampaignRun { run, seed: Some(seed) };
+    run_with(&s, path, opts, csv_name, campaign)
+}
+
 /// [`run_scenario`] for a scenario already in hand (`label`: the name its
 /// report carries).
 pub fn run_loaded(scenario: &Scenario, path: &Path, opts: &RunOptions, csv_name: &str) -> ScenarioReport {
+    run_with(scenario, path, opts, csv_name, CampaignRun::default())
+}
+
+fn run_with(scenario: &Scenario, path: &Path, opts: &RunOptions, csv_name: &str, run: CampaignRun) -> ScenarioReport {
     let t0 = Instant::now();
     let report = ScenarioReport::new(path);
     if let Some(missing) = scenario.cloud_files().into_iter().find(|c| !c.is_file()) {
@@ -93,7 +116,7 @@ pub fn run_loaded(scenario: &Scenario, path: &Path, opts: &RunOptions, csv_name:
     let mut r = if scenario.is_map2d() {
         run_map2d(scenario, report, t0)
     } else {
-        run_app(scenario, csv_name, report, opts, t0)
+        run_app(scenario, csv_name, report, opts, t0, run)
     };
     r.wall_time_s = t0.elapsed().as_secs_f64();
     r
@@ -134,9 +157,11 @@ fn run_app(
     mut r: ScenarioReport,
     opts: &RunOptions,
     t0: Instant,
+    run: CampaignRun,
 ) -> ScenarioReport {
     let mut app =
         build_app(scenario.clone(), &opts.asset_root, AppMode::Headless { steps_per_update: STEPS_PER_UPDATE });
+    app.insert_resource(run);
     let wake = app.world().resource::<TaskWake>().clone();
     let mut sim_started: Option<Instant> = None;
     let verdict = loop {

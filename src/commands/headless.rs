@@ -11,9 +11,10 @@ use std::time::Duration;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 
-use crate::app::headless::{Outcome, RunOptions, run_scenario, telemetry_file_names};
+use crate::app::headless::{Outcome, RunOptions, run_campaign_run, run_scenario, telemetry_file_names};
 use crate::cli::{CliError, HeadlessArgs, MergeArgs};
 use crate::mission::scenario::Scenario;
+use crate::report::campaign::{RunRow, campaign_entry};
 use crate::report::scenario::ScenarioReport;
 
 /// The JSON report.
@@ -84,27 +85,113 @@ fn expand(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, CliError> {
     Ok(out)
 }
 
-/// Run scenarios on `jobs` threads, each in its own app; the reports come
-/// back in input order whatever the number of jobs.
-pub fn run_all(paths: &[PathBuf], opts: &RunOptions, jobs: usize, bar: &ProgressBar) -> Vec<ScenarioReport> {
+/// One unit of work: a scenario file, and which run of its campaign.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Work {
+    pub path: usize,
+    /// `None`: a scenario without a campaign (or that cannot be read).
+    pub run: Option<u64>,
+}
+
+/// The (scenario, run) pairs of `paths`, in order: a campaign's runs
+/// (`runs` overrides its count), one item for every other scenario.
+pub fn work_items(scenarios: &[Result<Scenario, String>], runs: Option<usize>) -> Vec<Work> {
+    let mut out = Vec::new();
+    for (path, s) in scenarios.iter().enumerate() {
+        match s.as_ref().ok().and_then(|s| s.campaign) {
+            Some(c) => out.extend((0..runs.unwrap_or(c.runs) as u64).map(|r| Work { path, run: Some(r) })),
+            None => out.push(Work { path, run: None }),
+        }
+    }
+    out
+}
+
+/// Run the work items on `jobs` threads, each in its own app; the reports
+/// come back in input order whatever the number of jobs, a campaign's runs
+/// joined into one entry.
+pub fn run_all(
+    paths: &[PathBuf],
+    work: &[Work],
+    scenarios: &[Result<Scenario, String>],
+    opts: &RunOptions,
+    jobs: usize,
+    bar: &ProgressBar,
+) -> Vec<ScenarioReport> {
     let next = AtomicUsize::new(0);
     let names = telemetry_file_names(paths);
-    let slots: Mutex<Vec<Option<ScenarioReport>>> = Mutex::new(vec![None; paths.len()]);
+    let slots: Mutex<Vec<Option<ScenarioReport>>> = Mutex::new(vec![None; work.len()]);
     std::thread::scope(|s| {
-        for _ in 0..jobs.clamp(1, paths.len().max(1)) {
+        for _ in 0..jobs.clamp(1, work.len().max(1)) {
             s.spawn(|| {
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(path) = paths.get(i) else { break };
-                    let r = run_scenario(path, opts, &names[i]);
-                    bar.suspend(|| eprintln!("{}", summary_line(&r)));
+                    let Some(w) = work.get(i) else { break };
+                    let path = &paths[w.path];
+                    let r = match (w.run, &scenarios[w.path]) {
+                        (Some(run), Ok(sc)) => {
+                            let csv = names[w.path].replace(".csv", &format!("-run{run}.csv"));
+                            let r = run_campaign_run(sc, path, opts, &csv, run);
+                            bar.suspend(|| eprintln!("  run {run}: {}", summary_line(&r)));
+                            r
+                        }
+                        _ => {
+                            let r = run_scenario(path, opts, &names[w.path]);
+                            bar.suspend(|| eprintln!("{}", summary_line(&r)));
+                            r
+                        }
+                    };
                     bar.inc(1);
                     slots.lock().expect("no panics while holding it")[i] = Some(r);
                 }
             });
         }
     });
-    slots.into_inner().expect("threads joined").into_iter().map(|r| r.expect("every slot filled")).collect()
+    let done: Vec<ScenarioReport> =
+        slots.into_inner().expect("threads joined").into_iter().map(|r| r.expect("every slot filled")).collect();
+    let mut out: Vec<ScenarioReport> = Vec::new();
+    let mut k = 0;
+    while k < work.len() {
+        let w = work[k];
+        let Some(_) = w.run else {
+            out.push(done[k].clone());
+            k += 1;
+            continue;
+        };
+        let end = (k..work.len()).find(|&j| work[j].path != w.path).unwrap_or(work.len());
+        let sc = scenarios[w.path].as_ref().expect("campaigns come from scenarios that were read");
+        let rows = (k..end)
+            .map(|j| {
+                let mut row = RunRow::of(work[j].run.expect("a campaign run"), sc.params.seed, &done[j]);
+                row.telemetry_csv = done[j].telemetry_csv.clone();
+                row
+            })
+            .collect();
+        let entry = campaign_entry(rows, done[k].clone(), sc.expect.min_success_rate);
+        keep_telemetry_of_worst_and_failed(&entry);
+        bar.suspend(|| eprintln!("{}", summary_line(&entry)));
+        out.push(entry);
+        k = end;
+    }
+    out
+}
+
+/// A campaign writes telemetry for its failed runs and its worst one
+/// (lowest clearance) only: the other runs' files are removed.
+fn keep_telemetry_of_worst_and_failed(entry: &ScenarioReport) {
+    let worst = entry
+        .runs
+        .iter()
+        .filter(|r| r.min_clearance_m.is_some())
+        .min_by(|a, b| a.min_clearance_m.partial_cmp(&b.min_clearance_m).unwrap_or(std::cmp::Ordering::Equal))
+        .map(|r| r.run);
+    for r in &entry.runs {
+        if let Some(f) = &r.telemetry_csv
+            && r.passed
+            && Some(r.run) != worst
+        {
+            let _ = std::fs::remove_file(f);
+        }
+    }
 }
 
 /// The one line per scenario on stderr.
@@ -150,10 +237,29 @@ pub fn write_junit(path: &Path, report: &Report) -> Result<(), CliError> {
         let mut case = TestCase::new(s.scenario.clone(), status);
         case.set_classname(format!("bto-sim.{}", s.vehicle));
         case.set_time(Duration::from_secs_f64(s.wall_time_s.max(0.0)));
-        case.set_system_out(format!(
+        let mut out = format!(
             "expected: {}\nvehicle: {}\nseed: {}\nreached_goal: {}\nsim_time_s: {:.2}\n",
             s.expected, s.vehicle, s.seed, s.reached_goal, s.sim_time_s
-        ));
+        );
+        if let Some(c) = &s.campaign {
+            // The aggregate as properties, the failed runs in the output.
+            for (k, v) in [
+                ("runs", c.runs.to_string()),
+                ("passed", c.passed.to_string()),
+                ("success_rate", format!("{:.4}", c.success_rate)),
+                ("wilson_low", format!("{:.4}", c.wilson_low)),
+                ("wilson_high", format!("{:.4}", c.wilson_high)),
+            ] {
+                case.add_property((k.to_string(), v));
+            }
+            if let Some(m) = c.min_success_rate {
+                case.add_property(("min_success_rate".to_string(), format!("{m}")));
+            }
+            for r in s.runs.iter().filter(|r| !r.passed) {
+                out.push_str(&format!("failed run {} (seed {}, stream {}): {}\n", r.run, r.seed, r.run, r.reason));
+            }
+        }
+        case.set_system_out(out);
         suite.add_test_case(case);
     }
     let mut j = JReport::new("bto-sim");
@@ -172,10 +278,16 @@ fn check_writable(path: &Path) -> Result<(), CliError> {
 }
 
 pub fn run(args: &HeadlessArgs) -> Result<ExitCode, CliError> {
-    let mut paths = expand(&args.scenarios)?;
+    let paths = expand(&args.scenarios)?;
+    if args.runs == Some(0) {
+        return Err(CliError::bad("--runs must be at least 1"));
+    }
+    let scenarios: Vec<Result<Scenario, String>> =
+        paths.iter().map(|p| Scenario::load(p).map_err(|e| e.to_string())).collect();
+    let mut work = work_items(&scenarios, args.runs);
     if let Some(s) = &args.shard {
         let (k, n) = parse_shard(s)?;
-        paths = shard(&paths, k, n);
+        work = shard(&work, k, n);
     }
     for p in args.report.iter().chain(&args.junit) {
         check_writable(p)?;
@@ -193,9 +305,9 @@ pub fn run(args: &HeadlessArgs) -> Result<ExitCode, CliError> {
         wall_limit: Duration::from_secs_f64(args.wall_limit),
         mission_dir: args.mission.clone(),
     };
-    let bar = ProgressBar::new(paths.len() as u64);
-    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} scenarios {elapsed}").expect("valid template"));
-    let reports = run_all(&paths, &opts, args.jobs.max(1), &bar);
+    let bar = ProgressBar::new(work.len() as u64);
+    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}").expect("valid template"));
+    let reports = run_all(&paths, &work, &scenarios, &opts, args.jobs.max(1), &bar);
     bar.finish_and_clear();
     let report = Report::new(reports);
     eprintln!("{} passed, {} failed, {} errors", report.passed, report.failed, report.errors);
@@ -242,6 +354,29 @@ pub fn fly(args: &crate::cli::FlyArgs) -> Result<ExitCode, CliError> {
     Ok(report.exit_code())
 }
 
+/// Shards' partial campaigns of the same scenario joined into one entry
+/// (its rows together, the aggregate and verdict computed again); other
+/// entries as they are, in the order first seen.
+pub fn join_campaigns(entries: Vec<ScenarioReport>) -> Vec<ScenarioReport> {
+    let mut out: Vec<ScenarioReport> = Vec::new();
+    for e in entries {
+        let Some(c) = &e.campaign else {
+            out.push(e);
+            continue;
+        };
+        let min_rate = c.min_success_rate;
+        match out.iter_mut().find(|o| o.campaign.is_some() && o.scenario == e.scenario) {
+            Some(o) => {
+                let mut rows = std::mem::take(&mut o.runs);
+                rows.extend(e.runs.iter().cloned());
+                *o = campaign_entry(rows, o.clone(), min_rate);
+            }
+            None => out.push(e),
+        }
+    }
+    out
+}
+
 /// `bto-sim report merge`.
 pub fn merge(args: &MergeArgs) -> Result<ExitCode, CliError> {
     let mut all = Vec::new();
@@ -252,7 +387,7 @@ pub fn merge(args: &MergeArgs) -> Result<ExitCode, CliError> {
             .map_err(|e| CliError::bad(format!("{} is not a bto-sim report: {e}", p.display())))?;
         all.extend(r.scenarios);
     }
-    let report = Report::new(all);
+    let report = Report::new(join_campaigns(all));
     match &args.out {
         Some(p) => write_json(p, &report)?,
         None => println!("{}", serde_json::to_string_pretty(&report).map_err(|e| CliError::bad(e.to_string()))?),

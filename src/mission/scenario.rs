@@ -66,6 +66,46 @@ pub struct Scenario {
     /// --mission`, the panel's Export).
     #[serde(default, skip_serializing_if = "is_default_export")]
     pub export: crate::mission::export::ExportConfig,
+    /// Wind on the quadrotor: a mean, Dryden turbulence, gusts (absent:
+    /// still air, exactly as without the section).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wind: Option<WindConfig>,
+    /// Run the scenario many times, run `i` drawing its wind from stream
+    /// `i` of the seed, and judge the success rate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub campaign: Option<CampaignConfig>,
+}
+
+/// `[wind]`: m/s in the file's axes (x east, y north, z up).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct WindConfig {
+    pub mean: [f64; 3],
+    /// Dryden intensities of MIL-F-8785C: none, light, moderate, severe.
+    pub turbulence: bto_core::vehicle::wind::Turbulence,
+    /// Instead of `turbulence`: σ of each component, m/s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sigma: Option<f64>,
+    /// Discrete (1 − cos) gusts: `{ t = 12.0, duration = 3.0, amplitude = [0, 6, 0] }`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub gusts: Vec<bto_core::vehicle::wind::Gust>,
+}
+
+/// `[campaign]`.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct CampaignConfig {
+    /// Runs (`headless --runs N` overrides it).
+    pub runs: usize,
+    /// Plan again in every run, with seed `params.seed + i` (default: every
+    /// run flies the same plan).
+    pub replan_each_run: bool,
+}
+
+impl Default for CampaignConfig {
+    fn default() -> Self {
+        Self { runs: 20, replan_each_run: false }
+    }
 }
 
 fn is_default_export(e: &crate::mission::export::ExportConfig) -> bool {
@@ -163,6 +203,8 @@ pub enum FailReason {
     Clearance,
     /// A rover's start and goal lie in different drivable components.
     Unreachable,
+    /// A campaign's success rate fell short (its Wilson lower bound).
+    SuccessRate,
 }
 
 impl FailReason {
@@ -174,6 +216,7 @@ impl FailReason {
             FailReason::Timeout => "timeout",
             FailReason::Clearance => "clearance",
             FailReason::Unreachable => "unreachable",
+            FailReason::SuccessRate => "success_rate",
         }
     }
 }
@@ -191,6 +234,10 @@ pub struct Expect {
     pub sim_time_limit: f64,
     /// m, over the whole run.
     pub min_clearance: f64,
+    /// A campaign passes only when the 95 % Wilson lower bound of its
+    /// success rate reaches this.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_success_rate: Option<f64>,
 }
 
 impl Default for Expect {
@@ -201,6 +248,7 @@ impl Default for Expect {
             goal_tolerance: 1.0,
             sim_time_limit: 120.0,
             min_clearance: 0.0,
+            min_success_rate: None,
         }
     }
 }
@@ -380,6 +428,8 @@ impl Scenario {
             crs: Some("EPSG:7415".into()),
             mission: None,
             export: Default::default(),
+            wind: None,
+            campaign: None,
         }
     }
 
@@ -563,6 +613,19 @@ impl Scenario {
         if e.outcome == ExpectOutcome::Pass && e.reason != FailReason::Unspecified {
             return Err(E::ReasonWithoutFail);
         }
+        if let Some(r) = e.min_success_rate
+            && !(0.0..=1.0).contains(&r)
+        {
+            return Err(E::OutOfRange { key: "expect.min_success_rate", min: 0.0, max: 1.0, value: r });
+        }
+        if let Some(w) = &self.wind {
+            crate::mission::settings::wind_params(w).validate().map_err(E::Wind)?;
+        }
+        if let Some(c) = &self.campaign
+            && c.runs == 0
+        {
+            return Err(E::NoRuns);
+        }
         if self.is_map2d() {
             if v.kind != VehicleKind::None {
                 return Err(E::MapVehicle);
@@ -614,6 +677,10 @@ pub enum SettingError {
     TileFormat(String),
     #[error("units: a 2D map is in pixels (only point clouds have units)")]
     MapUnits,
+    #[error(transparent)]
+    Wind(bto_core::vehicle::wind::WindError),
+    #[error("campaign.runs must be at least 1")]
+    NoRuns,
 }
 
 /// The dotted key whose line holds byte `at` (`params.seed`), if that line

@@ -223,6 +223,16 @@ pub fn ground_grid(
     }
 }
 
+/// The wind of a `[wind]` section.
+pub fn wind_params(w: &super::scenario::WindConfig) -> bto_core::vehicle::wind::WindParams {
+    bto_core::vehicle::wind::WindParams {
+        mean: w.mean,
+        turbulence: w.turbulence,
+        sigma: w.sigma,
+        gusts: w.gusts.clone(),
+    }
+}
+
 /// The wall-clock budget of the core planner (`None`: unlimited).
 pub fn time_budget(s: &Scenario) -> Option<std::time::Duration> {
     let t = s.params.time_limit;

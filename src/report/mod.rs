@@ -1,6 +1,7 @@
 //! JSON reports (the contract checked from outside): `plan --json` here,
 //! a headless scenario's in [`scenario`].
 
+pub mod campaign;
 pub mod ground;
 pub mod scenario;
 

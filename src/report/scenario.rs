@@ -99,6 +99,12 @@ pub struct ScenarioReport {
     /// cloud's file units (absent for 2D maps and runs that loaded no cloud).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub units: Option<super::UnitsReport>,
+    /// A campaign (`[campaign]`): the aggregate of its runs...
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub campaign: Option<super::campaign::CampaignReport>,
+    /// ... and one row per run.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub runs: Vec<super::campaign::RunRow>,
 }
 
 impl ScenarioReport {
@@ -129,6 +135,8 @@ impl ScenarioReport {
             telemetry_csv: None,
             mission_file: None,
             units: None,
+            campaign: None,
+            runs: Vec::new(),
         }
     }
 

@@ -10,6 +10,7 @@ pub mod quadrotor;
 pub mod rover;
 pub mod trajectory;
 pub mod waypoints;
+pub mod wind;
 
 use serde::{Deserialize, Serialize};
 

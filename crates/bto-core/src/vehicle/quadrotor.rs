@@ -344,16 +344,18 @@ impl Se3Controller {
 
 /// World-frame force and torque that the rotors and the body drag put on
 /// the body: what the physics engine is handed each step (it applies
-/// gravity itself).
+/// gravity itself). The drag opposes the velocity through the air (`wind`:
+/// the air's velocity, world frame; zero in still air).
 pub fn world_forces(
     p: &QuadParams,
     mixer: &Mixer,
     s: &QuadState,
     rotor_speeds: &[f64; 4],
+    wind: &Vector3<f64>,
 ) -> (Vector3<f64>, Vector3<f64>) {
     let w = mixer.wrench(rotor_speeds);
     let rot = s.attitude.to_rotation_matrix();
-    let drag = -Vector3::from(p.drag).component_mul(&s.velocity);
+    let drag = -Vector3::from(p.drag).component_mul(&(s.velocity - wind));
     let force = rot * Vector3::new(0.0, 0.0, w.thrust) + drag;
     (force, rot * w.torque)
 }
@@ -379,7 +381,8 @@ impl QuadSim {
         let cmd = self.controller.update(&self.state, r);
         let p = self.controller.params;
         self.motors.step(&cmd.rotor_speeds, &p, dt);
-        let (force, torque_world) = world_forces(&p, &self.controller.mixer, &self.state, &self.motors.speed);
+        let (force, torque_world) =
+            world_forces(&p, &self.controller.mixer, &self.state, &self.motors.speed, &Vector3::zeros());
         let s = &mut self.state;
         s.velocity += (force / p.mass - Vector3::new(0.0, 0.0, GRAVITY)) * dt;
         s.position += s.velocity * dt;

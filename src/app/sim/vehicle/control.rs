@@ -6,6 +6,7 @@ use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
 use bevy_rapier3d::rapier::control::{DynamicRayCastVehicleController, WheelTuning};
 use bevy_rapier3d::rapier::prelude::QueryFilter as RapierFilter;
+use bto_core::vehicle::wind::Wind;
 
 use bto_core::vehicle::{
     Motors, PurePursuit, QuadState, Se3Controller, SpeedPi, Trajectory, VehicleKind, quadrotor::world_forces,
@@ -14,7 +15,8 @@ use bto_core::{Point, StageName};
 
 use super::colliders::spawn_obstacles;
 use super::state::{
-    Mission, MissionError, PHYSICS_HZ, ResetSimulation, SimEntity, SimState, SimStatus, SimulateRequest, VehicleBody,
+    CampaignRun, Mission, MissionError, PHYSICS_HZ, ResetSimulation, SimEntity, SimState, SimStatus, SimulateRequest,
+    VehicleBody,
 };
 use crate::app::frame::{from_bevy_quat, from_bevy_vec, to_bevy, to_bevy_quat, to_bevy_vec};
 use crate::app::sim::planning::{PlanOutcome, PlanState, PlanStatus};
@@ -27,6 +29,10 @@ pub struct QuadBrain {
     pub motors: Motors,
     /// Last commanded rotor speeds (telemetry).
     pub command: [f64; 4],
+    /// The wind along this flight (none: still air).
+    pub wind: Option<bto_core::vehicle::wind::Wind>,
+    /// The air's velocity at the last step, world frame (telemetry).
+    pub air: nalgebra::Vector3<f64>,
 }
 
 /// The rover's controllers; the ray-cast vehicle is created on the first
@@ -83,6 +89,7 @@ pub fn start_or_reset(
     mut resets: MessageReader<ResetSimulation>,
     plan: Res<PlanState>,
     scenario: Res<Scenario>,
+    run: Res<CampaignRun>,
     mut sim: ResMut<SimState>,
     old: Query<Entity, With<SimEntity>>,
 ) {
@@ -98,7 +105,7 @@ pub fn start_or_reset(
     if !start {
         return;
     }
-    match mission(&plan, &scenario) {
+    match mission(&plan, &scenario, &run) {
         Ok(m) => {
             let m = Arc::new(m);
             spawn_obstacles(&mut commands, &m);
@@ -120,7 +127,7 @@ pub fn start_or_reset(
     }
 }
 
-fn mission(plan: &PlanState, scenario: &Scenario) -> Result<Mission, MissionError> {
+fn mission(plan: &PlanState, scenario: &Scenario, run: &CampaignRun) -> Result<Mission, MissionError> {
     let kind = scenario.vehicle.kind;
     if scenario.is_map2d() {
         return Err(MissionError::Map2d);
@@ -152,6 +159,11 @@ fn mission(plan: &PlanState, scenario: &Scenario) -> Result<Mission, MissionErro
         cloud: outcome.cloud.clone(),
         expect: scenario.expect,
         body_radius,
+        wind: scenario
+            .wind
+            .as_ref()
+            .filter(|_| kind == VehicleKind::Quadrotor)
+            .map(|w| (crate::mission::settings::wind_params(w), run.seed.unwrap_or(scenario.params.seed), run.run)),
     })
 }
 
@@ -170,7 +182,13 @@ fn spawn_vehicle(commands: &mut Commands, m: &Mission) {
             commands.spawn((
                 SimEntity,
                 VehicleBody,
-                QuadBrain { controller, motors: Motors::at(hover), command: [hover; 4] },
+                QuadBrain {
+                    controller,
+                    motors: Motors::at(hover),
+                    command: [hover; 4],
+                    wind: m.wind.as_ref().map(|(p, seed, stream)| Wind::new(p.clone(), *seed, *stream)),
+                    air: nalgebra::Vector3::zeros(),
+                },
                 RigidBody::Dynamic,
                 Transform::from_translation(to_bevy(&start.position)).with_rotation(rot),
                 Visibility::default(),
@@ -246,7 +264,11 @@ pub fn quad_control(sim: Res<SimState>, mut q: Query<(&Transform, &Velocity, &mu
         brain.command = cmd.rotor_speeds;
         let brain = &mut *brain;
         brain.motors.step(&cmd.rotor_speeds, &params, dt);
-        let (f, tau) = world_forces(&params, &brain.controller.mixer, &state, &brain.motors.speed);
+        if let Some(w) = brain.wind.as_mut() {
+            let height = state.position.z - m.scene.surface.ground_at(state.position.x, state.position.y);
+            brain.air = w.step(sim.time(), height, &state.velocity, dt);
+        }
+        let (f, tau) = world_forces(&params, &brain.controller.mixer, &state, &brain.motors.speed, &brain.air);
         // Written every step: rapier only applies it when it changes.
         *force = ExternalForce { force: to_bevy_vec(&f), torque: to_bevy_vec(&tau) };
     }

@@ -47,6 +47,7 @@ impl Plugin for VehiclePlugin {
         app.add_message::<SimulateRequest>()
             .add_message::<ResetSimulation>()
             .init_resource::<SimState>()
+            .init_resource::<CampaignRun>()
             .configure_sets(
                 FixedUpdate,
                 (

@@ -87,6 +87,17 @@ pub struct Mission {
     pub expect: Expect,
     /// A clearance below this is a collision (rotor tips, half-width).
     pub body_radius: f64,
+    /// The scenario's `[wind]` (quadrotor), and the seed and stream it
+    /// draws its turbulence from.
+    pub wind: Option<(bto_core::vehicle::wind::WindParams, u64, u64)>,
+}
+
+/// Which run of a campaign this app simulates: its wind draws from stream
+/// `run` of `seed` (the scenario's seed). A single run is run 0.
+#[derive(Resource, Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct CampaignRun {
+    pub run: u64,
+    pub seed: Option<u64>,
 }
 
 /// The simulation's state, telemetry and verdict (read by the UI and the

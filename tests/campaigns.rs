@@ -1,0 +1,134 @@
+//! Campaigns through `bto-sim headless`: wind, runs, the statistical
+//! verdict, determinism across jobs and shards, `report merge`.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_bto-sim"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+fn dir() -> PathBuf {
+    let d = std::env::temp_dir().join(format!("bto-sim-campaigns-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn cloud(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/clouds").join(name).display().to_string()
+}
+
+/// A scenario file from the default street flight plus `extra` sections.
+fn street(name: &str, extra: &str) -> PathBuf {
+    let text = format!(
+        "cloud = \"{}\"\nstart = [84958.0, 447619.0, 4.5]\ngoal = [84960.0, 447520.0, 4.5]\n\n[params]\nmax_altitude = 8.0\n\n[vehicle]\nkind = \"quadrotor\"\n{extra}",
+        cloud("delft_ahn3_1.laz")
+    );
+    let p = dir().join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn headless(args: &[&str]) -> (Option<i32>, serde_json::Value) {
+    let report = dir().join(format!("r-{}.json", args.join("_").replace(['/', '.'], "-")));
+    let out = bin().arg("headless").args(args).arg("--report").arg(&report).output().unwrap();
+    let text = std::fs::read_to_string(&report)
+        .unwrap_or_else(|_| panic!("no report: {}", String::from_utf8_lossy(&out.stderr)));
+    (out.status.code(), serde_json::from_str(&text).unwrap())
+}
+
+/// The runs' rows without wall times.
+fn rows(entry: &serde_json::Value) -> Vec<serde_json::Value> {
+    entry["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            let mut r = r.clone();
+            r.as_object_mut().unwrap().remove("wall_time_s");
+            r
+        })
+        .collect()
+}
+
+const WIND: &str = "\n[wind]\nmean = [3.0, 0.0, 0.0]\nturbulence = \"moderate\"\n\n[campaign]\nruns = 3\n\n[expect]\nmin_success_rate = 0.3\n";
+
+#[test]
+fn a_campaign_is_the_same_at_any_jobs_and_its_shards_merge_into_it() {
+    let s = street("wind.toml", WIND);
+    let p = s.to_str().unwrap();
+    let (code, one) = headless(&[p, "--jobs", "1", "--runs", "4"]);
+    assert_eq!(code, Some(0), "{one}");
+    let e = &one["scenarios"][0];
+    assert_eq!(e["campaign"]["runs"], 4);
+    assert_eq!(e["runs"].as_array().unwrap().len(), 4);
+    let low = e["campaign"]["wilson_low"].as_f64().unwrap();
+    assert!((low - 0.5101).abs() < 1e-3, "4/4: {low}");
+    // Every run draws its own turbulence: the flights differ.
+    let errors: Vec<f64> =
+        e["runs"].as_array().unwrap().iter().map(|r| r["max_tracking_error_m"].as_f64().unwrap()).collect();
+    assert!(errors.windows(2).any(|w| w[0] != w[1]), "{errors:?}");
+    let (_, two) = headless(&[p, "--jobs", "2", "--runs", "4"]);
+    assert_eq!(rows(e), rows(&two["scenarios"][0]));
+    assert_eq!(e["campaign"], two["scenarios"][0]["campaign"]);
+    // Shards of (scenario, run) pairs, merged.
+    let (_, a) = headless(&[p, "--runs", "4", "--shard", "1/3"]);
+    let (_, b) = headless(&[p, "--runs", "4", "--shard", "2/3"]);
+    let (_, c) = headless(&[p, "--runs", "4", "--shard", "3/3"]);
+    assert_eq!(a["scenarios"][0]["runs"].as_array().unwrap().len(), 2);
+    let files: Vec<PathBuf> = [a, b, c]
+        .iter()
+        .enumerate()
+        .map(|(k, r)| {
+            let f = dir().join(format!("shard{k}.json"));
+            std::fs::write(&f, r.to_string()).unwrap();
+            f
+        })
+        .collect();
+    let merged = dir().join("merged.json");
+    let out = bin().args(["report", "merge"]).args(&files).arg("--out").arg(&merged).output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&merged).unwrap()).unwrap();
+    assert_eq!(m["scenarios"].as_array().unwrap().len(), 1);
+    assert_eq!(rows(&m["scenarios"][0]), rows(e));
+    assert_eq!(m["scenarios"][0]["campaign"], e["campaign"]);
+    assert_eq!(m["scenarios"][0]["reason"], e["reason"]);
+}
+
+#[test]
+fn still_air_campaign_runs_reproduce_the_single_flight_exactly() {
+    let single = street("still.toml", "");
+    let campaign = street("still_campaign.toml", "\n[campaign]\nruns = 2\n");
+    let (_, s) = headless(&[single.to_str().unwrap()]);
+    let (code, c) = headless(&[campaign.to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{c}");
+    let one = &s["scenarios"][0];
+    for r in c["scenarios"][0]["runs"].as_array().unwrap() {
+        for k in ["time_to_goal_s", "max_tracking_error_m", "min_clearance_m", "distance_m", "sim_time_s"] {
+            assert_eq!(r[k], one[k], "{k}");
+        }
+    }
+    assert_eq!(c["scenarios"][0]["reason"], "2/2 = 100 % of the runs met [expect]");
+}
+
+#[test]
+fn a_strong_crosswind_in_the_covered_passage_fails_some_runs_and_the_verdict_says_why() {
+    let text = format!(
+        "cloud = \"{}\"\nstart = [100110.0, 400032.0, 3.0]\ngoal = [100162.0, 400032.0, 3.0]\n\n[params]\nmax_altitude = 5.0\n\n[vehicle]\nkind = \"quadrotor\"\n\n[vehicle.quadrotor]\ndrag = [0.5, 0.5, 0.3]\n\n[wind]\nmean = [0.0, 10.0, 0.0]\nsigma = 6.0\n\n[campaign]\nruns = 8\n\n[expect]\nmin_success_rate = 0.5\n",
+        cloud("city_facades.laz")
+    );
+    let p = dir().join("crosswind.toml");
+    std::fs::write(&p, text).unwrap();
+    let (code, r) = headless(&[p.to_str().unwrap(), "--jobs", "2"]);
+    assert_eq!(code, Some(1), "{r}");
+    let e = &r["scenarios"][0];
+    assert_eq!(e["passed"], false);
+    assert_eq!(e["fail_reason"], "success_rate");
+    let passed = e["campaign"]["passed"].as_u64().unwrap();
+    assert!(passed > 0 && passed < 8, "some runs, not all: {passed}");
+    let why = e["reason"].as_str().unwrap();
+    assert!(why.contains("lower bound") && why.contains("< 50 %") && why.contains("collision"), "{why}");
+    assert!(e["runs"].as_array().unwrap().iter().any(|r| r["fail_reason"] == "collision"));
+}
