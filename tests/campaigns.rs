@@ -132,3 +132,28 @@ fn a_strong_crosswind_in_the_covered_passage_fails_some_runs_and_the_verdict_say
     assert!(why.contains("lower bound") && why.contains("< 50 %") && why.contains("collision"), "{why}");
     assert!(e["runs"].as_array().unwrap().iter().any(|r| r["fail_reason"] == "collision"));
 }
+
+#[test]
+fn vary_draws_each_runs_vehicle_and_the_flights_differ() {
+    let plain = street("plain.toml", "\n[campaign]\nruns = 1\n");
+    let varied = street(
+        "varied.toml",
+        "\n[vary]\n\"quadrotor.mass\" = { uniform = [1.3, 1.8] }\n\"quadrotor.drag_scale\" = { normal = [1.0, 0.2] }\n\n[campaign]\nruns = 2\n",
+    );
+    let (_, p) = headless(&[plain.to_str().unwrap()]);
+    let (code, v) = headless(&[varied.to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{v}");
+    let runs = v["scenarios"][0]["runs"].as_array().unwrap();
+    let masses: Vec<f64> = runs.iter().map(|r| r["drawn"]["quadrotor.mass"].as_f64().unwrap()).collect();
+    assert!(masses.iter().all(|m| (1.3..1.8).contains(m)) && masses[0] != masses[1], "{masses:?}");
+    let nominal = p["scenarios"][0]["runs"][0]["max_tracking_error_m"].as_f64().unwrap();
+    for r in runs {
+        assert_ne!(r["max_tracking_error_m"].as_f64().unwrap(), nominal, "the physics flies the drawn vehicle");
+    }
+    // An unknown key is refused with the known ones.
+    let bad = street("bad_vary.toml", "\n[vary]\n\"quadrotor.colour\" = { uniform = [1.0, 2.0] }\n");
+    let (code, b) = headless(&[bad.to_str().unwrap()]);
+    assert_eq!(code, Some(2));
+    let why = b["scenarios"][0]["reason"].as_str().unwrap();
+    assert!(why.contains("quadrotor.colour") && why.contains("quadrotor.mass"), "{why}");
+}

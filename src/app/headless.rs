@@ -86,8 +86,20 @@ pub fn run_campaign_run(
     if s.campaign.is_some_and(|c| c.replan_each_run) {
         s.params.seed = seed.wrapping_add(run);
     }
-    let campaign = CampaignRun { run, seed: Some(seed) };
-    run_with(&s, path, opts, csv_name, campaign)
+    let mut campaign = CampaignRun { run, seed: Some(seed), vehicle: None };
+    let mut drawn = Default::default();
+    if !s.vary.is_empty() {
+        match crate::mission::settings::varied_vehicle(&s, seed, run) {
+            Ok((v, d)) => {
+                campaign.vehicle = Some(v);
+                drawn = d;
+            }
+            Err(e) => return ScenarioReport::new(path).error(e, Instant::now()),
+        }
+    }
+    let mut r = run_with(&s, path, opts, csv_name, campaign);
+    r.drawn = drawn;
+    r
 }
 
 /// [`run_scenario`] for a scenario already in hand (`label`: the name its

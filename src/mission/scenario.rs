@@ -74,7 +74,33 @@ pub struct Scenario {
     /// `i` of the seed, and judge the success rate.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub campaign: Option<CampaignConfig>,
+    /// What the quadrotor's controller sees instead of the truth: GNSS-like
+    /// position and velocity noise, bias and rate, attitude and gyro noise,
+    /// latency (absent: the truth).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub estimation: Option<bto_core::vehicle::estimation::EstimationParams>,
+    /// Vehicle parameters drawn per campaign run: `"quadrotor.mass" = {
+    /// normal = [1.5, 0.05] }`, `"rover.friction_slip" = { uniform = [1.0,
+    /// 2.0] }` (keys: [`VARY_KEYS`]). The controller keeps the nominal
+    /// values; the physics gets the drawn ones.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub vary: std::collections::BTreeMap<String, bto_core::vehicle::vary::Distribution>,
 }
+
+/// The vehicle parameters `[vary]` may draw (`*_scale`: a factor on every
+/// component of an array).
+pub const VARY_KEYS: [&str; 10] = [
+    "quadrotor.mass",
+    "quadrotor.k_thrust",
+    "quadrotor.motor_tau_up",
+    "quadrotor.motor_tau_down",
+    "quadrotor.inertia_scale",
+    "quadrotor.drag_scale",
+    "rover.mass",
+    "rover.friction_slip",
+    "rover.max_engine_force",
+    "rover.suspension_stiffness",
+];
 
 /// `[wind]`: m/s in the file's axes (x east, y north, z up).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
@@ -430,6 +456,8 @@ impl Scenario {
             export: Default::default(),
             wind: None,
             campaign: None,
+            estimation: None,
+            vary: Default::default(),
         }
     }
 
@@ -621,6 +649,15 @@ impl Scenario {
         if let Some(w) = &self.wind {
             crate::mission::settings::wind_params(w).validate().map_err(E::Wind)?;
         }
+        if let Some(e) = &self.estimation {
+            e.validate().map_err(E::Estimation)?;
+        }
+        for (k, d) in &self.vary {
+            if !VARY_KEYS.contains(&k.as_str()) {
+                return Err(E::VaryKey(k.clone()));
+            }
+            d.validate().map_err(|why| E::Vary { key: k.clone(), why })?;
+        }
         if let Some(c) = &self.campaign
             && c.runs == 0
         {
@@ -681,6 +718,12 @@ pub enum SettingError {
     Wind(bto_core::vehicle::wind::WindError),
     #[error("campaign.runs must be at least 1")]
     NoRuns,
+    #[error(transparent)]
+    Estimation(bto_core::vehicle::estimation::EstimationError),
+    #[error("vary: unknown parameter \"{0}\" (known: {known})", known = VARY_KEYS.join(", "))]
+    VaryKey(String),
+    #[error("vary.\"{key}\": {why}")]
+    Vary { key: String, why: String },
 }
 
 /// The dotted key whose line holds byte `at` (`params.seed`), if that line

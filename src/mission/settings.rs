@@ -233,6 +233,39 @@ pub fn wind_params(w: &super::scenario::WindConfig) -> bto_core::vehicle::wind::
     }
 }
 
+/// Run `stream`'s vehicle: the scenario's, with each `[vary]` parameter
+/// drawn (truncated to positive values), and what was drawn.
+pub fn varied_vehicle(
+    s: &Scenario,
+    seed: u64,
+    stream: u64,
+) -> Result<(super::scenario::VehicleConfig, std::collections::BTreeMap<String, f64>), String> {
+    let mut v = s.vehicle.clone();
+    let mut drawn = std::collections::BTreeMap::new();
+    let mut rng = bto_core::vehicle::vary::rng(seed, stream);
+    for (key, d) in &s.vary {
+        let x = d.draw_positive(&mut rng).ok_or_else(|| format!("vary.\"{key}\": no positive draw in 100 tries"))?;
+        let (q, r) = (&mut v.quadrotor, &mut v.rover);
+        match key.as_str() {
+            "quadrotor.mass" => q.mass = x,
+            "quadrotor.k_thrust" => q.k_thrust = x,
+            "quadrotor.motor_tau_up" => q.motor_tau_up = x,
+            "quadrotor.motor_tau_down" => q.motor_tau_down = x,
+            "quadrotor.inertia_scale" => q.inertia = q.inertia.map(|j| j * x),
+            "quadrotor.drag_scale" => q.drag = q.drag.map(|c| c * x),
+            "rover.mass" => r.mass = x,
+            "rover.friction_slip" => r.friction_slip = x,
+            "rover.max_engine_force" => r.max_engine_force = x,
+            "rover.suspension_stiffness" => r.suspension_stiffness = x,
+            other => return Err(format!("vary: unknown parameter \"{other}\"")),
+        }
+        drawn.insert(key.clone(), x);
+    }
+    v.quadrotor.validate().map_err(|e| format!("vary: the drawn quadrotor: {e}"))?;
+    v.rover.validate().map_err(|e| format!("vary: the drawn rover: {e}"))?;
+    Ok((v, drawn))
+}
+
 /// The wall-clock budget of the core planner (`None`: unlimited).
 pub fn time_budget(s: &Scenario) -> Option<std::time::Duration> {
     let t = s.params.time_limit;

@@ -30,6 +30,9 @@ pub struct RunRow {
     /// Kept for the failed runs and the worst one only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub telemetry_csv: Option<String>,
+    /// The `[vary]` parameters drawn for this run.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub drawn: std::collections::BTreeMap<String, f64>,
 }
 
 impl RunRow {
@@ -49,6 +52,7 @@ impl RunRow {
             sim_time_s: r.sim_time_s,
             wall_time_s: r.wall_time_s,
             telemetry_csv: None,
+            drawn: r.drawn.clone(),
         }
     }
 }
@@ -151,6 +155,7 @@ pub fn campaign_entry(mut rows: Vec<RunRow>, first: ScenarioReport, min_success_
     e.campaign = Some(c);
     // The runs' telemetry is in their rows.
     e.telemetry_csv = None;
+    e.drawn.clear();
     e.runs = rows;
     e
 }
@@ -176,6 +181,7 @@ mod tests {
                 sim_time_s: 40.0,
                 wall_time_s: 0.2,
                 telemetry_csv: None,
+                drawn: Default::default(),
             })
             .collect()
     }

@@ -105,6 +105,9 @@ pub struct ScenarioReport {
     /// ... and one row per run.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub runs: Vec<super::campaign::RunRow>,
+    /// A campaign run's `[vary]` draws.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub drawn: std::collections::BTreeMap<String, f64>,
 }
 
 impl ScenarioReport {
@@ -137,6 +140,7 @@ impl ScenarioReport {
             units: None,
             campaign: None,
             runs: Vec::new(),
+            drawn: Default::default(),
         }
     }
 

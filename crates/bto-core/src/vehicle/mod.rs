@@ -5,10 +5,12 @@
 
 pub mod clearance;
 mod error;
+pub mod estimation;
 pub mod ground_plan;
 pub mod quadrotor;
 pub mod rover;
 pub mod trajectory;
+pub mod vary;
 pub mod waypoints;
 pub mod wind;
 

@@ -6,6 +6,7 @@ use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
 use bevy_rapier3d::rapier::control::{DynamicRayCastVehicleController, WheelTuning};
 use bevy_rapier3d::rapier::prelude::QueryFilter as RapierFilter;
+use bto_core::vehicle::estimation::Estimator;
 use bto_core::vehicle::wind::Wind;
 
 use bto_core::vehicle::{
@@ -33,6 +34,12 @@ pub struct QuadBrain {
     pub wind: Option<bto_core::vehicle::wind::Wind>,
     /// The air's velocity at the last step, world frame (telemetry).
     pub air: nalgebra::Vector3<f64>,
+    /// What the controller sees (none: the truth).
+    pub estimator: Option<bto_core::vehicle::estimation::Estimator>,
+    /// The vehicle's true parameters and mixer (the controller has its
+    /// nominal ones).
+    pub actual: bto_core::vehicle::QuadParams,
+    pub actual_mixer: bto_core::vehicle::Mixer,
 }
 
 /// The rover's controllers; the ray-cast vehicle is created on the first
@@ -151,7 +158,8 @@ fn mission(plan: &PlanState, scenario: &Scenario, run: &CampaignRun) -> Result<M
     };
     Ok(Mission {
         kind,
-        vehicle: v.clone(),
+        vehicle: run.vehicle.clone().unwrap_or_else(|| v.clone()),
+        nominal: v.clone(),
         goal: trajectory.end(),
         trajectory,
         scene: outcome.scene.clone(),
@@ -164,6 +172,10 @@ fn mission(plan: &PlanState, scenario: &Scenario, run: &CampaignRun) -> Result<M
             .as_ref()
             .filter(|_| kind == VehicleKind::Quadrotor)
             .map(|w| (crate::mission::settings::wind_params(w), run.seed.unwrap_or(scenario.params.seed), run.run)),
+        estimation: scenario
+            .estimation
+            .filter(|_| kind == VehicleKind::Quadrotor)
+            .map(|e| (e, run.seed.unwrap_or(scenario.params.seed), run.run)),
     })
 }
 
@@ -173,7 +185,7 @@ fn spawn_vehicle(commands: &mut Commands, m: &Mission) {
     match m.kind {
         VehicleKind::Quadrotor => {
             let q = &v.quadrotor;
-            let controller = Se3Controller::new(*q, v.gains);
+            let controller = Se3Controller::new(m.nominal.quadrotor, m.nominal.gains);
             let hover = controller.hover_rotor_speed();
             // Level, at rest, facing along the path; inertia in Bevy's body
             // axes (x forward, y up, z right): (Jxx, Jzz, Jyy).
@@ -188,6 +200,9 @@ fn spawn_vehicle(commands: &mut Commands, m: &Mission) {
                     command: [hover; 4],
                     wind: m.wind.as_ref().map(|(p, seed, stream)| Wind::new(p.clone(), *seed, *stream)),
                     air: nalgebra::Vector3::zeros(),
+                    estimator: m.estimation.map(|(p, seed, stream)| Estimator::new(p, seed, stream)),
+                    actual: *q,
+                    actual_mixer: bto_core::vehicle::Mixer::new(q),
                 },
                 RigidBody::Dynamic,
                 Transform::from_translation(to_bevy(&start.position)).with_rotation(rot),
@@ -259,16 +274,22 @@ pub fn quad_control(sim: Res<SimState>, mut q: Query<(&Transform, &Velocity, &mu
     for (t, v, mut brain, mut force) in &mut q {
         let state = quad_state(t, v);
         let reference = m.trajectory.sample(sim.time());
-        let cmd = brain.controller.update(&state, &reference);
-        let params = brain.controller.params;
+        // The controller reads the estimate; the physics is the truth's.
+        let seen = match brain.estimator.as_mut() {
+            Some(e) => e.estimate(&state, sim.time(), dt),
+            None => state,
+        };
+        let cmd = brain.controller.update(&seen, &reference);
         brain.command = cmd.rotor_speeds;
         let brain = &mut *brain;
+        // The physics: the vehicle's true parameters.
+        let params = brain.actual;
         brain.motors.step(&cmd.rotor_speeds, &params, dt);
         if let Some(w) = brain.wind.as_mut() {
             let height = state.position.z - m.scene.surface.ground_at(state.position.x, state.position.y);
             brain.air = w.step(sim.time(), height, &state.velocity, dt);
         }
-        let (f, tau) = world_forces(&params, &brain.controller.mixer, &state, &brain.motors.speed, &brain.air);
+        let (f, tau) = world_forces(&params, &brain.actual_mixer, &state, &brain.motors.speed, &brain.air);
         // Written every step: rapier only applies it when it changes.
         *force = ExternalForce { force: to_bevy_vec(&f), torque: to_bevy_vec(&tau) };
     }

@@ -76,7 +76,10 @@ pub enum MissionError {
 /// What a simulation flies or drives, in the cloud's local frame.
 pub struct Mission {
     pub kind: VehicleKind,
+    /// The vehicle the physics simulates (as `[vary]` drew it)...
     pub vehicle: VehicleConfig,
+    /// ... and the one its controller assumes (the scenario's).
+    pub nominal: VehicleConfig,
     pub trajectory: Trajectory,
     pub scene: Arc<Scene>,
     /// The rover's drivable ground.
@@ -90,14 +93,19 @@ pub struct Mission {
     /// The scenario's `[wind]` (quadrotor), and the seed and stream it
     /// draws its turbulence from.
     pub wind: Option<(bto_core::vehicle::wind::WindParams, u64, u64)>,
+    /// The scenario's `[estimation]` (quadrotor), seed and stream.
+    pub estimation: Option<(bto_core::vehicle::estimation::EstimationParams, u64, u64)>,
 }
 
 /// Which run of a campaign this app simulates: its wind draws from stream
 /// `run` of `seed` (the scenario's seed). A single run is run 0.
-#[derive(Resource, Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Resource, Debug, Clone, Default, PartialEq)]
 pub struct CampaignRun {
     pub run: u64,
     pub seed: Option<u64>,
+    /// The vehicle as `[vary]` drew it (the physics'; the controller keeps
+    /// the scenario's nominal one).
+    pub vehicle: Option<crate::mission::scenario::VehicleConfig>,
 }
 
 /// The simulation's state, telemetry and verdict (read by the UI and the
