@@ -72,6 +72,11 @@ pub struct HeadlessArgs {
     /// without a `[campaign]` run once).
     #[arg(long)]
     pub runs: Option<usize>,
+    /// Draw each campaign's figure into this folder (`<stem>-campaign.png`:
+    /// success rate against a swept value with its intervals, and a
+    /// histogram of minimum clearance).
+    #[arg(long)]
+    pub plots: Option<PathBuf>,
     /// Give up on a scenario after this many seconds of wall time.
     #[arg(long, default_value_t = 900.0)]
     pub wall_limit: f64,

@@ -485,3 +485,84 @@ pub fn draw_ground(
     }
     image_save(path, &buf, w, h + header)
 }
+
+/// A campaign's figure: the success rate against the swept value with its
+/// 95 % Wilson intervals as error bars (when there is a sweep), and a
+/// histogram of the runs' minimum clearance.
+pub fn campaign_plot(
+    path: &Path,
+    title: &str,
+    c: &crate::report::campaign::CampaignReport,
+    clearances: &[f64],
+) -> PlotResult {
+    ensure_font();
+    let root = BitMapBackend::new(path, (1000, 460)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let root = root.titled(title, ("sans-serif", 20))?;
+    let (left, right) = root.split_horizontally(560);
+    if !c.sweep.is_empty() {
+        let xs: Vec<f64> = c.sweep.iter().map(|p| p.value).collect();
+        let (x0, x1) =
+            (xs.iter().copied().fold(f64::INFINITY, f64::min), xs.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+        let pad = ((x1 - x0) * 0.08).max(0.5);
+        let mut chart = ChartBuilder::on(&left)
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d((x0 - pad)..(x1 + pad), 0.0..1.05)?;
+        let x_desc = c.sweep_param.clone().unwrap_or_default();
+        chart.configure_mesh().x_desc(x_desc).y_desc("success rate (95 % Wilson interval)").draw()?;
+        let blue = PALETTE[0];
+        // Error bars: the interval, with caps.
+        let cap = pad * 0.3;
+        for p in &c.sweep {
+            let (x, lo, hi) = (p.value, p.wilson_low, p.wilson_high);
+            for seg in [[(x, lo), (x, hi)], [(x - cap, lo), (x + cap, lo)], [(x - cap, hi), (x + cap, hi)]] {
+                chart.draw_series(std::iter::once(PathElement::new(seg.to_vec(), blue.stroke_width(1))))?;
+            }
+        }
+        chart.draw_series(LineSeries::new(c.sweep.iter().map(|p| (p.value, p.success_rate)), blue.stroke_width(2)))?;
+        chart.draw_series(c.sweep.iter().map(|p| Circle::new((p.value, p.success_rate), 4, blue.filled())))?;
+        if let Some(m) = c.min_success_rate {
+            let red = PALETTE[1];
+            chart.draw_series(LineSeries::new([(x0 - pad, m), (x1 + pad, m)], red.stroke_width(1)))?;
+        }
+    } else {
+        left.draw(&Text::new(
+            format!(
+                "{}/{} runs passed: {:.0} % [{:.0} %, {:.0} %]",
+                c.passed,
+                c.runs,
+                100.0 * c.success_rate,
+                100.0 * c.wilson_low,
+                100.0 * c.wilson_high
+            ),
+            (20, 60),
+            ("sans-serif", 18).into_font(),
+        ))?;
+    }
+    let v: Vec<f64> = clearances.iter().copied().filter(|x| x.is_finite()).collect();
+    if !v.is_empty() {
+        let (lo, hi) =
+            (v.iter().copied().fold(f64::INFINITY, f64::min), v.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+        let bins = 20usize;
+        let width = ((hi - lo) / bins as f64).max(1e-3);
+        let mut counts = vec![0u32; bins];
+        for x in &v {
+            counts[(((x - lo) / width) as usize).min(bins - 1)] += 1;
+        }
+        let top = *counts.iter().max().unwrap_or(&1);
+        let mut chart = ChartBuilder::on(&right)
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(lo..(lo + width * bins as f64), 0u32..top + 1)?;
+        chart.configure_mesh().x_desc("minimum clearance, m").y_desc("runs").draw()?;
+        chart.draw_series(counts.iter().enumerate().map(|(k, n)| {
+            let x = lo + k as f64 * width;
+            Rectangle::new([(x, 0), (x + width, *n)], PALETTE[2].mix(0.7).filled())
+        }))?;
+    }
+    root.present()?;
+    Ok(())
+}

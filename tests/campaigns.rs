@@ -157,3 +157,25 @@ fn vary_draws_each_runs_vehicle_and_the_flights_differ() {
     let why = b["scenarios"][0]["reason"].as_str().unwrap();
     assert!(why.contains("quadrotor.colour") && why.contains("quadrotor.mass"), "{why}");
 }
+
+#[test]
+fn a_sweep_reports_the_success_rate_per_value_and_draws_its_figure() {
+    let text = format!(
+        "cloud = \"{}\"\nstart = [100110.0, 400032.0, 3.0]\ngoal = [100162.0, 400032.0, 3.0]\n\n[params]\nmax_altitude = 5.0\n\n[vehicle]\nkind = \"quadrotor\"\n\n[vehicle.quadrotor]\ndrag = [0.5, 0.5, 0.3]\n\n[wind]\nmean = [0.0, 1.0, 0.0]\nsigma = 1.0\n\n[campaign]\nruns = 3\n\n[campaign.sweep]\nparam = \"wind.speed\"\nvalues = [0.0, 30.0]\n",
+        cloud("city_facades.laz")
+    );
+    let p = dir().join("sweep.toml");
+    std::fs::write(&p, text).unwrap();
+    let plots = dir().join("plots");
+    let (_, r) = headless(&[p.to_str().unwrap(), "--jobs", "2", "--plots", plots.to_str().unwrap()]);
+    let c = &r["scenarios"][0]["campaign"];
+    assert_eq!(c["runs"], 6);
+    assert_eq!(c["sweep_param"], "wind.speed");
+    let pts = c["sweep"].as_array().unwrap();
+    assert_eq!(pts.len(), 2);
+    assert_eq!(pts[0]["value"], 0.0);
+    assert_eq!(pts[0]["passed"], 3, "calm: every run");
+    assert_eq!(pts[1]["passed"], 0, "30 m/s across a 6 m passage: none");
+    let png = plots.join("sweep-campaign.png");
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+}

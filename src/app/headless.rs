@@ -71,31 +71,44 @@ pub fn run_scenario(path: &Path, opts: &RunOptions, csv_name: &str) -> ScenarioR
     }
 }
 
-/// Run `run` of a campaign of `scenario`: its wind from stream `run` of
-/// the scenario's seed; with `replan_each_run`, planned with seed
-/// `params.seed + run`.
+/// Run `run` of a campaign of `scenario`: its wind, noise and variation
+/// from stream `run` of the scenario's seed (with a sweep, run `run` is
+/// stream `run mod runs` at value `run div runs`); with `replan_each_run`,
+/// planned with seed `params.seed + run`. `runs`: the runs per value.
 pub fn run_campaign_run(
     scenario: &Scenario,
     path: &Path,
     opts: &RunOptions,
     csv_name: &str,
     run: u64,
+    runs: u64,
 ) -> ScenarioReport {
-    let mut s = scenario.clone();
+    let sweep = scenario.campaign.as_ref().and_then(|c| c.sweep.clone());
+    let (stream, value) = match &sweep {
+        Some(sw) => (run % runs.max(1), sw.values.get((run / runs.max(1)) as usize).copied()),
+        None => (run, None),
+    };
+    let mut s = match (&sweep, value) {
+        (Some(sw), Some(v)) => scenario.at_sweep_value(&sw.param, v),
+        _ => scenario.clone(),
+    };
     let seed = s.params.seed;
-    if s.campaign.is_some_and(|c| c.replan_each_run) {
-        s.params.seed = seed.wrapping_add(run);
+    if s.campaign.as_ref().is_some_and(|c| c.replan_each_run) {
+        s.params.seed = seed.wrapping_add(stream);
     }
-    let mut campaign = CampaignRun { run, seed: Some(seed), vehicle: None };
-    let mut drawn = Default::default();
+    let mut campaign = CampaignRun { run: stream, seed: Some(seed), vehicle: None };
+    let mut drawn = std::collections::BTreeMap::new();
     if !s.vary.is_empty() {
-        match crate::mission::settings::varied_vehicle(&s, seed, run) {
+        match crate::mission::settings::varied_vehicle(&s, seed, stream) {
             Ok((v, d)) => {
                 campaign.vehicle = Some(v);
                 drawn = d;
             }
             Err(e) => return ScenarioReport::new(path).error(e, Instant::now()),
         }
+    }
+    if let (Some(sw), Some(v)) = (&sweep, value) {
+        drawn.insert(sw.param.clone(), v);
     }
     let mut r = run_with(&s, path, opts, csv_name, campaign);
     r.drawn = drawn;

@@ -96,10 +96,15 @@ pub struct Work {
 /// The (scenario, run) pairs of `paths`, in order: a campaign's runs
 /// (`runs` overrides its count), one item for every other scenario.
 pub fn work_items(scenarios: &[Result<Scenario, String>], runs: Option<usize>) -> Vec<Work> {
+    // (With a sweep: `runs` runs at every value.)
     let mut out = Vec::new();
     for (path, s) in scenarios.iter().enumerate() {
-        match s.as_ref().ok().and_then(|s| s.campaign) {
-            Some(c) => out.extend((0..runs.unwrap_or(c.runs) as u64).map(|r| Work { path, run: Some(r) })),
+        match s.as_ref().ok().and_then(|s| s.campaign.as_ref()) {
+            Some(c) => {
+                let values = c.sweep.as_ref().map_or(1, |sw| sw.values.len());
+                let n = (runs.unwrap_or(c.runs) * values) as u64;
+                out.extend((0..n).map(|r| Work { path, run: Some(r) }));
+            }
             None => out.push(Work { path, run: None }),
         }
     }
@@ -109,6 +114,11 @@ pub fn work_items(scenarios: &[Result<Scenario, String>], runs: Option<usize>) -
 /// Run the work items on `jobs` threads, each in its own app; the reports
 /// come back in input order whatever the number of jobs, a campaign's runs
 /// joined into one entry.
+/// A campaign's runs per swept value (`--runs` overrides).
+fn runs_per_value(s: &Scenario, runs: Option<usize>) -> usize {
+    runs.or(s.campaign.as_ref().map(|c| c.runs)).unwrap_or(1)
+}
+
 pub fn run_all(
     paths: &[PathBuf],
     work: &[Work],
@@ -116,6 +126,7 @@ pub fn run_all(
     opts: &RunOptions,
     jobs: usize,
     bar: &ProgressBar,
+    runs: Option<usize>,
 ) -> Vec<ScenarioReport> {
     let next = AtomicUsize::new(0);
     let names = telemetry_file_names(paths);
@@ -130,7 +141,8 @@ pub fn run_all(
                     let r = match (w.run, &scenarios[w.path]) {
                         (Some(run), Ok(sc)) => {
                             let csv = names[w.path].replace(".csv", &format!("-run{run}.csv"));
-                            let r = run_campaign_run(sc, path, opts, &csv, run);
+                            let per_value = runs_per_value(sc, runs) as u64;
+                            let r = run_campaign_run(sc, path, opts, &csv, run, per_value);
                             bar.suspend(|| eprintln!("  run {run}: {}", summary_line(&r)));
                             r
                         }
@@ -166,11 +178,25 @@ pub fn run_all(
                 row
             })
             .collect();
-        let entry = campaign_entry(rows, done[k].clone(), sc.expect.min_success_rate);
+        let sweep = sc.campaign.as_ref().and_then(|c| c.sweep.as_ref()).map(|s| s.param.as_str());
+        let entry = campaign_entry(rows, done[k].clone(), sc.expect.min_success_rate, sweep);
         keep_telemetry_of_worst_and_failed(&entry);
         bar.suspend(|| eprintln!("{}", summary_line(&entry)));
         out.push(entry);
         k = end;
+    }
+    out
+}
+
+/// The scenario file of each report `run_all` returns, in its order.
+fn unique_campaigns(paths: &[PathBuf], work: &[Work]) -> Vec<PathBuf> {
+    let mut out: Vec<PathBuf> = Vec::new();
+    let mut last: Option<usize> = None;
+    for w in work {
+        if w.run.is_none() || last != Some(w.path) {
+            out.push(paths[w.path].clone());
+        }
+        last = Some(w.path);
     }
     out
 }
@@ -307,8 +333,21 @@ pub fn run(args: &HeadlessArgs) -> Result<ExitCode, CliError> {
     };
     let bar = ProgressBar::new(work.len() as u64);
     bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}").expect("valid template"));
-    let reports = run_all(&paths, &work, &scenarios, &opts, args.jobs.max(1), &bar);
+    let reports = run_all(&paths, &work, &scenarios, &opts, args.jobs.max(1), &bar, args.runs);
     bar.finish_and_clear();
+    if let Some(dir) = &args.plots {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::Output { path: dir.display().to_string(), reason: e.to_string() })?;
+        for (e, p) in reports.iter().zip(unique_campaigns(&paths, &work)) {
+            let Some(c) = &e.campaign else { continue };
+            let stem = p.file_stem().map_or("campaign".into(), |s| s.to_string_lossy().into_owned());
+            let file = dir.join(format!("{stem}-campaign.png"));
+            let clearances: Vec<f64> = e.runs.iter().filter_map(|r| r.min_clearance_m).collect();
+            crate::plots::campaign_plot(&file, &e.scenario, c, &clearances)
+                .map_err(|err| CliError::Output { path: file.display().to_string(), reason: err.to_string() })?;
+            eprintln!("campaign figure: {}", file.display());
+        }
+    }
     let report = Report::new(reports);
     eprintln!("{} passed, {} failed, {} errors", report.passed, report.failed, report.errors);
     if let Some(p) = &args.report {
@@ -364,12 +403,12 @@ pub fn join_campaigns(entries: Vec<ScenarioReport>) -> Vec<ScenarioReport> {
             out.push(e);
             continue;
         };
-        let min_rate = c.min_success_rate;
+        let (min_rate, sweep) = (c.min_success_rate, c.sweep_param.clone());
         match out.iter_mut().find(|o| o.campaign.is_some() && o.scenario == e.scenario) {
             Some(o) => {
                 let mut rows = std::mem::take(&mut o.runs);
                 rows.extend(e.runs.iter().cloned());
-                *o = campaign_entry(rows, o.clone(), min_rate);
+                *o = campaign_entry(rows, o.clone(), min_rate, sweep.as_deref());
             }
             None => out.push(e),
         }

@@ -118,19 +118,62 @@ pub struct WindConfig {
 }
 
 /// `[campaign]`.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct CampaignConfig {
-    /// Runs (`headless --runs N` overrides it).
+    /// Runs (per swept value; `headless --runs N` overrides it).
     pub runs: usize,
     /// Plan again in every run, with seed `params.seed + i` (default: every
     /// run flies the same plan).
     pub replan_each_run: bool,
+    /// Vary one parameter over a list of values, `runs` runs each.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sweep: Option<SweepConfig>,
 }
 
 impl Default for CampaignConfig {
     fn default() -> Self {
-        Self { runs: 20, replan_each_run: false }
+        Self { runs: 20, replan_each_run: false, sweep: None }
+    }
+}
+
+/// `[campaign.sweep]`: `param` over `values`. Run `k` of each value draws
+/// from stream `k` (the same streams at every value: common random
+/// numbers, so the curve shows the parameter, not the draws).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SweepConfig {
+    /// [`SWEEP_PARAMS`]: the mean wind's speed (its direction kept; east
+    /// when calm), the turbulence σ, or every gust's peak.
+    pub param: String,
+    pub values: Vec<f64>,
+}
+
+/// What `[campaign.sweep]` may vary.
+pub const SWEEP_PARAMS: [&str; 3] = ["wind.speed", "wind.sigma", "wind.gust_amplitude"];
+
+impl Scenario {
+    /// The scenario at one value of its sweep.
+    pub fn at_sweep_value(&self, param: &str, v: f64) -> Scenario {
+        let mut s = self.clone();
+        let w = s.wind.get_or_insert_with(Default::default);
+        match param {
+            "wind.speed" => {
+                let m = w.mean;
+                let h = m[0].hypot(m[1]);
+                w.mean = if h > 1e-9 { [m[0] / h * v, m[1] / h * v, m[2]] } else { [v, 0.0, m[2]] };
+            }
+            "wind.sigma" => w.sigma = Some(v),
+            "wind.gust_amplitude" => {
+                for g in &mut w.gusts {
+                    let a = g.amplitude;
+                    let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+                    g.amplitude = if n > 1e-9 { a.map(|x| x / n * v) } else { [v, 0.0, 0.0] };
+                }
+            }
+            _ => {}
+        }
+        s
     }
 }
 
@@ -658,10 +701,18 @@ impl Scenario {
             }
             d.validate().map_err(|why| E::Vary { key: k.clone(), why })?;
         }
-        if let Some(c) = &self.campaign
-            && c.runs == 0
-        {
-            return Err(E::NoRuns);
+        if let Some(c) = &self.campaign {
+            if c.runs == 0 {
+                return Err(E::NoRuns);
+            }
+            if let Some(sw) = &c.sweep {
+                if !SWEEP_PARAMS.contains(&sw.param.as_str()) {
+                    return Err(E::SweepParam(sw.param.clone()));
+                }
+                if sw.values.is_empty() || !sw.values.iter().all(|v| v.is_finite() && *v >= 0.0) {
+                    return Err(E::SweepValues);
+                }
+            }
         }
         if self.is_map2d() {
             if v.kind != VehicleKind::None {
@@ -724,6 +775,10 @@ pub enum SettingError {
     VaryKey(String),
     #[error("vary.\"{key}\": {why}")]
     Vary { key: String, why: String },
+    #[error("campaign.sweep.param: unknown \"{0}\" (known: {known})", known = SWEEP_PARAMS.join(", "))]
+    SweepParam(String),
+    #[error("campaign.sweep.values: give one or more finite values ≥ 0")]
+    SweepValues,
 }
 
 /// The dotted key whose line holds byte `at` (`params.seed`), if that line

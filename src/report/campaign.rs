@@ -96,13 +96,64 @@ pub struct CampaignReport {
     pub min_clearance_m: Option<Spread>,
     pub max_tracking_error_m: Option<Spread>,
     pub distance_m: Option<Spread>,
+    /// `[campaign.sweep]`: the parameter, and the success rate at each value.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sweep_param: Option<String>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sweep: Vec<SweepPoint>,
+}
+
+/// One value of a sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepPoint {
+    pub value: f64,
+    pub runs: usize,
+    pub passed: usize,
+    pub success_rate: f64,
+    pub wilson_low: f64,
+    pub wilson_high: f64,
+    pub min_clearance_m: Option<Spread>,
+}
+
+/// The success rate at each value of `param` (its runs' rows carry the
+/// value in `drawn`), in the order the values first appear.
+pub fn sweep_points(rows: &[RunRow], param: &str) -> Vec<SweepPoint> {
+    let mut values: Vec<f64> = Vec::new();
+    for r in rows {
+        if let Some(v) = r.drawn.get(param)
+            && !values.contains(v)
+        {
+            values.push(*v);
+        }
+    }
+    values
+        .into_iter()
+        .map(|value| {
+            let at: Vec<&RunRow> = rows.iter().filter(|r| r.drawn.get(param) == Some(&value)).collect();
+            let passed = at.iter().filter(|r| r.passed).count();
+            let (lo, hi) = bto_core::vehicle::wind::wilson(passed, at.len(), Z95);
+            SweepPoint {
+                value,
+                runs: at.len(),
+                passed,
+                success_rate: passed as f64 / at.len().max(1) as f64,
+                wilson_low: lo,
+                wilson_high: hi,
+                min_clearance_m: Spread::of(at.iter().filter_map(|r| r.min_clearance_m)),
+            }
+        })
+        .collect()
 }
 
 /// z of a two-sided 95 % interval.
 const Z95: f64 = 1.959_964;
 
 /// The campaign's aggregate and its verdict (passed, reason) from its rows.
-pub fn aggregate(rows: &[RunRow], min_success_rate: Option<f64>) -> (CampaignReport, bool, String) {
+pub fn aggregate(
+    rows: &[RunRow],
+    min_success_rate: Option<f64>,
+    sweep_param: Option<&str>,
+) -> (CampaignReport, bool, String) {
     let n = rows.len();
     let passed = rows.iter().filter(|r| r.passed).count();
     let (lo, hi) = bto_core::vehicle::wind::wilson(passed, n, Z95);
@@ -129,15 +180,22 @@ pub fn aggregate(rows: &[RunRow], min_success_rate: Option<f64>) -> (CampaignRep
         min_clearance_m: Spread::of(rows.iter().filter_map(|r| r.min_clearance_m)),
         max_tracking_error_m: Spread::of(rows.iter().filter_map(|r| r.max_tracking_error_m)),
         distance_m: Spread::of(rows.iter().filter_map(|r| r.distance_m)),
+        sweep_param: sweep_param.map(str::to_string),
+        sweep: sweep_param.map_or(Vec::new(), |p| sweep_points(rows, p)),
     };
     (report, ok, reason)
 }
 
 /// A campaign's scenario entry from its runs' reports (in run order; the
 /// first one's fields stand for the scenario where one run's must).
-pub fn campaign_entry(mut rows: Vec<RunRow>, first: ScenarioReport, min_success_rate: Option<f64>) -> ScenarioReport {
+pub fn campaign_entry(
+    mut rows: Vec<RunRow>,
+    first: ScenarioReport,
+    min_success_rate: Option<f64>,
+    sweep_param: Option<&str>,
+) -> ScenarioReport {
     rows.sort_by_key(|r| r.run);
-    let (c, ok, reason) = aggregate(&rows, min_success_rate);
+    let (c, ok, reason) = aggregate(&rows, min_success_rate, sweep_param);
     let mut e = first;
     let errors = rows.iter().all(|r| r.outcome == Outcome::Error);
     e.outcome = if errors {
@@ -189,17 +247,17 @@ mod tests {
     #[test]
     fn the_verdict_passes_and_fails_at_the_wilson_lower_bound() {
         // 19/20: lower bound 76.4 %.
-        let (c, ok, why) = aggregate(&rows(19, 20), Some(0.95));
+        let (c, ok, why) = aggregate(&rows(19, 20), Some(0.95), None);
         assert!(!ok && (c.wilson_low - 0.7639).abs() < 1e-3);
         assert!(why.starts_with("19/20 = 95 %, lower bound 76 % < 95 %"), "{why}");
         assert!(why.contains("run 19: collision"), "{why}");
-        assert!(aggregate(&rows(19, 20), Some(0.76)).1);
-        assert!(!aggregate(&rows(19, 20), Some(0.77)).1);
+        assert!(aggregate(&rows(19, 20), Some(0.76), None).1);
+        assert!(!aggregate(&rows(19, 20), Some(0.77), None).1);
         // 20/20 is not 95 % sure of 95 %, but 200/200 is.
-        assert!(!aggregate(&rows(20, 20), Some(0.95)).1);
-        assert!(aggregate(&rows(200, 200), Some(0.95)).1);
+        assert!(!aggregate(&rows(20, 20), Some(0.95), None).1);
+        assert!(aggregate(&rows(200, 200), Some(0.95), None).1);
         // Without a rate every run must pass.
-        assert!(aggregate(&rows(5, 5), None).1 && !aggregate(&rows(4, 5), None).1);
+        assert!(aggregate(&rows(5, 5), None, None).1 && !aggregate(&rows(4, 5), None, None).1);
         assert_eq!(c.max_tracking_error_m.unwrap().max, 1.9000000000000001);
         assert_eq!(c.time_to_goal_s.unwrap().median, 49.0);
     }
