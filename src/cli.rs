@@ -156,6 +156,14 @@ pub struct GuiArgs {
     /// With --screenshot/--fps-frames: give up after this many seconds.
     #[arg(long, default_value_t = 600.0)]
     pub timeout: f64,
+    /// Replay a recorded run of a headless report (JSON): its scenario
+    /// (the first that missed its [expect], else the first) flown again
+    /// exactly, with a timeline.
+    #[arg(long, conflicts_with_all = ["scenario", "cloud"])]
+    pub replay: Option<PathBuf>,
+    /// With --replay: which run of a campaign (default: its first failed run).
+    #[arg(long, requires = "replay")]
+    pub run: Option<u64>,
 }
 
 /// Mission export: waypoints an autopilot flies, in WGS84 (the scenario's

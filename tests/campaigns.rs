@@ -179,3 +179,21 @@ fn a_sweep_reports_the_success_rate_per_value_and_draws_its_figure() {
     let png = plots.join("sweep-campaign.png");
     assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
 }
+
+#[test]
+fn replay_refuses_what_it_cannot_replay_before_opening_a_window() {
+    let s = street("replay.toml", "\n[campaign]\nruns = 2\n");
+    let (_, r) = headless(&[s.to_str().unwrap()]);
+    let report = dir().join("replay-report.json");
+    std::fs::write(&report, r.to_string()).unwrap();
+    let out = bin().args(["gui", "--replay"]).arg(&report).args(["--run", "7"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--run 7"), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = bin().args(["gui", "--replay", "no-such-report.json"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let not_json = dir().join("not-a-report.json");
+    std::fs::write(&not_json, "{\"scenarios\": 3}").unwrap();
+    let out = bin().args(["gui", "--replay"]).arg(&not_json).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not a bto-sim report"));
+}

@@ -83,6 +83,24 @@ pub fn run_campaign_run(
     run: u64,
     runs: u64,
 ) -> ScenarioReport {
+    match campaign_setup(scenario, run, runs) {
+        Ok((s, campaign, drawn)) => {
+            let mut r = run_with(&s, path, opts, csv_name, campaign);
+            r.drawn = drawn;
+            r
+        }
+        Err(e) => ScenarioReport::new(path).error(e, Instant::now()),
+    }
+}
+
+/// What run `run` of a campaign flies: the scenario at its sweep value
+/// (and planner seed), the campaign run for the app (stream, seed, drawn
+/// vehicle) and the draws; the app's `gui --replay` sets a run up the same.
+pub fn campaign_setup(
+    scenario: &Scenario,
+    run: u64,
+    runs: u64,
+) -> Result<(Scenario, CampaignRun, std::collections::BTreeMap<String, f64>), String> {
     let sweep = scenario.campaign.as_ref().and_then(|c| c.sweep.clone());
     let (stream, value) = match &sweep {
         Some(sw) => (run % runs.max(1), sw.values.get((run / runs.max(1)) as usize).copied()),
@@ -99,20 +117,14 @@ pub fn run_campaign_run(
     let mut campaign = CampaignRun { run: stream, seed: Some(seed), vehicle: None };
     let mut drawn = std::collections::BTreeMap::new();
     if !s.vary.is_empty() {
-        match crate::mission::settings::varied_vehicle(&s, seed, stream) {
-            Ok((v, d)) => {
-                campaign.vehicle = Some(v);
-                drawn = d;
-            }
-            Err(e) => return ScenarioReport::new(path).error(e, Instant::now()),
-        }
+        let (v, d) = crate::mission::settings::varied_vehicle(&s, seed, stream)?;
+        campaign.vehicle = Some(v);
+        drawn = d;
     }
     if let (Some(sw), Some(v)) = (&sweep, value) {
         drawn.insert(sw.param.clone(), v);
     }
-    let mut r = run_with(&s, path, opts, csv_name, campaign);
-    r.drawn = drawn;
-    r
+    Ok((s, campaign, drawn))
 }
 
 /// [`run_scenario`] for a scenario already in hand (`label`: the name its

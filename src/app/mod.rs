@@ -56,6 +56,7 @@ impl PluginGroup for VisualPlugins {
             .add(view::points::PointsPlugin)
             .add(view::viz::VizPlugin { show_solid: v.show_solid })
             .add(view::ground_viz::GroundOverlayPlugin)
+            .add(view::replay::ReplayPlugin)
             .add(view::vehicle_viz::VehicleVizPlugin { follow: v.follow })
             .add(view::camera::CameraPlugin)
             .add(view::ui::UiPlugin)

@@ -21,10 +21,52 @@ fn parse_size(s: &str) -> Result<(u32, u32), CliError> {
     Ok((w, h))
 }
 
+/// What `--replay` flies: the scenario, the campaign run and the label.
+fn replay_setup(
+    report: &std::path::Path,
+    run: Option<u64>,
+) -> Result<(Scenario, crate::app::sim::vehicle::CampaignRun, crate::app::view::replay::Replay), CliError> {
+    let text =
+        std::fs::read_to_string(report).map_err(|e| CliError::bad(format!("--replay {}: {e}", report.display())))?;
+    let r: crate::commands::headless::Report = serde_json::from_str(&text)
+        .map_err(|e| CliError::bad(format!("--replay {}: not a bto-sim report: {e}", report.display())))?;
+    let entry = r
+        .scenarios
+        .iter()
+        .find(|e| !e.passed && e.outcome != crate::app::headless::Outcome::Error)
+        .or(r.scenarios.first())
+        .ok_or_else(|| CliError::bad(format!("--replay {}: the report holds no scenario", report.display())))?;
+    // The scenario as the report names it, or beside the report.
+    let named = std::path::PathBuf::from(&entry.scenario);
+    let path = if named.is_file() { named } else { report.parent().unwrap_or(std::path::Path::new(".")).join(&named) };
+    let scenario = Scenario::load(&path).map_err(|e| CliError::bad(format!("--replay: {e}")))?;
+    let (k, recorded, passed) = match (&entry.campaign, run) {
+        (Some(_), Some(k)) => {
+            let row = entry.runs.iter().find(|r| r.run == k).ok_or_else(|| {
+                CliError::bad(format!("--run {k}: the report's campaign has runs 0..{}", entry.runs.len()))
+            })?;
+            (k, row.reason.clone(), row.passed)
+        }
+        (Some(_), None) => {
+            let row = entry.runs.iter().find(|r| !r.passed).or(entry.runs.first()).expect("a campaign has runs");
+            (row.run, row.reason.clone(), row.passed)
+        }
+        (None, Some(_)) => return Err(CliError::bad("--run: the replayed scenario is not a campaign")),
+        (None, None) => (0, entry.reason.clone(), entry.passed),
+    };
+    let per_value = entry.campaign.as_ref().map_or(1, |c| (c.runs / c.sweep.len().max(1)).max(1)) as u64;
+    let (s, campaign, _) = crate::app::headless::campaign_setup(&scenario, k, per_value).map_err(CliError::bad)?;
+    let label = if entry.campaign.is_some() { format!("{}, run {k}", entry.scenario) } else { entry.scenario.clone() };
+    let replay = crate::app::view::replay::Replay { label, recorded, recorded_passed: passed, cursor: None };
+    Ok((s, campaign, replay))
+}
+
 pub fn run(args: &GuiArgs) -> Result<ExitCode, CliError> {
-    let mut scenario = match &args.scenario {
-        Some(p) => Scenario::load(p).map_err(CliError::bad)?,
-        None => Scenario::default_delft(),
+    let replay = args.replay.as_deref().map(|r| replay_setup(r, args.run)).transpose()?;
+    let mut scenario = match (&args.scenario, &replay) {
+        (_, Some((s, _, _))) => s.clone(),
+        (Some(p), None) => Scenario::load(p).map_err(CliError::bad)?,
+        (None, None) => Scenario::default_delft(),
     };
     // Another cloud: its own mission (start and goal from its extent, no
     // ceiling, step and safe distance from its density), as the panel's Open.
@@ -58,6 +100,9 @@ pub fn run(args: &GuiArgs) -> Result<ExitCode, CliError> {
     let view = crate::app::ViewSettings { follow: args.follow, show_solid: args.show_solid, auto_exit };
     let mode = crate::app::AppMode::Window(Box::new(window), view);
     let mut app = crate::app::build_app_with(scenario, auto, &root, mode);
+    if let Some((_, campaign, r)) = replay {
+        app.insert_resource(campaign).insert_resource(r);
+    }
     Ok(match app.run() {
         AppExit::Success => ExitCode::SUCCESS,
         AppExit::Error(code) => ExitCode::from(code.get()),

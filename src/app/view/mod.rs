@@ -5,6 +5,7 @@
 pub mod camera;
 pub mod ground_viz;
 pub mod points;
+pub mod replay;
 pub mod screenshot;
 pub mod ui;
 pub mod vehicle_viz;

@@ -62,6 +62,7 @@ pub fn record_telemetry(mut sim: ResMut<SimState>, vehicles: VehicleQuery) {
         steer: rover.map_or(0.0, |r| r.steer),
         engine: rover.map_or(0.0, |r| r.engine),
         speed: velocity.norm(),
+        air: quad.map_or(Point::zeros(), |q| q.air),
     };
     let prev = sim.telemetry.last().map(|s| s.position);
     sim.telemetry.push(sample);
@@ -173,6 +174,9 @@ pub fn write_telemetry_csv(path: &std::path::Path, sim: &SimState) -> Result<(),
         "steer",
         "engine_force",
         "speed",
+        "wind_x",
+        "wind_y",
+        "wind_z",
     ])?;
     for s in &sim.telemetry {
         let p = to_file(&s.position);
@@ -198,6 +202,9 @@ pub fn write_telemetry_csv(path: &std::path::Path, sim: &SimState) -> Result<(),
             s.steer,
             s.engine,
             s.speed,
+            s.air.x,
+            s.air.y,
+            s.air.z,
         ];
         w.write_record(row.iter().map(|x| format!("{x:.4}")))?;
     }

@@ -175,6 +175,8 @@ pub struct TelemetrySample {
     pub steer: f64,
     pub engine: f64,
     pub speed: f64,
+    /// The air's velocity at the vehicle (wind), world frame, m/s.
+    pub air: Point,
 }
 
 /// A collision: a contact with an obstacle collider, or a clearance below
