@@ -417,7 +417,6 @@ pub fn draw_ground(
     start: Option<&Point>,
     title: &str,
 ) -> PlotResult {
-    use bto_core::world::ground::Blocked;
     ensure_font();
     // About 900 pixels across: whole cells per pixel or pixels per cell.
     let longest = g.nx.max(g.ny) as f64;
@@ -439,15 +438,7 @@ pub fn draw_ground(
         let root = BitMapBackend::with_buffer(&mut buf, (w, h + header)).into_drawing_area();
         root.draw(&Text::new(title.to_string(), (6, 4), ("sans-serif", 15).into_font()))?;
         let s = &g.stats;
-        let counts = [
-            (Blocked::Building, s.building),
-            (Blocked::Obstacle, s.obstacle),
-            (Blocked::Water, s.water),
-            (Blocked::NoGround, s.no_data),
-            (Blocked::Step, s.step),
-            (Blocked::Steep, s.slope),
-            (Blocked::Rough, s.rough),
-        ];
+        let counts = s.by_reason();
         let mut items: Vec<([u8; 3], String)> = vec![
             (ground_colours::MAIN, format!("drivable ({:.0} %)", 100.0 * g.drivable_fraction())),
             (ground_colours::OTHERS[1], format!("other components ({})", s.components.saturating_sub(1))),

@@ -63,19 +63,18 @@ impl GroundReport {
 
 /// "blocked cells: 3 buildings, 12 obstacles, …" (the reasons present).
 pub fn blocked_summary(s: &GroundStats) -> String {
-    let parts: Vec<String> = [
-        (s.building, "under roofs"),
-        (s.obstacle, "obstacles"),
-        (s.water, "water"),
-        (s.no_data, "without ground"),
-        (s.step, "steps (kerbs)"),
-        (s.slope, "too steep"),
-        (s.rough, "too rough"),
-    ]
-    .iter()
-    .filter(|(n, _)| *n > 0)
-    .map(|(n, what)| format!("{n} {what}"))
-    .collect();
+    use bto_core::world::ground::Blocked;
+    let what = |b: Blocked| match b {
+        Blocked::Building => "under roofs",
+        Blocked::Obstacle => "obstacles",
+        Blocked::Water => "water",
+        Blocked::NoGround => "without ground",
+        Blocked::Step => "steps (kerbs)",
+        Blocked::Steep => "too steep",
+        Blocked::Rough => "too rough",
+    };
+    let parts: Vec<String> =
+        s.by_reason().iter().filter(|(_, n)| *n > 0).map(|(b, n)| format!("{n} {}", what(*b))).collect();
     if parts.is_empty() { "no blocked cells".into() } else { format!("blocked cells: {}", parts.join(", ")) }
 }
 

@@ -849,7 +849,6 @@ fn layers_section(ui: &mut egui::Ui, layers: &mut Layers) {
 /// the overlay's colours), components.
 fn ground_section(ui: &mut egui::Ui, planning: &crate::app::sim::cloud::PlanningScene) {
     use crate::plots::ground_colours;
-    use bto_core::world::ground::Blocked;
     let g = match &planning.ground {
         None => {
             ui.label("built with the scene…");
@@ -873,17 +872,8 @@ fn ground_section(ui: &mut egui::Ui, planning: &crate::app::sim::cloud::Planning
     if g.ground_filtered {
         ui.small("no ground class in the cloud: the ground comes from the surface filter");
     }
-    let rows = [
-        (Blocked::Building, s.building),
-        (Blocked::Obstacle, s.obstacle),
-        (Blocked::Water, s.water),
-        (Blocked::NoGround, s.no_data),
-        (Blocked::Step, s.step),
-        (Blocked::Steep, s.slope),
-        (Blocked::Rough, s.rough),
-    ];
     egui::Grid::new("ground_reasons").num_columns(2).show(ui, |ui| {
-        for (b, n) in rows {
+        for (b, n) in s.by_reason() {
             let [r, gr, bl] = ground_colours::blocked(b);
             ui.colored_label(egui::Color32::from_rgb(r, gr, bl), "■");
             ui.label(format!("{} {n} cells", ground_colours::name(b)));

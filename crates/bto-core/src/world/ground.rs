@@ -102,6 +102,25 @@ pub struct GroundStats {
     pub components: usize,
 }
 
+impl GroundStats {
+    /// The blocked cells (before inflation) of each reason, in
+    /// [`Blocked::ALL`]'s order.
+    pub fn by_reason(&self) -> [(Blocked, usize); 7] {
+        Blocked::ALL.map(|b| {
+            let n = match b {
+                Blocked::Obstacle => self.obstacle,
+                Blocked::Building => self.building,
+                Blocked::Water => self.water,
+                Blocked::NoGround => self.no_data,
+                Blocked::Steep => self.slope,
+                Blocked::Step => self.step,
+                Blocked::Rough => self.rough,
+            };
+            (b, n)
+        })
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GroundError {
     #[error("invalid ground-grid setting: {0}")]
