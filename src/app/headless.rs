@@ -89,7 +89,7 @@ pub fn run_campaign_run(
             r.drawn = drawn;
             r
         }
-        Err(e) => ScenarioReport::new(path).error(e, Instant::now()),
+        Err(e) => ScenarioReport::new(path).error(e.to_string(), Instant::now()),
     }
 }
 
@@ -100,7 +100,7 @@ pub fn campaign_setup(
     scenario: &Scenario,
     run: u64,
     runs: u64,
-) -> Result<(Scenario, CampaignRun, std::collections::BTreeMap<String, f64>), String> {
+) -> Result<(Scenario, CampaignRun, std::collections::BTreeMap<String, f64>), crate::mission::settings::VaryError> {
     let sweep = scenario.campaign.as_ref().and_then(|c| c.sweep.clone());
     let (stream, value) = match &sweep {
         Some(sw) => (run % runs.max(1), sw.values.get((run / runs.max(1)) as usize).copied()),

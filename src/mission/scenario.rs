@@ -699,7 +699,7 @@ impl Scenario {
             if !VARY_KEYS.contains(&k.as_str()) {
                 return Err(E::VaryKey(k.clone()));
             }
-            d.validate().map_err(|why| E::Vary { key: k.clone(), why })?;
+            d.validate().map_err(|error| E::Vary { key: k.clone(), error })?;
         }
         if let Some(c) = &self.campaign {
             if c.runs == 0 {
@@ -773,8 +773,8 @@ pub enum SettingError {
     Estimation(bto_core::vehicle::estimation::EstimationError),
     #[error("vary: unknown parameter \"{0}\" (known: {known})", known = VARY_KEYS.join(", "))]
     VaryKey(String),
-    #[error("vary.\"{key}\": {why}")]
-    Vary { key: String, why: String },
+    #[error("vary.\"{key}\": {error}")]
+    Vary { key: String, error: bto_core::vehicle::vary::DistributionError },
     #[error("campaign.sweep.param: unknown \"{0}\" (known: {known})", known = SWEEP_PARAMS.join(", "))]
     SweepParam(String),
     #[error("campaign.sweep.values: give one or more finite values ≥ 0")]

@@ -239,12 +239,12 @@ pub fn varied_vehicle(
     s: &Scenario,
     seed: u64,
     stream: u64,
-) -> Result<(super::scenario::VehicleConfig, std::collections::BTreeMap<String, f64>), String> {
+) -> Result<(super::scenario::VehicleConfig, std::collections::BTreeMap<String, f64>), VaryError> {
     let mut v = s.vehicle.clone();
     let mut drawn = std::collections::BTreeMap::new();
     let mut rng = bto_core::vehicle::vary::rng(seed, stream);
     for (key, d) in &s.vary {
-        let x = d.draw_positive(&mut rng).ok_or_else(|| format!("vary.\"{key}\": no positive draw in 100 tries"))?;
+        let x = d.draw_positive(&mut rng).ok_or_else(|| VaryError::NoPositiveDraw(key.clone()))?;
         let (q, r) = (&mut v.quadrotor, &mut v.rover);
         match key.as_str() {
             "quadrotor.mass" => q.mass = x,
@@ -257,13 +257,24 @@ pub fn varied_vehicle(
             "rover.friction_slip" => r.friction_slip = x,
             "rover.max_engine_force" => r.max_engine_force = x,
             "rover.suspension_stiffness" => r.suspension_stiffness = x,
-            other => return Err(format!("vary: unknown parameter \"{other}\"")),
+            other => return Err(VaryError::Unknown(other.to_string())),
         }
         drawn.insert(key.clone(), x);
     }
-    v.quadrotor.validate().map_err(|e| format!("vary: the drawn quadrotor: {e}"))?;
-    v.rover.validate().map_err(|e| format!("vary: the drawn rover: {e}"))?;
+    v.quadrotor.validate().map_err(|error| VaryError::Drawn { table: "vehicle.quadrotor", error })?;
+    v.rover.validate().map_err(|error| VaryError::Drawn { table: "vehicle.rover", error })?;
     Ok((v, drawn))
+}
+
+/// A run's `[vary]` draw that cannot be flown.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum VaryError {
+    #[error("vary.\"{0}\": no positive draw in 100 tries")]
+    NoPositiveDraw(String),
+    #[error("vary: unknown parameter \"{0}\"")]
+    Unknown(String),
+    #[error("vary: the drawn {table}.{error}")]
+    Drawn { table: &'static str, error: bto_core::vehicle::ParamError },
 }
 
 /// The wall-clock budget of the core planner (`None`: unlimited).

@@ -13,15 +13,22 @@ pub enum Distribution {
     Uniform([f64; 2]),
 }
 
+/// A distribution that cannot be drawn from.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DistributionError {
+    #[error("normal = [mean, sigma] needs a finite mean and sigma ≥ 0, got {0:?}")]
+    Normal([f64; 2]),
+    #[error("uniform = [low, high] needs finite low ≤ high, got {0:?}")]
+    Uniform([f64; 2]),
+}
+
 impl Distribution {
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), DistributionError> {
         match *self {
             Distribution::Normal([m, s]) if m.is_finite() && s.is_finite() && s >= 0.0 => Ok(()),
             Distribution::Uniform([a, b]) if a.is_finite() && b.is_finite() && a <= b => Ok(()),
-            Distribution::Normal(v) => {
-                Err(format!("normal = [mean, sigma] needs a finite mean and sigma ≥ 0, got {v:?}"))
-            }
-            Distribution::Uniform(v) => Err(format!("uniform = [low, high] needs low ≤ high, got {v:?}")),
+            Distribution::Normal(v) => Err(DistributionError::Normal(v)),
+            Distribution::Uniform(v) => Err(DistributionError::Uniform(v)),
         }
     }
 
