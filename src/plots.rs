@@ -395,6 +395,11 @@ pub mod ground_colours {
         (1..sizes.len()).max_by_key(|&k| sizes[k]).unwrap_or(0) as u32
     }
 
+    /// The component drawn as the main one: the start's, or the largest.
+    pub fn main_component(g: &GroundGrid, start: Option<&bto_core::Point>) -> u32 {
+        start.and_then(|s| g.component_at(s)).unwrap_or_else(|| largest_component(g))
+    }
+
     /// Cell `c`'s colour, `main` the component drawn as the main one.
     pub fn cell(g: &GroundGrid, c: usize, main: u32) -> [u8; 3] {
         match (g.cell_reason(c), g.cell_component(c)) {
@@ -423,7 +428,7 @@ pub fn draw_ground(
     let scale = 900.0 / longest;
     let (w, h) = (((g.nx as f64) * scale).ceil() as u32, ((g.ny as f64) * scale).ceil() as u32);
     let header = 52u32;
-    let main = start.and_then(|s| g.component_at(s)).unwrap_or_else(|| ground_colours::largest_component(g));
+    let main = ground_colours::main_component(g, start);
     let mut buf = vec![255u8; (w * (h + header) * 3) as usize];
     for y in 0..h {
         for x in 0..w {

@@ -69,7 +69,7 @@ pub struct Scenario {
     /// Wind on the quadrotor: a mean, Dryden turbulence, gusts (absent:
     /// still air, exactly as without the section).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub wind: Option<WindConfig>,
+    pub wind: Option<bto_core::vehicle::wind::WindParams>,
     /// Run the scenario many times, run `i` drawing its wind from stream
     /// `i` of the seed, and judge the success rate.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -101,21 +101,6 @@ pub const VARY_KEYS: [&str; 10] = [
     "rover.max_engine_force",
     "rover.suspension_stiffness",
 ];
-
-/// `[wind]`: m/s in the file's axes (x east, y north, z up).
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
-#[serde(deny_unknown_fields, default)]
-pub struct WindConfig {
-    pub mean: [f64; 3],
-    /// Dryden intensities of MIL-F-8785C: none, light, moderate, severe.
-    pub turbulence: bto_core::vehicle::wind::Turbulence,
-    /// Instead of `turbulence`: σ of each component, m/s.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub sigma: Option<f64>,
-    /// Discrete (1 − cos) gusts: `{ t = 12.0, duration = 3.0, amplitude = [0, 6, 0] }`.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub gusts: Vec<bto_core::vehicle::wind::Gust>,
-}
 
 /// `[campaign]`.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -690,7 +675,7 @@ impl Scenario {
             return Err(E::OutOfRange { key: "expect.min_success_rate", min: 0.0, max: 1.0, value: r });
         }
         if let Some(w) = &self.wind {
-            crate::mission::settings::wind_params(w).validate().map_err(E::Wind)?;
+            w.validate().map_err(E::Wind)?;
         }
         if let Some(e) = &self.estimation {
             e.validate().map_err(E::Estimation)?;

@@ -223,16 +223,6 @@ pub fn ground_grid(
     }
 }
 
-/// The wind of a `[wind]` section.
-pub fn wind_params(w: &super::scenario::WindConfig) -> bto_core::vehicle::wind::WindParams {
-    bto_core::vehicle::wind::WindParams {
-        mean: w.mean,
-        turbulence: w.turbulence,
-        sigma: w.sigma,
-        gusts: w.gusts.clone(),
-    }
-}
-
 /// Run `stream`'s vehicle: the scenario's, with each `[vary]` parameter
 /// drawn (truncated to positive values), and what was drawn.
 pub fn varied_vehicle(

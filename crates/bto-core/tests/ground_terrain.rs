@@ -45,9 +45,7 @@ impl Terrain {
                 let x = x0 + (i as f64 + 0.5 + rng.random_range(-0.3..0.3)) * s;
                 let y = y0 + (j as f64 + 0.5 + rng.random_range(-0.3..0.3)) * s;
                 let Some(h) = z(x, y) else { continue };
-                // Box–Muller.
-                let (u1, u2): (f64, f64) = (rng.random_range(1e-12..1.0), rng.random());
-                let noise = sigma * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
+                let noise = sigma * bto_core::vehicle::wind::standard_normal(rng);
                 self.pts.push([x + OFFSET[0], y + OFFSET[1], h + noise]);
                 self.cls.push(class);
             }

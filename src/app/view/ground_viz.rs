@@ -36,9 +36,9 @@ impl Plugin for GroundOverlayPlugin {
     }
 }
 
-/// One RGBA pixel per cell, row 0 at the grid's origin.
-pub fn ground_texture(g: &GroundGrid, start: Option<&Point>) -> Vec<u8> {
-    let main = start.and_then(|s| g.component_at(s)).unwrap_or_else(|| ground_colours::largest_component(g));
+/// One RGBA pixel per cell, row 0 at the grid's origin, `main` the
+/// component drawn green.
+pub fn ground_texture(g: &GroundGrid, main: u32) -> Vec<u8> {
     let mut data = Vec::with_capacity(g.nx * g.ny * 4);
     for c in 0..g.nx * g.ny {
         let [r, gr, b] = ground_colours::cell(g, c, main);
@@ -77,16 +77,18 @@ pub fn ground_mesh(g: &GroundGrid) -> Mesh {
         .with_inserted_indices(bevy::mesh::Indices::U32(idx))
 }
 
+/// Where the overlay's mesh, material and texture go.
+type OverlayAssets<'w> = (ResMut<'w, Assets<Mesh>>, ResMut<'w, Assets<StandardMaterial>>, ResMut<'w, Assets<Image>>);
+
 fn draw_ground(
     mut commands: Commands,
     planning: Res<PlanningScene>,
     scenario: Res<Scenario>,
     old: Query<Entity, With<GroundOverlay>>,
-    mut meshes: ResMut<Assets<Mesh>>,
-    mut materials: ResMut<Assets<StandardMaterial>>,
-    mut images: ResMut<Assets<Image>>,
+    (mut meshes, mut materials, mut images): OverlayAssets,
+    mut main_drawn: Local<Option<u32>>,
 ) {
-    // The start picks the main component: redraw when it moves too.
+    // The start picks the main component: repaint when it moves to another.
     if !planning.is_changed() && !scenario.is_changed() {
         return;
     }
@@ -97,15 +99,21 @@ fn draw_ground(
         return;
     };
     let start = cloud.to_local(&scenario.start_point());
-    let data = ground_texture(g, Some(&start));
+    let main = ground_colours::main_component(g, Some(&start));
     let existing = old.iter().next();
     if !planning.is_changed()
         && let Some(e) = existing
     {
-        // Only the start moved: repaint the texture in place.
-        commands.entity(e).insert(GroundTextureData(data));
+        // Only the scenario changed: repaint in place if the start moved
+        // to another component (most edits change nothing here).
+        if *main_drawn != Some(main) {
+            commands.entity(e).insert(GroundTextureData(ground_texture(g, main)));
+            *main_drawn = Some(main);
+        }
         return;
     }
+    *main_drawn = Some(main);
+    let data = ground_texture(g, main);
     for e in &old {
         commands.entity(e).despawn();
     }

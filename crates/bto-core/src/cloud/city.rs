@@ -112,13 +112,6 @@ impl Sampler {
         }
     }
 
-    /// A standard normal draw (Box–Muller).
-    fn normal(&mut self) -> f64 {
-        let u1: f64 = self.rng.random_range(1e-12..1.0);
-        let u2: f64 = self.rng.random();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-    }
-
     fn roof(&mut self, b: &Building, spacing: f64, class: u8) {
         let o = Point::new(b.min[0], b.min[1], b.height);
         self.rect(
@@ -256,7 +249,11 @@ pub fn generate(p: &CityParams) -> (PointCloud, CityLayout) {
                     s.xyz.swap_remove(k);
                     s.class.swap_remove(k);
                 } else {
-                    let noise = if p.ground_noise > 0.0 { p.ground_noise * s.normal() } else { 0.0 };
+                    let noise = if p.ground_noise > 0.0 {
+                        p.ground_noise * crate::vehicle::wind::standard_normal(&mut s.rng)
+                    } else {
+                        0.0
+                    };
                     s.xyz[k][2] = if pavement(x, y) { p.kerb_height } else { 0.0 } + noise;
                     k += 1;
                 }

@@ -9,7 +9,7 @@
 use std::collections::VecDeque;
 
 use nalgebra::{UnitQuaternion, Vector3};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
@@ -100,11 +100,7 @@ impl Estimator {
     }
 
     fn normal3(&mut self, sigma: f64) -> Vector3<f64> {
-        let mut n = || {
-            let u1: f64 = self.rng.random_range(f64::MIN_POSITIVE..1.0);
-            let u2: f64 = self.rng.random();
-            (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-        };
+        let mut n = || super::wind::standard_normal(&mut self.rng);
         Vector3::new(n(), n(), n()) * sigma
     }
 

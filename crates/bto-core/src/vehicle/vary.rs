@@ -47,11 +47,7 @@ impl Distribution {
                     rng.random_range(a..b)
                 }
             }
-            Distribution::Normal([m, s]) => {
-                let u1: f64 = rng.random_range(f64::MIN_POSITIVE..1.0);
-                let u2: f64 = rng.random();
-                m + s * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-            }
+            Distribution::Normal([m, s]) => m + s * super::wind::standard_normal(rng),
         }
     }
 }

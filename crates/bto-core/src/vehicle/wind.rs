@@ -19,6 +19,14 @@
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+
+/// A standard normal draw (Box–Muller): the one normal sampler of the
+/// core (wind, estimation noise, distributions, the generated city).
+pub fn standard_normal(rng: &mut impl Rng) -> f64 {
+    let u1: f64 = rng.random_range(f64::MIN_POSITIVE..1.0);
+    let u2: f64 = rng.random();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
 use serde::{Deserialize, Serialize};
 
 const FT: f64 = 0.3048;
@@ -74,15 +82,20 @@ impl Gust {
     }
 }
 
-/// What the wind is made of.
-#[derive(Debug, Clone, PartialEq, Default)]
+/// What the wind is made of (a scenario's `[wind]`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct WindParams {
-    /// m/s, file axes.
+    /// m/s, file axes (x east, y north, z up).
     pub mean: [f64; 3],
+    /// Dryden intensities of MIL-F-8785C: none, light, moderate, severe.
     pub turbulence: Turbulence,
-    /// Overrides the intensities: σ of every component, m/s (scale
-    /// lengths stay Dryden's).
+    /// Instead of `turbulence`: σ of each component, m/s (scale lengths
+    /// stay Dryden's).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub sigma: Option<f64>,
+    /// Discrete (1 − cos) gusts: `{ t = 12.0, duration = 3.0, amplitude = [0, 6, 0] }`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
     pub gusts: Vec<Gust>,
 }
 
@@ -158,12 +171,6 @@ impl Wind {
         Self { params, rng, state: [0.0; 3], started: false }
     }
 
-    fn normal(&mut self) -> f64 {
-        let u1: f64 = self.rng.random_range(f64::MIN_POSITIVE..1.0);
-        let u2: f64 = self.rng.random();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-    }
-
     /// The (along, across) unit vectors of the mean wind (x when calm).
     fn axes(&self) -> (Vector3<f64>, Vector3<f64>) {
         let m = Vector3::new(self.params.mean[0], self.params.mean[1], 0.0);
@@ -181,7 +188,7 @@ impl Wind {
             // vehicle still sees the air move past).
             let airspeed = (velocity - mean).norm().max(0.5);
             for k in 0..3 {
-                let eta = self.normal();
+                let eta = standard_normal(&mut self.rng);
                 if !self.started {
                     self.state[k] = sigma[k] * eta; // stationary from the start
                 } else {

@@ -153,6 +153,8 @@ pub struct GroundGrid {
     component: Vec<u32>,
     /// The ground came from a ground filter (the cloud has no ground class).
     pub ground_filtered: bool,
+    /// What each point of the cloud is to the rover (ground, water, …).
+    roles: Vec<Role>,
     pub stats: GroundStats,
 }
 
@@ -188,7 +190,7 @@ impl GroundGrid {
         let n = nx * ny;
         let (roles, filtered) = terrain::roles(cloud, surface);
         let tp = TerrainParams { max_gap: p.max_gap, footprint: p.footprint };
-        let t = terrain::estimate(cloud, surface, (&roles, filtered), &cells, &tp);
+        let t = terrain::estimate(cloud, surface, &roles, &cells, &tp);
         // Returns other than ground and water that stand above the terrain
         // by more than the rover climbs and less than its height.
         let mut obstacle = vec![false; n];
@@ -261,8 +263,15 @@ impl GroundGrid {
             grid,
             component,
             ground_filtered: filtered,
+            roles,
             stats,
         })
+    }
+
+    /// Point `i` of the cloud the grid was built from is a ground (or
+    /// water) return: never an obstacle by itself.
+    pub fn is_ground_return(&self, i: usize) -> bool {
+        matches!(self.roles.get(i), Some(Role::Ground | Role::Water))
     }
 
     /// The drivable share of the street area (cells with ground returns,

@@ -89,6 +89,7 @@ pub struct TerrainParams {
 
 /// What each point of the cloud is to the rover.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
 pub enum Role {
     Ground,
     Water,
@@ -112,9 +113,6 @@ pub struct Terrain {
     pub step: Vec<f32>,
     /// Cells whose ground was interpolated.
     pub filled: usize,
-    /// The cloud had no ground class: ground returns came from the surface
-    /// model's ground filter.
-    pub filtered: bool,
 }
 
 impl Terrain {
@@ -158,13 +156,7 @@ pub fn roles(cloud: &PointCloud, surface: &SurfaceModel) -> (Vec<Role>, bool) {
 }
 
 /// Estimate the terrain of `cloud` on `g`.
-pub fn estimate(
-    cloud: &PointCloud,
-    surface: &SurfaceModel,
-    (roles, filtered): (&[Role], bool),
-    g: &Cells,
-    p: &TerrainParams,
-) -> Terrain {
+pub fn estimate(cloud: &PointCloud, surface: &SurfaceModel, roles: &[Role], g: &Cells, p: &TerrainParams) -> Terrain {
     let n = g.nx * g.ny;
     let mut sum = vec![0.0f64; n];
     let mut count = vec![0u32; n];
@@ -214,7 +206,7 @@ pub fn estimate(
     let filled = source.iter().filter(|s| **s == GroundSource::Filled).count();
     let (plane, gradient, roughness) = footprint_planes(&ground, g, p.footprint);
     let step = steps(&ground, g);
-    Terrain { ground, source, plane, gradient, roughness, step, filled, filtered }
+    Terrain { ground, source, plane, gradient, roughness, step, filled }
 }
 
 /// Which cells have ground, which were filled, which are water or gaps.

@@ -167,15 +167,9 @@ fn mission(plan: &PlanState, scenario: &Scenario, run: &CampaignRun) -> Result<M
         cloud: outcome.cloud.clone(),
         expect: scenario.expect,
         body_radius,
-        wind: scenario
-            .wind
-            .as_ref()
-            .filter(|_| kind == VehicleKind::Quadrotor)
-            .map(|w| (crate::mission::settings::wind_params(w), run.seed.unwrap_or(scenario.params.seed), run.run)),
-        estimation: scenario
-            .estimation
-            .filter(|_| kind == VehicleKind::Quadrotor)
-            .map(|e| (e, run.seed.unwrap_or(scenario.params.seed), run.run)),
+        wind: scenario.wind.clone().filter(|_| kind == VehicleKind::Quadrotor),
+        estimation: scenario.estimation.filter(|_| kind == VehicleKind::Quadrotor),
+        draws: (run.seed.unwrap_or(scenario.params.seed), run.run),
     })
 }
 
@@ -198,9 +192,9 @@ fn spawn_vehicle(commands: &mut Commands, m: &Mission) {
                     controller,
                     motors: Motors::at(hover),
                     command: [hover; 4],
-                    wind: m.wind.as_ref().map(|(p, seed, stream)| Wind::new(p.clone(), *seed, *stream)),
+                    wind: m.wind.clone().map(|p| Wind::new(p, m.draws.0, m.draws.1)),
                     air: nalgebra::Vector3::zeros(),
-                    estimator: m.estimation.map(|(p, seed, stream)| Estimator::new(p, seed, stream)),
+                    estimator: m.estimation.map(|p| Estimator::new(p, m.draws.0, m.draws.1)),
                     actual: *q,
                     actual_mixer: bto_core::vehicle::Mixer::new(q),
                 },

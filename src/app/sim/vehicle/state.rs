@@ -90,11 +90,11 @@ pub struct Mission {
     pub expect: Expect,
     /// A clearance below this is a collision (rotor tips, half-width).
     pub body_radius: f64,
-    /// The scenario's `[wind]` (quadrotor), and the seed and stream it
-    /// draws its turbulence from.
-    pub wind: Option<(bto_core::vehicle::wind::WindParams, u64, u64)>,
-    /// The scenario's `[estimation]` (quadrotor), seed and stream.
-    pub estimation: Option<(bto_core::vehicle::estimation::EstimationParams, u64, u64)>,
+    /// The scenario's `[wind]` and `[estimation]` (quadrotor)...
+    pub wind: Option<bto_core::vehicle::wind::WindParams>,
+    pub estimation: Option<bto_core::vehicle::estimation::EstimationParams>,
+    /// ... and the seed and stream their draws come from.
+    pub draws: (u64, u64),
 }
 
 /// Which run of a campaign this app simulates: its wind draws from stream
