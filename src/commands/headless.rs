@@ -188,19 +188,6 @@ pub fn run_all(
     out
 }
 
-/// The scenario file of each report `run_all` returns, in its order.
-fn unique_campaigns(paths: &[PathBuf], work: &[Work]) -> Vec<PathBuf> {
-    let mut out: Vec<PathBuf> = Vec::new();
-    let mut last: Option<usize> = None;
-    for w in work {
-        if w.run.is_none() || last != Some(w.path) {
-            out.push(paths[w.path].clone());
-        }
-        last = Some(w.path);
-    }
-    out
-}
-
 /// A campaign writes telemetry for its failed runs and its worst one
 /// (lowest clearance) only: the other runs' files are removed.
 fn keep_telemetry_of_worst_and_failed(entry: &ScenarioReport) {
@@ -338,9 +325,10 @@ pub fn run(args: &HeadlessArgs) -> Result<ExitCode, CliError> {
     if let Some(dir) = &args.plots {
         std::fs::create_dir_all(dir)
             .map_err(|e| CliError::Output { path: dir.display().to_string(), reason: e.to_string() })?;
-        for (e, p) in reports.iter().zip(unique_campaigns(&paths, &work)) {
+        for e in &reports {
             let Some(c) = &e.campaign else { continue };
-            let stem = p.file_stem().map_or("campaign".into(), |s| s.to_string_lossy().into_owned());
+            let stem =
+                Path::new(&e.scenario).file_stem().map_or("campaign".into(), |s| s.to_string_lossy().into_owned());
             let file = dir.join(format!("{stem}-campaign.png"));
             let clearances: Vec<f64> = e.runs.iter().filter_map(|r| r.min_clearance_m).collect();
             crate::plots::campaign_plot(&file, &e.scenario, c, &clearances)
