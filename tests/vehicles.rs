@@ -185,6 +185,7 @@ fn a_commanded_path_through_a_building_is_a_collision_at_the_facade() {
             start: a,
             goal: b,
             notes: Vec::new(),
+            params: Default::default(),
             elapsed: Default::default(),
         }));
         plan.status = PlanStatus::Done;

@@ -58,6 +58,7 @@ impl PluginGroup for VisualPlugins {
             .add(view::ground_viz::GroundOverlayPlugin)
             .add(view::replay::ReplayPlugin)
             .add(view::vehicle_viz::VehicleVizPlugin { follow: v.follow })
+            .add(view::sensing_viz::SensingVizPlugin)
             .add(view::camera::CameraPlugin)
             .add(view::ui::UiPlugin)
             .add(view::screenshot::ScreenshotPlugin { auto_exit: v.auto_exit })
@@ -107,6 +108,8 @@ pub fn build_app_with(
                 DefaultPlugins.set(WindowPlugin { primary_window: Some(*window), ..default() }).set(assets),
             );
             app.add_plugins((HeadlessPlugins, VisualPlugins { view }));
+            // The window's replans do not hold up frames: a late one is dropped.
+            app.insert_resource(sim::vehicle::replanning::ReplanWait(false));
         }
         AppMode::Headless { steps_per_update } => {
             app.add_plugins((MinimalPlugins, TransformPlugin, assets));

@@ -135,10 +135,12 @@ pub fn plan_scenario(
     let goal = cloud.to_local(&scenario.goal_point());
     let to_file = |p: &Point| cloud.to_file(p);
     let params = settings::pipeline_params(scenario, RunKind::Flyer(scene)).map_err(|e| PlanFailure::setting(&e))?;
-    let result = Pipeline::run(&scene.world, start, goal, &params, control).map_err(|e| PlanFailure {
-        kind: PlanFailure::kind_of_pipeline(&e),
-        message: e.map_points(to_file).to_string(),
-    })?;
+    let known = settings::known_obstacles(scenario, scene, cloud);
+    let result = match &known {
+        Some(k) => Pipeline::run(&bto_core::world::Union(&scene.world, k), start, goal, &params, control),
+        None => Pipeline::run(&scene.world, start, goal, &params, control),
+    }
+    .map_err(|e| PlanFailure { kind: PlanFailure::kind_of_pipeline(&e), message: e.map_points(to_file).to_string() })?;
     Ok(Planned::new(result, params))
 }
 
@@ -164,6 +166,7 @@ pub fn plan_rover(
     grid: Arc<GroundGrid>,
     control: &Control<'_>,
 ) -> Result<Planned, PlanFailure> {
+    let grid = settings::ground_with_known(scenario, &grid, cloud).map_or(grid, Arc::new);
     let start = cloud.to_local(&scenario.start_point());
     let goal = cloud.to_local(&scenario.goal_point());
     let params =

@@ -85,6 +85,128 @@ pub struct Scenario {
     /// values; the physics gets the drawn ones.
     #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub vary: std::collections::BTreeMap<String, bto_core::vehicle::vary::Distribution>,
+    /// Solids the scan lacks (or, with `known = true`, that the planning
+    /// map gets too): boxes, vertical cylinders, spheres, still or moving.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<ObstacleConfig>,
+    /// A LiDAR on the vehicle (absent: the map is trusted and nothing is
+    /// sensed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor: Option<bto_core::vehicle::lidar::SensorConfig>,
+    /// How the vehicle replans when the sensor finds its path blocked.
+    #[serde(default, skip_serializing_if = "is_default_replan")]
+    pub replan: bto_core::vehicle::replan::ReplanParams,
+}
+
+fn is_default_replan(r: &bto_core::vehicle::replan::ReplanParams) -> bool {
+    *r == bto_core::vehicle::replan::ReplanParams::default()
+}
+
+/// An `[[obstacles]]` entry.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleConfig {
+    pub shape: ObstacleShape,
+    /// File coordinates.
+    pub center: [f64; 3],
+    /// Metres: a box's extents `[sx, sy, sz]`, a cylinder's `[radius,
+    /// height]`, a sphere's `[radius]`.
+    pub size: Vec<f64>,
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub yaw_deg: f64,
+    /// In the planning map as well (default: only in the physics, found by
+    /// the sensor).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub known: bool,
+    /// Moves at this velocity, m/s (file axes)...
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<[f64; 3]>,
+    /// ... or from `center` through these points (file coordinates) at
+    /// `speed` m/s, back to `center` and round again with `loop`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub waypoints: Vec<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed: Option<f64>,
+    #[serde(default, rename = "loop", skip_serializing_if = "std::ops::Not::not")]
+    pub looped: bool,
+    /// Simulated seconds before it starts moving.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub start_time_s: f64,
+    /// Reported in collisions (default "obstacle N", counted from 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ObstacleShape {
+    #[default]
+    Box,
+    Cylinder,
+    Sphere,
+}
+
+impl ObstacleConfig {
+    /// The name reports give obstacle `i` (from 0).
+    pub fn label(&self, i: usize) -> String {
+        self.name.clone().unwrap_or_else(|| format!("obstacle {}", i + 1))
+    }
+
+    /// A default box of 2 m at `center` (the panel's "add").
+    pub fn box_at(center: [f64; 3]) -> Self {
+        Self {
+            shape: ObstacleShape::Box,
+            center,
+            size: vec![2.0, 2.0, 2.0],
+            yaw_deg: 0.0,
+            known: false,
+            velocity: None,
+            waypoints: Vec::new(),
+            speed: None,
+            looped: false,
+            start_time_s: 0.0,
+            name: None,
+        }
+    }
+
+    fn validate(&self, i: usize) -> Result<(), SettingError> {
+        let bad = |message: String| Err(SettingError::Obstacle { index: i + 1, message });
+        let want = match self.shape {
+            ObstacleShape::Box => 3,
+            ObstacleShape::Cylinder => 2,
+            ObstacleShape::Sphere => 1,
+        };
+        if self.size.len() != want {
+            return bad(format!("size takes {want} numbers for a {:?}, got {}", self.shape, self.size.len()));
+        }
+        if !self.size.iter().all(|v| v.is_finite() && *v > 0.0) {
+            return bad("size must be positive".into());
+        }
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !finite(&self.center) || !self.yaw_deg.is_finite() || !self.start_time_s.is_finite() {
+            return bad("center, yaw_deg and start_time_s must be finite".into());
+        }
+        if self.start_time_s < 0.0 {
+            return bad("start_time_s must be ≥ 0".into());
+        }
+        if self.velocity.is_some_and(|v| !finite(&v)) || !self.waypoints.iter().all(|w| finite(w)) {
+            return bad("velocity and waypoints must be finite".into());
+        }
+        if self.velocity.is_some() && !self.waypoints.is_empty() {
+            return bad("give either velocity or waypoints, not both".into());
+        }
+        match (self.waypoints.is_empty(), self.speed) {
+            (false, None) => return bad("waypoints need a speed (m/s)".into()),
+            (_, Some(v)) if !(v.is_finite() && v > 0.0) => return bad(format!("speed must be positive, got {v}")),
+            (true, Some(_)) => return bad("speed is for waypoints".into()),
+            _ => {}
+        }
+        Ok(())
+    }
 }
 
 /// The vehicle parameters `[vary]` may draw (`*_scale`: a factor on every
@@ -259,6 +381,10 @@ pub enum FailReason {
     Unreachable,
     /// A campaign's success rate fell short (its Wilson lower bound).
     SuccessRate,
+    /// The sensor found the way to the goal blocked and no replan got round.
+    Blocked,
+    /// It replanned fewer or more times than `[expect]` allows.
+    Replans,
 }
 
 impl FailReason {
@@ -271,6 +397,8 @@ impl FailReason {
             FailReason::Clearance => "clearance",
             FailReason::Unreachable => "unreachable",
             FailReason::SuccessRate => "success_rate",
+            FailReason::Blocked => "blocked",
+            FailReason::Replans => "replans",
         }
     }
 }
@@ -292,6 +420,11 @@ pub struct Expect {
     /// success rate reaches this.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub min_success_rate: Option<f64>,
+    /// The run must replan at least / at most this many times.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_replans: Option<u32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_replans: Option<u32>,
 }
 
 impl Default for Expect {
@@ -303,6 +436,8 @@ impl Default for Expect {
             sim_time_limit: 120.0,
             min_clearance: 0.0,
             min_success_rate: None,
+            min_replans: None,
+            max_replans: None,
         }
     }
 }
@@ -486,6 +621,9 @@ impl Scenario {
             campaign: None,
             estimation: None,
             vary: Default::default(),
+            obstacles: Vec::new(),
+            sensor: None,
+            replan: Default::default(),
         }
     }
 
@@ -699,7 +837,22 @@ impl Scenario {
                 }
             }
         }
+        for (i, o) in self.obstacles.iter().enumerate() {
+            o.validate(i)?;
+        }
+        if let Some(c) = &self.sensor {
+            c.resolve().map_err(E::Sensor)?;
+        }
+        self.replan.validate().map_err(E::Replan)?;
+        if let (Some(lo), Some(hi)) = (e.min_replans, e.max_replans)
+            && lo > hi
+        {
+            return Err(E::ReplanBounds { min: lo, max: hi });
+        }
         if self.is_map2d() {
+            if !self.obstacles.is_empty() || self.sensor.is_some() {
+                return Err(E::MapSensing);
+            }
             if v.kind != VehicleKind::None {
                 return Err(E::MapVehicle);
             }
@@ -764,6 +917,16 @@ pub enum SettingError {
     SweepParam(String),
     #[error("campaign.sweep.values: give one or more finite values ≥ 0")]
     SweepValues,
+    #[error("obstacles[{index}]: {message}")]
+    Obstacle { index: usize, message: String },
+    #[error(transparent)]
+    Sensor(bto_core::vehicle::lidar::SensorError),
+    #[error(transparent)]
+    Replan(bto_core::vehicle::replan::ReplanError),
+    #[error("expect.min_replans ({min}) is above expect.max_replans ({max})")]
+    ReplanBounds { min: u32, max: u32 },
+    #[error("a 2D map has no sensor or obstacles (only point clouds are flown)")]
+    MapSensing,
 }
 
 /// The dotted key whose line holds byte `at` (`params.seed`), if that line

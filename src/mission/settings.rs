@@ -16,7 +16,7 @@ use bto_core::vehicle::{RoverParams, VehicleKind, ground_plan};
 use bto_core::world::GroundGrid;
 use bto_core::{AnytimeParams, PipelineParams, PlanParams, PlannerKind, Point};
 
-use super::scenario::Scenario;
+use super::scenario::{Scenario, SettingError};
 
 /// The step on 2D maps unless the scenario sets one (the paper's 20 px).
 pub const MAP2D_STEP: f64 = 20.0;
@@ -315,4 +315,65 @@ pub fn pipeline_params(s: &Scenario, kind: RunKind<'_>) -> Result<PipelineParams
         seed: p.seed,
         anytime,
     })
+}
+
+/// The scenario's `[[obstacles]]` in the cloud's local frame (sizes and
+/// speeds are metres already; positions convert from file coordinates).
+pub fn obstacle_shapes(s: &Scenario, cloud: &PointCloud) -> Vec<bto_core::world::MovingShape> {
+    use super::scenario::ObstacleShape;
+    use bto_core::world::{Motion, MovingShape, Shape};
+    let local = |p: &[f64; 3]| cloud.to_local(&Point::new(p[0], p[1], p[2]));
+    s.obstacles
+        .iter()
+        .enumerate()
+        .map(|(i, o)| {
+            let center = local(&o.center);
+            let z = &o.size;
+            let shape = match o.shape {
+                ObstacleShape::Box => Shape::Box {
+                    center,
+                    half: Point::new(z[0] / 2.0, z[1] / 2.0, z[2] / 2.0),
+                    yaw: o.yaw_deg.to_radians(),
+                },
+                ObstacleShape::Cylinder => Shape::Cylinder { center, radius: z[0], half_height: z[1] / 2.0 },
+                ObstacleShape::Sphere => Shape::Sphere { center, radius: z[0] },
+            };
+            let motion = match (&o.velocity, o.waypoints.is_empty()) {
+                (Some(v), _) => Motion::Velocity { velocity: Point::new(v[0], v[1], v[2]), start: o.start_time_s },
+                (None, false) => Motion::Path {
+                    points: std::iter::once(center).chain(o.waypoints.iter().map(local)).collect(),
+                    speed: o.speed.unwrap_or(1.0),
+                    looped: o.looped,
+                    start: o.start_time_s,
+                },
+                (None, true) => Motion::Still,
+            };
+            MovingShape { name: o.label(i), shape, motion, known: o.known }
+        })
+        .collect()
+}
+
+/// The scenario's `[sensor]` with every field resolved (none: no sensor).
+pub fn sensor(s: &Scenario) -> Result<Option<bto_core::vehicle::lidar::SensorParams>, SettingError> {
+    s.sensor.as_ref().map(|c| c.resolve().map_err(SettingError::Sensor)).transpose()
+}
+
+/// The known obstacles (where they stand at time 0) as a collision world
+/// at the scene's safe distance, to add to its world; none without any.
+pub fn known_obstacles(s: &Scenario, scene: &Scene, cloud: &PointCloud) -> Option<bto_core::world::ShapeWorld> {
+    let shapes: Vec<_> = obstacle_shapes(s, cloud).into_iter().filter(|o| o.known).map(|o| o.at(0.0)).collect();
+    (!shapes.is_empty()).then(|| {
+        bto_core::world::ShapeWorld::new(
+            shapes,
+            scene.world.safe_distance(),
+            bto_core::CollisionWorld::bounds(&scene.world),
+        )
+    })
+}
+
+/// A rover's ground grid with the known obstacles blocked as well.
+pub fn ground_with_known(s: &Scenario, grid: &GroundGrid, cloud: &PointCloud) -> Option<GroundGrid> {
+    let cells: Vec<usize> =
+        obstacle_shapes(s, cloud).iter().filter(|o| o.known).flat_map(|o| grid.shape_cells(&o.at(0.0))).collect();
+    (!cells.is_empty()).then(|| grid.with_obstacles(cells))
 }

@@ -108,6 +108,35 @@ pub struct ScenarioReport {
     /// A campaign run's `[vary]` draws.
     #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub drawn: std::collections::BTreeMap<String, f64>,
+    /// Each replan on what the sensor found (`[sensor]`), in order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub replans: Vec<ReplanReport>,
+    /// Rays the sensor cast over the run (absent without `[sensor]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rays_cast: Option<u64>,
+}
+
+/// One replan: positions in file coordinates, distances in metres.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReplanReport {
+    /// When the conflict was seen, s.
+    pub t: f64,
+    /// The vehicle then.
+    pub position: [f64; 3],
+    /// Where the path ahead first ran into what was sensed.
+    pub conflict: [f64; 3],
+    pub conflict_distance_m: f64,
+    /// It braked while the replan was computed (else it kept going).
+    pub braked: bool,
+    pub iterations: usize,
+    pub planning_ms: f64,
+    /// The new path's length (absent: none was found).
+    pub path_length_m: Option<f64>,
+    /// When the new trajectory took over, s.
+    pub applied_at: Option<f64>,
+    /// Why no new trajectory came of it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failure: Option<String>,
 }
 
 impl ScenarioReport {
@@ -141,6 +170,8 @@ impl ScenarioReport {
             campaign: None,
             runs: Vec::new(),
             drawn: Default::default(),
+            replans: Vec::new(),
+            rays_cast: None,
         }
     }
 
@@ -167,6 +198,31 @@ impl ScenarioReport {
         self.rotor_min_rad_s = s.rotor_min_rad_s;
         self.rotor_max_rad_s = s.rotor_max_rad_s;
         self.sim_time_s = s.sim_time_s;
+        if let Some(m) = &sim.mission {
+            let f = |p: &bto_core::Point| {
+                let q = m.cloud.to_file(p);
+                [q.x, q.y, q.z]
+            };
+            self.replans = sim
+                .replans
+                .iter()
+                .map(|e| ReplanReport {
+                    t: e.t,
+                    position: f(&e.position),
+                    conflict: f(&e.conflict),
+                    conflict_distance_m: e.conflict_distance,
+                    braked: e.braked,
+                    iterations: e.iterations,
+                    planning_ms: e.planning_ms,
+                    path_length_m: e.path_length,
+                    applied_at: e.applied_at,
+                    failure: e.failure.clone(),
+                })
+                .collect();
+            if m.sensor.is_some() {
+                self.rays_cast = Some(sim.telemetry.iter().map(|t| t.rays as u64).sum());
+            }
+        }
     }
 
     pub fn error(mut self, msg: String, t0: Instant) -> Self {

@@ -46,18 +46,26 @@ pub fn invalidation(old: &Scenario, new: &Scenario) -> Invalidation {
         s.vehicle.quadrotor = Default::default();
         s.vehicle.gains = Default::default();
         s.vehicle.pursuit = Default::default();
+        // The planner sees known obstacles only; the sensor and replanning
+        // act during the simulation.
+        s.obstacles.retain(|o| o.known);
+        s.sensor = None;
+        s.replan = Default::default();
         s
     };
     Invalidation { cloud, scene, plan: scene || planning_part(old) != planning_part(new) }
 }
 
-/// Clicks place the start or the goal (or nothing: the camera orbits).
+/// Clicks place the start, the goal or an obstacle (or nothing: the
+/// camera orbits).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum PlaceMode {
     #[default]
     Off,
     Start,
     Goal,
+    /// `[[obstacles]]` entry `i` (from 0): its base on the clicked surface.
+    Obstacle(usize),
 }
 
 /// A message line: information or an error.

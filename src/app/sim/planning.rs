@@ -179,6 +179,8 @@ pub struct PlanOutcome {
     pub goal: Point,
     /// What the user should know about the plan (a moved start or goal).
     pub notes: Vec<String>,
+    /// The parameters it planned with (replans use them too).
+    pub params: bto_core::PipelineParams,
     pub elapsed: Duration,
 }
 
@@ -341,7 +343,7 @@ fn poll_job(mut state: ResMut<PlanState>, mut jobs: ResMut<PlanJobs>, mut trees:
             let empty = Tree::default();
             trees.sync(0, &empty, &empty);
         }
-        Ok(Planned { result, ground, speeds, ends, notes, .. }) => {
+        Ok(Planned { result, params, ground, speeds, ends, notes }) => {
             for n in &notes {
                 info!("{n}");
             }
@@ -364,6 +366,7 @@ fn poll_job(mut state: ResMut<PlanState>, mut jobs: ResMut<PlanJobs>, mut trees:
                 start: ends.map_or(job.start, |e| e[0]),
                 goal: ends.map_or(job.goal, |e| e[1]),
                 notes,
+                params,
                 elapsed,
             });
             *state = PlanState { status, outcome: Some(outcome) };

@@ -142,16 +142,49 @@ pub fn decide(scenario: &Scenario, cloud: &CloudStatus, plan: &PlanState, sim: &
                 e.sim_time_limit, s.final_distance_to_goal_m
             ),
         )),
+        SimStatus::Finished(SimEnd::Blocked) => Err((
+            FailReason::Blocked,
+            format!(
+                "blocked at t = {:.2} s: {}",
+                s.sim_time_s,
+                sim.blocked.as_deref().unwrap_or("the sensor found the way blocked")
+            ),
+        )),
+        SimStatus::Finished(SimEnd::ReachedGoal) if e.min_replans.is_some_and(|n| (sim.replans.len() as u32) < n) => {
+            Err((
+                FailReason::Replans,
+                format!(
+                    "reached the goal after {} replans, fewer than expect.min_replans = {}",
+                    sim.replans.len(),
+                    e.min_replans.unwrap_or(0)
+                ),
+            ))
+        }
+        SimStatus::Finished(SimEnd::ReachedGoal) if e.max_replans.is_some_and(|n| (sim.replans.len() as u32) > n) => {
+            Err((
+                FailReason::Replans,
+                format!(
+                    "reached the goal after {} replans, more than expect.max_replans = {}",
+                    sim.replans.len(),
+                    e.max_replans.unwrap_or(0)
+                ),
+            ))
+        }
         SimStatus::Finished(SimEnd::ReachedGoal) if s.min_clearance_m < e.min_clearance => Err((
             FailReason::Clearance,
             format!("clearance fell to {:.2} m, below the required {:.2} m", s.min_clearance_m, e.min_clearance),
         )),
         SimStatus::Finished(SimEnd::ReachedGoal) => Ok(format!(
-            "reached the goal in {:.1} s (simulated), {:.2} m from it; min clearance {:.2} m, max tracking error {:.2} m",
+            "reached the goal in {:.1} s (simulated), {:.2} m from it; min clearance {:.2} m, max tracking error {:.2} m{}",
             s.time_to_goal_s.unwrap_or(s.sim_time_s),
             s.final_distance_to_goal_m,
             s.min_clearance_m,
-            s.max_tracking_error_m
+            s.max_tracking_error_m,
+            match sim.replans.len() {
+                0 => String::new(),
+                1 => "; 1 replan".into(),
+                n => format!("; {n} replans"),
+            }
         )),
         SimStatus::Idle | SimStatus::Running => return None,
     };

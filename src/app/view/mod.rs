@@ -7,6 +7,7 @@ pub mod ground_viz;
 pub mod points;
 pub mod replay;
 pub mod screenshot;
+pub mod sensing_viz;
 pub mod ui;
 pub mod vehicle_viz;
 pub mod viz;

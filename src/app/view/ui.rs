@@ -192,6 +192,19 @@ fn place_and_drag(
     match which {
         PlaceMode::Start => scenario.start = p,
         PlaceMode::Goal => scenario.goal = p,
+        PlaceMode::Obstacle(i) => {
+            // Standing on the clicked surface (file units: the height is metres).
+            let Some(cloud) = clouds.planning.cloud.as_ref() else { return };
+            if let Some(o) = scenario.obstacles.get_mut(i) {
+                let half = match o.shape {
+                    crate::mission::scenario::ObstacleShape::Box => o.size[2] / 2.0,
+                    crate::mission::scenario::ObstacleShape::Cylinder => o.size[1] / 2.0,
+                    crate::mission::scenario::ObstacleShape::Sphere => o.size[0],
+                };
+                let c = cloud.to_file(&bto_core::Point::new(hit.x, hit.y, hit.z + half));
+                o.center = [c.x, c.y, c.z];
+            }
+        }
         PlaceMode::Off => {}
     }
 }
@@ -820,6 +833,111 @@ fn plots_section(ui: &mut egui::Ui, plan: &PlanState, sim: &SimState) {
     });
 }
 
+/// The LiDAR, the replanning settings, and the scenario's obstacles
+/// (added, placed by clicking the cloud, edited, removed).
+fn sensing_section(ui: &mut egui::Ui, sc: &mut Scenario, ed: &mut EditorState, sim: &SimState) {
+    use crate::mission::scenario::{ObstacleConfig, ObstacleShape};
+    use bto_core::vehicle::lidar::{SensorConfig, SensorKind};
+    let mut on = sc.sensor.is_some();
+    ui.checkbox(&mut on, "LiDAR on the vehicle").on_hover_text("off: the map is trusted and nothing is sensed");
+    if on != sc.sensor.is_some() {
+        sc.sensor = on.then(SensorConfig::default);
+    }
+    if let Some(c) = sc.sensor.as_mut() {
+        egui::ComboBox::from_label("kind").selected_text(c.kind.name()).show_ui(ui, |ui| {
+            for k in [SensorKind::Spinning, SensorKind::Mid360] {
+                ui.selectable_value(&mut c.kind, k, k.name());
+            }
+        });
+        if let Ok(p) = c.resolve() {
+            let mut range = p.range;
+            ui.add(egui::Slider::new(&mut range, 5.0..=200.0).text("range, m"));
+            if range != p.range {
+                c.range = Some(range);
+            }
+            ui.small(format!(
+                "{:.0} rays/s, {}° … {}°, σ {:.0} mm",
+                p.points_per_second,
+                p.vertical_fov_deg[0],
+                p.vertical_fov_deg[1],
+                p.range_noise * 1e3
+            ));
+        }
+        let r = &mut sc.replan;
+        egui::Grid::new("replan").num_columns(2).show(ui, |ui| {
+            ui.label("latency, s");
+            ui.add(egui::DragValue::new(&mut r.latency_s).speed(0.01).range(0.0..=5.0));
+            ui.end_row();
+            ui.label("look ahead, s / m");
+            ui.horizontal(|ui| {
+                ui.add(egui::DragValue::new(&mut r.lookahead_s).speed(0.1).range(0.0..=30.0));
+                ui.add(egui::DragValue::new(&mut r.lookahead_m).speed(0.5).range(0.0..=200.0));
+            });
+            ui.end_row();
+            ui.label("brake within, m");
+            ui.add(egui::DragValue::new(&mut r.brake_distance_m).speed(0.5).range(0.0..=100.0));
+            ui.end_row();
+            ui.label("iterations / ms");
+            ui.horizontal(|ui| {
+                ui.add(egui::DragValue::new(&mut r.max_iters).speed(100).range(1..=1_000_000));
+                ui.add(egui::DragValue::new(&mut r.max_ms).speed(5.0).range(1.0..=10_000.0));
+            });
+            ui.end_row();
+            ui.label("max replans");
+            ui.add(egui::DragValue::new(&mut r.max_replans).range(0..=1000));
+            ui.end_row();
+        });
+    }
+    if !sim.replans.is_empty() {
+        ui.label(format!("{} replans this run", sim.replans.len()));
+    }
+    ui.separator();
+    let mut remove = None;
+    for (i, o) in sc.obstacles.iter_mut().enumerate() {
+        ui.horizontal(|ui| {
+            ui.label(o.label(i));
+            egui::ComboBox::from_id_salt(("shape", i)).selected_text(format!("{:?}", o.shape).to_lowercase()).show_ui(
+                ui,
+                |ui| {
+                    for s in [ObstacleShape::Box, ObstacleShape::Cylinder, ObstacleShape::Sphere] {
+                        if ui.selectable_value(&mut o.shape, s, format!("{s:?}").to_lowercase()).changed() {
+                            o.size = match s {
+                                ObstacleShape::Box => vec![2.0, 2.0, 2.0],
+                                ObstacleShape::Cylinder => vec![1.0, 2.0],
+                                ObstacleShape::Sphere => vec![1.0],
+                            };
+                        }
+                    }
+                },
+            );
+            ui.checkbox(&mut o.known, "known").on_hover_text("in the planning map too");
+            let placing = ed.place == PlaceMode::Obstacle(i);
+            if ui.selectable_label(placing, "place").on_hover_text("then click the cloud").clicked() {
+                ed.place = if placing { PlaceMode::Off } else { PlaceMode::Obstacle(i) };
+            }
+            if ui.small_button("✕").clicked() {
+                remove = Some(i);
+            }
+        });
+        ui.horizontal(|ui| {
+            ui.small("size, m");
+            for v in o.size.iter_mut() {
+                ui.add(egui::DragValue::new(v).speed(0.1).range(0.05..=500.0));
+            }
+            ui.small("yaw°");
+            ui.add(egui::DragValue::new(&mut o.yaw_deg).speed(1.0));
+        });
+    }
+    if let Some(i) = remove {
+        sc.obstacles.remove(i);
+        ed.place = PlaceMode::Off;
+    }
+    if ui.button("Add an obstacle (then click the cloud)").clicked() {
+        sc.obstacles.push(ObstacleConfig::box_at(sc.goal));
+        ed.place = PlaceMode::Obstacle(sc.obstacles.len() - 1);
+    }
+}
+
 fn layers_section(ui: &mut egui::Ui, layers: &mut Layers) {
     ui.checkbox(&mut layers.cloud, "cloud");
     ui.horizontal(|ui| {
@@ -839,6 +957,12 @@ fn layers_section(ui: &mut egui::Ui, layers: &mut Layers) {
         ui.checkbox(&mut layers.ground, "drivable ground")
             .on_hover_text("N: a rover's ground grid, blocked cells by reason, components");
     });
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut layers.returns, "LiDAR returns");
+        ui.checkbox(&mut layers.replans, "replanned paths");
+        ui.checkbox(&mut layers.fov, "field of view");
+    });
+    ui.checkbox(&mut layers.unknown_obstacles, "show unknown obstacles before they are sensed");
     ui.small("mouse: left orbit · right pan · wheel zoom · Shift/Alt + click: place start/goal");
     ui.small(
         "keys: WASD Q/E +/- R F · P plan · Esc cancel · G simulate · Space pause · H check · 1/2 place · B/N layers · Ctrl+S save",
@@ -938,6 +1062,9 @@ fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions) -
             });
             if sc.vehicle.kind == VehicleKind::Rover {
                 section(ui, "Drivable ground", false, &mut |ui| ground_section(ui, &clouds.planning));
+            }
+            if !sc.is_map2d() {
+                section(ui, "Sensor, obstacles and replanning", false, &mut |ui| sensing_section(ui, &mut sc, ed, sim));
             }
             section(ui, "Planner", false, &mut |ui| search_section(ui, &mut sc, clouds));
             section(ui, "Scene", false, &mut |ui| scene_section(ui, &mut sc, clouds));

@@ -26,6 +26,14 @@ pub struct Layers {
     pub solid: bool,
     /// A rover's drivable-ground overlay.
     pub ground: bool,
+    /// The LiDAR's live returns, the replanned paths, the sensor's field
+    /// of view.
+    pub returns: bool,
+    pub replans: bool,
+    pub fov: bool,
+    /// Obstacles the map lacks are drawn before the sensor finds them
+    /// (else only once a ray has hit them).
+    pub unknown_obstacles: bool,
     pub point_size: f32,
     pub color_mode: ColorMode,
 }
@@ -40,6 +48,10 @@ impl Default for Layers {
             markers: true,
             solid: false,
             ground: true,
+            returns: true,
+            replans: true,
+            fov: false,
+            unknown_obstacles: true,
             point_size: 2.0,
             color_mode: ColorMode::Height,
         }

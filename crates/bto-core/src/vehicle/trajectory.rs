@@ -114,6 +114,18 @@ impl Trajectory {
         limits: TrajectoryLimits,
         caps: &[f64],
     ) -> Result<Self, TrajectoryError> {
+        Self::build(path, limits, caps, 0.0)
+    }
+
+    /// [`Trajectory::new`] starting at `speed` along the path's first
+    /// direction instead of at rest (a replanned trajectory that takes over
+    /// from a moving reference). The profile keeps that speed at the start
+    /// even where the limits would ask for less.
+    pub fn from_speed(path: &[Point], limits: TrajectoryLimits, speed: f64) -> Result<Self, TrajectoryError> {
+        Self::build(path, limits, &[], if speed.is_finite() { speed.max(0.0) } else { 0.0 })
+    }
+
+    fn build(path: &[Point], limits: TrajectoryLimits, caps: &[f64], v0: f64) -> Result<Self, TrajectoryError> {
         limits.validate()?;
         if path.iter().any(|p| !crate::geom::is_finite(p)) {
             return Err(TrajectoryError::NonFinite);
@@ -151,7 +163,7 @@ impl Trajectory {
                 *vi = vi.min(*c);
             }
         }
-        v[0] = 0.0;
+        v[0] = v0;
         v[n - 1] = 0.0;
         for i in 0..n - 1 {
             let ds = s[i + 1] - s[i];
@@ -161,6 +173,8 @@ impl Trajectory {
             let ds = s[i + 1] - s[i];
             v[i] = v[i].min((v[i + 1] * v[i + 1] + 2.0 * limits.max_accel * ds).sqrt());
         }
+        // Continuity with the reference taken over comes first.
+        v[0] = v0;
         let mut t = vec![0.0; n];
         for i in 0..n - 1 {
             let ds = s[i + 1] - s[i];
@@ -227,7 +241,7 @@ impl Trajectory {
         let position = lerp(&self.points[i], &self.points[i + 1]);
         let tangent = lerp(&self.tangent[i], &self.tangent[i + 1]).normalize();
         let kappa = lerp(&self.curvature[i], &self.curvature[i + 1]);
-        let at_rest = t >= self.duration() || t <= 0.0;
+        let at_rest = t >= self.duration() || t < 0.0 || (t == 0.0 && self.v[0] == 0.0);
         let (speed, a) = if at_rest { (0.0, 0.0) } else { (speed, a) };
         Reference {
             t,
@@ -239,6 +253,38 @@ impl Trajectory {
             speed,
             accel: a,
         }
+    }
+
+    /// Position, unit tangent, curvature vector and yaw at arc length `s`
+    /// (clamped to the path).
+    pub fn at_s(&self, s: f64) -> (Point, Point, Point, f64) {
+        let sc = s.clamp(0.0, self.length());
+        let i = self.s.partition_point(|&si| si <= sc).saturating_sub(1).min(self.s.len() - 2);
+        let ds = self.s[i + 1] - self.s[i];
+        let u = if ds > 0.0 { ((sc - self.s[i]) / ds).clamp(0.0, 1.0) } else { 0.0 };
+        let lerp = |x: &Point, y: &Point| x + (y - x) * u;
+        (
+            lerp(&self.points[i], &self.points[i + 1]),
+            lerp(&self.tangent[i], &self.tangent[i + 1]).normalize(),
+            lerp(&self.curvature[i], &self.curvature[i + 1]),
+            self.yaw[i] + (self.yaw[i + 1] - self.yaw[i]) * u,
+        )
+    }
+
+    /// The resampled points from arc length `from` to `from + distance`,
+    /// starting with the point at `from`.
+    pub fn ahead(&self, from: f64, distance: f64) -> Vec<Point> {
+        let end = (from + distance).min(self.length());
+        let mut out = vec![self.at_s(from).0];
+        let i = self.s.partition_point(|&si| si <= from);
+        for k in i..self.s.len() {
+            if self.s[k] > end {
+                out.push(self.at_s(end).0);
+                break;
+            }
+            out.push(self.points[k]);
+        }
+        out
     }
 
     /// The profile's speed at arc length `s` (for controllers that follow

@@ -146,6 +146,11 @@ pub struct GroundGrid {
     step: Vec<f32>,
     /// The step the rover climbs, m.
     climb: f64,
+    /// The rover's height, m: returns from the climb height to this high
+    /// above the ground block a cell.
+    height: f64,
+    /// The radius blocked cells are widened by for the planner, m.
+    inflate: f64,
     /// The inflated grid the planner uses, in cell units.
     grid: GridWorld,
     /// Connected drivable component of each cell (8-neighbour, on the
@@ -260,12 +265,96 @@ impl GroundGrid {
             reason,
             step: t.step,
             climb: p.step_height,
+            height: p.vehicle_height,
+            inflate: p.inflate,
             grid,
             component,
             ground_filtered: filtered,
             roles,
             stats,
         })
+    }
+
+    /// The band above the ground in which a return blocks a cell: from the
+    /// step the rover climbs to its height, m.
+    pub fn obstacle_band(&self) -> (f64, f64) {
+        (self.climb, self.height)
+    }
+
+    /// The cell that `(x, y)` falls in.
+    pub fn cell_at(&self, x: f64, y: f64) -> Option<usize> {
+        self.cell_index(&Point::new(x, y, 0.0))
+    }
+
+    /// The cells whose centres lie in the rectangle `[x0, x1] × [y0, y1]`
+    /// (at least the cell of its centre, when it is smaller than a cell).
+    pub fn cells_in(&self, x0: f64, y0: f64, x1: f64, y1: f64) -> Vec<usize> {
+        let ix = |x: f64| ((x - self.origin[0]) / self.cell - 0.5).ceil() as i64;
+        let iy = |y: f64| ((y - self.origin[1]) / self.cell - 0.5).ceil() as i64;
+        let (a, b) = (ix(x0).max(0), (ix(x1) - 1).min(self.nx as i64 - 1));
+        let (c, d) = (iy(y0).max(0), (iy(y1) - 1).min(self.ny as i64 - 1));
+        let mut out = Vec::new();
+        for j in c..=d {
+            for i in a..=b {
+                let (x, y) =
+                    (self.origin[0] + (i as f64 + 0.5) * self.cell, self.origin[1] + (j as f64 + 0.5) * self.cell);
+                if x <= x1 && y <= y1 {
+                    out.push(j as usize * self.nx + i as usize);
+                }
+            }
+        }
+        if out.is_empty()
+            && let Some(c) = self.cell_at((x0 + x1) / 2.0, (y0 + y1) / 2.0)
+        {
+            out.push(c);
+        }
+        out
+    }
+
+    /// The cells a solid blocks: it reaches into the band between the step
+    /// the rover climbs and its height above the ground at the cell.
+    pub fn shape_cells(&self, shape: &super::shapes::Shape) -> Vec<usize> {
+        let b = shape.aabb();
+        self.cells_in(b.min[0], b.min[1], b.max[0], b.max[1])
+            .into_iter()
+            .filter(|&c| {
+                let (x, y) = (
+                    self.origin[0] + ((c % self.nx) as f64 + 0.5) * self.cell,
+                    self.origin[1] + ((c / self.nx) as f64 + 0.5) * self.cell,
+                );
+                let g = self.ground[c] as f64;
+                let (lo, hi) = (g + self.climb, g + self.height);
+                // The middle of where the solid and the band overlap.
+                let z = (b.min[2].max(lo) + b.max[2].min(hi)) / 2.0;
+                b.max[2] >= lo && b.min[2] <= hi && shape.distance(&Point::new(x, y, z)) <= self.cell * 0.5
+            })
+            .collect()
+    }
+
+    /// This grid with the cells `cells` blocked as obstacles as well (what a
+    /// sensor found, or a scenario's known obstacles), widened and
+    /// connected again.
+    pub fn with_obstacles(&self, cells: impl IntoIterator<Item = usize>) -> Self {
+        let mut g = self.clone();
+        let mut added = false;
+        for c in cells {
+            if c < g.blocked.len() && !g.blocked[c] {
+                g.blocked[c] = true;
+                g.reason[c] = Blocked::Obstacle as u8;
+                g.stats.obstacle += 1;
+                added = true;
+            }
+        }
+        if !added {
+            return g;
+        }
+        let r = (g.inflate / g.cell).ceil() as i64;
+        let inflated = dilate_disc(&g.blocked, g.nx, g.ny, r, g.inflate / g.cell);
+        g.stats.blocked_after_inflation = inflated.iter().filter(|b| **b).count();
+        g.component = label_components(&inflated, g.nx, g.ny);
+        g.stats.components = g.component.iter().copied().max().unwrap_or(0) as usize;
+        g.grid = GridWorld::from_cells(g.nx, g.ny, inflated).expect("sizes match and are non-zero");
+        g
     }
 
     /// Point `i` of the cloud the grid was built from is a ground (or

@@ -15,6 +15,9 @@ use bto_core::vehicle::{
 use bto_core::{Point, StageName};
 
 use super::colliders::spawn_obstacles;
+use super::obstacles::spawn_scenario_obstacles;
+use super::replanning::Replanner;
+use super::sensing::Perception;
 use super::state::{
     CampaignRun, Mission, MissionError, PHYSICS_HZ, ResetSimulation, SimEntity, SimState, SimStatus, SimulateRequest,
     VehicleBody,
@@ -53,6 +56,12 @@ pub struct RoverBrain {
     /// Per driven wheel, N (negative: brake).
     pub engine: f64,
     pub brake: f64,
+    /// Progress along the followed path, m, and speed, m/s (last step).
+    pub progress: f64,
+    pub speed_now: f64,
+    /// How many trajectories of the course the pursuit has followed (a
+    /// replan adds one: the pursuit takes the new path).
+    pub piece: usize,
 }
 
 /// Start a simulation whenever a new plan is done and the scenario asks;
@@ -116,7 +125,12 @@ pub fn start_or_reset(
         Ok(m) => {
             let m = Arc::new(m);
             spawn_obstacles(&mut commands, &m);
-            spawn_vehicle(&mut commands, &m);
+            spawn_scenario_obstacles(&mut commands, &m);
+            let body = spawn_vehicle(&mut commands, &m);
+            if let (Some(body), Some(p)) = (body, Perception::new(&m)) {
+                commands.entity(body).insert((p, Replanner::default()));
+            }
+            sim.course = Some(bto_core::vehicle::replan::Course::new(m.trajectory.clone()));
             info!(
                 "simulating a {} along {:.1} m, {:.1} s at up to {:.1} m/s",
                 m.kind.name(),
@@ -152,6 +166,9 @@ fn mission(plan: &PlanState, scenario: &Scenario, run: &CampaignRun) -> Result<M
     }
     let trajectory = Trajectory::with_segment_speeds(&stage.points, limits, caps)?;
     let v = &scenario.vehicle;
+    let sensor = crate::mission::settings::sensor(scenario).map_err(MissionError::Setting)?;
+    let obstacles = Arc::new(crate::mission::settings::obstacle_shapes(scenario, &outcome.cloud));
+    let known = crate::mission::settings::known_obstacles(scenario, &outcome.scene, &outcome.cloud).map(Arc::new);
     let body_radius = match kind {
         VehicleKind::Rover => v.rover.half_width(),
         _ => v.quadrotor.radius(),
@@ -170,10 +187,16 @@ fn mission(plan: &PlanState, scenario: &Scenario, run: &CampaignRun) -> Result<M
         wind: scenario.wind.clone().filter(|_| kind == VehicleKind::Quadrotor),
         estimation: scenario.estimation.filter(|_| kind == VehicleKind::Quadrotor),
         draws: (run.seed.unwrap_or(scenario.params.seed), run.run),
+        obstacles,
+        sensor,
+        replan: scenario.replan,
+        params: outcome.params.clone(),
+        limits,
+        known,
     })
 }
 
-fn spawn_vehicle(commands: &mut Commands, m: &Mission) {
+fn spawn_vehicle(commands: &mut Commands, m: &Mission) -> Option<Entity> {
     let start = m.trajectory.sample(0.0);
     let v = &m.vehicle;
     match m.kind {
@@ -185,7 +208,7 @@ fn spawn_vehicle(commands: &mut Commands, m: &Mission) {
             // axes (x forward, y up, z right): (Jxx, Jzz, Jyy).
             let rot = to_bevy_quat(&nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, start.yaw));
             let r = q.radius() as f32;
-            commands.spawn((
+            let e = commands.spawn((
                 SimEntity,
                 VehicleBody,
                 QuadBrain {
@@ -214,6 +237,7 @@ fn spawn_vehicle(commands: &mut Commands, m: &Mission) {
                 Sleeping::disabled(),
                 ActiveEvents::COLLISION_EVENTS,
             ));
+            Some(e.id())
         }
         VehicleKind::Rover => {
             let p = &v.rover;
@@ -223,7 +247,7 @@ fn spawn_vehicle(commands: &mut Commands, m: &Mission) {
             let at = Point::new(start.position.x, start.position.y, ground + lift);
             let rot = to_bevy_quat(&nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, start.yaw));
             let pursuit = PurePursuit::new(m.trajectory.points(), v.pursuit.lookahead_gain, v.pursuit.lookahead_min);
-            commands.spawn((
+            let e = commands.spawn((
                 SimEntity,
                 VehicleBody,
                 RoverBrain {
@@ -233,6 +257,9 @@ fn spawn_vehicle(commands: &mut Commands, m: &Mission) {
                     steer: 0.0,
                     engine: 0.0,
                     brake: 0.0,
+                    progress: 0.0,
+                    speed_now: 0.0,
+                    piece: 1,
                 },
                 RigidBody::Dynamic,
                 Transform::from_translation(to_bevy(&at)).with_rotation(rot),
@@ -243,8 +270,9 @@ fn spawn_vehicle(commands: &mut Commands, m: &Mission) {
                 Sleeping::disabled(),
                 ActiveEvents::COLLISION_EVENTS,
             ));
+            Some(e.id())
         }
-        VehicleKind::None => {}
+        VehicleKind::None => None,
     }
 }
 
@@ -267,7 +295,10 @@ pub fn quad_control(sim: Res<SimState>, mut q: Query<(&Transform, &Velocity, &mu
     let dt = 1.0 / PHYSICS_HZ;
     for (t, v, mut brain, mut force) in &mut q {
         let state = quad_state(t, v);
-        let reference = m.trajectory.sample(sim.time());
+        let reference = match &sim.course {
+            Some(c) => c.sample(sim.time()),
+            None => m.trajectory.sample(sim.time()),
+        };
         // The controller reads the estimate; the physics is the truth's.
         let seen = match brain.estimator.as_mut() {
             Some(e) => e.estimate(&state, sim.time(), dt),
@@ -294,7 +325,16 @@ pub fn rover_steer(sim: Res<SimState>, mut q: Query<(&Transform, &Velocity, &mut
     let Some(m) = &sim.mission else { return };
     let dt = 1.0 / PHYSICS_HZ;
     let p = &m.vehicle.rover;
+    let Some(course) = &sim.course else { return };
+    let piece = course.current();
+    let trajectory = &piece.trajectory;
     for (t, v, mut brain) in &mut q {
+        if brain.piece != course.pieces().len() {
+            // A replan took over: follow its path from here.
+            let pp = &m.nominal.pursuit;
+            brain.pursuit = PurePursuit::new(trajectory.points(), pp.lookahead_gain, pp.lookahead_min);
+            brain.piece = course.pieces().len();
+        }
         if sim.status != SimStatus::Running {
             brain.engine = 0.0;
             brain.brake = p.max_brake;
@@ -308,12 +348,14 @@ pub fn rover_steer(sim: Res<SimState>, mut q: Query<(&Transform, &Velocity, &mut
         let rear = pos - forward * (p.wheelbase / 2.0);
         let out = brain.pursuit.steer([rear.x, rear.y], yaw, speed.max(0.0), p.wheelbase, p.max_steer());
         let to_goal = (m.goal - pos).xy().norm();
-        let left = m.trajectory.length() - out.s;
-        let target = if to_goal < 0.15 * m.expect.goal_tolerance.min(1.0) || left < 0.05 {
+        let left = trajectory.length() - out.s;
+        brain.progress = out.s;
+        brain.speed_now = speed.max(0.0);
+        let target = if to_goal < 0.15 * m.expect.goal_tolerance.min(1.0) || left < 0.05 || piece.brake.is_some() {
             0.0
         } else {
             // Creep over the last metres, where the profile brakes to rest.
-            m.trajectory.speed_at_s(out.s + 0.2).max(0.25f64.min(to_goal))
+            trajectory.speed_at_s(out.s + 0.2).max(0.25f64.min(to_goal))
         };
         let ff = p.mass * 0.1 * target; // rolling losses
         let u = brain.speed.update(target, speed, ff, dt, 2.0 * p.max_engine_force, 4.0 * p.max_brake);

@@ -8,11 +8,15 @@
 //! `VehicleSet::Control` (controllers write forces) → rapier's
 //! `PhysicsSet::SyncBackend` → `VehicleSet::Drive` (the rover's ray-cast
 //! wheels) → `PhysicsSet::StepSimulation` → `PhysicsSet::Writeback` →
-//! `VehicleSet::Sense` (clearance, contacts, telemetry, verdict).
+//! `VehicleSet::Sense` (the LiDAR's rays, clearance, contacts, telemetry,
+//! the end of the run, replanning on what the sensor found).
 
 pub mod colliders;
 pub mod control;
 pub mod monitor;
+pub mod obstacles;
+pub mod replanning;
+pub mod sensing;
 pub mod state;
 
 use bevy::prelude::*;
@@ -48,6 +52,7 @@ impl Plugin for VehiclePlugin {
             .add_message::<ResetSimulation>()
             .init_resource::<SimState>()
             .init_resource::<CampaignRun>()
+            .init_resource::<replanning::ReplanWait>()
             .configure_sets(
                 FixedUpdate,
                 (
@@ -60,9 +65,17 @@ impl Plugin for VehiclePlugin {
             .add_systems(
                 FixedUpdate,
                 (
-                    (control::quad_control, control::rover_steer).in_set(VehicleSet::Control),
+                    (control::quad_control, control::rover_steer, obstacles::move_obstacles)
+                        .chain()
+                        .in_set(VehicleSet::Control),
                     control::rover_wheels.in_set(VehicleSet::Drive),
-                    (monitor::record_telemetry, monitor::detect_collisions, monitor::check_end)
+                    (
+                        sensing::scan,
+                        monitor::record_telemetry,
+                        monitor::detect_collisions,
+                        monitor::check_end,
+                        replanning::replan,
+                    )
                         .chain()
                         .in_set(VehicleSet::Sense),
                 ),

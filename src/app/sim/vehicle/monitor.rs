@@ -10,7 +10,10 @@ use bto_core::Point;
 use bto_core::vehicle::{VehicleKind, air_clearance};
 
 use super::control::{QuadBrain, RoverBrain};
-use super::state::{Collision, CollisionKind, Obstacle, SimEnd, SimState, SimStatus, TelemetrySample, VehicleBody};
+use super::sensing::Perception;
+use super::state::{
+    Collision, CollisionKind, Mission, Obstacle, SimEnd, SimState, SimStatus, TelemetrySample, VehicleBody,
+};
 use crate::app::frame::from_bevy_vec;
 
 /// Obstacles farther than this are reported as this far, m.
@@ -20,9 +23,42 @@ pub const CLEARANCE_CAP: f64 = 5.0;
 type VehicleQuery<'w, 's> = Query<
     'w,
     's,
-    (Entity, &'static Transform, &'static Velocity, Option<&'static QuadBrain>, Option<&'static RoverBrain>),
+    (
+        Entity,
+        &'static Transform,
+        &'static Velocity,
+        Option<&'static QuadBrain>,
+        Option<&'static RoverBrain>,
+        Option<&'static Perception>,
+    ),
     With<VehicleBody>,
 >;
+
+/// Distance from the vehicle to the scenario's obstacles where they are at
+/// `t`: every one, and those the map lacks (capped). A rover measures
+/// across the band of heights that it runs into.
+fn obstacle_distances(m: &Mission, p: &Point, t: f64) -> (f64, f64) {
+    let (mut all, mut unknown) = (CLEARANCE_CAP, CLEARANCE_CAP);
+    for o in m.obstacles.iter() {
+        let s = o.at(t);
+        let d = match (&m.ground, m.kind) {
+            (Some(g), VehicleKind::Rover) => {
+                let (lo, hi) = g.obstacle_band();
+                let z0 = g.ground_at(p.x, p.y);
+                [lo, (lo + hi) / 2.0, hi]
+                    .iter()
+                    .map(|h| s.distance(&Point::new(p.x, p.y, z0 + h)))
+                    .fold(f64::INFINITY, f64::min)
+            }
+            _ => s.distance(p),
+        };
+        all = all.min(d);
+        if !o.known {
+            unknown = unknown.min(d);
+        }
+    }
+    (all, unknown)
+}
 
 /// After each physics step: one telemetry sample (position, velocity, the
 /// reference, tracking error, clearance, commands) and the run's statistics.
@@ -31,7 +67,7 @@ pub fn record_telemetry(mut sim: ResMut<SimState>, vehicles: VehicleQuery) {
         return;
     }
     let Some(m) = sim.mission.clone() else { return };
-    let Ok((_, t, v, quad, rover)) = vehicles.single() else { return };
+    let Ok((_, t, v, quad, rover, perception)) = vehicles.single() else { return };
     sim.steps += 1;
     let time = sim.time();
     let position = from_bevy_vec(t.translation);
@@ -47,10 +83,12 @@ pub fn record_telemetry(mut sim: ResMut<SimState>, vehicles: VehicleQuery) {
             (Point::new(q[0], q[1], z), d, clearance)
         }
         _ => {
-            let r = m.trajectory.sample(time).position;
+            let r = sim.course.as_ref().map_or_else(|| m.trajectory.sample(time), |c| c.sample(time)).position;
             (r, (position - r).norm(), air_clearance(&m.scene, &position, CLEARANCE_CAP))
         }
     };
+    let (to_obstacles, unknown_distance) = obstacle_distances(&m, &position, time);
+    let clearance = clearance.min(to_obstacles);
     let sample = TelemetrySample {
         t: time,
         position,
@@ -63,6 +101,10 @@ pub fn record_telemetry(mut sim: ResMut<SimState>, vehicles: VehicleQuery) {
         engine: rover.map_or(0.0, |r| r.engine),
         speed: velocity.norm(),
         air: quad.map_or(Point::zeros(), |q| q.air),
+        rays: perception.map_or(0, |p| p.rays),
+        returns: perception.map_or(0, |p| p.hits),
+        sensed_voxels: perception.map_or(0, |p| p.map.len() as u32),
+        unknown_distance,
     };
     let prev = sim.telemetry.last().map(|s| s.position);
     sim.telemetry.push(sample);
@@ -101,7 +143,7 @@ pub fn detect_collisions(
     }
     let (Some(m), Some(last)) = (sim.mission.clone(), sim.telemetry.last().copied()) else { return };
     let Ok((me, ..)) = vehicles.single() else { return };
-    let touched = events.iter().find_map(|e| match e {
+    let touched: Option<Obstacle> = events.iter().find_map(|e| match e {
         CollisionEvent::Started(a, b, _) if *a == me => obstacles.get(*b).ok().copied(),
         CollisionEvent::Started(a, b, _) if *b == me => obstacles.get(*a).ok().copied(),
         _ => None,
@@ -109,10 +151,19 @@ pub fn detect_collisions(
     let q = m.cloud.to_file(&last.position);
     let position = [q.x, q.y, q.z];
     if let Some(o) = touched {
-        sim.collisions.push(Collision { t: last.t, position, kind: CollisionKind::Contact, with: Some(o) });
+        sim.collisions.push(Collision { t: last.t, position, kind: CollisionKind::Contact, with: o.name(&m) });
     }
     if last.clearance < m.body_radius {
-        sim.collisions.push(Collision { t: last.t, position, kind: CollisionKind::Clearance, with: None });
+        // Too near: a scenario obstacle by name when it is the nearest.
+        let (to_obstacles, _) = obstacle_distances(&m, &last.position, last.t);
+        let with = match m.obstacles.iter().enumerate().min_by(|a, b| {
+            let d = |o: &bto_core::world::MovingShape| o.at(last.t).distance(&last.position);
+            d(a.1).total_cmp(&d(b.1))
+        }) {
+            Some((i, _)) if to_obstacles <= last.clearance + 1e-9 => Obstacle::Scenario(i).name(&m),
+            _ => "obstacle".into(),
+        };
+        sim.collisions.push(Collision { t: last.t, position, kind: CollisionKind::Clearance, with });
     }
     sim.summary.collisions = sim.collisions.len();
 }
@@ -128,7 +179,10 @@ pub fn check_end(mut sim: ResMut<SimState>) {
     let tol = m.expect.goal_tolerance;
     let at_goal = match m.kind {
         VehicleKind::Rover => (position - m.goal).xy().norm() <= tol && velocity.norm() < 0.1,
-        _ => time >= m.trajectory.duration() && (position - m.goal).norm() <= tol && velocity.norm() < 0.25,
+        _ => {
+            let end = sim.course.as_ref().map_or(m.trajectory.duration(), |c| c.end_time());
+            time >= end && (position - m.goal).norm() <= tol && velocity.norm() < 0.25
+        }
     };
     let end = if !sim.collisions.is_empty() {
         Some(SimEnd::Collision)
@@ -177,6 +231,10 @@ pub fn write_telemetry_csv(path: &std::path::Path, sim: &SimState) -> Result<(),
         "wind_x",
         "wind_y",
         "wind_z",
+        "rays",
+        "returns",
+        "sensed_voxels",
+        "unknown_distance",
     ])?;
     for s in &sim.telemetry {
         let p = to_file(&s.position);
@@ -205,6 +263,10 @@ pub fn write_telemetry_csv(path: &std::path::Path, sim: &SimState) -> Result<(),
             s.air.x,
             s.air.y,
             s.air.z,
+            s.rays as f64,
+            s.returns as f64,
+            s.sensed_voxels as f64,
+            s.unknown_distance,
         ];
         w.write_record(row.iter().map(|x| format!("{x:.4}")))?;
     }

@@ -32,6 +32,8 @@ pub enum SimEnd {
     ReachedGoal,
     Collision,
     Timeout,
+    /// The sensor found the way blocked and no replan got round it.
+    Blocked,
 }
 
 impl SimStatus {
@@ -43,6 +45,7 @@ impl SimStatus {
             SimStatus::Finished(SimEnd::ReachedGoal) => "reached the goal".into(),
             SimStatus::Finished(SimEnd::Collision) => "ended in a collision".into(),
             SimStatus::Finished(SimEnd::Timeout) => "timed out before the goal".into(),
+            SimStatus::Finished(SimEnd::Blocked) => "blocked: no way round what the sensor found".into(),
             SimStatus::Failed(e) => e.to_string(),
         }
     }
@@ -71,6 +74,8 @@ pub enum MissionError {
     NoSmoothedPath,
     #[error("{0}")]
     Trajectory(#[from] bto_core::vehicle::TrajectoryError),
+    #[error(transparent)]
+    Setting(crate::mission::scenario::SettingError),
 }
 
 /// What a simulation flies or drives, in the cloud's local frame.
@@ -95,6 +100,39 @@ pub struct Mission {
     pub estimation: Option<bto_core::vehicle::estimation::EstimationParams>,
     /// ... and the seed and stream their draws come from.
     pub draws: (u64, u64),
+    /// The scenario's obstacles (local frame), known or not.
+    pub obstacles: Arc<Vec<bto_core::world::MovingShape>>,
+    /// The LiDAR (none: the map is trusted).
+    pub sensor: Option<bto_core::vehicle::lidar::SensorParams>,
+    pub replan: bto_core::vehicle::replan::ReplanParams,
+    /// What a replan runs with: the plan's parameters and trajectory limits.
+    pub params: bto_core::PipelineParams,
+    pub limits: bto_core::vehicle::TrajectoryLimits,
+    /// The known obstacles as a world (planned around from the start).
+    pub known: Option<Arc<bto_core::world::ShapeWorld>>,
+}
+
+/// One replan: when and where the conflict was seen and what came of it
+/// (local frame; reports convert).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplanEvent {
+    /// When the conflict was seen, s.
+    pub t: f64,
+    /// The vehicle's position then.
+    pub position: Point,
+    pub conflict: Point,
+    /// Along the path, m.
+    pub conflict_distance: f64,
+    /// It braked while waiting (else it kept going).
+    pub braked: bool,
+    pub iterations: usize,
+    pub planning_ms: f64,
+    /// The new path's length, m (none: no path was found).
+    pub path_length: Option<f64>,
+    /// When the new trajectory took over, s.
+    pub applied_at: Option<f64>,
+    /// Why no new trajectory came of it.
+    pub failure: Option<String>,
 }
 
 /// Which run of a campaign this app simulates: its wind draws from stream
@@ -122,6 +160,11 @@ pub struct SimState {
     /// The plan this simulation flies, or the one it was reset on (a new
     /// plan is a different one: it starts a new run).
     pub plan: Option<Arc<crate::app::sim::planning::PlanOutcome>>,
+    /// What the vehicle follows: the plan's trajectory and each replan's.
+    pub course: Option<bto_core::vehicle::replan::Course>,
+    pub replans: Vec<ReplanEvent>,
+    /// Why the run ended blocked.
+    pub blocked: Option<String>,
 }
 
 impl SimState {
@@ -148,14 +191,20 @@ pub enum Obstacle {
     Buildings,
     /// The cloud's points as voxels.
     Points,
+    /// The scenario's obstacle `i` (`[[obstacles]]`, from 0).
+    Scenario(usize),
 }
 
 impl Obstacle {
-    pub fn name(self) -> &'static str {
+    /// As reports name it (a scenario obstacle by its name in `m`).
+    pub fn name(self, m: &Mission) -> String {
         match self {
-            Obstacle::Terrain => "terrain",
-            Obstacle::Buildings => "building",
-            Obstacle::Points => "cloud points",
+            Obstacle::Terrain => "terrain".into(),
+            Obstacle::Buildings => "building".into(),
+            Obstacle::Points => "cloud points".into(),
+            Obstacle::Scenario(i) => {
+                m.obstacles.get(i).map_or_else(|| format!("obstacle {}", i + 1), |o| o.name.clone())
+            }
         }
     }
 }
@@ -177,6 +226,13 @@ pub struct TelemetrySample {
     pub speed: f64,
     /// The air's velocity at the vehicle (wind), world frame, m/s.
     pub air: Point,
+    /// The sensor this step: rays cast, returns, and the sensed map's
+    /// occupied voxels.
+    pub rays: u32,
+    pub returns: u32,
+    pub sensed_voxels: u32,
+    /// Distance to the nearest obstacle the map lacks, m (capped).
+    pub unknown_distance: f64,
 }
 
 /// A collision: a contact with an obstacle collider, or a clearance below
@@ -187,15 +243,15 @@ pub struct Collision {
     /// File coordinates.
     pub position: [f64; 3],
     pub kind: CollisionKind,
-    /// What was touched (contacts); `None`: the clearance fell below the
-    /// vehicle's size near some obstacle.
-    pub with: Option<Obstacle>,
+    /// What was touched (contacts) or came too near: terrain, building,
+    /// cloud points, a scenario obstacle's name, or "obstacle" (the
+    /// clearance fell below the vehicle's size near some obstacle).
+    pub with: String,
 }
 
 impl Collision {
-    /// What was hit, as reports name it: terrain, building, cloud points, or obstacle.
-    pub fn with_name(&self) -> &'static str {
-        self.with.map_or("obstacle", Obstacle::name)
+    pub fn with_name(&self) -> &str {
+        &self.with
     }
 }
 

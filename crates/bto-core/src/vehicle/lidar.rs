@@ -1,0 +1,383 @@
+//! A LiDAR's scan pattern: which rays fire when, in the sensor's frame,
+//! and what noise and dropouts do to their ranges. The app casts the rays
+//! (rapier, against every collider) at the pose of the physics step they
+//! fire in, so a moving vehicle's scan is distorted as a real one is.
+//!
+//! Two kinds:
+//! - `spinning`: a multi-beam head (defaults: Ouster OS1-32, 32 beams
+//!   evenly over ±22.5°, 1 024 columns, 10 Hz, 100 m, σ 3 cm). Column `j`
+//!   fires all beams at time `j / (rate · columns)`.
+//! - `mid360`: a Livox Mid-360-like non-repetitive pattern (200 000
+//!   points/s over 360° × −7…52°, 40 m, σ 2 cm, frames of 0.1 s). Ray `k`
+//!   fires at `k / rate` in the direction of the `k`-th point of a
+//!   two-dimensional low-discrepancy sequence (R2) over azimuth and the
+//!   sine of elevation: the coverage fills in as the sensor integrates,
+//!   the way a rosette does, and never repeats.
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::wind::standard_normal;
+use crate::geom::Point;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SensorKind {
+    #[default]
+    Spinning,
+    Mid360,
+}
+
+impl SensorKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            SensorKind::Spinning => "spinning",
+            SensorKind::Mid360 => "mid360",
+        }
+    }
+}
+
+/// A scenario's `[sensor]`: the kind, and any field that differs from the
+/// kind's defaults.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct SensorConfig {
+    pub kind: SensorKind,
+    /// Beams (spinning).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub channels: Option<u32>,
+    /// Lowest and highest elevation, degrees.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vertical_fov_deg: Option<[f64; 2]>,
+    /// Columns per revolution (spinning): the horizontal resolution.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub columns: Option<u32>,
+    /// Revolutions per second (spinning) or frames per second (mid360): a
+    /// scan, after which the path ahead is checked.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate_hz: Option<f64>,
+    /// Rays per second (mid360; spinning: channels × columns × rate).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub points_per_second: Option<f64>,
+    /// Metres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range: Option<f64>,
+    /// Returns nearer than this are not seen, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_range: Option<f64>,
+    /// Range noise σ, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range_noise: Option<f64>,
+    /// Share of returns lost, 0…1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dropout: Option<f64>,
+    /// Mounting offset in the body frame (forward, left, up), m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub offset: Option<[f64; 3]>,
+}
+
+/// A sensor with every field resolved.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SensorParams {
+    pub kind: SensorKind,
+    pub channels: u32,
+    pub vertical_fov_deg: [f64; 2],
+    pub columns: u32,
+    pub rate_hz: f64,
+    pub points_per_second: f64,
+    pub range: f64,
+    pub min_range: f64,
+    pub range_noise: f64,
+    pub dropout: f64,
+    pub offset: [f64; 3],
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("sensor.{key}: {message}")]
+pub struct SensorError {
+    pub key: &'static str,
+    pub message: String,
+}
+
+impl SensorConfig {
+    /// The kind's defaults with this configuration's fields over them.
+    pub fn resolve(&self) -> Result<SensorParams, SensorError> {
+        let mut p = match self.kind {
+            SensorKind::Spinning => SensorParams {
+                kind: SensorKind::Spinning,
+                channels: 32,
+                vertical_fov_deg: [-22.5, 22.5],
+                columns: 1024,
+                rate_hz: 10.0,
+                points_per_second: 0.0,
+                range: 100.0,
+                min_range: 0.3,
+                range_noise: 0.03,
+                dropout: 0.0,
+                offset: [0.0, 0.0, 0.1],
+            },
+            SensorKind::Mid360 => SensorParams {
+                kind: SensorKind::Mid360,
+                channels: 1,
+                vertical_fov_deg: [-7.0, 52.0],
+                columns: 0,
+                rate_hz: 10.0,
+                points_per_second: 200_000.0,
+                range: 40.0,
+                min_range: 0.1,
+                range_noise: 0.02,
+                dropout: 0.0,
+                offset: [0.0, 0.0, 0.1],
+            },
+        };
+        let e = |key, message: String| Err(SensorError { key, message });
+        if let Some(c) = self.channels {
+            if c == 0 || c > 512 {
+                return e("channels", format!("must be 1…512, got {c}"));
+            }
+            p.channels = c;
+        }
+        if let Some([lo, hi]) = self.vertical_fov_deg {
+            if !(lo.is_finite() && hi.is_finite() && lo <= hi && lo >= -90.0 && hi <= 90.0) {
+                return e("vertical_fov_deg", format!("must be [lowest, highest] within −90…90°, got [{lo}, {hi}]"));
+            }
+            p.vertical_fov_deg = [lo, hi];
+        }
+        if let Some(c) = self.columns {
+            if c == 0 || c > 8192 {
+                return e("columns", format!("must be 1…8192, got {c}"));
+            }
+            p.columns = c;
+        }
+        for (key, v, slot) in [
+            ("rate_hz", self.rate_hz, &mut p.rate_hz),
+            ("points_per_second", self.points_per_second, &mut p.points_per_second),
+            ("range", self.range, &mut p.range),
+        ] {
+            if let Some(v) = v {
+                if !(v.is_finite() && v > 0.0) {
+                    return e(key, format!("must be positive, got {v}"));
+                }
+                *slot = v;
+            }
+        }
+        for (key, v, slot) in
+            [("min_range", self.min_range, &mut p.min_range), ("range_noise", self.range_noise, &mut p.range_noise)]
+        {
+            if let Some(v) = v {
+                if !(v.is_finite() && v >= 0.0) {
+                    return e(key, format!("must be ≥ 0, got {v}"));
+                }
+                *slot = v;
+            }
+        }
+        if let Some(d) = self.dropout {
+            if !(0.0..1.0).contains(&d) {
+                return e("dropout", format!("must be in [0, 1), got {d}"));
+            }
+            p.dropout = d;
+        }
+        if let Some(o) = self.offset {
+            if o.iter().any(|x| !x.is_finite()) {
+                return e("offset", "must be finite".into());
+            }
+            p.offset = o;
+        }
+        if p.min_range >= p.range {
+            return e("min_range", format!("must be below the range {} m", p.range));
+        }
+        if p.kind == SensorKind::Spinning {
+            p.points_per_second = p.channels as f64 * p.columns as f64 * p.rate_hz;
+        }
+        if p.points_per_second > 5.0e6 {
+            return e("points_per_second", format!("{} rays/s is more than 5 000 000", p.points_per_second));
+        }
+        Ok(p)
+    }
+}
+
+impl SensorParams {
+    /// The elevation of beam `i` of a spinning head, radians.
+    pub fn beam_elevation(&self, i: u32) -> f64 {
+        let [lo, hi] = self.vertical_fov_deg;
+        let f = if self.channels > 1 { i as f64 / (self.channels - 1) as f64 } else { 0.5 };
+        (lo + (hi - lo) * f).to_radians()
+    }
+}
+
+/// One ray in the sensor's frame (x forward, y left, z up).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ray {
+    /// When it fires, s.
+    pub t: f64,
+    /// Unit direction.
+    pub direction: Point,
+}
+
+/// 1/g and 1/g² for the plastic number g (Roberts' R2 sequence).
+const R2: [f64; 2] = [0.754_877_666_246_692_8, 0.569_840_290_998_053_3];
+
+/// A firing sensor: its pattern and its seeded noise.
+#[derive(Debug, Clone)]
+pub struct Lidar {
+    pub params: SensorParams,
+    /// Rays (mid360) or columns (spinning) fired so far.
+    fired: u64,
+    rng: ChaCha8Rng,
+}
+
+impl Lidar {
+    pub fn new(params: SensorParams, seed: u64, stream: u64) -> Self {
+        let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed ^ 0x6c69_6461_725f_7365);
+        rng.set_stream(stream);
+        Self { params, fired: 0, rng }
+    }
+
+    /// The scan (revolution or frame) that time `t` falls in.
+    pub fn scan_index(&self, t: f64) -> u64 {
+        (t * self.params.rate_hz).floor().max(0.0) as u64
+    }
+
+    /// Appends every ray that fires before `t` and has not fired yet.
+    pub fn fire_until(&mut self, t: f64, out: &mut Vec<Ray>) {
+        let p = self.params;
+        match p.kind {
+            SensorKind::Spinning => {
+                let per_s = p.rate_hz * p.columns as f64;
+                let end = (t * per_s).ceil().max(0.0) as u64;
+                for j in self.fired..end {
+                    let az = std::f64::consts::TAU * (j % p.columns as u64) as f64 / p.columns as f64;
+                    let tj = j as f64 / per_s;
+                    for i in 0..p.channels {
+                        let el = p.beam_elevation(i);
+                        out.push(Ray { t: tj, direction: direction(az, el) });
+                    }
+                }
+                self.fired = self.fired.max(end);
+            }
+            SensorKind::Mid360 => {
+                let end = (t * p.points_per_second).ceil().max(0.0) as u64;
+                let [lo, hi] = p.vertical_fov_deg;
+                let (s0, s1) = (lo.to_radians().sin(), hi.to_radians().sin());
+                for k in self.fired..end {
+                    let u = (0.5 + k as f64 * R2[0]).fract();
+                    let v = (0.5 + k as f64 * R2[1]).fract();
+                    let el = (s0 + (s1 - s0) * v).asin();
+                    out.push(Ray {
+                        t: k as f64 / p.points_per_second,
+                        direction: direction(std::f64::consts::TAU * u, el),
+                    });
+                }
+                self.fired = self.fired.max(end);
+            }
+        }
+    }
+
+    /// What the sensor reports for a true range: `None` when the return is
+    /// lost (dropout) or out of range, else the range with its noise.
+    /// Call once per ray, in firing order (the draws are seeded).
+    pub fn measure(&mut self, true_range: Option<f64>) -> Option<f64> {
+        let p = self.params;
+        let dropped = p.dropout > 0.0 && self.rng.random::<f64>() < p.dropout;
+        let noise = if p.range_noise > 0.0 { p.range_noise * standard_normal(&mut self.rng) } else { 0.0 };
+        let r = true_range?;
+        if dropped || r < p.min_range || r > p.range {
+            return None;
+        }
+        Some((r + noise).max(p.min_range))
+    }
+}
+
+fn direction(azimuth: f64, elevation: f64) -> Point {
+    let (se, ce) = elevation.sin_cos();
+    let (sa, ca) = azimuth.sin_cos();
+    Point::new(ce * ca, ce * sa, se)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spinning() -> SensorParams {
+        SensorConfig::default().resolve().unwrap()
+    }
+
+    #[test]
+    fn spinning_defaults_are_an_os1_32() {
+        let p = spinning();
+        assert_eq!((p.channels, p.columns, p.rate_hz, p.range), (32, 1024, 10.0, 100.0));
+        assert!((p.points_per_second - 327_680.0).abs() < 1e-9);
+        let mut l = Lidar::new(p, 1, 0);
+        let mut rays = Vec::new();
+        l.fire_until(0.1, &mut rays);
+        // One revolution: every column, every beam.
+        assert_eq!(rays.len(), 32 * 1024);
+        // Beam angles: evenly from −22.5° to 22.5°.
+        let el: Vec<f64> = rays[..32].iter().map(|r| r.direction.z.asin().to_degrees()).collect();
+        assert!((el[0] + 22.5).abs() < 1e-9 && (el[31] - 22.5).abs() < 1e-9);
+        for w in el.windows(2) {
+            assert!((w[1] - w[0] - 45.0 / 31.0).abs() < 1e-9);
+        }
+        // Columns every 360/1024°, firing in order.
+        let az = |r: &Ray| r.direction.y.atan2(r.direction.x).rem_euclid(std::f64::consts::TAU).to_degrees();
+        assert!((az(&rays[32]) - 360.0 / 1024.0).abs() < 1e-9);
+        assert!(rays.windows(2).all(|w| w[0].t <= w[1].t));
+        // The next slice continues where this one stopped.
+        let mut more = Vec::new();
+        l.fire_until(0.1 + 1.0 / 10240.0, &mut more);
+        assert_eq!(more.len(), 32);
+        assert!((az(&more[0])).abs() < 1e-9);
+    }
+
+    #[test]
+    fn mid360_rays_stay_in_the_field_of_view_and_cover_it() {
+        let p = SensorConfig { kind: SensorKind::Mid360, ..Default::default() }.resolve().unwrap();
+        let mut l = Lidar::new(p, 1, 0);
+        let mut rays = Vec::new();
+        l.fire_until(0.1, &mut rays);
+        assert_eq!(rays.len(), 20_000);
+        let mut bins = [0usize; 36];
+        for r in &rays {
+            let el = r.direction.z.asin().to_degrees();
+            assert!((-7.0 - 1e-9..=52.0 + 1e-9).contains(&el), "elevation {el}");
+            assert!((r.direction.norm() - 1.0).abs() < 1e-12);
+            let az = r.direction.y.atan2(r.direction.x).rem_euclid(std::f64::consts::TAU);
+            bins[(az / std::f64::consts::TAU * 36.0) as usize % 36] += 1;
+        }
+        // Every 10° of azimuth gets its share within 5 %.
+        for b in bins {
+            assert!((b as f64 - 20_000.0 / 36.0).abs() < 0.05 * 20_000.0 / 36.0, "{bins:?}");
+        }
+        // Non-repetitive: the next frame fires other directions.
+        let mut next = Vec::new();
+        l.fire_until(0.2, &mut next);
+        assert!(next[0].direction != rays[0].direction);
+    }
+
+    #[test]
+    fn noise_and_dropout_have_their_statistics() {
+        let cfg = SensorConfig { dropout: Some(0.1), range_noise: Some(0.05), ..Default::default() };
+        let mut l = Lidar::new(cfg.resolve().unwrap(), 7, 3);
+        let n = 200_000;
+        let got: Vec<f64> = (0..n).filter_map(|_| l.measure(Some(20.0))).collect();
+        let lost = 1.0 - got.len() as f64 / n as f64;
+        assert!((lost - 0.1).abs() < 0.005, "dropout {lost}");
+        let mean = got.iter().sum::<f64>() / got.len() as f64;
+        let sd = (got.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / got.len() as f64).sqrt();
+        assert!((mean - 20.0).abs() < 0.001, "mean {mean}");
+        assert!((sd - 0.05).abs() < 0.001, "σ {sd}");
+        // Range limits.
+        assert_eq!(l.measure(Some(150.0)), None);
+        assert_eq!(l.measure(Some(0.1)), None);
+        assert_eq!(l.measure(None), None);
+    }
+
+    #[test]
+    fn bad_fields_are_named() {
+        let e = SensorConfig { range: Some(-1.0), ..Default::default() }.resolve().unwrap_err();
+        assert_eq!(e.key, "range");
+        let e = SensorConfig { vertical_fov_deg: Some([10.0, -10.0]), ..Default::default() }.resolve().unwrap_err();
+        assert_eq!(e.key, "vertical_fov_deg");
+    }
+}

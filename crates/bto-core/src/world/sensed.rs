@@ -1,0 +1,400 @@
+//! What a vehicle's sensor found that its prior map lacks: a voxel hash
+//! that remembers returns and forgets voxels that later rays pass
+//! through (so a moving obstacle leaves no ghost wall behind), as a
+//! [`CollisionWorld`] to add to the prior one ([`super::shapes::Union`]).
+
+use std::collections::HashMap;
+
+use super::collision::CollisionWorld;
+use crate::geom::{Aabb, Point};
+
+type Cell = [i32; 3];
+type Map<V> = HashMap<Cell, V, foldhash::fast::FixedState>;
+
+/// A return adds this much evidence to its voxel...
+const HIT: u8 = 2;
+/// ... up to this...
+const MAX_EVIDENCE: u8 = 6;
+/// ... and each ray that passes through the voxel takes one away; at 0 the
+/// voxel is free again.
+const PASS: u8 = 1;
+/// Voxels per chunk edge: rays skip chunks without an occupied voxel.
+const CHUNK: i32 = 8;
+const TRACE_TOLERANCE: f64 = 1e-3;
+const MAX_TRACE_STEPS: usize = 100_000;
+
+/// The sensed layer: occupied voxel cubes, kept at a safe distance.
+#[derive(Debug, Clone)]
+pub struct SensedMap {
+    res: f64,
+    safe: f64,
+    bounds: Aabb,
+    voxels: Map<u8>,
+    /// Occupied voxels per chunk.
+    chunks: Map<u32>,
+    /// Cells spanned by every voxel ever occupied (a quick reject; grows only).
+    span: Option<(Cell, Cell)>,
+}
+
+impl SensedMap {
+    /// `res`: voxel edge, m; `safe`: the distance kept from occupied
+    /// voxels; `bounds`: the planning volume.
+    pub fn new(res: f64, safe: f64, bounds: Aabb) -> Self {
+        assert!(res.is_finite() && res > 0.0, "voxel size must be positive");
+        Self {
+            res,
+            safe,
+            bounds,
+            voxels: Map::with_hasher(foldhash::fast::FixedState::with_seed(0)),
+            chunks: Map::with_hasher(foldhash::fast::FixedState::with_seed(0)),
+            span: None,
+        }
+    }
+
+    pub fn resolution(&self) -> f64 {
+        self.res
+    }
+    pub fn safe_distance(&self) -> f64 {
+        self.safe
+    }
+    /// Occupied voxels.
+    pub fn len(&self) -> usize {
+        self.voxels.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.voxels.is_empty()
+    }
+
+    fn cell(&self, p: &Point) -> Cell {
+        [(p.x / self.res).floor() as i32, (p.y / self.res).floor() as i32, (p.z / self.res).floor() as i32]
+    }
+
+    fn chunk(c: &Cell) -> Cell {
+        [c[0].div_euclid(CHUNK), c[1].div_euclid(CHUNK), c[2].div_euclid(CHUNK)]
+    }
+
+    /// The centres of the occupied voxels, in a fixed order.
+    pub fn occupied(&self) -> Vec<Point> {
+        let mut cells: Vec<Cell> = self.voxels.keys().copied().collect();
+        cells.sort_unstable();
+        cells.iter().map(|c| self.centre(c)).collect()
+    }
+
+    fn centre(&self, c: &Cell) -> Point {
+        Point::new((c[0] as f64 + 0.5) * self.res, (c[1] as f64 + 0.5) * self.res, (c[2] as f64 + 0.5) * self.res)
+    }
+
+    fn add(&mut self, c: Cell) {
+        let e = self.voxels.entry(c).or_insert(0);
+        if *e == 0 {
+            *self.chunks.entry(Self::chunk(&c)).or_insert(0) += 1;
+            self.span = Some(match self.span {
+                None => (c, c),
+                Some((lo, hi)) => (
+                    [lo[0].min(c[0]), lo[1].min(c[1]), lo[2].min(c[2])],
+                    [hi[0].max(c[0]), hi[1].max(c[1]), hi[2].max(c[2])],
+                ),
+            });
+        }
+        *e = (*e + HIT).min(MAX_EVIDENCE);
+    }
+
+    fn pass(&mut self, c: &Cell) {
+        let Some(e) = self.voxels.get_mut(c) else { return };
+        *e = e.saturating_sub(PASS);
+        if *e == 0 {
+            self.voxels.remove(c);
+            let k = Self::chunk(c);
+            if let Some(n) = self.chunks.get_mut(&k) {
+                *n -= 1;
+                if *n == 0 {
+                    self.chunks.remove(&k);
+                }
+            }
+        }
+    }
+
+    /// One ray from `origin` to `end`: every voxel it passes through before
+    /// `end` loses evidence; with `hit`, `end` is a return that the prior
+    /// map lacks and its voxel gains evidence. A return the prior map
+    /// explains passes `hit = false` (it still clears the way to it).
+    pub fn integrate(&mut self, origin: &Point, end: &Point, hit: bool) {
+        let last = self.cell(end);
+        if !self.voxels.is_empty() && self.ray_meets_span(origin, end) {
+            let res = self.res;
+            let chunk = res * CHUNK as f64;
+            let mut passed = Vec::new();
+            traverse(origin, end, chunk, |k, t0, t1| {
+                if self.chunks.contains_key(&k) {
+                    let (a, b) = (origin + (end - origin) * t0, origin + (end - origin) * t1);
+                    traverse(&a, &b, res, |c, _, _| {
+                        if c != last && self.voxels.contains_key(&c) {
+                            passed.push(c);
+                        }
+                    });
+                }
+            });
+            passed.dedup();
+            for c in &passed {
+                self.pass(c);
+            }
+        }
+        if hit {
+            self.add(last);
+        }
+    }
+
+    /// The segment comes within a voxel of the cells ever occupied.
+    fn ray_meets_span(&self, a: &Point, b: &Point) -> bool {
+        let Some((lo, hi)) = self.span else { return false };
+        let r = self.res;
+        let min = Point::new(lo[0] as f64 * r, lo[1] as f64 * r, lo[2] as f64 * r) - Point::repeat(r);
+        let max = Point::new((hi[0] + 1) as f64 * r, (hi[1] + 1) as f64 * r, (hi[2] + 1) as f64 * r) + Point::repeat(r);
+        segment_meets_box(a, b, &min, &max)
+    }
+
+    /// Distance from `p` to the nearest occupied voxel's cube, looking at
+    /// most `cap` metres away (returns `cap` when none is nearer).
+    pub fn distance_within(&self, p: &Point, cap: f64) -> f64 {
+        if self.voxels.is_empty() {
+            return cap;
+        }
+        let box_distance = |c: &Cell| {
+            let d = |i: usize, x: f64| {
+                let lo = c[i] as f64 * self.res;
+                (lo - x).max(0.0).max(x - (lo + self.res))
+            };
+            let (dx, dy, dz) = (d(0, p.x), d(1, p.y), d(2, p.z));
+            (dx * dx + dy * dy + dz * dz).sqrt()
+        };
+        let k = (cap / self.res).ceil() as i32 + 1;
+        let neighbourhood = (2 * k as usize + 1).pow(3);
+        let mut best = cap;
+        if neighbourhood > self.voxels.len() {
+            for c in self.voxels.keys() {
+                best = best.min(box_distance(c));
+            }
+        } else {
+            let o = self.cell(p);
+            for z in o[2] - k..=o[2] + k {
+                for y in o[1] - k..=o[1] + k {
+                    for x in o[0] - k..=o[0] + k {
+                        let c = [x, y, z];
+                        if self.voxels.contains_key(&c) {
+                            best = best.min(box_distance(&c));
+                        }
+                    }
+                }
+            }
+        }
+        best
+    }
+}
+
+impl CollisionWorld for SensedMap {
+    fn bounds(&self) -> Aabb {
+        self.bounds
+    }
+    fn dim(&self) -> usize {
+        3
+    }
+    fn is_free(&self, p: &Point) -> bool {
+        let limit = self.safe + TRACE_TOLERANCE * self.safe;
+        crate::geom::is_finite(p) && self.distance_within(p, limit + self.res) > limit
+    }
+    /// Sphere tracing on the distance to the voxel cubes (conservative by
+    /// at most 0.1 % of the safe distance), after a quick reject of
+    /// segments that pass far from every voxel.
+    fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
+        if self.voxels.is_empty() {
+            return None;
+        }
+        let Some((lo, hi)) = self.span else { return None };
+        let (r, pad) = (self.res, self.safe + self.res);
+        let min = Point::new(lo[0] as f64 * r, lo[1] as f64 * r, lo[2] as f64 * r) - Point::repeat(pad);
+        let max =
+            Point::new((hi[0] + 1) as f64 * r, (hi[1] + 1) as f64 * r, (hi[2] + 1) as f64 * r) + Point::repeat(pad);
+        if !segment_meets_box(a, b, &min, &max) {
+            return None;
+        }
+        let len = (b - a).norm();
+        let tol = TRACE_TOLERANCE * self.safe.max(1e-3);
+        let cap = self.safe + 4.0 * self.res;
+        let mut s = 0.0;
+        for _ in 0..MAX_TRACE_STEPS {
+            let p = if len > 0.0 { a + (b - a) * (s / len) } else { *a };
+            let clear = self.distance_within(&p, cap) - self.safe;
+            if clear <= tol {
+                return Some(if len > 0.0 { s / len } else { 0.0 });
+            }
+            if s >= len {
+                return None;
+            }
+            s = (s + clear).min(len);
+        }
+        Some(s / len.max(f64::MIN_POSITIVE))
+    }
+}
+
+/// Slab test: the segment `a → b` meets the box.
+fn segment_meets_box(a: &Point, b: &Point, min: &Point, max: &Point) -> bool {
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for i in 0..3 {
+        let d = b[i] - a[i];
+        if d.abs() < 1e-15 {
+            if a[i] < min[i] || a[i] > max[i] {
+                return false;
+            }
+            continue;
+        }
+        let (mut u, mut v) = ((min[i] - a[i]) / d, (max[i] - a[i]) / d);
+        if u > v {
+            std::mem::swap(&mut u, &mut v);
+        }
+        t0 = t0.max(u);
+        t1 = t1.min(v);
+        if t0 > t1 {
+            return false;
+        }
+    }
+    true
+}
+
+/// The cells of edge `size` that the segment `a → b` passes through, in
+/// order (Amanatides–Woo), each with the fractions of the segment where it
+/// enters and leaves the cell.
+pub fn traverse(a: &Point, b: &Point, size: f64, mut visit: impl FnMut(Cell, f64, f64)) {
+    let d = b - a;
+    let mut c = [(a.x / size).floor() as i32, (a.y / size).floor() as i32, (a.z / size).floor() as i32];
+    let end = [(b.x / size).floor() as i32, (b.y / size).floor() as i32, (b.z / size).floor() as i32];
+    let mut step = [0i32; 3];
+    let mut t_max = [f64::INFINITY; 3];
+    let mut t_delta = [f64::INFINITY; 3];
+    for i in 0..3 {
+        if d[i] > 0.0 {
+            step[i] = 1;
+            t_max[i] = ((c[i] + 1) as f64 * size - a[i]) / d[i];
+            t_delta[i] = size / d[i];
+        } else if d[i] < 0.0 {
+            step[i] = -1;
+            t_max[i] = (c[i] as f64 * size - a[i]) / d[i];
+            t_delta[i] = -size / d[i];
+        }
+    }
+    let mut t = 0.0;
+    // At most one step per cell boundary crossed, plus the first cell.
+    let limit = (0..3).map(|i| (end[i] - c[i]).unsigned_abs() as usize).sum::<usize>() + 1;
+    for _ in 0..limit {
+        let i = if t_max[0] <= t_max[1] && t_max[0] <= t_max[2] {
+            0
+        } else if t_max[1] <= t_max[2] {
+            1
+        } else {
+            2
+        };
+        let leave = t_max[i].min(1.0);
+        visit(c, t, leave);
+        if c == end || t_max[i] > 1.0 {
+            return;
+        }
+        t = t_max[i];
+        c[i] += step[i];
+        t_max[i] += t_delta[i];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn map() -> SensedMap {
+        SensedMap::new(0.5, 1.0, Aabb::new(Point::repeat(-100.0), Point::repeat(100.0)))
+    }
+
+    #[test]
+    fn traversal_visits_every_cell_once_in_order() {
+        let (a, b) = (Point::new(0.25, 0.25, 0.25), Point::new(3.75, 1.25, 0.25));
+        let mut cells = Vec::new();
+        traverse(&a, &b, 1.0, |c, t0, t1| {
+            assert!(t0 <= t1);
+            cells.push(c)
+        });
+        assert_eq!(cells.first(), Some(&[0, 0, 0]));
+        assert_eq!(cells.last(), Some(&[3, 1, 0]));
+        // 3 steps in x and 1 in y.
+        assert_eq!(cells.len(), 5);
+        // Brute force: every cell a fine sampling meets is visited.
+        for k in 0..=1000 {
+            let p = a + (b - a) * (k as f64 / 1000.0);
+            let c = [p.x.floor() as i32, p.y.floor() as i32, p.z.floor() as i32];
+            assert!(cells.contains(&c), "{c:?} missed");
+        }
+    }
+
+    #[test]
+    fn hits_mark_and_passing_rays_clear() {
+        let mut m = map();
+        let o = Point::new(-20.0, 0.1, 0.1);
+        let wall = Point::new(5.1, 0.1, 0.1);
+        m.integrate(&o, &wall, true);
+        assert_eq!(m.len(), 1);
+        assert!(!m.is_free(&Point::new(4.5, 0.1, 0.1)));
+        assert!(m.is_free(&Point::new(2.0, 0.1, 0.1)));
+        // The same return again: still one voxel (more evidence).
+        m.integrate(&o, &wall, true);
+        assert_eq!(m.len(), 1);
+        // The obstacle has gone: rays now reach past it and clear it.
+        let beyond = Point::new(30.0, 0.1, 0.1);
+        // Two returns gave it evidence for four passing rays.
+        for _ in 0..4 {
+            assert_eq!(m.len(), 1);
+            m.integrate(&o, &beyond, false);
+        }
+        assert!(m.is_empty(), "a passing ray clears the voxel");
+        // A ray that ends in the voxel (its return) never clears it.
+        m.integrate(&o, &wall, true);
+        for _ in 0..10 {
+            m.integrate(&o, &wall, false);
+        }
+        assert_eq!(m.len(), 1);
+    }
+
+    #[test]
+    fn segments_agree_with_brute_force() {
+        let mut m = map();
+        let o = Point::new(0.0, 0.0, 0.0);
+        // A few returns on a wall at x = 10.
+        for k in -4..=4 {
+            m.integrate(&o, &Point::new(10.1, k as f64 * 0.5, 2.0), true);
+        }
+        let brute = |p: &Point| {
+            m.occupied()
+                .iter()
+                .map(|c| {
+                    let d = (p - c).abs() - Point::repeat(0.25);
+                    Point::new(d.x.max(0.0), d.y.max(0.0), d.z.max(0.0)).norm()
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
+        for _ in 0..300 {
+            use rand::Rng;
+            let a = Point::new(rng.random_range(0.0..20.0), rng.random_range(-6.0..6.0), rng.random_range(0.0..4.0));
+            let b = Point::new(rng.random_range(0.0..20.0), rng.random_range(-6.0..6.0), rng.random_range(0.0..4.0));
+            assert_eq!(m.is_free(&a), brute(&a) > 1.0 + 1e-3, "at {a:?}");
+            let hit = m.first_hit(&a, &b);
+            // Fine sampling along the segment.
+            let first = (0..=2000).map(|k| k as f64 / 2000.0).find(|t| brute(&(a + (b - a) * *t)) <= 1.0);
+            match (hit, first) {
+                (None, None) => {}
+                (Some(t), Some(u)) => assert!(t <= u + 1e-3, "hit at {t} after the sampled {u}"),
+                (Some(t), None) => {
+                    // Within the tracing tolerance of the safe distance.
+                    let p = a + (b - a) * t;
+                    assert!(brute(&p) <= 1.0 + 2e-3, "spurious hit at {p:?}");
+                }
+                (None, Some(u)) => panic!("missed a hit at {u}"),
+            }
+        }
+    }
+}

@@ -1,0 +1,308 @@
+//! Simple solids (boxes, vertical cylinders, spheres) as a collision world:
+//! a scenario's `known` obstacles added to the planning map, and the
+//! analytic distance the clearance monitor measures to every obstacle.
+
+use super::collision::CollisionWorld;
+use crate::geom::{Aabb, Point};
+
+/// A solid in the local frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Shape {
+    /// `half`: half extents along the box's own axes; `yaw`: rotation
+    /// about z, radians.
+    Box {
+        center: Point,
+        half: Point,
+        yaw: f64,
+    },
+    /// Vertical: `half_height` up and down from `center`.
+    Cylinder {
+        center: Point,
+        radius: f64,
+        half_height: f64,
+    },
+    Sphere {
+        center: Point,
+        radius: f64,
+    },
+}
+
+impl Shape {
+    pub fn center(&self) -> Point {
+        match *self {
+            Shape::Box { center, .. } | Shape::Cylinder { center, .. } | Shape::Sphere { center, .. } => center,
+        }
+    }
+
+    /// The same shape moved to `center`.
+    pub fn at(&self, c: Point) -> Shape {
+        let mut s = *self;
+        match &mut s {
+            Shape::Box { center, .. } | Shape::Cylinder { center, .. } | Shape::Sphere { center, .. } => *center = c,
+        }
+        s
+    }
+
+    /// Euclidean distance from `p` to the solid (0 inside).
+    pub fn distance(&self, p: &Point) -> f64 {
+        match *self {
+            Shape::Sphere { center, radius } => ((p - center).norm() - radius).max(0.0),
+            Shape::Cylinder { center, radius, half_height } => {
+                let d = p - center;
+                let radial = (d.xy().norm() - radius).max(0.0);
+                let vertical = (d.z.abs() - half_height).max(0.0);
+                radial.hypot(vertical)
+            }
+            Shape::Box { center, half, yaw } => {
+                let d = p - center;
+                let (s, c) = yaw.sin_cos();
+                // Into the box's frame (rotate by −yaw).
+                let local = Point::new(c * d.x + s * d.y, -s * d.x + c * d.y, d.z);
+                let out = Point::new(
+                    (local.x.abs() - half.x).max(0.0),
+                    (local.y.abs() - half.y).max(0.0),
+                    (local.z.abs() - half.z).max(0.0),
+                );
+                out.norm()
+            }
+        }
+    }
+
+    /// An axis-aligned box around the solid.
+    pub fn aabb(&self) -> Aabb {
+        let (c, e) = match *self {
+            Shape::Sphere { center, radius } => (center, Point::repeat(radius)),
+            Shape::Cylinder { center, radius, half_height } => (center, Point::new(radius, radius, half_height)),
+            Shape::Box { center, half, yaw } => {
+                let (s, c) = yaw.sin_cos();
+                let ex = (c * half.x).abs() + (s * half.y).abs();
+                let ey = (s * half.x).abs() + (c * half.y).abs();
+                (center, Point::new(ex, ey, half.z))
+            }
+        };
+        Aabb::new(c - e, c + e)
+    }
+}
+
+/// How an obstacle moves (local frame; times in seconds of the run).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Motion {
+    Still,
+    /// A constant velocity from `start` on.
+    Velocity {
+        velocity: Point,
+        start: f64,
+    },
+    /// Through `points` (the first is where it stands) at `speed` from
+    /// `start` on; `looped`: back to the first point and round again, else
+    /// it stops at the last.
+    Path {
+        points: Vec<Point>,
+        speed: f64,
+        looped: bool,
+        start: f64,
+    },
+}
+
+impl Motion {
+    /// The offset from the obstacle's place at time 0, at time `t`.
+    pub fn offset(&self, t: f64) -> Point {
+        match self {
+            Motion::Still => Point::zeros(),
+            Motion::Velocity { velocity, start } => velocity * (t - start).max(0.0),
+            Motion::Path { points, speed, looped, start } => {
+                let Some(first) = points.first() else { return Point::zeros() };
+                let mut pts = points.clone();
+                if *looped {
+                    pts.push(*first);
+                }
+                let total = crate::geom::path_length(&pts);
+                if total <= 0.0 || *speed <= 0.0 {
+                    return Point::zeros();
+                }
+                let mut d = speed * (t - start).max(0.0);
+                d = if *looped { d % total } else { d.min(total) };
+                for w in pts.windows(2) {
+                    let len = (w[1] - w[0]).norm();
+                    if d <= len {
+                        let u = if len > 0.0 { d / len } else { 0.0 };
+                        return w[0] + (w[1] - w[0]) * u - first;
+                    }
+                    d -= len;
+                }
+                pts.last().expect("non-empty") - first
+            }
+        }
+    }
+
+    /// It moves at all.
+    pub fn moves(&self) -> bool {
+        !matches!(self, Motion::Still)
+    }
+}
+
+/// A scenario's obstacle: a solid, how it moves, whether the planning map
+/// holds it, and its name.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MovingShape {
+    pub name: String,
+    pub shape: Shape,
+    pub motion: Motion,
+    /// In the planning map as well (else only the physics and the sensor
+    /// know it).
+    pub known: bool,
+}
+
+impl MovingShape {
+    /// The solid where it is at time `t`.
+    pub fn at(&self, t: f64) -> Shape {
+        self.shape.at(self.shape.center() + self.motion.offset(t))
+    }
+}
+
+/// Sphere tracing stops (and reports a hit) this far outside the safe
+/// distance, as a fraction of it.
+const TRACE_TOLERANCE: f64 = 1e-3;
+const MAX_TRACE_STEPS: usize = 100_000;
+
+/// Solids kept at a safe distance: a position is free when every solid is
+/// farther than `safe`.
+#[derive(Debug, Clone)]
+pub struct ShapeWorld {
+    shapes: Vec<Shape>,
+    safe: f64,
+    bounds: Aabb,
+}
+
+impl ShapeWorld {
+    /// `bounds`: the planning volume (the world this one is added to).
+    pub fn new(shapes: Vec<Shape>, safe: f64, bounds: Aabb) -> Self {
+        Self { shapes, safe, bounds }
+    }
+
+    pub fn shapes(&self) -> &[Shape] {
+        &self.shapes
+    }
+
+    /// Distance from `p` to the nearest solid (infinite without any).
+    pub fn distance(&self, p: &Point) -> f64 {
+        self.shapes.iter().map(|s| s.distance(p)).fold(f64::INFINITY, f64::min)
+    }
+}
+
+impl CollisionWorld for ShapeWorld {
+    fn bounds(&self) -> Aabb {
+        self.bounds
+    }
+    fn dim(&self) -> usize {
+        3
+    }
+    fn is_free(&self, p: &Point) -> bool {
+        crate::geom::is_finite(p) && self.bounds.contains(p) && self.distance(p) > self.safe
+    }
+    /// Sphere tracing on the exact distance: advances by (distance − safe)
+    /// and reports a hit once within the tolerance of the safe distance
+    /// (conservative by at most 0.1 % of it).
+    fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
+        if !(self.bounds.contains(a) && self.bounds.contains(b)) {
+            return Some(0.0);
+        }
+        let len = (b - a).norm();
+        let tol = TRACE_TOLERANCE * self.safe.max(1e-3);
+        let mut s = 0.0;
+        for _ in 0..MAX_TRACE_STEPS {
+            let p = if len > 0.0 { a + (b - a) * (s / len) } else { *a };
+            let clear = self.distance(&p) - self.safe;
+            if clear <= tol {
+                return Some(if len > 0.0 { s / len } else { 0.0 });
+            }
+            if s >= len {
+                return None;
+            }
+            s = (s + clear).min(len);
+        }
+        Some(s / len.max(f64::MIN_POSITIVE))
+    }
+}
+
+/// Two worlds in one: free where both are (a prior map and what was added
+/// to it: known obstacles, a sensed layer). Bounds and dimension are the
+/// first's.
+pub struct Union<A, B>(pub A, pub B);
+
+impl<A: CollisionWorld, B: CollisionWorld> CollisionWorld for Union<A, B> {
+    fn bounds(&self) -> Aabb {
+        self.0.bounds()
+    }
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn is_free(&self, p: &Point) -> bool {
+        self.0.is_free(p) && self.1.is_free(p)
+    }
+    fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
+        match (self.0.first_hit(a, b), self.1.first_hit(a, b)) {
+            (Some(x), Some(y)) => Some(x.min(y)),
+            (x, y) => x.or(y),
+        }
+    }
+    fn why_invalid(&self, p: &Point) -> Option<super::Invalid> {
+        self.0.why_invalid(p).or_else(|| self.1.why_invalid(p))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn world(shapes: Vec<Shape>) -> ShapeWorld {
+        ShapeWorld::new(shapes, 1.0, Aabb::new(Point::repeat(-50.0), Point::repeat(50.0)))
+    }
+
+    #[test]
+    fn distances_of_each_solid() {
+        let b = Shape::Box { center: Point::zeros(), half: Point::new(2.0, 1.0, 3.0), yaw: 0.0 };
+        assert!((b.distance(&Point::new(5.0, 0.0, 0.0)) - 3.0).abs() < 1e-12);
+        assert_eq!(b.distance(&Point::new(1.0, 0.5, 0.0)), 0.0);
+        // Rotated by 90°: the long side now lies along y.
+        let r =
+            Shape::Box { center: Point::zeros(), half: Point::new(2.0, 1.0, 3.0), yaw: std::f64::consts::FRAC_PI_2 };
+        assert!((r.distance(&Point::new(0.0, 5.0, 0.0)) - 3.0).abs() < 1e-9);
+        assert!((r.distance(&Point::new(5.0, 0.0, 0.0)) - 4.0).abs() < 1e-9);
+        let c = Shape::Cylinder { center: Point::zeros(), radius: 1.0, half_height: 2.0 };
+        assert!((c.distance(&Point::new(4.0, 0.0, 6.0)) - 5.0).abs() < 1e-12);
+        let s = Shape::Sphere { center: Point::new(1.0, 1.0, 1.0), radius: 1.0 };
+        assert!((s.distance(&Point::new(1.0, 1.0, 4.0)) - 2.0).abs() < 1e-12);
+        assert!(r.aabb().contains(&Point::new(0.9, 1.9, 2.9)));
+    }
+
+    #[test]
+    fn motions_follow_their_paths() {
+        let v = Motion::Velocity { velocity: Point::new(1.0, 0.0, 0.0), start: 2.0 };
+        assert_eq!(v.offset(1.0), Point::zeros());
+        assert_eq!(v.offset(5.0), Point::new(3.0, 0.0, 0.0));
+        let pts = vec![Point::zeros(), Point::new(4.0, 0.0, 0.0), Point::new(4.0, 3.0, 0.0)];
+        let once = Motion::Path { points: pts.clone(), speed: 1.0, looped: false, start: 0.0 };
+        assert_eq!(once.offset(5.0), Point::new(4.0, 1.0, 0.0));
+        assert_eq!(once.offset(100.0), Point::new(4.0, 3.0, 0.0));
+        let round = Motion::Path { points: pts, speed: 1.0, looped: true, start: 0.0 };
+        // 4 + 3 + 5 = 12 m round: at 13 s it is 1 m along again.
+        assert!((round.offset(13.0) - Point::new(1.0, 0.0, 0.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn a_segment_through_a_wall_is_blocked_at_its_face() {
+        let wall = Shape::Box { center: Point::zeros(), half: Point::new(0.2, 10.0, 10.0), yaw: 0.0 };
+        let w = world(vec![wall]);
+        let (a, b) = (Point::new(-10.0, 0.0, 0.0), Point::new(10.0, 0.0, 0.0));
+        let t = w.first_hit(&a, &b).expect("blocked");
+        // The face at x = −0.2, minus the safe distance: x = −1.2.
+        let x = a.x + (b.x - a.x) * t;
+        assert!((x + 1.2).abs() < 0.01, "hit at {x}");
+        assert!(w.first_hit(&Point::new(-10.0, 12.0, 0.0), &Point::new(10.0, 12.0, 0.0)).is_none());
+        assert!(!w.is_free(&Point::new(-1.1, 0.0, 0.0)));
+        assert!(w.is_free(&Point::new(-1.3, 0.0, 0.0)));
+        let u = Union(world(vec![]), w);
+        assert!(u.first_hit(&a, &b).is_some());
+    }
+}

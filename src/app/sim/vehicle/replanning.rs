@@ -1,0 +1,295 @@
+//! Replanning on what the sensor found: after each scan the path ahead
+//! (the farther of `lookahead_s` and `lookahead_m`) is checked against the
+//! sensed map; on a conflict BTO-RRT plans again, on the prior map plus the
+//! known obstacles plus the sensed layer, from the reference state at the
+//! moment the new trajectory will take over (`latency_s` later), to the
+//! goal. Meanwhile the vehicle keeps going, or brakes along its path when
+//! the conflict is nearer than `brake_distance_m`. The headless run waits
+//! for the planner at that moment (an iteration budget, no clock: the same
+//! flight bit for bit); the app does not wait, and drops a replan that
+//! comes later than that as stale (the vehicle brakes and the next scan
+//! asks again).
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use bevy::prelude::*;
+use bevy::tasks::{AsyncComputeTaskPool, Task, block_on, futures::check_ready};
+
+use bto_core::vehicle::VehicleKind;
+use bto_core::vehicle::replan::{Conflict, ReplanStart, find_conflict};
+use bto_core::vehicle::{Trajectory, ground_plan};
+use bto_core::world::{CollisionWorld, SensedMap, ShapeWorld, Union};
+use bto_core::{Control, Pipeline, Point, StageName, StopReason};
+
+use super::control::RoverBrain;
+use super::sensing::Perception;
+use super::state::{Mission, PHYSICS_HZ, ReplanEvent, SimEnd, SimState, SimStatus, VehicleBody};
+use crate::app::frame::from_bevy_vec;
+
+/// Whether replans wait for their planner (headless, deterministic) or
+/// are dropped when late (the app's window).
+#[derive(Resource, Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ReplanWait(pub bool);
+
+impl Default for ReplanWait {
+    fn default() -> Self {
+        Self(true)
+    }
+}
+
+/// What a replan came to.
+pub struct Replanned {
+    pub trajectory: Result<Trajectory, Refused>,
+    pub iterations: usize,
+    pub ms: f64,
+}
+
+/// Why a replan gave no trajectory; `blocked`: no path can exist (a
+/// rover's goal in another drivable component), so the run ends.
+#[derive(Debug, Clone)]
+pub struct Refused {
+    pub message: String,
+    pub blocked: bool,
+}
+
+/// A replan under way.
+pub struct Pending {
+    /// When the new trajectory takes over (a physics step), s.
+    pub apply_at: f64,
+    task: Task<Replanned>,
+    /// Its entry in `SimState::replans`.
+    event: usize,
+}
+
+/// The vehicle's replanner (with its sensor).
+#[derive(Component, Default)]
+pub struct Replanner {
+    pub pending: Option<Pending>,
+}
+
+/// After each step: take over a finished replan, or check the path ahead
+/// after a scan and start one.
+pub fn replan(
+    mut sim: ResMut<SimState>,
+    wait: Res<ReplanWait>,
+    mut q: Query<(&Transform, &mut Perception, &mut Replanner, Option<&RoverBrain>), With<VehicleBody>>,
+) {
+    if sim.status != SimStatus::Running {
+        return;
+    }
+    let Some(m) = sim.mission.clone() else { return };
+    let Ok((tf, mut perception, mut replanner, rover)) = q.single_mut() else { return };
+    let now = sim.time();
+    if let Some(p) = replanner.pending.as_mut() {
+        if now + 0.5 / PHYSICS_HZ < p.apply_at {
+            return;
+        }
+        let done = if wait.0 { Some(block_on(&mut p.task)) } else { check_ready(&mut p.task) };
+        let p = replanner.pending.take().expect("checked above");
+        let Some(r) = done else {
+            // Late: its start has passed. Brake, and ask again after the next scan.
+            let (lo, _) = limits_brake(&m);
+            if let Some(c) = sim.course.as_mut() {
+                c.brake(now, lo);
+            }
+            let e = &mut sim.replans[p.event];
+            e.failure = Some("stale: the planner took longer than replan.latency_s".into());
+            return;
+        };
+        take_over(&mut sim, &m, p, r, now);
+        return;
+    }
+    if !std::mem::take(&mut perception.scan_ended) {
+        return;
+    }
+    // The path ahead, against the sensed layer (the prior map does not
+    // change, and the course was planned on it).
+    let Some(course) = sim.course.as_ref() else { return };
+    let speed = course.sample(now).speed;
+    let distance = m.replan.lookahead(speed);
+    let flat = m.kind == VehicleKind::Rover;
+    let ahead: Vec<Point> = match rover {
+        Some(r) => {
+            let z = 0.5 * perception.map.resolution();
+            course.current().trajectory.ahead(r.progress, distance).iter().map(|p| Point::new(p.x, p.y, z)).collect()
+        }
+        None => course.ahead(now, distance),
+    };
+    let Some(conflict) = find_conflict(&perception.map, &ahead, 0.5) else { return };
+    if sim.replans.len() as u32 >= m.replan.max_replans {
+        let msg = format!(
+            "the way to the goal stayed blocked after {} replans (replan.max_replans): the sensed obstacle {:.1} m ahead",
+            sim.replans.len(),
+            conflict.distance
+        );
+        end_blocked(&mut sim, msg);
+        return;
+    }
+    let braked = conflict.distance < m.replan.brake_distance_m;
+    let apply_at = ((now + m.replan.latency_s) * PHYSICS_HZ).ceil() / PHYSICS_HZ;
+    let course = sim.course.as_mut().expect("checked above");
+    if braked {
+        course.brake(now, limits_brake(&m).0);
+    }
+    let predicted = course.sample(apply_at);
+    let position = from_bevy_vec(tf.translation);
+    let map = perception.map.clone();
+    let k = sim.replans.len();
+    let task = spawn_replan(&m, map, predicted, position, rover.map(|r| r.speed_now), k as u64, !wait.0, flat);
+    sim.replans.push(ReplanEvent {
+        t: now,
+        position,
+        conflict: conflict_point(&conflict, flat, &m),
+        conflict_distance: conflict.distance,
+        braked,
+        iterations: 0,
+        planning_ms: 0.0,
+        path_length: None,
+        applied_at: None,
+        failure: None,
+    });
+    info!(
+        "replan {}: the sensor found the path blocked {:.1} m ahead at t = {now:.2} s ({})",
+        k + 1,
+        conflict.distance,
+        if braked { "braking" } else { "keeps going" }
+    );
+    replanner.pending = Some(Pending { apply_at, task, event: k });
+}
+
+/// The braking deceleration: the trajectory's acceleration limit.
+fn limits_brake(m: &Mission) -> (f64, f64) {
+    (m.limits.max_accel, m.limits.max_speed)
+}
+
+fn conflict_point(c: &Conflict, flat: bool, m: &Mission) -> Point {
+    match (&m.ground, flat) {
+        (Some(g), true) => Point::new(c.position.x, c.position.y, g.ground_at(c.position.x, c.position.y)),
+        _ => c.position,
+    }
+}
+
+fn end_blocked(sim: &mut SimState, msg: String) {
+    warn!("{msg}");
+    sim.blocked = Some(msg);
+    sim.status = SimStatus::Finished(SimEnd::Blocked);
+}
+
+fn take_over(sim: &mut SimState, m: &Mission, p: Pending, r: Replanned, now: f64) {
+    let e = &mut sim.replans[p.event];
+    e.iterations = r.iterations;
+    e.planning_ms = r.ms;
+    match r.trajectory {
+        Ok(t) => {
+            e.path_length = Some(t.length());
+            e.applied_at = Some(p.apply_at);
+            info!("replan {}: a new path of {:.1} m takes over at t = {:.2} s", p.event + 1, t.length(), p.apply_at);
+            if let Some(c) = sim.course.as_mut() {
+                c.take_over(p.apply_at, t);
+            }
+        }
+        Err(refused) => {
+            e.failure = Some(refused.message.clone());
+            if refused.blocked {
+                end_blocked(sim, format!("the goal cannot be reached any more: {}", refused.message));
+                return;
+            }
+            warn!("replan {} found no path: {}", p.event + 1, refused.message);
+            // Hold: brake to rest along the path; the next scan asks again.
+            if let Some(c) = sim.course.as_mut() {
+                c.brake(now, m.limits.max_accel);
+            }
+        }
+    }
+}
+
+/// Plan again on a copy of the sensed map, off the main thread.
+#[allow(clippy::too_many_arguments)]
+fn spawn_replan(
+    m: &Arc<Mission>,
+    map: SensedMap,
+    predicted: bto_core::vehicle::Reference,
+    position: Point,
+    rover_speed: Option<f64>,
+    k: u64,
+    capped: bool,
+    flat: bool,
+) -> Task<Replanned> {
+    let m = m.clone();
+    let mut params = m.params.clone();
+    params.plan.max_iters = m.replan.max_iters;
+    params.anytime = None;
+    params.seed = m.params.seed.wrapping_add(0x9e37_79b9 * (k + 1));
+    let budget = std::time::Duration::from_secs_f64(m.replan.max_ms / 1e3);
+    AsyncComputeTaskPool::get().spawn(async move {
+        let t0 = Instant::now();
+        let control = if capped { Control::default().with_time_budget(budget) } else { Control::default() };
+        let ms = |t0: Instant| t0.elapsed().as_secs_f64() * 1e3;
+        if flat {
+            let (trajectory, iterations) =
+                replan_rover(&m, &map, position, rover_speed.unwrap_or(0.0), &params, &control);
+            return Replanned { trajectory, iterations, ms: ms(t0) };
+        }
+        let empty = ShapeWorld::new(Vec::new(), 0.0, m.scene.world.bounds());
+        let known = m.known.as_deref().unwrap_or(&empty);
+        let world = Union(&m.scene.world, Union(known, &map));
+        let start = ReplanStart::new(&predicted, &m.limits, |a, b| world.segment_free(a, b));
+        let fail = |message: String| Err(Refused { message, blocked: false });
+        let out = match Pipeline::run(&world, start.plan_from, m.goal, &params, &control) {
+            Ok(r) => r,
+            Err(e) => {
+                let to_file = |p: &Point| m.cloud.to_file(p);
+                return Replanned { trajectory: fail(e.map_points(to_file).to_string()), iterations: 0, ms: ms(t0) };
+            }
+        };
+        let iterations = out.plan.iterations;
+        let trajectory = match (out.plan.stop, out.stage(StageName::Smoothed).or(out.best())) {
+            (StopReason::Found, Some(s)) => {
+                start.trajectory(&s.points, m.limits).map_err(|e| Refused { message: e.to_string(), blocked: false })
+            }
+            (stop, _) => fail(format!("no path round the sensed obstacles: {stop:?} after {iterations} iterations")),
+        };
+        Replanned { trajectory, iterations, ms: ms(t0) }
+    })
+}
+
+/// A rover's replan: its ground grid with the sensed cells blocked, from
+/// where it is now.
+fn replan_rover(
+    m: &Mission,
+    map: &SensedMap,
+    position: Point,
+    speed: f64,
+    params: &bto_core::PipelineParams,
+    control: &Control<'_>,
+) -> (Result<Trajectory, Refused>, usize) {
+    let Some(g) = &m.ground else {
+        return (Err(Refused { message: "the rover has no ground grid".into(), blocked: false }), 0);
+    };
+    let h = map.resolution() / 2.0;
+    let cells: Vec<usize> =
+        map.occupied().iter().flat_map(|c| g.cells_in(c.x - h, c.y - h, c.x + h, c.y + h)).collect();
+    let grid = g.with_obstacles(cells);
+    let start = Point::new(position.x, position.y, grid.ground_at(position.x, position.y));
+    let goal = Point::new(m.goal.x, m.goal.y, grid.ground_at(m.goal.x, m.goal.y));
+    let to_file = |p: &Point| m.cloud.to_file(p);
+    match ground_plan::plan_on_ground(&grid, start, goal, params, control) {
+        Ok(out) => {
+            let iterations = out.plan.iterations;
+            let t = match (out.plan.stop, out.stage(StageName::Smoothed).or(out.best())) {
+                (StopReason::Found, Some(s)) => Trajectory::from_speed(&s.points, m.limits, speed)
+                    .map_err(|e| Refused { message: e.to_string(), blocked: false }),
+                (stop, _) => Err(Refused {
+                    message: format!("no path round the sensed obstacles: {stop:?} after {iterations} iterations"),
+                    blocked: false,
+                }),
+            };
+            (t, iterations)
+        }
+        Err(e) => {
+            let blocked = matches!(e, ground_plan::GroundPlanError::Unreachable { .. });
+            (Err(Refused { message: e.map_points(to_file).to_string(), blocked }), 0)
+        }
+    }
+}

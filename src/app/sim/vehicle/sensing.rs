@@ -1,0 +1,171 @@
+//! The vehicle's LiDAR: after each physics step, the rays of that step's
+//! slice of the scan are cast in rapier against every collider (terrain,
+//! buildings, the cloud's voxels, the scenario's obstacles) from the pose
+//! the vehicle has then, so a moving vehicle's scan is distorted as a real
+//! one is. Returns that the prior map lacks (from an obstacle that is not
+//! `known`) go into the sensed map; every ray clears the voxels it passes
+//! through. A return from the prior's own colliders is explained by the
+//! prior map by construction, which stands for the comparison with the
+//! prior that a real system makes.
+
+use std::collections::VecDeque;
+
+use bevy::prelude::*;
+use bevy_rapier3d::prelude::*;
+
+use bto_core::Point;
+use bto_core::vehicle::VehicleKind;
+use bto_core::vehicle::lidar::{Lidar, Ray};
+use bto_core::world::SensedMap;
+
+use super::state::{Mission, Obstacle, PHYSICS_HZ, SimState, SimStatus, VehicleBody};
+use crate::app::frame::from_bevy_vec;
+
+/// Returns kept for drawing, at most.
+const KEPT_RETURNS: usize = 60_000;
+/// Returns older than this are not drawn, s.
+pub const RETURN_AGE: f32 = 1.0;
+
+/// What the vehicle's sensor knows.
+#[derive(Component)]
+pub struct Perception {
+    pub lidar: Lidar,
+    /// What the prior map lacks. A rover's is flat (z = 0): it holds the
+    /// returns in the band that blocks its ground cells.
+    pub map: SensedMap,
+    /// Recent returns (local frame) and when they came, for the view.
+    pub returns: VecDeque<(Point, f32)>,
+    /// This step: rays cast and returns.
+    pub rays: u32,
+    pub hits: u32,
+    pub total_rays: u64,
+    /// The scan in progress, and whether one ended this step.
+    scan: u64,
+    pub scan_ended: bool,
+    /// Which of the scenario's obstacles a ray has hit.
+    pub seen: Vec<bool>,
+    scratch: Vec<Ray>,
+}
+
+impl Perception {
+    pub fn new(m: &Mission) -> Option<Self> {
+        let p = m.sensor?;
+        let safe = match m.kind {
+            VehicleKind::Rover => m.vehicle.rover.half_width() + bto_core::vehicle::ROVER_TRACKING_MARGIN,
+            _ => m.scene.world.safe_distance(),
+        };
+        // About half the safe distance, within 0.2…1 m.
+        let res = (safe / 2.0).clamp(0.2, 1.0);
+        Some(Self {
+            lidar: Lidar::new(p, m.draws.0, m.draws.1),
+            map: SensedMap::new(res, safe, bto_core::world::CollisionWorld::bounds(&m.scene.world)),
+            returns: VecDeque::new(),
+            rays: 0,
+            hits: 0,
+            total_rays: 0,
+            scan: 0,
+            scan_ended: false,
+            seen: vec![false; m.obstacles.len()],
+            scratch: Vec::new(),
+        })
+    }
+}
+
+/// The sensor frame (x forward, y left, z up) in Bevy's body axes (x
+/// forward, y up, z right).
+fn sensor_to_body(v: &Point) -> Vec3 {
+    Vec3::new(v.x as f32, v.z as f32, -v.y as f32)
+}
+
+/// After each physics step: cast this step's rays and update the map.
+pub fn scan(
+    sim: Res<SimState>,
+    context: ReadRapierContext,
+    obstacles: Query<&Obstacle>,
+    mut q: Query<(Entity, &Transform, &mut Perception), With<VehicleBody>>,
+) {
+    if sim.status != SimStatus::Running {
+        return;
+    }
+    let Some(m) = &sim.mission else { return };
+    let Ok(ctx) = context.single() else { return };
+    let now = (sim.steps + 1) as f64 / PHYSICS_HZ;
+    for (me, tf, mut p) in &mut q {
+        let p = &mut *p;
+        p.scratch.clear();
+        p.lidar.fire_until(now, &mut p.scratch);
+        let params = p.lidar.params;
+        let o = params.offset;
+        let origin = tf.translation + tf.rotation * sensor_to_body(&Point::new(o[0], o[1], o[2]));
+        let origin_local = from_bevy_vec(origin);
+        let range = params.range as f32;
+        // Cast in one scoped query pipeline; noise is drawn after, in
+        // firing order.
+        let rays = &p.scratch;
+        let mut hits: Vec<Option<(Entity, f32)>> = Vec::with_capacity(rays.len());
+        ctx.with_query_pipeline(QueryFilter::default().exclude_rigid_body(me).exclude_sensors(), |qp| {
+            for r in rays {
+                let dir = tf.rotation * sensor_to_body(&r.direction);
+                hits.push(qp.cast_ray(origin, dir, range, true));
+            }
+        });
+        p.rays = rays.len() as u32;
+        p.total_rays += rays.len() as u64;
+        p.hits = 0;
+        let t = now as f32;
+        let rover = m.kind == VehicleKind::Rover;
+        for (k, hit) in hits.into_iter().enumerate() {
+            let dir = from_bevy_vec(tf.rotation * sensor_to_body(&p.scratch[k].direction));
+            let measured = p.lidar.measure(hit.map(|h| h.1 as f64));
+            let which = hit.and_then(|(e, _)| match obstacles.get(e) {
+                Ok(Obstacle::Scenario(i)) => Some(*i),
+                _ => None,
+            });
+            let new = which.is_some_and(|i| m.obstacles.get(i).is_some_and(|o| !o.known));
+            match measured {
+                Some(r) => {
+                    let end = origin_local + dir * r;
+                    p.hits += 1;
+                    if let Some(seen) = which.and_then(|i| p.seen.get_mut(i)) {
+                        *seen = true;
+                    }
+                    if p.returns.len() >= KEPT_RETURNS {
+                        p.returns.pop_front();
+                    }
+                    p.returns.push_back((end, t));
+                    if rover {
+                        integrate_flat(m, &mut p.map, &origin_local, &end, new);
+                    } else {
+                        p.map.integrate(&origin_local, &end, new);
+                    }
+                }
+                // Nothing within range: the whole ray is free (a lost
+                // return says nothing).
+                None if hit.is_none() && !rover => {
+                    p.map.integrate(&origin_local, &(origin_local + dir * params.range), false);
+                }
+                None => {}
+            }
+        }
+        while p.returns.front().is_some_and(|(_, at)| t - at > RETURN_AGE) {
+            p.returns.pop_front();
+        }
+        let scan = p.lidar.scan_index(now);
+        p.scan_ended = scan != p.scan;
+        p.scan = scan;
+    }
+}
+
+/// A rover's map is the plane of its ground grid: a return blocks when it
+/// lies between the step it climbs and its height above the ground; a ray
+/// that ends no higher than that band clears the cells it crossed.
+fn integrate_flat(m: &Mission, map: &mut SensedMap, origin: &Point, end: &Point, new: bool) {
+    let Some(g) = &m.ground else { return };
+    let (lo, hi) = g.obstacle_band();
+    let h = end.z - g.ground_at(end.x, end.y);
+    if h > hi {
+        return;
+    }
+    let flat = |p: &Point| Point::new(p.x, p.y, 0.5 * map.resolution());
+    map.integrate(&flat(origin), &flat(end), new && h > lo);
+}
