@@ -32,8 +32,14 @@ pub struct ReplanParams {
     /// the conflict is nearer than this along it, m, and keeps going when
     /// it is farther.
     pub brake_distance_m: f64,
-    /// More replans than this end the run as `blocked`.
+    /// More replans than this (that gave a new path) end the run as
+    /// `blocked`.
     pub max_replans: u32,
+    /// When a replan finds no way (a rover's goal cut off, or no path in
+    /// the budget), the vehicle holds and tries again every second; still
+    /// none after this long, s, the run ends as `blocked`. Moving
+    /// obstacles pass; a closed street does not.
+    pub block_wait_s: f64,
 }
 
 impl Default for ReplanParams {
@@ -46,6 +52,7 @@ impl Default for ReplanParams {
             latency_s: 0.2,
             brake_distance_m: 10.0,
             max_replans: 10,
+            block_wait_s: 5.0,
         }
     }
 }
@@ -60,6 +67,7 @@ impl ReplanParams {
             ("max_ms", self.max_ms),
             ("latency_s", self.latency_s),
             ("brake_distance_m", self.brake_distance_m),
+            ("block_wait_s", self.block_wait_s),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return e(key, format!("must be a number ≥ 0, got {v}"));

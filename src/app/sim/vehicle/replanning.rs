@@ -60,16 +60,31 @@ pub struct Pending {
     task: Task<Replanned>,
     /// Its entry in `SimState::replans`.
     event: usize,
+    conflict: Conflict,
+}
+
+/// No way was found: the vehicle holds (brakes to rest) and tries again.
+#[derive(Debug, Clone, Copy)]
+pub struct Holding {
+    /// Since when, and the last try, s.
+    pub since: f64,
+    pub last: f64,
+    pub conflict: Conflict,
 }
 
 /// The vehicle's replanner (with its sensor).
 #[derive(Component, Default)]
 pub struct Replanner {
     pub pending: Option<Pending>,
+    pub holding: Option<Holding>,
 }
 
+/// While holding after a replan found no way, it tries again this often, s.
+const RETRY_S: f64 = 1.0;
+
 /// After each step: take over a finished replan, or check the path ahead
-/// after a scan and start one.
+/// after a scan and start one; while holding (no way was found), try again
+/// every second until `block_wait_s` has passed.
 pub fn replan(
     mut sim: ResMut<SimState>,
     wait: Res<ReplanWait>,
@@ -80,6 +95,7 @@ pub fn replan(
     }
     let Some(m) = sim.mission.clone() else { return };
     let Ok((tf, mut perception, mut replanner, rover)) = q.single_mut() else { return };
+    let replanner = &mut *replanner;
     let now = sim.time();
     if let Some(p) = replanner.pending.as_mut() {
         if now + 0.5 / PHYSICS_HZ < p.apply_at {
@@ -89,48 +105,61 @@ pub fn replan(
         let p = replanner.pending.take().expect("checked above");
         let Some(r) = done else {
             // Late: its start has passed. Brake, and ask again after the next scan.
-            let (lo, _) = limits_brake(&m);
             if let Some(c) = sim.course.as_mut() {
-                c.brake(now, lo);
+                c.brake(now, m.limits.max_accel);
             }
             let e = &mut sim.replans[p.event];
             e.failure = Some("stale: the planner took longer than replan.latency_s".into());
             return;
         };
-        take_over(&mut sim, &m, p, r, now);
+        take_over(&mut sim, &m, replanner, p, r, now);
         return;
     }
-    if !std::mem::take(&mut perception.scan_ended) {
-        return;
-    }
-    // The path ahead, against the sensed layer (the prior map does not
-    // change, and the course was planned on it).
-    let Some(course) = sim.course.as_ref() else { return };
-    let speed = course.sample(now).speed;
-    let distance = m.replan.lookahead(speed);
-    let flat = m.kind == VehicleKind::Rover;
-    let ahead: Vec<Point> = match rover {
-        Some(r) => {
-            let z = 0.5 * perception.map.resolution();
-            course.current().trajectory.ahead(r.progress, distance).iter().map(|p| Point::new(p.x, p.y, z)).collect()
+    let scanned = std::mem::take(&mut perception.scan_ended);
+    let conflict = match replanner.holding {
+        // Holding at rest: try again now and then, whatever lies ahead.
+        Some(h) => {
+            if now - h.last < RETRY_S {
+                return;
+            }
+            h.conflict
         }
-        None => course.ahead(now, distance),
+        None => {
+            if !scanned {
+                return;
+            }
+            // The path ahead, against the sensed layer (the prior map does
+            // not change, and the course was planned on it).
+            let Some(course) = sim.course.as_ref() else { return };
+            let speed = course.sample(now).speed;
+            let distance = m.replan.lookahead(speed);
+            let ahead: Vec<Point> = match rover {
+                Some(r) => {
+                    let z = 0.5 * perception.map.resolution();
+                    let pts = course.current().trajectory.ahead(r.progress, distance);
+                    pts.iter().map(|p| Point::new(p.x, p.y, z)).collect()
+                }
+                None => course.ahead(now, distance),
+            };
+            let Some(c) = find_conflict(&perception.map, &ahead, 0.5) else { return };
+            c
+        }
     };
-    let Some(conflict) = find_conflict(&perception.map, &ahead, 0.5) else { return };
-    if sim.replans.len() as u32 >= m.replan.max_replans {
+    let taken = sim.replans.iter().filter(|e| e.applied_at.is_some()).count() as u32;
+    if taken >= m.replan.max_replans {
         let msg = format!(
-            "the way to the goal stayed blocked after {} replans (replan.max_replans): the sensed obstacle {:.1} m ahead",
-            sim.replans.len(),
+            "the way to the goal stayed blocked after {taken} replans (replan.max_replans): a sensed obstacle {:.1} m ahead",
             conflict.distance
         );
         end_blocked(&mut sim, msg);
         return;
     }
-    let braked = conflict.distance < m.replan.brake_distance_m;
+    let flat = m.kind == VehicleKind::Rover;
+    let braked = replanner.holding.is_some() || conflict.distance < m.replan.brake_distance_m;
     let apply_at = ((now + m.replan.latency_s) * PHYSICS_HZ).ceil() / PHYSICS_HZ;
-    let course = sim.course.as_mut().expect("checked above");
+    let course = sim.course.as_mut().expect("a running simulation has a course");
     if braked {
-        course.brake(now, limits_brake(&m).0);
+        course.brake(now, m.limits.max_accel);
     }
     let predicted = course.sample(apply_at);
     let position = from_bevy_vec(tf.translation);
@@ -150,17 +179,15 @@ pub fn replan(
         failure: None,
     });
     info!(
-        "replan {}: the sensor found the path blocked {:.1} m ahead at t = {now:.2} s ({})",
+        "replan {}: the path is blocked {:.1} m ahead at t = {now:.2} s ({})",
         k + 1,
         conflict.distance,
         if braked { "braking" } else { "keeps going" }
     );
-    replanner.pending = Some(Pending { apply_at, task, event: k });
-}
-
-/// The braking deceleration: the trajectory's acceleration limit.
-fn limits_brake(m: &Mission) -> (f64, f64) {
-    (m.limits.max_accel, m.limits.max_speed)
+    if let Some(h) = replanner.holding.as_mut() {
+        h.last = now;
+    }
+    replanner.pending = Some(Pending { apply_at, task, event: k, conflict });
 }
 
 fn conflict_point(c: &Conflict, flat: bool, m: &Mission) -> Point {
@@ -176,7 +203,7 @@ fn end_blocked(sim: &mut SimState, msg: String) {
     sim.status = SimStatus::Finished(SimEnd::Blocked);
 }
 
-fn take_over(sim: &mut SimState, m: &Mission, p: Pending, r: Replanned, now: f64) {
+fn take_over(sim: &mut SimState, m: &Mission, replanner: &mut Replanner, p: Pending, r: Replanned, now: f64) {
     let e = &mut sim.replans[p.event];
     e.iterations = r.iterations;
     e.planning_ms = r.ms;
@@ -185,18 +212,22 @@ fn take_over(sim: &mut SimState, m: &Mission, p: Pending, r: Replanned, now: f64
             e.path_length = Some(t.length());
             e.applied_at = Some(p.apply_at);
             info!("replan {}: a new path of {:.1} m takes over at t = {:.2} s", p.event + 1, t.length(), p.apply_at);
+            replanner.holding = None;
             if let Some(c) = sim.course.as_mut() {
                 c.take_over(p.apply_at, t);
             }
         }
         Err(refused) => {
             e.failure = Some(refused.message.clone());
-            if refused.blocked {
-                end_blocked(sim, format!("the goal cannot be reached any more: {}", refused.message));
+            let h = replanner.holding.get_or_insert(Holding { since: now, last: now, conflict: p.conflict });
+            if now - h.since >= m.replan.block_wait_s {
+                let why = if refused.blocked { "the goal cannot be reached" } else { "no way round was found" };
+                let msg = format!("{why} for {:.1} s (replan.block_wait_s): {}", now - h.since, refused.message);
+                end_blocked(sim, msg);
                 return;
             }
-            warn!("replan {} found no path: {}", p.event + 1, refused.message);
-            // Hold: brake to rest along the path; the next scan asks again.
+            warn!("replan {} found no way: {} (holding)", p.event + 1, refused.message);
+            // Hold: brake to rest along the path; try again in a while.
             if let Some(c) = sim.course.as_mut() {
                 c.brake(now, m.limits.max_accel);
             }
