@@ -18,7 +18,6 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::wind::standard_normal;
 use crate::geom::Point;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -36,6 +35,18 @@ impl SensorKind {
             SensorKind::Mid360 => "mid360",
         }
     }
+}
+
+/// How the static world (terrain, buildings, the cloud's voxels) is cast
+/// against; the scenario's obstacles are always rapier's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum CastMode {
+    /// An occupancy grid of the same colliders, marched (fast).
+    #[default]
+    Grid,
+    /// rapier's ray casts against every collider (exact, slow on voxels).
+    Rapier,
 }
 
 /// A scenario's `[sensor]`: the kind, and any field that differs from the
@@ -75,6 +86,9 @@ pub struct SensorConfig {
     /// Mounting offset in the body frame (forward, left, up), m.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub offset: Option<[f64; 3]>,
+    /// `grid` (default) or `rapier`: see [`CastMode`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cast: Option<CastMode>,
 }
 
 /// A sensor with every field resolved.
@@ -91,6 +105,7 @@ pub struct SensorParams {
     pub range_noise: f64,
     pub dropout: f64,
     pub offset: [f64; 3],
+    pub cast: CastMode,
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -116,6 +131,7 @@ impl SensorConfig {
                 range_noise: 0.03,
                 dropout: 0.0,
                 offset: [0.0, 0.0, 0.1],
+                cast: CastMode::Grid,
             },
             SensorKind::Mid360 => SensorParams {
                 kind: SensorKind::Mid360,
@@ -129,6 +145,7 @@ impl SensorConfig {
                 range_noise: 0.02,
                 dropout: 0.0,
                 offset: [0.0, 0.0, 0.1],
+                cast: CastMode::Grid,
             },
         };
         let e = |key, message: String| Err(SensorError { key, message });
@@ -184,6 +201,9 @@ impl SensorConfig {
             }
             p.offset = o;
         }
+        if let Some(c) = self.cast {
+            p.cast = c;
+        }
         if p.min_range >= p.range {
             return e("min_range", format!("must be below the range {} m", p.range));
         }
@@ -225,13 +245,18 @@ pub struct Lidar {
     /// Rays (mid360) or columns (spinning) fired so far.
     fired: u64,
     rng: ChaCha8Rng,
+    /// Spinning: each beam's and each column's (sin, cos).
+    beams: Vec<(f64, f64)>,
+    columns: Vec<(f64, f64)>,
+    /// The second normal of the last Box–Muller pair.
+    spare: Option<f64>,
 }
 
 impl Lidar {
     pub fn new(params: SensorParams, seed: u64, stream: u64) -> Self {
         let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed ^ 0x6c69_6461_725f_7365);
         rng.set_stream(stream);
-        Self { params, fired: 0, rng }
+        Self { params, fired: 0, rng, beams: Vec::new(), columns: Vec::new(), spare: None }
     }
 
     /// The scan (revolution or frame) that time `t` falls in.
@@ -246,12 +271,17 @@ impl Lidar {
             SensorKind::Spinning => {
                 let per_s = p.rate_hz * p.columns as f64;
                 let end = (t * per_s).ceil().max(0.0) as u64;
+                if self.beams.is_empty() {
+                    self.beams = (0..p.channels).map(|i| p.beam_elevation(i).sin_cos()).collect();
+                    self.columns = (0..p.columns)
+                        .map(|j| (std::f64::consts::TAU * j as f64 / p.columns as f64).sin_cos())
+                        .collect();
+                }
                 for j in self.fired..end {
-                    let az = std::f64::consts::TAU * (j % p.columns as u64) as f64 / p.columns as f64;
+                    let (sa, ca) = self.columns[(j % p.columns as u64) as usize];
                     let tj = j as f64 / per_s;
-                    for i in 0..p.channels {
-                        let el = p.beam_elevation(i);
-                        out.push(Ray { t: tj, direction: direction(az, el) });
+                    for &(se, ce) in &self.beams {
+                        out.push(Ray { t: tj, direction: Point::new(ce * ca, ce * sa, se) });
                     }
                 }
                 self.fired = self.fired.max(end);
@@ -263,15 +293,28 @@ impl Lidar {
                 for k in self.fired..end {
                     let u = (0.5 + k as f64 * R2[0]).fract();
                     let v = (0.5 + k as f64 * R2[1]).fract();
-                    let el = (s0 + (s1 - s0) * v).asin();
-                    out.push(Ray {
-                        t: k as f64 / p.points_per_second,
-                        direction: direction(std::f64::consts::TAU * u, el),
-                    });
+                    // Uniform in the sine of the elevation: equal area per ray.
+                    let se = s0 + (s1 - s0) * v;
+                    let ce = (1.0 - se * se).max(0.0).sqrt();
+                    let (sa, ca) = (std::f64::consts::TAU * u).sin_cos();
+                    out.push(Ray { t: k as f64 / p.points_per_second, direction: Point::new(ce * ca, ce * sa, se) });
                 }
                 self.fired = self.fired.max(end);
             }
         }
+    }
+
+    /// A standard normal draw: Box–Muller, both values of each pair used.
+    fn normal(&mut self) -> f64 {
+        if let Some(z) = self.spare.take() {
+            return z;
+        }
+        let u1: f64 = 1.0 - self.rng.random::<f64>();
+        let u2: f64 = self.rng.random::<f64>();
+        let r = (-2.0 * u1.ln()).sqrt();
+        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
+        self.spare = Some(r * s);
+        r * c
     }
 
     /// What the sensor reports for a true range: `None` when the return is
@@ -280,19 +323,13 @@ impl Lidar {
     pub fn measure(&mut self, true_range: Option<f64>) -> Option<f64> {
         let p = self.params;
         let dropped = p.dropout > 0.0 && self.rng.random::<f64>() < p.dropout;
-        let noise = if p.range_noise > 0.0 { p.range_noise * standard_normal(&mut self.rng) } else { 0.0 };
+        let noise = if p.range_noise > 0.0 { p.range_noise * self.normal() } else { 0.0 };
         let r = true_range?;
         if dropped || r < p.min_range || r > p.range {
             return None;
         }
         Some((r + noise).max(p.min_range))
     }
-}
-
-fn direction(azimuth: f64, elevation: f64) -> Point {
-    let (se, ce) = elevation.sin_cos();
-    let (sa, ca) = azimuth.sin_cos();
-    Point::new(ce * ca, ce * sa, se)
 }
 
 #[cfg(test)]

@@ -8,6 +8,7 @@ mod cloud_world;
 mod collision;
 mod grid;
 pub mod ground;
+pub mod raygrid;
 pub mod sensed;
 pub mod shapes;
 pub mod surface;

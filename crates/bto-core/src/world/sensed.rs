@@ -131,8 +131,10 @@ impl SensedMap {
                         if c != last && self.voxels.contains_key(&c) {
                             passed.push(c);
                         }
+                        true
                     });
                 }
+                true
             });
             passed.dedup();
             for c in &passed {
@@ -237,7 +239,7 @@ impl CollisionWorld for SensedMap {
 }
 
 /// Slab test: the segment `a → b` meets the box.
-fn segment_meets_box(a: &Point, b: &Point, min: &Point, max: &Point) -> bool {
+pub fn segment_meets_box(a: &Point, b: &Point, min: &Point, max: &Point) -> bool {
     let (mut t0, mut t1) = (0.0f64, 1.0f64);
     for i in 0..3 {
         let d = b[i] - a[i];
@@ -262,8 +264,8 @@ fn segment_meets_box(a: &Point, b: &Point, min: &Point, max: &Point) -> bool {
 
 /// The cells of edge `size` that the segment `a → b` passes through, in
 /// order (Amanatides–Woo), each with the fractions of the segment where it
-/// enters and leaves the cell.
-pub fn traverse(a: &Point, b: &Point, size: f64, mut visit: impl FnMut(Cell, f64, f64)) {
+/// enters and leaves the cell, while `visit` returns true.
+pub fn traverse(a: &Point, b: &Point, size: f64, mut visit: impl FnMut(Cell, f64, f64) -> bool) {
     let d = b - a;
     let mut c = [(a.x / size).floor() as i32, (a.y / size).floor() as i32, (a.z / size).floor() as i32];
     let end = [(b.x / size).floor() as i32, (b.y / size).floor() as i32, (b.z / size).floor() as i32];
@@ -293,8 +295,7 @@ pub fn traverse(a: &Point, b: &Point, size: f64, mut visit: impl FnMut(Cell, f64
             2
         };
         let leave = t_max[i].min(1.0);
-        visit(c, t, leave);
-        if c == end || t_max[i] > 1.0 {
+        if !visit(c, t, leave) || c == end || t_max[i] > 1.0 {
             return;
         }
         t = t_max[i];
@@ -317,7 +318,8 @@ mod tests {
         let mut cells = Vec::new();
         traverse(&a, &b, 1.0, |c, t0, t1| {
             assert!(t0 <= t1);
-            cells.push(c)
+            cells.push(c);
+            true
         });
         assert_eq!(cells.first(), Some(&[0, 0, 0]));
         assert_eq!(cells.last(), Some(&[3, 1, 0]));

@@ -9,7 +9,9 @@ use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
 
 use bto_core::vehicle::VehicleKind;
+use bto_core::vehicle::lidar::CastMode;
 use bto_core::world::ObstacleMode;
+use bto_core::world::raygrid::{CellKind, RayGrid};
 
 use super::state::{Mission, Obstacle, SimEntity};
 use crate::app::frame::to_bevy;
@@ -43,14 +45,54 @@ impl Corridor {
     }
 }
 
-/// Spawns the obstacle colliders; returns how many voxels and boxes.
-pub fn spawn_obstacles(commands: &mut Commands, m: &Mission) -> (usize, usize) {
+/// Spawns the obstacle colliders; with a sensor that casts on a grid,
+/// returns the same world as a [`RayGrid`].
+pub fn spawn_obstacles(commands: &mut Commands, m: &Mission) -> Option<RayGrid> {
     let corridor = Corridor::new(m);
-    spawn_terrain(commands, m);
+    let extent = spawn_terrain(commands, m);
     let boxes = spawn_buildings(commands, m, &corridor);
     let voxels = spawn_voxels(commands, m, &corridor);
-    info!("physics world: terrain heightfield, {boxes} building boxes, {voxels} voxels");
-    (voxels, boxes)
+    info!("physics world: terrain heightfield, {} building boxes, {} voxels", boxes.len(), voxels.1.len());
+    m.sensor.filter(|s| s.cast == CastMode::Grid)?;
+    Some(ray_grid(m, extent, &boxes, &voxels))
+}
+
+/// The LiDAR's static world: the heightfield's ground, the building boxes
+/// and the voxels, in cells of the voxels' size (at least 0.5 m).
+fn ray_grid(m: &Mission, extent: [f64; 4], boxes: &[[f64; 6]], voxels: &(f32, Vec<IVec3>)) -> RayGrid {
+    let [x0, y0, x1, y1] = extent;
+    let (size, coords) = (voxels.0 as f64, &voxels.1);
+    let cell = size.max(0.5);
+    let (mut zlo, mut zhi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let s = &m.scene.surface;
+    for g in &s.ground {
+        zlo = zlo.min(*g as f64);
+        zhi = zhi.max(*g as f64);
+    }
+    for b in boxes {
+        zhi = zhi.max(b[5]);
+    }
+    for c in coords {
+        zhi = zhi.max((c.y + 1) as f64 * size);
+    }
+    let mut g =
+        RayGrid::new(bto_core::Point::new(x0, y0, zlo - 2.0), bto_core::Point::new(x1, y1, zhi.max(zlo) + 2.0), cell);
+    for b in boxes {
+        g.fill_box(
+            &bto_core::Point::new(b[0], b[2], b[4]),
+            &bto_core::Point::new(b[1], b[3], b[5]),
+            CellKind::Building,
+        );
+    }
+    // A Bevy voxel (i, j, k) spans x ∈ [i, i+1]·s, up ∈ [j, j+1]·s and
+    // north ∈ [−(k+1), −k]·s.
+    for c in coords {
+        let lo = bto_core::Point::new(c.x as f64 * size, -(c.z + 1) as f64 * size, c.y as f64 * size);
+        g.fill_box(&lo, &(lo + bto_core::Point::repeat(size)), CellKind::Points);
+    }
+    g.fill_ground(|x, y| ground_at(m, x, y), 0.5);
+    info!("sensor grid: cells of {cell:.2} m, {:.1} MB", g.memory() as f64 / 1e6);
+    g
 }
 
 fn ground_at(m: &Mission, x: f64, y: f64) -> f64 {
@@ -60,7 +102,9 @@ fn ground_at(m: &Mission, x: f64, y: f64) -> f64 {
     }
 }
 
-fn spawn_terrain(commands: &mut Commands, m: &Mission) {
+/// The heightfield over the path's box plus two corridor widths; returns
+/// that box `[x0, y0, x1, y1]`.
+fn spawn_terrain(commands: &mut Commands, m: &Mission) -> [f64; 4] {
     let s = &m.scene.surface;
     let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
     for p in m.trajectory.points() {
@@ -98,13 +142,16 @@ fn spawn_terrain(commands: &mut Commands, m: &Mission) {
         Transform::from_translation(centre),
         Friction::coefficient(0.9),
     ));
+    [x0, y1 - h, x0 + w, y1]
 }
 
 /// Roof cells as boxes from the ground to the roof, merged along x where
-/// neighbouring roofs differ by less than 0.3 m.
-fn spawn_buildings(commands: &mut Commands, m: &Mission, corridor: &Corridor) -> usize {
+/// neighbouring roofs differ by less than 0.3 m; returns the boxes
+/// `[x0, x1, y0, y1, z0, z1]` (local frame).
+fn spawn_buildings(commands: &mut Commands, m: &Mission, corridor: &Corridor) -> Vec<[f64; 6]> {
+    let mut boxes = Vec::new();
     if m.scene.world.mode() != ObstacleMode::Solid {
-        return 0;
+        return boxes;
     }
     let s = &m.scene.surface;
     let mut shapes = Vec::new();
@@ -133,6 +180,7 @@ fn spawn_buildings(commands: &mut Commands, m: &Mission, corridor: &Corridor) ->
             let (ay, by) = (s.origin[1] + cy as f64 * s.cell, s.origin[1] + (cy + 1) as f64 * s.cell);
             let (zb, zt) = (bottom as f64, top as f64);
             if zt > zb {
+                boxes.push([ax, bx, ay, by, zb, zt]);
                 let centre = bto_core::Point::new((ax + bx) / 2.0, (ay + by) / 2.0, (zb + zt) / 2.0);
                 let half = Vec3::new(((bx - ax) / 2.0) as f32, ((zt - zb) / 2.0) as f32, ((by - ay) / 2.0) as f32);
                 shapes.push((to_bevy(&centre), Quat::IDENTITY, Collider::cuboid(half.x, half.y, half.z)));
@@ -140,17 +188,17 @@ fn spawn_buildings(commands: &mut Commands, m: &Mission, corridor: &Corridor) ->
             cx = end;
         }
     }
-    let n = shapes.len();
-    if n > 0 {
+    if !shapes.is_empty() {
         commands.spawn((SimEntity, Obstacle::Buildings, Collider::compound(shapes), Transform::default()));
     }
-    n
+    boxes
 }
 
 /// The cloud's points above the ground (for the rover: above the kerbs it
 /// climbs and below a metre over its height; its ground returns never, as
-/// in its ground grid) as voxels of about the point spacing.
-fn spawn_voxels(commands: &mut Commands, m: &Mission, corridor: &Corridor) -> usize {
+/// in its ground grid) as voxels of about the point spacing; returns their
+/// size and cells (Bevy axes).
+fn spawn_voxels(commands: &mut Commands, m: &Mission, corridor: &Corridor) -> (f32, Vec<IVec3>) {
     use bto_core::world::terrain::{Role, roles};
     // A rover touches nothing higher than a metre over its own height
     // (roofs and crowns above stay out of its wheels' ray casts).
@@ -176,7 +224,7 @@ fn spawn_voxels(commands: &mut Commands, m: &Mission, corridor: &Corridor) -> us
         .map(|p| to_bevy(&bto_core::Point::new(p[0] as f64, p[1] as f64, p[2] as f64)))
         .collect();
     if pts.is_empty() {
-        return 0;
+        return (1.0, Vec::new());
     }
     // About the point spacing (a voxel reaches at most √3 sizes from its
     // point); finer for the rover, whose chassis rides 0.2 m above kerbs.
@@ -185,9 +233,7 @@ fn spawn_voxels(commands: &mut Commands, m: &Mission, corridor: &Corridor) -> us
     loop {
         let cells: HashSet<IVec3> = pts.iter().map(|p| (*p / size).floor().as_ivec3()).collect();
         if cells.len() <= MAX_VOXELS {
-            let coords: Vec<IVec3> = cells.into_iter().collect();
-            let n = coords.len();
-            let mut coords = coords;
+            let mut coords: Vec<IVec3> = cells.into_iter().collect();
             coords.sort_by_key(|c| (c.x, c.y, c.z)); // deterministic order
             commands.spawn((
                 SimEntity,
@@ -195,7 +241,7 @@ fn spawn_voxels(commands: &mut Commands, m: &Mission, corridor: &Corridor) -> us
                 Collider::voxels(Vec3::splat(size), &coords),
                 Transform::default(),
             ));
-            return n;
+            return (size, coords);
         }
         size *= 1.4;
     }

@@ -124,10 +124,10 @@ pub fn start_or_reset(
     match mission(&plan, &scenario, &run) {
         Ok(m) => {
             let m = Arc::new(m);
-            spawn_obstacles(&mut commands, &m);
+            let grid = spawn_obstacles(&mut commands, &m);
             spawn_scenario_obstacles(&mut commands, &m);
             let body = spawn_vehicle(&mut commands, &m);
-            if let (Some(body), Some(p)) = (body, Perception::new(&m)) {
+            if let (Some(body), Some(p)) = (body, Perception::new(&m, grid)) {
                 commands.entity(body).insert((p, Replanner::default()));
             }
             sim.course = Some(bto_core::vehicle::replan::Course::new(m.trajectory.clone()));

@@ -17,6 +17,8 @@ use bto_core::Point;
 use bto_core::vehicle::VehicleKind;
 use bto_core::vehicle::lidar::{Lidar, Ray};
 use bto_core::world::SensedMap;
+use bto_core::world::raygrid::RayGrid;
+use bto_core::world::sensed::segment_meets_box;
 
 use super::state::{Mission, Obstacle, PHYSICS_HZ, SimState, SimStatus, VehicleBody};
 use crate::app::frame::from_bevy_vec;
@@ -45,10 +47,13 @@ pub struct Perception {
     /// Which of the scenario's obstacles a ray has hit.
     pub seen: Vec<bool>,
     scratch: Vec<Ray>,
+    grid: Option<RayGrid>,
 }
 
 impl Perception {
-    pub fn new(m: &Mission) -> Option<Self> {
+    /// `grid`: the static world to march rays through (else rapier casts
+    /// against every collider).
+    pub fn new(m: &Mission, grid: Option<RayGrid>) -> Option<Self> {
         let p = m.sensor?;
         let safe = match m.kind {
             VehicleKind::Rover => m.vehicle.rover.half_width() + bto_core::vehicle::ROVER_TRACKING_MARGIN,
@@ -67,6 +72,7 @@ impl Perception {
             scan_ended: false,
             seen: vec![false; m.obstacles.len()],
             scratch: Vec::new(),
+            grid,
         })
     }
 }
@@ -102,13 +108,49 @@ pub fn scan(
         // Cast in one scoped query pipeline; noise is drawn after, in
         // firing order.
         let rays = &p.scratch;
-        let mut hits: Vec<Option<(Entity, f32)>> = Vec::with_capacity(rays.len());
-        ctx.with_query_pipeline(QueryFilter::default().exclude_rigid_body(me).exclude_sensors(), |qp| {
-            for r in rays {
-                let dir = tf.rotation * sensor_to_body(&r.direction);
-                hits.push(qp.cast_ray(origin, dir, range, true));
+        // Per ray: the distance to what it hit, and which of the
+        // scenario's obstacles that is (none: the static world).
+        let mut hits: Vec<Option<(f32, Option<usize>)>> = Vec::with_capacity(rays.len());
+        let scenario_obstacle = |e: Entity| match obstacles.get(e) {
+            Ok(Obstacle::Scenario(i)) => Some(*i),
+            _ => None,
+        };
+        match &p.grid {
+            Some(g) => {
+                // The static world on the grid (in parallel on the compute
+                // pool); rapier for the scenario's obstacles.
+                let dirs: Vec<Vec3> = rays.iter().map(|r| tf.rotation * sensor_to_body(&r.direction)).collect();
+                let fixed = cast_on_grid(g, &origin_local, &dirs, params.range);
+                let only = |e: Entity| scenario_obstacle(e).is_some();
+                let filter = QueryFilter::default().exclude_rigid_body(me).exclude_sensors().predicate(&only);
+                // Only rays that meet an obstacle's box go to rapier.
+                let boxes: Vec<_> = m.obstacles.iter().map(|o| o.at(now).aabb()).collect();
+                let pad = Point::repeat(0.1);
+                ctx.with_query_pipeline(filter, |qp| {
+                    for (dir, fixed) in dirs.iter().zip(fixed) {
+                        let dir = *dir;
+                        let reach = fixed.unwrap_or(range);
+                        let end = origin_local + from_bevy_vec(dir) * reach as f64;
+                        let near = boxes
+                            .iter()
+                            .any(|b| segment_meets_box(&origin_local, &end, &(b.min() - pad), &(b.max() + pad)));
+                        let moving = if near { qp.cast_ray(origin, dir, reach, true) } else { None };
+                        hits.push(match moving {
+                            Some((e, t)) => Some((t, scenario_obstacle(e))),
+                            None => fixed.map(|t| (t, None)),
+                        });
+                    }
+                });
             }
-        });
+            None => {
+                ctx.with_query_pipeline(QueryFilter::default().exclude_rigid_body(me).exclude_sensors(), |qp| {
+                    for r in rays {
+                        let dir = tf.rotation * sensor_to_body(&r.direction);
+                        hits.push(qp.cast_ray(origin, dir, range, true).map(|(e, t)| (t, scenario_obstacle(e))));
+                    }
+                });
+            }
+        }
         p.rays = rays.len() as u32;
         p.total_rays += rays.len() as u64;
         p.hits = 0;
@@ -116,11 +158,8 @@ pub fn scan(
         let rover = m.kind == VehicleKind::Rover;
         for (k, hit) in hits.into_iter().enumerate() {
             let dir = from_bevy_vec(tf.rotation * sensor_to_body(&p.scratch[k].direction));
-            let measured = p.lidar.measure(hit.map(|h| h.1 as f64));
-            let which = hit.and_then(|(e, _)| match obstacles.get(e) {
-                Ok(Obstacle::Scenario(i)) => Some(*i),
-                _ => None,
-            });
+            let measured = p.lidar.measure(hit.map(|h| h.0 as f64));
+            let which = hit.and_then(|h| h.1);
             let new = which.is_some_and(|i| m.obstacles.get(i).is_some_and(|o| !o.known));
             match measured {
                 Some(r) => {
@@ -154,6 +193,21 @@ pub fn scan(
         p.scan_ended = scan != p.scan;
         p.scan = scan;
     }
+}
+
+/// The static world's hit distance along each direction (Bevy axes),
+/// chunks of rays on the compute pool's threads and this one.
+fn cast_on_grid(g: &RayGrid, origin: &Point, dirs: &[Vec3], range: f64) -> Vec<Option<f32>> {
+    let one = |d: &Vec3| g.cast(origin, &from_bevy_vec(*d), range).map(|(t, _)| t as f32);
+    let pool = bevy::tasks::ComputeTaskPool::try_get().filter(|p| p.thread_num() > 0 && dirs.len() >= 512);
+    let Some(pool) = pool else { return dirs.iter().map(one).collect() };
+    let chunk = dirs.len().div_ceil(pool.thread_num() + 1);
+    let parts: Vec<Vec<Option<f32>>> = pool.scope(|s| {
+        for c in dirs.chunks(chunk) {
+            s.spawn(async move { c.iter().map(one).collect() });
+        }
+    });
+    parts.concat()
 }
 
 /// A rover's map is the plane of its ground grid: a return blocks when it
