@@ -41,6 +41,12 @@ fn without_wall_times(mut v: serde_json::Value) -> serde_json::Value {
         o.remove("real_time_factor");
         o.remove("telemetry_csv");
         o["planning"].as_object_mut().unwrap().remove("time_ms");
+        // A replan's planning time is wall-clock too (its iterations are not).
+        if let Some(replans) = o.get_mut("replans").and_then(|r| r.as_array_mut()) {
+            for r in replans {
+                r.as_object_mut().unwrap().remove("planning_ms");
+            }
+        }
         if let Some(runs) = o.get_mut("runs").and_then(|r| r.as_array_mut()) {
             for r in runs {
                 let r = r.as_object_mut().unwrap();

@@ -25,15 +25,7 @@ fn scenario(name: &str) -> String {
 /// report's scenarios.
 fn headless(files: &[&str], csv: &Path) -> (Option<i32>, Vec<serde_json::Value>) {
     let report = csv.join("report.json");
-    let out = bin()
-        .arg("headless")
-        .args(files)
-        .arg("--report")
-        .arg(&report)
-        .arg("--csv")
-        .arg(csv)
-        .output()
-        .unwrap();
+    let out = bin().arg("headless").args(files).arg("--report").arg(&report).arg("--csv").arg(csv).output().unwrap();
     let text = std::fs::read_to_string(&report)
         .unwrap_or_else(|_| panic!("no report: {}", String::from_utf8_lossy(&out.stderr)));
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();

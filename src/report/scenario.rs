@@ -71,7 +71,8 @@ pub struct ScenarioReport {
     pub outcome: Outcome,
     /// One line: why it failed, or what it reached.
     pub reason: String,
-    /// `no_path`, `collision`, `timeout`, `clearance`, or "" when it passed.
+    /// `no_path`, `collision`, `timeout`, `clearance`, `unreachable`,
+    /// `success_rate`, `blocked`, `replans`, or "" when it passed.
     pub fail_reason: FailReason,
     pub expected: String,
     pub reached_goal: bool,

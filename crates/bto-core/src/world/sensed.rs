@@ -361,6 +361,49 @@ mod tests {
         assert_eq!(m.len(), 1);
     }
 
+    /// The prior (here: a sphere) plus the sensed layer, through the one
+    /// trait: free exactly where both are, by brute force.
+    #[test]
+    fn the_composite_world_agrees_with_brute_force() {
+        use crate::world::{Shape, ShapeWorld, Union};
+        let mut m = map();
+        let o = Point::new(0.0, 0.0, 0.0);
+        for k in -4..=4 {
+            m.integrate(&o, &Point::new(10.1, k as f64 * 0.5, 2.0), true);
+        }
+        let ball = Shape::Sphere { center: Point::new(5.0, 3.0, 2.0), radius: 1.0 };
+        let prior = ShapeWorld::new(vec![ball], 1.0, m.bounds());
+        let both = Union(&prior, &m);
+        let voxel_distance = |p: &Point| {
+            m.occupied()
+                .iter()
+                .map(|c| {
+                    let d = (p - c).abs() - Point::repeat(0.25);
+                    Point::new(d.x.max(0.0), d.y.max(0.0), d.z.max(0.0)).norm()
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(2);
+        let mut blocked = [0usize; 2];
+        for _ in 0..3000 {
+            use rand::Rng;
+            let p = Point::new(rng.random_range(0.0..14.0), rng.random_range(-6.0..6.0), rng.random_range(0.0..4.0));
+            let (dv, ds) = (voxel_distance(&p), ball.distance(&p));
+            // Away from the tracing tolerance band around the safe distance.
+            if (dv - 1.0).abs() < 2e-3 || (ds - 1.0).abs() < 2e-3 {
+                continue;
+            }
+            let free = dv > 1.0 && ds > 1.0;
+            assert_eq!(both.is_free(&p), free, "at {p:?}: voxels {dv}, sphere {ds}");
+            blocked[usize::from(dv <= 1.0)] += usize::from(!free);
+        }
+        assert!(blocked[0] > 0 && blocked[1] > 0, "both worlds block somewhere: {blocked:?}");
+        // A segment through the sphere only is blocked by the composite.
+        let (a, b) = (Point::new(5.0, 0.0, 2.0), Point::new(5.0, 6.0, 2.0));
+        assert!(m.first_hit(&a, &b).is_none());
+        assert!(both.first_hit(&a, &b).is_some());
+    }
+
     #[test]
     fn segments_agree_with_brute_force() {
         let mut m = map();
