@@ -150,6 +150,10 @@ pub struct GuiArgs {
     /// Start with the camera following the vehicle (C toggles it).
     #[arg(long)]
     pub follow: bool,
+    /// With --follow: hold the camera at this yaw and pitch (radians) and
+    /// distance (m) from the vehicle, e.g. "2.4,0.35,30" (for screenshots).
+    #[arg(long, value_name = "YAW,PITCH,DISTANCE")]
+    pub view: Option<String>,
     /// Window size, e.g. 1280x720.
     #[arg(long, default_value = "1280x720")]
     pub size: String,

@@ -47,6 +47,8 @@ pub struct ViewSettings {
     pub show_solid: bool,
     /// Take a screenshot or measure frames per second, then exit.
     pub auto_exit: Option<view::screenshot::AutoExit>,
+    /// While following: the camera's yaw, pitch (radians) and distance (m).
+    pub camera: Option<[f32; 3]>,
 }
 
 impl PluginGroup for VisualPlugins {
@@ -57,7 +59,7 @@ impl PluginGroup for VisualPlugins {
             .add(view::viz::VizPlugin { show_solid: v.show_solid })
             .add(view::ground_viz::GroundOverlayPlugin)
             .add(view::replay::ReplayPlugin)
-            .add(view::vehicle_viz::VehicleVizPlugin { follow: v.follow })
+            .add(view::vehicle_viz::VehicleVizPlugin { follow: v.follow, view: v.camera })
             .add(view::sensing_viz::SensingVizPlugin)
             .add(view::camera::CameraPlugin)
             .add(view::ui::UiPlugin)

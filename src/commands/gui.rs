@@ -97,7 +97,26 @@ pub fn run(args: &GuiArgs) -> Result<ExitCode, CliError> {
         timeout: Some(Duration::from_secs_f64(args.timeout)),
         after_sim_seconds: args.after_sim_seconds,
     });
-    let view = crate::app::ViewSettings { follow: args.follow, show_solid: args.show_solid, auto_exit };
+    let camera = match &args.view {
+        None => None,
+        Some(v) => {
+            let parts: Vec<f32> =
+                v.split(',').map(|x| x.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| {
+                    CliError::bad(format!("--view: expected YAW,PITCH,DISTANCE (three numbers), got {v:?}"))
+                })?;
+            match parts[..] {
+                [yaw, pitch, distance] if parts.iter().all(|x| x.is_finite()) && distance > 0.0 => {
+                    Some([yaw, pitch, distance])
+                }
+                _ => {
+                    return Err(CliError::bad(format!(
+                        "--view: expected YAW,PITCH,DISTANCE with a positive distance, got {v:?}"
+                    )));
+                }
+            }
+        }
+    };
+    let view = crate::app::ViewSettings { follow: args.follow, show_solid: args.show_solid, auto_exit, camera };
     let mode = crate::app::AppMode::Window(Box::new(window), view);
     let mut app = crate::app::build_app_with(scenario, auto, &root, mode);
     if let Some((_, campaign, r)) = replay {

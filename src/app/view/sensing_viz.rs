@@ -16,7 +16,7 @@ use crate::app::sim::vehicle::{SimState, VehicleBody};
 use crate::app::view::viz::Layers;
 
 /// At most this many returns are drawn each frame.
-const DRAWN_RETURNS: usize = 12_000;
+const DRAWN_RETURNS: usize = 6_000;
 
 #[derive(Component)]
 struct ObstacleView(usize);
@@ -71,7 +71,7 @@ fn spawn_obstacle_views(
     for (i, o) in m.obstacles.iter().enumerate() {
         let (mesh, rot) = mesh_of(&o.shape);
         let color = if o.known { Color::srgba(0.6, 0.6, 0.62, 0.9) } else { Color::srgba(1.0, 0.55, 0.1, 0.35) };
-        let material = StandardMaterial { base_color: color, alpha_mode: AlphaMode::Blend, ..default() };
+        let material = StandardMaterial { base_color: color, alpha_mode: AlphaMode::Blend, unlit: true, ..default() };
         commands.spawn((
             ObstacleView(i),
             Mesh3d(meshes.add(mesh)),
@@ -121,7 +121,7 @@ fn draw_returns(
         let age = ((now - t) / RETURN_AGE).clamp(0.0, 1.0);
         let c = Color::srgba(1.0, 0.95 - 0.75 * age, 0.2 * (1.0 - age), 1.0 - 0.7 * age);
         let a = to_bevy(q);
-        gizmos.line(a, a + Vec3::Y * 0.12, c);
+        gizmos.line(a, a + Vec3::Y * 0.08, c);
     }
     // The sensed map's voxels.
     let r = p.map.resolution() as f32;

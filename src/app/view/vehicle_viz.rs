@@ -14,9 +14,10 @@ use crate::app::sim::vehicle::control::{QuadBrain, RoverBrain};
 use crate::app::sim::vehicle::{Mission, SimState, VehicleBody};
 use crate::app::view::camera::OrbitCamera;
 
-/// Follow the vehicle with the camera.
+/// Follow the vehicle with the camera (optionally from a fixed yaw,
+/// pitch and distance).
 #[derive(Resource, Default)]
-pub struct FollowVehicle(pub bool);
+pub struct FollowVehicle(pub bool, pub Option<[f32; 3]>);
 
 #[derive(Component)]
 struct Rotor {
@@ -36,12 +37,14 @@ struct Trail;
 pub struct VehicleVizPlugin {
     /// Start with the camera following the vehicle.
     pub follow: bool,
+    /// ... from this yaw, pitch and distance.
+    pub view: Option<[f32; 3]>,
 }
 
 impl Plugin for VehicleVizPlugin {
     fn build(&self, app: &mut App) {
         app.add_plugins(RapierDebugRenderPlugin::default().disabled())
-            .insert_resource(FollowVehicle(self.follow))
+            .insert_resource(FollowVehicle(self.follow, self.view))
             .add_systems(Startup, spawn_trail)
             .add_systems(
                 Update,
@@ -237,6 +240,11 @@ fn follow(follow: Res<FollowVehicle>, body: Query<&Transform, With<VehicleBody>>
     let Ok(t) = body.single() else { return };
     for mut c in &mut cams {
         c.focus = t.translation;
-        c.distance = c.distance.min(25.0);
+        match follow.1 {
+            Some([yaw, pitch, distance]) => {
+                (c.yaw, c.pitch, c.distance) = (yaw, pitch, distance);
+            }
+            None => c.distance = c.distance.min(25.0),
+        }
     }
 }
