@@ -211,7 +211,7 @@ impl CollisionWorld for SensedMap {
         if self.voxels.is_empty() {
             return None;
         }
-        let Some((lo, hi)) = self.span else { return None };
+        let (lo, hi) = self.span?;
         let (r, pad) = (self.res, self.safe + self.res);
         let min = Point::new(lo[0] as f64 * r, lo[1] as f64 * r, lo[2] as f64 * r) - Point::repeat(pad);
         let max =
