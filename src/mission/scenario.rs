@@ -980,6 +980,22 @@ mod tests {
     }
 
     #[test]
+    fn obstacles_sensor_and_replan_round_trip_through_toml() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios");
+        for f in ["city_rover_gate_closes.toml", "delft_crane.toml", "city_rover_crossing.toml"] {
+            let s = Scenario::load(&root.join(f)).unwrap();
+            assert!(!s.obstacles.is_empty() && s.sensor.is_some(), "{f}");
+            let mut s = s;
+            s.replan.latency_s = 0.3;
+            s.obstacles[0].looped = true;
+            let text = toml::to_string_pretty(&s).unwrap();
+            assert!(text.contains("[[obstacles]]") && text.contains("loop = true"), "{text}");
+            let back = Scenario::parse(&text, "x").unwrap();
+            assert_eq!(s, back, "{f}");
+        }
+    }
+
+    #[test]
     fn saving_writes_the_cloud_relative_to_the_scenario_and_loads_back_from_anywhere() {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
         let dir = std::env::temp_dir().join(format!("bto-sim-save-{}", std::process::id()));
