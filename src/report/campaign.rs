@@ -33,6 +33,9 @@ pub struct RunRow {
     /// The `[vary]` parameters drawn for this run.
     #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub drawn: std::collections::BTreeMap<String, f64>,
+    /// With `[sensor]`: how often it replanned.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub replans: Option<usize>,
 }
 
 impl RunRow {
@@ -53,6 +56,7 @@ impl RunRow {
             wall_time_s: r.wall_time_s,
             telemetry_csv: None,
             drawn: r.drawn.clone(),
+            replans: r.rays_cast.map(|_| r.replans.len()),
         }
     }
 }

@@ -844,7 +844,7 @@ fn sensing_section(ui: &mut egui::Ui, sc: &mut Scenario, ed: &mut EditorState, s
         sc.sensor = on.then(SensorConfig::default);
     }
     if let Some(c) = sc.sensor.as_mut() {
-        egui::ComboBox::from_label("kind").selected_text(c.kind.name()).show_ui(ui, |ui| {
+        egui::ComboBox::new("sensor kind", "kind").selected_text(c.kind.name()).show_ui(ui, |ui| {
             for k in [SensorKind::Spinning, SensorKind::Mid360] {
                 ui.selectable_value(&mut c.kind, k, k.name());
             }
@@ -915,7 +915,7 @@ fn sensing_section(ui: &mut egui::Ui, sc: &mut Scenario, ed: &mut EditorState, s
             if ui.selectable_label(placing, "place").on_hover_text("then click the cloud").clicked() {
                 ed.place = if placing { PlaceMode::Off } else { PlaceMode::Obstacle(i) };
             }
-            if ui.small_button("✕").clicked() {
+            if ui.small_button("remove").clicked() {
                 remove = Some(i);
             }
         });
@@ -1064,7 +1064,8 @@ fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions) -
                 section(ui, "Drivable ground", false, &mut |ui| ground_section(ui, &clouds.planning));
             }
             if !sc.is_map2d() {
-                section(ui, "Sensor, obstacles and replanning", false, &mut |ui| sensing_section(ui, &mut sc, ed, sim));
+                let open = sc.sensor.is_some() || !sc.obstacles.is_empty();
+                section(ui, "Sensor, obstacles and replanning", open, &mut |ui| sensing_section(ui, &mut sc, ed, sim));
             }
             section(ui, "Planner", false, &mut |ui| search_section(ui, &mut sc, clouds));
             section(ui, "Scene", false, &mut |ui| scene_section(ui, &mut sc, clouds));
