@@ -244,6 +244,7 @@ mod tests {
                 wall_time_s: 0.2,
                 telemetry_csv: None,
                 drawn: Default::default(),
+                replans: None,
             })
             .collect()
     }
