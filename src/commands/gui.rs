@@ -120,7 +120,11 @@ pub fn run(args: &GuiArgs) -> Result<ExitCode, CliError> {
     let mode = crate::app::AppMode::Window(Box::new(window), view);
     let mut app = crate::app::build_app_with(scenario, auto, &root, mode);
     if let Some((_, campaign, r)) = replay {
-        app.insert_resource(campaign).insert_resource(r);
+        // A replay flies the record again: replans wait for their planner,
+        // as they did headless.
+        app.insert_resource(campaign)
+            .insert_resource(r)
+            .insert_resource(crate::app::sim::vehicle::replanning::ReplanWait(true));
     }
     Ok(match app.run() {
         AppExit::Success => ExitCode::SUCCESS,

@@ -336,6 +336,19 @@ mod tests {
         assert!((a.velocity - b.velocity).norm() < 1e-2, "{:?} → {:?}", a.velocity, b.velocity);
         let at = course.sample(t);
         assert!((at.position - r.position).norm() < 1e-9 && (at.speed - r.speed).abs() < 1e-9);
+        // The heading turns no faster than the limit (within the spread that
+        // interpolating between samples adds), across the turn too.
+        let mut last = course.sample(t).yaw;
+        let mut u = t;
+        while u < course.end_time() {
+            u += 0.01;
+            let y = course.sample(u).yaw;
+            assert!(
+                (y - last).abs() <= super::super::trajectory::REPLAN_YAW_RATE * 0.01 * 1.5,
+                "yaw jumped at {u}: {last} -> {y}"
+            );
+            last = y;
+        }
         // It arrives where the new path ends.
         assert!((course.sample(course.end_time() + 1.0).position - Point::new(40.0, 20.0, 0.0)).norm() < 1e-9);
     }

@@ -96,6 +96,9 @@ pub struct Trajectory {
     yaw: Vec<f64>,
 }
 
+/// The fastest a replanned trajectory's heading turns, rad/s.
+pub const REPLAN_YAW_RATE: f64 = 1.5;
+
 /// Resampling spacing along the path, metres (the paper samples its splines
 /// every 0.1 unit).
 pub const RESAMPLE_SPACING: f64 = 0.1;
@@ -121,8 +124,31 @@ impl Trajectory {
     /// direction instead of at rest (a replanned trajectory that takes over
     /// from a moving reference). The profile keeps that speed at the start
     /// even where the limits would ask for less.
+    /// Its heading turns at most [`REPLAN_YAW_RATE`]: a replanned path may
+    /// turn back where the old one went on, and a heading that flipped at
+    /// once would throw a quadrotor off its path while it turns.
     pub fn from_speed(path: &[Point], limits: TrajectoryLimits, speed: f64) -> Result<Self, TrajectoryError> {
-        Self::build(path, limits, &[], if speed.is_finite() { speed.max(0.0) } else { 0.0 })
+        let v0 = if speed.is_finite() { speed.max(0.0) } else { 0.0 };
+        let mut t = Self::build(path, limits, &[], v0)?;
+        t.limit_yaw_rate(REPLAN_YAW_RATE);
+        Ok(t)
+    }
+
+    /// The heading follows the path's but turns at most `rate` rad/s.
+    fn limit_yaw_rate(&mut self, rate: f64) {
+        for i in 1..self.yaw.len() {
+            let prev = self.yaw[i - 1];
+            // The path's own heading, unwrapped next to the limited one.
+            let mut target = self.yaw[i];
+            while target - prev > std::f64::consts::PI {
+                target -= std::f64::consts::TAU;
+            }
+            while target - prev < -std::f64::consts::PI {
+                target += std::f64::consts::TAU;
+            }
+            let max = rate * (self.t[i] - self.t[i - 1]);
+            self.yaw[i] = prev + (target - prev).clamp(-max, max);
+        }
     }
 
     fn build(path: &[Point], limits: TrajectoryLimits, caps: &[f64], v0: f64) -> Result<Self, TrajectoryError> {
