@@ -467,7 +467,8 @@ impl GroundGrid {
             None if *count > 0 => "ground too narrow for the rover".to_string(),
             None => return "blocked ground around one of them".into(),
         };
-        format!("{what} along {:.0} m", (*count as f64 * self.cell).max(self.cell))
+        let length = (*count as f64 * self.cell).max(self.cell);
+        if length < 1.0 { format!("{what} along {length:.2} m") } else { format!("{what} along {length:.0} m") }
     }
 
     fn to_cell(&self, p: &Point) -> Point {
