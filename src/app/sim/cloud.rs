@@ -121,15 +121,68 @@ impl AssetLoader for CloudLoader {
             let cloud = map_cloud(&grid);
             return Ok(CloudAsset(Arc::new(cloud), Some(Arc::new(grid))));
         }
+        let key = DecodedClouds::key(&name, &bytes);
+        if let Some(cloud) = DecodedClouds::get(&key) {
+            return Ok(CloudAsset(cloud, None));
+        }
         let progress = self.progress.start(&name);
         let report = |f: f64| progress.store((f.clamp(0.0, 1.0) * 1000.0) as u32, Ordering::Relaxed);
         let cloud = PointCloud::from_bytes_with_progress(bytes, &name, Some(&report));
         self.progress.finish(&name);
-        Ok(CloudAsset(Arc::new(cloud?), None))
+        let cloud = Arc::new(cloud?);
+        DecodedClouds::put(key, cloud.clone());
+        Ok(CloudAsset(cloud, None))
     }
 
     fn extensions(&self) -> &[&str] {
         &["las", "laz", "ply", "bmp", "png"]
+    }
+}
+
+/// The clouds this process decoded last, by file name and content: a
+/// campaign's runs (each a fresh app) and a suite's scenarios on the same
+/// tile decode it once. The same bytes decode to the same cloud, so a hit
+/// changes nothing but the time.
+struct DecodedClouds;
+
+/// How many decoded clouds the process keeps, and at most how many points
+/// in all (a city's scans stay out of memory once the app moves on).
+const DECODED_KEPT: usize = 4;
+const DECODED_POINTS: usize = 20_000_000;
+
+type DecodedKey = (String, usize, u64);
+
+static DECODED: Mutex<Vec<(DecodedKey, Arc<PointCloud>)>> = Mutex::new(Vec::new());
+
+impl DecodedClouds {
+    fn key(name: &str, bytes: &[u8]) -> DecodedKey {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        bytes.hash(&mut h);
+        (name.to_string(), bytes.len(), h.finish())
+    }
+
+    fn get(key: &DecodedKey) -> Option<Arc<PointCloud>> {
+        let mut kept = DECODED.lock().ok()?;
+        let i = kept.iter().position(|(k, _)| k == key)?;
+        let hit = kept.remove(i);
+        let cloud = hit.1.clone();
+        kept.push(hit);
+        Some(cloud)
+    }
+
+    fn put(key: DecodedKey, cloud: Arc<PointCloud>) {
+        let Ok(mut kept) = DECODED.lock() else { return };
+        kept.retain(|(k, _)| *k != key);
+        if cloud.len() > DECODED_POINTS {
+            return;
+        }
+        while kept.len() >= DECODED_KEPT
+            || kept.iter().map(|(_, c)| c.len()).sum::<usize>() + cloud.len() > DECODED_POINTS
+        {
+            kept.remove(0);
+        }
+        kept.push((key, cloud));
     }
 }
 
