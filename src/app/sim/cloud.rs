@@ -289,7 +289,7 @@ pub struct CloudJobs {
 }
 
 /// Builds the scene from the (filtered) cloud.
-type SceneTask = Task<Result<(Scene, Arc<PointCloud>, GroundResult), SceneBuildError>>;
+type SceneTask = Task<Result<(Arc<Scene>, Arc<PointCloud>, GroundResult), SceneBuildError>>;
 /// A rover's ground grid built with its scene (`None`: not a rover).
 type GroundResult = Option<Result<Arc<bto_core::world::GroundGrid>, String>>;
 
@@ -606,13 +606,63 @@ fn request_scene(
     jobs.scene_options = Some(key);
     drop_scene(&mut planning, &mut status);
     let done = wake.on_drop();
+    let cache_key = key_for_cache(&cloud, jobs.scene_options.as_ref().expect("set above"));
     jobs.task = Some(AsyncComputeTaskPool::get().spawn(async move {
         let _done = done;
+        if let Some(hit) = BuiltScenes::get(&cache_key) {
+            return Ok(hit);
+        }
         let planning = if filters.is_empty() { cloud } else { Arc::new(filters.apply(&cloud)?) };
-        let scene = build_scene(&planning, &options)?;
+        let scene = Arc::new(build_scene(&planning, &options)?);
         let ground = ground.map(|g| g.build(&scene, &planning).map(Arc::new).map_err(|e| e.to_string()));
-        Ok((scene, planning, ground))
+        let built = (scene, planning, ground);
+        BuiltScenes::put(cache_key, built.clone());
+        Ok(built)
     }));
+}
+
+/// The scenes this process built last, by the cloud they were built from
+/// (the same decoded cloud, held here so that it stays the same) and
+/// their settings: a campaign's runs, each a fresh app, build the scene of
+/// their cloud once. Building is deterministic, so a hit changes nothing
+/// but the time.
+struct BuiltScenes;
+
+/// How many scenes the process keeps, and from clouds of at most how many
+/// points.
+const SCENES_KEPT: usize = 2;
+const SCENE_CACHE_POINTS: usize = 20_000_000;
+
+type SceneCacheKey = (Arc<PointCloud>, SceneKey);
+type BuiltScene = (Arc<Scene>, Arc<PointCloud>, GroundResult);
+
+static BUILT: Mutex<Vec<(SceneCacheKey, BuiltScene)>> = Mutex::new(Vec::new());
+
+fn key_for_cache(cloud: &Arc<PointCloud>, key: &SceneKey) -> SceneCacheKey {
+    (cloud.clone(), key.clone())
+}
+
+impl BuiltScenes {
+    fn same(a: &SceneCacheKey, b: &SceneCacheKey) -> bool {
+        Arc::ptr_eq(&a.0, &b.0) && a.1 == b.1
+    }
+
+    fn get(key: &SceneCacheKey) -> Option<BuiltScene> {
+        let kept = BUILT.lock().ok()?;
+        kept.iter().find(|(k, _)| Self::same(k, key)).map(|(_, b)| b.clone())
+    }
+
+    fn put(key: SceneCacheKey, built: BuiltScene) {
+        if key.0.len() > SCENE_CACHE_POINTS {
+            return;
+        }
+        let Ok(mut kept) = BUILT.lock() else { return };
+        kept.retain(|(k, _)| !Self::same(k, &key));
+        while kept.len() >= SCENES_KEPT {
+            kept.remove(0);
+        }
+        kept.push((key, built));
+    }
 }
 
 /// No scene is current (written only if one was, so that change detection
@@ -644,7 +694,7 @@ fn poll_scene(
             if let Some(Ok(g)) = &ground {
                 log_ground(g);
             }
-            *planning = PlanningScene { scene: Some(Arc::new(scene)), cloud: Some(cloud), ground };
+            *planning = PlanningScene { scene: Some(scene), cloud: Some(cloud), ground };
             *status = CloudStatus::Ready;
             ready.write(SceneReady);
         }
