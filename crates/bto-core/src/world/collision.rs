@@ -94,6 +94,32 @@ pub trait CollisionWorld: Send + Sync {
     }
 }
 
+/// Sphere tracing on an exact distance `distance(p)` to a world's solids:
+/// advance by (distance − safe) and report the first fraction of `a → b`
+/// within 0.1 % of the safe distance (conservative by at most that).
+/// Shared by the worlds whose distance is cheap and exact (solids, the
+/// sensed voxels); the cloud's k-d tracing bounds its queries instead.
+pub(crate) fn sphere_trace(a: &Point, b: &Point, safe: f64, distance: impl Fn(&Point) -> f64) -> Option<f64> {
+    const TOLERANCE: f64 = 1e-3;
+    const MAX_STEPS: usize = 100_000;
+    let len = (b - a).norm();
+    let tol = TOLERANCE * safe.max(1e-3);
+    let mut s = 0.0;
+    for _ in 0..MAX_STEPS {
+        let p = if len > 0.0 { a + (b - a) * (s / len) } else { *a };
+        let clear = distance(&p) - safe;
+        if clear <= tol {
+            return Some(if len > 0.0 { s / len } else { 0.0 });
+        }
+        if s >= len {
+            return None;
+        }
+        s = (s + clear).min(len);
+    }
+    // Pathological grazing: report blocked (conservative).
+    Some(s / len.max(f64::MIN_POSITIVE))
+}
+
 /// References and boxes of a world are that world.
 macro_rules! forward_collision_world {
     ($($ty:ty),*) => {$(

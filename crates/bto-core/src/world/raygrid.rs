@@ -48,10 +48,6 @@ impl RayGrid {
         Self { origin, cell, nb, blocks: vec![0; total], data: Vec::new() }
     }
 
-    pub fn cell_size(&self) -> f64 {
-        self.cell
-    }
-
     /// Bytes held (blocks and their index).
     pub fn memory(&self) -> usize {
         self.blocks.len() * 4 + self.data.len() * BLOCK

@@ -5,7 +5,7 @@
 
 use std::collections::HashMap;
 
-use super::collision::CollisionWorld;
+use super::collision::{CollisionWorld, sphere_trace};
 use crate::geom::{Aabb, Point};
 
 type Cell = [i32; 3];
@@ -20,8 +20,9 @@ const MAX_EVIDENCE: u8 = 6;
 const PASS: u8 = 1;
 /// Voxels per chunk edge: rays skip chunks without an occupied voxel.
 const CHUNK: i32 = 8;
+/// `is_free` refuses within this fraction of the safe distance beyond it,
+/// as the sphere trace does.
 const TRACE_TOLERANCE: f64 = 1e-3;
-const MAX_TRACE_STEPS: usize = 100_000;
 
 /// The sensed layer: occupied voxel cubes, kept at a safe distance.
 #[derive(Debug, Clone)]
@@ -148,11 +149,17 @@ impl SensedMap {
 
     /// The segment comes within a voxel of the cells ever occupied.
     fn ray_meets_span(&self, a: &Point, b: &Point) -> bool {
-        let Some((lo, hi)) = self.span else { return false };
+        self.span_box(self.res).is_some_and(|(min, max)| segment_meets_box(a, b, &min, &max))
+    }
+
+    /// The box of every cell ever occupied, widened by `pad` metres.
+    fn span_box(&self, pad: f64) -> Option<(Point, Point)> {
+        let (lo, hi) = self.span?;
         let r = self.res;
-        let min = Point::new(lo[0] as f64 * r, lo[1] as f64 * r, lo[2] as f64 * r) - Point::repeat(r);
-        let max = Point::new((hi[0] + 1) as f64 * r, (hi[1] + 1) as f64 * r, (hi[2] + 1) as f64 * r) + Point::repeat(r);
-        segment_meets_box(a, b, &min, &max)
+        let min = Point::new(lo[0] as f64 * r, lo[1] as f64 * r, lo[2] as f64 * r) - Point::repeat(pad);
+        let max =
+            Point::new((hi[0] + 1) as f64 * r, (hi[1] + 1) as f64 * r, (hi[2] + 1) as f64 * r) + Point::repeat(pad);
+        Some((min, max))
     }
 
     /// Distance from `p` to the nearest occupied voxel's cube, looking at
@@ -211,30 +218,12 @@ impl CollisionWorld for SensedMap {
         if self.voxels.is_empty() {
             return None;
         }
-        let (lo, hi) = self.span?;
-        let (r, pad) = (self.res, self.safe + self.res);
-        let min = Point::new(lo[0] as f64 * r, lo[1] as f64 * r, lo[2] as f64 * r) - Point::repeat(pad);
-        let max =
-            Point::new((hi[0] + 1) as f64 * r, (hi[1] + 1) as f64 * r, (hi[2] + 1) as f64 * r) + Point::repeat(pad);
+        let (min, max) = self.span_box(self.safe + self.res)?;
         if !segment_meets_box(a, b, &min, &max) {
             return None;
         }
-        let len = (b - a).norm();
-        let tol = TRACE_TOLERANCE * self.safe.max(1e-3);
         let cap = self.safe + 4.0 * self.res;
-        let mut s = 0.0;
-        for _ in 0..MAX_TRACE_STEPS {
-            let p = if len > 0.0 { a + (b - a) * (s / len) } else { *a };
-            let clear = self.distance_within(&p, cap) - self.safe;
-            if clear <= tol {
-                return Some(if len > 0.0 { s / len } else { 0.0 });
-            }
-            if s >= len {
-                return None;
-            }
-            s = (s + clear).min(len);
-        }
-        Some(s / len.max(f64::MIN_POSITIVE))
+        sphere_trace(a, b, self.safe, |p| self.distance_within(p, cap))
     }
 }
 
@@ -312,6 +301,18 @@ mod tests {
         SensedMap::new(0.5, 1.0, Aabb::new(Point::repeat(-100.0), Point::repeat(100.0)))
     }
 
+    /// Distance from `p` to the nearest occupied voxel cube, every voxel tried.
+    fn brute_distance(m: &SensedMap, p: &Point) -> f64 {
+        let half = Point::repeat(m.resolution() / 2.0);
+        m.occupied()
+            .iter()
+            .map(|c| {
+                let d = (p - c).abs() - half;
+                Point::new(d.x.max(0.0), d.y.max(0.0), d.z.max(0.0)).norm()
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
     #[test]
     fn traversal_visits_every_cell_once_in_order() {
         let (a, b) = (Point::new(0.25, 0.25, 0.25), Point::new(3.75, 1.25, 0.25));
@@ -374,15 +375,7 @@ mod tests {
         let ball = Shape::Sphere { center: Point::new(5.0, 3.0, 2.0), radius: 1.0 };
         let prior = ShapeWorld::new(vec![ball], 1.0, m.bounds());
         let both = Union(&prior, &m);
-        let voxel_distance = |p: &Point| {
-            m.occupied()
-                .iter()
-                .map(|c| {
-                    let d = (p - c).abs() - Point::repeat(0.25);
-                    Point::new(d.x.max(0.0), d.y.max(0.0), d.z.max(0.0)).norm()
-                })
-                .fold(f64::INFINITY, f64::min)
-        };
+        let voxel_distance = |p: &Point| brute_distance(&m, p);
         let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(2);
         let mut blocked = [0usize; 2];
         for _ in 0..3000 {
@@ -412,15 +405,7 @@ mod tests {
         for k in -4..=4 {
             m.integrate(&o, &Point::new(10.1, k as f64 * 0.5, 2.0), true);
         }
-        let brute = |p: &Point| {
-            m.occupied()
-                .iter()
-                .map(|c| {
-                    let d = (p - c).abs() - Point::repeat(0.25);
-                    Point::new(d.x.max(0.0), d.y.max(0.0), d.z.max(0.0)).norm()
-                })
-                .fold(f64::INFINITY, f64::min)
-        };
+        let brute = |p: &Point| brute_distance(&m, p);
         let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
         for _ in 0..300 {
             use rand::Rng;

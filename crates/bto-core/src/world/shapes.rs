@@ -2,7 +2,7 @@
 //! a scenario's `known` obstacles added to the planning map, and the
 //! analytic distance the clearance monitor measures to every obstacle.
 
-use super::collision::CollisionWorld;
+use super::collision::{CollisionWorld, sphere_trace};
 use crate::geom::{Aabb, Point};
 
 /// A solid in the local frame.
@@ -112,25 +112,27 @@ impl Motion {
             Motion::Velocity { velocity, start } => velocity * (t - start).max(0.0),
             Motion::Path { points, speed, looped, start } => {
                 let Some(first) = points.first() else { return Point::zeros() };
-                let mut pts = points.clone();
-                if *looped {
-                    pts.push(*first);
-                }
-                let total = crate::geom::path_length(&pts);
+                // The legs, and with `looped` the one back to the first point
+                // (no copy of the points: this runs every physics step).
+                let back = looped.then(|| [*points.last().expect("non-empty"), *first]);
+                let legs = || points.windows(2).map(|w| (w[0], w[1])).chain(back.map(|[a, b]| (a, b)));
+                let total: f64 = legs().map(|(a, b)| (b - a).norm()).sum();
                 if total <= 0.0 || *speed <= 0.0 {
                     return Point::zeros();
                 }
                 let mut d = speed * (t - start).max(0.0);
                 d = if *looped { d % total } else { d.min(total) };
-                for w in pts.windows(2) {
-                    let len = (w[1] - w[0]).norm();
+                let mut end = *first;
+                for (a, b) in legs() {
+                    let len = (b - a).norm();
                     if d <= len {
                         let u = if len > 0.0 { d / len } else { 0.0 };
-                        return w[0] + (w[1] - w[0]) * u - first;
+                        return a + (b - a) * u - first;
                     }
                     d -= len;
+                    end = b;
                 }
-                pts.last().expect("non-empty") - first
+                end - first
             }
         }
     }
@@ -159,11 +161,6 @@ impl MovingShape {
         self.shape.at(self.shape.center() + self.motion.offset(t))
     }
 }
-
-/// Sphere tracing stops (and reports a hit) this far outside the safe
-/// distance, as a fraction of it.
-const TRACE_TOLERANCE: f64 = 1e-3;
-const MAX_TRACE_STEPS: usize = 100_000;
 
 /// Solids kept at a safe distance: a position is free when every solid is
 /// farther than `safe`.
@@ -207,21 +204,7 @@ impl CollisionWorld for ShapeWorld {
         if !(self.bounds.contains(a) && self.bounds.contains(b)) {
             return Some(0.0);
         }
-        let len = (b - a).norm();
-        let tol = TRACE_TOLERANCE * self.safe.max(1e-3);
-        let mut s = 0.0;
-        for _ in 0..MAX_TRACE_STEPS {
-            let p = if len > 0.0 { a + (b - a) * (s / len) } else { *a };
-            let clear = self.distance(&p) - self.safe;
-            if clear <= tol {
-                return Some(if len > 0.0 { s / len } else { 0.0 });
-            }
-            if s >= len {
-                return None;
-            }
-            s = (s + clear).min(len);
-        }
-        Some(s / len.max(f64::MIN_POSITIVE))
+        sphere_trace(a, b, self.safe, |p| self.distance(p))
     }
 }
 

@@ -35,11 +35,17 @@ type VehicleQuery<'w, 's> = Query<
 >;
 
 /// Distance from the vehicle to the scenario's obstacles where they are at
-/// `t`: every one, and those the map lacks (capped). A rover measures
-/// across the band of heights that it runs into.
-fn obstacle_distances(m: &Mission, p: &Point, t: f64) -> (f64, f64) {
-    let (mut all, mut unknown) = (CLEARANCE_CAP, CLEARANCE_CAP);
-    for o in m.obstacles.iter() {
+/// `t`, capped: to the nearest one (and which it is), and to the nearest
+/// that the map lacks. A rover measures across the band of heights that it
+/// runs into.
+struct ObstacleDistances {
+    nearest: Option<(usize, f64)>,
+    unknown: f64,
+}
+
+fn obstacle_distances(m: &Mission, p: &Point, t: f64) -> ObstacleDistances {
+    let mut out = ObstacleDistances { nearest: None, unknown: CLEARANCE_CAP };
+    for (i, o) in m.obstacles.iter().enumerate() {
         let s = o.at(t);
         let d = match (&m.ground, m.kind) {
             (Some(g), VehicleKind::Rover) => {
@@ -51,13 +57,16 @@ fn obstacle_distances(m: &Mission, p: &Point, t: f64) -> (f64, f64) {
                     .fold(f64::INFINITY, f64::min)
             }
             _ => s.distance(p),
-        };
-        all = all.min(d);
+        }
+        .min(CLEARANCE_CAP);
+        if out.nearest.is_none_or(|(_, n)| d < n) {
+            out.nearest = Some((i, d));
+        }
         if !o.known {
-            unknown = unknown.min(d);
+            out.unknown = out.unknown.min(d);
         }
     }
-    (all, unknown)
+    out
 }
 
 /// After each physics step: one telemetry sample (position, velocity, the
@@ -87,8 +96,9 @@ pub fn record_telemetry(mut sim: ResMut<SimState>, vehicles: VehicleQuery) {
             (r, (position - r).norm(), air_clearance(&m.scene, &position, CLEARANCE_CAP))
         }
     };
-    let (to_obstacles, unknown_distance) = obstacle_distances(&m, &position, time);
-    let clearance = clearance.min(to_obstacles);
+    let near = obstacle_distances(&m, &position, time);
+    let unknown_distance = near.unknown;
+    let clearance = near.nearest.map_or(clearance, |(_, d)| clearance.min(d));
     let sample = TelemetrySample {
         t: time,
         position,
@@ -155,12 +165,8 @@ pub fn detect_collisions(
     }
     if last.clearance < m.body_radius {
         // Too near: a scenario obstacle by name when it is the nearest.
-        let (to_obstacles, _) = obstacle_distances(&m, &last.position, last.t);
-        let with = match m.obstacles.iter().enumerate().min_by(|a, b| {
-            let d = |o: &bto_core::world::MovingShape| o.at(last.t).distance(&last.position);
-            d(a.1).total_cmp(&d(b.1))
-        }) {
-            Some((i, _)) if to_obstacles <= last.clearance + 1e-9 => Obstacle::Scenario(i).name(&m),
+        let with = match obstacle_distances(&m, &last.position, last.t).nearest {
+            Some((i, d)) if d <= last.clearance + 1e-9 => Obstacle::Scenario(i).name(&m),
             _ => "obstacle".into(),
         };
         sim.collisions.push(Collision { t: last.t, position, kind: CollisionKind::Clearance, with });

@@ -20,7 +20,7 @@ use bto_core::vehicle::VehicleKind;
 use bto_core::vehicle::replan::{Conflict, ReplanStart, find_conflict};
 use bto_core::vehicle::{Trajectory, ground_plan};
 use bto_core::world::{CollisionWorld, SensedMap, ShapeWorld, Union};
-use bto_core::{Control, Pipeline, Point, StageName, StopReason};
+use bto_core::{Control, Pipeline, PipelineResult, Point, StageName, StopReason};
 
 use super::control::RoverBrain;
 use super::sensing::Perception;
@@ -46,11 +46,18 @@ pub struct Replanned {
 }
 
 /// Why a replan gave no trajectory; `blocked`: no path can exist (a
-/// rover's goal in another drivable component), so the run ends.
+/// rover's goal in another drivable component).
 #[derive(Debug, Clone)]
 pub struct Refused {
     pub message: String,
     pub blocked: bool,
+}
+
+impl Refused {
+    /// No path this time (another try may find one).
+    fn new(message: String) -> Self {
+        Self { message, blocked: false }
+    }
 }
 
 /// A replan under way.
@@ -256,71 +263,62 @@ fn spawn_replan(
     AsyncComputeTaskPool::get().spawn(async move {
         let t0 = Instant::now();
         let control = if capped { Control::default().with_time_budget(budget) } else { Control::default() };
-        let ms = |t0: Instant| t0.elapsed().as_secs_f64() * 1e3;
-        if flat {
-            let (trajectory, iterations) =
-                replan_rover(&m, &map, position, rover_speed.unwrap_or(0.0), &params, &control);
-            return Replanned { trajectory, iterations, ms: ms(t0) };
-        }
-        let empty = ShapeWorld::new(Vec::new(), 0.0, m.scene.world.bounds());
-        let known = m.known.as_deref().unwrap_or(&empty);
-        let world = Union(&m.scene.world, Union(known, &map));
-        let start = ReplanStart::new(&predicted, &m.limits, |a, b| world.segment_free(a, b));
-        let fail = |message: String| Err(Refused { message, blocked: false });
-        let out = match Pipeline::run(&world, start.plan_from, m.goal, &params, &control) {
-            Ok(r) => r,
-            Err(e) => {
-                let to_file = |p: &Point| m.cloud.to_file(p);
-                return Replanned { trajectory: fail(e.map_points(to_file).to_string()), iterations: 0, ms: ms(t0) };
-            }
+        let (trajectory, iterations) = if flat {
+            let speed = rover_speed.unwrap_or(0.0);
+            followed(plan_rover(&m, &map, position, &params, &control), |pts| {
+                Trajectory::from_speed(pts, m.limits, speed)
+            })
+        } else {
+            let empty = ShapeWorld::new(Vec::new(), 0.0, m.scene.world.bounds());
+            let known = m.known.as_deref().unwrap_or(&empty);
+            let world = Union(&m.scene.world, Union(known, &map));
+            let start = ReplanStart::new(&predicted, &m.limits, |a, b| world.segment_free(a, b));
+            let out = Pipeline::run(&world, start.plan_from, m.goal, &params, &control)
+                .map_err(|e| Refused::new(e.map_points(|p| m.cloud.to_file(p)).to_string()));
+            followed(out, |pts| start.trajectory(pts, m.limits))
         };
-        let iterations = out.plan.iterations;
-        let trajectory = match (out.plan.stop, out.stage(StageName::Smoothed).or(out.best())) {
-            (StopReason::Found, Some(s)) => {
-                start.trajectory(&s.points, m.limits).map_err(|e| Refused { message: e.to_string(), blocked: false })
-            }
-            (stop, _) => fail(format!("no path round the sensed obstacles: {stop:?} after {iterations} iterations")),
-        };
-        Replanned { trajectory, iterations, ms: ms(t0) }
+        Replanned { trajectory, iterations, ms: t0.elapsed().as_secs_f64() * 1e3 }
     })
+}
+
+/// The trajectory a replan's result gives (`build` times its smoothed
+/// path), and its iterations.
+fn followed(
+    out: Result<PipelineResult, Refused>,
+    build: impl FnOnce(&[Point]) -> Result<Trajectory, bto_core::vehicle::TrajectoryError>,
+) -> (Result<Trajectory, Refused>, usize) {
+    let out = match out {
+        Ok(out) => out,
+        Err(refused) => return (Err(refused), 0),
+    };
+    let iterations = out.plan.iterations;
+    let trajectory = match (out.plan.stop, out.stage(StageName::Smoothed).or(out.best())) {
+        (StopReason::Found, Some(s)) => build(&s.points).map_err(|e| Refused::new(e.to_string())),
+        (stop, _) => {
+            Err(Refused::new(format!("no path round the sensed obstacles: {stop:?} after {iterations} iterations")))
+        }
+    };
+    (trajectory, iterations)
 }
 
 /// A rover's replan: its ground grid with the sensed cells blocked, from
 /// where it is now.
-fn replan_rover(
+fn plan_rover(
     m: &Mission,
     map: &SensedMap,
     position: Point,
-    speed: f64,
     params: &bto_core::PipelineParams,
     control: &Control<'_>,
-) -> (Result<Trajectory, Refused>, usize) {
-    let Some(g) = &m.ground else {
-        return (Err(Refused { message: "the rover has no ground grid".into(), blocked: false }), 0);
-    };
+) -> Result<PipelineResult, Refused> {
+    let g = m.ground.as_ref().ok_or_else(|| Refused::new("the rover has no ground grid".into()))?;
     let h = map.resolution() / 2.0;
     let cells: Vec<usize> =
         map.occupied().iter().flat_map(|c| g.cells_in(c.x - h, c.y - h, c.x + h, c.y + h)).collect();
     let grid = g.with_obstacles(cells);
     let start = Point::new(position.x, position.y, grid.ground_at(position.x, position.y));
     let goal = Point::new(m.goal.x, m.goal.y, grid.ground_at(m.goal.x, m.goal.y));
-    let to_file = |p: &Point| m.cloud.to_file(p);
-    match ground_plan::plan_on_ground(&grid, start, goal, params, control) {
-        Ok(out) => {
-            let iterations = out.plan.iterations;
-            let t = match (out.plan.stop, out.stage(StageName::Smoothed).or(out.best())) {
-                (StopReason::Found, Some(s)) => Trajectory::from_speed(&s.points, m.limits, speed)
-                    .map_err(|e| Refused { message: e.to_string(), blocked: false }),
-                (stop, _) => Err(Refused {
-                    message: format!("no path round the sensed obstacles: {stop:?} after {iterations} iterations"),
-                    blocked: false,
-                }),
-            };
-            (t, iterations)
-        }
-        Err(e) => {
-            let blocked = matches!(e, ground_plan::GroundPlanError::Unreachable { .. });
-            (Err(Refused { message: e.map_points(to_file).to_string(), blocked }), 0)
-        }
-    }
+    ground_plan::plan_on_ground(&grid, start, goal, params, control).map_err(|e| {
+        let blocked = matches!(e, ground_plan::GroundPlanError::Unreachable { .. });
+        Refused { message: e.map_points(|p| m.cloud.to_file(p)).to_string(), blocked }
+    })
 }

@@ -40,7 +40,6 @@ pub struct Perception {
     /// This step: rays cast and returns.
     pub rays: u32,
     pub hits: u32,
-    pub total_rays: u64,
     /// The scan in progress, and whether one ended this step.
     scan: u64,
     pub scan_ended: bool,
@@ -67,7 +66,6 @@ impl Perception {
             returns: VecDeque::new(),
             rays: 0,
             hits: 0,
-            total_rays: 0,
             scan: 0,
             scan_ended: false,
             seen: vec![false; m.obstacles.len()],
@@ -108,6 +106,8 @@ pub fn scan(
         // Cast in one scoped query pipeline; noise is drawn after, in
         // firing order.
         let rays = &p.scratch;
+        // Each ray in the world (Bevy axes), from the pose of this step.
+        let dirs: Vec<Vec3> = rays.iter().map(|r| tf.rotation * sensor_to_body(&r.direction)).collect();
         // Per ray: the distance to what it hit, and which of the
         // scenario's obstacles that is (none: the static world).
         let mut hits: Vec<Option<(f32, Option<usize>)>> = Vec::with_capacity(rays.len());
@@ -119,7 +119,6 @@ pub fn scan(
             Some(g) => {
                 // The static world on the grid (in parallel on the compute
                 // pool); rapier for the scenario's obstacles.
-                let dirs: Vec<Vec3> = rays.iter().map(|r| tf.rotation * sensor_to_body(&r.direction)).collect();
                 let fixed = cast_on_grid(g, &origin_local, &dirs, params.range);
                 let only = |e: Entity| scenario_obstacle(e).is_some();
                 let filter = QueryFilter::default().exclude_rigid_body(me).exclude_sensors().predicate(&only);
@@ -144,20 +143,18 @@ pub fn scan(
             }
             None => {
                 ctx.with_query_pipeline(QueryFilter::default().exclude_rigid_body(me).exclude_sensors(), |qp| {
-                    for r in rays {
-                        let dir = tf.rotation * sensor_to_body(&r.direction);
-                        hits.push(qp.cast_ray(origin, dir, range, true).map(|(e, t)| (t, scenario_obstacle(e))));
+                    for dir in &dirs {
+                        hits.push(qp.cast_ray(origin, *dir, range, true).map(|(e, t)| (t, scenario_obstacle(e))));
                     }
                 });
             }
         }
         p.rays = rays.len() as u32;
-        p.total_rays += rays.len() as u64;
         p.hits = 0;
         let t = now as f32;
         let rover = m.kind == VehicleKind::Rover;
         for (k, hit) in hits.into_iter().enumerate() {
-            let dir = from_bevy_vec(tf.rotation * sensor_to_body(&p.scratch[k].direction));
+            let dir = from_bevy_vec(dirs[k]);
             let measured = p.lidar.measure(hit.map(|h| h.0 as f64));
             let which = hit.and_then(|h| h.1);
             let new = which.is_some_and(|i| m.obstacles.get(i).is_some_and(|o| !o.known));
