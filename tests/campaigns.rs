@@ -100,9 +100,11 @@ fn a_campaign_is_the_same_at_any_jobs_and_its_shards_merge_into_it() {
 #[test]
 fn still_air_campaign_runs_reproduce_the_single_flight_exactly() {
     let single = street("still.toml", "");
-    let campaign = street("still_campaign.toml", "\n[campaign]\nruns = 2\n");
+    let campaign = street("still_campaign.toml", "\n[campaign]\nruns = 3\n");
     let (_, s) = headless(&[single.to_str().unwrap()]);
-    let (code, c) = headless(&[campaign.to_str().unwrap()]);
+    // One job: runs 2 and 3 fly in the app that flew run 1 (reset, its
+    // colliders and plan reused), and still match a fresh app's flight.
+    let (code, c) = headless(&[campaign.to_str().unwrap(), "--jobs", "1"]);
     assert_eq!(code, Some(0), "{c}");
     let one = &s["scenarios"][0];
     for r in c["scenarios"][0]["runs"].as_array().unwrap() {
@@ -110,7 +112,7 @@ fn still_air_campaign_runs_reproduce_the_single_flight_exactly() {
             assert_eq!(r[k], one[k], "{k}");
         }
     }
-    assert_eq!(c["scenarios"][0]["reason"], "2/2 = 100 % of the runs met [expect]");
+    assert_eq!(c["scenarios"][0]["reason"], "3/3 = 100 % of the runs met [expect]");
 }
 
 #[test]

@@ -75,6 +75,7 @@ pub fn run_scenario(path: &Path, opts: &RunOptions, csv_name: &str) -> ScenarioR
 /// from stream `run` of the scenario's seed (with a sweep, run `run` is
 /// stream `run mod runs` at value `run div runs`); with `replan_each_run`,
 /// planned with seed `params.seed + run`. `runs`: the runs per value.
+/// (In a fresh app; a job that runs many uses a [`Runner`].)
 pub fn run_campaign_run(
     scenario: &Scenario,
     path: &Path,
@@ -83,14 +84,76 @@ pub fn run_campaign_run(
     run: u64,
     runs: u64,
 ) -> ScenarioReport {
-    match campaign_setup(scenario, run, runs) {
-        Ok((s, campaign, drawn)) => {
-            let mut r = run_with(&s, path, opts, csv_name, campaign);
-            r.drawn = drawn;
-            r
+    Runner::default().campaign_run(scenario, path, opts, csv_name, run, runs)
+}
+
+/// One job's app, kept from one run of a campaign to the next: a run whose
+/// plan the previous one already made starts its simulation in that app
+/// (a fresh physics world, the same static colliders, the same plan)
+/// instead of building an app, a scene and a plan again. The results are
+/// those of a fresh app (tested: any `--jobs` gives the same campaign).
+#[derive(Default)]
+pub struct Runner {
+    kept: Option<(PathBuf, App)>,
+}
+
+impl Runner {
+    /// [`run_campaign_run`] in this job's app.
+    pub fn campaign_run(
+        &mut self,
+        scenario: &Scenario,
+        path: &Path,
+        opts: &RunOptions,
+        csv_name: &str,
+        run: u64,
+        runs: u64,
+    ) -> ScenarioReport {
+        match campaign_setup(scenario, run, runs) {
+            Ok((s, campaign, drawn)) => {
+                let mut r = self.run_with(&s, path, opts, csv_name, campaign);
+                r.drawn = drawn;
+                r
+            }
+            Err(e) => ScenarioReport::new(path).error(e.to_string(), Instant::now()),
         }
-        Err(e) => ScenarioReport::new(path).error(e.to_string(), Instant::now()),
     }
+
+    fn run_with(
+        &mut self,
+        scenario: &Scenario,
+        path: &Path,
+        opts: &RunOptions,
+        csv_name: &str,
+        run: CampaignRun,
+    ) -> ScenarioReport {
+        let t0 = Instant::now();
+        let kept = self.kept.take().filter(|(p, _)| p == path);
+        if let Some(mut app) = kept.and_then(|(_, app)| reusable(app, scenario)) {
+            let r = report_for(scenario, path);
+            app.insert_resource(run);
+            if *app.world().resource::<Scenario>() != *scenario {
+                app.insert_resource(scenario.clone());
+            }
+            app.world_mut().resource_mut::<crate::app::sim::verdict::Verdict>().0 = None;
+            app.world_mut().write_message(crate::app::sim::vehicle::SimulateRequest);
+            let mut r = drive(&mut app, scenario, csv_name, r, opts, t0);
+            r.wall_time_s = t0.elapsed().as_secs_f64();
+            if r.outcome != Outcome::Error {
+                self.kept = Some((path.to_path_buf(), app));
+            }
+            return r;
+        }
+        run_with_app(scenario, path, opts, csv_name, run, |app| self.kept = Some((path.to_path_buf(), app)))
+    }
+}
+
+/// `app` when its finished plan is the one `scenario` would make (only
+/// the simulation's settings differ: wind, noise, variation, the run).
+fn reusable(app: App, scenario: &Scenario) -> Option<App> {
+    let plan = app.world().resource::<PlanState>();
+    let outcome = plan.outcome.as_ref().filter(|_| plan.status == crate::app::sim::planning::PlanStatus::Done)?;
+    let fresh = !crate::app::sim::editor::invalidation(&outcome.scenario, scenario).plan;
+    fresh.then_some(app)
 }
 
 /// What run `run` of a campaign flies: the scenario at its sweep value
@@ -134,26 +197,53 @@ pub fn run_loaded(scenario: &Scenario, path: &Path, opts: &RunOptions, csv_name:
 }
 
 fn run_with(scenario: &Scenario, path: &Path, opts: &RunOptions, csv_name: &str, run: CampaignRun) -> ScenarioReport {
-    let t0 = Instant::now();
-    let report = ScenarioReport::new(path);
-    if let Some(missing) = scenario.cloud_files().into_iter().find(|c| !c.is_file()) {
-        let what = if missing.is_dir() { "is a folder, not a cloud file" } else { "no such file" };
-        return report.error(format!("{}: cloud {}: {what}", path.display(), missing.display()), t0);
-    }
-    if let Some(m) = scenario.mission.as_ref().filter(|m| !m.is_file()) {
-        return report.error(format!("{}: mission {}: no such file", path.display(), m.display()), t0);
-    }
-    let mut report = report;
+    run_with_app(scenario, path, opts, csv_name, run, drop)
+}
+
+/// The report of `scenario` before it runs: what it expects.
+fn report_for(scenario: &Scenario, path: &Path) -> ScenarioReport {
+    let mut report = ScenarioReport::new(path);
     report.seed = scenario.params.seed;
     report.vehicle = scenario.vehicle.kind.name().to_string();
     report.expected = match scenario.expect.outcome {
         ExpectOutcome::Pass => "pass".into(),
         ExpectOutcome::Fail => format!("fail {}", scenario.expect.reason.as_str()).trim().to_string(),
     };
+    report
+}
+
+/// Run `scenario` in a new app, then hand the app to `keep` (unless the
+/// run ended in an error).
+fn run_with_app(
+    scenario: &Scenario,
+    path: &Path,
+    opts: &RunOptions,
+    csv_name: &str,
+    run: CampaignRun,
+    keep: impl FnOnce(App),
+) -> ScenarioReport {
+    let t0 = Instant::now();
+    if let Some(missing) = scenario.cloud_files().into_iter().find(|c| !c.is_file()) {
+        let what = if missing.is_dir() { "is a folder, not a cloud file" } else { "no such file" };
+        let msg = format!("{}: cloud {}: {what}", path.display(), missing.display());
+        return ScenarioReport::new(path).error(msg, t0);
+    }
+    if let Some(m) = scenario.mission.as_ref().filter(|m| !m.is_file()) {
+        return ScenarioReport::new(path)
+            .error(format!("{}: mission {}: no such file", path.display(), m.display()), t0);
+    }
+    let report = report_for(scenario, path);
     let mut r = if scenario.is_map2d() {
         run_map2d(scenario, report, t0)
     } else {
-        run_app(scenario, csv_name, report, opts, t0, run)
+        let mut app =
+            build_app(scenario.clone(), &opts.asset_root, AppMode::Headless { steps_per_update: STEPS_PER_UPDATE });
+        app.insert_resource(run);
+        let r = drive(&mut app, scenario, csv_name, report, opts, t0);
+        if r.outcome != Outcome::Error {
+            keep(app);
+        }
+        r
     };
     r.wall_time_s = t0.elapsed().as_secs_f64();
     r
@@ -188,17 +278,14 @@ fn run_map2d(scenario: &Scenario, mut r: ScenarioReport, t0: Instant) -> Scenari
 }
 
 /// Run the app until its [`Verdict`] is written.
-fn run_app(
+fn drive(
+    app: &mut App,
     scenario: &Scenario,
     csv_name: &str,
     mut r: ScenarioReport,
     opts: &RunOptions,
     t0: Instant,
-    run: CampaignRun,
 ) -> ScenarioReport {
-    let mut app =
-        build_app(scenario.clone(), &opts.asset_root, AppMode::Headless { steps_per_update: STEPS_PER_UPDATE });
-    app.insert_resource(run);
     let wake = app.world().resource::<TaskWake>().clone();
     let mut sim_started: Option<Instant> = None;
     let verdict = loop {

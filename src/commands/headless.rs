@@ -11,7 +11,7 @@ use std::time::Duration;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 
-use crate::app::headless::{Outcome, RunOptions, run_campaign_run, run_scenario, telemetry_file_names};
+use crate::app::headless::{Outcome, RunOptions, Runner, run_scenario, telemetry_file_names};
 use crate::cli::{CliError, HeadlessArgs, MergeArgs};
 use crate::mission::scenario::Scenario;
 use crate::report::campaign::{RunRow, campaign_entry};
@@ -134,6 +134,8 @@ pub fn run_all(
     std::thread::scope(|s| {
         for _ in 0..jobs.clamp(1, work.len().max(1)) {
             s.spawn(|| {
+                // The job's app, reused from run to run of a campaign.
+                let mut runner = Runner::default();
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(w) = work.get(i) else { break };
@@ -142,7 +144,7 @@ pub fn run_all(
                         (Some(run), Ok(sc)) => {
                             let csv = names[w.path].replace(".csv", &format!("-run{run}.csv"));
                             let per_value = runs_per_value(sc, runs) as u64;
-                            let r = run_campaign_run(sc, path, opts, &csv, run, per_value);
+                            let r = runner.campaign_run(sc, path, opts, &csv, run, per_value);
                             bar.suspend(|| eprintln!("  run {run}: {}", summary_line(&r)));
                             r
                         }

@@ -51,6 +51,12 @@ pub fn invalidation(old: &Scenario, new: &Scenario) -> Invalidation {
         s.obstacles.retain(|o| o.known);
         s.sensor = None;
         s.replan = Default::default();
+        // Wind, estimation noise, vehicle variation and the campaign act
+        // during the simulation only (the nominal vehicle plans).
+        s.wind = None;
+        s.estimation = None;
+        s.vary.clear();
+        s.campaign = None;
         s
     };
     Invalidation { cloud, scene, plan: scene || planning_part(old) != planning_part(new) }
@@ -540,6 +546,21 @@ mod tests {
         assert_eq!(h.len(), 4);
         assert_eq!(h.iter().map(|v| v[0]).collect::<Vec<_>>(), vec![1.0, 3.0, 5.0, 7.0]);
         assert_eq!(h.iter().map(|v| v[1].round()).collect::<Vec<_>>(), vec![0.0, 90.0, 180.0, 270.0]);
+    }
+
+    #[test]
+    fn wind_noise_variation_and_campaigns_leave_the_plan_valid() {
+        let old = Scenario::default_delft();
+        let mut new = old.clone();
+        new.wind = Some(Default::default());
+        new.estimation = Some(Default::default());
+        new.campaign = Some(Default::default());
+        new.vary.insert("quadrotor.mass".into(), bto_core::vehicle::vary::Distribution::Uniform([1.0, 2.0]));
+        let inv = invalidation(&old, &new);
+        assert!(!inv.scene && !inv.plan);
+        // Another planner seed is another plan.
+        new.params.seed += 1;
+        assert!(invalidation(&old, &new).plan);
     }
 
     #[test]

@@ -4,6 +4,7 @@
 //! corridor around the path so that it stays small on city-sized clouds.
 
 use std::collections::HashSet;
+use std::sync::Arc;
 
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
@@ -45,16 +46,93 @@ impl Corridor {
     }
 }
 
-/// Spawns the obstacle colliders; with a sensor that casts on a grid,
-/// returns the same world as a [`RayGrid`].
-pub fn spawn_obstacles(commands: &mut Commands, m: &Mission) -> Option<RayGrid> {
-    let corridor = Corridor::new(m);
-    let extent = spawn_terrain(commands, m);
-    let boxes = spawn_buildings(commands, m, &corridor);
-    let voxels = spawn_voxels(commands, m, &corridor);
-    info!("physics world: terrain heightfield, {} building boxes, {} voxels", boxes.len(), voxels.1.len());
+/// What the static colliders of a mission depend on: its scene, cloud and
+/// ground (the very ones), the vehicle kind and the rover's heights (which
+/// voxels it can touch), and the path the corridor follows.
+#[derive(Debug, Clone, PartialEq)]
+struct ColliderKey {
+    scene: usize,
+    cloud: usize,
+    ground: Option<usize>,
+    kind: VehicleKind,
+    rover_heights: [u64; 2],
+    path: Vec<[u64; 3]>,
+}
+
+impl ColliderKey {
+    fn of(m: &Mission) -> Self {
+        let r = &m.vehicle.rover;
+        Self {
+            scene: std::sync::Arc::as_ptr(&m.scene) as usize,
+            cloud: std::sync::Arc::as_ptr(&m.cloud) as usize,
+            ground: m.ground.as_ref().map(|g| std::sync::Arc::as_ptr(g) as usize),
+            kind: m.kind,
+            rover_heights: [r.climb_height().to_bits(), r.height.to_bits()],
+            path: m.trajectory.points().iter().map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]).collect(),
+        }
+    }
+}
+
+/// One static collider as spawned.
+#[derive(Clone)]
+struct StaticCollider {
+    what: Obstacle,
+    collider: Collider,
+    transform: Transform,
+    friction: Option<Friction>,
+}
+
+/// The static world of the last mission, kept for the next one with the
+/// same key (a campaign's runs, a re-simulation in the window): its
+/// colliders (shapes are shared, so a copy costs nothing) and its LiDAR
+/// grid. Building them took a quarter of a campaign run's time.
+#[derive(Resource, Default)]
+pub struct StaticWorld {
+    built: Option<Built>,
+}
+
+struct Built {
+    key: ColliderKey,
+    colliders: Vec<StaticCollider>,
+    extent: [f64; 4],
+    boxes: Vec<[f64; 6]>,
+    voxels: (f32, Vec<IVec3>),
+    grid: Option<Arc<RayGrid>>,
+}
+
+/// Spawns the obstacle colliders (built, or the cache's when the mission
+/// has the same key); with a sensor that casts on a grid, returns the same
+/// world as a [`RayGrid`].
+pub fn spawn_obstacles(commands: &mut Commands, cache: &mut StaticWorld, m: &Mission) -> Option<Arc<RayGrid>> {
+    let key = ColliderKey::of(m);
+    let built = match cache.built.take() {
+        Some(b) if b.key == key => b,
+        _ => build(m, key),
+    };
+    for c in &built.colliders {
+        let mut e = commands.spawn((SimEntity, c.what, c.collider.clone(), c.transform));
+        if let Some(f) = c.friction {
+            e.insert(f);
+        }
+    }
+    let built = cache.built.insert(built);
     m.sensor.filter(|s| s.cast == CastMode::Grid)?;
-    Some(ray_grid(m, extent, &boxes, &voxels))
+    let grid = match &built.grid {
+        Some(g) => g.clone(),
+        None => Arc::new(ray_grid(m, built.extent, &built.boxes, &built.voxels)),
+    };
+    built.grid = Some(grid.clone());
+    Some(grid)
+}
+
+fn build(m: &Mission, key: ColliderKey) -> Built {
+    let corridor = Corridor::new(m);
+    let mut colliders = Vec::new();
+    let extent = terrain(&mut colliders, m);
+    let boxes = buildings(&mut colliders, m, &corridor);
+    let voxels = voxels(&mut colliders, m, &corridor);
+    info!("physics world: terrain heightfield, {} building boxes, {} voxels", boxes.len(), voxels.1.len());
+    Built { key, colliders, extent, boxes, voxels, grid: None }
 }
 
 /// The LiDAR's static world: the heightfield's ground, the building boxes
@@ -104,7 +182,7 @@ fn ground_at(m: &Mission, x: f64, y: f64) -> f64 {
 
 /// The heightfield over the path's box plus two corridor widths; returns
 /// that box `[x0, y0, x1, y1]`.
-fn spawn_terrain(commands: &mut Commands, m: &Mission) -> [f64; 4] {
+fn terrain(out: &mut Vec<StaticCollider>, m: &Mission) -> [f64; 4] {
     let s = &m.scene.surface;
     let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
     for p in m.trajectory.points() {
@@ -135,20 +213,19 @@ fn spawn_terrain(commands: &mut Commands, m: &Mission) -> [f64; 4] {
     }
     let (w, h) = ((cols - 1) as f64 * d, (rows - 1) as f64 * d);
     let centre = to_bevy(&bto_core::Point::new(x0 + w / 2.0, y1 - h / 2.0, 0.0));
-    commands.spawn((
-        SimEntity,
-        Obstacle::Terrain,
-        Collider::heightfield(heights, rows, cols, Vec3::new(w as f32, 1.0, h as f32)),
-        Transform::from_translation(centre),
-        Friction::coefficient(0.9),
-    ));
+    out.push(StaticCollider {
+        what: Obstacle::Terrain,
+        collider: Collider::heightfield(heights, rows, cols, Vec3::new(w as f32, 1.0, h as f32)),
+        transform: Transform::from_translation(centre),
+        friction: Some(Friction::coefficient(0.9)),
+    });
     [x0, y1 - h, x0 + w, y1]
 }
 
 /// Roof cells as boxes from the ground to the roof, merged along x where
 /// neighbouring roofs differ by less than 0.3 m; returns the boxes
 /// `[x0, x1, y0, y1, z0, z1]` (local frame).
-fn spawn_buildings(commands: &mut Commands, m: &Mission, corridor: &Corridor) -> Vec<[f64; 6]> {
+fn buildings(out: &mut Vec<StaticCollider>, m: &Mission, corridor: &Corridor) -> Vec<[f64; 6]> {
     let mut boxes = Vec::new();
     if m.scene.world.mode() != ObstacleMode::Solid {
         return boxes;
@@ -189,7 +266,12 @@ fn spawn_buildings(commands: &mut Commands, m: &Mission, corridor: &Corridor) ->
         }
     }
     if !shapes.is_empty() {
-        commands.spawn((SimEntity, Obstacle::Buildings, Collider::compound(shapes), Transform::default()));
+        out.push(StaticCollider {
+            what: Obstacle::Buildings,
+            collider: Collider::compound(shapes),
+            transform: Transform::default(),
+            friction: None,
+        });
     }
     boxes
 }
@@ -198,7 +280,7 @@ fn spawn_buildings(commands: &mut Commands, m: &Mission, corridor: &Corridor) ->
 /// climbs and below a metre over its height; its ground returns never, as
 /// in its ground grid) as voxels of about the point spacing; returns their
 /// size and cells (Bevy axes).
-fn spawn_voxels(commands: &mut Commands, m: &Mission, corridor: &Corridor) -> (f32, Vec<IVec3>) {
+fn voxels(out: &mut Vec<StaticCollider>, m: &Mission, corridor: &Corridor) -> (f32, Vec<IVec3>) {
     use bto_core::world::terrain::{Role, roles};
     // A rover touches nothing higher than a metre over its own height
     // (roofs and crowns above stay out of its wheels' ray casts).
@@ -235,12 +317,12 @@ fn spawn_voxels(commands: &mut Commands, m: &Mission, corridor: &Corridor) -> (f
         if cells.len() <= MAX_VOXELS {
             let mut coords: Vec<IVec3> = cells.into_iter().collect();
             coords.sort_by_key(|c| (c.x, c.y, c.z)); // deterministic order
-            commands.spawn((
-                SimEntity,
-                Obstacle::Points,
-                Collider::voxels(Vec3::splat(size), &coords),
-                Transform::default(),
-            ));
+            out.push(StaticCollider {
+                what: Obstacle::Points,
+                collider: Collider::voxels(Vec3::splat(size), &coords),
+                transform: Transform::default(),
+                friction: None,
+            });
             return (size, coords);
         }
         size *= 1.4;

@@ -14,7 +14,7 @@ use bto_core::vehicle::{
 };
 use bto_core::{Point, StageName};
 
-use super::colliders::spawn_obstacles;
+use super::colliders::{StaticWorld, spawn_obstacles};
 use super::obstacles::spawn_scenario_obstacles;
 use super::replanning::Replanner;
 use super::sensing::Perception;
@@ -107,7 +107,9 @@ pub fn start_or_reset(
     scenario: Res<Scenario>,
     run: Res<CampaignRun>,
     mut sim: ResMut<SimState>,
+    mut world: ResMut<StaticWorld>,
     old: Query<Entity, With<SimEntity>>,
+    physics: Query<(Entity, &RapierContextSimulation)>,
 ) {
     let start = requests.read().count() > 0;
     let reset = resets.read().count() > 0;
@@ -117,6 +119,7 @@ pub fn start_or_reset(
     for e in &old {
         commands.entity(e).despawn();
     }
+    fresh_physics(&mut commands, &physics);
     *sim = SimState { plan: plan.outcome.clone(), ..Default::default() };
     if !start {
         return;
@@ -124,7 +127,7 @@ pub fn start_or_reset(
     match mission(&plan, &scenario, &run) {
         Ok(m) => {
             let m = Arc::new(m);
-            let grid = spawn_obstacles(&mut commands, &m);
+            let grid = spawn_obstacles(&mut commands, &mut world, &m);
             spawn_scenario_obstacles(&mut commands, &m);
             let body = spawn_vehicle(&mut commands, &m);
             if let (Some(body), Some(p)) = (body, Perception::new(&m, grid)) {
@@ -145,6 +148,24 @@ pub fn start_or_reset(
             warn!("cannot simulate: {e}");
             sim.status = SimStatus::Failed(e);
         }
+    }
+}
+
+/// Every simulation starts in an empty physics world, as if the app were
+/// new: rapier's sets, broad and narrow phase and islands replaced (with
+/// the same integration parameters), so that no earlier run's handles or
+/// pair order can change this one's results.
+fn fresh_physics(commands: &mut Commands, physics: &Query<(Entity, &RapierContextSimulation)>) {
+    for (e, old) in physics {
+        let mut fresh = RapierContextSimulation::default();
+        fresh.integration_parameters = old.integration_parameters;
+        commands.entity(e).insert((
+            fresh,
+            RapierContextColliders::default(),
+            RapierRigidBodySet::default(),
+            RapierContextJoints::default(),
+            SimulationToRenderTime::default(),
+        ));
     }
 }
 

@@ -44,7 +44,10 @@ impl Plugin for VehiclePlugin {
         let dt = 1.0 / PHYSICS_HZ;
         app.insert_resource(Time::<Fixed>::from_hz(PHYSICS_HZ))
             .insert_resource(TimestepMode::Fixed { dt: dt as f32, substeps: 1 })
-            .add_plugins(RapierPhysicsPlugin::<NoUserData>::default().in_fixed_schedule());
+            .add_plugins(
+                RapierPhysicsPlugin::<NoUserData>::default().in_fixed_schedule().with_default_system_setup(false),
+            );
+        physics_systems(app);
         // bevy_rapier 0.36 inserts these message buffers without registering
         // them, so nothing would ever clear them: register them here.
         app.add_message::<CollisionEvent>().add_message::<ContactForceEvent>();
@@ -52,6 +55,7 @@ impl Plugin for VehiclePlugin {
             .add_message::<ResetSimulation>()
             .init_resource::<SimState>()
             .init_resource::<CampaignRun>()
+            .init_resource::<colliders::StaticWorld>()
             .init_resource::<replanning::ReplanWait>()
             .configure_sets(
                 FixedUpdate,
@@ -81,4 +85,33 @@ impl Plugin for VehiclePlugin {
                 ),
             );
     }
+}
+
+/// bevy_rapier's systems, only those this simulation needs. Its default
+/// set-up runs 19 systems and 10 command sync points in every fixed step
+/// (character controllers, joints, multiple contexts, collider edits,
+/// impulses, mass read-back, colliding-entity lists), which alone cost a
+/// quadrotor step about as much as rapier's own step and the controller
+/// together. Bodies and colliders are spawned (and despawned) only in
+/// `Update`, so they enter rapier once per frame, after `PostUpdate`'s
+/// transform propagation; a step then syncs transforms, forces and
+/// kinematic positions, steps, and writes the poses back.
+fn physics_systems(app: &mut App) {
+    use bevy::transform::systems::{propagate_parent_transforms, sync_simple_transforms};
+    use bevy_rapier3d::plugin::systems as rapier;
+    app.add_systems(
+        PostUpdate,
+        (rapier::init_rigid_bodies, rapier::init_colliders).chain().after(bevy::transform::TransformSystems::Propagate),
+    )
+    .configure_sets(FixedUpdate, (PhysicsSet::SyncBackend, PhysicsSet::StepSimulation, PhysicsSet::Writeback).chain())
+    .add_systems(
+        FixedUpdate,
+        (
+            (sync_simple_transforms, propagate_parent_transforms, rapier::apply_rigid_body_user_changes)
+                .chain()
+                .in_set(PhysicsSet::SyncBackend),
+            rapier::step_simulation::<NoUserData>.in_set(PhysicsSet::StepSimulation),
+            rapier::writeback_rigid_bodies.in_set(PhysicsSet::Writeback),
+        ),
+    );
 }

@@ -46,13 +46,13 @@ pub struct Perception {
     /// Which of the scenario's obstacles a ray has hit.
     pub seen: Vec<bool>,
     scratch: Vec<Ray>,
-    grid: Option<RayGrid>,
+    grid: Option<std::sync::Arc<RayGrid>>,
 }
 
 impl Perception {
     /// `grid`: the static world to march rays through (else rapier casts
     /// against every collider).
-    pub fn new(m: &Mission, grid: Option<RayGrid>) -> Option<Self> {
+    pub fn new(m: &Mission, grid: Option<std::sync::Arc<RayGrid>>) -> Option<Self> {
         let p = m.sensor?;
         let safe = match m.kind {
             VehicleKind::Rover => m.vehicle.rover.half_width() + bto_core::vehicle::ROVER_TRACKING_MARGIN,
