@@ -21,7 +21,7 @@ use crate::mission::scenario::{ExpectOutcome, FailReason, Scenario};
 use crate::report::scenario::{PlanningReport, ScenarioReport};
 
 /// Physics steps per `App::update` in headless runs.
-pub const STEPS_PER_UPDATE: u32 = 48;
+pub const STEPS_PER_UPDATE: u32 = 240;
 
 /// The longest the runner waits between frames for a background task.
 const IDLE_WAIT: Duration = Duration::from_millis(10);

@@ -6,6 +6,7 @@
 //! [`VisualPlugins`] adds rendering, camera, UI and screenshots on top.
 //! The frame's sets are in [`sets`], the ENU ↔ Bevy conversion in [`frame`].
 
+pub mod fixed_loop;
 pub mod frame;
 pub mod headless;
 pub mod sets;
@@ -116,7 +117,15 @@ pub fn build_app_with(
         AppMode::Headless { steps_per_update } => {
             app.add_plugins((MinimalPlugins, TransformPlugin, assets));
             app.add_plugins(HeadlessPlugins);
-            app.insert_resource(bevy::time::TimeUpdateStrategy::FixedTimesteps(steps_per_update.max(1)));
+            let steps = steps_per_update.max(1);
+            app.insert_resource(bevy::time::TimeUpdateStrategy::FixedTimesteps(steps));
+            // Virtual time may advance by all of them at once (it is
+            // clamped to a quarter of a second by default).
+            let frame = std::time::Duration::from_secs_f64(steps as f64 / sim::vehicle::PHYSICS_HZ);
+            let mut virt = app.world_mut().resource_mut::<Time<Virtual>>();
+            let max = virt.max_delta().max(frame);
+            virt.set_max_delta(max);
+            fixed_loop::install(&mut app);
             // Every schedule on this thread: a headless run steps small
             // schedules thousands of times a second, where waking worker
             // threads for each costs more than the systems themselves (and

@@ -80,6 +80,23 @@ impl KdIndex {
             .collect()
     }
 
+    /// Every point within `radius` of `p` (in no order), widened as
+    /// [`KdIndex::knn_distances_within`] widens its bound: a point the
+    /// bounded queries would find is never missed.
+    pub fn points_within(&self, p: &Point, radius: f64) -> Vec<[f32; 3]> {
+        let r = radius.max(0.0) * (1.0 + 1e-6) + 1e-9;
+        self.tree
+            .query(&Self::q(p))
+            .within::<SquaredEuclidean<f32>>((r * r) as f32)
+            .unsorted()
+            .with_points()
+            .without_distances()
+            .execute()
+            .into_iter()
+            .map(|n| n.point)
+            .collect()
+    }
+
     /// Distances to the `k` nearest points, ascending.
     pub fn knn_distances(&self, p: &[f32; 3], k: usize) -> Vec<f64> {
         self.knn_distances_within(p, k, f64::INFINITY)

@@ -37,6 +37,19 @@ pub enum VehicleSet {
     Sense,
 }
 
+/// The systems that only some missions need: each group runs only while
+/// its entities exist (a condition per group, checked once per step, costs
+/// less than running its systems to find nothing to do).
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub enum Optional {
+    /// The rover's steering and wheels.
+    Rover,
+    /// The LiDAR and replanning.
+    Sensor,
+    /// Kinematic obstacles.
+    Moving,
+}
+
 pub struct VehiclePlugin;
 
 impl Plugin for VehiclePlugin {
@@ -63,22 +76,29 @@ impl Plugin for VehiclePlugin {
                     VehicleSet::Control.before(PhysicsSet::SyncBackend),
                     VehicleSet::Drive.after(PhysicsSet::SyncBackend).before(PhysicsSet::StepSimulation),
                     VehicleSet::Sense.after(PhysicsSet::Writeback),
+                    Optional::Rover.run_if(any_with_component::<control::RoverBrain>),
+                    Optional::Sensor.run_if(any_with_component::<sensing::Perception>),
+                    Optional::Moving.run_if(any_with_component::<obstacles::MovingObstacle>),
                 ),
             )
             .add_systems(Update, (control::auto_simulate, control::start_or_reset).chain().in_set(SimSystems::Simulate))
             .add_systems(
                 FixedUpdate,
                 (
-                    (control::quad_control, control::rover_steer, obstacles::move_obstacles)
+                    (
+                        control::quad_control,
+                        control::rover_steer.in_set(Optional::Rover),
+                        obstacles::move_obstacles.in_set(Optional::Moving),
+                    )
                         .chain()
                         .in_set(VehicleSet::Control),
-                    control::rover_wheels.in_set(VehicleSet::Drive),
+                    control::rover_wheels.in_set(VehicleSet::Drive).in_set(Optional::Rover),
                     (
-                        sensing::scan,
+                        sensing::scan.in_set(Optional::Sensor),
                         monitor::record_telemetry,
                         monitor::detect_collisions,
                         monitor::check_end,
-                        replanning::replan,
+                        replanning::replan.in_set(Optional::Sensor),
                     )
                         .chain()
                         .in_set(VehicleSet::Sense),
@@ -94,10 +114,13 @@ impl Plugin for VehiclePlugin {
 /// quadrotor step about as much as rapier's own step and the controller
 /// together. Bodies and colliders are spawned (and despawned) only in
 /// `Update`, so they enter rapier once per frame, after `PostUpdate`'s
-/// transform propagation; a step then syncs transforms, forces and
-/// kinematic positions, steps, and writes the poses back.
+/// transform propagation; a step then syncs forces and kinematic targets,
+/// steps, and writes the poses back. No transforms propagate inside the
+/// fixed step (bevy_rapier's default runs both of Bevy's propagation
+/// systems there, the parallel one on the task pool, a fifth of an empty
+/// step): rapier's poses are the truth for bodies, and moving obstacles
+/// set their global transform themselves.
 fn physics_systems(app: &mut App) {
-    use bevy::transform::systems::{propagate_parent_transforms, sync_simple_transforms};
     use bevy_rapier3d::plugin::systems as rapier;
     app.add_systems(
         PostUpdate,
@@ -107,9 +130,7 @@ fn physics_systems(app: &mut App) {
     .add_systems(
         FixedUpdate,
         (
-            (sync_simple_transforms, propagate_parent_transforms, rapier::apply_rigid_body_user_changes)
-                .chain()
-                .in_set(PhysicsSet::SyncBackend),
+            rapier::apply_rigid_body_user_changes.in_set(PhysicsSet::SyncBackend),
             rapier::step_simulation::<NoUserData>.in_set(PhysicsSet::StepSimulation),
             rapier::writeback_rigid_bodies.in_set(PhysicsSet::Writeback),
         ),

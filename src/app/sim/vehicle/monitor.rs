@@ -7,7 +7,8 @@ use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
 
 use bto_core::Point;
-use bto_core::vehicle::{VehicleKind, air_clearance};
+use bto_core::vehicle::VehicleKind;
+use bto_core::vehicle::clearance::air_clearance_near;
 
 use super::control::{QuadBrain, RoverBrain};
 use super::sensing::Perception;
@@ -93,7 +94,8 @@ pub fn record_telemetry(mut sim: ResMut<SimState>, vehicles: VehicleQuery) {
         }
         _ => {
             let r = sim.course.as_ref().map_or_else(|| m.trajectory.sample(time), |c| c.sample(time)).position;
-            (r, (position - r).norm(), air_clearance(&m.scene, &position, CLEARANCE_CAP))
+            let clearance = air_clearance_near(&m.scene, &mut sim.near, &position, CLEARANCE_CAP);
+            (r, (position - r).norm(), clearance)
         }
     };
     let near = obstacle_distances(&m, &position, time);

@@ -41,15 +41,18 @@ pub fn spawn_scenario_obstacles(commands: &mut Commands, m: &Mission) {
 
 /// Before each physics step: every moving obstacle to where it is at the
 /// end of the step (rapier moves kinematic bodies there during the step).
-pub fn move_obstacles(sim: Res<SimState>, mut q: Query<(&MovingObstacle, &mut Transform)>) {
+/// Its global transform too: the fixed step propagates no transforms
+/// (obstacles have no parents), and rapier reads kinematic targets from it.
+pub fn move_obstacles(sim: Res<SimState>, mut q: Query<(&MovingObstacle, &mut Transform, &mut GlobalTransform)>) {
     if sim.status != SimStatus::Running {
         return;
     }
     let Some(m) = &sim.mission else { return };
     let t = sim.time() + 1.0 / PHYSICS_HZ;
-    for (o, mut tf) in &mut q {
+    for (o, mut tf, mut global) in &mut q {
         if let Some(ob) = m.obstacles.get(o.0) {
             tf.translation = to_bevy(&ob.at(t).center());
+            *global = GlobalTransform::from(*tf);
         }
     }
 }

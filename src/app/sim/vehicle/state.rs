@@ -165,6 +165,8 @@ pub struct SimState {
     pub replans: Vec<ReplanEvent>,
     /// Why the run ended blocked.
     pub blocked: Option<String>,
+    /// The cloud points near the vehicle, for the clearance monitor.
+    pub near: bto_core::vehicle::clearance::NearPoints,
 }
 
 impl SimState {
