@@ -246,7 +246,6 @@ fn spawn_vehicle(commands: &mut Commands, m: &Mission) -> Option<Entity> {
                 Transform::from_translation(to_bevy(&start.position)).with_rotation(rot),
                 Visibility::default(),
                 Velocity::zero(),
-                ExternalForce::default(),
                 Collider::cuboid(r, 0.06, r),
                 ColliderMassProperties::MassProperties(MassProperties {
                     local_center_of_mass: Vec3::ZERO,
@@ -309,12 +308,19 @@ pub fn quad_state(t: &Transform, v: &Velocity) -> QuadState {
     }
 }
 
-/// SE(3) control → mixer → motor lag → world-frame force and torque.
-pub fn quad_control(sim: Res<SimState>, mut q: Query<(&Transform, &Velocity, &mut QuadBrain, &mut ExternalForce)>) {
+/// SE(3) control → mixer → motor lag → world-frame force and torque, set
+/// on the rapier body directly (as bevy_rapier applies an `ExternalForce`,
+/// without its system that looks for changed components every step).
+pub fn quad_control(
+    sim: Res<SimState>,
+    mut context: WriteRapierContext,
+    mut q: Query<(&Transform, &Velocity, &mut QuadBrain, &RapierRigidBodyHandle)>,
+) {
     // Runs on after the verdict: the quadrotor holds its hover at the goal.
     let Some(m) = &sim.mission else { return };
+    let Ok(mut ctx) = context.single_mut() else { return };
     let dt = 1.0 / PHYSICS_HZ;
-    for (t, v, mut brain, mut force) in &mut q {
+    for (t, v, mut brain, handle) in &mut q {
         let state = quad_state(t, v);
         let reference = match &sim.course {
             Some(c) => c.sample(sim.time()),
@@ -336,8 +342,12 @@ pub fn quad_control(sim: Res<SimState>, mut q: Query<(&Transform, &Velocity, &mu
             brain.air = w.step(sim.time(), height, &state.velocity, dt);
         }
         let (f, tau) = world_forces(&params, &brain.actual_mixer, &state, &brain.motors.speed, &brain.air);
-        // Written every step: rapier only applies it when it changes.
-        *force = ExternalForce { force: to_bevy_vec(&f), torque: to_bevy_vec(&tau) };
+        if let Some(rb) = ctx.rigidbody_set.bodies.get_mut(handle.0) {
+            rb.reset_forces(true);
+            rb.reset_torques(true);
+            rb.add_force(to_bevy_vec(&f), true);
+            rb.add_torque(to_bevy_vec(&tau), true);
+        }
     }
 }
 

@@ -95,9 +95,7 @@ impl Plugin for VehiclePlugin {
                     control::rover_wheels.in_set(VehicleSet::Drive).in_set(Optional::Rover),
                     (
                         sensing::scan.in_set(Optional::Sensor),
-                        monitor::record_telemetry,
-                        monitor::detect_collisions,
-                        monitor::check_end,
+                        monitor::monitor,
                         replanning::replan.in_set(Optional::Sensor),
                     )
                         .chain()
@@ -130,7 +128,7 @@ fn physics_systems(app: &mut App) {
     .add_systems(
         FixedUpdate,
         (
-            rapier::apply_rigid_body_user_changes.in_set(PhysicsSet::SyncBackend),
+            rapier::apply_rigid_body_user_changes.in_set(PhysicsSet::SyncBackend).in_set(Optional::Moving),
             rapier::step_simulation::<NoUserData>.in_set(PhysicsSet::StepSimulation),
             rapier::writeback_rigid_bodies.in_set(PhysicsSet::Writeback),
         ),

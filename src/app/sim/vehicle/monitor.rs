@@ -70,9 +70,23 @@ fn obstacle_distances(m: &Mission, p: &Point, t: f64) -> ObstacleDistances {
     out
 }
 
-/// After each physics step: one telemetry sample (position, velocity, the
-/// reference, tracking error, clearance, commands) and the run's statistics.
-pub fn record_telemetry(mut sim: ResMut<SimState>, vehicles: VehicleQuery) {
+/// After each physics step, in order: telemetry, collisions, the end of
+/// the run (one system: three would cost a quadrotor step a twentieth of
+/// its time in scheduling alone).
+pub fn monitor(
+    mut sim: ResMut<SimState>,
+    vehicles: VehicleQuery,
+    obstacles: Query<&Obstacle>,
+    mut contacts: MessageReader<CollisionEvent>,
+) {
+    record_telemetry(&mut sim, &vehicles);
+    detect_collisions(&mut sim, &vehicles, &obstacles, &mut contacts);
+    check_end(&mut sim);
+}
+
+/// One telemetry sample (position, velocity, the reference, tracking
+/// error, clearance, commands) and the run's statistics.
+fn record_telemetry(sim: &mut SimState, vehicles: &VehicleQuery) {
     if sim.status != SimStatus::Running {
         return;
     }
@@ -142,11 +156,11 @@ pub fn record_telemetry(mut sim: ResMut<SimState>, vehicles: VehicleQuery) {
 
 /// Collisions this step: rapier contacts of the vehicle with an obstacle
 /// collider, or a clearance below the vehicle's size (file coordinates).
-pub fn detect_collisions(
-    mut sim: ResMut<SimState>,
-    vehicles: VehicleQuery,
-    obstacles: Query<&Obstacle>,
-    mut contacts: MessageReader<CollisionEvent>,
+fn detect_collisions(
+    sim: &mut SimState,
+    vehicles: &VehicleQuery,
+    obstacles: &Query<&Obstacle>,
+    contacts: &mut MessageReader<CollisionEvent>,
 ) {
     // Read every step, so that no contact of an earlier run is seen later.
     let events: Vec<CollisionEvent> = contacts.read().copied().collect();
@@ -178,7 +192,7 @@ pub fn detect_collisions(
 
 /// The end of a run: a collision, the goal reached (at rest, after the
 /// trajectory's time for flyers), or the simulated time limit.
-pub fn check_end(mut sim: ResMut<SimState>) {
+fn check_end(sim: &mut SimState) {
     if sim.status != SimStatus::Running {
         return;
     }
