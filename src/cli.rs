@@ -34,6 +34,10 @@ pub enum Command {
     /// Fly a mission file (.plan, .waypoints) over a scanned cloud as the
     /// autopilot would, and judge it like a headless scenario.
     Fly(FlyArgs),
+    /// The headless runner's real-time factor per scenario: a first run,
+    /// then runs in the same app as a campaign's job flies them, and where
+    /// a step's time goes (a Markdown table on stdout).
+    Speed(SpeedArgs),
     /// Work with headless reports.
     Report {
         #[command(subcommand)]
@@ -524,6 +528,17 @@ pub struct OutputOptions {
     /// Hide the progress bar while loading a cloud.
     #[arg(long)]
     pub quiet: bool,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct SpeedArgs {
+    /// Scenario files (TOML), or folders of them (2D maps and scenarios
+    /// without a vehicle are skipped).
+    #[arg(required = true)]
+    pub scenarios: Vec<PathBuf>,
+    /// Runs in the kept app after the first (their median is reported).
+    #[arg(long, default_value_t = 7)]
+    pub runs: usize,
 }
 
 #[derive(Args, Debug)]

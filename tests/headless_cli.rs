@@ -310,3 +310,33 @@ fn the_same_city_in_feet_flies_like_the_city_in_metres() {
         assert!(t < 60.0 && s["distance_m"].as_f64().unwrap() < 80.0, "{t} s");
     }
 }
+
+#[test]
+fn speed_measures_a_flight_in_a_kept_app_and_skips_what_flies_nothing() {
+    let tunnel = root().join("assets/scenarios/city_tunnel.toml");
+    let map = root().join("assets/scenarios/map1.toml");
+    let out = bin().arg("speed").arg(&tunnel).arg(&map).args(["--runs", "2"]).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stdout}\n{stderr}");
+    let row = stdout.lines().find(|l| l.starts_with("| city_tunnel |")).unwrap_or_else(|| panic!("{stdout}"));
+    let cells: Vec<&str> = row.trim_matches('|').split('|').map(str::trim).collect();
+    assert_eq!(cells.len(), 12, "{row}");
+    assert_eq!(cells[1], "quadrotor");
+    let num = |s: &str| s.split_whitespace().next().unwrap().parse::<f64>().unwrap_or_else(|_| panic!("{s} in {row}"));
+    // The flight's own length, and positive times in every part.
+    assert!((num(cells[2]) - 18.8).abs() < 0.5, "{row}");
+    for c in &cells[3..11] {
+        assert!(num(c) > 0.0, "{c} in {row}");
+    }
+    // The breakdown is of the instrumented step.
+    let parts: f64 = cells[7..11].iter().map(|c| num(c)).sum();
+    assert!((parts - num(cells[6])).abs() < 0.02, "{row}");
+    assert!(stderr.contains("map1.toml: no vehicle flies it, skipped"), "{stderr}");
+    // A file that is not a scenario: exit 2, named.
+    let bad = tmp("speed").join("bad.toml");
+    std::fs::write(&bad, "cloud = ").unwrap();
+    let out = bin().arg("speed").arg(&bad).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("bad.toml"));
+}

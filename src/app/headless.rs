@@ -98,6 +98,11 @@ pub struct Runner {
 }
 
 impl Runner {
+    /// The app the last run left (to instrument or inspect it).
+    pub fn app_mut(&mut self) -> Option<&mut App> {
+        self.kept.as_mut().map(|(_, app)| app)
+    }
+
     /// [`run_campaign_run`] in this job's app.
     pub fn campaign_run(
         &mut self,

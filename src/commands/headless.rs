@@ -64,7 +64,7 @@ pub fn shard<T: Clone>(items: &[T], k: usize, n: usize) -> Vec<T> {
 
 /// Scenario files: files as given, folders expanded to their `*.toml`
 /// (sorted, so every shard sees the same list).
-fn expand(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, CliError> {
+pub fn expand(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, CliError> {
     let mut out = Vec::new();
     for p in inputs {
         if p.is_dir() {

@@ -10,6 +10,7 @@ pub mod gui;
 pub mod headless;
 pub mod plan;
 pub mod plan3d;
+pub mod speed;
 
 use std::process::ExitCode;
 
@@ -33,6 +34,7 @@ pub fn main() -> ExitCode {
             plan::MapKind::Cloud => plan3d::run(&a),
         }),
         Command::Bench(a) => bench::run(&a),
+        Command::Speed(a) => speed::run(&a),
         Command::Analyze(a) => analyze::run(&a),
         Command::GenCity(a) => gen_city::run(&a),
         Command::Convert(a) => convert::run(&a),
