@@ -71,22 +71,6 @@ pub fn run_scenario(path: &Path, opts: &RunOptions, csv_name: &str) -> ScenarioR
     }
 }
 
-/// Run `run` of a campaign of `scenario`: its wind, noise and variation
-/// from stream `run` of the scenario's seed (with a sweep, run `run` is
-/// stream `run mod runs` at value `run div runs`); with `replan_each_run`,
-/// planned with seed `params.seed + run`. `runs`: the runs per value.
-/// (In a fresh app; a job that runs many uses a [`Runner`].)
-pub fn run_campaign_run(
-    scenario: &Scenario,
-    path: &Path,
-    opts: &RunOptions,
-    csv_name: &str,
-    run: u64,
-    runs: u64,
-) -> ScenarioReport {
-    Runner::default().campaign_run(scenario, path, opts, csv_name, run, runs)
-}
-
 /// One job's app, kept from one run of a campaign to the next: a run whose
 /// plan the previous one already made starts its simulation in that app
 /// (a fresh physics world, the same static colliders, the same plan)
@@ -103,7 +87,11 @@ impl Runner {
         self.kept.as_mut().map(|(_, app)| app)
     }
 
-    /// [`run_campaign_run`] in this job's app.
+    /// Run `run` of a campaign of `scenario`: its wind, noise and variation
+    /// from stream `run` of the scenario's seed (with a sweep, run `run` is
+    /// stream `run mod runs` at value `run div runs`); with
+    /// `replan_each_run`, planned with seed `params.seed + run`. `runs`: the
+    /// runs per value. In this job's app when it flew the same plan last.
     pub fn campaign_run(
         &mut self,
         scenario: &Scenario,
