@@ -121,22 +121,17 @@ impl Runner {
     ) -> ScenarioReport {
         let t0 = Instant::now();
         let kept = self.kept.take().filter(|(p, _)| p == path);
-        if let Some(mut app) = kept.and_then(|(_, app)| reusable(app, scenario)) {
-            let r = report_for(scenario, path);
-            app.insert_resource(run);
-            if *app.world().resource::<Scenario>() != *scenario {
-                app.insert_resource(scenario.clone());
-            }
-            app.world_mut().resource_mut::<crate::app::sim::verdict::Verdict>().0 = None;
-            app.world_mut().write_message(crate::app::sim::vehicle::SimulateRequest);
-            let mut r = drive(&mut app, scenario, csv_name, r, opts, t0);
-            r.wall_time_s = t0.elapsed().as_secs_f64();
-            if r.outcome != Outcome::Error {
-                self.kept = Some((path.to_path_buf(), app));
-            }
-            return r;
+        let keep = |app| self.kept = Some((path.to_path_buf(), app));
+        let Some(mut app) = kept.and_then(|(_, app)| reusable(app, scenario)) else {
+            return run_with_app(scenario, path, opts, csv_name, run, keep);
+        };
+        app.insert_resource(run);
+        if *app.world().resource::<Scenario>() != *scenario {
+            app.insert_resource(scenario.clone());
         }
-        run_with_app(scenario, path, opts, csv_name, run, |app| self.kept = Some((path.to_path_buf(), app)))
+        app.world_mut().resource_mut::<crate::app::sim::verdict::Verdict>().0 = None;
+        app.world_mut().write_message(crate::app::sim::vehicle::SimulateRequest);
+        fly(app, scenario, csv_name, report_for(scenario, path), opts, t0, keep)
     }
 }
 
@@ -186,11 +181,7 @@ pub fn campaign_setup(
 /// [`run_scenario`] for a scenario already in hand (`label`: the name its
 /// report carries).
 pub fn run_loaded(scenario: &Scenario, path: &Path, opts: &RunOptions, csv_name: &str) -> ScenarioReport {
-    run_with(scenario, path, opts, csv_name, CampaignRun::default())
-}
-
-fn run_with(scenario: &Scenario, path: &Path, opts: &RunOptions, csv_name: &str, run: CampaignRun) -> ScenarioReport {
-    run_with_app(scenario, path, opts, csv_name, run, drop)
+    run_with_app(scenario, path, opts, csv_name, CampaignRun::default(), drop)
 }
 
 /// The report of `scenario` before it runs: what it expects.
@@ -226,19 +217,33 @@ fn run_with_app(
             .error(format!("{}: mission {}: no such file", path.display(), m.display()), t0);
     }
     let report = report_for(scenario, path);
-    let mut r = if scenario.is_map2d() {
-        run_map2d(scenario, report, t0)
-    } else {
-        let mut app =
-            build_app(scenario.clone(), &opts.asset_root, AppMode::Headless { steps_per_update: STEPS_PER_UPDATE });
-        app.insert_resource(run);
-        let r = drive(&mut app, scenario, csv_name, report, opts, t0);
-        if r.outcome != Outcome::Error {
-            keep(app);
-        }
-        r
-    };
+    if scenario.is_map2d() {
+        let mut r = run_map2d(scenario, report, t0);
+        r.wall_time_s = t0.elapsed().as_secs_f64();
+        return r;
+    }
+    let mut app =
+        build_app(scenario.clone(), &opts.asset_root, AppMode::Headless { steps_per_update: STEPS_PER_UPDATE });
+    app.insert_resource(run);
+    fly(app, scenario, csv_name, report, opts, t0, keep)
+}
+
+/// [`drive`] `app` to the verdict, time the run from `t0`, and hand the app
+/// to `keep` unless the run ended in an error.
+fn fly(
+    mut app: App,
+    scenario: &Scenario,
+    csv_name: &str,
+    report: ScenarioReport,
+    opts: &RunOptions,
+    t0: Instant,
+    keep: impl FnOnce(App),
+) -> ScenarioReport {
+    let mut r = drive(&mut app, scenario, csv_name, report, opts, t0);
     r.wall_time_s = t0.elapsed().as_secs_f64();
+    if r.outcome != Outcome::Error {
+        keep(app);
+    }
     r
 }
 

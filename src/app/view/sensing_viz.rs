@@ -125,7 +125,7 @@ fn draw_returns(
     }
     // The sensed map's voxels.
     let r = p.map.resolution() as f32;
-    for c in p.map.occupied() {
+    for c in p.map.occupied_unordered() {
         gizmos.cube(Transform::from_translation(to_bevy(&c)).with_scale(Vec3::splat(r)), Color::srgb(1.0, 0.2, 0.6));
     }
 }

@@ -81,6 +81,12 @@ impl SensedMap {
         cells.iter().map(|c| self.centre(c)).collect()
     }
 
+    /// The same centres in no particular order, without sorting (for a
+    /// view that draws them every frame).
+    pub fn occupied_unordered(&self) -> impl Iterator<Item = Point> + '_ {
+        self.voxels.keys().map(|c| self.centre(c))
+    }
+
     fn centre(&self, c: &Cell) -> Point {
         Point::new((c[0] as f64 + 0.5) * self.res, (c[1] as f64 + 0.5) * self.res, (c[2] as f64 + 0.5) * self.res)
     }
@@ -395,6 +401,22 @@ mod tests {
         let (a, b) = (Point::new(5.0, 0.0, 2.0), Point::new(5.0, 6.0, 2.0));
         assert!(m.first_hit(&a, &b).is_none());
         assert!(both.first_hit(&a, &b).is_some());
+    }
+
+    #[test]
+    fn unordered_voxels_are_the_ordered_ones() {
+        let mut m = map();
+        let o = Point::new(0.0, 0.0, 0.0);
+        for k in -4..=4 {
+            m.integrate(&o, &Point::new(10.1, k as f64 * 0.5, 2.0 + k as f64 * 0.3), true);
+        }
+        let key = |p: &Point| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
+        let mut free: Vec<_> = m.occupied_unordered().map(|p| key(&p)).collect();
+        let mut fixed: Vec<_> = m.occupied().iter().map(key).collect();
+        assert!(fixed.len() > 4);
+        free.sort_unstable();
+        fixed.sort_unstable();
+        assert_eq!(free, fixed);
     }
 
     #[test]

@@ -79,18 +79,20 @@ pub fn monitor(
     obstacles: Query<&Obstacle>,
     mut contacts: MessageReader<CollisionEvent>,
 ) {
-    record_telemetry(&mut sim, &vehicles);
-    detect_collisions(&mut sim, &vehicles, &obstacles, &mut contacts);
-    check_end(&mut sim);
-}
-
-/// One telemetry sample (position, velocity, the reference, tracking
-/// error, clearance, commands) and the run's statistics.
-fn record_telemetry(sim: &mut SimState, vehicles: &VehicleQuery) {
+    // Read every step, so that no contact of an earlier run is seen later.
+    let events: Vec<CollisionEvent> = contacts.read().copied().collect();
     if sim.status != SimStatus::Running {
         return;
     }
     let Some(m) = sim.mission.clone() else { return };
+    record_telemetry(&mut sim, &m, &vehicles);
+    detect_collisions(&mut sim, &m, &vehicles, &obstacles, &events);
+    check_end(&mut sim, &m);
+}
+
+/// One telemetry sample (position, velocity, the reference, tracking
+/// error, clearance, commands) and the run's statistics.
+fn record_telemetry(sim: &mut SimState, m: &Mission, vehicles: &VehicleQuery) {
     let Ok((_, t, v, quad, rover, perception)) = vehicles.single() else { return };
     sim.steps += 1;
     let time = sim.time();
@@ -112,7 +114,7 @@ fn record_telemetry(sim: &mut SimState, vehicles: &VehicleQuery) {
             (r, (position - r).norm(), clearance)
         }
     };
-    let near = obstacle_distances(&m, &position, time);
+    let near = obstacle_distances(m, &position, time);
     let unknown_distance = near.unknown;
     let clearance = near.nearest.map_or(clearance, |(_, d)| clearance.min(d));
     let sample = TelemetrySample {
@@ -158,16 +160,12 @@ fn record_telemetry(sim: &mut SimState, vehicles: &VehicleQuery) {
 /// collider, or a clearance below the vehicle's size (file coordinates).
 fn detect_collisions(
     sim: &mut SimState,
+    m: &Mission,
     vehicles: &VehicleQuery,
     obstacles: &Query<&Obstacle>,
-    contacts: &mut MessageReader<CollisionEvent>,
+    events: &[CollisionEvent],
 ) {
-    // Read every step, so that no contact of an earlier run is seen later.
-    let events: Vec<CollisionEvent> = contacts.read().copied().collect();
-    if sim.status != SimStatus::Running {
-        return;
-    }
-    let (Some(m), Some(last)) = (sim.mission.clone(), sim.telemetry.last().copied()) else { return };
+    let Some(last) = sim.telemetry.last().copied() else { return };
     let Ok((me, ..)) = vehicles.single() else { return };
     let touched: Option<Obstacle> = events.iter().find_map(|e| match e {
         CollisionEvent::Started(a, b, _) if *a == me => obstacles.get(*b).ok().copied(),
@@ -177,12 +175,12 @@ fn detect_collisions(
     let q = m.cloud.to_file(&last.position);
     let position = [q.x, q.y, q.z];
     if let Some(o) = touched {
-        sim.collisions.push(Collision { t: last.t, position, kind: CollisionKind::Contact, with: o.name(&m) });
+        sim.collisions.push(Collision { t: last.t, position, kind: CollisionKind::Contact, with: o.name(m) });
     }
     if last.clearance < m.body_radius {
         // Too near: a scenario obstacle by name when it is the nearest.
-        let with = match obstacle_distances(&m, &last.position, last.t).nearest {
-            Some((i, d)) if d <= last.clearance + 1e-9 => Obstacle::Scenario(i).name(&m),
+        let with = match obstacle_distances(m, &last.position, last.t).nearest {
+            Some((i, d)) if d <= last.clearance + 1e-9 => Obstacle::Scenario(i).name(m),
             _ => "obstacle".into(),
         };
         sim.collisions.push(Collision { t: last.t, position, kind: CollisionKind::Clearance, with });
@@ -192,11 +190,8 @@ fn detect_collisions(
 
 /// The end of a run: a collision, the goal reached (at rest, after the
 /// trajectory's time for flyers), or the simulated time limit.
-fn check_end(sim: &mut SimState) {
-    if sim.status != SimStatus::Running {
-        return;
-    }
-    let (Some(m), Some(last)) = (sim.mission.clone(), sim.telemetry.last().copied()) else { return };
+fn check_end(sim: &mut SimState, m: &Mission) {
+    let Some(last) = sim.telemetry.last().copied() else { return };
     let (time, position, velocity) = (last.t, last.position, last.velocity);
     let tol = m.expect.goal_tolerance;
     let at_goal = match m.kind {
