@@ -158,6 +158,10 @@ pub fn run(args: &AnalyzeArgs) -> Result<ExitCode, CliError> {
     );
     if let Some((g, ms)) = &ground {
         println!("  rover         {} (built in {ms:.0} ms)", crate::report::ground::describe(g));
+        println!("  returns by class, as the rover's ground model took them:");
+        for line in crate::report::ground::class_lines(g) {
+            println!("    {line}");
+        }
     }
     for n in &report.notes {
         println!("  note: {n}");

@@ -385,6 +385,8 @@ pub enum FailReason {
     Blocked,
     /// It replanned fewer or more times than `[expect]` allows.
     Replans,
+    /// A rover made no headway along its path, short of the goal.
+    Stalled,
 }
 
 impl FailReason {
@@ -398,6 +400,7 @@ impl FailReason {
             FailReason::Unreachable => "unreachable",
             FailReason::SuccessRate => "success_rate",
             FailReason::Blocked => "blocked",
+            FailReason::Stalled => "stalled",
             FailReason::Replans => "replans",
         }
     }

@@ -135,7 +135,7 @@ pub fn sweep_points(rows: &[RunRow], param: &str) -> Vec<SweepPoint> {
         .map(|value| {
             let at: Vec<&RunRow> = rows.iter().filter(|r| r.drawn.get(param) == Some(&value)).collect();
             let passed = at.iter().filter(|r| r.passed).count();
-            let (lo, hi) = bto_core::vehicle::wind::wilson(passed, at.len(), Z95);
+            let (lo, hi) = bto_core::stats::wilson(passed, at.len(), Z95);
             SweepPoint {
                 value,
                 runs: at.len(),
@@ -160,7 +160,7 @@ pub fn aggregate(
 ) -> (CampaignReport, bool, String) {
     let n = rows.len();
     let passed = rows.iter().filter(|r| r.passed).count();
-    let (lo, hi) = bto_core::vehicle::wind::wilson(passed, n, Z95);
+    let (lo, hi) = bto_core::stats::wilson(passed, n, Z95);
     let rate = passed as f64 / n.max(1) as f64;
     let pct = |x: f64| format!("{:.0} %", 100.0 * x);
     let head = format!("{passed}/{n} = {}", pct(rate));

@@ -24,6 +24,10 @@ pub struct GroundReport {
     pub components: usize,
     /// The cloud had no ground class: the ground came from the filter.
     pub ground_filtered: bool,
+    /// What became of each class's returns: ground, obstacle, dropped
+    /// (noise) or neither (class null: the cloud has no classes).
+    #[serde(default)]
+    pub classes: Vec<bto_core::world::ground::ClassRoles>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -57,7 +61,44 @@ impl GroundReport {
             filled_cells: s.filled,
             components: s.components,
             ground_filtered: g.ground_filtered,
+            classes: g.classes.clone(),
         }
+    }
+}
+
+/// One line per class: "class 12 (overlap): 5 120 ground, 3 obstacle, …".
+pub fn class_lines(g: &GroundGrid) -> Vec<String> {
+    g.classes
+        .iter()
+        .map(|c| {
+            let name = c.class.map_or("no class".to_string(), |k| format!("class {k:>3} {:<18}", class_name(k)));
+            format!(
+                "{name} {:>9} ground {:>9} obstacle {:>9} dropped {:>9} neither",
+                c.ground, c.obstacle, c.dropped, c.other
+            )
+        })
+        .collect()
+}
+
+/// The ASPRS name of a LAS class (1.4's table; 12 as ≤ 1.3 uses it).
+fn class_name(k: u8) -> &'static str {
+    match k {
+        0 => "(never classified)",
+        1 => "(unclassified)",
+        2 => "(ground)",
+        3 => "(low vegetation)",
+        4 => "(medium veg.)",
+        5 => "(high vegetation)",
+        6 => "(building)",
+        7 => "(low noise)",
+        9 => "(water)",
+        10 => "(rail)",
+        11 => "(road surface)",
+        12 => "(overlap)",
+        17 => "(bridge deck)",
+        18 => "(high noise)",
+        26 => "(bridge, AHN)",
+        _ => "",
     }
 }
 

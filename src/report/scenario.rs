@@ -57,8 +57,34 @@ pub struct CollisionReport {
     pub position: [f64; 3],
     /// "contact" (rapier) or "clearance" (the monitor).
     pub kind: crate::app::sim::vehicle::CollisionKind,
-    /// terrain, building, cloud points, or obstacle.
+    /// What it touched: ground, building, obstacle voxel (a rover's),
+    /// cloud points (a flyer's), a scenario obstacle by name, or obstacle.
     pub with: String,
+}
+
+/// A rover's planning sweep: its chassis along the timed reference, at
+/// rest on the terrain, through the physics world (no controller).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepReport {
+    pub poses: usize,
+    /// Chassis to the nearest obstacle collider, m (capped at 5).
+    pub min_clearance_m: f64,
+    /// Chassis to the ground, m.
+    pub min_ground_gap_m: f64,
+    /// Footprint to the nearest solid cell of the ground grid (the
+    /// clearance monitor's view), m (capped at 5).
+    pub min_footprint_clearance_m: f64,
+    /// Each stretch in contact: a planning defect.
+    pub contacts: Vec<SweepContactReport>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepContactReport {
+    pub t: f64,
+    /// File coordinates.
+    pub position: [f64; 3],
+    pub with: String,
+    pub distance_m: f64,
 }
 
 /// One scenario's verdict, as the JSON report holds it.
@@ -72,7 +98,7 @@ pub struct ScenarioReport {
     /// One line: why it failed, or what it reached.
     pub reason: String,
     /// `no_path`, `collision`, `timeout`, `clearance`, `unreachable`,
-    /// `success_rate`, `blocked`, `replans`, or "" when it passed.
+    /// `success_rate`, `blocked`, `replans`, `stalled`, or "" when it passed.
     pub fail_reason: FailReason,
     pub expected: String,
     pub reached_goal: bool,
@@ -115,6 +141,9 @@ pub struct ScenarioReport {
     /// Rays the sensor cast over the run (absent without `[sensor]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rays_cast: Option<u64>,
+    /// A rover's planning sweep (absent for other vehicles).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sweep: Option<SweepReport>,
 }
 
 /// One replan: positions in file coordinates, distances in metres.
@@ -173,6 +202,7 @@ impl ScenarioReport {
             drawn: Default::default(),
             replans: Vec::new(),
             rays_cast: None,
+            sweep: None,
         }
     }
 
@@ -223,6 +253,22 @@ impl ScenarioReport {
             if m.sensor.is_some() {
                 self.rays_cast = Some(sim.telemetry.iter().map(|t| t.rays as u64).sum());
             }
+            self.sweep = sim.sweep.as_deref().map(|w| SweepReport {
+                poses: w.poses,
+                min_clearance_m: w.min_clearance_m,
+                min_ground_gap_m: w.min_ground_gap_m,
+                min_footprint_clearance_m: w.min_footprint_clearance_m,
+                contacts: w
+                    .contacts
+                    .iter()
+                    .map(|c| SweepContactReport {
+                        t: c.t,
+                        position: f(&c.position),
+                        with: c.with.clone(),
+                        distance_m: c.distance_m,
+                    })
+                    .collect(),
+            });
         }
     }
 

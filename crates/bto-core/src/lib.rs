@@ -21,6 +21,7 @@ pub mod pipeline;
 pub mod plan;
 pub mod scene;
 pub mod smooth;
+pub mod stats;
 pub mod vehicle;
 pub mod world;
 

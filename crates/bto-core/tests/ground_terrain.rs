@@ -45,7 +45,7 @@ impl Terrain {
                 let x = x0 + (i as f64 + 0.5 + rng.random_range(-0.3..0.3)) * s;
                 let y = y0 + (j as f64 + 0.5 + rng.random_range(-0.3..0.3)) * s;
                 let Some(h) = z(x, y) else { continue };
-                let noise = sigma * bto_core::vehicle::wind::standard_normal(rng);
+                let noise = sigma * bto_core::stats::standard_normal(rng);
                 self.pts.push([x + OFFSET[0], y + OFFSET[1], h + noise]);
                 self.cls.push(class);
             }
@@ -336,4 +336,155 @@ fn a_start_or_goal_a_little_off_the_drivable_ground_moves_onto_it_and_farther_of
         "{:?}",
         r.as_ref().err()
     );
+}
+
+/// The yard of [`bto_core::cloud::yard`]: the ground mostly as overlap
+/// returns (class 12) 6–8 cm above a sparse class-2 strip, grass (class 3)
+/// up to 8 cm, two parked cars, noise.
+fn yard(p: &bto_core::cloud::yard::YardParams) -> (PointCloud, GroundGrid) {
+    let cloud = bto_core::cloud::yard::generate_yard(p);
+    let g = grid(&cloud, &RoverParams::default());
+    (cloud, g)
+}
+
+fn yard_at(cloud: &PointCloud, p: &bto_core::cloud::yard::YardParams, x: f64, y: f64) -> Point {
+    let o = p.origin;
+    cloud.to_local(&Point::new(x + o[0], y + o[1], p.ground(x, y) + o[2]))
+}
+
+/// [`free_share`] on the yard's coordinates.
+fn yard_free_share(g: &GroundGrid, cloud: &PointCloud, p: &bto_core::cloud::yard::YardParams, r: [f64; 4]) -> f64 {
+    let (mut n, mut free) = (0, 0);
+    let mut y = r[2];
+    while y <= r[3] {
+        let mut x = r[0];
+        while x <= r[1] {
+            n += 1;
+            free += usize::from(g.is_free(&yard_at(cloud, p, x, y)));
+            x += g.cell;
+        }
+        y += g.cell;
+    }
+    free as f64 / n as f64
+}
+
+#[test]
+fn overlap_returns_are_ground_grass_and_noise_never_block_and_cars_do() {
+    use bto_core::cloud::yard::YardParams;
+    use bto_core::world::Contact;
+    let p = YardParams::default();
+    let (cloud, g) = yard(&p);
+    let by = |class: u8| *g.classes.iter().find(|c| c.class == Some(class)).expect("class present");
+    let (overlap, grass, ground, cars) = (by(12), by(3), by(2), by(1));
+    assert!(overlap.ground as f64 > 0.99 * (overlap.ground + overlap.other + overlap.obstacle) as f64, "{overlap:?}");
+    assert_eq!(grass.obstacle, 0, "{grass:?}");
+    assert!(ground.ground > 0 && ground.obstacle == 0, "{ground:?}");
+    assert!(cars.obstacle > 0, "the cars' sides are obstacles: {cars:?}");
+    for noise in [by(7), by(18)] {
+        assert_eq!(noise.dropped, noise.ground + noise.obstacle + noise.other + noise.dropped, "{noise:?}");
+    }
+    // The ground follows the overlap strip, not 7 cm of phantom steps.
+    let free = yard_free_share(&g, &cloud, &p, [2.0, 14.0, 2.0, 28.0]);
+    assert!(free > 0.99, "open yard: {free}");
+    // The car's sides are solid; its inside (under the roof, above the
+    // rover) is closed off by them.
+    let side = yard_at(&cloud, &p, 20.0, 15.0 - 0.88);
+    assert_eq!(g.solid_at(side.x, side.y), Some(Contact::Obstacle), "the car's side");
+    assert!(!g.connected(&yard_at(&cloud, &p, 20.0, 15.0), &yard_at(&cloud, &p, 5.0, 15.0)));
+    // Only the cars (and nothing in the open yard) are solid.
+    let solid: Vec<usize> = (0..g.nx * g.ny).filter(|&k| g.contact(k).is_some()).collect();
+    let o = p.origin;
+    for &k in &solid {
+        let [x, y] = g.cell_corner(k);
+        let q = cloud.to_file(&Point::new(x + g.cell / 2.0, y + g.cell / 2.0, 0.0));
+        let (x, y) = (q.x - o[0], q.y - o[1]);
+        let near_car = p.cars.iter().any(|c| {
+            (x - c.centre[0]).abs() < c.size[0] / 2.0 + 0.3 && (y - c.centre[1]).abs() < c.size[1] / 2.0 + 0.3
+        });
+        assert!(near_car, "a solid cell at ({x:.2}, {y:.2}) away from the cars");
+    }
+    let ring = p.cars.iter().map(|c| 2.0 * (c.size[0] + c.size[1])).sum::<f64>() / g.cell;
+    assert!(solid.len() as f64 > 0.8 * ring, "{} solid cells, the cars' sides span {ring:.0}", solid.len());
+    // Around the cars from one end of the yard to the other.
+    let (a, b) = (yard_at(&cloud, &p, 4.0, 15.0), yard_at(&cloud, &p, 56.0, 15.0));
+    let r = plan_on_ground(&g, a, b, &ground_params(&g, 1.0), &Control::default()).unwrap();
+    let smooth = r.stage(StageName::Smoothed).expect("a smoothed path");
+    assert!(g.path_free(&smooth.points));
+}
+
+#[test]
+fn footprint_distances_agree_with_a_brute_force_and_the_moving_cache() {
+    use bto_core::cloud::yard::YardParams;
+    use bto_core::world::{Footprint, NearCells};
+    let p = YardParams::default();
+    let (cloud, g) = yard(&p);
+    let brute = |f: &Footprint, cap: f64| {
+        (0..g.nx * g.ny)
+            .filter(|&k| g.contact(k).is_some())
+            .map(|k| {
+                let [x0, y0] = g.cell_corner(k);
+                f.distance_to_square(x0, y0, g.cell)
+            })
+            .fold(cap, f64::min)
+    };
+    let mut near = NearCells::default();
+    let mut r = rng();
+    // A wandering footprint past both cars, 2 cm a step.
+    let (mut x, mut y, mut yaw) = (10.0f64, 15.0f64, 0.0f64);
+    for step in 0..3000 {
+        yaw += r.random_range(-0.05..0.05);
+        x = (x + 0.02 * yaw.cos()).clamp(1.0, 59.0);
+        y = (y + 0.02 * yaw.sin()).clamp(9.0, 21.0);
+        let c = yard_at(&cloud, &p, x, y);
+        let f = Footprint { centre: [c.x, c.y], yaw, half: [0.4, 0.25] };
+        let (moving, _) = near.distance(&g, &f, 5.0);
+        let (exact, _) = g.footprint_distance(&f, 5.0);
+        assert!((moving - exact).abs() < 1e-9, "step {step}: {moving} vs {exact}");
+        if step % 50 == 0 {
+            let slow = brute(&f, 5.0);
+            assert!((exact - slow).abs() < 1e-9, "step {step}: {exact} vs {slow}");
+        }
+    }
+    assert!(near.queries < 3000 / 5, "{} grid queries", near.queries);
+}
+
+#[test]
+fn a_goal_on_a_25_percent_bank_is_moved_off_it_or_refused_with_the_reason() {
+    use bto_core::cloud::yard::{Bank, YardParams};
+    use bto_core::vehicle::ground_plan::{End, place_on_ground};
+    use bto_core::world::Invalid;
+    let p = YardParams { cars: Vec::new(), bank: Some(Bank { x0: 40.0, x1: 46.0, grade: 0.25 }), ..Default::default() };
+    let (cloud, g) = yard(&p);
+    let rover = RoverParams::default();
+    let on = |x: f64| {
+        let q = yard_at(&cloud, &p, x, 15.0);
+        Point::new(q.x, q.y, g.ground_at(q.x, q.y))
+    };
+    let start = on(10.0);
+    // The bank is drivable (14° < 15°), so the rover may drive on it...
+    assert!(g.is_free(&on(43.0)), "{:?}", g.why_invalid(&on(43.0)));
+    // ... but not stop on it: in its middle, refused with the reason.
+    let r = place_on_ground(&g, start, on(43.0), rover.length);
+    match &r {
+        Err(GroundPlanError::NotDrivable {
+            which: End::Goal,
+            reason: Invalid::SteepToStop { slope_deg, .. },
+            nearest,
+        }) => {
+            assert!((slope_deg - 14.04).abs() < 1.0, "{slope_deg}");
+            let q = nearest.expect("a nearest stopping point");
+            assert!(g.why_not_stoppable(&q).is_none());
+        }
+        other => panic!("{other:?}"),
+    }
+    let text = r.unwrap_err().to_string();
+    assert!(text.contains("slope") && text.contains("stops on"), "{text}");
+    // At its foot, within the rover's length of level ground: moved there
+    // (the bank's foot, a change of slope, is also near blocked cells).
+    let ([_, goal], snaps) = place_on_ground(&g, start, on(40.3), rover.length).unwrap();
+    assert_eq!(snaps.len(), 1);
+    assert!(g.why_not_stoppable(&goal).is_none() && snaps[0].distance() <= rover.length, "{:?}", snaps[0]);
+    // Level ground stays as it is.
+    let ([_, level], snaps) = place_on_ground(&g, start, on(30.0), rover.length).unwrap();
+    assert!(snaps.is_empty() && level == on(30.0));
 }

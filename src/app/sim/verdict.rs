@@ -150,6 +150,15 @@ pub fn decide(scenario: &Scenario, cloud: &CloudStatus, plan: &PlanState, sim: &
                 sim.blocked.as_deref().unwrap_or("the sensor found the way blocked")
             ),
         )),
+        SimStatus::Finished(SimEnd::Stalled) => Err((
+            FailReason::Stalled,
+            format!(
+                "stalled at t = {:.2} s: no headway along the path for {:.0} s, {:.2} m from the goal",
+                s.sim_time_s,
+                crate::app::sim::vehicle::STALL_S,
+                s.final_distance_to_goal_m
+            ),
+        )),
         SimStatus::Finished(SimEnd::ReachedGoal) if e.min_replans.is_some_and(|n| (sim.replans.len() as u32) < n) => {
             Err((
                 FailReason::Replans,

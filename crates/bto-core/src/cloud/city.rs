@@ -250,7 +250,7 @@ pub fn generate(p: &CityParams) -> (PointCloud, CityLayout) {
                     s.class.swap_remove(k);
                 } else {
                     let noise = if p.ground_noise > 0.0 {
-                        p.ground_noise * crate::vehicle::wind::standard_normal(&mut s.rng)
+                        p.ground_noise * crate::stats::standard_normal(&mut s.rng)
                     } else {
                         0.0
                     };

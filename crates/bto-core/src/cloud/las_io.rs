@@ -507,6 +507,9 @@ fn convert_group(
     Ok(())
 }
 
+/// LAS ≤ 1.3's overlap class.
+const OVERLAP_CLASS: u8 = 12;
+
 /// Write points given in the planning frame (metres) as LAS/LAZ (by
 /// extension) in the file coordinates and units of `to`, with its
 /// coordinate-system records (LAS 1.4 when they are WKT, else 1.2; GeoTIFF
@@ -541,11 +544,16 @@ pub fn write_las_points(
     let frame = like.frame();
     for (i, p) in points.iter().enumerate() {
         let [x, y, z] = frame.to_file([p.x, p.y, p.z]);
+        // LAS ≤ 1.3's class 12 ("overlap") is a flag to the las crate,
+        // which writes it back as class 12 in point format 0.
+        let class = classification.map_or(1, |c| c[i]);
+        let is_overlap = class == OVERLAP_CLASS;
         let pt = LasPoint {
             x,
             y,
             z,
-            classification: las::point::Classification::new(classification.map_or(1, |c| c[i])).map_err(&werr)?,
+            is_overlap,
+            classification: las::point::Classification::new(if is_overlap { 1 } else { class }).map_err(&werr)?,
             intensity: intensity.map_or(0, |v| v[i]),
             return_number: 1,
             number_of_returns: 1,

@@ -100,7 +100,7 @@ impl Estimator {
     }
 
     fn normal3(&mut self, sigma: f64) -> Vector3<f64> {
-        let mut n = || super::wind::standard_normal(&mut self.rng);
+        let mut n = || crate::stats::standard_normal(&mut self.rng);
         Vector3::new(n(), n(), n()) * sigma
     }
 

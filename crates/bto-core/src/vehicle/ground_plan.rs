@@ -95,6 +95,7 @@ pub fn rover_ground_params(cloud: &PointCloud, rover: &RoverParams, margin: f64)
         inflate: rover.half_width() + margin,
         max_gap: rover.max_gap,
         footprint: rover.footprint(),
+        stop_slope_deg: rover.max_stop_slope_deg,
     }
 }
 
@@ -162,11 +163,16 @@ pub fn place_on_ground(
         if off.is_nan() || off > GROUND_Z_TOLERANCE {
             return Err(GroundPlanError::OffGround { which, z: p.z, ground });
         }
-        let Some(why) = grid.why_blocked(&p) else { continue };
+        // The goal is where the rover comes to rest: on ground it can stop on.
+        let stop = |q: &Point| match which {
+            End::Goal => grid.why_not_stoppable(q),
+            End::Start => None,
+        };
+        let Some(why) = grid.why_blocked(&p).or_else(|| stop(&p)) else { continue };
         let near = match which {
             End::Goal => grid
-                .nearest_drivable_in(&p, snap_radius, grid.component_at(&placed[0]))
-                .or_else(|| grid.nearest_drivable(&p, snap_radius)),
+                .nearest_stop(&p, snap_radius, grid.component_at(&placed[0]))
+                .or_else(|| grid.nearest_stop(&p, snap_radius, None)),
             End::Start => grid.nearest_drivable(&p, snap_radius),
         };
         match near {
@@ -175,11 +181,11 @@ pub fn place_on_ground(
                 placed[k] = to;
             }
             _ => {
-                return Err(GroundPlanError::NotDrivable {
-                    which,
-                    reason: why,
-                    nearest: grid.nearest_drivable(&p, 25.0),
-                });
+                let nearest = match which {
+                    End::Goal => grid.nearest_stop(&p, 25.0, None),
+                    End::Start => grid.nearest_drivable(&p, 25.0),
+                };
+                return Err(GroundPlanError::NotDrivable { which, reason: why, nearest });
             }
         }
     }
@@ -206,6 +212,13 @@ pub fn plan_on_ground(
         if let Some(reason) = grid.why_blocked(&p) {
             return Err(GroundPlanError::NotDrivable { which, reason, nearest: grid.nearest_drivable(&p, 25.0) });
         }
+    }
+    if let Some(reason) = grid.why_not_stoppable(&goal) {
+        return Err(GroundPlanError::NotDrivable {
+            which: End::Goal,
+            reason,
+            nearest: grid.nearest_stop(&goal, 25.0, None),
+        });
     }
     // Know before searching: start and goal in different components.
     if !grid.connected(&start, &goal) {

@@ -38,6 +38,9 @@ pub struct RoverParams {
     pub friction_slip: f64,
     /// Steepest drivable slope, degrees.
     pub max_slope_deg: f64,
+    /// Steepest ground the rover stops on (its goal, anywhere under its
+    /// footprint), degrees: a goal on steeper ground is moved or refused.
+    pub max_stop_slope_deg: f64,
     /// Highest kerb or step the wheels climb, m; absent: three quarters of
     /// the wheel radius ([`RoverParams::climb_height`]).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -68,6 +71,7 @@ impl Default for RoverParams {
             suspension_damping: 4.0,
             friction_slip: 1.5,
             max_slope_deg: 15.0,
+            max_stop_slope_deg: 10.0,
             step_height: None,
             max_gap: 4.0,
         }
@@ -119,6 +123,7 @@ impl RoverParams {
             ("suspension_damping", self.suspension_damping),
             ("friction_slip", self.friction_slip),
             ("max_slope_deg", self.max_slope_deg),
+            ("max_stop_slope_deg", self.max_stop_slope_deg),
             ("step_height", self.climb_height()),
         ] {
             ParamError::positive(what, v)?;
@@ -140,6 +145,14 @@ impl RoverParams {
                 min: 0.0,
                 max: 60.0,
                 value: self.max_slope_deg,
+            });
+        }
+        if self.max_stop_slope_deg > self.max_slope_deg {
+            return Err(ParamError::OutOfRange {
+                field: "max_stop_slope_deg",
+                min: 0.0,
+                max: self.max_slope_deg,
+                value: self.max_stop_slope_deg,
             });
         }
         if self.wheelbase > self.length {

@@ -47,7 +47,7 @@ impl Distribution {
                     rng.random_range(a..b)
                 }
             }
-            Distribution::Normal([m, s]) => m + s * super::wind::standard_normal(rng),
+            Distribution::Normal([m, s]) => m + s * crate::stats::standard_normal(rng),
         }
     }
 }

@@ -33,6 +33,9 @@ pub enum Invalid {
     NotDrivable(Blocked),
     #[error("is too close to an obstacle for the rover's width")]
     TooNarrow,
+    /// A rover's goal on ground steeper than it stops on.
+    #[error("lies on a {slope_deg:.1}° slope, steeper than the {limit_deg:.1}° the rover stops on")]
+    SteepToStop { slope_deg: f64, limit_deg: f64 },
     #[error("coincides with the start")]
     CoincidesWithStart,
 }

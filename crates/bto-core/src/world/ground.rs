@@ -45,6 +45,50 @@ pub struct GroundParams {
     /// Slope and roughness are judged over a square of this side (the
     /// rover's wheelbase or track, whichever is longer), m.
     pub footprint: f64,
+    /// The steepest ground the rover may stop on (a goal), degrees.
+    pub stop_slope_deg: f64,
+}
+
+/// What a solid cell is to the rover: the cells its physics holds as
+/// colliders, its clearance monitor measures to and its sensor sees.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+#[repr(u8)]
+pub enum Contact {
+    /// Returns that are not ground in the band between the step the rover
+    /// climbs and its height: an obstacle voxel column.
+    Obstacle = 1,
+    /// Under a roof.
+    Building = 2,
+}
+
+impl Contact {
+    pub fn from_code(c: u8) -> Option<Self> {
+        [Self::Obstacle, Self::Building].into_iter().find(|k| *k as u8 == c)
+    }
+    /// As reports name what was touched.
+    pub fn name(self) -> &'static str {
+        match self {
+            Contact::Obstacle => "obstacle voxel",
+            Contact::Building => "building",
+        }
+    }
+}
+
+/// What became of one class's returns in the ground grid.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct ClassRoles {
+    /// The LAS class (none: the cloud has no classes).
+    pub class: Option<u8>,
+    /// Ground (or water, or a bridge deck taken as ground) returns.
+    pub ground: usize,
+    /// Returns that block a cell as obstacles.
+    pub obstacle: usize,
+    /// Noise (classes 7 and 18), dropped.
+    pub dropped: usize,
+    /// Neither: below the step the rover climbs, above its height, or
+    /// off the grid.
+    pub other: usize,
 }
 
 pub use super::collision::Blocked;
@@ -160,6 +204,20 @@ pub struct GroundGrid {
     pub ground_filtered: bool,
     /// What each point of the cloud is to the rover (ground, water, …).
     roles: Vec<Role>,
+    /// What each cell is to the physics ([`Contact`] code, 0 none).
+    contact: Vec<u8>,
+    /// An obstacle cell's column: from the obstacle band's bottom (the
+    /// cell's base plus the step the rover climbs) to its highest
+    /// obstacle return (local z); NaN elsewhere.
+    column: Vec<[f32; 2]>,
+    /// The footprint plane's gradient magnitude (tan of the slope).
+    slope: Vec<f32>,
+    /// The steepest ground a goal may lie on (tan)...
+    stop_slope: f64,
+    /// ... within this far of it (the footprint square's half diagonal), m.
+    stop_radius: f64,
+    /// What became of each class's returns (a classified cloud), by class.
+    pub classes: Vec<ClassRoles>,
     pub stats: GroundStats,
 }
 
@@ -177,6 +235,7 @@ impl GroundGrid {
         pos("vehicle height", p.vehicle_height)?;
         pos("max slope", p.max_slope_deg)?;
         pos("footprint", p.footprint)?;
+        pos("stop slope", p.stop_slope_deg)?;
         for (what, v) in [("inflation", p.inflate), ("maximum gap", p.max_gap)] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(GroundError::BadSetting(format!("{what} must be ≥ 0, got {v}")));
@@ -193,28 +252,38 @@ impl GroundGrid {
         }
         let cells = Cells { origin: [b.min[0], b.min[1]], cell: p.cell, nx, ny };
         let n = nx * ny;
-        let (roles, filtered) = terrain::roles(cloud, surface);
+        let (mut roles, filtered) = terrain::roles(cloud, surface);
+        let offsets = terrain::resolve_candidates(cloud, surface, &mut roles, &cells);
         let tp = TerrainParams { max_gap: p.max_gap, footprint: p.footprint };
-        let t = terrain::estimate(cloud, surface, &roles, &cells, &tp);
+        let t = terrain::estimate(cloud, surface, &roles, &offsets, &cells, &tp);
         // Returns other than ground and water that stand above the terrain
         // by more than the rover climbs and less than its height.
-        let mut obstacle = vec![false; n];
-        for (q, role) in cloud.points.iter().zip(&roles) {
-            if matches!(role, Role::Ground | Role::Water) {
+        let mut column = vec![[f32::NAN; 2]; n];
+        let mut is_obstacle = vec![false; cloud.points.len()];
+        for (i, (q, role)) in cloud.points.iter().zip(&roles).enumerate() {
+            if matches!(role, Role::Ground | Role::Water | Role::Noise) {
                 continue;
             }
             let (x, y) = (q[0] as f64, q[1] as f64);
             let Some(c) = cells.index(x, y) else { continue };
             let h = q[2] as f64 - t.plane_at(&cells, c, x, y).max(t.ground[c] as f64);
             if h > p.step_height && h < p.vehicle_height {
-                obstacle[c] = true;
+                is_obstacle[i] = true;
+                let base = (t.plane[c].max(t.ground[c]) as f64 + p.step_height) as f32;
+                let col = &mut column[c];
+                col[0] = base;
+                col[1] = if col[1].is_nan() { q[2] } else { col[1].max(q[2]) };
             }
         }
+        let obstacle: Vec<bool> = column.iter().map(|c| !c[0].is_nan()).collect();
+        let classes = class_roles(cloud, &roles, &is_obstacle, &t.ground, &cells);
+        drop(is_obstacle);
         let max_grad = p.max_slope_deg.to_radians().tan() as f32;
         let mut stats = GroundStats { cells: n, filled: t.filled, ..Default::default() };
         let mut blocked = vec![false; n];
         let mut reason = vec![0u8; n];
         let mut street = vec![false; n];
+        let mut contact = vec![0u8; n];
         for c in 0..n {
             let (x, y) = cells.centre(c);
             let building = surface.cell_of(x, y).is_some_and(|k| !surface.roof[k].is_nan());
@@ -246,7 +315,16 @@ impl GroundGrid {
             };
             blocked[c] = why.is_some();
             reason[c] = why.map_or(0, |w| w as u8);
+            contact[c] = match why {
+                Some(Blocked::Building) => Contact::Building as u8,
+                Some(Blocked::Obstacle) => Contact::Obstacle as u8,
+                _ => 0,
+            };
+            if why != Some(Blocked::Obstacle) {
+                column[c] = [f32::NAN; 2];
+            }
         }
+        let slope = t.gradient.iter().map(|[gx, gy]| gx.hypot(*gy)).collect();
         let r = (p.inflate / p.cell).ceil() as i64;
         let inflated = dilate_disc(&blocked, nx, ny, r, p.inflate / p.cell);
         stats.blocked_after_inflation = inflated.iter().filter(|b| **b).count();
@@ -271,8 +349,104 @@ impl GroundGrid {
             component,
             ground_filtered: filtered,
             roles,
+            contact,
+            column,
+            slope,
+            stop_slope: p.stop_slope_deg.to_radians().tan(),
+            stop_radius: p.footprint * std::f64::consts::FRAC_1_SQRT_2,
+            classes,
             stats,
         })
+    }
+
+    /// What cell `c` is to the physics (none: no collider there).
+    pub fn contact(&self, c: usize) -> Option<Contact> {
+        Contact::from_code(self.contact[c])
+    }
+
+    /// What the solid cell at `(x, y)` is (none: not solid, or off the grid).
+    pub fn solid_at(&self, x: f64, y: f64) -> Option<Contact> {
+        self.cell_at(x, y).and_then(|c| self.contact(c))
+    }
+
+    /// An obstacle cell's column `[bottom, top]` (local z): from the base
+    /// of its obstacle band to its highest obstacle return.
+    pub fn obstacle_column(&self, c: usize) -> Option<[f64; 2]> {
+        let [a, b] = self.column[c];
+        (!a.is_nan()).then_some([a as f64, (b as f64).max(a as f64 + 0.02)])
+    }
+
+    /// Cell `c`'s square: its lower corner.
+    pub fn cell_corner(&self, c: usize) -> [f64; 2] {
+        [self.origin[0] + (c % self.nx) as f64 * self.cell, self.origin[1] + (c / self.nx) as f64 * self.cell]
+    }
+
+    /// The solid cells with a side not shared with another solid cell
+    /// (where the solid union's boundary runs) whose square lies within
+    /// `r` of `centre`.
+    pub(crate) fn solid_boundary_cells(&self, centre: [f64; 2], r: f64) -> Vec<super::footprint::SolidCell> {
+        let (fx, fy) = ((centre[0] - self.origin[0]) / self.cell, (centre[1] - self.origin[1]) / self.cell);
+        let rc = r / self.cell;
+        let (i0, i1) = (((fx - rc).floor() as i64).max(0), ((fx + rc).floor() as i64).min(self.nx as i64 - 1));
+        let (j0, j1) = (((fy - rc).floor() as i64).max(0), ((fy + rc).floor() as i64).min(self.ny as i64 - 1));
+        let solid = |i: i64, j: i64| {
+            i >= 0
+                && j >= 0
+                && i < self.nx as i64
+                && j < self.ny as i64
+                && self.contact[j as usize * self.nx + i as usize] != 0
+        };
+        let mut out = Vec::new();
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                let k = self.contact[j as usize * self.nx + i as usize];
+                if k == 0 || (solid(i - 1, j) && solid(i + 1, j) && solid(i, j - 1) && solid(i, j + 1)) {
+                    continue;
+                }
+                let dx = (i as f64 - fx).max(0.0).max(fx - (i + 1) as f64);
+                let dy = (j as f64 - fy).max(0.0).max(fy - (j + 1) as f64);
+                if dx.hypot(dy) <= rc {
+                    let [x0, y0] = self.cell_corner(j as usize * self.nx + i as usize);
+                    let h = self.cell / 2.0;
+                    let from_anchor = (x0 + h - centre[0]).hypot(y0 + h - centre[1]);
+                    out.push(super::footprint::SolidCell { x0, y0, kind: k, from_anchor });
+                }
+            }
+        }
+        out.sort_by(|a, b| a.from_anchor.total_cmp(&b.from_anchor));
+        out
+    }
+
+    /// Exact distance from the footprint `f` to the nearest solid cell
+    /// (at most `cap`) and what it is; [`super::footprint::NearCells`]
+    /// answers the same, faster, for a moving footprint.
+    pub fn footprint_distance(&self, f: &super::footprint::Footprint, cap: f64) -> (f64, Option<Contact>) {
+        if let Some(k) = self.solid_at(f.centre[0], f.centre[1]) {
+            return (0.0, Some(k));
+        }
+        let cells = self.solid_boundary_cells(f.centre, f.radius() + cap);
+        super::footprint::nearest(&cells, self.cell, f, 0.0, cap)
+    }
+
+    /// The steepest footprint plane of the cells within `r` of `(x, y)`
+    /// (where a rover standing there, in any heading, has its wheels),
+    /// degrees.
+    pub fn slope_within(&self, x: f64, y: f64, r: f64) -> f64 {
+        let cells = self.cells_in(x - r, y - r, x + r, y + r);
+        let tan = cells
+            .into_iter()
+            .filter(|&c| {
+                let [cx, cy] = self.cell_corner(c);
+                (cx + self.cell / 2.0 - x).hypot(cy + self.cell / 2.0 - y) <= r
+            })
+            .map(|c| self.slope[c])
+            .fold(0.0f32, f32::max);
+        (tan as f64).atan().to_degrees()
+    }
+
+    /// The steepest ground a rover may stop on, degrees.
+    pub fn stop_slope_deg(&self) -> f64 {
+        self.stop_slope.atan().to_degrees()
     }
 
     /// The band above the ground in which a return blocks a cell: from the
@@ -542,6 +716,29 @@ impl GroundGrid {
     /// The drivable cell centre nearest to `p` within `max_r` metres, in
     /// drivable component `component` when one is given.
     pub fn nearest_drivable_in(&self, p: &Point, max_r: f64, component: Option<u32>) -> Option<Point> {
+        self.nearest_where(p, max_r, |k, _| component.is_none_or(|c| self.component[k] == c))
+    }
+
+    /// The drivable cell centre nearest to `p` within `max_r` metres where
+    /// the rover may stop (see [`Self::why_not_stoppable`]), in drivable
+    /// component `component` when one is given.
+    pub fn nearest_stop(&self, p: &Point, max_r: f64, component: Option<u32>) -> Option<Point> {
+        self.nearest_where(p, max_r, |k, q| {
+            component.is_none_or(|c| self.component[k] == c) && self.why_not_stoppable(q).is_none()
+        })
+    }
+
+    /// Why the rover cannot come to rest at `p`: any ground under its
+    /// footprint (in any heading) steeper than it stops on.
+    pub fn why_not_stoppable(&self, p: &Point) -> Option<Invalid> {
+        let slope_deg = self.slope_within(p.x, p.y, self.stop_radius);
+        let limit_deg = self.stop_slope_deg();
+        (slope_deg > limit_deg + 1e-9).then_some(Invalid::SteepToStop { slope_deg, limit_deg })
+    }
+
+    /// The free cell centre nearest to `p` within `max_r` metres that `ok`
+    /// accepts (given its index and centre).
+    fn nearest_where(&self, p: &Point, max_r: f64, ok: impl Fn(usize, &Point) -> bool) -> Option<Point> {
         let c = self.to_cell(p);
         let (cx, cy) = (c.x.floor() as i64, c.y.floor() as i64);
         let rings = (max_r / self.cell).ceil() as i64;
@@ -561,11 +758,9 @@ impl GroundGrid {
                         0.0,
                     );
                     let k = j as usize * self.nx + i as usize;
-                    if self.is_free(&q) && component.is_none_or(|c| self.component[k] == c) {
-                        let d = (q - Point::new(p.x, p.y, 0.0)).norm();
-                        if best.is_none_or(|(bd, _)| d < bd) {
-                            best = Some((d, q));
-                        }
+                    let d = (q - Point::new(p.x, p.y, 0.0)).norm();
+                    if best.is_none_or(|(bd, _)| d < bd) && self.is_free(&q) && ok(k, &q) {
+                        best = Some((d, q));
                     }
                 }
             }
@@ -622,6 +817,37 @@ impl CollisionWorld for GroundGrid {
         }
         self.why_blocked(p)
     }
+}
+
+/// What became of each class's returns: ground, obstacle, dropped or
+/// neither (one row, class `None`, for a cloud without classes).
+fn class_roles(
+    cloud: &PointCloud,
+    roles: &[Role],
+    is_obstacle: &[bool],
+    ground: &[f32],
+    cells: &Cells,
+) -> Vec<ClassRoles> {
+    let class = cloud.attributes.classification.as_deref();
+    let mut rows = [ClassRoles::default(); 256];
+    for (i, (q, role)) in cloud.points.iter().zip(roles).enumerate() {
+        let k = class.map_or(0, |c| c[i]) as usize;
+        let row = &mut rows[k];
+        let deck_ground = *role == Role::Deck
+            && cells.index(q[0] as f64, q[1] as f64).is_some_and(|c| (q[2] - ground[c]).abs() <= terrain::DECK_BAND);
+        match role {
+            Role::Noise => row.dropped += 1,
+            Role::Ground | Role::Water => row.ground += 1,
+            _ if deck_ground => row.ground += 1,
+            _ if is_obstacle[i] => row.obstacle += 1,
+            _ => row.other += 1,
+        }
+    }
+    rows.iter()
+        .enumerate()
+        .filter(|(_, r)| r.ground + r.obstacle + r.dropped + r.other > 0)
+        .map(|(k, r)| ClassRoles { class: class.map(|_| k as u8), ..*r })
+        .collect()
 }
 
 /// Widen blocked cells by a disc of `radius` cells (cell-to-cell distance
@@ -744,6 +970,7 @@ mod tests {
             inflate: 0.4,
             max_gap: 3.0,
             footprint: 0.6,
+            stop_slope_deg: 10.0,
         };
         GroundGrid::build(cloud, &surface, &p).unwrap()
     }

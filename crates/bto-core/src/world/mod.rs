@@ -6,6 +6,7 @@
 
 mod cloud_world;
 mod collision;
+pub mod footprint;
 mod grid;
 pub mod ground;
 pub mod raygrid;
@@ -21,8 +22,9 @@ pub mod verify;
 pub use crate::kd::KdIndex;
 pub use cloud_world::{CloudWorld, ObstacleMode};
 pub use collision::{CollisionWorld, Invalid};
+pub use footprint::{Footprint, NearCells};
 pub use grid::{GridError, GridWorld};
-pub use ground::{GroundGrid, GroundParams};
+pub use ground::{Contact, GroundGrid, GroundParams};
 pub use sensed::SensedMap;
 pub use shapes::{Motion, MovingShape, Shape, ShapeWorld, Union};
 pub use surface::{ColumnGrid, SurfaceModel, SurfaceParams};

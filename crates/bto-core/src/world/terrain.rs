@@ -32,10 +32,16 @@ pub const CLASS_WATER: u8 = 9;
 /// LAS 1.4's road-surface class: ground to a rover.
 pub const CLASS_ROAD: u8 = 11;
 /// Deck returns this close to the ground around them are a bridge, m.
-const DECK_BAND: f32 = 1.0;
+pub(crate) const DECK_BAND: f32 = 1.0;
 /// Unclassified clouds: returns this close above (and below) the surface
 /// model's ground are ground returns, m.
 const UNCLASSIFIED_BAND: [f32; 2] = [-0.5, 0.25];
+/// Classified clouds: never-classified, unclassified and overlap returns
+/// this close to the ground classes' surface are ground, m. Narrower above
+/// than an unclassified cloud's band: the ground class gives the surface
+/// to a few centimetres, and the foot of a wall or a fence left
+/// unclassified must stay an obstacle.
+const CANDIDATE_BAND: [f32; 2] = [-0.5, 0.15];
 /// The step fit's window: this far each side of the edge, and this far
 /// along it each way, m.
 const STEP_ACROSS: f64 = 1.5;
@@ -95,7 +101,55 @@ pub enum Role {
     Water,
     /// A bridge deck: ground if it lies near the ground around it.
     Deck,
+    /// Anything else: an obstacle where it stands in the rover's band.
     Other,
+    /// Noise (classes 7 and 18): dropped, neither ground nor obstacle.
+    Noise,
+    /// A classified cloud's never-classified, unclassified or overlap
+    /// return, not yet judged: [`resolve_candidates`] makes it ground or
+    /// other.
+    Candidate,
+}
+
+/// LAS low-noise and high-noise classes: dropped.
+pub const CLASS_LOW_NOISE: u8 = 7;
+pub const CLASS_HIGH_NOISE: u8 = 18;
+/// LAS ≤ 1.3's overlap class (a second flight line's returns).
+pub const CLASS_OVERLAP: u8 = 12;
+
+/// In a classified cloud, the classes whose returns near the ground are
+/// ground candidates (never classified, unclassified, overlap): they go
+/// through the same ground filter as an unclassified cloud.
+fn candidate_class(c: u8) -> bool {
+    matches!(c, 0 | 1 | CLASS_OVERLAP)
+}
+
+/// Each point's role: by class where the cloud has a ground class, else by
+/// its height above the surface model's ground. In a classified cloud,
+/// never-classified, unclassified and overlap returns (0, 1, 12) are
+/// candidates for [`resolve_candidates`]; noise (7, 18) is dropped in both.
+pub fn roles(cloud: &PointCloud, surface: &SurfaceModel) -> (Vec<Role>, bool) {
+    let class = cloud.attributes.classification.as_deref();
+    let classified = class.is_some_and(|k| k.iter().any(|&c| c == CLASS_GROUND || c == CLASS_ROAD));
+    let by_height = |p: &[f32; 3], band: [f32; 2]| {
+        let h = p[2] - surface.ground_at(p[0] as f64, p[1] as f64) as f32;
+        if (band[0]..=band[1]).contains(&h) { Role::Ground } else { Role::Other }
+    };
+    let roles = cloud
+        .points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| match class.map(|k| k[i]) {
+            Some(CLASS_LOW_NOISE | CLASS_HIGH_NOISE) => Role::Noise,
+            Some(CLASS_WATER) => Role::Water,
+            Some(CLASS_GROUND | CLASS_ROAD) if classified => Role::Ground,
+            Some(CLASS_BRIDGE | CLASS_BRIDGE_NL) if classified => Role::Deck,
+            Some(c) if classified && !candidate_class(c) => Role::Other,
+            _ if classified => Role::Candidate,
+            _ => by_height(p, UNCLASSIFIED_BAND),
+        })
+        .collect();
+    (roles, !classified)
 }
 
 /// The terrain estimate, per cell.
@@ -124,51 +178,111 @@ impl Terrain {
     }
 }
 
-/// Each point's role: by class where the cloud has a ground class, else by
-/// its height above the surface model's ground.
-pub fn roles(cloud: &PointCloud, surface: &SurfaceModel) -> (Vec<Role>, bool) {
-    let class = cloud.attributes.classification.as_deref();
-    let classified = class.is_some_and(|k| k.iter().any(|&c| c == CLASS_GROUND || c == CLASS_ROAD));
-    let roles = match class {
-        Some(k) if classified => k
-            .iter()
-            .map(|&c| match c {
-                CLASS_GROUND | CLASS_ROAD => Role::Ground,
-                CLASS_WATER => Role::Water,
-                CLASS_BRIDGE | CLASS_BRIDGE_NL => Role::Deck,
-                _ => Role::Other,
-            })
-            .collect(),
-        _ => cloud
-            .points
-            .iter()
-            .enumerate()
-            .map(|(i, p)| {
-                if class.is_some_and(|k| k[i] == CLASS_WATER) {
-                    return Role::Water;
-                }
-                let h = p[2] - surface.ground_at(p[0] as f64, p[1] as f64) as f32;
-                if (UNCLASSIFIED_BAND[0]..=UNCLASSIFIED_BAND[1]).contains(&h) { Role::Ground } else { Role::Other }
-            })
-            .collect(),
-    };
-    (roles, !classified)
+/// How far the ground candidates of a classified cloud (classes 0, 1 and
+/// 12) that became ground lie above its ground classes, class by class: a
+/// second flight line's strip commonly sits a few centimetres above the
+/// first, and mixing the two would give the ground phantom bumps where one
+/// strip has no return. Each is the median, over the class's ground
+/// returns in cells that have ground-class returns too, of the height
+/// above that cell's ground-class mean; none below
+/// [`MIN_OFFSET_SAMPLES`] such returns.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Offsets([Option<f32>; 3]);
+
+const MIN_OFFSET_SAMPLES: usize = 50;
+
+impl Offsets {
+    fn slot(class: u8) -> Option<usize> {
+        match class {
+            0 => Some(0),
+            1 => Some(1),
+            CLASS_OVERLAP => Some(2),
+            _ => None,
+        }
+    }
+    fn of(&self, class: u8) -> Option<f32> {
+        Self::slot(class).and_then(|k| self.0[k])
+    }
+}
+
+/// Judge a classified cloud's ground candidates with the ground filter:
+/// ground when they lie within [`CANDIDATE_BAND`] of the ground classes'
+/// surface on `g` (each cell's mean, interpolated where a cell has none),
+/// other beyond; returns the candidates' offsets.
+pub fn resolve_candidates(cloud: &PointCloud, surface: &SurfaceModel, roles: &mut [Role], g: &Cells) -> Offsets {
+    let Some(class) = cloud.attributes.classification.as_deref() else { return Offsets::default() };
+    if !roles.contains(&Role::Candidate) {
+        return Offsets::default();
+    }
+    let n = g.nx * g.ny;
+    let (mut sum, mut count) = (vec![0.0f64; n], vec![0u32; n]);
+    for (q, role) in cloud.points.iter().zip(roles.iter()) {
+        if *role == Role::Ground
+            && let Some(k) = g.index(q[0] as f64, q[1] as f64)
+        {
+            sum[k] += q[2] as f64;
+            count[k] += 1;
+        }
+    }
+    let mut reference: Vec<f32> =
+        sum.iter().zip(&count).map(|(s, &k)| if k > 0 { (s / k as f64) as f32 } else { f32::NAN }).collect();
+    pull_push(&mut reference, g.nx, g.ny, |c| {
+        let (x, y) = g.centre(c);
+        surface.ground_at(x, y) as f32
+    });
+    let mut diffs: [Vec<f32>; 3] = Default::default();
+    for (i, (q, role)) in cloud.points.iter().zip(roles.iter_mut()).enumerate() {
+        if *role != Role::Candidate {
+            continue;
+        }
+        let Some(k) = g.index(q[0] as f64, q[1] as f64) else {
+            *role = Role::Other;
+            continue;
+        };
+        let h = q[2] - reference[k];
+        let ground = (CANDIDATE_BAND[0]..=CANDIDATE_BAND[1]).contains(&h);
+        *role = if ground { Role::Ground } else { Role::Other };
+        if let Some(slot) = Offsets::slot(class[i]).filter(|_| ground && count[k] > 0) {
+            diffs[slot].push(h);
+        }
+    }
+    let mut out = Offsets::default();
+    for (slot, d) in diffs.iter_mut().enumerate() {
+        if d.len() >= MIN_OFFSET_SAMPLES {
+            let mid = d.len() / 2;
+            let (_, m, _) = d.select_nth_unstable_by(mid, f32::total_cmp);
+            out.0[slot] = Some(*m);
+        }
+    }
+    out
 }
 
 /// Estimate the terrain of `cloud` on `g`.
-pub fn estimate(cloud: &PointCloud, surface: &SurfaceModel, roles: &[Role], g: &Cells, p: &TerrainParams) -> Terrain {
+pub fn estimate(
+    cloud: &PointCloud,
+    surface: &SurfaceModel,
+    roles: &[Role],
+    offsets: &Offsets,
+    g: &Cells,
+    p: &TerrainParams,
+) -> Terrain {
     let n = g.nx * g.ny;
     let mut sum = vec![0.0f64; n];
     let mut count = vec![0u32; n];
     let mut water = vec![0u32; n];
     let mut any = vec![false; n];
     let cell_of = |q: &[f32; 3]| g.index(q[0] as f64, q[1] as f64);
-    for (q, role) in cloud.points.iter().zip(roles) {
+    let class = cloud.attributes.classification.as_deref();
+    for (i, (q, role)) in cloud.points.iter().zip(roles).enumerate() {
         let Some(c) = cell_of(q) else { continue };
+        if *role == Role::Noise {
+            continue;
+        }
         any[c] = true;
         match role {
             Role::Ground => {
-                sum[c] += q[2] as f64;
+                let shift = class.and_then(|k| offsets.of(k[i])).unwrap_or(0.0);
+                sum[c] += (q[2] - shift) as f64;
                 count[c] += 1;
             }
             Role::Water => water[c] += 1,

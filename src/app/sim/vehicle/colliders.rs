@@ -1,7 +1,11 @@
 //! The world as rapier sees it, built along the mission's path: the terrain
 //! as a heightfield, the building columns (solid mode) as a compound of
-//! boxes, and the cloud's points above the ground as voxels. Limited to a
-//! corridor around the path so that it stays small on city-sized clouds.
+//! boxes, and the cloud's points above the ground as voxels. A rover's
+//! world is its ground grid's: the heightfield from the grid's ground, and
+//! the cells the grid counts as solid as columns (obstacle returns in its
+//! band, buildings), so that the planner, the physics, the clearance
+//! monitor and the sensor judge the same obstacles. Limited to a corridor
+//! around the path so that it stays small on city-sized clouds.
 
 use std::collections::HashSet;
 use std::sync::Arc;
@@ -11,8 +15,8 @@ use bevy_rapier3d::prelude::*;
 
 use bto_core::vehicle::VehicleKind;
 use bto_core::vehicle::lidar::CastMode;
-use bto_core::world::ObstacleMode;
 use bto_core::world::raygrid::{CellKind, RayGrid};
+use bto_core::world::{Contact, GroundGrid, ObstacleMode};
 
 use super::state::{Mission, Obstacle, SimEntity};
 use crate::app::frame::to_bevy;
@@ -95,9 +99,19 @@ struct Built {
     key: ColliderKey,
     colliders: Vec<StaticCollider>,
     extent: [f64; 4],
-    boxes: Vec<[f64; 6]>,
-    voxels: (f32, Vec<IVec3>),
+    /// The solids as the sensor's grid is filled with them.
+    solids: Solids,
     grid: Option<Arc<RayGrid>>,
+    /// The planning sweep of a rover's plan through these colliders.
+    sweep: Option<Arc<super::sweep::Sweep>>,
+}
+
+/// The static solids in the local frame, as boxes `[x0, x1, y0, y1, z0,
+/// z1]` with what they are, and the cell size the sensor's grid marches.
+#[derive(Default)]
+struct Solids {
+    boxes: Vec<([f64; 6], CellKind)>,
+    cell: f64,
 }
 
 /// Spawns the obstacle colliders (built, or the cache's when the mission
@@ -119,58 +133,136 @@ pub fn spawn_obstacles(commands: &mut Commands, cache: &mut StaticWorld, m: &Mis
     m.sensor.filter(|s| s.cast == CastMode::Grid)?;
     let grid = match &built.grid {
         Some(g) => g.clone(),
-        None => Arc::new(ray_grid(m, built.extent, &built.boxes, &built.voxels)),
+        None => Arc::new(ray_grid(m, built.extent, &built.solids)),
     };
     built.grid = Some(grid.clone());
     Some(grid)
+}
+
+/// The planning sweep of the mission's plan through its static world
+/// (built, or the cache's): a rover's only, none for other vehicles.
+pub fn planning_sweep(cache: &mut StaticWorld, m: &Mission) -> Option<Arc<super::sweep::Sweep>> {
+    if m.kind != VehicleKind::Rover {
+        return None;
+    }
+    let key = ColliderKey::of(m);
+    let built = match cache.built.take() {
+        Some(b) if b.key == key => b,
+        _ => build(m, key),
+    };
+    let built = cache.built.insert(built);
+    let shapes: Vec<(Obstacle, Collider, Transform)> =
+        built.colliders.iter().map(|c| (c.what, c.collider.clone(), c.transform)).collect();
+    let sweep = built.sweep.get_or_insert_with(|| Arc::new(super::sweep::sweep(m, &shapes)));
+    Some(sweep.clone())
 }
 
 fn build(m: &Mission, key: ColliderKey) -> Built {
     let corridor = Corridor::new(m);
     let mut colliders = Vec::new();
     let extent = terrain(&mut colliders, m);
-    let boxes = buildings(&mut colliders, m, &corridor);
-    let voxels = voxels(&mut colliders, m, &corridor);
-    info!("physics world: terrain heightfield, {} building boxes, {} voxels", boxes.len(), voxels.1.len());
-    Built { key, colliders, extent, boxes, voxels, grid: None }
+    let solids = match (m.kind, &m.ground) {
+        (VehicleKind::Rover, Some(g)) => ground_solids(&mut colliders, m, g, &corridor),
+        _ => {
+            let mut solids = buildings(&mut colliders, m, &corridor);
+            voxels(&mut colliders, m, &corridor, &mut solids);
+            solids
+        }
+    };
+    info!("physics world: terrain heightfield, {} solid boxes", solids.boxes.len());
+    Built { key, colliders, extent, solids, grid: None, sweep: None }
 }
 
-/// The LiDAR's static world: the heightfield's ground, the building boxes
-/// and the voxels, in cells of the voxels' size (at least 0.5 m).
-fn ray_grid(m: &Mission, extent: [f64; 4], boxes: &[[f64; 6]], voxels: &(f32, Vec<IVec3>)) -> RayGrid {
+/// The LiDAR's static world: the heightfield's ground and the solids, in
+/// cells of the solids' size (at least 0.5 m).
+fn ray_grid(m: &Mission, extent: [f64; 4], solids: &Solids) -> RayGrid {
     let [x0, y0, x1, y1] = extent;
-    let (size, coords) = (voxels.0 as f64, &voxels.1);
-    let cell = size.max(0.5);
+    let cell = solids.cell.max(0.5);
     let (mut zlo, mut zhi) = (f64::INFINITY, f64::NEG_INFINITY);
     let s = &m.scene.surface;
     for g in &s.ground {
         zlo = zlo.min(*g as f64);
         zhi = zhi.max(*g as f64);
     }
-    for b in boxes {
+    for (b, _) in &solids.boxes {
         zhi = zhi.max(b[5]);
-    }
-    for c in coords {
-        zhi = zhi.max((c.y + 1) as f64 * size);
     }
     let mut g =
         RayGrid::new(bto_core::Point::new(x0, y0, zlo - 2.0), bto_core::Point::new(x1, y1, zhi.max(zlo) + 2.0), cell);
-    for b in boxes {
-        g.fill_box(
-            &bto_core::Point::new(b[0], b[2], b[4]),
-            &bto_core::Point::new(b[1], b[3], b[5]),
-            CellKind::Building,
-        );
-    }
-    // A Bevy voxel (i, j, k) spans x ∈ [i, i+1]·s, up ∈ [j, j+1]·s and
-    // north ∈ [−(k+1), −k]·s.
-    for c in coords {
-        let lo = bto_core::Point::new(c.x as f64 * size, -(c.z + 1) as f64 * size, c.y as f64 * size);
-        g.fill_box(&lo, &(lo + bto_core::Point::repeat(size)), CellKind::Points);
+    for (b, kind) in &solids.boxes {
+        g.fill_box(&bto_core::Point::new(b[0], b[2], b[4]), &bto_core::Point::new(b[1], b[3], b[5]), *kind);
     }
     g.fill_ground(|x, y| ground_at(m, x, y), 0.5);
     info!("sensor grid: cells of {cell:.2} m, {:.1} MB", g.memory() as f64 / 1e6);
     g
+}
+
+/// A rover's solids: its ground grid's solid cells in the corridor, as
+/// columns — an obstacle cell from its band's bottom to its highest
+/// obstacle return, a building cell from the ground to the roof — merged
+/// along x where neighbours agree within 5 cm.
+fn ground_solids(out: &mut Vec<StaticCollider>, m: &Mission, g: &GroundGrid, corridor: &Corridor) -> Solids {
+    let s = &m.scene.surface;
+    let column = |c: usize| -> Option<(Contact, [f64; 2])> {
+        match g.contact(c)? {
+            Contact::Obstacle => Some((Contact::Obstacle, g.obstacle_column(c)?)),
+            Contact::Building => {
+                let [x, y] = g.cell_corner(c);
+                let k = s.cell_of(x + g.cell / 2.0, y + g.cell / 2.0)?;
+                let (ground, roof) = (g.ground[c] as f64, s.roof[k] as f64);
+                (roof > ground).then_some((Contact::Building, [ground, roof]))
+            }
+        }
+    };
+    let mut solids = Solids { boxes: Vec::new(), cell: g.cell };
+    let mut shapes: [Vec<(Vec3, Quat, Collider)>; 2] = [Vec::new(), Vec::new()];
+    for cy in 0..g.ny {
+        let mut cx = 0;
+        while cx < g.nx {
+            let c = cy * g.nx + cx;
+            let [x, y] = g.cell_corner(c);
+            let Some((kind, [mut z0, mut z1])) =
+                column(c).filter(|_| corridor.contains(x + g.cell / 2.0, y + g.cell / 2.0))
+            else {
+                cx += 1;
+                continue;
+            };
+            let mut end = cx + 1;
+            while end < g.nx {
+                match column(cy * g.nx + end) {
+                    Some((k, [a, b])) if k == kind && (a - z0).abs() < 0.05 && (b - z1).abs() < 0.05 => {
+                        z0 = z0.min(a);
+                        z1 = z1.max(b);
+                        end += 1;
+                    }
+                    _ => break,
+                }
+            }
+            let (ax, bx, ay, by) = (x, x + (end - cx) as f64 * g.cell, y, y + g.cell);
+            let cell_kind = if kind == Contact::Building { CellKind::Building } else { CellKind::Points };
+            solids.boxes.push(([ax, bx, ay, by, z0, z1], cell_kind));
+            let centre = bto_core::Point::new((ax + bx) / 2.0, (ay + by) / 2.0, (z0 + z1) / 2.0);
+            let half = Vec3::new(((bx - ax) / 2.0) as f32, ((z1 - z0) / 2.0) as f32, ((by - ay) / 2.0) as f32);
+            shapes[usize::from(kind == Contact::Building)].push((
+                to_bevy(&centre),
+                Quat::IDENTITY,
+                Collider::cuboid(half.x, half.y, half.z),
+            ));
+            cx = end;
+        }
+    }
+    let [obstacles, buildings] = shapes;
+    for (what, shapes) in [(Obstacle::Points, obstacles), (Obstacle::Buildings, buildings)] {
+        if !shapes.is_empty() {
+            out.push(StaticCollider {
+                what,
+                collider: Collider::compound(shapes),
+                transform: Transform::default(),
+                friction: None,
+            });
+        }
+    }
+    solids
 }
 
 fn ground_at(m: &Mission, x: f64, y: f64) -> f64 {
@@ -201,6 +293,12 @@ fn terrain(out: &mut Vec<StaticCollider>, m: &Mission) -> [f64; 4] {
     while ((x1 - x0) / d + 1.0) * ((y1 - y0) / d + 1.0) > MAX_HEIGHTS as f64 {
         d *= 1.5;
     }
+    // On a rover's grid, vertices at its cell centres: the heightfield is
+    // then the grid's ground exactly (bilinear between the centres).
+    if let Some(g) = m.ground.as_ref().filter(|g| g.cell == d) {
+        let centre = |v: f64, o: f64| o + (((v - o) / d).floor() + 0.5) * d;
+        (x0, y1) = (centre(x0, g.origin[0]), centre(y1, g.origin[1]));
+    }
     let cols = ((x1 - x0) / d).ceil() as usize + 1;
     let rows = ((y1 - y0) / d).ceil() as usize + 1;
     // Column-major, rows along Bevy z (= −north): row 0 is the north edge.
@@ -223,12 +321,11 @@ fn terrain(out: &mut Vec<StaticCollider>, m: &Mission) -> [f64; 4] {
 }
 
 /// Roof cells as boxes from the ground to the roof, merged along x where
-/// neighbouring roofs differ by less than 0.3 m; returns the boxes
-/// `[x0, x1, y0, y1, z0, z1]` (local frame).
-fn buildings(out: &mut Vec<StaticCollider>, m: &Mission, corridor: &Corridor) -> Vec<[f64; 6]> {
+/// neighbouring roofs differ by less than 0.3 m (solid mode).
+fn buildings(out: &mut Vec<StaticCollider>, m: &Mission, corridor: &Corridor) -> Solids {
     let mut boxes = Vec::new();
     if m.scene.world.mode() != ObstacleMode::Solid {
-        return boxes;
+        return Solids { boxes, cell: 0.5 };
     }
     let s = &m.scene.surface;
     let mut shapes = Vec::new();
@@ -257,7 +354,7 @@ fn buildings(out: &mut Vec<StaticCollider>, m: &Mission, corridor: &Corridor) ->
             let (ay, by) = (s.origin[1] + cy as f64 * s.cell, s.origin[1] + (cy + 1) as f64 * s.cell);
             let (zb, zt) = (bottom as f64, top as f64);
             if zt > zb {
-                boxes.push([ax, bx, ay, by, zb, zt]);
+                boxes.push(([ax, bx, ay, by, zb, zt], CellKind::Building));
                 let centre = bto_core::Point::new((ax + bx) / 2.0, (ay + by) / 2.0, (zb + zt) / 2.0);
                 let half = Vec3::new(((bx - ax) / 2.0) as f32, ((zt - zb) / 2.0) as f32, ((by - ay) / 2.0) as f32);
                 shapes.push((to_bevy(&centre), Quat::IDENTITY, Collider::cuboid(half.x, half.y, half.z)));
@@ -273,57 +370,49 @@ fn buildings(out: &mut Vec<StaticCollider>, m: &Mission, corridor: &Corridor) ->
             friction: None,
         });
     }
-    boxes
+    Solids { boxes, cell: 0.5 }
 }
 
-/// The cloud's points above the ground (for the rover: above the kerbs it
-/// climbs and below a metre over its height; its ground returns never, as
-/// in its ground grid) as voxels of about the point spacing; returns their
-/// size and cells (Bevy axes).
-fn voxels(out: &mut Vec<StaticCollider>, m: &Mission, corridor: &Corridor) -> (f32, Vec<IVec3>) {
-    use bto_core::world::terrain::{Role, roles};
-    // A rover touches nothing higher than a metre over its own height
-    // (roofs and crowns above stay out of its wheels' ray casts).
-    let (above, below, ground_returns) = match m.kind {
-        VehicleKind::Rover => {
-            let r = &m.vehicle.rover;
-            (r.climb_height(), r.height + 1.0, Some(roles(&m.cloud, &m.scene.surface).0))
-        }
-        _ => (0.15, f64::INFINITY, None),
-    };
+/// The cloud's points above the ground as voxels of about the point
+/// spacing, added to `solids` (a flyer's world; a rover's is its grid's).
+fn voxels(out: &mut Vec<StaticCollider>, m: &Mission, corridor: &Corridor, solids: &mut Solids) {
     let pts: Vec<Vec3> = m
         .cloud
         .points
         .iter()
-        .enumerate()
-        .filter(|(i, p)| {
+        .filter(|p| {
             let (x, y, z) = (p[0] as f64, p[1] as f64, p[2] as f64);
-            let ground = ground_returns.as_ref().is_some_and(|r| matches!(r[*i], Role::Ground | Role::Water));
-            let h = z - ground_at(m, x, y);
-            !ground && corridor.contains(x, y) && h > above && h < below
+            corridor.contains(x, y) && z - ground_at(m, x, y) > 0.15
         })
-        .map(|(_, p)| p)
         .map(|p| to_bevy(&bto_core::Point::new(p[0] as f64, p[1] as f64, p[2] as f64)))
         .collect();
     if pts.is_empty() {
-        return (1.0, Vec::new());
+        solids.cell = 1.0;
+        return;
     }
     // About the point spacing (a voxel reaches at most √3 sizes from its
-    // point); finer for the rover, whose chassis rides 0.2 m above kerbs.
-    let max = if m.kind == VehicleKind::Rover { 0.2 } else { 0.5 };
-    let mut size = m.scene.density.mean.clamp(0.1, max) as f32;
+    // point).
+    let mut size = m.scene.density.mean.clamp(0.1, 0.5) as f32;
     loop {
         let cells: HashSet<IVec3> = pts.iter().map(|p| (*p / size).floor().as_ivec3()).collect();
         if cells.len() <= MAX_VOXELS {
             let mut coords: Vec<IVec3> = cells.into_iter().collect();
             coords.sort_by_key(|c| (c.x, c.y, c.z)); // deterministic order
+            // A Bevy voxel (i, j, k) spans x ∈ [i, i+1]·s, up ∈ [j, j+1]·s
+            // and north ∈ [−(k+1), −k]·s.
+            let s = size as f64;
+            for c in &coords {
+                let (x, y, z) = (c.x as f64 * s, -(c.z + 1) as f64 * s, c.y as f64 * s);
+                solids.boxes.push(([x, x + s, y, y + s, z, z + s], CellKind::Points));
+            }
+            solids.cell = s;
             out.push(StaticCollider {
                 what: Obstacle::Points,
                 collider: Collider::voxels(Vec3::splat(size), &coords),
                 transform: Transform::default(),
                 friction: None,
             });
-            return (size, coords);
+            return;
         }
         size *= 1.4;
     }

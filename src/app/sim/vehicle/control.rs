@@ -128,6 +128,7 @@ pub fn start_or_reset(
         Ok(m) => {
             let m = Arc::new(m);
             let grid = spawn_obstacles(&mut commands, &mut world, &m);
+            sim.sweep = super::colliders::planning_sweep(&mut world, &m);
             spawn_scenario_obstacles(&mut commands, &m);
             let body = spawn_vehicle(&mut commands, &m);
             if let (Some(body), Some(p)) = (body, Perception::new(&m, grid)) {

@@ -18,13 +18,14 @@ pub mod obstacles;
 pub mod replanning;
 pub mod sensing;
 pub mod state;
+pub mod sweep;
 
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
 
 use crate::app::sets::SimSystems;
 
-pub use monitor::write_telemetry_csv;
+pub use monitor::{STALL_S, write_telemetry_csv};
 pub use state::*;
 
 #[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]

@@ -9,6 +9,7 @@ use bevy_rapier3d::prelude::*;
 use bto_core::Point;
 use bto_core::vehicle::VehicleKind;
 use bto_core::vehicle::clearance::air_clearance_near;
+use bto_core::world::Footprint;
 
 use super::control::{QuadBrain, RoverBrain};
 use super::sensing::Perception;
@@ -37,26 +38,19 @@ type VehicleQuery<'w, 's> = Query<
 
 /// Distance from the vehicle to the scenario's obstacles where they are at
 /// `t`, capped: to the nearest one (and which it is), and to the nearest
-/// that the map lacks. A rover measures across the band of heights that it
-/// runs into.
+/// that the map lacks. A rover measures from its footprint across the band
+/// of heights that it runs into.
 struct ObstacleDistances {
     nearest: Option<(usize, f64)>,
     unknown: f64,
 }
 
-fn obstacle_distances(m: &Mission, p: &Point, t: f64) -> ObstacleDistances {
+fn obstacle_distances(m: &Mission, p: &Point, yaw: f64, t: f64) -> ObstacleDistances {
     let mut out = ObstacleDistances { nearest: None, unknown: CLEARANCE_CAP };
     for (i, o) in m.obstacles.iter().enumerate() {
         let s = o.at(t);
-        let d = match (&m.ground, m.kind) {
-            (Some(g), VehicleKind::Rover) => {
-                let (lo, hi) = g.obstacle_band();
-                let z0 = g.ground_at(p.x, p.y);
-                [lo, (lo + hi) / 2.0, hi]
-                    .iter()
-                    .map(|h| s.distance(&Point::new(p.x, p.y, z0 + h)))
-                    .fold(f64::INFINITY, f64::min)
-            }
+        let d = match m.kind {
+            VehicleKind::Rover => footprint_shape_distance(m, &s, p, yaw),
             _ => s.distance(p),
         }
         .min(CLEARANCE_CAP);
@@ -68,6 +62,45 @@ fn obstacle_distances(m: &Mission, p: &Point, t: f64) -> ObstacleDistances {
         }
     }
     out
+}
+
+/// The rover's footprint at `p` heading `yaw`.
+pub fn footprint(r: &bto_core::vehicle::RoverParams, p: &Point, yaw: f64) -> Footprint {
+    Footprint { centre: [p.x, p.y], yaw, half: [r.length / 2.0, r.width / 2.0] }
+}
+
+/// Distance from a rover's footprint at `p` (heading `yaw`) to the solid
+/// `s`, across the band of heights it runs into: the least over points
+/// along the footprint's edges, 5 cm apart, and its centre (a convex
+/// solid the footprint does not overlap is nearest its edge).
+pub fn footprint_shape_distance(m: &Mission, s: &bto_core::world::Shape, p: &Point, yaw: f64) -> f64 {
+    let r = &m.vehicle.rover;
+    let (lo, hi) = m.ground.as_ref().map_or((r.climb_height(), r.height), |g| g.obstacle_band());
+    let z0 = m.ground.as_ref().map_or(p.z, |g| g.ground_at(p.x, p.y));
+    let heights = [z0 + lo, z0 + (lo + hi) / 2.0, z0 + hi];
+    // Far from the footprint: its centre's distance less its radius.
+    let f = footprint(r, p, yaw);
+    let far = heights.iter().map(|z| s.distance(&Point::new(p.x, p.y, *z))).fold(f64::INFINITY, f64::min);
+    if far - f.radius() > CLEARANCE_CAP {
+        return far - f.radius();
+    }
+    let (sn, cs) = yaw.sin_cos();
+    let [hx, hy] = f.half;
+    let corners = [[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]];
+    let mut best = far;
+    for k in 0..4 {
+        let (a, b) = (corners[k], corners[(k + 1) % 4]);
+        let n = (((b[0] - a[0]).hypot(b[1] - a[1]) / 0.05).ceil() as usize).max(1);
+        for i in 0..n {
+            let w = i as f64 / n as f64;
+            let (u, v) = (a[0] + (b[0] - a[0]) * w, a[1] + (b[1] - a[1]) * w);
+            let (x, y) = (p.x + cs * u - sn * v, p.y + sn * u + cs * v);
+            for z in heights {
+                best = best.min(s.distance(&Point::new(x, y, z)));
+            }
+        }
+    }
+    best.max(0.0)
 }
 
 /// After each physics step, in order: telemetry, collisions, the end of
@@ -87,7 +120,29 @@ pub fn monitor(
     let Some(m) = sim.mission.clone() else { return };
     record_telemetry(&mut sim, &m, &vehicles);
     detect_collisions(&mut sim, &m, &vehicles, &obstacles, &events);
-    check_end(&mut sim, &m);
+    let progress = vehicles.single().ok().and_then(|(.., rover, _)| rover).map(|r| r.progress);
+    check_end(&mut sim, &m, progress);
+}
+
+/// A rover that gains less than this along its path...
+const STALL_PROGRESS_M: f64 = 0.2;
+/// ... in this long, while it is not waiting for a replan, has stalled, s.
+pub const STALL_S: f64 = 10.0;
+
+/// Has the rover, at `progress` along its path, stalled? Keeps the last
+/// time it made headway in `sim.headway`; a wait for a replan is headway.
+fn stalled(sim: &mut SimState, progress: f64) -> bool {
+    let t = sim.time();
+    let waiting = sim.course.as_ref().is_some_and(|c| c.current().brake.is_some());
+    match sim.headway {
+        Some((_, s)) if !waiting && progress < s + STALL_PROGRESS_M => {
+            sim.headway.is_some_and(|(t0, _)| t - t0 >= STALL_S)
+        }
+        _ => {
+            sim.headway = Some((t, progress));
+            false
+        }
+    }
 }
 
 /// One telemetry sample (position, velocity, the reference, tracking
@@ -98,14 +153,19 @@ fn record_telemetry(sim: &mut SimState, m: &Mission, vehicles: &VehicleQuery) {
     let time = sim.time();
     let position = from_bevy_vec(t.translation);
     let velocity = from_bevy_vec(v.linear);
+    let forward = from_bevy_vec(t.rotation * Vec3::X);
+    let yaw = forward.y.atan2(forward.x);
     let (reference, tracking_error, clearance) = match m.kind {
         VehicleKind::Rover => {
             // Cross-track error of the chassis centre, on the ground.
             let (d, q) =
                 rover.map_or((0.0, [position.x, position.y]), |r| r.pursuit.distance_to_path([position.x, position.y]));
             let z = m.ground.as_ref().map_or(position.z, |g| g.ground_at(q[0], q[1]));
-            let clearance =
-                m.ground.as_ref().map_or(CLEARANCE_CAP, |g| g.obstacle_distance(position.x, position.y, CLEARANCE_CAP));
+            // From the footprint to the cells the physics holds as solid.
+            let f = footprint(&m.vehicle.rover, &position, yaw);
+            let (clearance, what) =
+                m.ground.as_ref().map_or((CLEARANCE_CAP, None), |g| sim.near_cells.distance(g, &f, CLEARANCE_CAP));
+            sim.nearest_solid = what;
             (Point::new(q[0], q[1], z), d, clearance)
         }
         _ => {
@@ -114,9 +174,10 @@ fn record_telemetry(sim: &mut SimState, m: &Mission, vehicles: &VehicleQuery) {
             (r, (position - r).norm(), clearance)
         }
     };
-    let near = obstacle_distances(m, &position, time);
+    let near = obstacle_distances(m, &position, yaw, time);
     let unknown_distance = near.unknown;
     let clearance = near.nearest.map_or(clearance, |(_, d)| clearance.min(d));
+    sim.nearest_obstacle = near.nearest.filter(|(_, d)| *d <= clearance + 1e-9).map(|(i, _)| i);
     let sample = TelemetrySample {
         t: time,
         position,
@@ -177,11 +238,13 @@ fn detect_collisions(
     if let Some(o) = touched {
         sim.collisions.push(Collision { t: last.t, position, kind: CollisionKind::Contact, with: o.name(m) });
     }
-    if last.clearance < m.body_radius {
-        // Too near: a scenario obstacle by name when it is the nearest.
-        let with = match obstacle_distances(m, &last.position, last.t).nearest {
-            Some((i, d)) if d <= last.clearance + 1e-9 => Obstacle::Scenario(i).name(m),
-            _ => "obstacle".into(),
+    if m.too_near(last.clearance) {
+        // Too near: a scenario obstacle by name when it is the nearest, else
+        // what the rover's nearest solid cell is.
+        let with = match (sim.nearest_obstacle, sim.nearest_solid) {
+            (Some(i), _) => Obstacle::Scenario(i).name(m),
+            (None, Some(k)) => k.name().into(),
+            (None, None) => "obstacle".into(),
         };
         sim.collisions.push(Collision { t: last.t, position, kind: CollisionKind::Clearance, with });
     }
@@ -189,8 +252,9 @@ fn detect_collisions(
 }
 
 /// The end of a run: a collision, the goal reached (at rest, after the
-/// trajectory's time for flyers), or the simulated time limit.
-fn check_end(sim: &mut SimState, m: &Mission) {
+/// trajectory's time for flyers), the simulated time limit, or a rover
+/// that made no headway for [`STALL_S`].
+fn check_end(sim: &mut SimState, m: &Mission, rover_progress: Option<f64>) {
     let Some(last) = sim.telemetry.last().copied() else { return };
     let (time, position, velocity) = (last.t, last.position, last.velocity);
     let tol = m.expect.goal_tolerance;
@@ -209,6 +273,8 @@ fn check_end(sim: &mut SimState, m: &Mission) {
         Some(SimEnd::ReachedGoal)
     } else if time >= m.expect.sim_time_limit {
         Some(SimEnd::Timeout)
+    } else if rover_progress.is_some_and(|s| stalled(sim, s)) {
+        Some(SimEnd::Stalled)
     } else {
         None
     };

@@ -34,6 +34,9 @@ pub enum SimEnd {
     Timeout,
     /// The sensor found the way blocked and no replan got round it.
     Blocked,
+    /// A rover made no headway along its path for a while (not waiting for
+    /// a replan): it cannot drive on, short of the goal.
+    Stalled,
 }
 
 impl SimStatus {
@@ -46,6 +49,7 @@ impl SimStatus {
             SimStatus::Finished(SimEnd::Collision) => "ended in a collision".into(),
             SimStatus::Finished(SimEnd::Timeout) => "timed out before the goal".into(),
             SimStatus::Finished(SimEnd::Blocked) => "blocked: no way round what the sensor found".into(),
+            SimStatus::Finished(SimEnd::Stalled) => "stalled: no headway along the path".into(),
             SimStatus::Failed(e) => e.to_string(),
         }
     }
@@ -93,7 +97,8 @@ pub struct Mission {
     pub cloud: Arc<bto_core::cloud::PointCloud>,
     pub goal: Point,
     pub expect: Expect,
-    /// A clearance below this is a collision (rotor tips, half-width).
+    /// A clearance below this is a collision (rotor tips); a rover's
+    /// clearance is its footprint's, and only contact (0) is one.
     pub body_radius: f64,
     /// The scenario's `[wind]` and `[estimation]` (quadrotor)...
     pub wind: Option<bto_core::vehicle::wind::WindParams>,
@@ -165,8 +170,18 @@ pub struct SimState {
     pub replans: Vec<ReplanEvent>,
     /// Why the run ended blocked.
     pub blocked: Option<String>,
-    /// The cloud points near the vehicle, for the clearance monitor.
+    /// The cloud points near the vehicle, for the clearance monitor...
     pub near: bto_core::vehicle::clearance::NearPoints,
+    /// ... and a rover's solid cells near its footprint, and what the
+    /// nearest is (its clearance's).
+    pub near_cells: bto_core::world::NearCells,
+    pub nearest_solid: Option<bto_core::world::Contact>,
+    /// The scenario obstacle the clearance was measured to, if it was one.
+    pub nearest_obstacle: Option<usize>,
+    /// When a rover last made headway, and where along its path (s, m).
+    pub headway: Option<(f64, f64)>,
+    /// The planning sweep of a rover's plan through the physics world.
+    pub sweep: Option<Arc<super::sweep::Sweep>>,
 }
 
 impl SimState {
@@ -197,13 +212,26 @@ pub enum Obstacle {
     Scenario(usize),
 }
 
+impl Mission {
+    /// Is a clearance of `d` a collision?
+    pub fn too_near(&self, d: f64) -> bool {
+        match self.kind {
+            VehicleKind::Rover => d <= 0.0,
+            _ => d < self.body_radius,
+        }
+    }
+}
+
 impl Obstacle {
     /// As reports name it (a scenario obstacle by its name in `m`).
     pub fn name(self, m: &Mission) -> String {
         match self {
-            Obstacle::Terrain => "terrain".into(),
+            Obstacle::Terrain => "ground".into(),
             Obstacle::Buildings => "building".into(),
-            Obstacle::Points => "cloud points".into(),
+            Obstacle::Points => match m.kind {
+                VehicleKind::Rover => "obstacle voxel".into(),
+                _ => "cloud points".into(),
+            },
             Obstacle::Scenario(i) => {
                 m.obstacles.get(i).map_or_else(|| format!("obstacle {}", i + 1), |o| o.name.clone())
             }
