@@ -488,3 +488,52 @@ fn a_goal_on_a_25_percent_bank_is_moved_off_it_or_refused_with_the_reason() {
     let ([_, level], snaps) = place_on_ground(&g, start, on(30.0), rover.length).unwrap();
     assert!(snaps.is_empty() && level == on(30.0));
 }
+
+#[test]
+fn a_strip_of_candidates_fills_the_ground_and_scattered_feet_do_not() {
+    // Sparse ground, and either an overlap strip 7 cm up or unclassified
+    // returns scattered 0–12 cm up (the feet of things, low growth).
+    type Lift<'a> = &'a dyn Fn(&mut ChaCha8Rng) -> f64;
+    let build = |extra: Option<(u8, Lift)>| {
+        let mut r = rng();
+        let mut t = Terrain::default();
+        t.sample(&mut r, [0.0, 30.0, 0.0, 20.0], 1.0, 0.01, GROUND, |_, _| Some(0.0));
+        if let Some((class, lift)) = extra {
+            let n_ground = t.pts.len();
+            t.sample(&mut r, [0.0, 30.0, 0.0, 20.0], 8.0, 0.0, class, |_, _| Some(0.0));
+            for p in &mut t.pts[n_ground..] {
+                p[2] += lift(&mut r);
+            }
+        }
+        let cloud = t.cloud(true);
+        let g = grid(&cloud, &RoverParams::default());
+        (cloud, g)
+    };
+    let strip = build(Some((12, &|r| 0.07 + 0.01 * bto_core::stats::standard_normal(r))));
+    let feet = build(Some((BUILDING_LIKE, &|r| r.random_range(0.0..0.12))));
+    let bare = build(None);
+    // The ground's height (file z) on a 1 m lattice inside the yard.
+    let heights = |(cloud, g): &(PointCloud, GroundGrid)| {
+        let mut out = Vec::new();
+        for i in 2..28 {
+            for j in 2..18 {
+                let p = at(cloud, i as f64, j as f64);
+                out.push(cloud.to_file(&Point::new(p.x, p.y, g.ground_at(p.x, p.y))).z);
+            }
+        }
+        out
+    };
+    let differ = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let (hs, hf, hb) = (heights(&strip), heights(&feet), heights(&bare));
+    // The strip gives many more cells a height, at the ground's level.
+    assert!(strip.1.stats.filled * 3 < bare.1.stats.filled * 2, "{} vs {}", strip.1.stats.filled, bare.1.stats.filled);
+    assert!((mean(&hs) - mean(&hb)).abs() < 0.01, "{} vs {}", mean(&hs), mean(&hb));
+    // Scattered feet give none: the ground classes' surface is kept ...
+    assert!(differ(&hf, &hb) < 0.02, "the feet moved the ground by {} m", differ(&hf, &hb));
+    // ... and those above the climb are obstacles, not ground.
+    let by = |g: &GroundGrid, k: u8| *g.classes.iter().find(|c| c.class == Some(k)).unwrap();
+    let (f, s) = (by(&feet.1, BUILDING_LIKE), by(&strip.1, 12));
+    assert!(f.ground > 0 && f.obstacle > 0, "{f:?}");
+    assert_eq!(s.obstacle, 0, "{s:?}");
+}

@@ -253,7 +253,7 @@ impl GroundGrid {
         let cells = Cells { origin: [b.min[0], b.min[1]], cell: p.cell, nx, ny };
         let n = nx * ny;
         let (mut roles, filtered) = terrain::roles(cloud, surface);
-        let offsets = terrain::resolve_candidates(cloud, surface, &mut roles, &cells);
+        let offsets = terrain::resolve_candidates(cloud, surface, &mut roles, &cells, p.step_height);
         let tp = TerrainParams { max_gap: p.max_gap, footprint: p.footprint };
         let t = terrain::estimate(cloud, surface, &roles, &offsets, &cells, &tp);
         // Returns other than ground and water that stand above the terrain

@@ -182,12 +182,17 @@ impl Terrain {
 /// 12) that became ground lie above its ground classes, class by class: a
 /// second flight line's strip commonly sits a few centimetres above the
 /// first, and mixing the two would give the ground phantom bumps where one
-/// strip has no return. Each is the median, over the class's ground
+/// strip has no return. The ground classes define a cell's ground where
+/// they have returns; a strip's candidates, less its offset, fill the rest. Each is the median, over the class's ground
 /// returns in cells that have ground-class returns too, of the height
 /// above that cell's ground-class mean; none below
 /// [`MIN_OFFSET_SAMPLES`] such returns.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Offsets([Option<f32>; 3]);
+pub struct Offsets {
+    shift: [Option<f32>; 3],
+    /// The cloud's candidates were judged (a classified cloud).
+    resolved: bool,
+}
 
 const MIN_OFFSET_SAMPLES: usize = 50;
 
@@ -201,15 +206,24 @@ impl Offsets {
         }
     }
     fn of(&self, class: u8) -> Option<f32> {
-        Self::slot(class).and_then(|k| self.0[k])
+        Self::slot(class).and_then(|k| self.shift[k])
     }
 }
 
 /// Judge a classified cloud's ground candidates with the ground filter:
 /// ground when they lie within [`CANDIDATE_BAND`] of the ground classes'
-/// surface on `g` (each cell's mean, interpolated where a cell has none),
-/// other beyond; returns the candidates' offsets.
-pub fn resolve_candidates(cloud: &PointCloud, surface: &SurfaceModel, roles: &mut [Role], g: &Cells) -> Offsets {
+/// surface on `g` (each cell's mean, interpolated where a cell has none)
+/// and no higher above it than `climb` (what the rover drives over
+/// anyway: a higher one may be an obstacle's foot), other beyond; returns
+/// the candidates' offsets.
+pub fn resolve_candidates(
+    cloud: &PointCloud,
+    surface: &SurfaceModel,
+    roles: &mut [Role],
+    g: &Cells,
+    climb: f64,
+) -> Offsets {
+    let band = [CANDIDATE_BAND[0], CANDIDATE_BAND[1].min(climb as f32)];
     let Some(class) = cloud.attributes.classification.as_deref() else { return Offsets::default() };
     if !roles.contains(&Role::Candidate) {
         return Offsets::default();
@@ -230,32 +244,56 @@ pub fn resolve_candidates(cloud: &PointCloud, surface: &SurfaceModel, roles: &mu
         let (x, y) = g.centre(c);
         surface.ground_at(x, y) as f32
     });
+    let cell = |q: &[f32; 3]| g.index(q[0] as f64, q[1] as f64);
+    // Each candidate class's heights above the ground classes, where both
+    // have returns and within the filter's band: a second strip lies
+    // there as a whole, shifted; the returns of other things spread.
     let mut diffs: [Vec<f32>; 3] = Default::default();
+    for (i, (q, role)) in cloud.points.iter().zip(roles.iter()).enumerate() {
+        if let (Role::Candidate, Some(slot), Some(k)) = (role, Offsets::slot(class[i]), cell(q))
+            && count[k] > 0
+        {
+            let h = q[2] - reference[k];
+            if (CANDIDATE_BAND[0]..=CANDIDATE_BAND[1]).contains(&h) {
+                diffs[slot].push(h);
+            }
+        }
+    }
+    let mut out = Offsets { resolved: true, ..Default::default() };
+    for (slot, d) in diffs.iter_mut().enumerate() {
+        out.shift[slot] = strip_offset(d);
+    }
+    // A candidate is ground when, less its strip's offset, it lies no
+    // higher above the ground classes than the rover climbs.
     for (i, (q, role)) in cloud.points.iter().zip(roles.iter_mut()).enumerate() {
         if *role != Role::Candidate {
             continue;
         }
-        let Some(k) = g.index(q[0] as f64, q[1] as f64) else {
-            *role = Role::Other;
-            continue;
-        };
-        let h = q[2] - reference[k];
-        let ground = (CANDIDATE_BAND[0]..=CANDIDATE_BAND[1]).contains(&h);
+        let ground = cell(q).is_some_and(|k| {
+            let h = q[2] - reference[k] - out.of(class[i]).unwrap_or(0.0);
+            (band[0]..=band[1]).contains(&h)
+        });
         *role = if ground { Role::Ground } else { Role::Other };
-        if let Some(slot) = Offsets::slot(class[i]).filter(|_| ground && count[k] > 0) {
-            diffs[slot].push(h);
-        }
-    }
-    let mut out = Offsets::default();
-    for (slot, d) in diffs.iter_mut().enumerate() {
-        if d.len() >= MIN_OFFSET_SAMPLES {
-            let mid = d.len() / 2;
-            let (_, m, _) = d.select_nth_unstable_by(mid, f32::total_cmp);
-            out.0[slot] = Some(*m);
-        }
     }
     out
 }
+
+/// The offset of a strip whose heights above the ground classes are `d`:
+/// their median, when they cluster as one shifted surface does (half of
+/// them within [`STRIP_SPREAD`] of it); none when they spread (the feet of
+/// objects, low growth) or are too few.
+fn strip_offset(d: &mut [f32]) -> Option<f32> {
+    if d.len() < MIN_OFFSET_SAMPLES {
+        return None;
+    }
+    let q = |d: &mut [f32], at: usize| *d.select_nth_unstable_by(at, f32::total_cmp).1;
+    let (lo, mid, hi) = (q(d, d.len() / 4), q(d, d.len() / 2), q(d, 3 * d.len() / 4));
+    (hi - lo <= 2.0 * STRIP_SPREAD).then_some(mid)
+}
+
+/// A strip's returns lie this close to its median height (the inner half
+/// of them), m: a few centimetres of ranging noise.
+const STRIP_SPREAD: f32 = 0.02;
 
 /// Estimate the terrain of `cloud` on `g`.
 pub fn estimate(
@@ -273,6 +311,7 @@ pub fn estimate(
     let mut any = vec![false; n];
     let cell_of = |q: &[f32; 3]| g.index(q[0] as f64, q[1] as f64);
     let class = cloud.attributes.classification.as_deref();
+    let (mut cand_sum, mut cand_count) = (vec![0.0f64; n], vec![0u32; n]);
     for (i, (q, role)) in cloud.points.iter().zip(roles).enumerate() {
         let Some(c) = cell_of(q) else { continue };
         if *role == Role::Noise {
@@ -280,15 +319,34 @@ pub fn estimate(
         }
         any[c] = true;
         match role {
-            Role::Ground => {
-                let shift = class.and_then(|k| offsets.of(k[i])).unwrap_or(0.0);
-                sum[c] += (q[2] - shift) as f64;
-                count[c] += 1;
-            }
+            Role::Ground => match class.filter(|_| offsets.resolved).map(|k| k[i]).filter(|&k| candidate_class(k)) {
+                // A strip's return: its height less the strip's offset. A
+                // candidate of a class that forms no strip (the feet of
+                // objects, low growth) is ground to the rover but gives
+                // no height.
+                Some(k) => {
+                    if let Some(shift) = offsets.of(k) {
+                        cand_sum[c] += (q[2] - shift) as f64;
+                        cand_count[c] += 1;
+                    }
+                }
+                None => {
+                    sum[c] += q[2] as f64;
+                    count[c] += 1;
+                }
+            },
             Role::Water => water[c] += 1,
             _ => {}
         }
     }
+    // The ground classes define a cell's ground; candidates fill the cells
+    // that have none (where one strip or class has no return).
+    for c in 0..n {
+        if count[c] == 0 && cand_count[c] > 0 {
+            (sum[c], count[c]) = (cand_sum[c], cand_count[c]);
+        }
+    }
+    drop((cand_sum, cand_count));
     let fallback = |c: usize| {
         let (x, y) = g.centre(c);
         surface.ground_at(x, y) as f32

@@ -6,9 +6,9 @@
 //! vehicle's fault.
 
 use bevy::prelude::*;
+use bevy_rapier3d::parry::bounding_volume::BoundingVolume;
 use bevy_rapier3d::parry::math::Pose;
 use bevy_rapier3d::parry::query;
-use bevy_rapier3d::parry::bounding_volume::BoundingVolume;
 use bevy_rapier3d::parry::shape::{Cuboid, HeightField, Shape};
 use bevy_rapier3d::prelude::Collider;
 use serde::Serialize;
