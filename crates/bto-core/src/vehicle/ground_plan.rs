@@ -125,7 +125,8 @@ impl Snap {
         (self.to.xy() - self.from.xy()).norm()
     }
 
-    /// "the goal is too close to an obstacle …: moved 0.33 m to (…)", with
+    /// "the rover's goal … is within the rover's half-width of …: moved
+    /// 0.33 m to (…)", with
     /// the points mapped by `f` (local → file).
     pub fn describe(&self, f: impl Fn(&Point) -> Point) -> String {
         let (a, b) = (f(&self.from), f(&self.to));

@@ -258,13 +258,17 @@ impl PurePursuit {
         let mut best = (f64::INFINITY, p);
         let mut k = lo;
         while k + 1 < n && self.cum[k] - s0 < 5.0 {
-            let (d, q, _) = project(self.path[k], self.path[k + 1], p);
-            if d < best.0 {
-                best = (d, q);
+            let (d2, q, _) = project(self.path[k], self.path[k + 1], p);
+            if d2 < best.0 {
+                best = (d2, q);
             }
             k += 1;
         }
-        if n == 1 { ((self.path[0][0] - p[0]).hypot(self.path[0][1] - p[1]), self.path[0]) } else { best }
+        if n == 1 {
+            ((self.path[0][0] - p[0]).hypot(self.path[0][1] - p[1]), self.path[0])
+        } else {
+            (best.0.sqrt(), best.1)
+        }
     }
 
     /// Signed distance from `p` to the path near point `i` (positive: the
@@ -273,10 +277,11 @@ impl PurePursuit {
         let mut best: Option<(f64, f64)> = None;
         for k in [i.saturating_sub(1), i] {
             if k + 1 < self.path.len() {
-                let (d, _, left) = project(self.path[k], self.path[k + 1], p);
-                if best.is_none_or(|(bd, _)| d < bd) {
+                let (d2, _, left) = project(self.path[k], self.path[k + 1], p);
+                if best.is_none_or(|(bd, _)| d2 < bd) {
                     // The path lies to the left when p is to the right of a→b.
-                    best = Some((d, if left { -d } else { d }));
+                    let d = d2.sqrt();
+                    best = Some((d2, if left { -d } else { d }));
                 }
             }
         }
@@ -284,15 +289,15 @@ impl PurePursuit {
     }
 }
 
-/// Distance from `p` to the segment `a → b`, the nearest point on it, and
-/// whether `p` lies to the left of the segment's direction.
+/// Squared distance from `p` to the segment `a → b`, the nearest point on
+/// it, and whether `p` lies to the left of the segment's direction.
 fn project(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> (f64, [f64; 2], bool) {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let len2 = dx * dx + dy * dy;
     let u = if len2 > 0.0 { (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
     let q = [a[0] + u * dx, a[1] + u * dy];
     let left = dx * (p[1] - a[1]) - dy * (p[0] - a[0]) >= 0.0;
-    ((q[0] - p[0]).hypot(q[1] - p[1]), q, left)
+    ((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2), q, left)
 }
 
 /// PI speed controller: positive output drives, negative brakes. The

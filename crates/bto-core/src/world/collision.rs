@@ -31,8 +31,10 @@ pub enum Invalid {
     OffGround,
     #[error("is not drivable: {}", .0.describe())]
     NotDrivable(Blocked),
-    #[error("is too close to an obstacle for the rover's width")]
-    TooNarrow,
+    /// Within the rover's half-width (and margin) of a blocked cell, and
+    /// why that cell is blocked.
+    #[error("is within the rover's half-width of {}", .0.map_or("blocked ground", |b| b.describe()))]
+    TooNarrow(Option<Blocked>),
     /// A rover's goal on ground steeper than it stops on.
     #[error("lies on a {slope_deg:.1}° slope, steeper than the {limit_deg:.1}° the rover stops on")]
     SteepToStop { slope_deg: f64, limit_deg: f64 },

@@ -40,11 +40,11 @@ impl Footprint {
         for (a, b) in [(&rect, &square), (&square, &rect)] {
             for p in a {
                 for k in 0..4 {
-                    best = best.min(point_segment(*p, b[k], b[(k + 1) % 4]));
+                    best = best.min(point_segment2(*p, b[k], b[(k + 1) % 4]));
                 }
             }
         }
-        best
+        best.sqrt()
     }
 }
 
@@ -68,11 +68,12 @@ fn overlap(a: &[[f64; 2]; 4], b: &[[f64; 2]; 4]) -> bool {
     true
 }
 
-fn point_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+/// Squared distance from `p` to the segment `a → b`.
+fn point_segment2(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let len2 = dx * dx + dy * dy;
     let t = if len2 > 0.0 { (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
-    (p[0] - a[0] - t * dx).hypot(p[1] - a[1] - t * dy)
+    (p[0] - a[0] - t * dx).powi(2) + (p[1] - a[1] - t * dy).powi(2)
 }
 
 /// A solid cell as the footprint queries see it: its square's corner,
@@ -146,16 +147,22 @@ pub(crate) fn nearest(
 ) -> (f64, Option<super::ground::Contact>) {
     let (r, half) = (f.radius(), side / 2.0);
     // Every point of a cell's square lies within this of its centre.
-    let slack = r + half * std::f64::consts::SQRT_2;
+    let reach = half * std::f64::consts::SQRT_2;
+    let (sn, cs) = f.yaw.sin_cos();
+    let [hx, hy] = f.half;
     let (mut best, mut kind) = (cap, None);
     for c in cells {
         // No farther cell can be nearer: they are sorted.
-        if c.from_anchor - moved - slack >= best {
+        if c.from_anchor - moved - r - reach >= best {
             break;
         }
+        // The footprint's distance to the square's centre, less the
+        // square's reach, bounds its distance to the square from below.
         let (dx, dy) = (c.x0 + half - f.centre[0], c.y0 + half - f.centre[1]);
-        let bound = best + slack;
-        if dx * dx + dy * dy >= bound * bound {
+        let (u, v) = (cs * dx + sn * dy, cs * dy - sn * dx);
+        let (ex, ey) = ((u.abs() - hx).max(0.0), (v.abs() - hy).max(0.0));
+        let bound = best + reach;
+        if ex * ex + ey * ey >= bound * bound {
             continue;
         }
         let exact = f.distance_to_square(c.x0, c.y0, side);

@@ -787,9 +787,27 @@ impl GroundGrid {
             return Some(Invalid::NotDrivable(b));
         }
         if !self.grid.is_free(&c) {
-            return Some(Invalid::TooNarrow);
+            return Some(Invalid::TooNarrow(self.nearest_reason(c.x, c.y)));
         }
         None
+    }
+
+    /// Why the blocked cell nearest to `(cx, cy)` (cell units) within the
+    /// widening radius is blocked.
+    fn nearest_reason(&self, cx: f64, cy: f64) -> Option<Blocked> {
+        let r = (self.inflate / self.cell).ceil() as i64 + 1;
+        let (i0, j0) = (cx.floor() as i64, cy.floor() as i64);
+        let mut best: Option<(f64, u8)> = None;
+        for j in (j0 - r).max(0)..=(j0 + r).min(self.ny as i64 - 1) {
+            for i in (i0 - r).max(0)..=(i0 + r).min(self.nx as i64 - 1) {
+                let code = self.reason[j as usize * self.nx + i as usize];
+                let d = (i as f64 + 0.5 - cx).hypot(j as f64 + 0.5 - cy);
+                if code != 0 && best.is_none_or(|(b, _)| d < b) {
+                    best = Some((d, code));
+                }
+            }
+        }
+        best.and_then(|(_, code)| Blocked::from_code(code))
     }
 }
 
@@ -1026,7 +1044,7 @@ mod tests {
         assert!(
             matches!(
                 g.why_invalid(&local(20.0, 5.0)),
-                Some(Invalid::NotDrivable(Blocked::Obstacle) | Invalid::TooNarrow)
+                Some(Invalid::NotDrivable(Blocked::Obstacle) | Invalid::TooNarrow(Some(Blocked::Obstacle)))
             ),
             "{:?}",
             g.why_invalid(&local(20.0, 5.0))
