@@ -153,6 +153,7 @@ impl GroundKey {
                 wheel_radius: r.wheel_radius,
                 wheelbase: r.wheelbase,
                 max_slope_deg: r.max_slope_deg,
+                max_stop_slope_deg: r.max_stop_slope_deg,
                 step_height: r.step_height,
                 max_gap: r.max_gap,
                 ..RoverParams::default()

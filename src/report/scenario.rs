@@ -143,7 +143,7 @@ pub struct ScenarioReport {
     pub rays_cast: Option<u64>,
     /// A rover's planning sweep (absent for other vehicles).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub sweep: Option<SweepReport>,
+    pub footprint_sweep: Option<SweepReport>,
 }
 
 /// One replan: positions in file coordinates, distances in metres.
@@ -202,7 +202,7 @@ impl ScenarioReport {
             drawn: Default::default(),
             replans: Vec::new(),
             rays_cast: None,
-            sweep: None,
+            footprint_sweep: None,
         }
     }
 
@@ -253,7 +253,7 @@ impl ScenarioReport {
             if m.sensor.is_some() {
                 self.rays_cast = Some(sim.telemetry.iter().map(|t| t.rays as u64).sum());
             }
-            self.sweep = sim.sweep.as_deref().map(|w| SweepReport {
+            self.footprint_sweep = sim.sweep.as_deref().map(|w| SweepReport {
                 poses: w.poses,
                 min_clearance_m: w.min_clearance_m,
                 min_ground_gap_m: w.min_ground_gap_m,
