@@ -198,4 +198,12 @@ fn replay_refuses_what_it_cannot_replay_before_opening_a_window() {
     let out = bin().args(["gui", "--replay"]).arg(&not_json).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("not a bto-sim report"));
+    // A campaign whose runs were cut from the report: an error, no panic.
+    let mut emptied = r.clone();
+    emptied["scenarios"][0]["runs"] = serde_json::json!([]);
+    let empty = dir().join("replay-no-runs.json");
+    std::fs::write(&empty, emptied.to_string()).unwrap();
+    let out = bin().args(["gui", "--replay"]).arg(&empty).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no runs"), "{}", String::from_utf8_lossy(&out.stderr));
 }

@@ -45,25 +45,6 @@ fn app(scenario: Scenario) -> App {
     build_app(scenario, &common::assets(), AppMode::Headless { steps_per_update: 240 })
 }
 
-/// Update until the simulation ends; its state.
-fn run_to_end(app: &mut App) -> &SimState {
-    for _ in 0..40_000 {
-        app.update();
-        let w = app.world();
-        let plan = w.resource::<PlanState>();
-        assert!(!matches!(plan.status, PlanStatus::Failed(_) | PlanStatus::NoPath(_)), "{:?}", plan.status);
-        let sim = w.resource::<SimState>();
-        assert!(!matches!(sim.status, SimStatus::Failed(_)), "{:?}", sim.status);
-        if sim.finished() {
-            return app.world().resource::<SimState>();
-        }
-        if sim.status != SimStatus::Running {
-            std::thread::sleep(std::time::Duration::from_millis(2));
-        }
-    }
-    panic!("the simulation did not end");
-}
-
 /// Update until the simulation starts (the sweep is made then).
 fn run_to_start(app: &mut App) -> &SimState {
     for _ in 0..40_000 {
@@ -94,7 +75,7 @@ fn assert_clean_sweep(sim: &SimState, what: &str) {
 fn a_yard_of_overlap_returns_grass_and_parked_cars_is_driven_without_contact() {
     let p = YardParams::default();
     let mut a = app(rover_scenario(yard_file("yard", &p), &p, [4.0, 15.0], [56.0, 15.0]));
-    let sim = run_to_end(&mut a);
+    let sim = common::run_to_end(&mut a, 40_000);
     assert_eq!(sim.status, SimStatus::Finished(SimEnd::ReachedGoal), "{:?} {:?}", sim.summary, sim.collisions);
     assert!(sim.collisions.is_empty(), "{:?}", sim.collisions);
     assert_clean_sweep(sim, "yard");
@@ -115,7 +96,7 @@ fn a_yard_of_overlap_returns_grass_and_parked_cars_is_driven_without_contact() {
 fn a_goal_at_the_foot_of_a_25_percent_bank_is_moved_off_it_and_reached() {
     let p = YardParams { cars: Vec::new(), bank: Some(Bank { x0: 40.0, x1: 46.0, grade: 0.25 }), ..Default::default() };
     let mut a = app(rover_scenario(yard_file("bank", &p), &p, [10.0, 15.0], [40.1, 15.0]));
-    let sim = run_to_end(&mut a);
+    let sim = common::run_to_end(&mut a, 40_000);
     assert_eq!(sim.status, SimStatus::Finished(SimEnd::ReachedGoal), "{:?} {:?}", sim.summary, sim.collisions);
     let plan = a.world().resource::<PlanState>();
     let notes = &plan.outcome.as_ref().unwrap().notes;
@@ -140,7 +121,7 @@ fn a_crate_the_scan_lacks_on_the_path_is_a_collision_by_its_name() {
     );
     s.obstacles = vec![toml::from_str(&toml).unwrap()];
     let mut a = app(s);
-    let sim = run_to_end(&mut a);
+    let sim = common::run_to_end(&mut a, 40_000);
     assert_eq!(sim.status, SimStatus::Finished(SimEnd::Collision), "{:?}", sim.summary);
     let c = &sim.collisions[0];
     assert_eq!(c.with_name(), "crate", "{c:?}");
@@ -194,7 +175,7 @@ fn a_commanded_drive_through_a_parked_car_is_a_collision_with_an_obstacle_voxel(
         plan.status = PlanStatus::Done;
     }
     a.world_mut().write_message(bto_sim::app::sim::vehicle::SimulateRequest);
-    let sim = run_to_end(&mut a);
+    let sim = common::run_to_end(&mut a, 40_000);
     assert_eq!(sim.status, SimStatus::Finished(SimEnd::Collision), "{:?}", sim.summary);
     let c = &sim.collisions[0];
     assert_eq!(c.with_name(), "obstacle voxel", "{c:?}");

@@ -1,6 +1,8 @@
 //! Vehicles in the headless app (no renderer): plan, then fly or drive the
 //! smoothed path in rapier, and check what the monitor saw.
 
+mod common;
+
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -17,6 +19,7 @@ use bto_sim::app::sim::vehicle::{SimEnd, SimState, SimStatus, SimulateRequest};
 use bto_sim::app::sim::verdict::{Outcome, Verdict};
 use bto_sim::app::{AppMode, build_app};
 use bto_sim::mission::scenario::{FailReason, Scenario};
+use common::run_to_end;
 
 fn assets() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets")
@@ -24,26 +27,6 @@ fn assets() -> PathBuf {
 
 fn app(scenario: Scenario) -> App {
     build_app(scenario, &assets(), AppMode::Headless { steps_per_update: 16 })
-}
-
-/// Update until the simulation ends (or `frames` run out); returns the state.
-fn run_to_end(app: &mut App, frames: usize) -> &SimState {
-    for _ in 0..frames {
-        app.update();
-        let w = app.world();
-        let plan = w.resource::<PlanState>();
-        assert!(!matches!(plan.status, PlanStatus::Failed(_) | PlanStatus::NoPath(_)), "{:?}", plan.status);
-        assert!(!matches!(w.resource::<CloudStatus>(), CloudStatus::Failed(_)));
-        let sim = w.resource::<SimState>();
-        assert!(!matches!(sim.status, SimStatus::Failed(_)), "{:?}", sim.status);
-        if sim.finished() {
-            return app.world().resource::<SimState>();
-        }
-        if sim.status != SimStatus::Running {
-            std::thread::sleep(std::time::Duration::from_millis(2));
-        }
-    }
-    panic!("the simulation did not end in {frames} frames");
 }
 
 /// Goal within 1 m, no collision, tracking error under `max_error`, rotor

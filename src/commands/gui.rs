@@ -48,7 +48,12 @@ fn replay_setup(
             (k, row.reason.clone(), row.passed)
         }
         (Some(_), None) => {
-            let row = entry.runs.iter().find(|r| !r.passed).or(entry.runs.first()).expect("a campaign has runs");
+            let row = entry
+                .runs
+                .iter()
+                .find(|r| !r.passed)
+                .or(entry.runs.first())
+                .ok_or_else(|| CliError::bad("--replay: the report's campaign has no runs to replay"))?;
             (row.run, row.reason.clone(), row.passed)
         }
         (None, Some(_)) => return Err(CliError::bad("--run: the replayed scenario is not a campaign")),

@@ -211,7 +211,10 @@ pub fn campaign_entry(
     };
     e.passed = ok && !errors;
     e.fail_reason = if e.passed { FailReason::Unspecified } else { FailReason::SuccessRate };
-    e.reason = if errors { rows[0].reason.clone() } else { reason };
+    e.reason = match rows.first() {
+        Some(r) if errors => r.reason.clone(),
+        _ => reason,
+    };
     e.wall_time_s = rows.iter().map(|r| r.wall_time_s).sum();
     e.sim_time_s = rows.iter().map(|r| r.sim_time_s).sum();
     e.campaign = Some(c);

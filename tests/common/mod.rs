@@ -7,6 +7,8 @@ use std::time::Duration;
 use bevy::prelude::*;
 
 use bto_sim::app::sim::cloud::{CloudStatus, LoadedCloud, PlacementProblem, PlanningScene};
+use bto_sim::app::sim::planning::{PlanState, PlanStatus};
+use bto_sim::app::sim::vehicle::{SimState, SimStatus};
 use bto_sim::mission::scenario::Scenario;
 
 pub fn assets() -> PathBuf {
@@ -82,4 +84,24 @@ pub fn assert_same_lengths(cli: &[f64], app: &[f64], what: &str) {
     for (c, a) in cli.iter().zip(app) {
         assert!((c - a).abs() < 1e-6, "{what}: {cli:?} vs {app:?}");
     }
+}
+
+/// Update until the simulation ends (or `frames` run out); returns the state.
+pub fn run_to_end(app: &mut App, frames: usize) -> &SimState {
+    for _ in 0..frames {
+        app.update();
+        let w = app.world();
+        let plan = w.resource::<PlanState>();
+        assert!(!matches!(plan.status, PlanStatus::Failed(_) | PlanStatus::NoPath(_)), "{:?}", plan.status);
+        assert!(!matches!(w.resource::<CloudStatus>(), CloudStatus::Failed(_)));
+        let sim = w.resource::<SimState>();
+        assert!(!matches!(sim.status, SimStatus::Failed(_)), "{:?}", sim.status);
+        if sim.finished() {
+            return app.world().resource::<SimState>();
+        }
+        if sim.status != SimStatus::Running {
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        }
+    }
+    panic!("the simulation did not end in {frames} frames");
 }
