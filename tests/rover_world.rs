@@ -207,3 +207,22 @@ fn the_sweep_finds_no_contact_on_any_shipped_rover_scenario() {
     }
     assert!(checked >= 4, "{checked} rover scenarios");
 }
+
+#[test]
+fn a_rover_too_weak_to_move_ends_stalled_not_as_a_timeout_or_collision() {
+    use bto_sim::app::sim::verdict::Verdict;
+    use bto_sim::mission::scenario::FailReason;
+    let p = YardParams { cars: Vec::new(), ..Default::default() };
+    let mut s = rover_scenario(yard_file("weak", &p), &p, [4.0, 15.0], [30.0, 15.0]);
+    // 0.01 N a driven wheel: 1 mm/s² for a 20 kg rover.
+    s.vehicle.rover.max_engine_force = 0.01;
+    let mut a = app(s);
+    let sim = common::run_to_end(&mut a, 40_000);
+    assert_eq!(sim.status, SimStatus::Finished(SimEnd::Stalled), "{:?}", sim.summary);
+    assert!(sim.collisions.is_empty());
+    let t = sim.summary.sim_time_s;
+    assert!((bto_sim::app::sim::vehicle::STALL_S..bto_sim::app::sim::vehicle::STALL_S + 1.0).contains(&t), "{t}");
+    let v = a.world().resource::<Verdict>().0.clone().expect("a verdict");
+    assert_eq!(v.fail_reason, FailReason::Stalled, "{v:?}");
+    assert!(v.reason.starts_with("stalled"), "{}", v.reason);
+}
