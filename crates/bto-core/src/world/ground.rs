@@ -182,7 +182,7 @@ pub struct GroundGrid {
     pub ny: usize,
     /// Ground height at each cell centre (local frame).
     pub ground: Vec<f32>,
-    /// Blocked before inflation (what the clearance monitor measures to).
+    /// Blocked before inflation.
     pub blocked: Vec<bool>,
     /// Why each cell is blocked (see [`Blocked`]), 0 when it is not.
     reason: Vec<u8>,
@@ -202,8 +202,6 @@ pub struct GroundGrid {
     component: Vec<u32>,
     /// The ground came from a ground filter (the cloud has no ground class).
     pub ground_filtered: bool,
-    /// What each point of the cloud is to the rover (ground, water, …).
-    roles: Vec<Role>,
     /// What each cell is to the physics ([`Contact`] code, 0 none).
     contact: Vec<u8>,
     /// An obstacle cell's column: from the obstacle band's bottom (the
@@ -348,7 +346,6 @@ impl GroundGrid {
             grid,
             component,
             ground_filtered: filtered,
-            roles,
             contact,
             column,
             slope,
@@ -531,12 +528,6 @@ impl GroundGrid {
         g
     }
 
-    /// Point `i` of the cloud the grid was built from is a ground (or
-    /// water) return: never an obstacle by itself.
-    pub fn is_ground_return(&self, i: usize) -> bool {
-        matches!(self.roles.get(i), Some(Role::Ground | Role::Water))
-    }
-
     /// The drivable share of the street area (cells with ground returns,
     /// not under a roof).
     pub fn street_drivable_fraction(&self) -> f64 {
@@ -663,49 +654,6 @@ impl GroundGrid {
     /// A path in the plane lifted onto the terrain.
     pub fn lift(&self, path: &[Point]) -> Vec<Point> {
         path.iter().map(|p| Point::new(p.x, p.y, self.ground_at(p.x, p.y))).collect()
-    }
-
-    /// Horizontal distance from `(x, y)` to the nearest blocked cell (before
-    /// inflation; outside the grid counts as blocked), searched up to `cap`
-    /// metres (returns `cap` beyond). Exact: rings of cells outward, ending
-    /// once no farther ring can be nearer.
-    pub fn obstacle_distance(&self, x: f64, y: f64, cap: f64) -> f64 {
-        let rings = (cap / self.cell).ceil() as i64 + 1;
-        let (fx, fy) = ((x - self.origin[0]) / self.cell, (y - self.origin[1]) / self.cell);
-        let (cx, cy) = (fx.floor() as i64, fy.floor() as i64);
-        // Squared distance in cells from (fx, fy) to cell (i, j)'s square.
-        let d2 = |i: i64, j: i64| {
-            let dx = (i as f64 - fx).max(0.0).max(fx - (i + 1) as f64);
-            let dy = (j as f64 - fy).max(0.0).max(fy - (j + 1) as f64);
-            dx * dx + dy * dy
-        };
-        let blocked = |i: i64, j: i64| {
-            i < 0
-                || j < 0
-                || i >= self.nx as i64
-                || j >= self.ny as i64
-                || self.blocked[j as usize * self.nx + i as usize]
-        };
-        let cap_cells = cap / self.cell;
-        let mut best = cap_cells * cap_cells;
-        for r in 0..=rings {
-            // Every cell of ring r lies at least r - 1 cells away.
-            let near = (r - 1).max(0) as f64;
-            if near * near >= best {
-                break;
-            }
-            for j in cy - r..=cy + r {
-                let step = if j == cy - r || j == cy + r { 1 } else { (2 * r).max(1) };
-                let mut i = cx - r;
-                while i <= cx + r {
-                    if blocked(i, j) {
-                        best = best.min(d2(i, j));
-                    }
-                    i += step;
-                }
-            }
-        }
-        (best.sqrt() * self.cell).min(cap)
     }
 
     /// The drivable cell centre nearest to `p` within `max_r` metres.
@@ -994,38 +942,6 @@ mod tests {
     }
 
     #[test]
-    fn the_obstacle_distance_matches_a_brute_force_search() {
-        use rand::{Rng, SeedableRng};
-        let cloud = yard();
-        let g = grid(&cloud);
-        let brute = |x: f64, y: f64, cap: f64| {
-            let mut best = cap;
-            for j in -2..g.ny as i64 + 2 {
-                for i in -2..g.nx as i64 + 2 {
-                    let inside = i >= 0 && j >= 0 && i < g.nx as i64 && j < g.ny as i64;
-                    if inside && !g.blocked[j as usize * g.nx + i as usize] {
-                        continue;
-                    }
-                    let (x0, y0) = (g.origin[0] + i as f64 * g.cell, g.origin[1] + j as f64 * g.cell);
-                    let dx = (x0 - x).max(0.0).max(x - (x0 + g.cell));
-                    let dy = (y0 - y).max(0.0).max(y - (y0 + g.cell));
-                    best = best.min(dx.hypot(dy));
-                }
-            }
-            best
-        };
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        let b = g.bounds();
-        for _ in 0..300 {
-            let (x, y) = (rng.random_range(b.min[0]..b.max[0]), rng.random_range(b.min[1]..b.max[1]));
-            for cap in [1.0, 5.0] {
-                let (fast, slow) = (g.obstacle_distance(x, y, cap), brute(x, y, cap));
-                assert!((fast - slow).abs() < 1e-9, "({x}, {y}) cap {cap}: {fast} vs {slow}");
-            }
-        }
-    }
-
-    #[test]
     fn walls_water_and_gaps_block_and_are_inflated() {
         let cloud = yard();
         let g = grid(&cloud);
@@ -1040,7 +956,10 @@ mod tests {
         // Across the wall is blocked; through the gap is free.
         assert!(!g.segment_free(&local(10.0, 5.0), &local(25.0, 5.0)));
         assert!(g.segment_free(&local(10.0, 17.0), &local(25.0, 17.0)));
-        assert!((g.obstacle_distance(local(18.0, 5.0).x, local(18.0, 5.0).y, 5.0) - 2.0).abs() < 0.3);
+        let f =
+            crate::world::Footprint { centre: [local(18.0, 5.0).x, local(18.0, 5.0).y], yaw: 0.0, half: [0.4, 0.25] };
+        let (d, what) = g.footprint_distance(&f, 5.0);
+        assert!((d - 1.6).abs() < 0.3 && what == Some(Contact::Obstacle), "{d} {what:?}");
         assert!(
             matches!(
                 g.why_invalid(&local(20.0, 5.0)),

@@ -1,7 +1,9 @@
 //! After each physics step, in order: telemetry (with the clearance to the
-//! nearest obstacle: the core's k-d tree and building columns, or the
-//! rover's ground grid), collisions (rapier contacts with obstacle
-//! colliders, or too little clearance), and the end of the run.
+//! nearest obstacle: the core's k-d tree and building columns, or, from a
+//! rover's footprint, its ground grid's solid cells — the very cells its
+//! physics holds as colliders), collisions (rapier contacts with obstacle
+//! colliders, or too little clearance), and the end of the run (goal,
+//! timeout, a rover that stalled).
 
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
