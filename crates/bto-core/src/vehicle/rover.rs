@@ -92,6 +92,11 @@ impl RoverParams {
         self.wheelbase.max(self.width)
     }
 
+    /// The chassis outline in the ground plane at `centre`, heading `yaw`.
+    pub fn footprint_at(&self, centre: [f64; 2], yaw: f64) -> crate::world::Footprint {
+        crate::world::Footprint { centre, yaw, half: [self.length / 2.0, self.width / 2.0] }
+    }
+
     pub fn half_width(&self) -> f64 {
         0.5 * self.width
     }

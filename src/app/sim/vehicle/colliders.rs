@@ -118,18 +118,13 @@ struct Solids {
 /// has the same key); with a sensor that casts on a grid, returns the same
 /// world as a [`RayGrid`].
 pub fn spawn_obstacles(commands: &mut Commands, cache: &mut StaticWorld, m: &Mission) -> Option<Arc<RayGrid>> {
-    let key = ColliderKey::of(m);
-    let built = match cache.built.take() {
-        Some(b) if b.key == key => b,
-        _ => build(m, key),
-    };
+    let built = cache.for_mission(m);
     for c in &built.colliders {
         let mut e = commands.spawn((SimEntity, c.what, c.collider.clone(), c.transform));
         if let Some(f) = c.friction {
             e.insert(f);
         }
     }
-    let built = cache.built.insert(built);
     m.sensor.filter(|s| s.cast == CastMode::Grid)?;
     let grid = match &built.grid {
         Some(g) => g.clone(),
@@ -145,16 +140,26 @@ pub fn planning_sweep(cache: &mut StaticWorld, m: &Mission) -> Option<Arc<super:
     if m.kind != VehicleKind::Rover {
         return None;
     }
-    let key = ColliderKey::of(m);
-    let built = match cache.built.take() {
-        Some(b) if b.key == key => b,
-        _ => build(m, key),
-    };
-    let built = cache.built.insert(built);
-    let shapes: Vec<(Obstacle, Collider, Transform)> =
-        built.colliders.iter().map(|c| (c.what, c.collider.clone(), c.transform)).collect();
-    let sweep = built.sweep.get_or_insert_with(|| Arc::new(super::sweep::sweep(m, &shapes)));
+    let built = cache.for_mission(m);
+    let colliders = &built.colliders;
+    let sweep = built.sweep.get_or_insert_with(|| {
+        let shapes: Vec<_> = colliders.iter().map(|c| (c.what, &c.collider, &c.transform)).collect();
+        Arc::new(super::sweep::sweep(m, &shapes))
+    });
     Some(sweep.clone())
+}
+
+impl StaticWorld {
+    /// The static world of `m`: the kept one when its key matches, else
+    /// built (and kept).
+    fn for_mission(&mut self, m: &Mission) -> &mut Built {
+        let key = ColliderKey::of(m);
+        let built = match self.built.take() {
+            Some(b) if b.key == key => b,
+            _ => build(m, key),
+        };
+        self.built.insert(built)
+    }
 }
 
 fn build(m: &Mission, key: ColliderKey) -> Built {
@@ -192,7 +197,7 @@ fn ray_grid(m: &Mission, extent: [f64; 4], solids: &Solids) -> RayGrid {
     for (b, kind) in &solids.boxes {
         g.fill_box(&bto_core::Point::new(b[0], b[2], b[4]), &bto_core::Point::new(b[1], b[3], b[5]), *kind);
     }
-    g.fill_ground(|x, y| ground_at(m, x, y), 0.5);
+    g.fill_ground(|x, y| m.ground_at(x, y), 0.5);
     info!("sensor grid: cells of {cell:.2} m, {:.1} MB", g.memory() as f64 / 1e6);
     g
 }
@@ -265,13 +270,6 @@ fn ground_solids(out: &mut Vec<StaticCollider>, m: &Mission, g: &GroundGrid, cor
     solids
 }
 
-fn ground_at(m: &Mission, x: f64, y: f64) -> f64 {
-    match &m.ground {
-        Some(g) => g.ground_at(x, y),
-        None => m.scene.surface.ground_at(x, y),
-    }
-}
-
 /// The heightfield over the path's box plus two corridor widths; returns
 /// that box `[x0, y0, x1, y1]`.
 fn terrain(out: &mut Vec<StaticCollider>, m: &Mission) -> [f64; 4] {
@@ -306,7 +304,7 @@ fn terrain(out: &mut Vec<StaticCollider>, m: &Mission) -> [f64; 4] {
     for j in 0..cols {
         for i in 0..rows {
             let (x, y) = (x0 + j as f64 * d, y1 - i as f64 * d);
-            heights.push(ground_at(m, x, y) as f32);
+            heights.push(m.ground_at(x, y) as f32);
         }
     }
     let (w, h) = ((cols - 1) as f64 * d, (rows - 1) as f64 * d);
@@ -382,7 +380,7 @@ fn voxels(out: &mut Vec<StaticCollider>, m: &Mission, corridor: &Corridor, solid
         .iter()
         .filter(|p| {
             let (x, y, z) = (p[0] as f64, p[1] as f64, p[2] as f64);
-            corridor.contains(x, y) && z - ground_at(m, x, y) > 0.15
+            corridor.contains(x, y) && z - m.ground_at(x, y) > 0.15
         })
         .map(|p| to_bevy(&bto_core::Point::new(p[0] as f64, p[1] as f64, p[2] as f64)))
         .collect();

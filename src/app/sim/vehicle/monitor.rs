@@ -11,7 +11,6 @@ use bevy_rapier3d::prelude::*;
 use bto_core::Point;
 use bto_core::vehicle::VehicleKind;
 use bto_core::vehicle::clearance::air_clearance_near;
-use bto_core::world::Footprint;
 
 use super::control::{QuadBrain, RoverBrain};
 use super::sensing::Perception;
@@ -66,11 +65,6 @@ fn obstacle_distances(m: &Mission, p: &Point, yaw: f64, t: f64) -> ObstacleDista
     out
 }
 
-/// The rover's footprint at `p` heading `yaw`.
-pub fn footprint(r: &bto_core::vehicle::RoverParams, p: &Point, yaw: f64) -> Footprint {
-    Footprint { centre: [p.x, p.y], yaw, half: [r.length / 2.0, r.width / 2.0] }
-}
-
 /// Distance from a rover's footprint at `p` (heading `yaw`) to the solid
 /// `s`, across the band of heights it runs into: the least over points
 /// along the footprint's edges, 5 cm apart, and its centre (a convex
@@ -81,7 +75,7 @@ pub fn footprint_shape_distance(m: &Mission, s: &bto_core::world::Shape, p: &Poi
     let z0 = m.ground.as_ref().map_or(p.z, |g| g.ground_at(p.x, p.y));
     let heights = [z0 + lo, z0 + (lo + hi) / 2.0, z0 + hi];
     // Far from the footprint: its centre's distance less its radius.
-    let f = footprint(r, p, yaw);
+    let f = r.footprint_at([p.x, p.y], yaw);
     let far = heights.iter().map(|z| s.distance(&Point::new(p.x, p.y, *z))).fold(f64::INFINITY, f64::min);
     if far - f.radius() > CLEARANCE_CAP {
         return far - f.radius();
@@ -137,9 +131,7 @@ fn stalled(sim: &mut SimState, progress: f64) -> bool {
     let t = sim.time();
     let waiting = sim.course.as_ref().is_some_and(|c| c.current().brake.is_some());
     match sim.headway {
-        Some((_, s)) if !waiting && progress < s + STALL_PROGRESS_M => {
-            sim.headway.is_some_and(|(t0, _)| t - t0 >= STALL_S)
-        }
+        Some((t0, s)) if !waiting && progress < s + STALL_PROGRESS_M => t - t0 >= STALL_S,
         _ => {
             sim.headway = Some((t, progress));
             false
@@ -164,7 +156,7 @@ fn record_telemetry(sim: &mut SimState, m: &Mission, vehicles: &VehicleQuery) {
                 rover.map_or((0.0, [position.x, position.y]), |r| r.pursuit.distance_to_path([position.x, position.y]));
             let z = m.ground.as_ref().map_or(position.z, |g| g.ground_at(q[0], q[1]));
             // From the footprint to the cells the physics holds as solid.
-            let f = footprint(&m.vehicle.rover, &position, yaw);
+            let f = m.vehicle.rover.footprint_at([position.x, position.y], yaw);
             let (clearance, what) =
                 m.ground.as_ref().map_or((CLEARANCE_CAP, None), |g| sim.near_cells.distance(g, &f, CLEARANCE_CAP));
             sim.nearest_solid = what;

@@ -10,7 +10,7 @@ use serde::Serialize;
 use bto_core::Point;
 use bto_core::scene::Scene;
 use bto_core::vehicle::{Trajectory, VehicleKind};
-use bto_core::world::GroundGrid;
+use bto_core::world::{Contact, GroundGrid};
 
 use crate::mission::scenario::{Expect, VehicleConfig};
 
@@ -213,6 +213,15 @@ pub enum Obstacle {
 }
 
 impl Mission {
+    /// The ground's height at `(x, y)`: a rover's grid's, else the
+    /// scene's surface model's.
+    pub fn ground_at(&self, x: f64, y: f64) -> f64 {
+        match &self.ground {
+            Some(g) => g.ground_at(x, y),
+            None => self.scene.surface.ground_at(x, y),
+        }
+    }
+
     /// Is a clearance of `d` a collision?
     pub fn too_near(&self, d: f64) -> bool {
         match self.kind {
@@ -227,9 +236,9 @@ impl Obstacle {
     pub fn name(self, m: &Mission) -> String {
         match self {
             Obstacle::Terrain => "ground".into(),
-            Obstacle::Buildings => "building".into(),
+            Obstacle::Buildings => Contact::Building.name().into(),
             Obstacle::Points => match m.kind {
-                VehicleKind::Rover => "obstacle voxel".into(),
+                VehicleKind::Rover => Contact::Obstacle.name().into(),
                 _ => "cloud points".into(),
             },
             Obstacle::Scenario(i) => {

@@ -11,7 +11,6 @@ use bevy_rapier3d::parry::math::Pose;
 use bevy_rapier3d::parry::query;
 use bevy_rapier3d::parry::shape::{Cuboid, HeightField, Shape};
 use bevy_rapier3d::prelude::Collider;
-use serde::Serialize;
 
 use bto_core::Point;
 use bto_core::vehicle::RoverParams;
@@ -27,12 +26,11 @@ const CAP: f64 = 5.0;
 const GROUND_CAP: f64 = 0.5;
 
 /// A pose of the sweep that touches something.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct SweepContact {
     /// The reference's time, s.
     pub t: f64,
     /// The chassis centre (local frame; reports convert).
-    #[serde(skip)]
     pub position: Point,
     /// What it touches or comes too near: ground, obstacle voxel,
     /// building, or a known scenario obstacle by name.
@@ -42,7 +40,7 @@ pub struct SweepContact {
 }
 
 /// What the sweep found.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Sweep {
     /// Poses checked.
     pub poses: usize,
@@ -57,12 +55,6 @@ pub struct Sweep {
     pub min_footprint_clearance_m: f64,
     /// Each stretch of poses in contact or too near, by its first pose.
     pub contacts: Vec<SweepContact>,
-}
-
-impl Sweep {
-    pub fn clean(&self) -> bool {
-        self.contacts.is_empty()
-    }
 }
 
 /// The chassis' distance to the heightfield `h` (the chassis at `rel` in
@@ -84,13 +76,11 @@ fn ground_distance(rel: &Pose, chassis: &Cuboid, h: &HeightField) -> f64 {
 /// chassis its suspension's static sag above it.
 pub fn rest_pose(m: &Mission, x: f64, y: f64, yaw: f64) -> (Point, nalgebra::UnitQuaternion<f64>) {
     let p = &m.vehicle.rover;
-    let ground =
-        |x: f64, y: f64| m.ground.as_ref().map_or_else(|| m.scene.surface.ground_at(x, y), |g| g.ground_at(x, y));
     let (s, c) = yaw.sin_cos();
     let (a, b) = (p.wheelbase / 2.0, p.width / 2.0);
     let wheel = |u: f64, v: f64| {
         let (wx, wy) = (x + c * u - s * v, y + s * u + c * v);
-        ground(wx, wy)
+        m.ground_at(wx, wy)
     };
     let (fl, fr, rl, rr) = (wheel(a, b), wheel(a, -b), wheel(-a, b), wheel(-a, -b));
     let pitch = -((fl + fr) - (rl + rr)) / 2.0 / (2.0 * a);
@@ -115,7 +105,7 @@ fn ride_height(p: &RoverParams) -> f64 {
 /// `colliders` (the static world as spawned) and the scenario's known
 /// obstacles, and the footprint through the ground grid's solid cells (the
 /// clearance monitor's view). The clearance limit is the monitor's: contact.
-pub fn sweep(m: &Mission, colliders: &[(Obstacle, Collider, Transform)]) -> Sweep {
+pub fn sweep(m: &Mission, colliders: &[(Obstacle, &Collider, &Transform)]) -> Sweep {
     let p = &m.vehicle.rover;
     let chassis = Cuboid::new(Vec3::new(p.length as f32 / 2.0, p.chassis_height as f32 / 2.0, p.width as f32 / 2.0));
     let tr = &m.trajectory;
@@ -158,7 +148,7 @@ pub fn sweep(m: &Mission, colliders: &[(Obstacle, Collider, Transform)]) -> Swee
             }
         }
         if let Some(g) = &m.ground {
-            let f = super::monitor::footprint(p, &centre, r.yaw);
+            let f = p.footprint_at([centre.x, centre.y], r.yaw);
             let (d, what) = g.footprint_distance(&f, CAP);
             out.min_footprint_clearance_m = out.min_footprint_clearance_m.min(d);
             note(what.map_or("obstacle", |k| k.name()).into(), d, &mut hit);
