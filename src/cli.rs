@@ -583,6 +583,12 @@ pub enum CliError {
     NoPath(String),
 }
 
+impl From<crate::report::WriteError> for CliError {
+    fn from(e: crate::report::WriteError) -> Self {
+        CliError::Output { path: e.path, reason: e.reason }
+    }
+}
+
 impl CliError {
     pub fn bad(msg: impl std::fmt::Display) -> Self {
         CliError::BadInput(msg.to_string())

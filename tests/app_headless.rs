@@ -12,6 +12,7 @@ use bto_sim::app::sim::cloud::{
     CloudStatus, LoadedCloud, PlacementProblem, PlanningScene, SceneBuildStarted, SceneReady,
 };
 use bto_sim::app::sim::planning::{CancelPlan, PlanRequest, PlanState, PlanStatus};
+use bto_sim::app::sim::scenario::ActiveScenario;
 use bto_sim::app::{AppMode, build_app};
 use bto_sim::mission::scenario::{Scenario, ScenarioParams};
 
@@ -113,7 +114,7 @@ fn a_new_request_replaces_the_running_search() {
     let mut app = app_with(hopeless_scenario());
     tick_until(&mut app, 4000, |w| w.resource::<PlanState>().status == PlanStatus::Running);
     // Move the goal outside the box and ask again: the old search is cancelled.
-    app.world_mut().resource_mut::<Scenario>().goal = [10_050.0, 20_050.0, 5.0];
+    app.world_mut().resource_mut::<ActiveScenario>().goal = [10_050.0, 20_050.0, 5.0];
     app.world_mut().write_message(PlanRequest);
     tick_until(&mut app, 4000, |w| w.resource::<PlanState>().status == PlanStatus::Done);
     let o = app.world().resource::<PlanState>().outcome.clone().unwrap();
@@ -150,7 +151,7 @@ fn another_real_cloud_gets_a_plannable_default_mission() {
     let o = plan.outcome.as_ref().unwrap();
     assert!(o.result.success());
     // The mission lies in the new tile, not the built-in one.
-    let s = app.world().resource::<Scenario>();
+    let s = app.world().resource::<ActiveScenario>();
     assert!(s.start[0] > 85000.0 && s.goal[0] > 85000.0, "{:?} {:?}", s.start, s.goal);
     assert!((s.start_point() - s.goal_point()).norm() > 100.0, "start and goal far apart");
 }
@@ -214,7 +215,7 @@ fn a_setting_dragged_over_several_frames_rebuilds_the_scene_once() {
     let (builds, before) = (app.world().resource::<Counts>().started, app.world().resource::<Counts>().ready);
     assert_eq!((builds, before), (1, 1), "the first scene");
     for k in 1..=8 {
-        app.world_mut().resource_mut::<Scenario>().params.vehicle_radius = 0.01 * k as f64;
+        app.world_mut().resource_mut::<ActiveScenario>().params.vehicle_radius = 0.01 * k as f64;
         app.update();
         let s = app.world().resource::<PlanningScene>();
         assert!(s.scene.is_none(), "a scene of old settings is still current after tick {k}");

@@ -1,14 +1,10 @@
 //! Campaigns through `bto-sim headless`: wind, runs, the statistical
 //! verdict, determinism across jobs and shards, `report merge`.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
+use common::bin;
 
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_bto-sim"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
+use std::path::{Path, PathBuf};
 
 fn dir() -> PathBuf {
     let d = std::env::temp_dir().join(format!("bto-sim-campaigns-{}", std::process::id()));

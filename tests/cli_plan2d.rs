@@ -1,19 +1,7 @@
 //! The `plan` command's contract, checked from outside: exit codes, JSON.
 
-use std::path::PathBuf;
-use std::process::Command;
-
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_bto-sim"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("bto-sim-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
+mod common;
+use common::{bin, tmp};
 
 #[test]
 fn plan_map3_writes_the_json_contract() {

@@ -8,6 +8,7 @@ use bto_core::{Point, Tree};
 use bto_sim::app::sim::cloud::{AutoMission, LoadedCloud, PlanningScene};
 use bto_sim::app::sim::editor::{CheckState, EditorRequest, EditorState, invalidation, placement_from_hit};
 use bto_sim::app::sim::planning::{FailureKind, PlanRequest, PlanState, PlanStatus, TreeView};
+use bto_sim::app::sim::scenario::ActiveScenario;
 use bto_sim::mission::scenario::{PlannerChoice, Scenario};
 
 mod common;
@@ -65,14 +66,14 @@ fn a_finished_plan_turns_stale_when_its_settings_change() {
     tick_until(&mut app, 4000, |w| w.resource::<PlanState>().outcome.is_some());
     let stale = |app: &App| {
         let o = app.world().resource::<PlanState>().outcome.clone().unwrap();
-        invalidation(&o.scenario, app.world().resource::<Scenario>()).plan
+        invalidation(&o.scenario, app.world().resource::<ActiveScenario>()).plan
     };
     assert!(!stale(&app));
-    app.world_mut().resource_mut::<Scenario>().params.seed = 4;
+    app.world_mut().resource_mut::<ActiveScenario>().params.seed = 4;
     app.update();
     assert!(stale(&app));
     assert!(app.world().resource::<PlanningScene>().scene.is_some(), "a seed needs no new scene");
-    app.world_mut().resource_mut::<Scenario>().params.safe_distance = Some(1.2);
+    app.world_mut().resource_mut::<ActiveScenario>().params.safe_distance = Some(1.2);
     app.update();
     assert!(app.world().resource::<PlanningScene>().scene.is_none(), "the old scene is not current");
     // Planning again makes it current.
@@ -90,22 +91,22 @@ fn a_finished_plan_turns_stale_when_its_settings_change() {
 fn save_and_load_round_trip_from_any_working_directory() {
     let mut app = app_with(Scenario { plan_on_load: false, ..Scenario::default_delft() });
     app.update();
-    assert!(!app.world().resource::<EditorState>().is_dirty(app.world().resource::<Scenario>()));
-    app.world_mut().resource_mut::<Scenario>().params.seed = 11;
-    app.world_mut().resource_mut::<Scenario>().params.max_iters = 12_345;
-    assert!(app.world().resource::<EditorState>().is_dirty(app.world().resource::<Scenario>()));
+    assert!(!app.world().resource::<EditorState>().is_dirty(app.world().resource::<ActiveScenario>()));
+    app.world_mut().resource_mut::<ActiveScenario>().params.seed = 11;
+    app.world_mut().resource_mut::<ActiveScenario>().params.max_iters = 12_345;
+    assert!(app.world().resource::<EditorState>().is_dirty(app.world().resource::<ActiveScenario>()));
     let path = tmp("nested/dir/edited.toml");
     std::fs::create_dir_all(path.parent().unwrap()).unwrap();
     app.world_mut().write_message(EditorRequest::SaveScenario(path.clone()));
     app.update();
     let ed = app.world().resource::<EditorState>();
     assert!(ed.note.as_ref().is_some_and(|n| !n.error), "{:?}", ed.note);
-    assert!(!ed.is_dirty(app.world().resource::<Scenario>()));
+    assert!(!ed.is_dirty(app.world().resource::<ActiveScenario>()));
     let text = std::fs::read_to_string(&path).unwrap();
     assert!(text.contains("cloud = \"../"), "relative cloud path: {text}");
     // Loaded back: equal, with the cloud resolved to the real file.
     let back = Scenario::load(&path).unwrap();
-    let mut expect = app.world().resource::<Scenario>().clone();
+    let mut expect = app.world().resource::<ActiveScenario>().0.clone();
     expect.cloud = std::path::absolute(assets().join("clouds/delft_ahn3_1.laz")).unwrap();
     assert_eq!(back.cloud.canonicalize().unwrap(), expect.cloud.canonicalize().unwrap());
     expect.cloud = back.cloud.clone();
@@ -119,8 +120,8 @@ fn save_and_load_round_trip_from_any_working_directory() {
     app2.update();
     app2.world_mut().write_message(EditorRequest::OpenScenario(path.clone()));
     app2.update();
-    assert_eq!(app2.world().resource::<Scenario>().params.max_iters, 12_345);
-    assert!(!app2.world().resource::<EditorState>().is_dirty(app2.world().resource::<Scenario>()));
+    assert_eq!(app2.world().resource::<ActiveScenario>().params.max_iters, 12_345);
+    assert!(!app2.world().resource::<EditorState>().is_dirty(app2.world().resource::<ActiveScenario>()));
     // A 2D scenario saved by the editor runs from another working directory.
     let map = Scenario::load(&assets().join("scenarios/map1.toml")).unwrap();
     let saved = tmp("map1-saved.toml");
@@ -151,7 +152,7 @@ fn a_refused_plan_points_at_the_start() {
     let (cx, cy) = (solid % b.nx, solid / b.nx);
     let local = Point::new(b.origin[0] + (cx as f64 + 0.5) * b.cell, b.origin[1] + (cy as f64 + 0.5) * b.cell, 1.0);
     let file = cloud.to_file(&local);
-    app.world_mut().resource_mut::<Scenario>().start = [file.x, file.y, file.z];
+    app.world_mut().resource_mut::<ActiveScenario>().start = [file.x, file.y, file.z];
     let why = placement(app.world(), [file.x, file.y, file.z]);
     assert!(why.is_some(), "flagged before planning");
     app.world_mut().write_message(PlanRequest);
@@ -181,14 +182,14 @@ fn opening_a_different_cloud_gives_a_plannable_default_mission() {
     app.world_mut().write_message(EditorRequest::OpenCloud(assets().join("clouds/delft_ahn3_2.laz")));
     app.update();
     assert!(app.world().resource::<AutoMission>().pending);
-    assert_eq!(app.world().resource::<Scenario>().params.max_altitude, None, "no ceiling");
+    assert_eq!(app.world().resource::<ActiveScenario>().params.max_altitude, None, "no ceiling");
     tick_until(&mut app, 6000, |w| {
         let p = w.resource::<PlanState>();
         p.outcome.as_ref().is_some_and(|o| o.scenario.cloud.ends_with("delft_ahn3_2.laz"))
     });
     let plan = app.world().resource::<PlanState>();
     assert_eq!(plan.status, PlanStatus::Done);
-    let s = app.world().resource::<Scenario>();
+    let s = app.world().resource::<ActiveScenario>();
     assert!(s.start[0] > 85000.0 && s.goal[0] > 85000.0, "{:?} {:?}", s.start, s.goal);
     let ed = app.world().resource::<EditorState>();
     assert_eq!(ed.recent.first().unwrap().file_name().unwrap(), "delft_ahn3_2.laz");
@@ -297,7 +298,7 @@ fn a_refused_replan_stops_the_flight_of_the_old_plan() {
     let mut app = bto_sim::app::build_app(scenario, &assets(), bto_sim::app::AppMode::Headless { steps_per_update: 1 });
     tick_until(&mut app, 6000, |w| w.resource::<bto_sim::app::sim::vehicle::SimState>().mission.is_some());
     // The start moved outside the cloud, then planned: refused.
-    app.world_mut().resource_mut::<Scenario>().start = [80_000.0, 447_500.0, 4.5];
+    app.world_mut().resource_mut::<ActiveScenario>().start = [80_000.0, 447_500.0, 4.5];
     app.world_mut().write_message(PlanRequest);
     tick_until(&mut app, 4000, |w| matches!(w.resource::<PlanState>().status, PlanStatus::Failed(_)));
     app.update();
@@ -337,7 +338,7 @@ fn a_2d_map_opens_and_plans_as_the_cli_does() {
     app.update();
     app.world_mut().write_message(EditorRequest::OpenCloud(assets().join("maps2d/map3.bmp")));
     tick_until(&mut app, 4000, |w| w.resource::<LoadedCloud>().grid.is_some());
-    assert_eq!(app.world().resource::<Scenario>().vehicle.kind, VehicleKind::None);
+    assert_eq!(app.world().resource::<ActiveScenario>().vehicle.kind, VehicleKind::None);
 }
 
 /// The panel's Export writes the last plan's mission with the scenario's

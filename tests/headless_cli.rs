@@ -2,22 +2,10 @@
 //! same code path as the CLI; malformed scenarios exit 2 and name the
 //! problem; parallel jobs and shards do not change the results.
 
+mod common;
+use common::{bin, root, tmp_dir};
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_bto-sim"))
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("bto-sim-headless-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 fn shipped() -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(root().join("assets/scenarios"))
@@ -60,7 +48,7 @@ fn without_wall_times(mut v: serde_json::Value) -> serde_json::Value {
 
 #[test]
 fn every_shipped_scenario_meets_its_verdict_and_jobs_do_not_change_results() {
-    let dir = tmp("suite");
+    let dir = tmp_dir("suite");
     let (r1, r2, junit) = (dir.join("r1.json"), dir.join("r2.json"), dir.join("junit.xml"));
     let out = bin()
         .arg("headless")
@@ -128,7 +116,7 @@ fn every_shipped_scenario_meets_its_verdict_and_jobs_do_not_change_results() {
 
 #[test]
 fn shards_partition_the_suite_and_merge_back() {
-    let dir = tmp("shards");
+    let dir = tmp_dir("shards");
     let maps: Vec<PathBuf> = shipped().into_iter().filter(|p| p.to_string_lossy().contains("map")).collect();
     let mut names = Vec::new();
     let mut files = Vec::new();
@@ -182,7 +170,7 @@ fn run_one(p: &Path) -> (i32, String, serde_json::Value) {
 
 #[test]
 fn malformed_scenarios_exit_2_and_name_the_problem() {
-    let dir = tmp("bad");
+    let dir = tmp_dir("bad");
     let cloud = root().join("assets/clouds/delft_ahn3_1.laz");
     let c = cloud.display();
     let cases = [
@@ -215,7 +203,7 @@ fn malformed_scenarios_exit_2_and_name_the_problem() {
 
 #[test]
 fn a_missed_expectation_exits_1() {
-    let dir = tmp("missed");
+    let dir = tmp_dir("missed");
     let map = root().join("assets/maps2d/map1.bmp");
     // map1 is solvable: expecting no_path is a miss.
     let p = write(
@@ -238,7 +226,7 @@ fn a_missed_expectation_exits_1() {
 /// the scenario's `units = "foot"` flies it too.
 #[test]
 fn the_same_city_in_feet_flies_like_the_city_in_metres() {
-    let dir = tmp("units");
+    let dir = tmp_dir("units");
     let mut summaries = Vec::new();
     for (name, extra, metres, bare) in [
         ("m", vec![], 1.0, false),
@@ -334,7 +322,7 @@ fn speed_measures_a_flight_in_a_kept_app_and_skips_what_flies_nothing() {
     assert!((parts - num(cells[6])).abs() < 0.02, "{row}");
     assert!(stderr.contains("map1.toml: no vehicle flies it, skipped"), "{stderr}");
     // A file that is not a scenario: exit 2, named.
-    let bad = tmp("speed").join("bad.toml");
+    let bad = tmp_dir("speed").join("bad.toml");
     std::fs::write(&bad, "cloud = ").unwrap();
     let out = bin().arg("speed").arg(&bad).output().unwrap();
     assert_eq!(out.status.code(), Some(2));

@@ -1,20 +1,11 @@
 //! Mission export and flying mission files: `plan --mission`, `headless
 //! --mission DIR`, `bto-sim fly`, and scenarios with `mission = …`.
 
+mod common;
+use common::{bin, tmp};
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_bto-sim"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("bto-sim-mission-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d.join(name)
-}
+use std::process::Output;
 
 const DELFT: [&str; 10] = [
     "plan",

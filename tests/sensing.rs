@@ -2,14 +2,10 @@
 //! headless`: each shipped scenario's verdict, the report's replans, the
 //! collision naming the obstacle, a continuous reference, determinism.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
+use common::bin;
 
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_bto-sim"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
+use std::path::{Path, PathBuf};
 
 fn dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("bto-sim-sensing-{}-{name}", std::process::id()));

@@ -19,11 +19,7 @@ use bto_sim::app::sim::vehicle::{SimEnd, SimState, SimStatus, SimulateRequest};
 use bto_sim::app::sim::verdict::{Outcome, Verdict};
 use bto_sim::app::{AppMode, build_app};
 use bto_sim::mission::scenario::{FailReason, Scenario};
-use common::run_to_end;
-
-fn assets() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets")
-}
+use common::{assets, run_to_end};
 
 fn app(scenario: Scenario) -> App {
     build_app(scenario, &assets(), AppMode::Headless { steps_per_update: 16 })
@@ -154,7 +150,7 @@ fn a_commanded_path_through_a_building_is_a_collision_at_the_facade() {
         smooth_error: None,
         total_time_ms: 0.0,
     };
-    let app_scenario = app.world().resource::<bto_sim::mission::scenario::Scenario>().clone();
+    let app_scenario = app.world().resource::<bto_sim::app::sim::scenario::ActiveScenario>().0.clone();
     {
         let mut plan = app.world_mut().resource_mut::<PlanState>();
         let scenario = app_scenario.clone();

@@ -13,12 +13,13 @@ use bto_core::{CollisionWorld, GridWorld};
 
 use crate::app::sim::cloud::{LoadedCloud, PlanningScene};
 use crate::app::sim::planning::PlanState;
+use crate::app::sim::scenario::ActiveScenario;
 use crate::app::sim::vehicle::{CampaignRun, SimState, SimStatus, write_telemetry_csv};
 use crate::app::sim::verdict::{Verdict, against_expect};
 use crate::app::wake::TaskWake;
 use crate::app::{AppMode, build_app};
 use crate::mission::scenario::{ExpectOutcome, FailReason, Scenario};
-use crate::report::scenario::{PlanningReport, ScenarioReport};
+use crate::report::scenario::{CollisionReport, PlanningReport, ScenarioReport};
 
 /// Physics steps per `App::update` in headless runs.
 pub const STEPS_PER_UPDATE: u32 = 240;
@@ -27,7 +28,7 @@ pub const STEPS_PER_UPDATE: u32 = 240;
 const IDLE_WAIT: Duration = Duration::from_millis(10);
 
 /// How a scenario's run ended, before comparing with its `[expect]`.
-pub use crate::app::sim::verdict::Outcome;
+pub use crate::mission::verdict::Outcome;
 
 /// Options of a headless run.
 #[derive(Debug, Clone)]
@@ -126,8 +127,8 @@ impl Runner {
             return run_with_app(scenario, path, opts, csv_name, run, keep);
         };
         app.insert_resource(run);
-        if *app.world().resource::<Scenario>() != *scenario {
-            app.insert_resource(scenario.clone());
+        if app.world().resource::<ActiveScenario>().0 != *scenario {
+            app.insert_resource(ActiveScenario(scenario.clone()));
         }
         app.world_mut().resource_mut::<crate::app::sim::verdict::Verdict>().0 = None;
         app.world_mut().write_message(crate::app::sim::vehicle::SimulateRequest);
@@ -332,7 +333,7 @@ fn drive(
         r.reached_goal = verdict.outcome == Outcome::Pass;
         return r.with_verdict(verdict);
     }
-    r.fill_from(sim);
+    fill_flight(&mut r, sim);
     r.real_time_factor = sim_started.map(|t| sim.summary.sim_time_s / t.elapsed().as_secs_f64().max(1e-9));
     if let Some(dir) = &opts.csv_dir {
         let file = dir.join(csv_name);
@@ -342,4 +343,66 @@ fn drive(
         r.telemetry_csv = Some(file.display().to_string());
     }
     r.with_verdict(verdict)
+}
+
+/// The flight's numbers from the simulation: where the app's state
+/// becomes a report (the report knows nothing of the app).
+fn fill_flight(report: &mut ScenarioReport, sim: &SimState) {
+    let s = &sim.summary;
+    report.reached_goal = s.reached_goal;
+    report.collisions = sim
+        .collisions
+        .iter()
+        .map(|c| CollisionReport { t: c.t, position: c.position, kind: c.kind, with: c.with_name().to_string() })
+        .collect();
+    report.min_clearance_m = Some(s.min_clearance_m);
+    report.final_distance_to_goal_m = Some(s.final_distance_to_goal_m);
+    report.max_tracking_error_m = Some(s.max_tracking_error_m);
+    report.rms_tracking_error_m = Some(s.rms_tracking_error_m);
+    report.distance_m = Some(s.distance_m);
+    report.time_to_goal_s = s.time_to_goal_s;
+    report.rotor_min_rad_s = s.rotor_min_rad_s;
+    report.rotor_max_rad_s = s.rotor_max_rad_s;
+    report.sim_time_s = s.sim_time_s;
+    if let Some(m) = &sim.mission {
+        let f = |p: &bto_core::Point| {
+            let q = m.cloud.to_file(p);
+            [q.x, q.y, q.z]
+        };
+        report.replans = sim
+            .replans
+            .iter()
+            .map(|e| crate::report::scenario::ReplanReport {
+                t: e.t,
+                position: f(&e.position),
+                conflict: f(&e.conflict),
+                conflict_distance_m: e.conflict_distance,
+                braked: e.braked,
+                iterations: e.iterations,
+                planning_ms: e.planning_ms,
+                path_length_m: e.path_length,
+                applied_at: e.applied_at,
+                failure: e.failure.clone(),
+            })
+            .collect();
+        if m.sensor.is_some() {
+            report.rays_cast = Some(sim.telemetry.iter().map(|t| t.rays as u64).sum());
+        }
+        report.footprint_sweep = sim.sweep.as_deref().map(|w| crate::report::scenario::SweepReport {
+            poses: w.poses,
+            min_clearance_m: w.min_clearance_m,
+            min_ground_gap_m: w.min_ground_gap_m,
+            min_footprint_clearance_m: w.min_footprint_clearance_m,
+            contacts: w
+                .contacts
+                .iter()
+                .map(|c| crate::report::scenario::SweepContactReport {
+                    t: c.t,
+                    position: f(&c.position),
+                    with: c.with.clone(),
+                    distance_m: c.distance_m,
+                })
+                .collect(),
+        });
+    }
 }

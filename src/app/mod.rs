@@ -101,7 +101,7 @@ pub fn build_app_with(
     mode: AppMode,
 ) -> App {
     let mut app = App::new();
-    app.insert_resource(scenario);
+    app.insert_resource(crate::app::sim::scenario::ActiveScenario(scenario));
     app.insert_resource(auto);
     register_asset_sources(&mut app, asset_root);
     let assets = AssetPlugin { file_path: asset_root.to_string_lossy().into_owned(), ..default() };

@@ -13,9 +13,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::app::headless::{Outcome, RunOptions, Runner, run_scenario, telemetry_file_names};
 use crate::cli::{CliError, HeadlessArgs, MergeArgs};
-use crate::mission::scenario::Scenario;
-use crate::report::campaign::{RunRow, campaign_entry};
+use crate::mission::scenario::{Scenario, ScenarioError};
 use crate::report::scenario::ScenarioReport;
+use crate::report::scenario::campaign_entry;
 
 /// The JSON report.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -95,7 +95,7 @@ pub struct Work {
 
 /// The (scenario, run) pairs of `paths`, in order: a campaign's runs
 /// (`runs` overrides its count), one item for every other scenario.
-pub fn work_items(scenarios: &[Result<Scenario, String>], runs: Option<usize>) -> Vec<Work> {
+pub fn work_items(scenarios: &[Result<Scenario, ScenarioError>], runs: Option<usize>) -> Vec<Work> {
     // (With a sweep: `runs` runs at every value.)
     let mut out = Vec::new();
     for (path, s) in scenarios.iter().enumerate() {
@@ -111,18 +111,18 @@ pub fn work_items(scenarios: &[Result<Scenario, String>], runs: Option<usize>) -
     out
 }
 
-/// Run the work items on `jobs` threads, each in its own app; the reports
-/// come back in input order whatever the number of jobs, a campaign's runs
-/// joined into one entry.
 /// A campaign's runs per swept value (`--runs` overrides).
 fn runs_per_value(s: &Scenario, runs: Option<usize>) -> usize {
     runs.or(s.campaign.as_ref().map(|c| c.runs)).unwrap_or(1)
 }
 
+/// Run the work items on `jobs` threads, each in its own app; the reports
+/// come back in input order whatever the number of jobs, a campaign's runs
+/// joined into one entry.
 pub fn run_all(
     paths: &[PathBuf],
     work: &[Work],
-    scenarios: &[Result<Scenario, String>],
+    scenarios: &[Result<Scenario, ScenarioError>],
     opts: &RunOptions,
     jobs: usize,
     bar: &ProgressBar,
@@ -175,7 +175,7 @@ pub fn run_all(
         let sc = scenarios[w.path].as_ref().expect("campaigns come from scenarios that were read");
         let rows = (k..end)
             .map(|j| {
-                let mut row = RunRow::of(work[j].run.expect("a campaign run"), sc.params.seed, &done[j]);
+                let mut row = done[j].run_row(work[j].run.expect("a campaign run"), sc.params.seed);
                 row.telemetry_csv = done[j].telemetry_csv.clone();
                 row
             })
@@ -297,8 +297,7 @@ pub fn run(args: &HeadlessArgs) -> Result<ExitCode, CliError> {
     if args.runs == Some(0) {
         return Err(CliError::bad("--runs must be at least 1"));
     }
-    let scenarios: Vec<Result<Scenario, String>> =
-        paths.iter().map(|p| Scenario::load(p).map_err(|e| e.to_string())).collect();
+    let scenarios: Vec<Result<Scenario, ScenarioError>> = paths.iter().map(|p| Scenario::load(p)).collect();
     let mut work = work_items(&scenarios, args.runs);
     if let Some(s) = &args.shard {
         let (k, n) = parse_shard(s)?;

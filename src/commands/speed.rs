@@ -131,8 +131,20 @@ enum Measured {
     Skipped(String),
 }
 
-fn measure(path: &Path, opts: &RunOptions, runs: usize) -> Result<Measured, String> {
-    let scenario = Scenario::load(path).map_err(|e| e.to_string())?;
+/// Why a scenario could not be measured.
+#[derive(Debug, thiserror::Error)]
+enum SpeedError {
+    #[error(transparent)]
+    Scenario(#[from] crate::mission::scenario::ScenarioError),
+    /// A run ended in an error (the report's reason).
+    #[error("{0}")]
+    Run(String),
+    #[error("the runs did not keep their app to measure")]
+    NoApp,
+}
+
+fn measure(path: &Path, opts: &RunOptions, runs: usize) -> Result<Measured, SpeedError> {
+    let scenario = Scenario::load(path)?;
     if scenario.is_map2d() || scenario.vehicle.kind == VehicleKind::None {
         return Ok(Measured::Skipped("no vehicle flies it".into()));
     }
@@ -140,7 +152,7 @@ fn measure(path: &Path, opts: &RunOptions, runs: usize) -> Result<Measured, Stri
     let csv = "speed.csv";
     let first = runner.campaign_run(&scenario, path, opts, csv, 0, 1);
     if first.outcome == Outcome::Error {
-        return Err(first.reason);
+        return Err(SpeedError::Run(first.reason));
     }
     if first.sim_time_s <= 0.0 {
         return Ok(Measured::Skipped(format!("nothing flew ({})", first.reason)));
@@ -150,25 +162,25 @@ fn measure(path: &Path, opts: &RunOptions, runs: usize) -> Result<Measured, Stri
     for k in 1..=runs as u64 {
         let r = runner.campaign_run(&scenario, path, opts, csv, k, 1);
         if r.outcome == Outcome::Error {
-            return Err(r.reason);
+            return Err(SpeedError::Run(r.reason));
         }
         warm_ms.push(r.wall_time_s * 1e3);
         steps = (r.sim_time_s * PHYSICS_HZ).round();
     }
-    let Some(app) = runner.app_mut() else { return Err("the run left no app to measure".into()) };
+    let Some(app) = runner.app_mut() else { return Err(SpeedError::NoApp) };
     instrument(app);
     let r = runner.campaign_run(&scenario, path, opts, csv, runs as u64 + 1, 1);
     if r.outcome == Outcome::Error {
-        return Err(r.reason);
+        return Err(SpeedError::Run(r.reason));
     }
-    let app = runner.app_mut().ok_or("the run left no app to measure")?;
-    let t = app.world().get_resource::<StepTimes>().cloned().ok_or("the runs did not keep their app")?;
+    let app = runner.app_mut().ok_or(SpeedError::NoApp)?;
+    let t = app.world().get_resource::<StepTimes>().cloned().ok_or(SpeedError::NoApp)?;
     let sim = app.world().resource::<SimState>();
     let n = t.steps.max(1) as f64;
     let us = |d: Duration| d.as_secs_f64() * 1e6 / n;
     let clearance_us = sim.mission.as_ref().filter(|m| m.kind == VehicleKind::Quadrotor).map(|m| {
         let positions: Vec<_> = sim.telemetry.iter().map(|s| s.position).collect();
-        let cap = crate::app::sim::vehicle::monitor::CLEARANCE_CAP;
+        let cap = crate::app::sim::vehicle::clearance::CLEARANCE_CAP;
         let mut near = NearPoints::default();
         let t0 = Instant::now();
         let a: f64 = positions.iter().map(|p| air_clearance_near(&m.scene, &mut near, p, cap)).sum();

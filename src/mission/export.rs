@@ -172,9 +172,51 @@ pub enum ExportError {
     #[error("cannot write {path}: {reason}")]
     Write { path: String, reason: String },
     #[error("cannot read the mission {path}: {reason}")]
-    Read { path: String, reason: String },
+    Read { path: String, reason: ReadError },
     #[error("{0}: unknown mission format (expected .plan, .waypoints or .geojson)")]
     Format(String),
+}
+
+/// Why a mission file cannot be read.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ReadError {
+    #[error("{0}")]
+    Io(String),
+    #[error("not JSON: {0}")]
+    NotJson(String),
+    #[error("not a QGroundControl plan (fileType is not \"Plan\")")]
+    NotPlan,
+    #[error("{0} is missing or not a number")]
+    NotNumber(&'static str),
+    #[error("plannedHomePosition must be [latitude, longitude, altitude]")]
+    Home,
+    #[error("no mission items")]
+    NoItems,
+    #[error("item {item}: {kind} items (surveys, corridor scans) are not supported: flatten them in QGroundControl")]
+    ComplexItem { item: usize, kind: String },
+    #[error("item {item}: {what}")]
+    Item { item: usize, what: &'static str },
+    #[error("a GeoJSON export is for maps; fly the .plan or .waypoints file")]
+    GeoJson,
+    #[error("not a QGC WPL 110 file (first line)")]
+    NotWpl,
+    #[error("row {row}: {found} columns, expected 12")]
+    Columns { row: usize, found: usize },
+    #[error("row {row}: column {column} is not a number")]
+    RowNumber { row: usize, column: usize },
+    #[error("no home row (item 0)")]
+    NoHomeRow,
+}
+
+/// Why a mission cannot be flown.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RouteError {
+    #[error("{0}")]
+    Geo(#[from] GeoError),
+    #[error("item {item}: command {command} is not one the simulator flies")]
+    Command { item: usize, command: u16 },
+    #[error("the mission has no item to fly")]
+    Empty,
 }
 
 /// Which end of a flight a pad is for.
@@ -415,12 +457,12 @@ pub fn write(m: &MissionFile, path: &Path) -> Result<(), ExportError> {
 
 /// Read a `.plan` or `.waypoints` file.
 pub fn read(path: &Path) -> Result<MissionFile, ExportError> {
-    let err = |reason: String| ExportError::Read { path: path.display().to_string(), reason };
-    let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
+    let err = |reason: ReadError| ExportError::Read { path: path.display().to_string(), reason };
+    let text = std::fs::read_to_string(path).map_err(|e| err(ReadError::Io(e.to_string())))?;
     match Format::of(path)? {
         Format::Plan => from_plan(&text).map_err(err),
         Format::Wpl => from_wpl(&text).map_err(err),
-        Format::GeoJson => Err(err("a GeoJSON export is for maps; fly the .plan or .waypoints file".into())),
+        Format::GeoJson => Err(err(ReadError::GeoJson)),
     }
 }
 
@@ -479,37 +521,31 @@ pub fn to_plan(m: &MissionFile) -> Value {
     })
 }
 
-fn from_plan(text: &str) -> Result<MissionFile, String> {
-    let v: Value = serde_json::from_str(text).map_err(|e| format!("not JSON: {e}"))?;
+fn from_plan(text: &str) -> Result<MissionFile, ReadError> {
+    let v: Value = serde_json::from_str(text).map_err(|e| ReadError::NotJson(e.to_string()))?;
     if v["fileType"] != "Plan" {
-        return Err("not a QGroundControl plan (fileType is not \"Plan\")".into());
+        return Err(ReadError::NotPlan);
     }
     let ms = &v["mission"];
-    let num = |x: &Value, what: &str| x.as_f64().ok_or_else(|| format!("{what} is missing or not a number"));
-    let home = ms["plannedHomePosition"].as_array().ok_or("no plannedHomePosition")?;
-    if home.len() != 3 {
-        return Err("plannedHomePosition must be [latitude, longitude, altitude]".into());
-    }
+    let num = |x: &Value, what: &'static str| x.as_f64().ok_or(ReadError::NotNumber(what));
+    let home = ms["plannedHomePosition"].as_array().filter(|h| h.len() == 3).ok_or(ReadError::Home)?;
     let mut items = Vec::new();
-    for (k, it) in ms["items"].as_array().ok_or("no mission items")?.iter().enumerate() {
+    for (k, it) in ms["items"].as_array().ok_or(ReadError::NoItems)?.iter().enumerate() {
+        let item = k + 1;
         if it["type"] != "SimpleItem" {
-            return Err(format!(
-                "item {}: {} items (surveys, corridor scans) are not supported: flatten them in QGroundControl",
-                k + 1,
-                it["type"]
-            ));
+            return Err(ReadError::ComplexItem { item, kind: it["type"].to_string() });
         }
         let ps = it["params"]
             .as_array()
             .filter(|p| p.len() == 7)
-            .ok_or(format!("item {}: params must hold 7 values", k + 1))?;
+            .ok_or(ReadError::Item { item, what: "params must hold 7 values" })?;
         let mut params = [None; 7];
         for (p, x) in params.iter_mut().zip(ps) {
             *p = x.as_f64();
         }
         items.push(Item {
-            command: it["command"].as_u64().ok_or(format!("item {}: no command", k + 1))? as u16,
-            frame: it["frame"].as_u64().ok_or(format!("item {}: no frame", k + 1))? as u8,
+            command: it["command"].as_u64().ok_or(ReadError::Item { item, what: "no command" })? as u16,
+            frame: it["frame"].as_u64().ok_or(ReadError::Item { item, what: "no frame" })? as u8,
             params,
             auto_continue: it["autoContinue"].as_bool().unwrap_or(true),
         });
@@ -557,26 +593,26 @@ pub fn to_wpl(m: &MissionFile) -> String {
     out
 }
 
-fn from_wpl(text: &str) -> Result<MissionFile, String> {
+fn from_wpl(text: &str) -> Result<MissionFile, ReadError> {
     let mut lines = text.lines().filter(|l| !l.trim().is_empty());
     let head = lines.next().unwrap_or("");
     if !head.starts_with("QGC WPL 110") {
-        return Err("not a QGC WPL 110 file (first line)".into());
+        return Err(ReadError::NotWpl);
     }
     let mut rows = Vec::new();
     for (n, l) in lines.enumerate() {
         let f: Vec<&str> = l.split('\t').map(str::trim).collect();
         if f.len() != 12 {
-            return Err(format!("row {n}: {} columns, expected 12", f.len()));
+            return Err(ReadError::Columns { row: n, found: f.len() });
         }
-        let x = |i: usize| f[i].parse::<f64>().map_err(|_| format!("row {n}: column {} is not a number", i + 1));
+        let x = |i: usize| f[i].parse::<f64>().map_err(|_| ReadError::RowNumber { row: n, column: i + 1 });
         let mut params = [None; 7];
         for (i, p) in params.iter_mut().enumerate() {
             *p = Some(x(4 + i)?);
         }
         rows.push(Item { command: x(3)? as u16, frame: x(2)? as u8, params, auto_continue: x(11)? != 0.0 });
     }
-    let home = rows.first().ok_or("no home row (item 0)")?.params;
+    let home = rows.first().ok_or(ReadError::NoHomeRow)?.params;
     let items: Vec<Item> = rows[1..].to_vec();
     let speed = items.iter().find(|i| i.command == DO_CHANGE_SPEED).and_then(|i| i.params[1]).unwrap_or(0.0);
     let rover = !items.iter().any(|i| i.command == NAV_TAKEOFF);
@@ -646,10 +682,10 @@ pub const GROUND_CLEARANCE: f64 = 1.0;
 /// acceptance radius; 0 in a file is the autopilots' default of 2 m),
 /// then land, loiter or return to launch. Relative altitudes are taken
 /// from the scan's ground at home, where the real vehicle takes off.
-pub fn route(m: &MissionFile, geo: &Georef, cloud: &PointCloud, scene: &Scene) -> Result<Route, String> {
+pub fn route(m: &MissionFile, geo: &Georef, cloud: &PointCloud, scene: &Scene) -> Result<Route, RouteError> {
     let vmetres = cloud.units.vertical.metres();
-    let local = |lat: f64, lon: f64| -> Result<Point, String> {
-        let (x, y) = geo.from_wgs84(lat, lon).map_err(|e| e.to_string())?;
+    let local = |lat: f64, lon: f64| -> Result<Point, RouteError> {
+        let (x, y) = geo.from_wgs84(lat, lon)?;
         Ok(cloud.to_local(&Point::new(x, y, 0.0)))
     };
     let home = local(m.home[0], m.home[1])?;
@@ -673,7 +709,7 @@ pub fn route(m: &MissionFile, geo: &Georef, cloud: &PointCloud, scene: &Scene) -
     let default_acceptance = 2.0;
     for (k, it) in m.items.iter().enumerate() {
         let here = *pts.last().expect("starts at home");
-        let at = |it: &Item| -> Result<Point, String> {
+        let at = |it: &Item| -> Result<Point, RouteError> {
             match (it.params[4], it.params[5]) {
                 (Some(lat), Some(lon)) if lat != 0.0 || lon != 0.0 => local(lat, lon),
                 _ => Ok(here),
@@ -722,11 +758,11 @@ pub fn route(m: &MissionFile, geo: &Georef, cloud: &PointCloud, scene: &Scene) -
                     speed = s;
                 }
             }
-            other => return Err(format!("item {}: command {other} is not one the simulator flies", k + 1)),
+            other => return Err(RouteError::Command { item: k + 1, command: other }),
         }
     }
     if pts.len() < 2 {
-        return Err("the mission has no item to fly".into());
+        return Err(RouteError::Empty);
     }
     Ok(Route { points: pts, acceptance: acc, speeds, waypoints })
 }

@@ -6,3 +6,4 @@ pub mod export;
 pub mod plan;
 pub mod scenario;
 pub mod settings;
+pub mod verdict;

@@ -3,7 +3,6 @@
 
 use std::path::{Path, PathBuf};
 
-use bevy::prelude::Resource;
 use serde::{Deserialize, Serialize};
 
 use bto_core::PlannerKind;
@@ -14,7 +13,7 @@ use bto_core::vehicle::{QuadParams, RoverParams, Se3Gains, TrajectoryLimits, Veh
 /// and its parameters), the vehicle that flies or drives it, its trajectory
 /// limits and the verdict it must reach. One format for the app and the
 /// headless runner.
-#[derive(Resource, Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// Cloud file (.las, .laz, .ply) or 2D map image (.bmp, .png): absolute,

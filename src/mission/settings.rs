@@ -33,22 +33,20 @@ pub enum RunKind<'a> {
 }
 
 /// Settings the core cannot use.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 pub enum SettingsError {
     #[error("{what} must be positive, got {value}")]
     NotPositive { what: &'static str, value: f64 },
     #[error(transparent)]
     Units(#[from] bto_core::cloud::units::UnknownUnits),
+    #[error("invalid filter: crop: the minimum corner must be below the maximum corner")]
+    Crop,
     #[error("invalid filter: {0}")]
-    Filter(String),
+    Filter(#[from] CloudError),
+    #[error("invalid filter: {0}")]
+    Index(#[from] bto_core::kd::IndexError),
     #[error("no points left after the filters (crop, drop_classes, voxel, outliers)")]
     NothingLeft,
-}
-
-impl From<CloudError> for SettingsError {
-    fn from(e: CloudError) -> Self {
-        SettingsError::Filter(e.to_string())
-    }
 }
 
 /// The scenario's word on the cloud's units (empty: the file decides).
@@ -89,9 +87,7 @@ impl Filters {
                 let lo = cloud.to_local(&Point::new(b[0], b[1], b[2]));
                 let hi = cloud.to_local(&Point::new(b[3], b[4], b[5]));
                 if !(lo.x < hi.x && lo.y < hi.y && lo.z < hi.z) {
-                    return Err(SettingsError::Filter(
-                        "crop: the minimum corner must be below the maximum corner".into(),
-                    ));
+                    return Err(SettingsError::Crop);
                 }
                 filters::crop(cloud, &Aabb::new(lo, hi))
             }
@@ -106,7 +102,7 @@ impl Filters {
         if let Some([k, f]) = self.outliers
             && !c.is_empty()
         {
-            let index = bto_core::world::KdIndex::build(&c.points).map_err(|e| SettingsError::Filter(e.to_string()))?;
+            let index = bto_core::world::KdIndex::build(&c.points)?;
             c = filters::remove_outliers(&c, &index, k as usize, f)?;
         }
         if c.is_empty() {

@@ -5,9 +5,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::scenario::ScenarioReport;
-use crate::app::sim::verdict::Outcome;
 use crate::mission::scenario::FailReason;
+use crate::mission::verdict::Outcome;
 
 /// One run of a campaign.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -36,29 +35,6 @@ pub struct RunRow {
     /// With `[sensor]`: how often it replanned.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub replans: Option<usize>,
-}
-
-impl RunRow {
-    pub fn of(run: u64, seed: u64, r: &ScenarioReport) -> Self {
-        RunRow {
-            run,
-            seed,
-            plan_seed: r.seed,
-            passed: r.passed,
-            outcome: r.outcome,
-            fail_reason: r.fail_reason,
-            reason: r.reason.clone(),
-            time_to_goal_s: r.time_to_goal_s,
-            max_tracking_error_m: r.max_tracking_error_m,
-            min_clearance_m: r.min_clearance_m,
-            distance_m: r.distance_m,
-            sim_time_s: r.sim_time_s,
-            wall_time_s: r.wall_time_s,
-            telemetry_csv: None,
-            drawn: r.drawn.clone(),
-            replans: r.rays_cast.map(|_| r.replans.len()),
-        }
-    }
 }
 
 /// A distribution's summary.
@@ -188,41 +164,6 @@ pub fn aggregate(
         sweep: sweep_param.map_or(Vec::new(), |p| sweep_points(rows, p)),
     };
     (report, ok, reason)
-}
-
-/// A campaign's scenario entry from its runs' reports (in run order; the
-/// first one's fields stand for the scenario where one run's must).
-pub fn campaign_entry(
-    mut rows: Vec<RunRow>,
-    first: ScenarioReport,
-    min_success_rate: Option<f64>,
-    sweep_param: Option<&str>,
-) -> ScenarioReport {
-    rows.sort_by_key(|r| r.run);
-    let (c, ok, reason) = aggregate(&rows, min_success_rate, sweep_param);
-    let mut e = first;
-    let errors = rows.iter().all(|r| r.outcome == Outcome::Error);
-    e.outcome = if errors {
-        Outcome::Error
-    } else if ok {
-        Outcome::Pass
-    } else {
-        Outcome::Fail
-    };
-    e.passed = ok && !errors;
-    e.fail_reason = if e.passed { FailReason::Unspecified } else { FailReason::SuccessRate };
-    e.reason = match rows.first() {
-        Some(r) if errors => r.reason.clone(),
-        _ => reason,
-    };
-    e.wall_time_s = rows.iter().map(|r| r.wall_time_s).sum();
-    e.sim_time_s = rows.iter().map(|r| r.sim_time_s).sum();
-    e.campaign = Some(c);
-    // The runs' telemetry is in their rows.
-    e.telemetry_csv = None;
-    e.drawn.clear();
-    e.runs = rows;
-    e
 }
 
 #[cfg(test)]

@@ -7,6 +7,14 @@ pub mod scenario;
 
 use serde::Serialize;
 
+/// A report that could not be written.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot write {path}: {reason}")]
+pub struct WriteError {
+    pub path: String,
+    pub reason: String,
+}
+
 use bto_core::{PipelineParams, PipelineResult, Point, StopReason};
 
 #[derive(Debug, Serialize)]
@@ -191,10 +199,9 @@ impl PlanReport {
         }
     }
 
-    pub fn write(&self, path: &std::path::Path) -> Result<(), crate::cli::CliError> {
-        let text = serde_json::to_string_pretty(self)
-            .map_err(|e| crate::cli::CliError::Output { path: path.display().to_string(), reason: e.to_string() })?;
-        std::fs::write(path, text)
-            .map_err(|e| crate::cli::CliError::Output { path: path.display().to_string(), reason: e.to_string() })
+    pub fn write(&self, path: &std::path::Path) -> Result<(), WriteError> {
+        let fail = |reason: String| WriteError { path: path.display().to_string(), reason };
+        let text = serde_json::to_string_pretty(self).map_err(|e| fail(e.to_string()))?;
+        std::fs::write(path, text).map_err(|e| fail(e.to_string()))
     }
 }

@@ -6,9 +6,9 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::app::sim::vehicle::{Collision, SimState};
-use crate::app::sim::verdict::{Outcome, RunVerdict};
+use super::campaign::{RunRow, aggregate};
 use crate::mission::scenario::FailReason;
+use crate::mission::verdict::{CollisionKind, Outcome, RunVerdict};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StageReport {
@@ -56,7 +56,7 @@ pub struct CollisionReport {
     pub t: f64,
     pub position: [f64; 3],
     /// "contact" (rapier) or "clearance" (the monitor).
-    pub kind: crate::app::sim::vehicle::CollisionKind,
+    pub kind: CollisionKind,
     /// What it touched: ground, building, obstacle voxel (a rover's),
     /// cloud points (a flyer's), a scenario obstacle by name, or obstacle.
     pub with: String,
@@ -215,63 +215,6 @@ impl ScenarioReport {
         self
     }
 
-    /// The flight's numbers from the simulation.
-    pub fn fill_from(&mut self, sim: &SimState) {
-        let s = &sim.summary;
-        self.reached_goal = s.reached_goal;
-        self.collisions = sim.collisions.iter().map(collision_report).collect();
-        self.min_clearance_m = Some(s.min_clearance_m);
-        self.final_distance_to_goal_m = Some(s.final_distance_to_goal_m);
-        self.max_tracking_error_m = Some(s.max_tracking_error_m);
-        self.rms_tracking_error_m = Some(s.rms_tracking_error_m);
-        self.distance_m = Some(s.distance_m);
-        self.time_to_goal_s = s.time_to_goal_s;
-        self.rotor_min_rad_s = s.rotor_min_rad_s;
-        self.rotor_max_rad_s = s.rotor_max_rad_s;
-        self.sim_time_s = s.sim_time_s;
-        if let Some(m) = &sim.mission {
-            let f = |p: &bto_core::Point| {
-                let q = m.cloud.to_file(p);
-                [q.x, q.y, q.z]
-            };
-            self.replans = sim
-                .replans
-                .iter()
-                .map(|e| ReplanReport {
-                    t: e.t,
-                    position: f(&e.position),
-                    conflict: f(&e.conflict),
-                    conflict_distance_m: e.conflict_distance,
-                    braked: e.braked,
-                    iterations: e.iterations,
-                    planning_ms: e.planning_ms,
-                    path_length_m: e.path_length,
-                    applied_at: e.applied_at,
-                    failure: e.failure.clone(),
-                })
-                .collect();
-            if m.sensor.is_some() {
-                self.rays_cast = Some(sim.telemetry.iter().map(|t| t.rays as u64).sum());
-            }
-            self.footprint_sweep = sim.sweep.as_deref().map(|w| SweepReport {
-                poses: w.poses,
-                min_clearance_m: w.min_clearance_m,
-                min_ground_gap_m: w.min_ground_gap_m,
-                min_footprint_clearance_m: w.min_footprint_clearance_m,
-                contacts: w
-                    .contacts
-                    .iter()
-                    .map(|c| SweepContactReport {
-                        t: c.t,
-                        position: f(&c.position),
-                        with: c.with.clone(),
-                        distance_m: c.distance_m,
-                    })
-                    .collect(),
-            });
-        }
-    }
-
     pub fn error(mut self, msg: String, t0: Instant) -> Self {
         self.outcome = Outcome::Error;
         self.passed = false;
@@ -281,6 +224,62 @@ impl ScenarioReport {
     }
 }
 
-fn collision_report(c: &Collision) -> CollisionReport {
-    CollisionReport { t: c.t, position: c.position, kind: c.kind, with: c.with_name().to_string() }
+impl ScenarioReport {
+    /// This report as run `run` of a campaign whose wind seed is `seed`.
+    pub fn run_row(&self, run: u64, seed: u64) -> RunRow {
+        let r = self;
+        RunRow {
+            run,
+            seed,
+            plan_seed: r.seed,
+            passed: r.passed,
+            outcome: r.outcome,
+            fail_reason: r.fail_reason,
+            reason: r.reason.clone(),
+            time_to_goal_s: r.time_to_goal_s,
+            max_tracking_error_m: r.max_tracking_error_m,
+            min_clearance_m: r.min_clearance_m,
+            distance_m: r.distance_m,
+            sim_time_s: r.sim_time_s,
+            wall_time_s: r.wall_time_s,
+            telemetry_csv: None,
+            drawn: r.drawn.clone(),
+            replans: r.rays_cast.map(|_| r.replans.len()),
+        }
+    }
+}
+
+/// A campaign's scenario entry from its runs' reports (in run order; the
+/// first one's fields stand for the scenario where one run's must).
+pub fn campaign_entry(
+    mut rows: Vec<RunRow>,
+    first: ScenarioReport,
+    min_success_rate: Option<f64>,
+    sweep_param: Option<&str>,
+) -> ScenarioReport {
+    rows.sort_by_key(|r| r.run);
+    let (c, ok, reason) = aggregate(&rows, min_success_rate, sweep_param);
+    let mut e = first;
+    let errors = rows.iter().all(|r| r.outcome == Outcome::Error);
+    e.outcome = if errors {
+        Outcome::Error
+    } else if ok {
+        Outcome::Pass
+    } else {
+        Outcome::Fail
+    };
+    e.passed = ok && !errors;
+    e.fail_reason = if e.passed { FailReason::Unspecified } else { FailReason::SuccessRate };
+    e.reason = match rows.first() {
+        Some(r) if errors => r.reason.clone(),
+        _ => reason,
+    };
+    e.wall_time_s = rows.iter().map(|r| r.wall_time_s).sum();
+    e.sim_time_s = rows.iter().map(|r| r.sim_time_s).sum();
+    e.campaign = Some(c);
+    // The runs' telemetry is in their rows.
+    e.telemetry_csv = None;
+    e.drawn.clear();
+    e.runs = rows;
+    e
 }

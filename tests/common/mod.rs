@@ -11,14 +11,34 @@ use bto_sim::app::sim::planning::{PlanState, PlanStatus};
 use bto_sim::app::sim::vehicle::{SimState, SimStatus};
 use bto_sim::mission::scenario::Scenario;
 
-pub fn assets() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets")
+/// The repository root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+pub fn assets() -> PathBuf {
+    root().join("assets")
+}
+
+/// A path named `name` in this test process's own temporary folder.
 pub fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("bto-sim-app-tests-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!("bto-sim-tests-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir.join(name)
+}
+
+/// A fresh folder named `name` in this test process's temporary folder.
+pub fn tmp_dir(name: &str) -> PathBuf {
+    let d = tmp(name);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The `bto-sim` binary, run from the repository root.
+pub fn bin() -> std::process::Command {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_bto-sim"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
 }
 
 /// A headless app of `scenario`, plan only (the vehicle tests fly).
@@ -48,7 +68,7 @@ pub fn cloud_ready(w: &World) -> bool {
 /// Why the panel would flag a start or goal at `file_point` (file
 /// coordinates), for the scenario's vehicle.
 pub fn placement(w: &World, file_point: [f64; 3]) -> Option<PlacementProblem> {
-    let sc = w.resource::<bto_sim::mission::scenario::Scenario>();
+    let sc = w.resource::<bto_sim::app::sim::scenario::ActiveScenario>();
     let rover = (sc.vehicle.kind == bto_core::vehicle::VehicleKind::Rover).then_some(sc.vehicle.rover.length);
     bto_sim::app::sim::cloud::placement_problem(
         w.resource::<LoadedCloud>(),

@@ -205,7 +205,7 @@ mod tests {
     /// The projection alone, without a datum shift: geographic coordinates on
     /// the system's own ellipsoid → projected (as the EPSG guidance examples
     /// give them).
-    pub fn project_on_own_ellipsoid(definition: &str, lat: f64, lon: f64) -> Result<(f64, f64), String> {
+    pub fn project_on_own_ellipsoid(definition: &str, lat: f64, lon: f64) -> (f64, f64) {
         let own: Vec<&str> = definition
             .split_whitespace()
             .filter(|t| !t.starts_with("+towgs84") && !t.starts_with("+nadgrids"))
@@ -217,12 +217,12 @@ mod tests {
                 other => other,
             })
             .collect();
-        let ellps = own.iter().find(|t| t.starts_with("+ellps=")).ok_or("no ellipsoid")?;
-        let proj = Proj::from_proj_string(&own.join(" ")).map_err(|e| e.to_string())?;
-        let geo = Proj::from_proj_string(&format!("+proj=longlat {ellps} +no_defs")).map_err(|e| e.to_string())?;
+        let ellps = own.iter().find(|t| t.starts_with("+ellps=")).expect("the definition names an ellipsoid");
+        let proj = Proj::from_proj_string(&own.join(" ")).expect("a valid projection");
+        let geo = Proj::from_proj_string(&format!("+proj=longlat {ellps} +no_defs")).expect("a valid ellipsoid");
         let mut p = (lon.to_radians(), lat.to_radians(), 0.0);
-        proj4rs::transform::transform(&geo, &proj, &mut p).map_err(|e| e.to_string())?;
-        Ok((p.0, p.1))
+        proj4rs::transform::transform(&geo, &proj, &mut p).expect("the point projects");
+        (p.0, p.1)
     }
 
     fn dms(d: f64, m: f64, s: f64) -> f64 {
@@ -238,13 +238,13 @@ mod tests {
     #[test]
     fn projections_match_the_epsg_guidance_examples() {
         // Oblique stereographic, Amersfoort / RD New.
-        let (e, n) = project_on_own_ellipsoid(def(28992), 53.0, 6.0).unwrap();
+        let (e, n) = project_on_own_ellipsoid(def(28992), 53.0, 6.0);
         assert!((e - 196_105.283).abs() < 0.01 && (n - 557_057.739).abs() < 0.01, "RD New: {e} {n}");
         // Transverse Mercator, OSGB 1936 / British National Grid.
-        let (e, n) = project_on_own_ellipsoid(def(27700), dms(50.0, 30.0, 0.0), dms(0.0, 30.0, 0.0)).unwrap();
+        let (e, n) = project_on_own_ellipsoid(def(27700), dms(50.0, 30.0, 0.0), dms(0.0, 30.0, 0.0));
         assert!((e - 577_274.99).abs() < 0.01 && (n - 69_740.50).abs() < 0.01, "OSGB: {e} {n}");
         // Lambert conformal conic (2SP), NAD27 / Texas South Central, US survey feet.
-        let (e, n) = project_on_own_ellipsoid(def(32040), dms(28.0, 30.0, 0.0), -96.0).unwrap();
+        let (e, n) = project_on_own_ellipsoid(def(32040), dms(28.0, 30.0, 0.0), -96.0);
         assert!((e - 2_963_503.91).abs() < 0.033 && (n - 254_759.80).abs() < 0.033, "Texas: {e} {n}");
     }
 
@@ -253,12 +253,12 @@ mod tests {
     /// meridians on the equator (54 S and 17 N).
     #[test]
     fn projection_origins_land_on_their_false_origins() {
-        let (e, n) = project_on_own_ellipsoid(def(2056), dms(46.0, 57.0, 8.66), dms(7.0, 26.0, 22.50)).unwrap();
+        let (e, n) = project_on_own_ellipsoid(def(2056), dms(46.0, 57.0, 8.66), dms(7.0, 26.0, 22.50));
         assert!((e - 2_600_000.0).abs() < 0.01 && (n - 1_200_000.0).abs() < 0.01, "LV95: {e} {n}");
         let g = Georef::new(GeoCrs::parse("EPSG:32754").unwrap()).unwrap();
         let (x, y) = g.from_wgs84(0.0, 141.0).unwrap();
         assert!((x - 500_000.0).abs() < 0.01 && (y - 10_000_000.0).abs() < 0.01, "UTM 54S: {x} {y}");
-        let (e, n) = project_on_own_ellipsoid(def(26917), 0.0, -81.0).unwrap();
+        let (e, n) = project_on_own_ellipsoid(def(26917), 0.0, -81.0);
         assert!((e - 500_000.0).abs() < 0.01 && n.abs() < 0.01, "UTM 17N: {e} {n}");
     }
 

@@ -5,7 +5,8 @@
 use bto_core::cloud::{Attributes, PointCloud};
 use bto_core::vehicle::ground_plan::{GroundPlanError, ground_params, plan_on_ground, rover_ground_params};
 use bto_core::vehicle::{ROVER_TRACKING_MARGIN, RoverParams};
-use bto_core::world::{GroundGrid, SurfaceModel, SurfaceParams};
+use bto_core::world::ground::Separation;
+use bto_core::world::{Blocked, GroundGrid, SurfaceModel, SurfaceParams};
 use bto_core::{CollisionWorld, Control, Point, StageName};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -132,7 +133,7 @@ fn a_10_degree_street_is_drivable_and_a_25_degree_ramp_is_not() {
     let (a, b) = (at(&cloud, 5.0, 6.0), at(&cloud, 35.0, 6.0));
     assert!(!g.connected(&a, &b));
     let why = g.separation(&a, &b);
-    assert!(why.starts_with("terrain steeper"), "{why}");
+    assert!(matches!(why, Separation::Blocked { by: Blocked::Steep, .. }), "{why}");
 }
 
 #[test]
@@ -165,7 +166,7 @@ fn sparse_ground_with_holes_up_to_2_m_is_drivable_and_a_canal_is_not() {
     let (a, b) = (at(&cloud, 10.0, 15.0), at(&cloud, 40.0, 15.0));
     assert!(!g.connected(&a, &b));
     let why = g.separation(&a, &b);
-    assert!(why.starts_with("no ground"), "{why}");
+    assert!(matches!(why, Separation::Blocked { by: Blocked::NoGround, .. }), "{why}");
 }
 
 fn kerb(h: f64) -> (PointCloud, GroundGrid) {
@@ -186,7 +187,7 @@ fn a_12_cm_kerb_blocks_a_rover_on_12_cm_wheels_and_a_4_cm_one_does_not() {
     assert!(g.is_free(&road) && g.is_free(&pavement));
     assert!(!g.connected(&road, &pavement), "{:?}", g.stats);
     let why = g.separation(&road, &pavement);
-    assert!(why.starts_with("a 0.1") && why.contains("m step"), "{why}");
+    assert!(matches!(why, Separation::Step { height, .. } if (0.1..0.2).contains(&height)), "{why}");
     assert!(free_share(&g, &cloud, [1.0, 29.0, 7.5, 8.5]) == 0.0);
 
     let (cloud, g) = kerb(0.04);
@@ -256,7 +257,7 @@ fn a_walled_off_goal_is_unreachable_at_once_with_the_reason() {
     let t0 = std::time::Instant::now();
     let r = plan_on_ground(&g, a, b, &params, &Control::default());
     let Err(GroundPlanError::Unreachable { separated_by, nearest }) = r else { panic!("{:?}", r.err()) };
-    assert!(separated_by.starts_with("an obstacle"), "{separated_by}");
+    assert!(matches!(separated_by, Separation::Blocked { by: Blocked::Obstacle, .. }), "{separated_by}");
     // The nearest reachable point lies just outside the wall (6 m from the
     // goal: the wall's 6 m, its half-width and the rover's).
     let n = cloud.to_file(&nearest);

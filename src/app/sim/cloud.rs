@@ -20,8 +20,8 @@ use bto_core::scene::{Scene, build_scene};
 use bto_core::world::GridWorld;
 
 use crate::app::sets::SimSystems;
+use crate::app::sim::scenario::ActiveScenario;
 use crate::app::wake::TaskWake;
-use crate::mission::scenario::Scenario;
 use crate::mission::settings::{SceneKey, scene_key};
 
 /// A decoded cloud (its coordinate-system records inside). A 2D map
@@ -263,7 +263,7 @@ pub struct PlanningScene {
     /// scenario's filters (crop, classes, voxel).
     pub cloud: Option<Arc<PointCloud>>,
     /// A rover's drivable ground, built with the scene (or why it could not be).
-    pub ground: Option<Result<Arc<bto_core::world::GroundGrid>, String>>,
+    pub ground: Option<Result<Arc<bto_core::world::GroundGrid>, bto_core::world::ground::GroundError>>,
 }
 
 /// Everything the views and the panel read about the cloud, in one
@@ -291,7 +291,7 @@ pub struct CloudJobs {
 /// Builds the scene from the (filtered) cloud.
 type SceneTask = Task<Result<(Arc<Scene>, Arc<PointCloud>, GroundResult), SceneBuildError>>;
 /// A rover's ground grid built with its scene (`None`: not a rover).
-type GroundResult = Option<Result<Arc<bto_core::world::GroundGrid>, String>>;
+type GroundResult = Option<Result<Arc<bto_core::world::GroundGrid>, bto_core::world::ground::GroundError>>;
 
 /// Why a collision scene could not be built.
 #[derive(Debug, thiserror::Error)]
@@ -412,7 +412,11 @@ pub struct AutoMission {
     pub note: Option<String>,
 }
 
-fn apply_default_mission(mut auto: ResMut<AutoMission>, state: Res<PlanningScene>, mut scenario: ResMut<Scenario>) {
+fn apply_default_mission(
+    mut auto: ResMut<AutoMission>,
+    state: Res<PlanningScene>,
+    mut scenario: ResMut<ActiveScenario>,
+) {
     if !auto.pending {
         return;
     }
@@ -452,7 +456,7 @@ pub fn asset_path_for(path: &Path, asset_root: &Path) -> String {
 pub struct AssetRoot(pub PathBuf);
 
 fn request_cloud(
-    scenario: Res<Scenario>,
+    scenario: Res<ActiveScenario>,
     root: Option<Res<AssetRoot>>,
     mut loaded: ResMut<LoadedCloud>,
     mut planning: ResMut<PlanningScene>,
@@ -560,7 +564,7 @@ fn arrive(
 pub const SCENE_SETTLE: std::time::Duration = std::time::Duration::from_millis(300);
 
 fn request_scene(
-    scenario: Res<Scenario>,
+    scenario: Res<ActiveScenario>,
     loaded: Res<LoadedCloud>,
     mut planning: ResMut<PlanningScene>,
     mut status: ResMut<CloudStatus>,
@@ -614,7 +618,7 @@ fn request_scene(
         }
         let planning = if filters.is_empty() { cloud } else { Arc::new(filters.apply(&cloud)?) };
         let scene = Arc::new(build_scene(&planning, &options)?);
-        let ground = ground.map(|g| g.build(&scene, &planning).map(Arc::new).map_err(|e| e.to_string()));
+        let ground = ground.map(|g| g.build(&scene, &planning).map(Arc::new));
         let built = (scene, planning, ground);
         BuiltScenes::put(cache_key, built.clone());
         Ok(built)

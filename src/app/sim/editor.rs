@@ -15,6 +15,7 @@ use bto_core::vehicle::VehicleKind;
 use crate::app::sets::SimSystems;
 use crate::app::sim::cloud::{AssetRoot, AutoMission, LoadedCloud, PlanningScene};
 use crate::app::sim::planning::PlanState;
+use crate::app::sim::scenario::ActiveScenario;
 use crate::mission::scenario::Scenario;
 use crate::report::scenario::ScenarioReport;
 
@@ -203,7 +204,7 @@ impl Plugin for EditorPlugin {
 #[derive(Resource, Default, Debug, Clone, Copy, PartialEq, Eq)]
 pub struct StalePlan(pub bool);
 
-fn judge_staleness(plan: Res<PlanState>, scenario: Res<Scenario>, mut stale: ResMut<StalePlan>) {
+fn judge_staleness(plan: Res<PlanState>, scenario: Res<ActiveScenario>, mut stale: ResMut<StalePlan>) {
     if !(plan.is_changed() || scenario.is_changed()) {
         return;
     }
@@ -214,9 +215,13 @@ fn judge_staleness(plan: Res<PlanState>, scenario: Res<Scenario>, mut stale: Res
 /// The scenario the app started with counts as saved (with the start and
 /// goal a cloud opened on the command line gets); the cloud field shows
 /// its cloud.
-fn remember_initial_scenario(mut state: ResMut<EditorState>, scenario: Res<Scenario>, auto: Option<Res<AutoMission>>) {
+fn remember_initial_scenario(
+    mut state: ResMut<EditorState>,
+    scenario: Res<ActiveScenario>,
+    auto: Option<Res<AutoMission>>,
+) {
     if state.saved.is_none() {
-        state.saved = Some(scenario.clone());
+        state.saved = Some(scenario.0.clone());
         state.rebase_after_auto = auto.is_some_and(|a| a.pending);
     }
     if state.cloud_path.is_empty() {
@@ -226,10 +231,10 @@ fn remember_initial_scenario(mut state: ResMut<EditorState>, scenario: Res<Scena
 
 /// An opened cloud's own start and goal are part of opening it, not an
 /// edit: once placed, that scenario is the saved one.
-fn rebase_after_auto_mission(mut state: ResMut<EditorState>, scenario: Res<Scenario>, auto: Res<AutoMission>) {
+fn rebase_after_auto_mission(mut state: ResMut<EditorState>, scenario: Res<ActiveScenario>, auto: Res<AutoMission>) {
     if state.rebase_after_auto && !auto.pending {
         state.rebase_after_auto = false;
-        state.saved = Some(scenario.clone());
+        state.saved = Some(scenario.0.clone());
     }
 }
 
@@ -328,16 +333,15 @@ pub fn placement_from_hit(
 
 /// Export the last finished plan's mission with the scenario's `crs` and
 /// `[export]` settings as they are now.
-fn export_mission(planned: &PlanState, scenario: &Scenario, path: &Path) -> Result<String, String> {
-    let o = planned.outcome.as_ref().filter(|o| o.result.success()).ok_or("no finished plan to export: plan first")?;
+fn export_mission(planned: &PlanState, scenario: &Scenario, path: &Path) -> Result<String, EditorError> {
+    let o = planned.outcome.as_ref().filter(|o| o.result.success()).ok_or(EditorError::NothingToExport)?;
     if scenario.is_map2d() {
-        return Err("2D maps have no geographic coordinates to export".into());
+        return Err(EditorError::MapExport);
     }
     let mut sc = o.scenario.clone();
     sc.crs = scenario.crs.clone();
     sc.export = scenario.export;
-    let s = crate::mission::plan::export_plan(&sc, &o.scene, &o.cloud, &o.result, o.ground.as_deref(), path)
-        .map_err(|e| e.to_string())?;
+    let s = crate::mission::plan::export_plan(&sc, &o.scene, &o.cloud, &o.result, o.ground.as_deref(), path)?;
     Ok(format!(
         "exported {} waypoints ({} smoothed points, {:.0} m) to {}",
         s.waypoints,
@@ -411,6 +415,12 @@ pub enum EditorError {
     CheckIo(String),
     #[error(transparent)]
     Scenario(#[from] crate::mission::scenario::ScenarioError),
+    #[error("no finished plan to export: plan first")]
+    NothingToExport,
+    #[error("2D maps have no geographic coordinates to export")]
+    MapExport,
+    #[error(transparent)]
+    Export(#[from] crate::mission::export::ExportError),
 }
 
 /// One line for a check's verdict.
@@ -423,7 +433,7 @@ pub fn verdict_line(r: &ScenarioReport) -> String {
 fn handle_requests(
     mut requests: MessageReader<EditorRequest>,
     mut state: ResMut<EditorState>,
-    mut scenario: ResMut<Scenario>,
+    mut scenario: ResMut<ActiveScenario>,
     mut auto: ResMut<AutoMission>,
     root: Option<Res<AssetRoot>>,
     mut plan: MessageWriter<crate::app::sim::planning::PlanRequest>,
@@ -438,7 +448,7 @@ fn handle_requests(
                     Ok(msg) => {
                         // Opening is not an edit: the opened scenario (and,
                         // once placed, its own start and goal) counts as saved.
-                        state.saved = Some(sc.clone());
+                        state.saved = Some(sc.0.clone());
                         state.rebase_after_auto = auto.pending;
                         *scenario = sc;
                         state.cloud_path = path.display().to_string();
@@ -451,7 +461,7 @@ fn handle_requests(
             EditorRequest::OpenScenario(path) => match Scenario::load(path) {
                 Ok(s) => {
                     state.cloud_path = s.cloud.display().to_string();
-                    *scenario = s.clone();
+                    scenario.0 = s.clone();
                     state.saved = Some(s);
                     state.scenario_path = path.display().to_string();
                     state.remember(path);
@@ -462,7 +472,7 @@ fn handle_requests(
             },
             EditorRequest::SaveScenario(path) => match scenario.save(path, &root) {
                 Ok(()) => {
-                    state.saved = Some(scenario.clone());
+                    state.saved = Some(scenario.0.clone());
                     state.scenario_path = path.display().to_string();
                     state.remember(path);
                     state.ok(format!("saved {}", path.display()));
@@ -471,7 +481,7 @@ fn handle_requests(
             },
             EditorRequest::ExportMission(path) => match export_mission(&planned, &scenario, path) {
                 Ok(msg) => state.ok(msg),
-                Err(e) => state.err(e),
+                Err(e) => state.err(e.to_string()),
             },
             EditorRequest::RunCheck => {
                 if matches!(state.check, CheckState::Running(_)) {

@@ -17,6 +17,7 @@ use bto_core::{Control, PipelineResult, Point, StopReason, Tree};
 
 use crate::app::sets::SimSystems;
 use crate::app::sim::cloud::{LoadedCloud, PlanningScene, SceneReady};
+use crate::app::sim::scenario::ActiveScenario;
 use crate::app::wake::TaskWake;
 pub use crate::mission::plan::{FailureKind, PlanFailure};
 use crate::mission::plan::{Planned, plan_scenario};
@@ -255,7 +256,7 @@ fn queue_requests(
     mut requests: MessageReader<PlanRequest>,
     mut cancels: MessageReader<CancelPlan>,
     mut ready: MessageReader<SceneReady>,
-    scenario: Res<Scenario>,
+    scenario: Res<ActiveScenario>,
     mut state: ResMut<PlanState>,
     mut jobs: ResMut<PlanJobs>,
 ) {
@@ -276,7 +277,7 @@ fn queue_requests(
 }
 
 fn start_job(
-    scenario: Res<Scenario>,
+    scenario: Res<ActiveScenario>,
     loaded: Res<LoadedCloud>,
     planning: Res<PlanningScene>,
     mut state: ResMut<PlanState>,
@@ -318,7 +319,7 @@ fn start_job(
         plan_scenario(&task_scenario, &task_scene, &task_cloud, task_grid.as_deref(), task_ground, &control)
     });
     state.status = PlanStatus::Running;
-    let scenario = scenario.clone();
+    let scenario = scenario.0.clone();
     jobs.job = Some(Job { scenario, task, cancel, live, scene, cloud, start, goal, started: Instant::now() });
 }
 

@@ -4,84 +4,20 @@
 //! read the [`Verdict`] resource.
 
 use bevy::prelude::*;
-use serde::{Deserialize, Serialize};
-
 use bto_core::vehicle::VehicleKind;
 
 use crate::app::sets::SimSystems;
 use crate::app::sim::cloud::CloudStatus;
 use crate::app::sim::planning::{PlanState, PlanStatus};
+use crate::app::sim::scenario::ActiveScenario;
 use crate::app::sim::vehicle::{SimEnd, SimState, SimStatus};
-use crate::mission::scenario::{Expect, ExpectOutcome, FailReason, Scenario};
-
-/// What happened.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Outcome {
-    Pass,
-    Fail,
-    /// Bad input: the scenario, its cloud or a parameter cannot be used.
-    Error,
-}
-
-impl Outcome {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Outcome::Pass => "pass",
-            Outcome::Fail => "fail",
-            Outcome::Error => "error",
-        }
-    }
-}
-
-/// A run's verdict.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RunVerdict {
-    pub outcome: Outcome,
-    /// It met the scenario's `[expect]`.
-    pub passed: bool,
-    /// Why it failed (`Unspecified` unless the outcome is `Fail`).
-    pub fail_reason: FailReason,
-    /// One line: why it failed, what it reached, or the error.
-    pub reason: String,
-}
-
-impl RunVerdict {
-    /// Bad input: never passes.
-    pub fn error(reason: String) -> Self {
-        Self { outcome: Outcome::Error, passed: false, fail_reason: FailReason::Unspecified, reason }
-    }
-}
+use crate::mission::scenario::{FailReason, Scenario};
+pub use crate::mission::verdict::{Outcome, RunVerdict, against_expect};
 
 /// The current run's verdict; `None` while it is still going (or before
 /// anything ran).
 #[derive(Resource, Default, Debug, Clone, PartialEq)]
 pub struct Verdict(pub Option<RunVerdict>);
-
-/// Compare what happened (`Ok`: what it reached; `Err`: why it failed)
-/// with `[expect]`.
-pub fn against_expect(e: &Expect, happened: Result<String, (FailReason, String)>) -> RunVerdict {
-    match happened {
-        Ok(reached) => {
-            let passed = e.outcome == ExpectOutcome::Pass;
-            let reason = if passed {
-                reached
-            } else {
-                format!("expected to fail ({}) but it passed: {reached}", e.reason.as_str())
-            };
-            RunVerdict { outcome: Outcome::Pass, passed, fail_reason: FailReason::Unspecified, reason }
-        }
-        Err((why, msg)) => {
-            let passed = e.outcome == ExpectOutcome::Fail && (e.reason == FailReason::Unspecified || e.reason == why);
-            let reason = if e.outcome == ExpectOutcome::Fail && !passed {
-                format!("expected to fail with {} but failed with {}: {msg}", e.reason.as_str(), why.as_str())
-            } else {
-                msg
-            };
-            RunVerdict { outcome: Outcome::Fail, passed, fail_reason: why, reason }
-        }
-    }
-}
 
 /// What the app's state says of the run: `None` while it goes on.
 pub fn decide(scenario: &Scenario, cloud: &CloudStatus, plan: &PlanState, sim: &SimState) -> Option<RunVerdict> {
@@ -201,7 +137,7 @@ pub fn decide(scenario: &Scenario, cloud: &CloudStatus, plan: &PlanState, sim: &
 }
 
 fn judge_run(
-    scenario: Res<Scenario>,
+    scenario: Res<ActiveScenario>,
     cloud: Res<CloudStatus>,
     plan: Res<PlanState>,
     sim: Res<SimState>,

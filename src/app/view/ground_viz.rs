@@ -16,8 +16,8 @@ use bto_core::world::GroundGrid;
 use crate::app::frame::to_bevy;
 use crate::app::sets::SimSystems;
 use crate::app::sim::cloud::PlanningScene;
+use crate::app::sim::scenario::ActiveScenario;
 use crate::app::view::viz::Layers;
-use crate::mission::scenario::Scenario;
 use crate::plots::ground_colours;
 
 /// The overlay lies this far above the ground, m.
@@ -83,7 +83,7 @@ type OverlayAssets<'w> = (ResMut<'w, Assets<Mesh>>, ResMut<'w, Assets<StandardMa
 fn draw_ground(
     mut commands: Commands,
     planning: Res<PlanningScene>,
-    scenario: Res<Scenario>,
+    scenario: Res<ActiveScenario>,
     old: Query<Entity, With<GroundOverlay>>,
     (mut meshes, mut materials, mut images): OverlayAssets,
     mut main_drawn: Local<Option<u32>>,
@@ -146,7 +146,7 @@ struct GroundTextureData(Vec<u8>);
 fn show_ground(
     mut commands: Commands,
     layers: Res<Layers>,
-    scenario: Res<Scenario>,
+    scenario: Res<ActiveScenario>,
     mut q: Query<
         (Entity, &mut Visibility, &MeshMaterial3d<StandardMaterial>, Option<&GroundTextureData>),
         With<GroundOverlay>,

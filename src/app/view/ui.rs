@@ -19,6 +19,7 @@ use bto_core::{CollisionWorld, StageName};
 use crate::app::sim::cloud::{AutoMission, CloudStatus, Clouds};
 use crate::app::sim::editor::{self, CheckState, EditorRequest, EditorState, PlaceMode};
 use crate::app::sim::planning::{CancelPlan, FailureKind, LiveTrees, PlanRequest, PlanState, PlanStatus};
+use crate::app::sim::scenario::ActiveScenario;
 use crate::app::sim::vehicle::{ResetSimulation, SimState, SimulateRequest};
 use crate::app::view::camera::{CameraSet, FrameCloud, PointerCapture};
 use crate::app::view::points::ColorMode;
@@ -144,7 +145,7 @@ fn place_and_drag(
     markers: Query<(&Marker, &GlobalTransform)>,
     clouds: Clouds,
     mut ed: ResMut<EditorState>,
-    mut scenario: ResMut<Scenario>,
+    mut scenario: ResMut<ActiveScenario>,
     mut capture: ResMut<PointerCapture>,
     mut plan: MessageWriter<PlanRequest>,
     egui_pointer: Option<Res<bevy_egui::input::EguiWantsInput>>,
@@ -1009,7 +1010,7 @@ fn ground_section(ui: &mut egui::Ui, planning: &crate::app::sim::cloud::Planning
 
 #[derive(SystemParam)]
 struct PanelState<'w> {
-    scenario: ResMut<'w, Scenario>,
+    scenario: ResMut<'w, ActiveScenario>,
     ed: ResMut<'w, EditorState>,
     clouds: Clouds<'w>,
     auto: Res<'w, AutoMission>,

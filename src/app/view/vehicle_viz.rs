@@ -10,7 +10,7 @@ use bto_core::vehicle::VehicleKind;
 
 use crate::app::frame::to_bevy;
 use crate::app::sets::SimSystems;
-use crate::app::sim::vehicle::control::{QuadBrain, RoverBrain};
+use crate::app::sim::vehicle::brain::{QuadBrain, RoverBrain};
 use crate::app::sim::vehicle::{Mission, SimState, VehicleBody};
 use crate::app::view::camera::OrbitCamera;
 

@@ -12,8 +12,8 @@ use crate::app::sets::SimSystems;
 use crate::app::sim::cloud::{LoadedCloud, PlanningScene};
 use crate::app::sim::editor::StalePlan;
 use crate::app::sim::planning::{LiveTrees, PlanState, TreeView};
+use crate::app::sim::scenario::ActiveScenario;
 use crate::app::view::points::{ColorMode, PointMaterial, choose_level, point_chunks};
-use crate::mission::scenario::Scenario;
 
 /// What is shown.
 #[derive(Resource, Debug, Clone)]
@@ -351,7 +351,7 @@ fn draw_solid(
 }
 
 fn place_markers(
-    scenario: Res<Scenario>,
+    scenario: Res<ActiveScenario>,
     loaded: Res<LoadedCloud>,
     planning: Res<PlanningScene>,
     mut markers: Query<(&Marker, &mut Transform)>,

@@ -45,7 +45,7 @@ pub enum GroundPlanError {
         "the goal cannot be reached on the ground from the start: {separated_by} lies between them; the nearest reachable point to the goal is ({:.2}, {:.2}, {:.2})",
         nearest.x, nearest.y, nearest.z
     )]
-    Unreachable { separated_by: String, nearest: Point },
+    Unreachable { separated_by: crate::world::ground::Separation, nearest: Point },
     #[error(transparent)]
     Plan(#[from] PipelineError),
 }

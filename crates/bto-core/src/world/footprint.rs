@@ -77,7 +77,7 @@ fn point_segment2(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
 }
 
 /// A solid cell as the footprint queries see it: its square's corner,
-/// what it is (a [`super::ground::Contact`] code), and its centre's
+/// what it is (a contact code of the grid's), and its centre's
 /// distance from the point the cells were gathered around.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct SolidCell {
@@ -87,64 +87,10 @@ pub(crate) struct SolidCell {
     pub from_anchor: f64,
 }
 
-/// How far the footprint may move before [`NearCells`] queries the grid
-/// again, m.
-pub const SKIN: f64 = 0.25;
-
-/// The clearance monitor's view of the solid cells near the rover: every
-/// boundary cell (one with a side not shared with another solid cell)
-/// whose square lies within the footprint's radius plus the cap plus
-/// [`SKIN`] of the last query's centre. While the footprint stays within
-/// [`SKIN`] of it, the nearest solid cell within the cap is among them (the
-/// union's nearest point lies on a boundary cell, and every point of the
-/// footprint is within its radius of the centre), so the answer is exact.
-#[derive(Debug, Clone, Default)]
-pub struct NearCells {
-    anchor: Option<([f64; 2], f64, f64)>,
-    /// Sorted by their distance from the anchor.
-    cells: Vec<SolidCell>,
-    /// Grid queries made (for tests and benchmarks).
-    pub queries: usize,
-}
-
-impl NearCells {
-    /// The distance from `f` to the nearest solid cell of `grid` (at most
-    /// `cap`) and what that cell is. `grid` must be the same from call to
-    /// call.
-    pub fn distance(
-        &mut self,
-        grid: &super::GroundGrid,
-        f: &Footprint,
-        cap: f64,
-    ) -> (f64, Option<super::ground::Contact>) {
-        if let Some(k) = grid.solid_at(f.centre[0], f.centre[1]) {
-            return (0.0, Some(k));
-        }
-        let r = f.radius();
-        let moved = |a: [f64; 2]| (f.centre[0] - a[0]).hypot(f.centre[1] - a[1]);
-        let anchor = match self.anchor {
-            Some((a, c, rr)) if c == cap && rr == r && moved(a) < SKIN => a,
-            _ => {
-                self.cells = grid.solid_boundary_cells(f.centre, r + cap + SKIN);
-                self.anchor = Some((f.centre, cap, r));
-                self.queries += 1;
-                f.centre
-            }
-        };
-        nearest(&self.cells, grid.cell, f, moved(anchor), cap)
-    }
-}
-
 /// The nearest of `cells` (squares of side `side`, sorted by their
 /// distance from an anchor `moved` from `f`'s centre) to `f`, at most
-/// `cap`.
-pub(crate) fn nearest(
-    cells: &[SolidCell],
-    side: f64,
-    f: &Footprint,
-    moved: f64,
-    cap: f64,
-) -> (f64, Option<super::ground::Contact>) {
+/// `cap`, and its code.
+pub(crate) fn nearest(cells: &[SolidCell], side: f64, f: &Footprint, moved: f64, cap: f64) -> (f64, Option<u8>) {
     let (r, half) = (f.radius(), side / 2.0);
     // Every point of a cell's square lies within this of its centre.
     let reach = half * std::f64::consts::SQRT_2;
@@ -168,7 +114,7 @@ pub(crate) fn nearest(
         let exact = f.distance_to_square(c.x0, c.y0, side);
         if exact < best {
             best = exact;
-            kind = super::ground::Contact::from_code(c.kind);
+            kind = Some(c.kind);
         }
     }
     (best.min(cap), kind)

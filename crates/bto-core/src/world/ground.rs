@@ -20,6 +20,7 @@
 //! rover cannot reach is known before any search.
 
 use super::collision::{CollisionWorld, Invalid};
+use super::footprint::{Footprint, SolidCell, nearest};
 use super::grid::GridWorld;
 use super::surface::SurfaceModel;
 use super::terrain::{self, Cells, GroundSource, Role, TerrainParams};
@@ -381,7 +382,7 @@ impl GroundGrid {
     /// The solid cells with a side not shared with another solid cell
     /// (where the solid union's boundary runs) whose square lies within
     /// `r` of `centre`.
-    pub(crate) fn solid_boundary_cells(&self, centre: [f64; 2], r: f64) -> Vec<super::footprint::SolidCell> {
+    pub(crate) fn solid_boundary_cells(&self, centre: [f64; 2], r: f64) -> Vec<SolidCell> {
         let (fx, fy) = ((centre[0] - self.origin[0]) / self.cell, (centre[1] - self.origin[1]) / self.cell);
         let rc = r / self.cell;
         let (i0, i1) = (((fx - rc).floor() as i64).max(0), ((fx + rc).floor() as i64).min(self.nx as i64 - 1));
@@ -406,7 +407,7 @@ impl GroundGrid {
                     let [x0, y0] = self.cell_corner(j as usize * self.nx + i as usize);
                     let h = self.cell / 2.0;
                     let from_anchor = (x0 + h - centre[0]).hypot(y0 + h - centre[1]);
-                    out.push(super::footprint::SolidCell { x0, y0, kind: k, from_anchor });
+                    out.push(SolidCell { x0, y0, kind: k, from_anchor });
                 }
             }
         }
@@ -415,14 +416,15 @@ impl GroundGrid {
     }
 
     /// Exact distance from the footprint `f` to the nearest solid cell
-    /// (at most `cap`) and what it is; [`super::footprint::NearCells`]
+    /// (at most `cap`) and what it is; [`NearCells`]
     /// answers the same, faster, for a moving footprint.
-    pub fn footprint_distance(&self, f: &super::footprint::Footprint, cap: f64) -> (f64, Option<Contact>) {
+    pub fn footprint_distance(&self, f: &Footprint, cap: f64) -> (f64, Option<Contact>) {
         if let Some(k) = self.solid_at(f.centre[0], f.centre[1]) {
             return (0.0, Some(k));
         }
         let cells = self.solid_boundary_cells(f.centre, f.radius() + cap);
-        super::footprint::nearest(&cells, self.cell, f, 0.0, cap)
+        let (d, code) = nearest(&cells, self.cell, f, 0.0, cap);
+        (d, code.and_then(Contact::from_code))
     }
 
     /// The steepest footprint plane of the cells within `r` of `(x, y)`
@@ -580,9 +582,9 @@ impl GroundGrid {
     /// nothing), the most common reason its blocked cells are blocked and
     /// over what length — e.g. "no ground (a canal or a gap) along 12 m",
     /// or "a 0.30 m step (the rover climbs 0.09 m)".
-    pub fn separation(&self, a: &Point, b: &Point) -> String {
+    pub fn separation(&self, a: &Point, b: &Point) -> Separation {
         let (Some(from), Some(to)) = (self.cell_index(a), self.cell_index(b)) else {
-            return "the edge of the scan".into();
+            return Separation::EdgeOfScan;
         };
         let (nx, ny) = (self.nx as i64, self.ny as i64);
         let mut cost = vec![u32::MAX; self.component.len()];
@@ -624,16 +626,13 @@ impl GroundGrid {
         // rover's width (0) when nothing else lies on the crossing.
         let real = along.iter().enumerate().skip(1).filter(|(_, c)| **c > 0).max_by_key(|(_, c)| **c);
         let (k, count) = real.unwrap_or((0, &along[0]));
-        let what = match Blocked::from_code(k as u8) {
-            Some(Blocked::Step) => {
-                return format!("a {highest_step:.2} m step (the rover climbs {:.2} m)", self.climb);
-            }
-            Some(b) => b.describe().to_string(),
-            None if *count > 0 => "ground too narrow for the rover".to_string(),
-            None => return "blocked ground around one of them".into(),
-        };
         let length = (*count as f64 * self.cell).max(self.cell);
-        if length < 1.0 { format!("{what} along {length:.2} m") } else { format!("{what} along {length:.0} m") }
+        match Blocked::from_code(k as u8) {
+            Some(Blocked::Step) => Separation::Step { height: f64::from(highest_step), climb: self.climb },
+            Some(b) => Separation::Blocked { by: b, length },
+            None if *count > 0 => Separation::TooNarrow { length },
+            None => Separation::AroundAnEnd,
+        }
     }
 
     fn to_cell(&self, p: &Point) -> Point {
@@ -845,6 +844,80 @@ fn dilate_disc(v: &[bool], nx: usize, ny: usize, r: i64, radius: f64) -> Vec<boo
     out
 }
 
+/// What separates two points on the ground ([`GroundGrid::separation`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Separation {
+    /// One of them lies outside the grid.
+    EdgeOfScan,
+    /// A step higher than the rover climbs (the highest on the crossing), m.
+    Step { height: f64, climb: f64 },
+    /// Cells blocked for this reason, over this length of the crossing, m.
+    Blocked { by: Blocked, length: f64 },
+    /// Ground the rover's width does not fit through, over this length, m.
+    TooNarrow { length: f64 },
+    /// Blocked ground around one of the two points.
+    AroundAnEnd,
+}
+
+impl std::fmt::Display for Separation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let along = |f: &mut std::fmt::Formatter<'_>, what: &str, length: f64| {
+            if length < 1.0 { write!(f, "{what} along {length:.2} m") } else { write!(f, "{what} along {length:.0} m") }
+        };
+        match self {
+            Separation::EdgeOfScan => f.write_str("the edge of the scan"),
+            Separation::Step { height, climb } => write!(f, "a {height:.2} m step (the rover climbs {climb:.2} m)"),
+            Separation::Blocked { by, length } => along(f, by.describe(), *length),
+            Separation::TooNarrow { length } => along(f, "ground too narrow for the rover", *length),
+            Separation::AroundAnEnd => f.write_str("blocked ground around one of them"),
+        }
+    }
+}
+
+/// How far the footprint may move before [`NearCells`] queries the grid
+/// again, m.
+pub const SKIN: f64 = 0.25;
+
+/// The clearance monitor's view of the solid cells near the rover: every
+/// boundary cell (one with a side not shared with another solid cell)
+/// whose square lies within the footprint's radius plus the cap plus
+/// [`SKIN`] of the last query's centre. While the footprint stays within
+/// [`SKIN`] of it, the nearest solid cell within the cap is among them (the
+/// union's nearest point lies on a boundary cell, and every point of the
+/// footprint is within its radius of the centre), so the answer is exact.
+#[derive(Debug, Clone, Default)]
+pub struct NearCells {
+    anchor: Option<([f64; 2], f64, f64)>,
+    /// Sorted by their distance from the anchor.
+    cells: Vec<SolidCell>,
+    /// Grid queries made (for tests and benchmarks).
+    pub queries: usize,
+}
+
+impl NearCells {
+    /// The distance from `f` to the nearest solid cell of `grid` (at most
+    /// `cap`) and what that cell is. `grid` must be the same from call to
+    /// call.
+    pub fn distance(&mut self, grid: &GroundGrid, f: &Footprint, cap: f64) -> (f64, Option<Contact>) {
+        if let Some(k) = grid.solid_at(f.centre[0], f.centre[1]) {
+            return (0.0, Some(k));
+        }
+        let r = f.radius();
+        let moved = |a: [f64; 2]| (f.centre[0] - a[0]).hypot(f.centre[1] - a[1]);
+        let anchor = match self.anchor {
+            Some((a, c, rr)) if c == cap && rr == r && moved(a) < SKIN => a,
+            _ => {
+                self.cells = grid.solid_boundary_cells(f.centre, r + cap + SKIN);
+                self.anchor = Some((f.centre, cap, r));
+                self.queries += 1;
+                f.centre
+            }
+        };
+        let (d, code) = nearest(&self.cells, grid.cell, f, moved(anchor), cap);
+        (d, code.and_then(Contact::from_code))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -909,7 +982,7 @@ mod tests {
             assert!(g.connected(&a, &local(15.0, 15.0)));
             if !gap {
                 let why = g.separation(&a, &b);
-                assert!(why.starts_with("an obstacle") && why.ends_with(" m"), "{why}");
+                assert!(matches!(why, Separation::Blocked { by: Blocked::Obstacle, length } if length > 0.0), "{why}");
                 let near = g.nearest_reachable(&a, &b).unwrap();
                 assert!(near.x < b.x && (b.x - near.x) > 10.0 && (near.x - local(20.0, 0.0).x).abs() < 1.5, "{near:?}");
                 // The planner is not even started.

@@ -21,10 +21,10 @@ pub mod verify;
 /// density analysis and filters use it too).
 pub use crate::kd::KdIndex;
 pub use cloud_world::{CloudWorld, ObstacleMode};
-pub use collision::{CollisionWorld, Invalid};
-pub use footprint::{Footprint, NearCells};
+pub use collision::{Blocked, CollisionWorld, Invalid};
+pub use footprint::Footprint;
 pub use grid::{GridError, GridWorld};
-pub use ground::{Contact, GroundGrid, GroundParams};
+pub use ground::{Contact, GroundGrid, GroundParams, NearCells};
 pub use sensed::SensedMap;
 pub use shapes::{Motion, MovingShape, Shape, ShapeWorld, Union};
 pub use surface::{ColumnGrid, SurfaceModel, SurfaceParams};

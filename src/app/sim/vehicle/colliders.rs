@@ -18,7 +18,7 @@ use bto_core::vehicle::lidar::CastMode;
 use bto_core::world::raygrid::{CellKind, RayGrid};
 use bto_core::world::{Contact, GroundGrid, ObstacleMode};
 
-use super::state::{Mission, Obstacle, SimEntity};
+use super::state::{Mission, Obstacle, SimEntity, Sweep};
 use crate::app::frame::to_bevy;
 
 /// Horizontal half-width of the collider corridor around the path, m.
@@ -103,7 +103,7 @@ struct Built {
     solids: Solids,
     grid: Option<Arc<RayGrid>>,
     /// The planning sweep of a rover's plan through these colliders.
-    sweep: Option<Arc<super::sweep::Sweep>>,
+    sweep: Option<Arc<Sweep>>,
 }
 
 /// The static solids in the local frame, as boxes `[x0, x1, y0, y1, z0,
@@ -136,7 +136,7 @@ pub fn spawn_obstacles(commands: &mut Commands, cache: &mut StaticWorld, m: &Mis
 
 /// The planning sweep of the mission's plan through its static world
 /// (built, or the cache's): a rover's only, none for other vehicles.
-pub fn planning_sweep(cache: &mut StaticWorld, m: &Mission) -> Option<Arc<super::sweep::Sweep>> {
+pub fn planning_sweep(cache: &mut StaticWorld, m: &Mission) -> Option<Arc<Sweep>> {
     if m.kind != VehicleKind::Rover {
         return None;
     }

@@ -14,6 +14,7 @@ use bto_core::vehicle::{
 };
 use bto_core::{Point, StageName};
 
+use super::brain::{QuadBrain, RoverBrain};
 use super::colliders::{StaticWorld, spawn_obstacles};
 use super::obstacles::spawn_scenario_obstacles;
 use super::replanning::Replanner;
@@ -24,52 +25,15 @@ use super::state::{
 };
 use crate::app::frame::{from_bevy_quat, from_bevy_vec, to_bevy, to_bevy_quat, to_bevy_vec};
 use crate::app::sim::planning::{PlanOutcome, PlanState, PlanStatus};
+use crate::app::sim::scenario::ActiveScenario;
 use crate::mission::scenario::Scenario;
-
-/// The quadrotor's controller state.
-#[derive(Component)]
-pub struct QuadBrain {
-    pub controller: Se3Controller,
-    pub motors: Motors,
-    /// Last commanded rotor speeds (telemetry).
-    pub command: [f64; 4],
-    /// The wind along this flight (none: still air).
-    pub wind: Option<bto_core::vehicle::wind::Wind>,
-    /// The air's velocity at the last step, world frame (telemetry).
-    pub air: nalgebra::Vector3<f64>,
-    /// What the controller sees (none: the truth).
-    pub estimator: Option<bto_core::vehicle::estimation::Estimator>,
-    /// The vehicle's true parameters and mixer (the controller has its
-    /// nominal ones).
-    pub actual: bto_core::vehicle::QuadParams,
-    pub actual_mixer: bto_core::vehicle::Mixer,
-}
-
-/// The rover's controllers; the ray-cast vehicle is created on the first
-/// step, once rapier has given the chassis a handle.
-#[derive(Component)]
-pub struct RoverBrain {
-    pub pursuit: PurePursuit,
-    pub speed: SpeedPi,
-    pub vehicle: Option<DynamicRayCastVehicleController>,
-    pub steer: f64,
-    /// Per driven wheel, N (negative: brake).
-    pub engine: f64,
-    pub brake: f64,
-    /// Progress along the followed path, m, and speed, m/s (last step).
-    pub progress: f64,
-    pub speed_now: f64,
-    /// How many trajectories of the course the pursuit has followed (a
-    /// replan adds one: the pursuit takes the new path).
-    pub piece: usize,
-}
 
 /// Start a simulation whenever a new plan is done and the scenario asks;
 /// stop one whose plan is gone (a refused plan leaves none on screen, so
 /// no vehicle flies it either).
 pub fn auto_simulate(
     plan: Res<PlanState>,
-    scenario: Res<Scenario>,
+    scenario: Res<ActiveScenario>,
     sim: Res<SimState>,
     mut requests: MessageWriter<SimulateRequest>,
     mut resets: MessageWriter<ResetSimulation>,
@@ -104,7 +68,7 @@ pub fn start_or_reset(
     mut requests: MessageReader<SimulateRequest>,
     mut resets: MessageReader<ResetSimulation>,
     plan: Res<PlanState>,
-    scenario: Res<Scenario>,
+    scenario: Res<ActiveScenario>,
     run: Res<CampaignRun>,
     mut sim: ResMut<SimState>,
     mut world: ResMut<StaticWorld>,

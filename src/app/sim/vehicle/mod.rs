@@ -11,6 +11,8 @@
 //! `VehicleSet::Sense` (the LiDAR's rays, clearance, contacts, telemetry,
 //! the end of the run, replanning on what the sensor found).
 
+pub mod brain;
+pub mod clearance;
 pub mod colliders;
 pub mod control;
 pub mod monitor;
@@ -77,7 +79,7 @@ impl Plugin for VehiclePlugin {
                     VehicleSet::Control.before(PhysicsSet::SyncBackend),
                     VehicleSet::Drive.after(PhysicsSet::SyncBackend).before(PhysicsSet::StepSimulation),
                     VehicleSet::Sense.after(PhysicsSet::Writeback),
-                    Optional::Rover.run_if(any_with_component::<control::RoverBrain>),
+                    Optional::Rover.run_if(any_with_component::<brain::RoverBrain>),
                     Optional::Sensor.run_if(any_with_component::<sensing::Perception>),
                     Optional::Moving.run_if(any_with_component::<obstacles::MovingObstacle>),
                 ),

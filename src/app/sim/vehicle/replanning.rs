@@ -22,7 +22,7 @@ use bto_core::vehicle::{Trajectory, ground_plan};
 use bto_core::world::{CollisionWorld, SensedMap, ShapeWorld, Union};
 use bto_core::{Control, Pipeline, PipelineResult, Point, StageName, StopReason};
 
-use super::control::RoverBrain;
+use super::brain::RoverBrain;
 use super::sensing::Perception;
 use super::state::{Mission, PHYSICS_HZ, ReplanEvent, SimEnd, SimState, SimStatus, VehicleBody};
 use crate::app::frame::from_bevy_vec;

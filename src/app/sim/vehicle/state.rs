@@ -13,6 +13,7 @@ use bto_core::vehicle::{Trajectory, VehicleKind};
 use bto_core::world::{Contact, GroundGrid};
 
 use crate::mission::scenario::{Expect, VehicleConfig};
+pub use crate::mission::verdict::CollisionKind;
 
 /// Physics rate.
 pub const PHYSICS_HZ: f64 = 240.0;
@@ -181,7 +182,7 @@ pub struct SimState {
     /// When a rover last made headway, and where along its path (s, m).
     pub headway: Option<(f64, f64)>,
     /// The planning sweep of a rover's plan through the physics world.
-    pub sweep: Option<Arc<super::sweep::Sweep>>,
+    pub sweep: Option<Arc<Sweep>>,
 }
 
 impl SimState {
@@ -294,26 +295,6 @@ impl Collision {
     }
 }
 
-/// How a collision was detected.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum CollisionKind {
-    /// A rapier contact with an obstacle's collider.
-    Contact,
-    /// The monitor's clearance fell below the vehicle's size.
-    Clearance,
-}
-
-impl std::fmt::Display for CollisionKind {
-    /// As reports name it (the serde name).
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            CollisionKind::Contact => "contact",
-            CollisionKind::Clearance => "clearance",
-        })
-    }
-}
-
 /// The run in numbers.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct SimSummary {
@@ -331,4 +312,36 @@ pub struct SimSummary {
     pub rotor_max_rad_s: Option<f64>,
     #[serde(skip)]
     pub(super) sq_error_sum: f64,
+}
+
+/// A pose of the sweep that touches something.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepContact {
+    /// The reference's time, s.
+    pub t: f64,
+    /// The chassis centre (local frame; reports convert).
+    pub position: Point,
+    /// What it touches or comes too near: ground, obstacle voxel,
+    /// building, or a known scenario obstacle by name.
+    pub with: String,
+    /// The chassis' distance to it, m (0: in contact).
+    pub distance_m: f64,
+}
+
+/// What the sweep found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sweep {
+    /// Poses checked.
+    pub poses: usize,
+    /// The smallest distance from the chassis to an obstacle (not the
+    /// ground), capped at 5 m.
+    pub min_clearance_m: f64,
+    /// The smallest gap between the chassis and the ground (capped at
+    /// 0.5 m).
+    pub min_ground_gap_m: f64,
+    /// The clearance monitor's view: the smallest distance from the
+    /// footprint to the ground grid's solid cells, capped at 5 m.
+    pub min_footprint_clearance_m: f64,
+    /// Each stretch of poses in contact or too near, by its first pose.
+    pub contacts: Vec<SweepContact>,
 }

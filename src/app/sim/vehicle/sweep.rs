@@ -15,7 +15,8 @@ use bevy_rapier3d::prelude::Collider;
 use bto_core::Point;
 use bto_core::vehicle::RoverParams;
 
-use super::state::{Mission, Obstacle};
+use super::clearance::footprint_shape_distance;
+use super::state::{Mission, Obstacle, Sweep, SweepContact};
 use crate::app::frame::{to_bevy, to_bevy_quat};
 
 /// Poses this far apart along the path, m.
@@ -24,38 +25,6 @@ const SPACING: f64 = 0.1;
 const CAP: f64 = 5.0;
 /// ... and the ground's (the chassis rides about 0.18 m above it).
 const GROUND_CAP: f64 = 0.5;
-
-/// A pose of the sweep that touches something.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SweepContact {
-    /// The reference's time, s.
-    pub t: f64,
-    /// The chassis centre (local frame; reports convert).
-    pub position: Point,
-    /// What it touches or comes too near: ground, obstacle voxel,
-    /// building, or a known scenario obstacle by name.
-    pub with: String,
-    /// The chassis' distance to it, m (0: in contact).
-    pub distance_m: f64,
-}
-
-/// What the sweep found.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Sweep {
-    /// Poses checked.
-    pub poses: usize,
-    /// The smallest distance from the chassis to an obstacle (not the
-    /// ground), capped at 5 m.
-    pub min_clearance_m: f64,
-    /// The smallest gap between the chassis and the ground (capped at
-    /// 0.5 m).
-    pub min_ground_gap_m: f64,
-    /// The clearance monitor's view: the smallest distance from the
-    /// footprint to the ground grid's solid cells, capped at 5 m.
-    pub min_footprint_clearance_m: f64,
-    /// Each stretch of poses in contact or too near, by its first pose.
-    pub contacts: Vec<SweepContact>,
-}
 
 /// The chassis' distance to the heightfield `h` (the chassis at `rel` in
 /// its frame): to the nearest of its triangles under the chassis (parry
@@ -154,7 +123,7 @@ pub fn sweep(m: &Mission, colliders: &[(Obstacle, &Collider, &Transform)]) -> Sw
             note(what.map_or("obstacle", |k| k.name()).into(), d, &mut hit);
         }
         for o in m.obstacles.iter().filter(|o| o.known) {
-            let d = super::monitor::footprint_shape_distance(m, &o.at(t), &centre, r.yaw);
+            let d = footprint_shape_distance(m, &o.at(t), &centre, r.yaw);
             out.min_clearance_m = out.min_clearance_m.min(d);
             note(o.name.clone(), d, &mut hit);
         }
