@@ -438,22 +438,6 @@ impl PlanArgs {
     }
 }
 
-impl PlanOptions {
-    /// The anytime settings the flags ask for, if any.
-    pub fn anytime(&self) -> Option<bto_core::AnytimeParams> {
-        let on = self.anytime
-            || self.anytime_restarts.is_some()
-            || self.anytime_iters.is_some()
-            || self.anytime_best.is_some();
-        let d = bto_core::AnytimeParams::default();
-        on.then(|| bto_core::AnytimeParams {
-            restarts: self.anytime_restarts.unwrap_or(d.restarts),
-            extra_iters: self.anytime_iters.unwrap_or(d.extra_iters),
-            upsample_best: self.anytime_best.unwrap_or(d.upsample_best),
-        })
-    }
-}
-
 #[derive(Args, Debug)]
 #[command(allow_negative_numbers = true)]
 pub struct PlanArgs {

@@ -18,12 +18,12 @@ use crate::cli::{BenchArgs, CliError};
 use crate::plots::{self, Series};
 
 /// Parameters of the comparison: the paper's step 20 px and threshold 10 px
-/// for every planner; RRT* capped at 4000 iterations as in the paper.
+/// for every planner; RRT* capped at
+/// [`RRT_STAR_MAX_ITERS`](crate::mission::settings::RRT_STAR_MAX_ITERS)
+/// iterations as in the paper.
 pub fn bench_params(planner: PlannerKind) -> PlanParams {
     let mut p = PlanParams::paper_2d();
-    if planner == PlannerKind::RrtStar {
-        p.max_iters = 4000;
-    }
+    p.max_iters = crate::mission::settings::default_max_iters(planner, p.max_iters);
     p
 }
 

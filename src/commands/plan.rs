@@ -3,7 +3,7 @@
 use std::path::Path;
 use std::process::ExitCode;
 
-use bto_core::{Control, GridWorld, PlannerKind, Point};
+use bto_core::{Control, GridWorld, Point};
 
 use crate::cli::{CliError, PlanArgs, PlanOptions};
 use crate::mission::scenario::Scenario;
@@ -89,8 +89,7 @@ fn fill_plan(s: &mut Scenario, opts: &PlanOptions) -> Result<(), CliError> {
     p.seed = opts.seed;
     p.step = opts.step;
     p.threshold = opts.threshold;
-    // RRT* runs all its iterations: a smaller default budget.
-    p.max_iters = opts.max_iters.unwrap_or(if opts.planner == PlannerKind::RrtStar { 4000 } else { p.max_iters });
+    p.max_iters = opts.max_iters.unwrap_or(crate::mission::settings::default_max_iters(opts.planner, p.max_iters));
     p.time_limit = match opts.time_limit {
         None => f64::INFINITY,
         Some(t) if t.is_finite() && t > 0.0 => t,
@@ -103,17 +102,13 @@ fn fill_plan(s: &mut Scenario, opts: &PlanOptions) -> Result<(), CliError> {
     p.spline_spacing = opts.spline_spacing;
     p.upsample_uniform = opts.upsample_uniform;
     p.trim_key_points = opts.trim_key_points;
-    p.anytime = opts.anytime().is_some();
+    // Any anytime flag implies --anytime.
+    p.anytime =
+        opts.anytime || opts.anytime_restarts.is_some() || opts.anytime_iters.is_some() || opts.anytime_best.is_some();
     p.anytime_restarts = opts.anytime_restarts;
     p.anytime_iters = opts.anytime_iters;
     p.anytime_best = opts.anytime_best;
-    if p.anytime && opts.planner != PlannerKind::Bto {
-        return Err(CliError::bad(format!(
-            "the anytime mode is BTO-RRT's; {} has its own stopping rule",
-            opts.planner
-        )));
-    }
-    Ok(())
+    crate::mission::scenario::check_anytime(opts.planner.into(), p).map_err(CliError::bad)
 }
 
 /// Refuse an output path that cannot be written, before any work: a missing

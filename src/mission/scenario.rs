@@ -596,6 +596,15 @@ pub enum ScenarioError {
     Write { path: String, reason: String },
 }
 
+/// The anytime mode (or any of its settings) only with BTO-RRT.
+pub fn check_anytime(planner: PlannerChoice, p: &ScenarioParams) -> Result<(), SettingError> {
+    let asked = p.anytime || p.anytime_restarts.is_some() || p.anytime_iters.is_some() || p.anytime_best.is_some();
+    if asked && planner != PlannerChoice::Bto {
+        return Err(SettingError::AnytimeNotBto(planner.into()));
+    }
+    Ok(())
+}
+
 impl Scenario {
     /// The built-in scenario: Delft old town, a quadrotor (RotorS iris)
     /// flying at street level (below 8 m, under the roofs) from above the
@@ -781,6 +790,7 @@ impl Scenario {
         }
         non_negative("params.vehicle_radius", p.vehicle_radius)?;
         non_negative("params.headroom", p.headroom)?;
+        check_anytime(self.planner, p)?;
         if p.max_iters == 0 {
             return Err(E::NoIterations);
         }
@@ -881,6 +891,10 @@ pub enum SettingError {
     NotFinite { key: &'static str, value: f64 },
     #[error("{0} has a non-finite coordinate")]
     NonFiniteCoordinate(&'static str),
+    #[error(
+        "the anytime mode is BTO-RRT's; {0} has its own stopping rule (drop params.anytime*, or plan with planner = \"bto\")"
+    )]
+    AnytimeNotBto(PlannerKind),
     #[error("params.max_iters must be at least 1")]
     NoIterations,
     #[error("params.crop: the minimum corner must lie below the maximum corner")]

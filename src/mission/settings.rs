@@ -16,10 +16,60 @@ use bto_core::vehicle::{RoverParams, VehicleKind, ground_plan};
 use bto_core::world::GroundGrid;
 use bto_core::{AnytimeParams, PipelineParams, PlanParams, PlannerKind, Point};
 
-use super::scenario::{Scenario, SettingError};
+use bto_core::vehicle::estimation::EstimationParams;
+use bto_core::vehicle::replan::ReplanParams;
+use bto_core::vehicle::wind::WindParams;
+
+use super::scenario::{Scenario, ScenarioParams, SettingError};
 
 /// The step on 2D maps unless the scenario sets one (the paper's 20 px).
 pub const MAP2D_STEP: f64 = 20.0;
+
+/// RRT*'s iteration budget on the command line and in the 2D comparison
+/// unless one is given (the paper's: RRT* runs all its iterations, so it
+/// gets a smaller budget than the searches that stop at their first path).
+pub const RRT_STAR_MAX_ITERS: usize = 4000;
+
+/// The iteration budget of `planner` when the user gives none (the
+/// command line's; a scenario's `params.max_iters` has its own default).
+pub fn default_max_iters(planner: PlannerKind, otherwise: usize) -> usize {
+    if planner == PlannerKind::RrtStar { RRT_STAR_MAX_ITERS } else { otherwise }
+}
+
+/// BTO-RRT's anytime settings the scenario asks for (`None`: the paper's
+/// first-join mode). Another planner never gets them: `validate` refuses a
+/// scenario that asks for both.
+pub fn anytime(p: &ScenarioParams, planner: PlannerKind) -> Option<AnytimeParams> {
+    let d = AnytimeParams::default();
+    (planner == PlannerKind::Bto && p.anytime).then(|| AnytimeParams {
+        restarts: p.anytime_restarts.unwrap_or(d.restarts),
+        extra_iters: p.anytime_iters.unwrap_or(d.extra_iters),
+        upsample_best: p.anytime_best.unwrap_or(d.upsample_best),
+    })
+}
+
+/// A replan's pipeline: the mission's parameters with the replan's
+/// iteration budget, no anytime search (a replan wants its first path),
+/// and a seed of its own for the `k`-th replan.
+pub fn replan_params(mission: &PipelineParams, replan: &ReplanParams, k: u64) -> PipelineParams {
+    let mut params = mission.clone();
+    params.plan.max_iters = replan.max_iters;
+    params.anytime = None;
+    params.seed = mission.seed.wrapping_add(0x9e37_79b9 * (k + 1));
+    params
+}
+
+/// The wind a vehicle meets: a quadrotor's (the rover's model has no
+/// aerodynamics, so it drives in still air).
+pub fn wind(s: &Scenario) -> Option<WindParams> {
+    s.wind.clone().filter(|_| s.vehicle.kind == VehicleKind::Quadrotor)
+}
+
+/// What the controller sees instead of the truth: a quadrotor's state
+/// estimate (a rover's controller sees the truth).
+pub fn estimation(s: &Scenario) -> Option<EstimationParams> {
+    s.estimation.filter(|_| s.vehicle.kind == VehicleKind::Quadrotor)
+}
 
 /// What a run plans in.
 #[derive(Clone, Copy)]
@@ -295,12 +345,7 @@ pub fn pipeline_params(s: &Scenario, kind: RunKind<'_>) -> Result<PipelineParams
         goal_bias: p.goal_bias,
         ..PlanParams::for_step(step)
     };
-    let d = AnytimeParams::default();
-    let anytime = (planner == PlannerKind::Bto && p.anytime).then(|| AnytimeParams {
-        restarts: p.anytime_restarts.unwrap_or(d.restarts),
-        extra_iters: p.anytime_iters.unwrap_or(d.extra_iters),
-        upsample_best: p.anytime_best.unwrap_or(d.upsample_best),
-    });
+    let anytime = anytime(p, planner);
     Ok(PipelineParams {
         planner,
         plan,
@@ -373,4 +418,98 @@ pub fn ground_with_known(s: &Scenario, grid: &GroundGrid, cloud: &PointCloud) ->
     let cells: Vec<usize> =
         obstacle_shapes(s, cloud).iter().filter(|o| o.known).flat_map(|o| grid.shape_cells(&o.at(0.0))).collect();
     (!cells.is_empty()).then(|| grid.with_obstacles(cells))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mission::scenario::PlannerChoice;
+
+    fn map2d() -> Scenario {
+        let mut s = Scenario::default_delft();
+        s.cloud = "maps2d/map1.bmp".into();
+        s.vehicle.kind = VehicleKind::None;
+        s.params.max_altitude = None;
+        (s.start, s.goal) = ([10.0, 10.0, 0.0], [100.0, 100.0, 0.0]);
+        s
+    }
+
+    #[test]
+    fn the_anytime_mode_reaches_bto_rrt_only_and_validate_refuses_it_for_others() {
+        let mut s = map2d();
+        s.params.anytime = true;
+        s.params.anytime_iters = Some(7);
+        let p = pipeline_params(&s, RunKind::Map2d).unwrap();
+        let a = p.anytime.expect("BTO-RRT gets its anytime settings");
+        assert_eq!((a.extra_iters, a.restarts), (7, AnytimeParams::default().restarts));
+        s.planner = PlannerChoice::RrtStar;
+        assert_eq!(pipeline_params(&s, RunKind::Map2d).unwrap().anytime, None);
+        assert!(matches!(s.validate(), Err(SettingError::AnytimeNotBto(PlannerKind::RrtStar))));
+        s.params.anytime = false;
+        assert!(matches!(s.validate(), Err(SettingError::AnytimeNotBto(_))), "a tuning key alone asks for it too");
+        s.params.anytime_iters = None;
+        assert!(s.validate().is_ok(), "{:?}", s.validate());
+    }
+
+    #[test]
+    fn rrt_star_has_its_smaller_default_budget_and_the_others_keep_theirs() {
+        assert_eq!(default_max_iters(PlannerKind::RrtStar, 20_000), RRT_STAR_MAX_ITERS);
+        for k in [PlannerKind::Bto, PlannerKind::Rrt, PlannerKind::Birrt, PlannerKind::RrtConnect] {
+            assert_eq!(default_max_iters(k, 123), 123);
+        }
+    }
+
+    #[test]
+    fn a_map_plans_with_the_papers_step_and_half_of_it_as_threshold() {
+        let mut s = map2d();
+        s.params.step = None;
+        s.params.threshold = None;
+        let p = pipeline_params(&s, RunKind::Map2d).unwrap();
+        assert_eq!((p.plan.step, p.plan.threshold), (MAP2D_STEP, MAP2D_STEP / 2.0));
+        assert_eq!(p.seed, s.params.seed);
+        assert!(p.optimize, "BTO-RRT always optimises");
+        s.planner = PlannerChoice::Rrt;
+        assert!(!pipeline_params(&s, RunKind::Map2d).unwrap().optimize);
+        s.params.spline_spacing = Some(-1.0);
+        assert!(matches!(pipeline_params(&s, RunKind::Map2d), Err(SettingsError::NotPositive { .. })));
+    }
+
+    #[test]
+    fn each_replan_has_its_own_seed_the_replan_budget_and_no_anytime_search() {
+        let mut s = map2d();
+        s.params.anytime = true;
+        let mission = pipeline_params(&s, RunKind::Map2d).unwrap();
+        let replan = ReplanParams { max_iters: 321, ..ReplanParams::default() };
+        let (a, b) = (replan_params(&mission, &replan, 0), replan_params(&mission, &replan, 1));
+        assert_eq!((a.plan.max_iters, a.anytime), (321, None));
+        assert!(a.seed != mission.seed && a.seed != b.seed);
+        assert_eq!(replan_params(&mission, &replan, 1).seed, b.seed, "deterministic");
+        assert_eq!(a.plan.step, mission.plan.step);
+    }
+
+    #[test]
+    fn only_a_quadrotor_meets_the_wind_and_sees_an_estimate() {
+        let mut s = Scenario::default_delft();
+        s.wind = Some(WindParams::default());
+        s.estimation = Some(EstimationParams::default());
+        s.vehicle.kind = VehicleKind::Quadrotor;
+        assert!(wind(&s).is_some() && estimation(&s).is_some());
+        s.vehicle.kind = VehicleKind::Rover;
+        assert!(wind(&s).is_none() && estimation(&s).is_none());
+    }
+
+    #[test]
+    fn a_crop_upside_down_and_units_that_do_not_exist_are_refused() {
+        let mut s = Scenario::default_delft();
+        s.units = Some("furlongs".into());
+        assert!(matches!(units(&s), Err(SettingsError::Units(_))));
+        s.units = None;
+        assert_eq!(units(&s).unwrap(), UnitsOverride::default());
+        let xyz = [[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]].into_iter();
+        let cloud = PointCloud::from_file_coords("two", xyz, 2, Default::default()).unwrap();
+        s.params.crop = Some([1.0, 1.0, 1.0, 0.0, 0.0, 0.0]);
+        assert!(matches!(filters(&s).apply(&cloud), Err(SettingsError::Crop)));
+        s.params.crop = Some([5.0, 5.0, 5.0, 6.0, 6.0, 6.0]);
+        assert!(matches!(filters(&s).apply(&cloud), Err(SettingsError::NothingLeft)));
+    }
 }

@@ -255,10 +255,7 @@ fn spawn_replan(
     flat: bool,
 ) -> Task<Replanned> {
     let m = m.clone();
-    let mut params = m.params.clone();
-    params.plan.max_iters = m.replan.max_iters;
-    params.anytime = None;
-    params.seed = m.params.seed.wrapping_add(0x9e37_79b9 * (k + 1));
+    let params = crate::mission::settings::replan_params(&m.params, &m.replan, k);
     let budget = std::time::Duration::from_secs_f64(m.replan.max_ms / 1e3);
     AsyncComputeTaskPool::get().spawn(async move {
         let t0 = Instant::now();
