@@ -144,7 +144,73 @@ pub fn decimate(
         acceptance[at] = (acceptance[at] / 2.0).max(MIN_ACCEPTANCE);
         from = at.saturating_sub(1).max(1);
     }
+    // The points added round a corner come as clusters a path step apart,
+    // legs an autopilot cannot resolve: merge them.
+    resolve_short_legs(path, &mut keep, &mut acceptance, strict, clear);
     Decimated { keep, acceptance }
+}
+
+/// No leg shorter than the acceptance radius of the waypoint it leads to:
+/// an autopilot takes such a waypoint at once (or stops at each), so the
+/// mission would not say what it flies. A waypoint next to a short leg is
+/// dropped where it adds nothing (the leg that replaces it keeps the
+/// margin of the two it replaces, and the route has no more failed legs or
+/// corners than before); what
+/// remains gets the leg's length as its radius; and a leg shorter than even
+/// [`MIN_ACCEPTANCE`] (a duplicate waypoint) loses one of its ends where the
+/// leg that replaces it passes `clear`.
+fn resolve_short_legs(
+    path: &[Point],
+    keep: &mut Vec<usize>,
+    acceptance: &mut Vec<f64>,
+    strict: &dyn Fn(&Point, &Point) -> bool,
+    clear: &dyn Fn(&Point, &Point) -> bool,
+) {
+    let pts = |keep: &[usize]| -> Vec<Point> { keep.iter().map(|&k| path[k]).collect() };
+    let leg = |keep: &[usize], k: usize| (path[keep[k]] - path[keep[k - 1]]).norm();
+    let problems = |keep: &[usize], acc: &[f64]| route_problems(&pts(keep), acc, clear).len();
+    let mut now = problems(keep, acceptance);
+    let mut k = 1;
+    while k + 1 < keep.len() {
+        let short = leg(keep, k) < acceptance[k] || leg(keep, k + 1) < acceptance[k + 1];
+        let (a, b, c) = (path[keep[k - 1]], path[keep[k]], path[keep[k + 1]]);
+        // The leg that replaces two keeps their margin: `strict`, or, where
+        // neither had it, `clear`.
+        let kept_margin = strict(&a, &c) || (!strict(&a, &b) && !strict(&b, &c) && clear(&a, &c));
+        if short && kept_margin {
+            let (mut kt, mut at) = (keep.clone(), acceptance.clone());
+            kt.remove(k);
+            at.remove(k);
+            let after = problems(&kt, &at);
+            if after <= now {
+                (*keep, *acceptance, now) = (kt, at, after);
+                k = k.saturating_sub(1).max(1);
+                continue;
+            }
+        }
+        k += 1;
+    }
+    for k in 1..keep.len() {
+        acceptance[k] = acceptance[k].min(leg(keep, k)).max(MIN_ACCEPTANCE);
+    }
+    let mut k = 1;
+    while k < keep.len() && keep.len() > 2 {
+        if leg(keep, k) >= MIN_ACCEPTANCE {
+            k += 1;
+            continue;
+        }
+        // Drop the later end, or the earlier one at the mission's end.
+        let drop = if k + 1 < keep.len() { k } else { k - 1 };
+        if drop == 0 || !clear(&path[keep[drop - 1]], &path[keep[drop + 1]]) {
+            k += 1;
+            continue;
+        }
+        keep.remove(drop);
+        acceptance.remove(drop);
+        if drop < keep.len() {
+            acceptance[drop] = acceptance[drop].min((path[keep[drop]] - path[keep[drop - 1]]).norm()).max(MIN_ACCEPTANCE);
+        }
+    }
 }
 
 /// The first waypoint from `from` on whose cut corner (the flown leg from
@@ -277,6 +343,7 @@ mod tests {
             }
             let o = WaypointOptions { acceptance: rng.random_range(0.2..2.0) };
             let d = decimate(&path, &o, &clear, &clear);
+            assert_resolvable(&path, &d);
             let pts: Vec<Point> = d.keep.iter().map(|&k| path[k]).collect();
             assert_eq!((d.keep[0], *d.keep.last().unwrap()), (0, path.len() - 1));
             // From the first switch point on, what is flown; and every leg.
@@ -289,6 +356,36 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Every leg at least as long as the acceptance radius of the waypoint
+    /// it leads to, and no duplicate waypoints.
+    fn assert_resolvable(path: &[Point], d: &Decimated) {
+        for k in 1..d.keep.len() {
+            let leg = (path[d.keep[k]] - path[d.keep[k - 1]]).norm();
+            assert!(leg >= d.acceptance[k] - 1e-9, "leg {k}: {leg:.3} m < acceptance {:.3} m", d.acceptance[k]);
+            assert!(leg >= MIN_ACCEPTANCE - 1e-9, "leg {k}: {leg:.3} m");
+        }
+    }
+
+    #[test]
+    fn no_leg_is_shorter_than_its_acceptance_radius_and_no_waypoint_repeats() {
+        // A wide radius at a tight corner: the old rule clustered the
+        // path's own points there.
+        let mut bent: Vec<Point> = (0..=90).map(|i| Point::new(2.0, i as f64 * 0.1, 0.0)).collect();
+        bent.extend((1..=60).map(|i| Point::new(2.0 + i as f64 * 0.1, 9.0, 0.0)));
+        bent.extend((0..90).rev().map(|i| Point::new(8.0, i as f64 * 0.1, 0.0)));
+        let d = decimate(&bent, &WaypointOptions { acceptance: 2.5 }, &clear_of_wall, &clear_of_wall);
+        assert_resolvable(&bent, &d);
+        let pts: Vec<Point> = d.keep.iter().map(|&k| bent[k]).collect();
+        assert!(route_problems(&pts, &d.acceptance, &clear_of_wall).is_empty());
+        // A path with a repeated point and one 5 cm on.
+        let mut line: Vec<Point> = (0..=10).map(|i| Point::new(0.0, i as f64, 0.0)).collect();
+        line.insert(5, line[5]);
+        line.insert(7, line[6] + Point::new(0.05, 0.0, 0.0));
+        let zigzag = |a: &Point, b: &Point| (a - b).norm() < 1.5;
+        let d = decimate(&line, &WaypointOptions { acceptance: 2.0 }, &zigzag, &zigzag);
+        assert_resolvable(&line, &d);
     }
 
     #[test]
