@@ -274,6 +274,11 @@ fn the_same_city_in_feet_flies_like_the_city_in_metres() {
         };
         assert_eq!(s["units"]["positions"]["source"], source, "{name}");
         let telemetry = std::fs::read_to_string(s["telemetry_csv"].as_str().unwrap()).unwrap();
+        // The header names each column's unit: positions the file's.
+        let header: Vec<&str> = telemetry.lines().next().unwrap().split(',').collect();
+        let unit = if metres == 1.0 { "m" } else { "ft" };
+        assert_eq!(header[..4], ["t_s", &format!("x_{unit}"), &format!("y_{unit}"), &format!("z_{unit}")], "{name}");
+        assert!(header.contains(&"vx_m_s") && header.contains(&"clearance_m"), "{header:?}");
         let row: Vec<f64> = telemetry.lines().nth(1).unwrap().split(',').map(|x| x.parse().unwrap()).collect();
         assert!(
             (row[1] - x0).abs() < 0.5 / metres && (row[3] - z).abs() < 0.5 / metres,

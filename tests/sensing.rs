@@ -67,7 +67,7 @@ fn with_the_sensor_it_replans_over_the_wall_on_a_continuous_reference() {
     // The reference never jumps: at most the top speed's step between
     // samples, across the take-over too.
     let csv = d.join("delft_unknown_wall_sensed.csv");
-    let (x, y, z) = (column(&csv, "ref_x"), column(&csv, "ref_y"), column(&csv, "ref_z"));
+    let (x, y, z) = (column(&csv, "ref_x_m"), column(&csv, "ref_y_m"), column(&csv, "ref_z_m"));
     let dt = 1.0 / 240.0;
     for k in 1..x.len() {
         let step = ((x[k] - x[k - 1]).powi(2) + (y[k] - y[k - 1]).powi(2) + (z[k] - z[k - 1]).powi(2)).sqrt();
@@ -77,7 +77,7 @@ fn with_the_sensor_it_replans_over_the_wall_on_a_continuous_reference() {
     // distance to the wall falling as the quadrotor closes in.
     assert!(column(&csv, "rays").iter().all(|r| *r > 0.0));
     assert!(column(&csv, "sensed_voxels").iter().any(|v| *v > 0.0));
-    let unknown = column(&csv, "unknown_distance");
+    let unknown = column(&csv, "unknown_distance_m");
     assert!(unknown.iter().copied().fold(f64::INFINITY, f64::min) > 0.25);
 }
 

@@ -63,6 +63,50 @@ fn obstacle_distances(m: &Mission, p: &Point, yaw: f64, t: f64) -> ObstacleDista
     out
 }
 
+/// The telemetry CSV's column names, each with its unit: positions in the
+/// file's coordinates and units (`x_ft`, `z_m`, …; `_file` for a unit
+/// without a short name), everything else SI in the local frame's axes
+/// (x east, y north, z up).
+pub fn telemetry_header(units: &bto_core::cloud::Units) -> Vec<String> {
+    use bto_core::cloud::units::LinearUnit;
+    let suffix = |u: LinearUnit| match u {
+        LinearUnit::Metre => "m",
+        LinearUnit::Foot => "ft",
+        LinearUnit::UsFoot => "ftus",
+        LinearUnit::Other(_) => "file",
+    };
+    let (h, v) = (suffix(units.horizontal), suffix(units.vertical));
+    let mut cols = vec!["t_s".to_string()];
+    for prefix in ["", "ref_"] {
+        if prefix == "ref_" {
+            cols.extend(["vx_m_s", "vy_m_s", "vz_m_s"].map(String::from));
+        }
+        cols.extend([format!("{prefix}x_{h}"), format!("{prefix}y_{h}"), format!("{prefix}z_{v}")]);
+    }
+    cols.extend(
+        [
+            "clearance_m",
+            "tracking_error_m",
+            "rotor_1_rad_s",
+            "rotor_2_rad_s",
+            "rotor_3_rad_s",
+            "rotor_4_rad_s",
+            "steer_rad",
+            "engine_force_n",
+            "speed_m_s",
+            "wind_x_m_s",
+            "wind_y_m_s",
+            "wind_z_m_s",
+            "rays",
+            "returns",
+            "sensed_voxels",
+            "unknown_distance_m",
+        ]
+        .map(String::from),
+    );
+    cols
+}
+
 /// After each physics step, in order: telemetry, collisions, the end of
 /// the run (one system: three would cost a quadrotor step a twentieth of
 /// its time in scheduling alone).
@@ -247,36 +291,10 @@ fn check_end(sim: &mut SimState, m: &Mission, rover_progress: Option<f64>) {
 /// metres (per second), then the vehicle's commands.
 pub fn write_telemetry_csv(path: &std::path::Path, sim: &SimState) -> Result<(), csv::Error> {
     let frame = sim.mission.as_ref().map_or(bto_core::cloud::Frame::from([0.0; 3]), |m| m.cloud.frame());
+    let units = sim.mission.as_ref().map_or(bto_core::cloud::Units::METRES, |m| m.cloud.units);
     let to_file = |p: &Point| Point::from(frame.to_file([p.x, p.y, p.z]));
     let mut w = csv::Writer::from_path(path)?;
-    w.write_record([
-        "t",
-        "x",
-        "y",
-        "z",
-        "vx",
-        "vy",
-        "vz",
-        "ref_x",
-        "ref_y",
-        "ref_z",
-        "clearance",
-        "tracking_error",
-        "rotor_1",
-        "rotor_2",
-        "rotor_3",
-        "rotor_4",
-        "steer",
-        "engine_force",
-        "speed",
-        "wind_x",
-        "wind_y",
-        "wind_z",
-        "rays",
-        "returns",
-        "sensed_voxels",
-        "unknown_distance",
-    ])?;
+    w.write_record(telemetry_header(&units))?;
     for s in &sim.telemetry {
         let p = to_file(&s.position);
         let r = to_file(&s.reference);
