@@ -90,7 +90,7 @@ fn every_shipped_scenario_meets_its_verdict_and_jobs_do_not_change_results() {
             None => s["telemetry_csv"].as_str().unwrap().to_string(),
         };
         let text = std::fs::read_to_string(&csv).unwrap();
-        assert!(text.starts_with("t,x,y,z,vx,vy,vz,ref_x,ref_y,ref_z,clearance"), "{csv}");
+        assert!(text.starts_with("t_s,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,ref_x_m,ref_y_m,ref_z_m,clearance_m"), "{csv}");
     }
     for k in 1..=8 {
         let m = by_name(&format!("map{k}"));

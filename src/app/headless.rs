@@ -11,13 +11,13 @@ use bevy::prelude::*;
 use bto_core::vehicle::VehicleKind;
 use bto_core::{CollisionWorld, GridWorld};
 
+use crate::app::AppMode;
 use crate::app::sim::cloud::{LoadedCloud, PlanningScene};
 use crate::app::sim::planning::PlanState;
 use crate::app::sim::scenario::ActiveScenario;
 use crate::app::sim::vehicle::{CampaignRun, SimState, SimStatus, write_telemetry_csv};
 use crate::app::sim::verdict::{Verdict, against_expect};
 use crate::app::wake::TaskWake;
-use crate::app::{AppMode, build_app};
 use crate::mission::scenario::{ExpectOutcome, FailReason, Scenario};
 use crate::report::scenario::{CollisionReport, PlanningReport, ScenarioReport};
 
@@ -40,6 +40,9 @@ pub struct RunOptions {
     pub wall_limit: Duration,
     /// Export each planned mission into this folder (`<stem>.plan`).
     pub mission_dir: Option<PathBuf>,
+    /// The decoded clouds and built scenes every app of this run shares
+    /// (all its jobs: one clone each).
+    pub caches: crate::app::sim::caches::CloudCaches,
 }
 
 /// Telemetry file names for a list of scenarios: `<stem>.csv`, or
@@ -223,8 +226,13 @@ fn run_with_app(
         r.wall_time_s = t0.elapsed().as_secs_f64();
         return r;
     }
-    let mut app =
-        build_app(scenario.clone(), &opts.asset_root, AppMode::Headless { steps_per_update: STEPS_PER_UPDATE });
+    let mut app = crate::app::build_app_in(
+        scenario.clone(),
+        Default::default(),
+        opts.caches.clone(),
+        &opts.asset_root,
+        AppMode::Headless { steps_per_update: STEPS_PER_UPDATE },
+    );
     app.insert_resource(run);
     fly(app, scenario, csv_name, report, opts, t0, keep)
 }

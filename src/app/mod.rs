@@ -100,9 +100,22 @@ pub fn build_app_with(
     asset_root: &std::path::Path,
     mode: AppMode,
 ) -> App {
+    build_app_in(scenario, auto, sim::caches::CloudCaches::default(), asset_root, mode)
+}
+
+/// [`build_app_with`] sharing `caches` (the decoded clouds and built
+/// scenes) with the other apps its owner makes: the headless runner's.
+pub fn build_app_in(
+    scenario: crate::mission::scenario::Scenario,
+    auto: sim::cloud::AutoMission,
+    caches: sim::caches::CloudCaches,
+    asset_root: &std::path::Path,
+    mode: AppMode,
+) -> App {
     let mut app = App::new();
     app.insert_resource(crate::app::sim::scenario::ActiveScenario(scenario));
     app.insert_resource(auto);
+    app.insert_resource(caches);
     register_asset_sources(&mut app, asset_root);
     let assets = AssetPlugin { file_path: asset_root.to_string_lossy().into_owned(), ..default() };
     match mode {

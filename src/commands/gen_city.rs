@@ -44,12 +44,12 @@ pub fn run(args: &GenCityArgs) -> Result<ExitCode, CliError> {
     let (mut cloud, layout) = generate(&p);
     let o = crate::cli::parse_units(args.units.as_deref())?;
     if !o.is_empty() {
-        use bto_core::cloud::{Projection, UnitSource, units};
+        use bto_core::cloud::{Projection, UnitSource};
         let source = if args.wkt { UnitSource::Wkt } else { UnitSource::GeotiffKey };
         let u = cloud.units.overridden(&o);
         let u = bto_core::cloud::Units { source, ..u };
         let projection = if args.wkt {
-            Projection::from_wkt(&units::projected_wkt_for(&u, "bto-sim generated city"))
+            Projection::from_wkt(&bto_core::cloud::wkt::projected_wkt_for(&u, "bto-sim generated city"))
         } else {
             Projection::geotiff_for(&u, None)
         };

@@ -318,6 +318,7 @@ pub fn run(args: &HeadlessArgs) -> Result<ExitCode, CliError> {
         csv_dir: args.csv.clone(),
         wall_limit: Duration::from_secs_f64(args.wall_limit),
         mission_dir: args.mission.clone(),
+        caches: Default::default(),
     };
     let bar = ProgressBar::new(work.len() as u64);
     bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}").expect("valid template"));
@@ -371,6 +372,7 @@ pub fn fly(args: &crate::cli::FlyArgs) -> Result<ExitCode, CliError> {
         csv_dir: args.csv.clone(),
         wall_limit: Duration::from_secs(900),
         mission_dir: None,
+        caches: Default::default(),
     };
     let csv = args.mission.file_stem().map_or("flight".into(), |s| format!("{}.csv", s.to_string_lossy()));
     let r = crate::app::headless::run_loaded(&s, &args.mission, &opts, &csv);

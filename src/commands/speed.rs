@@ -106,6 +106,7 @@ pub fn run(args: &SpeedArgs) -> Result<ExitCode, CliError> {
         csv_dir: None,
         wall_limit: Duration::from_secs(900),
         mission_dir: None,
+        caches: Default::default(),
     };
     println!(
         "| scenario | vehicle | simulated s | first run s (× real time) | run in the kept app ms, median (× real time) | µs a step | with markers | control | physics | sensing, monitor | schedules, frame | clearance µs: kept points / k-d every step |"

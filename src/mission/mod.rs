@@ -2,6 +2,7 @@
 //! one translation from it to the core's parameters, shared by the command
 //! line (whose flags fill the same model) and the app. No Bevy systems here.
 
+pub mod config;
 pub mod export;
 pub mod plan;
 pub mod scenario;

@@ -4,7 +4,94 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::mission::scenario::{Expect, ExpectOutcome, FailReason};
+/// pass | fail.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ExpectOutcome {
+    #[default]
+    Pass,
+    Fail,
+}
+
+/// Why a run fails (or must fail).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Hash, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum FailReason {
+    /// Unspecified (written as "").
+    #[default]
+    #[serde(rename = "")]
+    Unspecified,
+    NoPath,
+    Collision,
+    Timeout,
+    Clearance,
+    /// A rover's start and goal lie in different drivable components.
+    Unreachable,
+    /// A campaign's success rate fell short (its Wilson lower bound).
+    SuccessRate,
+    /// The sensor found the way to the goal blocked and no replan got round.
+    Blocked,
+    /// It replanned fewer or more times than `[expect]` allows.
+    Replans,
+    /// A rover made no headway along its path, short of the goal.
+    Stalled,
+}
+
+impl FailReason {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FailReason::Unspecified => "",
+            FailReason::NoPath => "no_path",
+            FailReason::Collision => "collision",
+            FailReason::Timeout => "timeout",
+            FailReason::Clearance => "clearance",
+            FailReason::Unreachable => "unreachable",
+            FailReason::SuccessRate => "success_rate",
+            FailReason::Blocked => "blocked",
+            FailReason::Stalled => "stalled",
+            FailReason::Replans => "replans",
+        }
+    }
+}
+
+/// The verdict a scenario must reach.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Expect {
+    pub outcome: ExpectOutcome,
+    /// With `outcome = "fail"`: the reason it must fail for.
+    pub reason: FailReason,
+    /// m
+    pub goal_tolerance: f64,
+    /// Simulated seconds.
+    pub sim_time_limit: f64,
+    /// m, over the whole run.
+    pub min_clearance: f64,
+    /// A campaign passes only when the 95 % Wilson lower bound of its
+    /// success rate reaches this.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_success_rate: Option<f64>,
+    /// The run must replan at least / at most this many times.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_replans: Option<u32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_replans: Option<u32>,
+}
+
+impl Default for Expect {
+    fn default() -> Self {
+        Self {
+            outcome: ExpectOutcome::Pass,
+            reason: FailReason::Unspecified,
+            goal_tolerance: 1.0,
+            sim_time_limit: 120.0,
+            min_clearance: 0.0,
+            min_success_rate: None,
+            min_replans: None,
+            max_replans: None,
+        }
+    }
+}
 
 /// What happened.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

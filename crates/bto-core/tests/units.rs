@@ -8,7 +8,8 @@ use bto_core::Point;
 use bto_core::cloud::city::{CityParams, generate};
 use bto_core::cloud::copc::{CopcWriteOptions, write_copc};
 use bto_core::cloud::tiles::{load_tiles_in, merge};
-use bto_core::cloud::units::{US_FOOT, projected_wkt_for};
+use bto_core::cloud::units::US_FOOT;
+use bto_core::cloud::wkt::projected_wkt_for;
 use bto_core::cloud::{
     LinearUnit, PointCloud, Projection, UnitSource, Units, UnitsOverride, read_las, write_las_points, write_ply_cloud,
 };

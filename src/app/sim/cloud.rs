@@ -20,6 +20,7 @@ use bto_core::scene::{Scene, build_scene};
 use bto_core::world::GridWorld;
 
 use crate::app::sets::SimSystems;
+use crate::app::sim::caches::{CloudCaches, GroundResult};
 use crate::app::sim::scenario::ActiveScenario;
 use crate::app::wake::TaskWake;
 use crate::mission::settings::{SceneKey, scene_key};
@@ -62,6 +63,7 @@ pub fn map_cloud(grid: &GridWorld) -> PointCloud {
 pub struct CloudLoader {
     progress: LoadProgress,
     wake: TaskWake,
+    caches: CloudCaches,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -121,8 +123,8 @@ impl AssetLoader for CloudLoader {
             let cloud = map_cloud(&grid);
             return Ok(CloudAsset(Arc::new(cloud), Some(Arc::new(grid))));
         }
-        let key = DecodedClouds::key(&name, &bytes);
-        if let Some(cloud) = DecodedClouds::get(&key) {
+        let key = CloudCaches::key(&name, &bytes);
+        if let Some(cloud) = self.caches.decoded(&key) {
             return Ok(CloudAsset(cloud, None));
         }
         let progress = self.progress.start(&name);
@@ -130,59 +132,12 @@ impl AssetLoader for CloudLoader {
         let cloud = PointCloud::from_bytes_with_progress(bytes, &name, Some(&report));
         self.progress.finish(&name);
         let cloud = Arc::new(cloud?);
-        DecodedClouds::put(key, cloud.clone());
+        self.caches.keep_decoded(key, cloud.clone());
         Ok(CloudAsset(cloud, None))
     }
 
     fn extensions(&self) -> &[&str] {
         &["las", "laz", "ply", "bmp", "png"]
-    }
-}
-
-/// The clouds this process decoded last, by file name and content: a
-/// campaign's runs (each a fresh app) and a suite's scenarios on the same
-/// tile decode it once. The same bytes decode to the same cloud, so a hit
-/// changes nothing but the time.
-struct DecodedClouds;
-
-/// How many decoded clouds the process keeps, and at most how many points
-/// in all (a city's scans stay out of memory once the app moves on).
-const DECODED_KEPT: usize = 4;
-const DECODED_POINTS: usize = 20_000_000;
-
-type DecodedKey = (String, usize, u64);
-
-static DECODED: Mutex<Vec<(DecodedKey, Arc<PointCloud>)>> = Mutex::new(Vec::new());
-
-impl DecodedClouds {
-    fn key(name: &str, bytes: &[u8]) -> DecodedKey {
-        use std::hash::{Hash, Hasher};
-        let mut h = std::collections::hash_map::DefaultHasher::new();
-        bytes.hash(&mut h);
-        (name.to_string(), bytes.len(), h.finish())
-    }
-
-    fn get(key: &DecodedKey) -> Option<Arc<PointCloud>> {
-        let mut kept = DECODED.lock().ok()?;
-        let i = kept.iter().position(|(k, _)| k == key)?;
-        let hit = kept.remove(i);
-        let cloud = hit.1.clone();
-        kept.push(hit);
-        Some(cloud)
-    }
-
-    fn put(key: DecodedKey, cloud: Arc<PointCloud>) {
-        let Ok(mut kept) = DECODED.lock() else { return };
-        kept.retain(|(k, _)| *k != key);
-        if cloud.len() > DECODED_POINTS {
-            return;
-        }
-        while kept.len() >= DECODED_KEPT
-            || kept.iter().map(|(_, c)| c.len()).sum::<usize>() + cloud.len() > DECODED_POINTS
-        {
-            kept.remove(0);
-        }
-        kept.push((key, cloud));
     }
 }
 
@@ -291,7 +246,6 @@ pub struct CloudJobs {
 /// Builds the scene from the (filtered) cloud.
 type SceneTask = Task<Result<(Arc<Scene>, Arc<PointCloud>, GroundResult), SceneBuildError>>;
 /// A rover's ground grid built with its scene (`None`: not a rover).
-type GroundResult = Option<Result<Arc<bto_core::world::GroundGrid>, bto_core::world::ground::GroundError>>;
 
 /// Why a collision scene could not be built.
 #[derive(Debug, thiserror::Error)]
@@ -301,10 +255,6 @@ pub enum SceneBuildError {
     #[error(transparent)]
     Scene(#[from] bto_core::scene::SceneError),
 }
-
-/// Sent when a cloud has been loaded (and merged, for tiles).
-#[derive(Message, Debug, Clone)]
-pub struct CloudLoaded;
 
 /// Sent when a scene build starts (one per settled change of the scene
 /// settings).
@@ -321,20 +271,27 @@ impl Plugin for CloudPlugin {
     fn build(&self, app: &mut App) {
         let progress = LoadProgress::default();
         let wake = app.world_mut().get_resource_or_init::<TaskWake>().clone();
+        let caches = app.world_mut().get_resource_or_init::<CloudCaches>().clone();
         app.init_asset::<CloudAsset>()
-            .register_asset_loader(CloudLoader { progress: progress.clone(), wake })
+            .register_asset_loader(CloudLoader { progress: progress.clone(), wake, caches })
             .insert_resource(progress)
             .init_resource::<CloudStatus>()
             .init_resource::<LoadedCloud>()
             .init_resource::<PlanningScene>()
             .init_resource::<CloudJobs>()
             .init_resource::<AutoMission>()
-            .add_message::<CloudLoaded>()
             .add_message::<SceneBuildStarted>()
             .add_message::<SceneReady>()
             .add_systems(
                 Update,
-                (request_cloud, watch_cloud, request_scene, poll_scene, apply_default_mission)
+                (
+                    // Only when what it compares changed (not every frame).
+                    request_cloud.run_if(resource_changed::<ActiveScenario>.or_eager(resource_changed::<LoadedCloud>)),
+                    watch_cloud,
+                    request_scene,
+                    poll_scene,
+                    apply_default_mission,
+                )
                     .chain()
                     .in_set(SimSystems::Load),
             );
@@ -496,7 +453,6 @@ fn watch_cloud(
     wake: Res<TaskWake>,
     assets: Res<Assets<CloudAsset>>,
     mut failures: MessageReader<AssetLoadFailedEvent<CloudAsset>>,
-    mut arrived: MessageWriter<CloudLoaded>,
 ) {
     for f in failures.read() {
         if jobs.handles.iter().any(|h| h.id() == f.id) {
@@ -511,7 +467,7 @@ fn watch_cloud(
         let Some(result) = check_ready(task) else { return };
         jobs.merge = None;
         match result {
-            Ok(cloud) => arrive(&mut loaded, &mut status, &mut arrived, Arc::new(cloud), None),
+            Ok(cloud) => arrive(&mut loaded, &mut status, Arc::new(cloud), None),
             Err(e) => failed(&mut status, e.to_string()),
         }
         return;
@@ -526,7 +482,7 @@ fn watch_cloud(
     };
     if let [one] = parts.as_slice() {
         let (cloud, grid) = (in_units(&one.0), one.1.clone());
-        arrive(&mut loaded, &mut status, &mut arrived, cloud, grid);
+        arrive(&mut loaded, &mut status, cloud, grid);
         return;
     }
     // Several tiles: check their coordinate systems, merge off the main thread.
@@ -544,18 +500,11 @@ fn watch_cloud(
     }));
 }
 
-fn arrive(
-    loaded: &mut LoadedCloud,
-    status: &mut CloudStatus,
-    arrived: &mut MessageWriter<CloudLoaded>,
-    cloud: Arc<PointCloud>,
-    grid: Option<Arc<GridWorld>>,
-) {
+fn arrive(loaded: &mut LoadedCloud, status: &mut CloudStatus, cloud: Arc<PointCloud>, grid: Option<Arc<GridWorld>>) {
     info!("cloud loaded: {} points", cloud.len());
     loaded.cloud = Some(cloud);
     loaded.grid = grid;
     *status = CloudStatus::BuildingScene;
-    arrived.write(CloudLoaded);
 }
 
 /// (Re)build the scene when the cloud arrives or a scene setting changes.
@@ -570,8 +519,15 @@ fn request_scene(
     mut status: ResMut<CloudStatus>,
     mut jobs: ResMut<CloudJobs>,
     wake: Res<TaskWake>,
+    caches: Res<CloudCaches>,
     mut started: MessageWriter<SceneBuildStarted>,
 ) {
+    // Nothing it compares changed and no change waits to settle: the
+    // scene key is not rebuilt every frame.
+    let waiting = jobs.pending.is_some();
+    if !(waiting || scenario.is_changed() || loaded.is_changed() || planning.is_changed() || status.is_changed()) {
+        return;
+    }
     let Some(cloud) = loaded.cloud.clone() else { return };
     let key = scene_key(&scenario);
     // Built, being built, or failed with these very settings (not retried
@@ -610,63 +566,20 @@ fn request_scene(
     jobs.scene_options = Some(key);
     drop_scene(&mut planning, &mut status);
     let done = wake.on_drop();
-    let cache_key = key_for_cache(&cloud, jobs.scene_options.as_ref().expect("set above"));
+    let cache_key = (cloud.clone(), jobs.scene_options.clone().expect("set above"));
+    let caches = caches.clone();
     jobs.task = Some(AsyncComputeTaskPool::get().spawn(async move {
         let _done = done;
-        if let Some(hit) = BuiltScenes::get(&cache_key) {
+        if let Some(hit) = caches.built(&cache_key) {
             return Ok(hit);
         }
         let planning = if filters.is_empty() { cloud } else { Arc::new(filters.apply(&cloud)?) };
         let scene = Arc::new(build_scene(&planning, &options)?);
         let ground = ground.map(|g| g.build(&scene, &planning).map(Arc::new));
         let built = (scene, planning, ground);
-        BuiltScenes::put(cache_key, built.clone());
+        caches.keep_built(cache_key, built.clone());
         Ok(built)
     }));
-}
-
-/// The scenes this process built last, by the cloud they were built from
-/// (the same decoded cloud, held here so that it stays the same) and
-/// their settings: a campaign's runs, each a fresh app, build the scene of
-/// their cloud once. Building is deterministic, so a hit changes nothing
-/// but the time.
-struct BuiltScenes;
-
-/// How many scenes the process keeps, and from clouds of at most how many
-/// points.
-const SCENES_KEPT: usize = 2;
-const SCENE_CACHE_POINTS: usize = 20_000_000;
-
-type SceneCacheKey = (Arc<PointCloud>, SceneKey);
-type BuiltScene = (Arc<Scene>, Arc<PointCloud>, GroundResult);
-
-static BUILT: Mutex<Vec<(SceneCacheKey, BuiltScene)>> = Mutex::new(Vec::new());
-
-fn key_for_cache(cloud: &Arc<PointCloud>, key: &SceneKey) -> SceneCacheKey {
-    (cloud.clone(), key.clone())
-}
-
-impl BuiltScenes {
-    fn same(a: &SceneCacheKey, b: &SceneCacheKey) -> bool {
-        Arc::ptr_eq(&a.0, &b.0) && a.1 == b.1
-    }
-
-    fn get(key: &SceneCacheKey) -> Option<BuiltScene> {
-        let kept = BUILT.lock().ok()?;
-        kept.iter().find(|(k, _)| Self::same(k, key)).map(|(_, b)| b.clone())
-    }
-
-    fn put(key: SceneCacheKey, built: BuiltScene) {
-        if key.0.len() > SCENE_CACHE_POINTS {
-            return;
-        }
-        let Ok(mut kept) = BUILT.lock() else { return };
-        kept.retain(|(k, _)| !Self::same(k, &key));
-        while kept.len() >= SCENES_KEPT {
-            kept.remove(0);
-        }
-        kept.push((key, built));
-    }
 }
 
 /// No scene is current (written only if one was, so that change detection

@@ -44,7 +44,7 @@ impl OrbitCamera {
 
 /// Set while another tool holds the pointer (the panel placing or dragging
 /// a marker): the camera does not orbit.
-#[derive(Resource, Default)]
+#[derive(Resource, Default, PartialEq)]
 pub struct PointerCapture(pub bool);
 
 /// The camera's systems, for others to order against.

@@ -16,6 +16,8 @@ use crate::app::sim::vehicle::{SimState, VehicleBody};
 use crate::app::view::viz::Layers;
 
 /// At most this many returns are drawn each frame.
+/// At most this many sensed voxels are drawn (the nearest to the vehicle).
+const DRAWN_VOXELS: usize = 3000;
 const DRAWN_RETURNS: usize = 6_000;
 
 #[derive(Component)]
@@ -123,10 +125,18 @@ fn draw_returns(
         let a = to_bevy(q);
         gizmos.line(a, a + Vec3::Y * 0.08, c);
     }
-    // The sensed map's voxels.
+    // The sensed map's voxels: the nearest to the vehicle when there are
+    // more than the gizmos should redraw every frame.
     let r = p.map.resolution() as f32;
-    for c in p.map.occupied_unordered() {
-        gizmos.cube(Transform::from_translation(to_bevy(&c)).with_scale(Vec3::splat(r)), Color::srgb(1.0, 0.2, 0.6));
+    let mut voxels: Vec<bto_core::Point> = p.map.occupied_unordered().collect();
+    if voxels.len() > DRAWN_VOXELS {
+        let at = sim.telemetry.last().map_or(bto_core::Point::zeros(), |s| s.position);
+        let d = |c: &bto_core::Point| (c - at).norm_squared();
+        voxels.select_nth_unstable_by(DRAWN_VOXELS, |a, b| d(a).total_cmp(&d(b)));
+        voxels.truncate(DRAWN_VOXELS);
+    }
+    for c in &voxels {
+        gizmos.cube(Transform::from_translation(to_bevy(c)).with_scale(Vec3::splat(r)), Color::srgb(1.0, 0.2, 0.6));
     }
 }
 

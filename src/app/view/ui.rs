@@ -157,7 +157,7 @@ fn place_and_drag(
             ed.place = PlaceMode::Off;
             plan.write(PlanRequest);
         }
-        capture.0 = false;
+        capture.set_if_neq(PointerCapture(false));
         return;
     }
     let (Ok(window), Ok((cam, cam_tf))) = (window.single(), camera.single()) else { return };
@@ -179,7 +179,7 @@ fn place_and_drag(
         };
     }
     let Some(which) = ed.dragging else { return };
-    capture.0 = true;
+    capture.set_if_neq(PointerCapture(true));
     let Some(scene) = clouds.planning.scene.as_ref() else { return };
     let Ok(ray) = cam.viewport_to_world(cam_tf, cursor) else { return };
     let origin = crate::app::frame::from_bevy(ray.origin);
@@ -1024,8 +1024,18 @@ struct PanelState<'w> {
     time: ResMut<'w, Time<Virtual>>,
 }
 
-fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions) -> Result {
+/// The panel's copy of the scenario it edits: taken again whenever the
+/// scenario changes, and kept while an edit is invalid (shown with its
+/// error) instead of being cloned every frame.
+#[derive(Default)]
+struct Draft(Option<Scenario>);
+
+fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions, mut draft: Local<Draft>) -> Result {
     let ctx = contexts.ctx_mut()?;
+    if st.scenario.is_changed() || draft.0.is_none() {
+        draft.0 = Some(st.scenario.0.clone());
+    }
+    let sc = draft.0.as_mut().expect("taken above");
     let failure = match &st.plan.status {
         PlanStatus::Failed(f) => Some((f.kind, f.message.clone())),
         _ => None,
@@ -1046,19 +1056,18 @@ fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions) -
                 files_section(ui, ed, dirty, &mut actions.editor)
             });
             section(ui, "Cloud", true, &mut |ui| cloud_section(ui, clouds, progress, layers, auto));
-            // Edit a copy; only a valid scenario replaces the current one.
-            let mut sc = (**scenario).clone();
+            // Edit the draft; only a valid scenario replaces the current one.
             let failure = failure.as_ref().map(|(k, m)| (*k, m.as_str()));
-            section(ui, "Start and goal", true, &mut |ui| mission_section(ui, &mut sc, clouds, ed, failure));
+            section(ui, "Start and goal", true, &mut |ui| mission_section(ui, sc, clouds, ed, failure));
             section(ui, "Plan", true, &mut |ui| {
-                plan_section(ui, plan, trees, &sc, plan_stale, &mut actions);
+                plan_section(ui, plan, trees, sc, plan_stale, &mut actions);
                 check_section(ui, ed, &mut actions.editor);
                 if !sc.is_map2d() {
-                    export_section(ui, &mut sc, ed, &mut actions.editor);
+                    export_section(ui, sc, ed, &mut actions.editor);
                 }
             });
             section(ui, "Vehicle and simulation", true, &mut |ui| {
-                vehicle_section(ui, &mut sc, sim, plan_stale, time, &mut actions);
+                vehicle_section(ui, sc, sim, plan_stale, time, &mut actions);
                 verdict_line(ui, verdict);
             });
             if sc.vehicle.kind == VehicleKind::Rover {
@@ -1066,13 +1075,13 @@ fn panel(mut contexts: EguiContexts, mut st: PanelState, mut actions: Actions) -
             }
             if !sc.is_map2d() {
                 let open = sc.sensor.is_some() || !sc.obstacles.is_empty();
-                section(ui, "Sensor, obstacles and replanning", open, &mut |ui| sensing_section(ui, &mut sc, ed, sim));
+                section(ui, "Sensor, obstacles and replanning", open, &mut |ui| sensing_section(ui, sc, ed, sim));
             }
-            section(ui, "Planner", false, &mut |ui| search_section(ui, &mut sc, clouds));
-            section(ui, "Scene", false, &mut |ui| scene_section(ui, &mut sc, clouds));
-            if sc != **scenario {
+            section(ui, "Planner", false, &mut |ui| search_section(ui, sc, clouds));
+            section(ui, "Scene", false, &mut |ui| scene_section(ui, sc, clouds));
+            if *sc != ***scenario {
                 match sc.validate() {
-                    Ok(()) => **scenario = sc,
+                    Ok(()) => ***scenario = sc.clone(),
                     Err(e) => {
                         ui.colored_label(RED, e.to_string());
                     }

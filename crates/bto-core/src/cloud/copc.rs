@@ -447,7 +447,7 @@ pub fn write_copc(path: &Path, cloud: &PointCloud, opts: &CopcWriteOptions) -> R
         .or_else(|| {
             (!cloud.units.is_metres()).then(|| {
                 let name = super::crs::crs_of_projection(&cloud.projection).map_or_else(|| "unknown".into(), |c| c.0);
-                super::projection::Projection::from_wkt(&super::units::local_wkt_for(&cloud.units, &name)).records[0]
+                super::projection::Projection::from_wkt(&super::wkt::local_wkt_for(&cloud.units, &name)).records[0]
                     .1
                     .clone()
             })

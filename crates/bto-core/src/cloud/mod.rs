@@ -22,6 +22,7 @@ mod point_cloud;
 mod projection;
 pub mod tiles;
 pub mod units;
+pub mod wkt;
 pub mod yard;
 
 pub use analysis::{DensityReport, analyze_density};

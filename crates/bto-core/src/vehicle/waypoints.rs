@@ -208,7 +208,8 @@ fn resolve_short_legs(
         keep.remove(drop);
         acceptance.remove(drop);
         if drop < keep.len() {
-            acceptance[drop] = acceptance[drop].min((path[keep[drop]] - path[keep[drop - 1]]).norm()).max(MIN_ACCEPTANCE);
+            acceptance[drop] =
+                acceptance[drop].min((path[keep[drop]] - path[keep[drop - 1]]).norm()).max(MIN_ACCEPTANCE);
         }
     }
 }

@@ -1,0 +1,106 @@
+//! What apps that run one after another may share: the clouds decoded and
+//! the scenes built last. A campaign's runs (each a fresh app) and a
+//! suite's scenarios on the same tile decode and build them once. The
+//! headless runner owns one [`CloudCaches`] and hands it to every app it
+//! makes (its jobs share it); an app made alone gets its own. The same
+//! bytes decode to the same cloud and building is deterministic, so a hit
+//! changes nothing but the time.
+
+use std::sync::{Arc, Mutex};
+
+use bevy::prelude::*;
+
+use bto_core::cloud::PointCloud;
+use bto_core::scene::Scene;
+use bto_core::world::GroundGrid;
+use bto_core::world::ground::GroundError;
+
+use crate::mission::settings::SceneKey;
+
+/// How many decoded clouds are kept, and at most how many points in all (a
+/// city's scans leave memory once the runs move on).
+const DECODED_KEPT: usize = 4;
+const DECODED_POINTS: usize = 20_000_000;
+/// How many scenes are kept, and from clouds of at most how many points.
+const SCENES_KEPT: usize = 2;
+const SCENE_CACHE_POINTS: usize = 20_000_000;
+
+/// A decoded file: its name, length and a hash of its bytes.
+pub type DecodedKey = (String, usize, u64);
+/// A scene: the very cloud it was built from (held, so that it stays the
+/// same) and its settings.
+pub type SceneCacheKey = (Arc<PointCloud>, SceneKey);
+/// A rover's ground grid, if the scene has one.
+pub type GroundResult = Option<Result<Arc<GroundGrid>, GroundError>>;
+/// What a scene build gives: the scene, the (filtered) cloud it plans on,
+/// the ground grid.
+pub type BuiltScene = (Arc<Scene>, Arc<PointCloud>, GroundResult);
+
+/// The shared caches (cheap to clone: one allocation behind).
+#[derive(Resource, Clone, Default)]
+pub struct CloudCaches {
+    decoded: Arc<Mutex<Vec<(DecodedKey, Arc<PointCloud>)>>>,
+    built: Arc<Mutex<Vec<(SceneCacheKey, BuiltScene)>>>,
+}
+
+impl std::fmt::Debug for CloudCaches {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let decoded = self.decoded.lock().map_or(0, |v| v.len());
+        let built = self.built.lock().map_or(0, |v| v.len());
+        f.debug_struct("CloudCaches").field("decoded", &decoded).field("built", &built).finish()
+    }
+}
+
+impl CloudCaches {
+    pub fn key(name: &str, bytes: &[u8]) -> DecodedKey {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        bytes.hash(&mut h);
+        (name.to_string(), bytes.len(), h.finish())
+    }
+
+    /// A decoded cloud, moved to the back (the last to go).
+    pub fn decoded(&self, key: &DecodedKey) -> Option<Arc<PointCloud>> {
+        let mut kept = self.decoded.lock().ok()?;
+        let i = kept.iter().position(|(k, _)| k == key)?;
+        let hit = kept.remove(i);
+        let cloud = hit.1.clone();
+        kept.push(hit);
+        Some(cloud)
+    }
+
+    pub fn keep_decoded(&self, key: DecodedKey, cloud: Arc<PointCloud>) {
+        let Ok(mut kept) = self.decoded.lock() else { return };
+        kept.retain(|(k, _)| *k != key);
+        if cloud.len() > DECODED_POINTS {
+            return;
+        }
+        while kept.len() >= DECODED_KEPT
+            || kept.iter().map(|(_, c)| c.len()).sum::<usize>() + cloud.len() > DECODED_POINTS
+        {
+            kept.remove(0);
+        }
+        kept.push((key, cloud));
+    }
+
+    fn same(a: &SceneCacheKey, b: &SceneCacheKey) -> bool {
+        Arc::ptr_eq(&a.0, &b.0) && a.1 == b.1
+    }
+
+    pub fn built(&self, key: &SceneCacheKey) -> Option<BuiltScene> {
+        let kept = self.built.lock().ok()?;
+        kept.iter().find(|(k, _)| Self::same(k, key)).map(|(_, b)| b.clone())
+    }
+
+    pub fn keep_built(&self, key: SceneCacheKey, built: BuiltScene) {
+        if key.0.len() > SCENE_CACHE_POINTS {
+            return;
+        }
+        let Ok(mut kept) = self.built.lock() else { return };
+        kept.retain(|(k, _)| !Self::same(k, &key));
+        while kept.len() >= SCENES_KEPT {
+            kept.remove(0);
+        }
+        kept.push((key, built));
+    }
+}
