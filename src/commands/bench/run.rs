@@ -1,4 +1,4 @@
-//! `bto-sim bench`: the paper's 2D evaluation on all eight maps.
+//! `bto-sim bench`: running the comparison and writing its files.
 //!
 //! Writes `runs.csv` (every run), `summary.csv`, `summary.md`, PNG plots and
 //! one OMPL benchmark log per map (`ompl/<map>.log`, loadable by
@@ -12,56 +12,13 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use bto_core::experiments::{MapQuery, PAPER_MAPS, RunRecord, Stats, UPSAMPLE_ITERS, measure_run, slope_profile};
-use bto_core::{AnytimeParams, GridWorld, PipelineParams, PlanParams, PlannerKind, StageName};
+use bto_core::{GridWorld, PlannerKind, StageName};
 
 use crate::cli::{BenchArgs, CliError};
 use crate::plots::{self, Series};
 
-/// Parameters of the comparison: the paper's step 20 px and threshold 10 px
-/// for every planner; RRT* capped at
-/// [`RRT_STAR_MAX_ITERS`](crate::mission::settings::RRT_STAR_MAX_ITERS)
-/// iterations as in the paper.
-pub fn bench_params(planner: PlannerKind) -> PlanParams {
-    let mut p = PlanParams::paper_2d();
-    p.max_iters = crate::mission::settings::default_max_iters(planner, p.max_iters);
-    p
-}
-
-/// One compared configuration: a planner, and for BTO-RRT its mode.
-pub struct Config {
-    /// `bto`, `bto-anytime`, `rrt`, …
-    pub label: String,
-    pub planner: PlannerKind,
-    pub anytime: Option<AnytimeParams>,
-}
-
-impl Config {
-    /// Every configuration optimises its path, so the baselines' raw paths
-    /// (the paper's comparison) and their down- and up-sampled paths (the
-    /// fair one) come from the same run.
-    pub fn params(&self, seed: u64) -> PipelineParams {
-        PipelineParams {
-            planner: self.planner,
-            plan: bench_params(self.planner),
-            optimize: true,
-            seed,
-            anytime: self.anytime,
-            ..Default::default()
-        }
-    }
-}
-
-/// The configurations a bench run compares.
-pub fn configs(planners: &[PlannerKind], anytime: bool) -> Vec<Config> {
-    let mut out = Vec::new();
-    for &p in planners {
-        out.push(Config { label: p.name().to_string(), planner: p, anytime: None });
-        if p == PlannerKind::Bto && anytime {
-            out.push(Config { label: "bto-anytime".into(), planner: p, anytime: Some(AnytimeParams::default()) });
-        }
-    }
-    out
-}
+use super::markdown::summary_markdown;
+use super::summary::*;
 
 pub fn run(args: &BenchArgs) -> Result<ExitCode, CliError> {
     if args.runs == 0 {
@@ -220,49 +177,6 @@ fn write_runs_csv(path: &Path, records: &[RunRecord]) -> Result<(), CliError> {
     w.flush().map_err(|e| output_err(path, e))
 }
 
-/// Per map and configuration.
-pub struct SummaryRow {
-    pub map: String,
-    pub label: String,
-    pub planner: PlannerKind,
-    pub runs: usize,
-    pub success_rate: f64,
-    /// Runs that found a path but whose smoothing failed (they still count
-    /// as found; their up-sampled path is valid).
-    pub smooth_failures: usize,
-    pub plan_ms: Stats,
-    pub total_ms: Stats,
-    pub nodes: Stats,
-    /// The paper's cost (BTO-RRT up-sampled, baselines raw).
-    pub cost: Stats,
-    /// Every planner after the same down-sample and up-sample.
-    pub post_cost: Stats,
-}
-
-pub fn summarize(queries: &[&MapQuery], configs: &[Config], records: &[RunRecord]) -> Vec<SummaryRow> {
-    let mut rows = Vec::new();
-    for q in queries {
-        for c in configs {
-            let rs: Vec<&RunRecord> = records.iter().filter(|r| r.map == q.name && r.planner == c.label).collect();
-            let ok: Vec<&&RunRecord> = rs.iter().filter(|r| r.success).collect();
-            rows.push(SummaryRow {
-                map: q.name.to_string(),
-                label: c.label.clone(),
-                planner: c.planner,
-                runs: rs.len(),
-                success_rate: ok.len() as f64 / rs.len().max(1) as f64,
-                smooth_failures: ok.iter().filter(|r| r.smooth_error.is_some()).count(),
-                plan_ms: Stats::of(ok.iter().map(|r| r.plan_ms)),
-                total_ms: Stats::of(ok.iter().map(|r| r.total_ms)),
-                nodes: Stats::of(ok.iter().map(|r| r.nodes as f64)),
-                cost: Stats::of(ok.iter().filter_map(|r| r.cost)),
-                post_cost: Stats::of(ok.iter().filter_map(|r| r.post_cost)),
-            });
-        }
-    }
-    rows
-}
-
 fn write_summary_csv(path: &Path, rows: &[SummaryRow]) -> Result<(), CliError> {
     let mut w = csv::Writer::from_path(path).map_err(|e| output_err(path, e))?;
     w.write_record([
@@ -309,164 +223,6 @@ fn write_summary_csv(path: &Path, rows: &[SummaryRow]) -> Result<(), CliError> {
         .map_err(|e| output_err(path, e))?;
     }
     w.flush().map_err(|e| output_err(path, e))
-}
-
-fn bto_runs<'a>(records: &'a [RunRecord], map: &str) -> Vec<&'a RunRecord> {
-    records.iter().filter(|r| r.map == map && r.planner == "bto" && r.success).collect()
-}
-
-pub fn summary_markdown(
-    queries: &[&MapQuery],
-    configs: &[Config],
-    records: &[RunRecord],
-    rows: &[SummaryRow],
-    args: &BenchArgs,
-    elapsed: f64,
-) -> String {
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "## 2D benchmark: {} runs per map and configuration, seeds {}..{}, step 20 px, threshold 10 px ({elapsed:.1} s)\n",
-        args.runs,
-        args.seed,
-        args.seed + args.runs as u64 - 1
-    );
-    let row = |map: &str, label: &str| rows.iter().find(|r| r.map == map && r.label == label);
-    let header = |s: &mut String, title: &str| {
-        let _ = write!(s, "| map |");
-        for c in configs {
-            let _ = write!(s, " {} |", c.label);
-        }
-        let _ = writeln!(s, " {title} |");
-        let _ = writeln!(s, "|---|{}---|", "---|".repeat(configs.len()));
-    };
-    let cost_table = |s: &mut String, title: &str, post: bool| {
-        let _ = writeln!(s, "{title}\n");
-        header(s, "ref");
-        for q in queries {
-            let _ = write!(s, "| {} |", q.name);
-            let best = configs
-                .iter()
-                .filter_map(|c| row(q.name, &c.label).map(|r| if post { r.post_cost.median } else { r.cost.median }))
-                .filter(|v| v.is_finite())
-                .fold(f64::INFINITY, f64::min);
-            for c in configs {
-                let Some(r) = row(q.name, &c.label) else { continue };
-                let v = if post { r.post_cost.median } else { r.cost.median };
-                let text = if v.is_finite() { format!("{v:.1}") } else { "–".into() };
-                let text = if v == best { format!("**{text}**") } else { text };
-                let _ = write!(s, " {text} |");
-            }
-            let _ = writeln!(s, " {:.0} |", q.reference_length);
-        }
-        let _ = writeln!(s);
-    };
-    cost_table(
-        &mut s,
-        "### The paper's comparison: median cost (px) — BTO-RRT's up-sampled path (1000 iterations), the \
-         baselines' raw paths",
-        false,
-    );
-    cost_table(
-        &mut s,
-        "### Equally post-processed: median cost (px) of every planner's path after the same down-sample and \
-         up-sample (1000 iterations)",
-        true,
-    );
-    let _ = writeln!(
-        s,
-        "### Success rate (runs that found a path), and smoothing failures among them\n\n\
-         A smoothing failure leaves the run counted as found with its valid up-sampled path.\n"
-    );
-    header(&mut s, "runs");
-    for q in queries {
-        let _ = write!(s, "| {} |", q.name);
-        for c in configs {
-            if let Some(r) = row(q.name, &c.label) {
-                let fail = if r.smooth_failures > 0 {
-                    format!(" ({} smoothing failed)", r.smooth_failures)
-                } else {
-                    String::new()
-                };
-                let _ = write!(s, " {:.0} %{fail} |", r.success_rate * 100.0);
-            }
-        }
-        let _ = writeln!(s, " {} |", args.runs);
-    }
-    let _ = writeln!(s, "\n### Median time (ms): core search, and the whole pipeline in brackets\n");
-    header(&mut s, "");
-    for q in queries {
-        let _ = write!(s, "| {} |", q.name);
-        for c in configs {
-            if let Some(r) = row(q.name, &c.label) {
-                let _ = write!(s, " {:.2} ({:.2}) |", r.plan_ms.median, r.total_ms.median);
-            }
-        }
-        let _ = writeln!(s, " |");
-    }
-    let _ = writeln!(s, "\n### All figures\n");
-    let _ = writeln!(
-        s,
-        "| map | configuration | success | core ms | pipeline ms | nodes | paper cost mean ± std | paper cost median | post-processed median | ref |"
-    );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
-    for r in rows {
-        let q = queries.iter().find(|q| q.name == r.map).expect("row map is a query");
-        let _ = writeln!(
-            s,
-            "| {} | {} | {:.0} % | {:.2} | {:.2} | {:.0} | {:.1} ± {:.1} | {:.1} | {:.1} | {:.0} |",
-            r.map,
-            r.label,
-            r.success_rate * 100.0,
-            r.plan_ms.median,
-            r.total_ms.median,
-            r.nodes.median,
-            r.cost.mean,
-            r.cost.std,
-            r.cost.median,
-            r.post_cost.median,
-            q.reference_length
-        );
-    }
-    if configs.iter().any(|c| c.label == "bto") {
-        let _ = writeln!(
-            s,
-            "\n### BTO-RRT stages (medians; up 10/100/1000: the paper's uniform pairs from the same down-sampled path)\n"
-        );
-        let _ = writeln!(
-            s,
-            "| map | raw | down-sampled | reduction | up 10 | up 100 | up 1000 | smoothed | up-sampled vs ref | max heading jump up-sampled → smoothed |"
-        );
-        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
-        for q in queries {
-            let rs = bto_runs(records, q.name);
-            let med = |f: &dyn Fn(&RunRecord) -> Option<f64>| Stats::of(rs.iter().filter_map(|r| f(r))).median;
-            let reduction = Stats::of(rs.iter().filter_map(|r| Some(100.0 * (1.0 - r.downsampled? / r.raw?)))).median;
-            let up = med(&|r| r.upsampled);
-            let _ = writeln!(
-                s,
-                "| {} | {:.1} | {:.1} | −{:.1} % | {:.1} | {:.1} | {:.1} | {:.1} | {:+.1} % | {:.1}° → {:.2}° |",
-                q.name,
-                med(&|r| r.raw),
-                med(&|r| r.downsampled),
-                reduction,
-                med(&|r| r.up_iters[0]),
-                med(&|r| r.up_iters[1]),
-                med(&|r| r.up_iters[2]),
-                med(&|r| r.smoothed),
-                100.0 * (up / q.reference_length - 1.0),
-                med(&|r| r.heading_jump_upsampled),
-                med(&|r| r.heading_jump_smoothed),
-            );
-        }
-    }
-    let checked = records.iter().filter(|r| r.success).count();
-    let verified = records.iter().filter(|r| r.verified).count();
-    let _ = writeln!(
-        s,
-        "\nIndependent fine check (0.01 px sampling) of every stage of every successful run: {verified}/{checked} passed."
-    );
-    s
 }
 
 /// One OMPL benchmark log (EBNF in OMPL's docs, "The benchmark logfile format").
