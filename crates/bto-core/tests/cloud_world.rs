@@ -387,13 +387,24 @@ fn start_inside_the_safe_distance_or_outside_is_rejected() {
     let far = Point::new(-500.0, 0.0, 10.0);
     let ok = Point::new(t.min[0] - 6.0, 20.0, 15.0);
     let params = PipelineParams::default();
+    use bto_core::world::Invalid;
+    use bto_core::{PipelineError, PlanError};
     let e = Pipeline::run(&scene.world, roof, ok, &params, &Control::default()).unwrap_err();
-    assert!(e.to_string().contains("start"), "{e}");
+    assert!(matches!(e, PipelineError::Plan(PlanError::BadStart { .. })), "{e}");
     let e = Pipeline::run(&scene.world, ok, far, &params, &Control::default()).unwrap_err();
-    assert!(e.to_string().contains("outside"), "{e}");
+    assert!(
+        matches!(
+            e,
+            PipelineError::Plan(PlanError::BadGoal {
+                reason: Invalid::OutsideVolume { .. } | Invalid::OutsideCloud,
+                ..
+            })
+        ),
+        "{e}"
+    );
     let inside_tower = Point::new(roof.x, roof.y, 20.0);
     let e = Pipeline::run(&scene.world, ok, inside_tower, &params, &Control::default()).unwrap_err();
-    assert!(e.to_string().contains("solid building"), "{e}");
+    assert!(matches!(e, PipelineError::Plan(PlanError::BadGoal { reason: Invalid::InsideBuilding { .. }, .. })), "{e}");
 }
 
 /// Sphere tracing stops within a tolerance of the safe distance; `is_free`

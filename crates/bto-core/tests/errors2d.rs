@@ -5,6 +5,7 @@ mod common;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
+use bto_core::world::{GridError, Invalid};
 use bto_core::{Control, GridWorld, Pipeline, PipelineParams, PlanError, PlanParams, PlannerKind, StopReason};
 use common::grid::*;
 
@@ -16,17 +17,27 @@ fn params() -> PipelineParams {
 fn start_inside_an_obstacle_is_rejected() {
     let world = ascii_world(&["....", ".##.", "...."], 10);
     let err = Pipeline::run(&world, p2(15.0, 15.0), p2(35.0, 25.0), &params(), &Control::default()).unwrap_err();
-    assert!(matches!(err, bto_core::PipelineError::Plan(PlanError::BadStart { .. })), "{err}");
-    assert!(err.to_string().contains("inside an obstacle"), "{err}");
+    assert!(
+        matches!(err, bto_core::PipelineError::Plan(PlanError::BadStart { reason: Invalid::InsideObstacle, .. })),
+        "{err}"
+    );
 }
 
 #[test]
 fn goal_outside_the_map_is_rejected() {
     let world = ascii_world(&["....", "...."], 10);
     let err = Pipeline::run(&world, p2(5.0, 5.0), p2(45.0, 5.0), &params(), &Control::default()).unwrap_err();
+    assert!(
+        matches!(err, bto_core::PipelineError::Plan(PlanError::BadGoal { reason: Invalid::OutsideVolume { .. }, .. })),
+        "{err}"
+    );
+    // The message names the point as the user gave it.
     assert!(err.to_string().contains("goal (45, 5) is outside"), "{err}");
     let err = Pipeline::run(&world, p2(f64::NAN, 5.0), p2(5.0, 5.0), &params(), &Control::default()).unwrap_err();
-    assert!(err.to_string().contains("non-finite"), "{err}");
+    assert!(
+        matches!(err, bto_core::PipelineError::Plan(PlanError::BadStart { reason: Invalid::NonFinite, .. })),
+        "{err}"
+    );
 }
 
 #[test]
@@ -37,7 +48,7 @@ fn bad_parameters_are_rejected() {
         p.plan.step = step;
         p.plan.threshold = threshold;
         let err = Pipeline::run(&world, p2(5.0, 5.0), p2(35.0, 5.0), &p, &Control::default()).unwrap_err();
-        assert!(err.to_string().contains("invalid planner parameter"), "{err}");
+        assert!(matches!(err, bto_core::PipelineError::Plan(PlanError::BadParam(_))), "{err}");
     }
 }
 
@@ -92,14 +103,14 @@ fn corrupt_and_missing_map_files_are_errors() {
     let bad = dir.join("bad.bmp");
     std::fs::write(&bad, b"BM this is not really a bitmap").unwrap();
     let err = GridWorld::load(&bad).unwrap_err();
-    assert!(err.to_string().contains("cannot decode"), "{err}");
+    assert!(matches!(err, GridError::Decode { .. }), "{err}");
     // A truncated copy of a real map.
     let real = std::fs::read(maps_dir().join("map1.bmp")).unwrap();
     let cut = dir.join("cut.bmp");
     std::fs::write(&cut, &real[..real.len() / 3]).unwrap();
     assert!(GridWorld::load(&cut).is_err());
     let err = GridWorld::load(&dir.join("missing.bmp")).unwrap_err();
-    assert!(err.to_string().contains("cannot read"), "{err}");
+    assert!(matches!(err, GridError::Io { .. }), "{err}");
 }
 
 #[test]

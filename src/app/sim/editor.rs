@@ -442,30 +442,10 @@ fn handle_requests(
     let root = root.map_or_else(|| PathBuf::from("assets"), |r| r.0.clone());
     for r in requests.read() {
         match r {
-            EditorRequest::OpenCloud(path) => {
-                let mut sc = scenario.clone();
-                match open_cloud(&mut sc, &mut auto, path) {
-                    Ok(msg) => {
-                        // Opening is not an edit: the opened scenario (and,
-                        // once placed, its own start and goal) counts as saved.
-                        state.saved = Some(sc.0.clone());
-                        state.rebase_after_auto = auto.pending;
-                        *scenario = sc;
-                        state.cloud_path = path.display().to_string();
-                        state.remember(path);
-                        state.ok(msg);
-                    }
-                    Err(e) => state.err(e.to_string()),
-                }
-            }
+            EditorRequest::OpenCloud(path) => opened_cloud(&mut state, &mut scenario, &mut auto, path),
             EditorRequest::OpenScenario(path) => match Scenario::load(path) {
                 Ok(s) => {
-                    state.cloud_path = s.cloud.display().to_string();
-                    scenario.0 = s.clone();
-                    state.saved = Some(s);
-                    state.scenario_path = path.display().to_string();
-                    state.remember(path);
-                    state.ok(format!("opened {}", path.display()));
+                    opened_scenario(&mut state, &mut scenario, s, path);
                     plan.write(crate::app::sim::planning::PlanRequest);
                 }
                 Err(e) => state.err(e.to_string()),
@@ -494,6 +474,40 @@ fn handle_requests(
             }
         }
     }
+}
+
+/// A cloud opened alone: its scenario (and, once placed, its own start and
+/// goal) counts as saved, since opening is not an edit.
+fn opened_cloud(
+    state: &mut EditorState,
+    scenario: &mut ResMut<ActiveScenario>,
+    auto: &mut ResMut<AutoMission>,
+    path: &Path,
+) {
+    // Written only when it opens (a failure changes nothing).
+    let mut sc = (**scenario).clone();
+    let mut a = (**auto).clone();
+    match open_cloud(&mut sc, &mut a, path) {
+        Ok(msg) => {
+            state.saved = Some(sc.0.clone());
+            state.rebase_after_auto = a.pending;
+            **scenario = sc;
+            **auto = a;
+            state.cloud_path = path.display().to_string();
+            state.remember(path);
+            state.ok(msg);
+        }
+        Err(e) => state.err(e.to_string()),
+    }
+}
+
+fn opened_scenario(state: &mut EditorState, scenario: &mut ActiveScenario, s: Scenario, path: &Path) {
+    state.cloud_path = s.cloud.display().to_string();
+    scenario.0 = s.clone();
+    state.saved = Some(s);
+    state.scenario_path = path.display().to_string();
+    state.remember(path);
+    state.ok(format!("opened {}", path.display()));
 }
 
 fn poll_check(mut state: ResMut<EditorState>) {

@@ -12,7 +12,7 @@ use super::state::*;
 use crate::app::sim::caches::CloudCaches;
 use crate::app::sim::scenario::ActiveScenario;
 use crate::app::wake::TaskWake;
-use crate::mission::settings::scene_key;
+use crate::mission::settings::{SceneKey, scene_key};
 
 /// (Re)build the scene when the cloud arrives or a scene setting changes.
 /// A scene setting must hold still this long before the scene is rebuilt
@@ -67,15 +67,23 @@ pub(super) fn request_scene(
     }
     jobs.pending = None;
     started.write(SceneBuildStarted);
-    let options = key.options(&cloud);
-    let filters = key.filters.clone();
-    let ground = key.ground.clone();
-    jobs.scene_options = Some(key);
     drop_scene(&mut planning, &mut status);
-    let done = wake.on_drop();
-    let cache_key = (cloud.clone(), jobs.scene_options.clone().expect("set above"));
-    let caches = caches.clone();
-    jobs.task = Some(AsyncComputeTaskPool::get().spawn(async move {
+    jobs.task = Some(spawn_build(cloud, key.clone(), caches.clone(), wake.on_drop()));
+    jobs.scene_options = Some(key);
+}
+
+/// Build the scene of `cloud` with `key`'s settings on the compute pool
+/// (or take it from the caches), signalling `done` as it ends.
+fn spawn_build(
+    cloud: Arc<bto_core::cloud::PointCloud>,
+    key: SceneKey,
+    caches: CloudCaches,
+    done: crate::app::wake::WakeOnDrop,
+) -> SceneTask {
+    let options = key.options(&cloud);
+    let (filters, ground) = (key.filters.clone(), key.ground.clone());
+    let cache_key = (cloud.clone(), key);
+    AsyncComputeTaskPool::get().spawn(async move {
         let _done = done;
         if let Some(hit) = caches.built(&cache_key) {
             return Ok(hit);
@@ -86,7 +94,7 @@ pub(super) fn request_scene(
         let built = (scene, planning, ground);
         caches.keep_built(cache_key, built.clone());
         Ok(built)
-    }));
+    })
 }
 
 /// No scene is current (written only if one was, so that change detection

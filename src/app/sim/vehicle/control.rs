@@ -16,6 +16,7 @@ use bto_core::{Point, StageName};
 
 use super::brain::{QuadBrain, RoverBrain};
 use super::colliders::{StaticWorld, spawn_obstacles};
+use super::monitor::MonitorState;
 use super::obstacles::spawn_scenario_obstacles;
 use super::replanning::Replanner;
 use super::sensing::Perception;
@@ -197,6 +198,7 @@ fn spawn_vehicle(commands: &mut Commands, m: &Mission) -> Option<Entity> {
             let e = commands.spawn((
                 SimEntity,
                 VehicleBody,
+                MonitorState::default(),
                 QuadBrain {
                     controller,
                     motors: Motors::at(hover),
@@ -235,6 +237,7 @@ fn spawn_vehicle(commands: &mut Commands, m: &Mission) -> Option<Entity> {
             let e = commands.spawn((
                 SimEntity,
                 VehicleBody,
+                MonitorState::default(),
                 RoverBrain {
                     pursuit,
                     speed: SpeedPi::new(v.pursuit.speed_kp, v.pursuit.speed_ki),

@@ -35,6 +35,22 @@ type VehicleQuery<'w, 's> = Query<
     With<VehicleBody>,
 >;
 
+/// What the monitor keeps between steps, on the vehicle's body (a new run
+/// spawns a new body, so it starts afresh); nobody else reads it.
+#[derive(Component, Default)]
+pub struct MonitorState {
+    /// The cloud points near the vehicle, for the clearance...
+    near: bto_core::vehicle::clearance::NearPoints,
+    /// ... and a rover's solid cells near its footprint, and what the
+    /// nearest is (its clearance's).
+    near_cells: bto_core::world::NearCells,
+    nearest_solid: Option<bto_core::world::Contact>,
+    /// The scenario obstacle the clearance was measured to, if it was one.
+    nearest_obstacle: Option<usize>,
+    /// When a rover last made headway, and where along its path (s, m).
+    headway: Option<(f64, f64)>,
+}
+
 /// Distance from the vehicle to the scenario's obstacles where they are at
 /// `t`, capped: to the nearest one (and which it is), and to the nearest
 /// that the map lacks. A rover measures from its footprint across the band
@@ -113,6 +129,7 @@ pub fn telemetry_header(units: &bto_core::cloud::Units) -> Vec<String> {
 pub fn monitor(
     mut sim: ResMut<SimState>,
     vehicles: VehicleQuery,
+    mut watch: Query<&mut MonitorState, With<VehicleBody>>,
     obstacles: Query<&Obstacle>,
     mut contacts: MessageReader<CollisionEvent>,
 ) {
@@ -122,10 +139,11 @@ pub fn monitor(
         return;
     }
     let Some(m) = sim.mission.clone() else { return };
-    record_telemetry(&mut sim, &m, &vehicles);
-    detect_collisions(&mut sim, &m, &vehicles, &obstacles, &events);
+    let Ok(mut w) = watch.single_mut() else { return };
+    record_telemetry(&mut sim, &mut w, &m, &vehicles);
+    detect_collisions(&mut sim, &w, &m, &vehicles, &obstacles, &events);
     let progress = vehicles.single().ok().and_then(|(.., rover, _)| rover).map(|r| r.progress);
-    check_end(&mut sim, &m, progress);
+    check_end(&mut sim, &mut w, &m, progress);
 }
 
 /// A rover that gains less than this along its path...
@@ -134,14 +152,14 @@ const STALL_PROGRESS_M: f64 = 0.2;
 pub const STALL_S: f64 = 10.0;
 
 /// Has the rover, at `progress` along its path, stalled? Keeps the last
-/// time it made headway in `sim.headway`; a wait for a replan is headway.
-fn stalled(sim: &mut SimState, progress: f64) -> bool {
+/// time it made headway in `w.headway`; a wait for a replan is headway.
+fn stalled(sim: &SimState, w: &mut MonitorState, progress: f64) -> bool {
     let t = sim.time();
     let waiting = sim.course.as_ref().is_some_and(|c| c.current().brake.is_some());
-    match sim.headway {
+    match w.headway {
         Some((t0, s)) if !waiting && progress < s + STALL_PROGRESS_M => t - t0 >= STALL_S,
         _ => {
-            sim.headway = Some((t, progress));
+            w.headway = Some((t, progress));
             false
         }
     }
@@ -149,7 +167,7 @@ fn stalled(sim: &mut SimState, progress: f64) -> bool {
 
 /// One telemetry sample (position, velocity, the reference, tracking
 /// error, clearance, commands) and the run's statistics.
-fn record_telemetry(sim: &mut SimState, m: &Mission, vehicles: &VehicleQuery) {
+fn record_telemetry(sim: &mut SimState, w: &mut MonitorState, m: &Mission, vehicles: &VehicleQuery) {
     let Ok((_, t, v, quad, rover, perception)) = vehicles.single() else { return };
     sim.steps += 1;
     let time = sim.time();
@@ -166,20 +184,20 @@ fn record_telemetry(sim: &mut SimState, m: &Mission, vehicles: &VehicleQuery) {
             // From the footprint to the cells the physics holds as solid.
             let f = m.vehicle.rover.footprint_at([position.x, position.y], yaw);
             let (clearance, what) =
-                m.ground.as_ref().map_or((CLEARANCE_CAP, None), |g| sim.near_cells.distance(g, &f, CLEARANCE_CAP));
-            sim.nearest_solid = what;
+                m.ground.as_ref().map_or((CLEARANCE_CAP, None), |g| w.near_cells.distance(g, &f, CLEARANCE_CAP));
+            w.nearest_solid = what;
             (Point::new(q[0], q[1], z), d, clearance)
         }
         _ => {
             let r = sim.course.as_ref().map_or_else(|| m.trajectory.sample(time), |c| c.sample(time)).position;
-            let clearance = air_clearance_near(&m.scene, &mut sim.near, &position, CLEARANCE_CAP);
+            let clearance = air_clearance_near(&m.scene, &mut w.near, &position, CLEARANCE_CAP);
             (r, (position - r).norm(), clearance)
         }
     };
     let near = obstacle_distances(m, &position, yaw, time);
     let unknown_distance = near.unknown;
     let clearance = near.nearest.map_or(clearance, |(_, d)| clearance.min(d));
-    sim.nearest_obstacle = near.nearest.filter(|(_, d)| *d <= clearance + 1e-9).map(|(i, _)| i);
+    w.nearest_obstacle = near.nearest.filter(|(_, d)| *d <= clearance + 1e-9).map(|(i, _)| i);
     let sample = TelemetrySample {
         t: time,
         position,
@@ -223,6 +241,7 @@ fn record_telemetry(sim: &mut SimState, m: &Mission, vehicles: &VehicleQuery) {
 /// collider, or a clearance below the vehicle's size (file coordinates).
 fn detect_collisions(
     sim: &mut SimState,
+    w: &MonitorState,
     m: &Mission,
     vehicles: &VehicleQuery,
     obstacles: &Query<&Obstacle>,
@@ -243,7 +262,7 @@ fn detect_collisions(
     if m.too_near(last.clearance) {
         // Too near: a scenario obstacle by name when it is the nearest, else
         // what the rover's nearest solid cell is.
-        let with = match (sim.nearest_obstacle, sim.nearest_solid) {
+        let with = match (w.nearest_obstacle, w.nearest_solid) {
             (Some(i), _) => Obstacle::Scenario(i).name(m),
             (None, Some(k)) => k.name().into(),
             (None, None) => "obstacle".into(),
@@ -256,7 +275,7 @@ fn detect_collisions(
 /// The end of a run: a collision, the goal reached (at rest, after the
 /// trajectory's time for flyers), the simulated time limit, or a rover
 /// that made no headway for [`STALL_S`].
-fn check_end(sim: &mut SimState, m: &Mission, rover_progress: Option<f64>) {
+fn check_end(sim: &mut SimState, w: &mut MonitorState, m: &Mission, rover_progress: Option<f64>) {
     let Some(last) = sim.telemetry.last().copied() else { return };
     let (time, position, velocity) = (last.t, last.position, last.velocity);
     let tol = m.expect.goal_tolerance;
@@ -275,7 +294,7 @@ fn check_end(sim: &mut SimState, m: &Mission, rover_progress: Option<f64>) {
         Some(SimEnd::ReachedGoal)
     } else if time >= m.expect.sim_time_limit {
         Some(SimEnd::Timeout)
-    } else if rover_progress.is_some_and(|s| stalled(sim, s)) {
+    } else if rover_progress.is_some_and(|s| stalled(sim, w, s)) {
         Some(SimEnd::Stalled)
     } else {
         None

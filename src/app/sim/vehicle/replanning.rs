@@ -104,54 +104,12 @@ pub fn replan(
     let Ok((tf, mut perception, mut replanner, rover)) = q.single_mut() else { return };
     let replanner = &mut *replanner;
     let now = sim.time();
-    if let Some(p) = replanner.pending.as_mut() {
-        if now + 0.5 / PHYSICS_HZ < p.apply_at {
-            return;
-        }
-        let done = if wait.0 { Some(block_on(&mut p.task)) } else { check_ready(&mut p.task) };
-        let p = replanner.pending.take().expect("checked above");
-        let Some(r) = done else {
-            // Late: its start has passed. Brake, and ask again after the next scan.
-            if let Some(c) = sim.course.as_mut() {
-                c.brake(now, m.limits.max_accel);
-            }
-            let e = &mut sim.replans[p.event];
-            e.failure = Some("stale: the planner took longer than replan.latency_s".into());
-            return;
-        };
-        take_over(&mut sim, &m, replanner, p, r, now);
+    if replanner.pending.is_some() {
+        collect(&mut sim, &m, replanner, wait.0, now);
         return;
     }
     let scanned = std::mem::take(&mut perception.scan_ended);
-    let conflict = match replanner.holding {
-        // Holding at rest: try again now and then, whatever lies ahead.
-        Some(h) => {
-            if now - h.last < RETRY_S {
-                return;
-            }
-            h.conflict
-        }
-        None => {
-            if !scanned {
-                return;
-            }
-            // The path ahead, against the sensed layer (the prior map does
-            // not change, and the course was planned on it).
-            let Some(course) = sim.course.as_ref() else { return };
-            let speed = course.sample(now).speed;
-            let distance = m.replan.lookahead(speed);
-            let ahead: Vec<Point> = match rover {
-                Some(r) => {
-                    let z = 0.5 * perception.map.resolution();
-                    let pts = course.current().trajectory.ahead(r.progress, distance);
-                    pts.iter().map(|p| Point::new(p.x, p.y, z)).collect()
-                }
-                None => course.ahead(now, distance),
-            };
-            let Some(c) = find_conflict(&perception.map, &ahead, 0.5) else { return };
-            c
-        }
-    };
+    let Some(conflict) = conflict_ahead(&sim, &m, replanner, &perception, rover, scanned, now) else { return };
     let taken = sim.replans.iter().filter(|e| e.applied_at.is_some()).count() as u32;
     if taken >= m.replan.max_replans {
         let msg = format!(
@@ -161,22 +119,91 @@ pub fn replan(
         end_blocked(&mut sim, msg);
         return;
     }
+    let position = from_bevy_vec(tf.translation);
+    start(&mut sim, &m, replanner, &perception, rover, position, conflict, wait.0, now);
+}
+
+/// The pending replan, once its time has come: it takes over, or (late,
+/// in the window) the vehicle brakes and asks again after the next scan.
+fn collect(sim: &mut SimState, m: &Mission, replanner: &mut Replanner, wait: bool, now: f64) {
+    let Some(p) = replanner.pending.as_mut() else { return };
+    if now + 0.5 / PHYSICS_HZ < p.apply_at {
+        return;
+    }
+    let done = if wait { Some(block_on(&mut p.task)) } else { check_ready(&mut p.task) };
+    let p = replanner.pending.take().expect("checked above");
+    let Some(r) = done else {
+        if let Some(c) = sim.course.as_mut() {
+            c.brake(now, m.limits.max_accel);
+        }
+        let e = &mut sim.replans[p.event];
+        e.failure = Some("stale: the planner took longer than replan.latency_s".into());
+        return;
+    };
+    take_over(sim, m, replanner, p, r, now);
+}
+
+/// Where the path ahead first runs into what was sensed (after a scan), or,
+/// holding at rest, the conflict it holds for, now and then.
+fn conflict_ahead(
+    sim: &SimState,
+    m: &Mission,
+    replanner: &Replanner,
+    perception: &Perception,
+    rover: Option<&RoverBrain>,
+    scanned: bool,
+    now: f64,
+) -> Option<Conflict> {
+    if let Some(h) = replanner.holding {
+        return (now - h.last >= RETRY_S).then_some(h.conflict);
+    }
+    if !scanned {
+        return None;
+    }
+    // The path ahead, against the sensed layer (the prior map does not
+    // change, and the course was planned on it).
+    let course = sim.course.as_ref()?;
+    let distance = m.replan.lookahead(course.sample(now).speed);
+    let ahead: Vec<Point> = match rover {
+        Some(r) => {
+            let z = 0.5 * perception.map.resolution();
+            let pts = course.current().trajectory.ahead(r.progress, distance);
+            pts.iter().map(|p| Point::new(p.x, p.y, z)).collect()
+        }
+        None => course.ahead(now, distance),
+    };
+    find_conflict(&perception.map, &ahead, 0.5)
+}
+
+/// Brake if the conflict is near (or it holds at rest), and plan from where
+/// the vehicle will be when the replan's latency has passed.
+#[allow(clippy::too_many_arguments)]
+fn start(
+    sim: &mut SimState,
+    m: &Arc<Mission>,
+    replanner: &mut Replanner,
+    perception: &Perception,
+    rover: Option<&RoverBrain>,
+    position: Point,
+    conflict: Conflict,
+    wait: bool,
+    now: f64,
+) {
     let flat = m.kind == VehicleKind::Rover;
     let braked = replanner.holding.is_some() || conflict.distance < m.replan.brake_distance_m;
     let apply_at = ((now + m.replan.latency_s) * PHYSICS_HZ).ceil() / PHYSICS_HZ;
-    let course = sim.course.as_mut().expect("a running simulation has a course");
+    let Some(course) = sim.course.as_mut() else { return };
     if braked {
         course.brake(now, m.limits.max_accel);
     }
     let predicted = course.sample(apply_at);
-    let position = from_bevy_vec(tf.translation);
     let map = perception.map.clone();
     let k = sim.replans.len();
-    let task = spawn_replan(&m, map, predicted, position, rover.map(|r| r.speed_now), k as u64, !wait.0, flat);
+    let task = spawn_replan(m, map, predicted, position, rover.map(|r| r.speed_now), k as u64, !wait, flat);
     sim.replans.push(ReplanEvent {
         t: now,
         position,
-        conflict: conflict_point(&conflict, flat, &m),
+        conflict: conflict_point(&conflict, flat, m),
         conflict_distance: conflict.distance,
         braked,
         iterations: 0,

@@ -98,98 +98,121 @@ pub fn scan(
         let p = &mut *p;
         p.scratch.clear();
         p.lidar.fire_until(now, &mut p.scratch);
-        let params = p.lidar.params;
-        let o = params.offset;
+        let o = p.lidar.params.offset;
         let origin = tf.translation + tf.rotation * sensor_to_body(&Point::new(o[0], o[1], o[2]));
-        let origin_local = from_bevy_vec(origin);
-        let range = params.range as f32;
-        // Cast in one scoped query pipeline; noise is drawn after, in
-        // firing order.
-        let rays = &p.scratch;
         // Each ray in the world (Bevy axes), from the pose of this step.
-        let dirs: Vec<Vec3> = rays.iter().map(|r| tf.rotation * sensor_to_body(&r.direction)).collect();
-        // Per ray: the distance to what it hit, and which of the
-        // scenario's obstacles that is (none: the static world).
-        let mut hits: Vec<Option<(f32, Option<usize>)>> = Vec::with_capacity(rays.len());
-        let scenario_obstacle = |e: Entity| match obstacles.get(e) {
-            Ok(Obstacle::Scenario(i)) => Some(*i),
-            _ => None,
-        };
-        match &p.grid {
-            Some(g) => {
-                // The static world on the grid (in parallel on the compute
-                // pool); rapier for the scenario's obstacles.
-                let fixed = cast_on_grid(g, &origin_local, &dirs, params.range);
-                let only = |e: Entity| scenario_obstacle(e).is_some();
-                let filter = QueryFilter::default().exclude_rigid_body(me).exclude_sensors().predicate(&only);
-                // Only rays that meet an obstacle's box go to rapier.
-                let boxes: Vec<_> = m.obstacles.iter().map(|o| o.at(now).aabb()).collect();
-                let pad = Point::repeat(0.1);
-                ctx.with_query_pipeline(filter, |qp| {
-                    for (dir, fixed) in dirs.iter().zip(fixed) {
-                        let dir = *dir;
-                        let reach = fixed.unwrap_or(range);
-                        let end = origin_local + from_bevy_vec(dir) * reach as f64;
-                        let near = boxes
-                            .iter()
-                            .any(|b| segment_meets_box(&origin_local, &end, &(b.min() - pad), &(b.max() + pad)));
-                        let moving = if near { qp.cast_ray(origin, dir, reach, true) } else { None };
-                        hits.push(match moving {
-                            Some((e, t)) => Some((t, scenario_obstacle(e))),
-                            None => fixed.map(|t| (t, None)),
-                        });
-                    }
-                });
-            }
-            None => {
-                ctx.with_query_pipeline(QueryFilter::default().exclude_rigid_body(me).exclude_sensors(), |qp| {
-                    for dir in &dirs {
-                        hits.push(qp.cast_ray(origin, *dir, range, true).map(|(e, t)| (t, scenario_obstacle(e))));
-                    }
-                });
-            }
-        }
-        p.rays = rays.len() as u32;
-        p.hits = 0;
-        let t = now as f32;
-        let rover = m.kind == VehicleKind::Rover;
-        for (k, hit) in hits.into_iter().enumerate() {
-            let dir = from_bevy_vec(dirs[k]);
-            let measured = p.lidar.measure(hit.map(|h| h.0 as f64));
-            let which = hit.and_then(|h| h.1);
-            let new = which.is_some_and(|i| m.obstacles.get(i).is_some_and(|o| !o.known));
-            match measured {
-                Some(r) => {
-                    let end = origin_local + dir * r;
-                    p.hits += 1;
-                    if let Some(seen) = which.and_then(|i| p.seen.get_mut(i)) {
-                        *seen = true;
-                    }
-                    if p.returns.len() >= KEPT_RETURNS {
-                        p.returns.pop_front();
-                    }
-                    p.returns.push_back((end, t));
-                    if rover {
-                        integrate_flat(m, &mut p.map, &origin_local, &end, new);
-                    } else {
-                        p.map.integrate(&origin_local, &end, new);
-                    }
-                }
-                // Nothing within range: the whole ray is free (a lost
-                // return says nothing).
-                None if hit.is_none() && !rover => {
-                    p.map.integrate(&origin_local, &(origin_local + dir * params.range), false);
-                }
-                None => {}
-            }
-        }
-        while p.returns.front().is_some_and(|(_, at)| t - at > RETURN_AGE) {
-            p.returns.pop_front();
-        }
-        let scan = p.lidar.scan_index(now);
-        p.scan_ended = scan != p.scan;
-        p.scan = scan;
+        let dirs: Vec<Vec3> = p.scratch.iter().map(|r| tf.rotation * sensor_to_body(&r.direction)).collect();
+        let hits = cast(&ctx, me, m, p, &obstacles, origin, &dirs, now);
+        record(p, m, hits, &dirs, &from_bevy_vec(origin), now);
     }
+}
+
+/// A ray's hit: the distance, and which of the scenario's obstacles it hit
+/// (none: the static world).
+type Hit = Option<(f32, Option<usize>)>;
+
+/// Cast every ray in one scoped query pipeline: the static world on the
+/// sensor's grid (in parallel on the compute pool), rapier for the
+/// scenario's obstacles (only the rays that meet an obstacle's box), or,
+/// without a grid, rapier for all.
+#[allow(clippy::too_many_arguments)]
+fn cast(
+    ctx: &RapierContext<'_>,
+    me: Entity,
+    m: &Mission,
+    p: &Perception,
+    obstacles: &Query<&Obstacle>,
+    origin: Vec3,
+    dirs: &[Vec3],
+    now: f64,
+) -> Vec<Hit> {
+    let params = p.lidar.params;
+    let range = params.range as f32;
+    let origin_local = from_bevy_vec(origin);
+    let mut hits: Vec<Hit> = Vec::with_capacity(dirs.len());
+    let scenario_obstacle = |e: Entity| match obstacles.get(e) {
+        Ok(Obstacle::Scenario(i)) => Some(*i),
+        _ => None,
+    };
+    match &p.grid {
+        Some(g) => {
+            let fixed = cast_on_grid(g, &origin_local, dirs, params.range);
+            let only = |e: Entity| scenario_obstacle(e).is_some();
+            let filter = QueryFilter::default().exclude_rigid_body(me).exclude_sensors().predicate(&only);
+            let boxes: Vec<_> = m.obstacles.iter().map(|o| o.at(now).aabb()).collect();
+            let pad = Point::repeat(0.1);
+            ctx.with_query_pipeline(filter, |qp| {
+                for (dir, fixed) in dirs.iter().zip(fixed) {
+                    let dir = *dir;
+                    let reach = fixed.unwrap_or(range);
+                    let end = origin_local + from_bevy_vec(dir) * reach as f64;
+                    let near = boxes
+                        .iter()
+                        .any(|b| segment_meets_box(&origin_local, &end, &(b.min() - pad), &(b.max() + pad)));
+                    let moving = if near { qp.cast_ray(origin, dir, reach, true) } else { None };
+                    hits.push(match moving {
+                        Some((e, t)) => Some((t, scenario_obstacle(e))),
+                        None => fixed.map(|t| (t, None)),
+                    });
+                }
+            });
+        }
+        None => {
+            ctx.with_query_pipeline(QueryFilter::default().exclude_rigid_body(me).exclude_sensors(), |qp| {
+                for dir in dirs {
+                    hits.push(qp.cast_ray(origin, *dir, range, true).map(|(e, t)| (t, scenario_obstacle(e))));
+                }
+            });
+        }
+    }
+    hits
+}
+
+/// The scan's measurements (noise and dropouts drawn in firing order):
+/// returns kept for display, the sensed map updated (a hit marks, a ray
+/// that found nothing in range clears), the scan counted.
+fn record(p: &mut Perception, m: &Mission, hits: Vec<Hit>, dirs: &[Vec3], origin: &Point, now: f64) {
+    let range = p.lidar.params.range;
+    p.rays = hits.len() as u32;
+    p.hits = 0;
+    let t = now as f32;
+    let rover = m.kind == VehicleKind::Rover;
+    for (k, hit) in hits.into_iter().enumerate() {
+        let dir = from_bevy_vec(dirs[k]);
+        let measured = p.lidar.measure(hit.map(|h| h.0 as f64));
+        let which = hit.and_then(|h| h.1);
+        let new = which.is_some_and(|i| m.obstacles.get(i).is_some_and(|o| !o.known));
+        match measured {
+            Some(r) => {
+                let end = origin + dir * r;
+                p.hits += 1;
+                if let Some(seen) = which.and_then(|i| p.seen.get_mut(i)) {
+                    *seen = true;
+                }
+                if p.returns.len() >= KEPT_RETURNS {
+                    p.returns.pop_front();
+                }
+                p.returns.push_back((end, t));
+                if rover {
+                    integrate_flat(m, &mut p.map, origin, &end, new);
+                } else {
+                    p.map.integrate(origin, &end, new);
+                }
+            }
+            // Nothing within range: the whole ray is free (a lost return
+            // says nothing).
+            None if hit.is_none() && !rover => {
+                p.map.integrate(origin, &(origin + dir * range), false);
+            }
+            None => {}
+        }
+    }
+    while p.returns.front().is_some_and(|(_, at)| t - at > RETURN_AGE) {
+        p.returns.pop_front();
+    }
+    let scan = p.lidar.scan_index(now);
+    p.scan_ended = scan != p.scan;
+    p.scan = scan;
 }
 
 /// The static world's hit distance along each direction (Bevy axes),

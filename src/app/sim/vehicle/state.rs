@@ -171,16 +171,6 @@ pub struct SimState {
     pub replans: Vec<ReplanEvent>,
     /// Why the run ended blocked.
     pub blocked: Option<String>,
-    /// The cloud points near the vehicle, for the clearance monitor...
-    pub near: bto_core::vehicle::clearance::NearPoints,
-    /// ... and a rover's solid cells near its footprint, and what the
-    /// nearest is (its clearance's).
-    pub near_cells: bto_core::world::NearCells,
-    pub nearest_solid: Option<bto_core::world::Contact>,
-    /// The scenario obstacle the clearance was measured to, if it was one.
-    pub nearest_obstacle: Option<usize>,
-    /// When a rover last made headway, and where along its path (s, m).
-    pub headway: Option<(f64, f64)>,
     /// The planning sweep of a rover's plan through the physics world.
     pub sweep: Option<Arc<Sweep>>,
 }

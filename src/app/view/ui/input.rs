@@ -114,18 +114,16 @@ pub(super) fn place_and_drag(
     if buttons.just_pressed(MouseButton::Left) && !over_panel {
         let shift = keys.any_pressed([KeyCode::ShiftLeft, KeyCode::ShiftRight]);
         let alt = keys.any_pressed([KeyCode::AltLeft, KeyCode::AltRight]);
-        ed.dragging = match (ed.place, shift, alt) {
-            (PlaceMode::Off, true, _) => Some(PlaceMode::Start),
-            (PlaceMode::Off, _, true) => Some(PlaceMode::Goal),
-            (PlaceMode::Off, _, _) => markers.iter().find_map(|(m, tf)| {
+        let under_cursor = || {
+            markers.iter().find_map(|(m, tf)| {
                 let on_screen = cam.world_to_viewport(cam_tf, tf.translation()).ok()?;
                 (on_screen.distance(cursor) < 14.0).then_some(match m {
                     Marker::Start => PlaceMode::Start,
                     Marker::Goal => PlaceMode::Goal,
                 })
-            }),
-            (mode, _, _) => Some(mode),
+            })
         };
+        ed.dragging = grabbed(ed.place, shift, alt, under_cursor);
     }
     let Some(which) = ed.dragging else { return };
     capture.set_if_neq(PointerCapture(true));
@@ -143,18 +141,43 @@ pub(super) fn place_and_drag(
         PlaceMode::Start => scenario.start = p,
         PlaceMode::Goal => scenario.goal = p,
         PlaceMode::Obstacle(i) => {
-            // Standing on the clicked surface (file units: the height is metres).
-            let Some(cloud) = clouds.planning.cloud.as_ref() else { return };
-            if let Some(o) = scenario.obstacles.get_mut(i) {
-                let half = match o.shape {
-                    crate::mission::scenario::ObstacleShape::Box => o.size[2] / 2.0,
-                    crate::mission::scenario::ObstacleShape::Cylinder => o.size[1] / 2.0,
-                    crate::mission::scenario::ObstacleShape::Sphere => o.size[0],
-                };
-                let c = cloud.to_file(&bto_core::Point::new(hit.x, hit.y, hit.z + half));
-                o.center = [c.x, c.y, c.z];
-            }
+            let (Some(cloud), Some(o)) = (clouds.planning.cloud.as_ref(), scenario.obstacles.get_mut(i)) else {
+                return;
+            };
+            stand_on(o, cloud, &hit);
         }
         PlaceMode::Off => {}
     }
+}
+
+/// What a press grabs: with shift the start, with alt the goal, in a
+/// placing mode what it places, else the marker under the cursor.
+fn grabbed(
+    place: PlaceMode,
+    shift: bool,
+    alt: bool,
+    under_cursor: impl FnOnce() -> Option<PlaceMode>,
+) -> Option<PlaceMode> {
+    match (place, shift, alt) {
+        (PlaceMode::Off, true, _) => Some(PlaceMode::Start),
+        (PlaceMode::Off, _, true) => Some(PlaceMode::Goal),
+        (PlaceMode::Off, _, _) => under_cursor(),
+        (mode, _, _) => Some(mode),
+    }
+}
+
+/// An obstacle standing on the clicked surface (file units; its size is
+/// metres).
+fn stand_on(
+    o: &mut crate::mission::scenario::ObstacleConfig,
+    cloud: &bto_core::cloud::PointCloud,
+    hit: &bto_core::Point,
+) {
+    let half = match o.shape {
+        crate::mission::scenario::ObstacleShape::Box => o.size[2] / 2.0,
+        crate::mission::scenario::ObstacleShape::Cylinder => o.size[1] / 2.0,
+        crate::mission::scenario::ObstacleShape::Sphere => o.size[0],
+    };
+    let c = cloud.to_file(&bto_core::Point::new(hit.x, hit.y, hit.z + half));
+    o.center = [c.x, c.y, c.z];
 }

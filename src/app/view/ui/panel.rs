@@ -54,60 +54,61 @@ pub(super) fn panel(
         draft.0 = Some(st.scenario.0.clone());
     }
     let sc = draft.0.as_mut().expect("taken above");
-    let failure = match &st.plan.status {
-        PlanStatus::Failed(f) => Some((f.kind, f.message.clone())),
-        _ => None,
-    };
     let height = ctx.viewport_rect().height() - 16.0;
     egui::Window::new("BTO-RRT").default_pos([8.0, 8.0]).default_width(340.0).default_height(height).show(ctx, |ui| {
-        egui::ScrollArea::vertical().show(ui, |ui| {
-            let PanelState { scenario, ed, clouds, auto, progress, plan, stale, trees, sim, verdict, layers, time } =
-                &mut st;
-            let section = |ui: &mut egui::Ui, title: &str, open: bool, body: &mut dyn FnMut(&mut egui::Ui)| {
-                egui::CollapsingHeader::new(egui::RichText::new(title).heading())
-                    .default_open(open)
-                    .show(ui, |ui| body(ui));
-            };
-            let dirty = ed.is_dirty(scenario);
-            let plan_stale = stale.0;
-            section(ui, if dirty { "Files •" } else { "Files" }, true, &mut |ui| {
-                files_section(ui, ed, dirty, &mut actions.editor)
-            });
-            section(ui, "Cloud", true, &mut |ui| cloud_section(ui, clouds, progress, layers, auto));
-            // Edit the draft; only a valid scenario replaces the current one.
-            let failure = failure.as_ref().map(|(k, m)| (*k, m.as_str()));
-            section(ui, "Start and goal", true, &mut |ui| mission_section(ui, sc, clouds, ed, failure));
-            section(ui, "Plan", true, &mut |ui| {
-                plan_section(ui, plan, trees, sc, plan_stale, &mut actions);
-                check_section(ui, ed, &mut actions.editor);
-                if !sc.is_map2d() {
-                    export_section(ui, sc, ed, &mut actions.editor);
-                }
-            });
-            section(ui, "Vehicle and simulation", true, &mut |ui| {
-                vehicle_section(ui, sc, sim, plan_stale, time, &mut actions);
-                verdict_line(ui, verdict);
-            });
-            if sc.vehicle.kind == VehicleKind::Rover {
-                section(ui, "Drivable ground", false, &mut |ui| ground_section(ui, &clouds.planning));
-            }
-            if !sc.is_map2d() {
-                let open = sc.sensor.is_some() || !sc.obstacles.is_empty();
-                section(ui, "Sensor, obstacles and replanning", open, &mut |ui| sensing_section(ui, sc, ed, sim));
-            }
-            section(ui, "Planner", false, &mut |ui| search_section(ui, sc, clouds));
-            section(ui, "Scene", false, &mut |ui| scene_section(ui, sc, clouds));
-            if *sc != ***scenario {
-                match sc.validate() {
-                    Ok(()) => ***scenario = sc.clone(),
-                    Err(e) => {
-                        ui.colored_label(RED, e.to_string());
-                    }
-                }
-            }
-            section(ui, "Plots", true, &mut |ui| plots_section(ui, plan, sim));
-            section(ui, "Layers", false, &mut |ui| layers_section(ui, layers));
-        });
+        egui::ScrollArea::vertical().show(ui, |ui| sections(ui, &mut st, sc, &mut actions));
     });
     Ok(())
+}
+
+/// One collapsible section.
+fn section(ui: &mut egui::Ui, title: &str, open: bool, body: &mut dyn FnMut(&mut egui::Ui)) {
+    egui::CollapsingHeader::new(egui::RichText::new(title).heading()).default_open(open).show(ui, |ui| body(ui));
+}
+
+/// Every section in order, over the draft `sc`; a valid draft that differs
+/// replaces the scenario, an invalid one shows its error.
+fn sections(ui: &mut egui::Ui, st: &mut PanelState, sc: &mut Scenario, actions: &mut Actions) {
+    let PanelState { scenario, ed, clouds, auto, progress, plan, stale, trees, sim, verdict, layers, time } = st;
+    let dirty = ed.is_dirty(scenario);
+    let plan_stale = stale.0;
+    section(ui, if dirty { "Files •" } else { "Files" }, true, &mut |ui| {
+        files_section(ui, ed, dirty, &mut actions.editor)
+    });
+    section(ui, "Cloud", true, &mut |ui| cloud_section(ui, clouds, progress, layers, auto));
+    let failure = match &plan.status {
+        PlanStatus::Failed(f) => Some((f.kind, f.message.as_str())),
+        _ => None,
+    };
+    section(ui, "Start and goal", true, &mut |ui| mission_section(ui, sc, clouds, ed, failure));
+    section(ui, "Plan", true, &mut |ui| {
+        plan_section(ui, plan, trees, sc, plan_stale, actions);
+        check_section(ui, ed, &mut actions.editor);
+        if !sc.is_map2d() {
+            export_section(ui, sc, ed, &mut actions.editor);
+        }
+    });
+    section(ui, "Vehicle and simulation", true, &mut |ui| {
+        vehicle_section(ui, sc, sim, plan_stale, time, actions);
+        verdict_line(ui, verdict);
+    });
+    if sc.vehicle.kind == VehicleKind::Rover {
+        section(ui, "Drivable ground", false, &mut |ui| ground_section(ui, &clouds.planning));
+    }
+    if !sc.is_map2d() {
+        let open = sc.sensor.is_some() || !sc.obstacles.is_empty();
+        section(ui, "Sensor, obstacles and replanning", open, &mut |ui| sensing_section(ui, sc, ed, sim));
+    }
+    section(ui, "Planner", false, &mut |ui| search_section(ui, sc, clouds));
+    section(ui, "Scene", false, &mut |ui| scene_section(ui, sc, clouds));
+    if *sc != ***scenario {
+        match sc.validate() {
+            Ok(()) => ***scenario = sc.clone(),
+            Err(e) => {
+                ui.colored_label(RED, e.to_string());
+            }
+        }
+    }
+    section(ui, "Plots", true, &mut |ui| plots_section(ui, plan, sim));
+    section(ui, "Layers", false, &mut |ui| layers_section(ui, layers));
 }
