@@ -21,25 +21,30 @@ fn parse_size(s: &str) -> Result<(u32, u32), CliError> {
     Ok((w, h))
 }
 
-/// What `--replay` flies: the scenario, the campaign run and the label.
-fn replay_setup(
-    report: &std::path::Path,
-    run: Option<u64>,
-) -> Result<(Scenario, crate::app::sim::vehicle::CampaignRun, crate::app::view::replay::Replay), CliError> {
-    let text =
-        std::fs::read_to_string(report).map_err(|e| CliError::bad(format!("--replay {}: {e}", report.display())))?;
-    let r: crate::commands::headless::Report = serde_json::from_str(&text)
-        .map_err(|e| CliError::bad(format!("--replay {}: not a bto-sim report: {e}", report.display())))?;
-    let entry = r
+/// Which run of a report `--replay` flies: the first failed scenario (or
+/// the first), and in a campaign run `run` (or its first failed one, or its
+/// first). Checked against the report alone, before any file is opened.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplayChoice {
+    /// The scenario's entry in the report.
+    pub entry: usize,
+    /// The campaign run (0 for a plain scenario).
+    pub run: u64,
+    /// What the report recorded of it, and whether it passed.
+    pub recorded: String,
+    pub passed: bool,
+    /// A sweep's runs per value.
+    pub per_value: u64,
+}
+
+pub fn replay_choice(r: &crate::commands::headless::Report, run: Option<u64>) -> Result<ReplayChoice, CliError> {
+    let i = r
         .scenarios
         .iter()
-        .find(|e| !e.passed && e.outcome != crate::app::headless::Outcome::Error)
-        .or(r.scenarios.first())
-        .ok_or_else(|| CliError::bad(format!("--replay {}: the report holds no scenario", report.display())))?;
-    // The scenario as the report names it, or beside the report.
-    let named = std::path::PathBuf::from(&entry.scenario);
-    let path = if named.is_file() { named } else { report.parent().unwrap_or(std::path::Path::new(".")).join(&named) };
-    let scenario = Scenario::load(&path).map_err(|e| CliError::bad(format!("--replay: {e}")))?;
+        .position(|e| !e.passed && e.outcome != crate::app::headless::Outcome::Error)
+        .or((!r.scenarios.is_empty()).then_some(0))
+        .ok_or_else(|| CliError::bad("--replay: the report holds no scenario"))?;
+    let entry = &r.scenarios[i];
     let (k, recorded, passed) = match (&entry.campaign, run) {
         (Some(_), Some(k)) => {
             let row = entry.runs.iter().find(|r| r.run == k).ok_or_else(|| {
@@ -60,9 +65,30 @@ fn replay_setup(
         (None, None) => (0, entry.reason.clone(), entry.passed),
     };
     let per_value = entry.campaign.as_ref().map_or(1, |c| (c.runs / c.sweep.len().max(1)).max(1)) as u64;
-    let (s, campaign, _) = crate::app::headless::campaign_setup(&scenario, k, per_value).map_err(CliError::bad)?;
+    Ok(ReplayChoice { entry: i, run: k, recorded, passed, per_value })
+}
+
+/// What `--replay` flies: the scenario, the campaign run and the label.
+fn replay_setup(
+    report: &std::path::Path,
+    run: Option<u64>,
+) -> Result<(Scenario, crate::app::sim::vehicle::CampaignRun, crate::app::view::replay::Replay), CliError> {
+    let text =
+        std::fs::read_to_string(report).map_err(|e| CliError::bad(format!("--replay {}: {e}", report.display())))?;
+    let r: crate::commands::headless::Report = serde_json::from_str(&text)
+        .map_err(|e| CliError::bad(format!("--replay {}: not a bto-sim report: {e}", report.display())))?;
+    let c = replay_choice(&r, run).map_err(|e| CliError::bad(format!("{} ({})", e, report.display())))?;
+    let entry = &r.scenarios[c.entry];
+    // The scenario as the report names it, or beside the report.
+    let named = std::path::PathBuf::from(&entry.scenario);
+    let path = if named.is_file() { named } else { report.parent().unwrap_or(std::path::Path::new(".")).join(&named) };
+    let scenario = Scenario::load(&path).map_err(|e| CliError::bad(format!("--replay: {e}")))?;
+    let (s, campaign, _) =
+        crate::app::headless::campaign_setup(&scenario, c.run, c.per_value).map_err(CliError::bad)?;
+    let k = c.run;
     let label = if entry.campaign.is_some() { format!("{}, run {k}", entry.scenario) } else { entry.scenario.clone() };
-    let replay = crate::app::view::replay::Replay { label, recorded, recorded_passed: passed, cursor: None };
+    let replay =
+        crate::app::view::replay::Replay { label, recorded: c.recorded, recorded_passed: c.passed, cursor: None };
     Ok((s, campaign, replay))
 }
 
@@ -99,7 +125,7 @@ pub fn run(args: &GuiArgs) -> Result<ExitCode, CliError> {
         screenshot: args.screenshot.clone(),
         after_frames: args.after_frames,
         fps_frames: args.fps_frames,
-        timeout: Some(Duration::from_secs_f64(args.timeout)),
+        timeout: Some(Duration::try_from_secs_f64(args.timeout).unwrap_or(Duration::MAX)),
         after_sim_seconds: args.after_sim_seconds,
     });
     let camera = match &args.view {

@@ -251,7 +251,7 @@ pub fn write_junit(path: &Path, report: &Report) -> Result<(), CliError> {
         };
         let mut case = TestCase::new(s.scenario.clone(), status);
         case.set_classname(format!("bto-sim.{}", s.vehicle));
-        case.set_time(Duration::from_secs_f64(s.wall_time_s.max(0.0)));
+        case.set_time(Duration::try_from_secs_f64(s.wall_time_s.max(0.0)).unwrap_or_default());
         let mut out = format!(
             "expected: {}\nvehicle: {}\nseed: {}\nreached_goal: {}\nsim_time_s: {:.2}\n",
             s.expected, s.vehicle, s.seed, s.reached_goal, s.sim_time_s
@@ -316,7 +316,7 @@ pub fn run(args: &HeadlessArgs) -> Result<ExitCode, CliError> {
     let opts = RunOptions {
         asset_root: crate::commands::assets::asset_root(),
         csv_dir: args.csv.clone(),
-        wall_limit: Duration::from_secs_f64(args.wall_limit),
+        wall_limit: Duration::try_from_secs_f64(args.wall_limit).unwrap_or(Duration::MAX),
         mission_dir: args.mission.clone(),
         caches: Default::default(),
     };

@@ -317,7 +317,8 @@ pub enum VaryError {
 /// The wall-clock budget of the core planner (`None`: unlimited).
 pub fn time_budget(s: &Scenario) -> Option<std::time::Duration> {
     let t = s.params.time_limit;
-    (t.is_finite() && t > 0.0).then(|| std::time::Duration::from_secs_f64(t))
+    // A budget too long for a Duration is no budget.
+    (t.is_finite() && t > 0.0).then(|| std::time::Duration::try_from_secs_f64(t).ok()).flatten()
 }
 
 /// The pipeline parameters of the scenario for a kind of run. The core

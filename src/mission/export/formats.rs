@@ -42,10 +42,15 @@ pub fn write(m: &MissionFile, path: &Path) -> Result<(), ExportError> {
 pub fn read(path: &Path) -> Result<MissionFile, ExportError> {
     let err = |reason: ReadError| ExportError::Read { path: path.display().to_string(), reason };
     let text = std::fs::read_to_string(path).map_err(|e| err(ReadError::Io(e.to_string())))?;
-    match Format::of(path)? {
-        Format::Plan => from_plan(&text).map_err(err),
-        Format::Wpl => from_wpl(&text).map_err(err),
-        Format::GeoJson => Err(err(ReadError::GeoJson)),
+    parse(&text, Format::of(path)?).map_err(err)
+}
+
+/// A mission file's text in `format` (a GeoJSON export is for maps only).
+pub fn parse(text: &str, format: Format) -> Result<MissionFile, ReadError> {
+    match format {
+        Format::Plan => from_plan(text),
+        Format::Wpl => from_wpl(text),
+        Format::GeoJson => Err(ReadError::GeoJson),
     }
 }
 

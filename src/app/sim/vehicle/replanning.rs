@@ -283,7 +283,7 @@ fn spawn_replan(
 ) -> Task<Replanned> {
     let m = m.clone();
     let params = crate::mission::settings::replan_params(&m.params, &m.replan, k);
-    let budget = std::time::Duration::from_secs_f64(m.replan.max_ms / 1e3);
+    let budget = std::time::Duration::try_from_secs_f64(m.replan.max_ms / 1e3).unwrap_or(std::time::Duration::MAX);
     AsyncComputeTaskPool::get().spawn(async move {
         let t0 = Instant::now();
         let control = if capped { Control::default().with_time_budget(budget) } else { Control::default() };
