@@ -88,6 +88,11 @@ pub struct HeadlessArgs {
     /// (`<stem>.plan`, with the scenario's `[export]` settings).
     #[arg(long)]
     pub mission: Option<PathBuf>,
+    /// Record each scenario as MCAP into this folder (`<stem>.mcap`, for
+    /// Foxglove; a campaign: `<stem>-run<K>.mcap` for its failed runs and
+    /// its worst one).
+    #[arg(long)]
+    pub mcap: Option<PathBuf>,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -109,6 +114,9 @@ pub struct FlyArgs {
     /// Write the flight's telemetry CSV into this folder.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Record the flight as MCAP into this file (for Foxglove).
+    #[arg(long)]
+    pub mcap: Option<PathBuf>,
 }
 
 #[derive(Args, Debug, Clone)]

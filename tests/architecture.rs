@@ -214,10 +214,11 @@ impl Crate {
                 module = next;
             } else {
                 // An item of `module`: a folder module's re-export?
-                if self.folder.contains(&module) && depth < 8 {
-                    if let Some(m) = self.reexport(&module, s, depth + 1) {
-                        return Some(m);
-                    }
+                if self.folder.contains(&module)
+                    && depth < 8
+                    && let Some(m) = self.reexport(&module, s, depth + 1)
+                {
+                    return Some(m);
                 }
                 break;
             }

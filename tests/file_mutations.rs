@@ -179,7 +179,7 @@ fn mutated_mission_files_are_refused_or_read_never_a_panic() {
         let _ = export::route(&m, &geo, &cloud, &scene);
         true
     };
-    survive("plan", &[plan.clone()], 2000, 12, |t| read(t, Format::Plan));
+    survive("plan", std::slice::from_ref(&plan), 2000, 12, |t| read(t, Format::Plan));
     survive("waypoints", &[wpl], 2000, 13, |t| read(t, Format::Wpl));
 }
 

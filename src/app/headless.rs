@@ -40,9 +40,20 @@ pub struct RunOptions {
     pub wall_limit: Duration,
     /// Export each planned mission into this folder (`<stem>.plan`).
     pub mission_dir: Option<PathBuf>,
+    /// Record each run as MCAP (see [`McapTarget`]).
+    pub mcap: Option<McapTarget>,
     /// The decoded clouds and built scenes every app of this run shares
     /// (all its jobs: one clone each).
     pub caches: crate::app::sim::caches::CloudCaches,
+}
+
+/// Where recordings go.
+#[derive(Debug, Clone, PartialEq)]
+pub enum McapTarget {
+    /// One file per scenario, named as its telemetry CSV (`.mcap`).
+    Dir(PathBuf),
+    /// This file (one flight).
+    File(PathBuf),
 }
 
 /// Telemetry file names for a list of scenarios: `<stem>.csv`, or
@@ -335,6 +346,17 @@ fn drive(
     }
     if let Some(Ok(g)) = &w.resource::<PlanningScene>().ground {
         r.planning.ground = Some(crate::report::ground::GroundReport::of(g));
+    }
+    if let Some(target) = &opts.mcap {
+        let file = match target {
+            McapTarget::Dir(dir) => dir.join(Path::new(csv_name).with_extension("mcap")),
+            McapTarget::File(f) => f.clone(),
+        };
+        match crate::app::record::record_run(w, scenario, &verdict, &file) {
+            Ok(true) => r.mcap = Some(file.display().to_string()),
+            Ok(false) => {}
+            Err(e) => return r.error(e.to_string(), t0),
+        }
     }
     let sim = w.resource::<SimState>();
     if scenario.vehicle.kind == VehicleKind::None || sim.mission.is_none() {

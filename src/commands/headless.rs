@@ -177,6 +177,7 @@ pub fn run_all(
             .map(|j| {
                 let mut row = done[j].run_row(work[j].run.expect("a campaign run"), sc.params.seed);
                 row.telemetry_csv = done[j].telemetry_csv.clone();
+                row.mcap = done[j].mcap.clone();
                 row
             })
             .collect();
@@ -190,8 +191,8 @@ pub fn run_all(
     out
 }
 
-/// A campaign writes telemetry for its failed runs and its worst one
-/// (lowest clearance) only: the other runs' files are removed.
+/// A campaign keeps telemetry and recordings of its failed runs and its
+/// worst one (lowest clearance) only: the other runs' files are removed.
 fn keep_telemetry_of_worst_and_failed(entry: &ScenarioReport) {
     let worst = entry
         .runs
@@ -199,11 +200,8 @@ fn keep_telemetry_of_worst_and_failed(entry: &ScenarioReport) {
         .filter(|r| r.min_clearance_m.is_some())
         .min_by(|a, b| a.min_clearance_m.partial_cmp(&b.min_clearance_m).unwrap_or(std::cmp::Ordering::Equal))
         .map(|r| r.run);
-    for r in &entry.runs {
-        if let Some(f) = &r.telemetry_csv
-            && r.passed
-            && Some(r.run) != worst
-        {
+    for r in entry.runs.iter().filter(|r| r.passed && Some(r.run) != worst) {
+        for f in r.telemetry_csv.iter().chain(&r.mcap) {
             let _ = std::fs::remove_file(f);
         }
     }
@@ -306,7 +304,7 @@ pub fn run(args: &HeadlessArgs) -> Result<ExitCode, CliError> {
     for p in args.report.iter().chain(&args.junit) {
         check_writable(p)?;
     }
-    for dir in args.csv.iter().chain(&args.mission) {
+    for dir in args.csv.iter().chain(&args.mission).chain(&args.mcap) {
         std::fs::create_dir_all(dir)
             .map_err(|e| CliError::Output { path: dir.display().to_string(), reason: e.to_string() })?;
     }
@@ -316,6 +314,7 @@ pub fn run(args: &HeadlessArgs) -> Result<ExitCode, CliError> {
     let opts = RunOptions {
         asset_root: crate::commands::assets::asset_root(),
         csv_dir: args.csv.clone(),
+        mcap: args.mcap.clone().map(crate::app::headless::McapTarget::Dir),
         wall_limit: Duration::try_from_secs_f64(args.wall_limit).unwrap_or(Duration::MAX),
         mission_dir: args.mission.clone(),
         caches: Default::default(),
@@ -367,9 +366,16 @@ pub fn fly(args: &crate::cli::FlyArgs) -> Result<ExitCode, CliError> {
     if let Some(p) = &args.report {
         check_writable(p)?;
     }
+    if let Some(p) = &args.mcap {
+        if p.is_dir() {
+            return Err(CliError::Output { path: p.display().to_string(), reason: "it is a folder".into() });
+        }
+        check_writable(p)?;
+    }
     let opts = RunOptions {
         asset_root: crate::commands::assets::asset_root(),
         csv_dir: args.csv.clone(),
+        mcap: args.mcap.clone().map(crate::app::headless::McapTarget::File),
         wall_limit: Duration::from_secs(900),
         mission_dir: None,
         caches: Default::default(),

@@ -104,6 +104,7 @@ pub fn run(args: &SpeedArgs) -> Result<ExitCode, CliError> {
     let opts = RunOptions {
         asset_root: crate::commands::assets::asset_root(),
         csv_dir: None,
+        mcap: None,
         wall_limit: Duration::from_secs(900),
         mission_dir: None,
         caches: Default::default(),

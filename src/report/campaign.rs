@@ -29,6 +29,9 @@ pub struct RunRow {
     /// Kept for the failed runs and the worst one only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub telemetry_csv: Option<String>,
+    /// Its MCAP recording (kept as its telemetry is).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mcap: Option<String>,
     /// The `[vary]` parameters drawn for this run.
     #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub drawn: std::collections::BTreeMap<String, f64>,
@@ -187,6 +190,7 @@ mod tests {
                 sim_time_s: 40.0,
                 wall_time_s: 0.2,
                 telemetry_csv: None,
+                mcap: None,
                 drawn: Default::default(),
                 replans: None,
             })

@@ -3,6 +3,7 @@
 
 pub mod campaign;
 pub mod ground;
+pub mod recording;
 pub mod scenario;
 
 use serde::Serialize;

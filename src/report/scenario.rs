@@ -119,6 +119,9 @@ pub struct ScenarioReport {
     pub vehicle: String,
     pub planning: PlanningReport,
     pub telemetry_csv: Option<String>,
+    /// The run's MCAP recording (`headless --mcap DIR`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mcap: Option<String>,
     /// The exported mission (`headless --mission DIR`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mission_file: Option<String>,
@@ -195,6 +198,7 @@ impl ScenarioReport {
             vehicle: String::new(),
             planning: PlanningReport::default(),
             telemetry_csv: None,
+            mcap: None,
             mission_file: None,
             units: None,
             campaign: None,
@@ -243,6 +247,7 @@ impl ScenarioReport {
             sim_time_s: r.sim_time_s,
             wall_time_s: r.wall_time_s,
             telemetry_csv: None,
+            mcap: None,
             drawn: r.drawn.clone(),
             replans: r.rays_cast.map(|_| r.replans.len()),
         }
@@ -279,6 +284,7 @@ pub fn campaign_entry(
     e.campaign = Some(c);
     // The runs' telemetry is in their rows.
     e.telemetry_csv = None;
+    e.mcap = None;
     e.drawn.clear();
     e.runs = rows;
     e

@@ -36,11 +36,14 @@ pub type GroundResult = Option<Result<Arc<GroundGrid>, GroundError>>;
 /// the ground grid.
 pub type BuiltScene = (Arc<Scene>, Arc<PointCloud>, GroundResult);
 
+/// Entries kept in order of use, the last used last.
+type Kept<K, V> = Arc<Mutex<Vec<(K, V)>>>;
+
 /// The shared caches (cheap to clone: one allocation behind).
 #[derive(Resource, Clone, Default)]
 pub struct CloudCaches {
-    decoded: Arc<Mutex<Vec<(DecodedKey, Arc<PointCloud>)>>>,
-    built: Arc<Mutex<Vec<(SceneCacheKey, BuiltScene)>>>,
+    decoded: Kept<DecodedKey, Arc<PointCloud>>,
+    built: Kept<SceneCacheKey, BuiltScene>,
 }
 
 impl std::fmt::Debug for CloudCaches {

@@ -190,8 +190,8 @@ fn resolve_short_legs(
         }
         k += 1;
     }
-    for k in 1..keep.len() {
-        acceptance[k] = acceptance[k].min(leg(keep, k)).max(MIN_ACCEPTANCE);
+    for (k, r) in acceptance.iter_mut().enumerate().skip(1) {
+        *r = r.min(leg(keep, k)).max(MIN_ACCEPTANCE);
     }
     let mut k = 1;
     while k < keep.len() && keep.len() > 2 {

@@ -19,6 +19,7 @@ use crate::mission::settings::{SceneKey, scene_key};
 /// (typing or dragging a value rebuilds once, not on every tick).
 pub const SCENE_SETTLE: std::time::Duration = std::time::Duration::from_millis(300);
 
+#[allow(clippy::too_many_arguments)]
 pub(super) fn request_scene(
     scenario: Res<ActiveScenario>,
     loaded: Res<LoadedCloud>,

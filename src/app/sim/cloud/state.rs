@@ -89,8 +89,6 @@ pub struct CloudJobs {
 
 /// Builds the scene from the (filtered) cloud.
 pub(super) type SceneTask = Task<Result<(Arc<Scene>, Arc<PointCloud>, GroundResult), SceneBuildError>>;
-/// A rover's ground grid built with its scene (`None`: not a rover).
-
 /// Why a collision scene could not be built.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneBuildError {

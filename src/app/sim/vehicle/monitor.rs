@@ -123,6 +123,43 @@ pub fn telemetry_header(units: &bto_core::cloud::Units) -> Vec<String> {
     cols
 }
 
+/// One telemetry row, as [`telemetry_header`] names its columns
+/// (positions in the file's coordinates).
+pub fn telemetry_row(frame: &bto_core::cloud::Frame, s: &TelemetrySample) -> [f64; 26] {
+    let to_file = |p: &Point| Point::from(frame.to_file([p.x, p.y, p.z]));
+    let p = to_file(&s.position);
+    let r = to_file(&s.reference);
+    let v = s.velocity;
+    [
+        s.t,
+        p.x,
+        p.y,
+        p.z,
+        v.x,
+        v.y,
+        v.z,
+        r.x,
+        r.y,
+        r.z,
+        s.clearance,
+        s.tracking_error,
+        s.rotors[0],
+        s.rotors[1],
+        s.rotors[2],
+        s.rotors[3],
+        s.steer,
+        s.engine,
+        s.speed,
+        s.air.x,
+        s.air.y,
+        s.air.z,
+        s.rays as f64,
+        s.returns as f64,
+        s.sensed_voxels as f64,
+        s.unknown_distance,
+    ]
+}
+
 /// After each physics step, in order: telemetry, collisions, the end of
 /// the run (one system: three would cost a quadrotor step a twentieth of
 /// its time in scheduling alone).
@@ -198,9 +235,11 @@ fn record_telemetry(sim: &mut SimState, w: &mut MonitorState, m: &Mission, vehic
     let unknown_distance = near.unknown;
     let clearance = near.nearest.map_or(clearance, |(_, d)| clearance.min(d));
     w.nearest_obstacle = near.nearest.filter(|(_, d)| *d <= clearance + 1e-9).map(|(i, _)| i);
+    let q = crate::app::frame::from_bevy_quat(t.rotation);
     let sample = TelemetrySample {
         t: time,
         position,
+        attitude: [q.i, q.j, q.k, q.w],
         velocity,
         reference,
         tracking_error,
@@ -311,41 +350,10 @@ fn check_end(sim: &mut SimState, w: &mut MonitorState, m: &Mission, rover_progre
 pub fn write_telemetry_csv(path: &std::path::Path, sim: &SimState) -> Result<(), csv::Error> {
     let frame = sim.mission.as_ref().map_or(bto_core::cloud::Frame::from([0.0; 3]), |m| m.cloud.frame());
     let units = sim.mission.as_ref().map_or(bto_core::cloud::Units::METRES, |m| m.cloud.units);
-    let to_file = |p: &Point| Point::from(frame.to_file([p.x, p.y, p.z]));
     let mut w = csv::Writer::from_path(path)?;
     w.write_record(telemetry_header(&units))?;
     for s in &sim.telemetry {
-        let p = to_file(&s.position);
-        let r = to_file(&s.reference);
-        let v = s.velocity;
-        let row = [
-            s.t,
-            p.x,
-            p.y,
-            p.z,
-            v.x,
-            v.y,
-            v.z,
-            r.x,
-            r.y,
-            r.z,
-            s.clearance,
-            s.tracking_error,
-            s.rotors[0],
-            s.rotors[1],
-            s.rotors[2],
-            s.rotors[3],
-            s.steer,
-            s.engine,
-            s.speed,
-            s.air.x,
-            s.air.y,
-            s.air.z,
-            s.rays as f64,
-            s.returns as f64,
-            s.sensed_voxels as f64,
-            s.unknown_distance,
-        ];
+        let row = telemetry_row(&frame, s);
         w.write_record(row.iter().map(|x| format!("{x:.4}")))?;
     }
     w.flush()?;

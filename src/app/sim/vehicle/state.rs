@@ -244,6 +244,8 @@ impl Obstacle {
 pub struct TelemetrySample {
     pub t: f64,
     pub position: Point,
+    /// The body's attitude, local frame (x east, y north, z up): `[x, y, z, w]`.
+    pub attitude: [f64; 4],
     pub velocity: Point,
     pub reference: Point,
     pub tracking_error: f64,
