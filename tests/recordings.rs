@@ -45,31 +45,28 @@ fn headless_records_each_run_with_the_same_bytes_at_any_jobs() {
     assert!(recorded[0] == recorded[1], "the same run gave different bytes with --jobs 2");
 }
 
+/// `bto-sim fly` of the shipped street-level mission, recorded to `mcap`.
+fn fly(mcap: &Path) -> std::process::Output {
+    bin()
+        .arg("fly")
+        .arg(root().join("assets/missions/delft_street_level.plan"))
+        .arg("--cloud")
+        .arg(root().join("assets/clouds/delft_ahn3_1.laz"))
+        .args(["--crs", "EPSG:7415", "--mcap"])
+        .arg(mcap)
+        .output()
+        .unwrap()
+}
+
 #[test]
 fn fly_records_the_mission_flight_to_the_file_named() {
     let dir = tmp_dir("mcap-fly");
     let file = dir.join("flight.mcap");
-    let out = bin()
-        .arg("fly")
-        .arg(root().join("assets/missions/delft_street_level.plan"))
-        .arg("--cloud")
-        .arg(root().join("assets/clouds/delft_ahn3_1.laz"))
-        .args(["--crs", "EPSG:7415", "--mcap"])
-        .arg(&file)
-        .output()
-        .unwrap();
+    let out = fly(&file);
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let bytes = std::fs::read(&file).unwrap();
     assert!(bytes.starts_with(MAGIC) && bytes.len() > 1_000_000, "{} bytes", bytes.len());
     // A folder in its place is refused before anything flies.
-    let out = bin()
-        .arg("fly")
-        .arg(root().join("assets/missions/delft_street_level.plan"))
-        .arg("--cloud")
-        .arg(root().join("assets/clouds/delft_ahn3_1.laz"))
-        .args(["--crs", "EPSG:7415", "--mcap"])
-        .arg(&dir)
-        .output()
-        .unwrap();
+    let out = fly(&dir);
     assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
 }
