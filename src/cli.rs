@@ -473,6 +473,10 @@ pub struct PlanArgs {
     /// Which stage --export writes: raw, downsampled, upsampled, smoothed (default: the last).
     #[arg(long)]
     pub export_stage: Option<String>,
+    /// Record the cloud, the search trees and the path stages as MCAP here
+    /// (for Foxglove).
+    #[arg(long)]
+    pub mcap: Option<PathBuf>,
     /// Plan for a vehicle (clouds only): `quadrotor` adds its rotor-tip
     /// radius and tracking margin to the safe distance; `rover` plans on the
     /// drivable ground (start and goal on the terrain).

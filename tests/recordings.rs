@@ -70,3 +70,36 @@ fn fly_records_the_mission_flight_to_the_file_named() {
     let out = fly(&dir);
     assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+#[test]
+fn plan_records_the_cloud_the_trees_and_the_stages_and_a_map_is_refused() {
+    let dir = tmp_dir("mcap-plan");
+    let plan = |file: &Path| {
+        bin()
+            .args(["plan", "--map"])
+            .arg(root().join("assets/clouds/delft_ahn3_1.laz"))
+            .args(["--start", "84960,447522,15", "--goal", "84872,447451,15", "--quiet", "--mcap"])
+            .arg(file)
+            .output()
+            .unwrap()
+    };
+    let (a, b) = (dir.join("a.mcap"), dir.join("b.mcap"));
+    for f in [&a, &b] {
+        let out = plan(f);
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    let bytes = std::fs::read(&a).unwrap();
+    assert!(bytes.starts_with(MAGIC) && bytes.ends_with(MAGIC));
+    assert!(bytes == std::fs::read(&b).unwrap(), "the same plan gave different bytes");
+    for topic in ["/cloud", "/plan", "/events"] {
+        assert!(bytes.windows(topic.len()).any(|w| w == topic.as_bytes()), "no {topic}");
+    }
+    let out = bin()
+        .args(["plan", "--map"])
+        .arg(root().join("assets/maps2d/map1.bmp"))
+        .args(["--start", "10,10", "--goal", "100,100", "--mcap"])
+        .arg(dir.join("map.mcap"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}

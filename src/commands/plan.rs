@@ -237,6 +237,7 @@ fn reject_cloud_options(args: &PlanArgs) -> Result<(), CliError> {
     flag(args.vehicle != bto_core::vehicle::VehicleKind::None, "--vehicle");
     flag(args.trajectory_csv.is_some(), "--trajectory-csv");
     flag(args.mission.mission.is_some(), "--mission");
+    flag(args.mcap.is_some(), "--mcap");
     flag(args.cloud_opts.crs.is_some(), "--crs");
     if used.is_empty() {
         Ok(())

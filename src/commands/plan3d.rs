@@ -38,6 +38,9 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
             crate::mission::export::georef(scenario.crs.as_deref(), &loaded.cloud).map_err(CliError::bad)?;
             plan::check_writable("--mission", m)?;
         }
+        if let Some(m) = &args.mcap {
+            plan::check_writable("--mcap", m)?;
+        }
         let (mut report, result, scene, ground) = plan_once(args, &scenario, &loaded.cloud)?;
         if let (Some(r), Some(s)) = (region, loaded.copc) {
             report.notes.extend(loaded.copc_note(r));
@@ -173,6 +176,9 @@ fn finish_outputs(
     if let Some(path) = &args.trajectory_csv {
         write_trajectory(path, args.vehicle, result, c)?;
     }
+    if let Some(path) = &args.mcap {
+        record_plan(path, scenario, c, result, &report)?;
+    }
     if let Some(path) = &args.export {
         export(path, args.export_stage.as_deref(), result, c)?;
     }
@@ -190,6 +196,47 @@ fn finish_outputs(
         drawn.map_err(|e| CliError::Output { path: png.display().to_string(), reason: e.to_string() })?;
     }
     plan::finish(&report, args.output.json.as_deref())
+}
+
+/// The plan as an MCAP recording: the cloud, both trees, every stage, and
+/// one `/events` line saying how the search ended.
+fn record_plan(
+    path: &Path,
+    scenario: &Scenario,
+    c: &PointCloud,
+    result: &bto_core::PipelineResult,
+    report: &PlanReport,
+) -> Result<(), CliError> {
+    use crate::report::recording::{Event, Level, Recording, write_mcap};
+    let georef = crate::mission::export::georef(scenario.crs.as_deref(), c).ok();
+    let text = match result.best() {
+        Some(s) if report.success => {
+            format!(
+                "plan: {} found, {} {:.1} m after {} iterations",
+                report.planner,
+                s.name.as_str(),
+                s.length,
+                report.iterations
+            )
+        }
+        _ => {
+            format!("plan: {} found no path ({:?} after {} iterations)", report.planner, report.stop, report.iterations)
+        }
+    };
+    let level = if report.success { Level::Info } else { Level::Warning };
+    let events = [Event { t: 0.0, level, text }];
+    let rec = Recording {
+        scenario: scenario.cloud.display().to_string(),
+        cloud: c,
+        georef: georef.as_ref(),
+        plan: Some(result),
+        samples: &[],
+        columns: &[],
+        replans: &[],
+        events: &events,
+        seed: scenario.params.seed,
+    };
+    write_mcap(&rec, path).map_err(|e| CliError::Output { path: path.display().to_string(), reason: e.to_string() })
 }
 
 /// The smoothed path timed under the vehicle's default limits, as CSV.
