@@ -84,7 +84,8 @@ fn every_shipped_scenario_meets_its_verdict_and_jobs_do_not_change_results() {
             Some(runs) => {
                 let kept: Vec<&str> = runs.iter().filter_map(|r| r["telemetry_csv"].as_str()).collect();
                 let on_disk: Vec<&&str> = kept.iter().filter(|f| std::path::Path::new(f).is_file()).collect();
-                assert_eq!(on_disk.len(), 1, "the worst run's only: {kept:?}");
+                // Only the worst run's, and the rows name no removed file.
+                assert_eq!((kept.len(), on_disk.len()), (1, 1), "the worst run's only: {kept:?}");
                 on_disk[0].to_string()
             }
             None => s["telemetry_csv"].as_str().unwrap().to_string(),

@@ -182,8 +182,8 @@ pub fn run_all(
             })
             .collect();
         let sweep = sc.campaign.as_ref().and_then(|c| c.sweep.as_ref()).map(|s| s.param.as_str());
-        let entry = campaign_entry(rows, done[k].clone(), sc.expect.min_success_rate, sweep);
-        keep_telemetry_of_worst_and_failed(&entry);
+        let mut entry = campaign_entry(rows, done[k].clone(), sc.expect.min_success_rate, sweep);
+        keep_telemetry_of_worst_and_failed(&mut entry);
         bar.suspend(|| eprintln!("{}", summary_line(&entry)));
         out.push(entry);
         k = end;
@@ -192,16 +192,17 @@ pub fn run_all(
 }
 
 /// A campaign keeps telemetry and recordings of its failed runs and its
-/// worst one (lowest clearance) only: the other runs' files are removed.
-fn keep_telemetry_of_worst_and_failed(entry: &ScenarioReport) {
+/// worst one (lowest clearance) only: the other runs' files are removed,
+/// and their rows name none.
+fn keep_telemetry_of_worst_and_failed(entry: &mut ScenarioReport) {
     let worst = entry
         .runs
         .iter()
         .filter(|r| r.min_clearance_m.is_some())
         .min_by(|a, b| a.min_clearance_m.partial_cmp(&b.min_clearance_m).unwrap_or(std::cmp::Ordering::Equal))
         .map(|r| r.run);
-    for r in entry.runs.iter().filter(|r| r.passed && Some(r.run) != worst) {
-        for f in r.telemetry_csv.iter().chain(&r.mcap) {
+    for r in entry.runs.iter_mut().filter(|r| r.passed && Some(r.run) != worst) {
+        for f in r.telemetry_csv.take().into_iter().chain(r.mcap.take()) {
             let _ = std::fs::remove_file(f);
         }
     }
