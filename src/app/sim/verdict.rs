@@ -142,11 +142,18 @@ fn judge_run(
     plan: Res<PlanState>,
     sim: Res<SimState>,
     mut verdict: ResMut<Verdict>,
+    mut seen: Local<Option<(SimStatus, usize)>>,
 ) {
-    // Nothing it depends on changed: the verdict stands (no work per idle frame).
-    if !(scenario.is_changed() || cloud.is_changed() || plan.is_changed() || sim.is_changed()) {
+    // The simulation's part of the verdict changes with its status or its
+    // run (a new mission), or with anything once it is not running: not
+    // with each physics step's telemetry.
+    let run = (sim.status.clone(), sim.mission.as_ref().map_or(0, |m| std::sync::Arc::as_ptr(m) as usize));
+    let sim_moved = seen.as_ref() != Some(&run) || (sim.is_changed() && sim.status != SimStatus::Running);
+    // Nothing it depends on changed: the verdict stands (no work per frame).
+    if !(scenario.is_changed() || cloud.is_changed() || plan.is_changed() || sim_moved) {
         return;
     }
+    *seen = Some(run);
     let v = decide(&scenario, &cloud, &plan, &sim);
     // Written only when it changes: readers react through change detection.
     if verdict.0 != v {
