@@ -56,6 +56,8 @@ def main():
             s = schemas[topics[topic].schema_id]
             if s.name != name or s.encoding != "protobuf" or topics[topic].message_encoding != "protobuf":
                 fail(f"{topic}: schema {s.name} ({s.encoding}, {topics[topic].message_encoding}), expected {name}")
+        if "/obstacles" in topics and schemas[topics["/obstacles"].schema_id].name != "foxglove.SceneUpdate":
+            fail("/obstacles is not a foxglove.SceneUpdate")
         tel = topics.get("/telemetry") or fail("no /telemetry channel")
         if tel.message_encoding != "json" or schemas[tel.schema_id].encoding != "jsonschema":
             fail("/telemetry is not JSON with a JSON schema")

@@ -41,6 +41,7 @@ pub fn record_run(
         c.pieces().iter().skip(1).map(|p| Replanned { t: p.t0, path: p.trajectory.points().to_vec() }).collect()
     });
     let events = events_of(sim, verdict);
+    let obstacles = sim.mission.as_ref().map_or(Vec::new(), |m| m.obstacles.to_vec());
     let georef = crate::mission::export::georef(scenario.crs.as_deref(), cloud).ok();
     let rec = Recording {
         scenario: scenario.cloud.display().to_string(),
@@ -50,6 +51,7 @@ pub fn record_run(
         samples: &samples,
         columns: &columns,
         replans: &replans,
+        obstacles: &obstacles,
         events: &events,
         seed: scenario.params.seed,
     };

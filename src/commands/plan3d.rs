@@ -233,6 +233,7 @@ fn record_plan(
         samples: &[],
         columns: &[],
         replans: &[],
+        obstacles: &[],
         events: &events,
         seed: scenario.params.seed,
     };

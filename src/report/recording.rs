@@ -1,6 +1,7 @@
 //! A run as an MCAP recording for Foxglove (the `foxglove` profile:
 //! protobuf messages with Foxglove's schemas): the cloud, the plan's stages
-//! and trees, the vehicle's and the reference's poses, `/tf`, the telemetry
+//! and trees, the scenario's obstacles where they are, the vehicle's and the
+//! reference's poses, `/tf`, the telemetry
 //! CSV's columns as JSON, WGS84 fixes where the cloud has a coordinate
 //! system, and the run's events. Plain data in, a file out: the runner
 //! turns the app's state into a [`Recording`] at its edge.
@@ -17,15 +18,16 @@ use std::path::Path;
 use std::sync::Arc;
 
 use foxglove::messages::{
-    Color, FrameTransform, FrameTransforms, LinePrimitive, LocationFix, Log, PackedElementField, Point3, PointCloud,
-    Pose, PoseInFrame, Quaternion, SceneEntity, SceneUpdate, Timestamp, Vector3, line_primitive, location_fix, log,
-    packed_element_field,
+    Color, CubePrimitive, CylinderPrimitive, FrameTransform, FrameTransforms, LinePrimitive, LocationFix, Log,
+    PackedElementField, Point3, PointCloud, Pose, PoseInFrame, Quaternion, SceneEntity, SceneUpdate, SpherePrimitive,
+    Timestamp, Vector3, line_primitive, location_fix, log, packed_element_field,
 };
 use foxglove::{Channel, ChannelBuilder, Context, McapWriter, Schema};
 use rand::SeedableRng;
 
 use bto_core::geo::Georef;
 use bto_core::plan::Tree;
+use bto_core::world::{Motion, MovingShape, Shape};
 use bto_core::{PipelineResult, Point};
 
 /// At most this many cloud points go into `/cloud`; a larger scene gives a
@@ -84,6 +86,9 @@ pub struct Recording<'a> {
     /// The telemetry CSV's column names.
     pub columns: &'a [String],
     pub replans: &'a [Replanned],
+    /// The scenario's obstacles (boxes, cylinders, spheres), where they are
+    /// at each time.
+    pub obstacles: &'a [MovingShape],
     pub events: &'a [Event],
     /// Seeds the cloud's subset.
     pub seed: u64,
@@ -217,6 +222,48 @@ fn cloud_message(r: &Recording<'_>) -> (PointCloud, Option<String>) {
     (msg, note)
 }
 
+/// The scenario's obstacles where they are at `t`: grey where the map
+/// knows them, orange where only the physics and the sensor do.
+fn obstacles_message(obstacles: &[MovingShape], t: f64) -> SceneUpdate {
+    let entities = obstacles
+        .iter()
+        .enumerate()
+        .map(|(i, o)| {
+            let c = if o.known { [0.6, 0.6, 0.62, 0.9] } else { [1.0, 0.55, 0.1, 0.6] };
+            let color = Some(Color { r: c[0], g: c[1], b: c[2], a: c[3] });
+            let pose = |centre: &Point, yaw: f64| {
+                let (s, w) = (yaw / 2.0).sin_cos();
+                Some(Pose { position: Some(v3(centre)), orientation: Some(quat(&[0.0, 0.0, s, w])) })
+            };
+            let mut e = SceneEntity {
+                timestamp: Some(stamp(t)),
+                frame_id: MAP.into(),
+                id: if o.name.is_empty() { format!("obstacle_{}", i + 1) } else { o.name.clone() },
+                ..Default::default()
+            };
+            match o.at(t) {
+                Shape::Box { center, half, yaw } => {
+                    e.cubes.push(CubePrimitive { pose: pose(&center, yaw), size: Some(v3(&(half * 2.0))), color })
+                }
+                Shape::Cylinder { center, radius, half_height } => e.cylinders.push(CylinderPrimitive {
+                    pose: pose(&center, 0.0),
+                    size: Some(Vector3 { x: 2.0 * radius, y: 2.0 * radius, z: 2.0 * half_height }),
+                    bottom_scale: 1.0,
+                    top_scale: 1.0,
+                    color,
+                }),
+                Shape::Sphere { center, radius } => e.spheres.push(SpherePrimitive {
+                    pose: pose(&center, 0.0),
+                    size: Some(Vector3 { x: 2.0 * radius, y: 2.0 * radius, z: 2.0 * radius }),
+                    color,
+                }),
+            }
+            e
+        })
+        .collect();
+    SceneUpdate { deletions: Vec::new(), entities }
+}
+
 /// The plan at the start: its stages and both search trees.
 fn plan_message(plan: &PipelineResult) -> SceneUpdate {
     let colour = |name: &str| match name {
@@ -295,6 +342,7 @@ pub fn write_mcap(r: &Recording<'_>, path: &Path) -> Result<(), RecordingError> 
         .build_raw()
         .map_err(|e| fail(&e))?;
     let gnss: Channel<LocationFix> = ChannelBuilder::new("/gnss").context(&ctx).build();
+    let obstacles: Channel<SceneUpdate> = ChannelBuilder::new("/obstacles").context(&ctx).build();
     let events: Channel<Log> = ChannelBuilder::new("/events").context(&ctx).build();
 
     let (points, note) = cloud_message(r);
@@ -306,6 +354,10 @@ pub fn write_mcap(r: &Recording<'_>, path: &Path) -> Result<(), RecordingError> 
     if let Some(p) = r.plan {
         plan.log_with_time(&plan_message(p), 0u64);
     }
+    if !r.obstacles.is_empty() {
+        obstacles.log_with_time(&obstacles_message(r.obstacles, 0.0), 0u64);
+    }
+    let moving = r.obstacles.iter().any(|o| !matches!(o.motion, Motion::Still));
     let mut replans = r.replans.iter().enumerate().peekable();
     all_events.sort_by(|a, b| a.t.total_cmp(&b.t));
     let mut pending_events = all_events.iter().peekable();
@@ -355,6 +407,10 @@ pub fn write_mcap(r: &Recording<'_>, path: &Path) -> Result<(), RecordingError> 
         );
         let json = telemetry_json(r.columns, &s.row);
         telemetry.log_with_meta(&json, foxglove::PartialMetadata { log_time: Some(at) });
+        // Moving obstacles where they are, at a tenth of the physics rate.
+        if moving && k % 24 == 0 && k > 0 {
+            obstacles.log_with_time(&obstacles_message(r.obstacles, s.t), at);
+        }
         // WGS84 fixes at a tenth of the physics rate.
         if let Some(g) = r.georef.filter(|_| k % 24 == 0) {
             let f = r.cloud.to_file(&s.position);
