@@ -102,9 +102,8 @@ fn fill_plan(s: &mut Scenario, opts: &PlanOptions) -> Result<(), CliError> {
     p.spline_spacing = opts.spline_spacing;
     p.upsample_uniform = opts.upsample_uniform;
     p.trim_key_points = opts.trim_key_points;
-    // Any anytime flag implies --anytime.
-    p.anytime =
-        opts.anytime || opts.anytime_restarts.is_some() || opts.anytime_iters.is_some() || opts.anytime_best.is_some();
+    // Any tuning flag implies --anytime (ScenarioParams::anytime_asked).
+    p.anytime = opts.anytime;
     p.anytime_restarts = opts.anytime_restarts;
     p.anytime_iters = opts.anytime_iters;
     p.anytime_best = opts.anytime_best;

@@ -321,6 +321,14 @@ pub struct ScenarioParams {
     pub outliers: Option<[f64; 2]>,
 }
 
+impl ScenarioParams {
+    /// BTO-RRT's anytime mode is asked for: `anytime`, or any of its
+    /// tuning keys (as each `--anytime-*` flag implies `--anytime`).
+    pub fn anytime_asked(&self) -> bool {
+        self.anytime || self.anytime_restarts.is_some() || self.anytime_iters.is_some() || self.anytime_best.is_some()
+    }
+}
+
 impl Default for ScenarioParams {
     fn default() -> Self {
         Self {

@@ -165,8 +165,7 @@ pub enum ScenarioError {
 
 /// The anytime mode (or any of its settings) only with BTO-RRT.
 pub fn check_anytime(planner: PlannerChoice, p: &ScenarioParams) -> Result<(), SettingError> {
-    let asked = p.anytime || p.anytime_restarts.is_some() || p.anytime_iters.is_some() || p.anytime_best.is_some();
-    if asked && planner != PlannerChoice::Bto {
+    if p.anytime_asked() && planner != PlannerChoice::Bto {
         return Err(SettingError::AnytimeNotBto(planner.into()));
     }
     Ok(())

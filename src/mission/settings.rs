@@ -36,12 +36,12 @@ pub fn default_max_iters(planner: PlannerKind, otherwise: usize) -> usize {
     if planner == PlannerKind::RrtStar { RRT_STAR_MAX_ITERS } else { otherwise }
 }
 
-/// BTO-RRT's anytime settings the scenario asks for (`None`: the paper's
-/// first-join mode). Another planner never gets them: `validate` refuses a
+/// BTO-RRT's anytime settings the scenario asks for (`anytime`, or any of
+/// its tuning keys; `None`: the paper's first-join mode). Another planner never gets them: `validate` refuses a
 /// scenario that asks for both.
 pub fn anytime(p: &ScenarioParams, planner: PlannerKind) -> Option<AnytimeParams> {
     let d = AnytimeParams::default();
-    (planner == PlannerKind::Bto && p.anytime).then(|| AnytimeParams {
+    (planner == PlannerKind::Bto && p.anytime_asked()).then(|| AnytimeParams {
         restarts: p.anytime_restarts.unwrap_or(d.restarts),
         extra_iters: p.anytime_iters.unwrap_or(d.extra_iters),
         upsample_best: p.anytime_best.unwrap_or(d.upsample_best),

@@ -175,27 +175,20 @@ fn cloud_message(r: &Recording<'_>) -> (PointCloud, Option<String>) {
     };
     let intensity = c.attributes.intensity.as_ref().filter(|v| v.len() == n);
     let class = c.attributes.classification.as_ref().filter(|v| v.len() == n);
-    let mut fields = vec![
-        PackedElementField { name: "x".into(), offset: 0, r#type: NumericType::Float32 as i32 },
-        PackedElementField { name: "y".into(), offset: 4, r#type: NumericType::Float32 as i32 },
-        PackedElementField { name: "z".into(), offset: 8, r#type: NumericType::Float32 as i32 },
-    ];
-    let mut stride = 12;
+    // Each field packed after the last: its name, type and size.
+    let mut layout =
+        vec![("x", NumericType::Float32, 4), ("y", NumericType::Float32, 4), ("z", NumericType::Float32, 4)];
     if intensity.is_some() {
-        fields.push(PackedElementField {
-            name: "intensity".into(),
-            offset: stride,
-            r#type: NumericType::Uint16 as i32,
-        });
-        stride += 2;
+        layout.push(("intensity", NumericType::Uint16, 2));
     }
     if class.is_some() {
-        fields.push(PackedElementField {
-            name: "classification".into(),
-            offset: stride,
-            r#type: NumericType::Uint8 as i32,
-        });
-        stride += 1;
+        layout.push(("classification", NumericType::Uint8, 1));
+    }
+    let mut fields = Vec::new();
+    let mut stride = 0;
+    for (name, kind, size) in layout {
+        fields.push(PackedElementField { name: name.into(), offset: stride, r#type: kind as i32 });
+        stride += size;
     }
     let mut data = Vec::with_capacity(picked.len() * stride as usize);
     for &i in &picked {

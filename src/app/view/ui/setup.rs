@@ -264,8 +264,16 @@ pub(super) fn search_section(ui: &mut egui::Ui, sc: &mut Scenario, clouds: &Clou
         ui.add(egui::DragValue::new(&mut p.random_prob).speed(0.01).range(0.0..=1.0));
     });
     ui.horizontal(|ui| {
-        ui.add_enabled(sc.planner == PlannerChoice::Bto, egui::Checkbox::new(&mut p.anytime, "anytime search"))
+        // On when asked for by `anytime` or a tuning key; off clears them all.
+        let mut asked = p.anytime_asked();
+        let r = ui.add_enabled(sc.planner == PlannerChoice::Bto, egui::Checkbox::new(&mut asked, "anytime search"))
             .on_hover_text("4 BTO-RRT searches, each continued 100 iterations after its first join; the shortest after down- and up-sampling wins (plan --anytime)");
+        if r.changed() {
+            p.anytime = asked;
+            if !asked {
+                (p.anytime_restarts, p.anytime_iters, p.anytime_best) = (None, None, None);
+            }
+        }
         ui.checkbox(&mut p.upsample_uniform, "uniform up-sample pairs")
             .on_hover_text("the paper's uniform pairs only (default: uniform and local pairs)");
     });
