@@ -3,7 +3,7 @@
 reader (pip: mcap, mcap-protobuf-support), every protobuf message decoded
 with the schema the file carries.
 
-    check_mcap.py FLIGHT.mcap [--again SAME_RUN.mcap] [--csv FLIGHT.csv] [--gnss]
+    check_mcap.py FLIGHT.mcap [--again SAME_RUN.mcap] [--csv FLIGHT.csv] [--gnss] [--lidar]
 
 Fails (exit 1) unless the file has the Foxglove profile's topics with
 Foxglove's schemas, `/tf` at 50 Hz of simulated time or more, log times
@@ -40,6 +40,7 @@ def main():
     ap.add_argument("--again")
     ap.add_argument("--csv")
     ap.add_argument("--gnss", action="store_true", help="the cloud has a CRS: /gnss must be there")
+    ap.add_argument("--lidar", action="store_true", help="the vehicle has a LiDAR: /lidar and /sensed must be there")
     a = ap.parse_args()
 
     if a.again and open(a.mcap, "rb").read() != open(a.again, "rb").read():
@@ -61,6 +62,10 @@ def main():
         tel = topics.get("/telemetry") or fail("no /telemetry channel")
         if tel.message_encoding != "json" or schemas[tel.schema_id].encoding != "jsonschema":
             fail("/telemetry is not JSON with a JSON schema")
+        if a.lidar:
+            for topic, name in (("/lidar", "foxglove.PointCloud"), ("/sensed", "foxglove.SceneUpdate")):
+                if topic not in topics or schemas[topics[topic].schema_id].name != name:
+                    fail(f"the vehicle has a LiDAR but there is no {topic} ({name})")
         if a.gnss and "/gnss" not in topics:
             fail("the cloud has a coordinate system but there is no /gnss")
         meta = {m.name: m.metadata for m in reader.iter_metadata()}
@@ -96,6 +101,9 @@ def main():
                 q = tr.rotation
                 if abs(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w - 1) > 1e-6:
                     fail(f"/tf: attitude {q} is not a unit quaternion")
+            elif t == "/lidar":
+                if decoded.frame_id != "map" or decoded.point_stride != 12 or len(decoded.data) % 12:
+                    fail(f"/lidar: frame {decoded.frame_id}, stride {decoded.point_stride}, {len(decoded.data)} bytes")
             elif t == "/plan" and message.log_time == 0:
                 ids = {e.id for e in decoded.entities}
                 if not {"smoothed", "start_tree"} <= ids:

@@ -89,10 +89,15 @@ pub struct HeadlessArgs {
     #[arg(long)]
     pub mission: Option<PathBuf>,
     /// Record each scenario as MCAP into this folder (`<stem>.mcap`, for
-    /// Foxglove; a campaign: `<stem>-run<K>.mcap` for its failed runs and
-    /// its worst one).
+    /// Foxglove, or a rosbag2 folder `<stem>/` with `--mcap-profile ros2`;
+    /// a campaign: `<stem>-run<K>` for its failed runs and its worst one).
     #[arg(long)]
     pub mcap: Option<PathBuf>,
+    /// The recording's profile: `foxglove` (one `.mcap` file of Foxglove's
+    /// protobuf messages) or `ros2` (a rosbag2 folder of CDR messages, for
+    /// `ros2 bag play`).
+    #[arg(long, value_enum, default_value = "foxglove", requires = "mcap")]
+    pub mcap_profile: McapProfile,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -114,9 +119,15 @@ pub struct FlyArgs {
     /// Write the flight's telemetry CSV into this folder.
     #[arg(long)]
     pub csv: Option<PathBuf>,
-    /// Record the flight as MCAP into this file (for Foxglove).
+    /// Record the flight as MCAP into this file (for Foxglove), or with
+    /// `--mcap-profile ros2` into this rosbag2 folder.
     #[arg(long)]
     pub mcap: Option<PathBuf>,
+    /// The recording's profile: `foxglove` (one `.mcap` file of Foxglove's
+    /// protobuf messages) or `ros2` (a rosbag2 folder of CDR messages, for
+    /// `ros2 bag play`).
+    #[arg(long, value_enum, default_value = "foxglove", requires = "mcap")]
+    pub mcap_profile: McapProfile,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -474,9 +485,14 @@ pub struct PlanArgs {
     #[arg(long)]
     pub export_stage: Option<String>,
     /// Record the cloud, the search trees and the path stages as MCAP here
-    /// (for Foxglove).
+    /// (for Foxglove), or with `--mcap-profile ros2` as this rosbag2 folder.
     #[arg(long)]
     pub mcap: Option<PathBuf>,
+    /// The recording's profile: `foxglove` (one `.mcap` file of Foxglove's
+    /// protobuf messages) or `ros2` (a rosbag2 folder of CDR messages, for
+    /// `ros2 bag play`).
+    #[arg(long, value_enum, default_value = "foxglove", requires = "mcap")]
+    pub mcap_profile: McapProfile,
     /// Plan for a vehicle (clouds only): `quadrotor` adds its rotor-tip
     /// radius and tracking margin to the safe distance; `rover` plans on the
     /// drivable ground (start and goal on the terrain).
@@ -588,5 +604,22 @@ impl From<crate::report::WriteError> for CliError {
 impl CliError {
     pub fn bad(msg: impl std::fmt::Display) -> Self {
         CliError::BadInput(msg.to_string())
+    }
+}
+
+/// `--mcap-profile`.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum McapProfile {
+    #[default]
+    Foxglove,
+    Ros2,
+}
+
+impl From<McapProfile> for crate::report::recording::Profile {
+    fn from(p: McapProfile) -> Self {
+        match p {
+            McapProfile::Foxglove => Self::Foxglove,
+            McapProfile::Ros2 => Self::Ros2,
+        }
     }
 }

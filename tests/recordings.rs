@@ -103,3 +103,289 @@ fn plan_records_the_cloud_the_trees_and_the_stages_and_a_map_is_refused() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// Every message of an MCAP file: topic, schema name and encoding, message
+/// encoding, log time, bytes (read with the `mcap` crate).
+struct Read {
+    topic: String,
+    schema: String,
+    schema_encoding: String,
+    encoding: String,
+    log_time: u64,
+    data: Vec<u8>,
+}
+
+fn read_mcap(path: &Path) -> Vec<Read> {
+    let bytes = std::fs::read(path).unwrap();
+    mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(|m| {
+            let m = m.unwrap();
+            let schema = m.channel.schema.as_ref().expect("every channel has a schema");
+            Read {
+                topic: m.channel.topic.clone(),
+                schema: schema.name.clone(),
+                schema_encoding: schema.encoding.clone(),
+                encoding: m.channel.message_encoding.clone(),
+                log_time: m.log_time,
+                data: m.data.to_vec(),
+            }
+        })
+        .collect()
+}
+
+fn count(msgs: &[Read], topic: &str) -> usize {
+    msgs.iter().filter(|m| m.topic == topic).count()
+}
+
+/// The telemetry CSV's rows: time and position columns.
+fn csv_rows(path: &Path) -> Vec<[f64; 4]> {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').take(4).map(|x| x.parse().unwrap()).collect();
+            [v[0], v[1], v[2], v[3]]
+        })
+        .collect()
+}
+
+/// `/tf` follows the telemetry: one transform per row, the same times (the
+/// CSV keeps 4 decimals) and the same displacements (the scan is in metres).
+fn assert_follows(tf: &[(u64, [f64; 3])], rows: &[[f64; 4]]) {
+    assert_eq!(tf.len(), rows.len(), "one transform per telemetry row");
+    for k in 1..tf.len() {
+        assert!((tf[k].0 as f64 * 1e-9 - rows[k][0]).abs() < 6e-5, "time {k}");
+        for i in 0..3 {
+            let moved = tf[k].1[i] - tf[k - 1].1[i];
+            let logged = rows[k][i + 1] - rows[k - 1][i + 1];
+            assert!((moved - logged).abs() < 1e-3, "step {k}: /tf moved {moved}, the CSV {logged}");
+        }
+    }
+}
+
+fn length(points: &[[f64; 3]]) -> f64 {
+    points
+        .windows(2)
+        .map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2) + (w[1][2] - w[0][2]).powi(2)).sqrt())
+        .sum()
+}
+
+/// The sensed-wall flight (a LiDAR, a replan, a coordinate system) run
+/// headless into `dir` with `--mcap` (and `--csv`, `--report`) and `extra`.
+fn sensed_wall(dir: &Path, extra: &[&str]) -> serde_json::Value {
+    let rep = dir.join("report.json");
+    let out = bin()
+        .arg("headless")
+        .arg(root().join("assets/scenarios/delft_unknown_wall_sensed.toml"))
+        .arg("--mcap")
+        .arg(dir)
+        .arg("--csv")
+        .arg(dir)
+        .arg("--report")
+        .arg(&rep)
+        .args(extra)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    report(&rep)["scenarios"][0].clone()
+}
+
+/// The plan's smoothed stage in the report: its points and length.
+fn smoothed(r: &serde_json::Value) -> (usize, f64) {
+    let s = r["planning"]["stages"].as_array().unwrap().iter().find(|s| s["name"] == "smoothed").unwrap();
+    (s["points"].as_u64().unwrap() as usize, s["length"].as_f64().unwrap())
+}
+
+#[test]
+fn a_foxglove_recording_reads_back_with_its_schemas_tf_plan_and_scans() {
+    use foxglove::Decode;
+    let dir = tmp_dir("mcap-readback");
+    let r = sensed_wall(&dir, &[]);
+    let msgs = read_mcap(&dir.join("delft_unknown_wall_sensed.mcap"));
+    let expected = [
+        ("/cloud", "foxglove.PointCloud"),
+        ("/plan", "foxglove.SceneUpdate"),
+        ("/obstacles", "foxglove.SceneUpdate"),
+        ("/tf", "foxglove.FrameTransforms"),
+        ("/vehicle/pose", "foxglove.PoseInFrame"),
+        ("/reference/pose", "foxglove.PoseInFrame"),
+        ("/telemetry", "bto_sim.Telemetry"),
+        ("/gnss", "foxglove.LocationFix"),
+        ("/lidar", "foxglove.PointCloud"),
+        ("/sensed", "foxglove.SceneUpdate"),
+        ("/events", "foxglove.Log"),
+    ];
+    for (topic, schema) in expected {
+        let m = msgs.iter().find(|m| m.topic == topic).unwrap_or_else(|| panic!("no {topic}"));
+        assert_eq!(m.schema, schema, "{topic}");
+        let enc = if topic == "/telemetry" { ("jsonschema", "json") } else { ("protobuf", "protobuf") };
+        assert_eq!((m.schema_encoding.as_str(), m.encoding.as_str()), enc, "{topic}");
+    }
+    assert_eq!(msgs.iter().map(|m| m.topic.as_str()).collect::<std::collections::BTreeSet<_>>().len(), expected.len());
+    assert_eq!(count(&msgs, "/cloud"), 1);
+    // /tf every step, as the telemetry.
+    let tf: Vec<(u64, [f64; 3])> = msgs
+        .iter()
+        .filter(|m| m.topic == "/tf")
+        .map(|m| {
+            let t = foxglove::messages::FrameTransforms::decode(&m.data[..]).unwrap();
+            let v = t.transforms[0].translation.unwrap();
+            (m.log_time, [v.x, v.y, v.z])
+        })
+        .collect();
+    assert_follows(&tf, &csv_rows(&dir.join("delft_unknown_wall_sensed.csv")));
+    assert_eq!(count(&msgs, "/telemetry"), tf.len());
+    assert_eq!(count(&msgs, "/vehicle/pose"), tf.len());
+    // The smoothed path has the plan's points.
+    let plan = msgs.iter().find(|m| m.topic == "/plan").unwrap();
+    let update = foxglove::messages::SceneUpdate::decode(&plan.data[..]).unwrap();
+    let line = &update.entities.iter().find(|e| e.id == "smoothed").expect("a smoothed entity").lines[0];
+    let points: Vec<[f64; 3]> = line.points.iter().map(|p| [p.x, p.y, p.z]).collect();
+    let (n, len) = smoothed(&r);
+    assert_eq!(points.len(), n);
+    assert!((length(&points) - len).abs() < 1e-6 * len, "{} against {len}", length(&points));
+    // One /lidar cloud per scan; the sensed map where it changed; the
+    // verdict last.
+    // Scans at a steady period (within a physics step), through the flight.
+    let at: Vec<f64> = msgs.iter().filter(|m| m.topic == "/lidar").map(|m| m.log_time as f64 * 1e-9).collect();
+    let period = (at[at.len() - 1] - at[0]) / (at.len() - 1) as f64;
+    assert!(at.windows(2).all(|w| (w[1] - w[0] - period).abs() <= 1.01 / 240.0), "scans at a steady period");
+    let sim = r["sim_time_s"].as_f64().unwrap();
+    let scans = at.len() as f64;
+    assert!(scans >= 10.0 && (scans - sim / period).abs() <= 1.5, "{scans} scans in {sim} s");
+    assert!(count(&msgs, "/sensed") >= 1 && count(&msgs, "/sensed") as f64 <= scans);
+    for m in msgs.iter().filter(|m| m.topic == "/lidar") {
+        let c = foxglove::messages::PointCloud::decode(&m.data[..]).unwrap();
+        assert!(c.point_stride == 12 && c.data.len() % 12 == 0 && c.data.len() / 12 <= 8192);
+    }
+    let last = msgs.iter().rev().find(|m| m.topic == "/events").unwrap();
+    let log = foxglove::messages::Log::decode(&last.data[..]).unwrap();
+    assert!(log.message.starts_with("verdict: PASS"), "{}", log.message);
+}
+
+/// `key: value` lines of the topic `name` in a rosbag2 `metadata.yaml`:
+/// its message count.
+fn yaml_count(yaml: &str, name: &str) -> Option<u64> {
+    let at = yaml.find(&format!("name: \"{name}\"\n"))?;
+    let rest = &yaml[at..];
+    let line = rest.lines().find(|l| l.trim_start().starts_with("message_count:"))?;
+    line.split(':').nth(1)?.trim().parse().ok()
+}
+
+#[test]
+fn a_ros2_recording_is_a_rosbag2_folder_of_standard_messages_with_the_same_bytes_twice() {
+    use bto_sim::report::recording::ros2_msgs::{Path as RosPath, PointCloud2, TfMessage};
+    let cdr = |d: &[u8]| {
+        assert_eq!(&d[..4], &[0, 1, 0, 0], "CDR, little-endian");
+        d[4..].to_vec()
+    };
+    let mut bags = Vec::new();
+    for k in 1..=2 {
+        let dir = tmp_dir(&format!("ros2-{k}"));
+        let r = sensed_wall(&dir, &["--mcap-profile", "ros2"]);
+        let bag = dir.join("delft_unknown_wall_sensed");
+        assert_eq!(r["mcap"].as_str().map(Path::new), Some(bag.as_path()));
+        let mut files: Vec<String> =
+            std::fs::read_dir(&bag).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        files.sort();
+        assert_eq!(files, ["delft_unknown_wall_sensed_0.mcap", "metadata.yaml"]);
+        bags.push((dir, r));
+    }
+    let (dir, r) = &bags[0];
+    let bag = dir.join("delft_unknown_wall_sensed");
+    for f in ["delft_unknown_wall_sensed_0.mcap", "metadata.yaml"] {
+        let (a, b) = (
+            std::fs::read(bag.join(f)).unwrap(),
+            std::fs::read(bags[1].0.join("delft_unknown_wall_sensed").join(f)).unwrap(),
+        );
+        assert!(a == b, "{f}: the same run gave different bytes");
+    }
+    let msgs = read_mcap(&bag.join("delft_unknown_wall_sensed_0.mcap"));
+    let yaml = std::fs::read_to_string(bag.join("metadata.yaml")).unwrap();
+    assert!(yaml.starts_with("rosbag2_bagfile_information:\n  version: 8\n  storage_identifier: mcap\n"));
+    let expected = [
+        ("/cloud", "sensor_msgs/msg/PointCloud2"),
+        ("/tf", "tf2_msgs/msg/TFMessage"),
+        ("/vehicle/pose", "geometry_msgs/msg/PoseStamped"),
+        ("/reference/pose", "geometry_msgs/msg/PoseStamped"),
+        ("/plan/raw", "nav_msgs/msg/Path"),
+        ("/plan/downsampled", "nav_msgs/msg/Path"),
+        ("/plan/upsampled", "nav_msgs/msg/Path"),
+        ("/plan/smoothed", "nav_msgs/msg/Path"),
+        ("/plan/replanned", "nav_msgs/msg/Path"),
+        ("/plan/trees", "visualization_msgs/msg/MarkerArray"),
+        ("/obstacles", "visualization_msgs/msg/MarkerArray"),
+        ("/lidar", "sensor_msgs/msg/PointCloud2"),
+        ("/sensed", "visualization_msgs/msg/MarkerArray"),
+        ("/gnss", "sensor_msgs/msg/NavSatFix"),
+        ("/events", "rcl_interfaces/msg/Log"),
+    ];
+    for (topic, ty) in expected {
+        let m = msgs.iter().find(|m| m.topic == topic).unwrap_or_else(|| panic!("no {topic}"));
+        assert_eq!((m.schema.as_str(), m.schema_encoding.as_str(), m.encoding.as_str()), (ty, "ros2msg", "cdr"));
+        assert_eq!(yaml_count(&yaml, topic), Some(count(&msgs, topic) as u64), "{topic} in metadata.yaml");
+    }
+    let tf: Vec<(u64, [f64; 3])> = msgs
+        .iter()
+        .filter(|m| m.topic == "/tf")
+        .map(|m| {
+            let (t, _) = cdr_encoding::from_bytes::<TfMessage, byteorder::LittleEndian>(&cdr(&m.data)).unwrap();
+            let s = &t.transforms[0];
+            assert_eq!((s.header.frame_id.as_str(), s.child_frame_id.as_str()), ("map", "base_link"));
+            let stamp = s.header.stamp.sec as u64 * 1_000_000_000 + s.header.stamp.nanosec as u64;
+            assert_eq!(stamp, m.log_time, "header stamps are the log times");
+            (m.log_time, [s.transform.0.x, s.transform.0.y, s.transform.0.z])
+        })
+        .collect();
+    assert_follows(&tf, &csv_rows(&dir.join("delft_unknown_wall_sensed.csv")));
+    let path = msgs.iter().find(|m| m.topic == "/plan/smoothed").unwrap();
+    let (p, _) = cdr_encoding::from_bytes::<RosPath, byteorder::LittleEndian>(&cdr(&path.data)).unwrap();
+    let points: Vec<[f64; 3]> =
+        p.poses.iter().map(|q| [q.pose.position.x, q.pose.position.y, q.pose.position.z]).collect();
+    let (n, len) = smoothed(r);
+    assert_eq!(points.len(), n);
+    assert!((length(&points) - len).abs() < 1e-6 * len);
+    let cloud = msgs.iter().find(|m| m.topic == "/cloud").unwrap();
+    let (c, _) = cdr_encoding::from_bytes::<PointCloud2, byteorder::LittleEndian>(&cdr(&cloud.data)).unwrap();
+    assert_eq!((c.height, c.data.len()), (1, (c.width * c.point_step) as usize));
+    assert_eq!(c.fields.iter().map(|f| f.name.as_str()).collect::<Vec<_>>()[..3], ["x", "y", "z"]);
+}
+
+#[test]
+fn bad_recording_arguments_fail_before_running_and_leave_nothing_behind() {
+    let dir = tmp_dir("mcap-bad");
+    let scenario = root().join("assets/scenarios/delft_street_level.toml");
+    let run = |args: &[&std::ffi::OsStr]| bin().arg("headless").arg(&scenario).args(args).output().unwrap();
+    // An unknown profile, and a profile without --mcap.
+    let out = run(&["--mcap".as_ref(), dir.as_os_str(), "--mcap-profile".as_ref(), "rosbag".as_ref()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("invalid value 'rosbag'"));
+    let out = run(&["--mcap-profile".as_ref(), "ros2".as_ref()]);
+    assert_eq!(out.status.code(), Some(2));
+    // A folder that cannot be made (under a file).
+    let file = dir.join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let out = run(&["--mcap".as_ref(), file.join("sub").as_os_str(), "--mcap-profile".as_ref(), "ros2".as_ref()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+    // fly into a folder that is not a bag: refused, left as it was.
+    let not_bag = dir.join("photos");
+    std::fs::create_dir_all(&not_bag).unwrap();
+    std::fs::write(not_bag.join("a.jpg"), "x").unwrap();
+    let out = bin()
+        .arg("fly")
+        .arg(root().join("assets/missions/delft_street_level.plan"))
+        .arg("--cloud")
+        .arg(root().join("assets/clouds/delft_ahn3_1.laz"))
+        .args(["--mcap-profile", "ros2", "--mcap"])
+        .arg(&not_bag)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not a rosbag2 folder"));
+    let left: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left.len(), 2, "{left:?}");
+    assert_eq!(std::fs::read_dir(&not_bag).unwrap().count(), 1);
+}

@@ -15,7 +15,7 @@ use crate::app::AppMode;
 use crate::app::sim::cloud::{LoadedCloud, PlanningScene};
 use crate::app::sim::planning::PlanState;
 use crate::app::sim::scenario::ActiveScenario;
-use crate::app::sim::vehicle::{CampaignRun, SimState, SimStatus, write_telemetry_csv};
+use crate::app::sim::vehicle::{CampaignRun, RecordScans, SimState, SimStatus, write_telemetry_csv};
 use crate::app::sim::verdict::{Verdict, against_expect};
 use crate::app::wake::TaskWake;
 use crate::mission::scenario::{ExpectOutcome, FailReason, Scenario};
@@ -40,8 +40,10 @@ pub struct RunOptions {
     pub wall_limit: Duration,
     /// Export each planned mission into this folder (`<stem>.plan`).
     pub mission_dir: Option<PathBuf>,
-    /// Record each run as MCAP (see [`McapTarget`]).
+    /// Record each run as MCAP (see [`McapTarget`]) ...
     pub mcap: Option<McapTarget>,
+    /// ... in this profile.
+    pub mcap_profile: crate::report::recording::Profile,
     /// The decoded clouds and built scenes every app of this run shares
     /// (all its jobs: one clone each).
     pub caches: crate::app::sim::caches::CloudCaches,
@@ -50,9 +52,10 @@ pub struct RunOptions {
 /// Where recordings go.
 #[derive(Debug, Clone, PartialEq)]
 pub enum McapTarget {
-    /// One file per scenario, named as its telemetry CSV (`.mcap`).
+    /// One recording per scenario in this folder, named as its telemetry
+    /// CSV (`<stem>.mcap`, or the bag folder `<stem>/`).
     Dir(PathBuf),
-    /// This file (one flight).
+    /// This file, or bag folder (one flight).
     File(PathBuf),
 }
 
@@ -141,6 +144,7 @@ impl Runner {
             return run_with_app(scenario, path, opts, csv_name, run, keep);
         };
         app.insert_resource(run);
+        app.insert_resource(RecordScans(opts.mcap.is_some()));
         if app.world().resource::<ActiveScenario>().0 != *scenario {
             app.insert_resource(ActiveScenario(scenario.clone()));
         }
@@ -245,6 +249,7 @@ fn run_with_app(
         AppMode::Headless { steps_per_update: STEPS_PER_UPDATE },
     );
     app.insert_resource(run);
+    app.insert_resource(RecordScans(opts.mcap.is_some()));
     fly(app, scenario, csv_name, report, opts, t0, keep)
 }
 
@@ -348,11 +353,15 @@ fn drive(
         r.planning.ground = Some(crate::report::ground::GroundReport::of(g));
     }
     if let Some(target) = &opts.mcap {
+        let profile = opts.mcap_profile;
         let file = match target {
-            McapTarget::Dir(dir) => dir.join(Path::new(csv_name).with_extension("mcap")),
-            McapTarget::File(f) => f.clone(),
+            McapTarget::Dir(dir) => {
+                let stem = Path::new(csv_name).file_stem().map_or("run".into(), |s| s.to_string_lossy().into_owned());
+                profile.place_in(dir, &stem)
+            }
+            McapTarget::File(f) => profile.place_at(f),
         };
-        match crate::app::record::record_run(w, scenario, &verdict, &file) {
+        match crate::app::record::record_run(w, scenario, &verdict, &file, profile) {
             Ok(true) => r.mcap = Some(file.display().to_string()),
             Ok(false) => {}
             Err(e) => return r.error(e.to_string(), t0),

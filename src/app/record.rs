@@ -1,5 +1,6 @@
 //! The runner's edge towards recordings: the app's state after a run as a
-//! [`crate::report::recording::Recording`] (plain data), written as MCAP.
+//! [`crate::report::recording::Recording`] (plain data), written as MCAP
+//! (a Foxglove file or a rosbag2 folder).
 
 use std::path::Path;
 
@@ -7,10 +8,11 @@ use bevy::prelude::*;
 
 use crate::app::sim::planning::PlanState;
 use crate::app::sim::vehicle::monitor::{telemetry_header, telemetry_row};
+use crate::app::sim::vehicle::sensing::Perception;
 use crate::app::sim::vehicle::{SimState, SimStatus};
 use crate::mission::scenario::Scenario;
 use crate::mission::verdict::{Outcome, RunVerdict};
-use crate::report::recording::{Event, Level, Recording, RecordingError, Replanned, Sample, write_mcap};
+use crate::report::recording::{Event, Level, Profile, Recording, RecordingError, Replanned, Sample, write_recording};
 
 /// Record the run the app just finished (`verdict`) to `path`. A run that
 /// planned nothing has nothing to record: `Ok(false)`.
@@ -19,6 +21,7 @@ pub fn record_run(
     scenario: &Scenario,
     verdict: &RunVerdict,
     path: &Path,
+    profile: Profile,
 ) -> Result<bool, RecordingError> {
     let Some(o) = &world.resource::<PlanState>().outcome else { return Ok(false) };
     let sim = world.resource::<SimState>();
@@ -43,6 +46,10 @@ pub fn record_run(
     let events = events_of(sim, verdict);
     let obstacles = sim.mission.as_ref().map_or(Vec::new(), |m| m.obstacles.to_vec());
     let georef = crate::mission::export::georef(scenario.crs.as_deref(), cloud).ok();
+    // The sensor's scans, where it kept them.
+    let perception = world.try_query::<&Perception>().and_then(|mut q| q.iter(world).next());
+    let scans = perception.and_then(|p| p.log.as_ref()).map_or(&[][..], |l| &l.scans[..]);
+    let sensed_voxel = perception.map_or(0.0, |p| p.map.resolution());
     let rec = Recording {
         scenario: scenario.cloud.display().to_string(),
         cloud,
@@ -53,9 +60,11 @@ pub fn record_run(
         replans: &replans,
         obstacles: &obstacles,
         events: &events,
+        scans,
+        sensed_voxel,
         seed: scenario.params.seed,
     };
-    write_mcap(&rec, path)?;
+    write_recording(&rec, path, profile)?;
     Ok(true)
 }
 

@@ -203,7 +203,9 @@ fn keep_telemetry_of_worst_and_failed(entry: &mut ScenarioReport) {
         .map(|r| r.run);
     for r in entry.runs.iter_mut().filter(|r| r.passed && Some(r.run) != worst) {
         for f in r.telemetry_csv.take().into_iter().chain(r.mcap.take()) {
-            let _ = std::fs::remove_file(f);
+            // A recording is a file or a rosbag2 folder.
+            let f = Path::new(&f);
+            let _ = if f.is_dir() { std::fs::remove_dir_all(f) } else { std::fs::remove_file(f) };
         }
     }
 }
@@ -305,9 +307,12 @@ pub fn run(args: &HeadlessArgs) -> Result<ExitCode, CliError> {
     for p in args.report.iter().chain(&args.junit) {
         check_writable(p)?;
     }
-    for dir in args.csv.iter().chain(&args.mission).chain(&args.mcap) {
+    for (flag, dir) in [("--csv", &args.csv), ("--mission", &args.mission), ("--mcap", &args.mcap)] {
+        let Some(dir) = dir else { continue };
         std::fs::create_dir_all(dir)
-            .map_err(|e| CliError::Output { path: dir.display().to_string(), reason: e.to_string() })?;
+            .map_err(|e| CliError::Output { path: format!("{} ({flag})", dir.display()), reason: e.to_string() })?;
+        // A folder that exists but takes no file fails now, not after the runs.
+        crate::commands::plan::check_writable(flag, &dir.join(".bto-sim-probe"))?;
     }
     if !(args.wall_limit.is_finite() && args.wall_limit > 0.0) {
         return Err(CliError::bad("--wall-limit must be a positive number of seconds"));
@@ -316,6 +321,7 @@ pub fn run(args: &HeadlessArgs) -> Result<ExitCode, CliError> {
         asset_root: crate::commands::assets::asset_root(),
         csv_dir: args.csv.clone(),
         mcap: args.mcap.clone().map(crate::app::headless::McapTarget::Dir),
+        mcap_profile: args.mcap_profile.into(),
         wall_limit: Duration::try_from_secs_f64(args.wall_limit).unwrap_or(Duration::MAX),
         mission_dir: args.mission.clone(),
         caches: Default::default(),
@@ -368,15 +374,13 @@ pub fn fly(args: &crate::cli::FlyArgs) -> Result<ExitCode, CliError> {
         check_writable(p)?;
     }
     if let Some(p) = &args.mcap {
-        if p.is_dir() {
-            return Err(CliError::Output { path: p.display().to_string(), reason: "it is a folder".into() });
-        }
-        check_writable(p)?;
+        crate::commands::plan::check_recording(p, args.mcap_profile.into())?;
     }
     let opts = RunOptions {
         asset_root: crate::commands::assets::asset_root(),
         csv_dir: args.csv.clone(),
         mcap: args.mcap.clone().map(crate::app::headless::McapTarget::File),
+        mcap_profile: args.mcap_profile.into(),
         wall_limit: Duration::from_secs(900),
         mission_dir: None,
         caches: Default::default(),

@@ -126,6 +126,28 @@ pub fn check_writable(flag: &str, path: &Path) -> Result<(), CliError> {
     Ok(())
 }
 
+/// Check that a recording can be written at `path` (`--mcap`) in
+/// `profile`: a file that can be created, or a rosbag2 folder whose parent
+/// can take it (an existing one is replaced only when it is a bag).
+pub fn check_recording(path: &Path, profile: crate::report::recording::Profile) -> Result<(), CliError> {
+    use crate::report::recording::Profile;
+    match profile {
+        Profile::Foxglove => check_writable("--mcap", path),
+        Profile::Ros2 => {
+            let at = profile.place_at(path);
+            let fail =
+                |reason: &str| CliError::Output { path: format!("{} (--mcap)", at.display()), reason: reason.into() };
+            if at.exists() && !at.join("metadata.yaml").is_file() {
+                return Err(fail("it exists and is not a rosbag2 folder"));
+            }
+            // The bag is written beside its place first: the parent must take a file.
+            let probe =
+                at.with_file_name(format!(".{}.probe", at.file_name().map_or("bag".into(), |n| n.to_string_lossy())));
+            check_writable("--mcap", &probe)
+        }
+    }
+}
+
 /// Check every output path of `plan` before planning.
 fn check_outputs(args: &PlanArgs) -> Result<(), CliError> {
     let outputs = [

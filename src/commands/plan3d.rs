@@ -39,7 +39,7 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
             plan::check_writable("--mission", m)?;
         }
         if let Some(m) = &args.mcap {
-            plan::check_writable("--mcap", m)?;
+            plan::check_recording(m, args.mcap_profile.into())?;
         }
         let (mut report, result, scene, ground) = plan_once(args, &scenario, &loaded.cloud)?;
         if let (Some(r), Some(s)) = (region, loaded.copc) {
@@ -177,7 +177,7 @@ fn finish_outputs(
         write_trajectory(path, args.vehicle, result, c)?;
     }
     if let Some(path) = &args.mcap {
-        record_plan(path, scenario, c, result, &report)?;
+        record_plan(&args.mcap_profile.into(), path, scenario, c, result, &report)?;
     }
     if let Some(path) = &args.export {
         export(path, args.export_stage.as_deref(), result, c)?;
@@ -201,13 +201,14 @@ fn finish_outputs(
 /// The plan as an MCAP recording: the cloud, both trees, every stage, and
 /// one `/events` line saying how the search ended.
 fn record_plan(
+    profile: &crate::report::recording::Profile,
     path: &Path,
     scenario: &Scenario,
     c: &PointCloud,
     result: &bto_core::PipelineResult,
     report: &PlanReport,
 ) -> Result<(), CliError> {
-    use crate::report::recording::{Event, Level, Recording, write_mcap};
+    use crate::report::recording::{Event, Level, Recording, write_recording};
     let georef = crate::mission::export::georef(scenario.crs.as_deref(), c).ok();
     let text = match result.best() {
         Some(s) if report.success => {
@@ -235,9 +236,13 @@ fn record_plan(
         replans: &[],
         obstacles: &[],
         events: &events,
+        scans: &[],
+        sensed_voxel: 0.0,
         seed: scenario.params.seed,
     };
-    write_mcap(&rec, path).map_err(|e| CliError::Output { path: path.display().to_string(), reason: e.to_string() })
+    let at = profile.place_at(path);
+    write_recording(&rec, &at, *profile)
+        .map_err(|e| CliError::Output { path: at.display().to_string(), reason: e.to_string() })
 }
 
 /// The smoothed path timed under the vehicle's default limits, as CSV.

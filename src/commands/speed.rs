@@ -105,6 +105,7 @@ pub fn run(args: &SpeedArgs) -> Result<ExitCode, CliError> {
         asset_root: crate::commands::assets::asset_root(),
         csv_dir: None,
         mcap: None,
+        mcap_profile: Default::default(),
         wall_limit: Duration::from_secs(900),
         mission_dir: None,
         caches: Default::default(),

@@ -21,8 +21,8 @@ use super::obstacles::spawn_scenario_obstacles;
 use super::replanning::Replanner;
 use super::sensing::Perception;
 use super::state::{
-    CampaignRun, Mission, MissionError, PHYSICS_HZ, ResetSimulation, SimEntity, SimState, SimStatus, SimulateRequest,
-    VehicleBody,
+    CampaignRun, Mission, MissionError, PHYSICS_HZ, RecordScans, ResetSimulation, SimEntity, SimState, SimStatus,
+    SimulateRequest, VehicleBody,
 };
 use crate::app::frame::{from_bevy_quat, from_bevy_vec, to_bevy, to_bevy_quat, to_bevy_vec};
 use crate::app::sim::planning::{PlanOutcome, PlanState, PlanStatus};
@@ -71,6 +71,7 @@ pub fn start_or_reset(
     plan: Res<PlanState>,
     scenario: Res<ActiveScenario>,
     run: Res<CampaignRun>,
+    record: Res<RecordScans>,
     mut sim: ResMut<SimState>,
     mut world: ResMut<StaticWorld>,
     old: Query<Entity, With<SimEntity>>,
@@ -96,7 +97,7 @@ pub fn start_or_reset(
             sim.sweep = super::colliders::planning_sweep(&mut world, &m);
             spawn_scenario_obstacles(&mut commands, &m);
             let body = spawn_vehicle(&mut commands, &m);
-            if let (Some(body), Some(p)) = (body, Perception::new(&m, grid)) {
+            if let (Some(body), Some(p)) = (body, Perception::new(&m, grid, record.0)) {
                 commands.entity(body).insert((p, Replanner::default()));
             }
             sim.course = Some(bto_core::vehicle::replan::Course::new(m.trajectory.clone()));

@@ -71,6 +71,7 @@ impl Plugin for VehiclePlugin {
             .add_message::<ResetSimulation>()
             .init_resource::<SimState>()
             .init_resource::<CampaignRun>()
+            .init_resource::<RecordScans>()
             .init_resource::<colliders::StaticWorld>()
             .init_resource::<replanning::ReplanWait>()
             .configure_sets(

@@ -47,12 +47,53 @@ pub struct Perception {
     pub seen: Vec<bool>,
     scratch: Vec<Ray>,
     grid: Option<std::sync::Arc<RayGrid>>,
+    /// Every scan, for a recording (`None`: not recording).
+    pub log: Option<ScanLog>,
+}
+
+/// At most this many returns of a scan go into a recording (every k-th
+/// beyond, in firing order).
+pub const RECORDED_RETURNS: usize = 8192;
+
+/// The scans of a run being recorded.
+#[derive(Debug, Default)]
+pub struct ScanLog {
+    pub scans: Vec<crate::report::recording::Scan>,
+    /// The scan in progress: all its returns (local frame).
+    current: Vec<[f32; 3]>,
+    last_sensed: Vec<[f32; 3]>,
+}
+
+impl ScanLog {
+    /// The scan that ended at `t`: its returns (decimated to
+    /// [`RECORDED_RETURNS`]) and the sensed map where it changed. A rover's
+    /// flat map is drawn on its ground.
+    fn close(&mut self, t: f64, m: &Mission, map: &SensedMap) {
+        let every = self.current.len().div_ceil(RECORDED_RETURNS).max(1);
+        let returns = self.current.iter().step_by(every).copied().collect();
+        self.current.clear();
+        let half = map.resolution() / 2.0;
+        let voxels: Vec<[f32; 3]> = map
+            .occupied()
+            .iter()
+            .map(|c| {
+                let z = match (&m.ground, m.kind) {
+                    (Some(g), VehicleKind::Rover) => g.ground_at(c.x, c.y) + half,
+                    _ => c.z,
+                };
+                [c.x as f32, c.y as f32, z as f32]
+            })
+            .collect();
+        let sensed = (voxels != self.last_sensed || self.scans.is_empty()).then(|| voxels.clone());
+        self.last_sensed = voxels;
+        self.scans.push(crate::report::recording::Scan { t, returns, sensed });
+    }
 }
 
 impl Perception {
     /// `grid`: the static world to march rays through (else rapier casts
-    /// against every collider).
-    pub fn new(m: &Mission, grid: Option<std::sync::Arc<RayGrid>>) -> Option<Self> {
+    /// against every collider); `record`: keep every scan.
+    pub fn new(m: &Mission, grid: Option<std::sync::Arc<RayGrid>>, record: bool) -> Option<Self> {
         let p = m.sensor?;
         let safe = match m.kind {
             VehicleKind::Rover => m.vehicle.rover.half_width() + bto_core::vehicle::ROVER_TRACKING_MARGIN,
@@ -71,6 +112,7 @@ impl Perception {
             seen: vec![false; m.obstacles.len()],
             scratch: Vec::new(),
             grid,
+            log: record.then(ScanLog::default),
         })
     }
 }
@@ -193,6 +235,9 @@ fn record(p: &mut Perception, m: &Mission, hits: Vec<Hit>, dirs: &[Vec3], origin
                     p.returns.pop_front();
                 }
                 p.returns.push_back((end, t));
+                if let Some(log) = &mut p.log {
+                    log.current.push([end.x as f32, end.y as f32, end.z as f32]);
+                }
                 if rover {
                     integrate_flat(m, &mut p.map, origin, &end, new);
                 } else {
@@ -213,6 +258,9 @@ fn record(p: &mut Perception, m: &Mission, hits: Vec<Hit>, dirs: &[Vec3], origin
     let scan = p.lidar.scan_index(now);
     p.scan_ended = scan != p.scan;
     p.scan = scan;
+    if let Some(log) = p.log.as_mut().filter(|_| p.scan_ended) {
+        log.close(now, m, &p.map);
+    }
 }
 
 /// The static world's hit distance along each direction (Bevy axes),

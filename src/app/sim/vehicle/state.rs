@@ -141,6 +141,11 @@ pub struct ReplanEvent {
     pub failure: Option<String>,
 }
 
+/// Whether runs are being recorded: the sensor then keeps every scan
+/// (`sensing::ScanLog`) for the recording's `/lidar` and `/sensed`.
+#[derive(Resource, Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RecordScans(pub bool);
+
 /// Which run of a campaign this app simulates: its wind draws from stream
 /// `run` of `seed` (the scenario's seed). A single run is run 0.
 #[derive(Resource, Debug, Clone, Default, PartialEq)]

@@ -1,114 +1,26 @@
-//! A run as an MCAP recording for Foxglove (the `foxglove` profile:
-//! protobuf messages with Foxglove's schemas): the cloud, the plan's stages
-//! and trees, the scenario's obstacles where they are, the vehicle's and the
-//! reference's poses, `/tf`, the telemetry
-//! CSV's columns as JSON, WGS84 fixes where the cloud has a coordinate
-//! system, and the run's events. Plain data in, a file out: the runner
-//! turns the app's state into a [`Recording`] at its edge.
-//!
-//! Frame `map` is the local frame in metres (file coordinates minus the
-//! cloud's origin, scaled by its units); the file's metadata record
-//! `bto_sim` states the origin, the units and the CRS. Log times are
-//! simulated nanoseconds from the run's start, and every choice is seeded,
-//! so the same run gives the same bytes.
+//! The `foxglove` profile: one MCAP file of protobuf messages with
+//! Foxglove's schemas (`foxglove.PointCloud`, `foxglove.SceneUpdate`,
+//! `foxglove.FrameTransforms`, ...), the telemetry CSV's columns as JSON.
 
-use std::collections::BTreeMap;
 use std::io::BufWriter;
 use std::path::Path;
 use std::sync::Arc;
 
+use bto_core::plan::Tree;
+use bto_core::world::{Motion, MovingShape, Shape};
+use bto_core::{PipelineResult, Point};
 use foxglove::messages::{
     Color, CubePrimitive, CylinderPrimitive, FrameTransform, FrameTransforms, LinePrimitive, LocationFix, Log,
     PackedElementField, Point3, PointCloud, Pose, PoseInFrame, Quaternion, SceneEntity, SceneUpdate, SpherePrimitive,
     Timestamp, Vector3, line_primitive, location_fix, log, packed_element_field,
 };
 use foxglove::{Channel, ChannelBuilder, Context, McapWriter, Schema};
-use rand::SeedableRng;
 
-use bto_core::geo::Georef;
-use bto_core::plan::Tree;
-use bto_core::world::{Motion, MovingShape, Shape};
-use bto_core::{PipelineResult, Point};
-
-/// At most this many cloud points go into `/cloud`; a larger scene gives a
-/// seeded uniform subset (and says so in `/events`).
-pub const CLOUD_POINTS: usize = 5_000_000;
-
-/// One physics step of the vehicle.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Sample {
-    /// Simulated time, s.
-    pub t: f64,
-    /// Local frame, m.
-    pub position: Point,
-    /// The body's attitude in the local frame (x east, y north, z up):
-    /// `[x, y, z, w]`.
-    pub attitude: [f64; 4],
-    pub reference: Point,
-    /// The telemetry CSV's row (its columns: [`Recording::columns`]).
-    pub row: Vec<f64>,
-}
-
-/// How much an event matters.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Level {
-    Info,
-    Warning,
-    Error,
-}
-
-/// Something that happened: a replan, a collision, the verdict.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Event {
-    pub t: f64,
-    pub level: Level,
-    pub text: String,
-}
-
-/// A replanned path, from when it took over.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Replanned {
-    pub t: f64,
-    pub path: Vec<Point>,
-}
-
-/// Everything a recording holds.
-pub struct Recording<'a> {
-    /// The scenario's name (the file's metadata).
-    pub scenario: String,
-    /// The scene's cloud (its origin and units give the frame).
-    pub cloud: &'a bto_core::cloud::PointCloud,
-    /// The cloud's coordinate system, for `/gnss`.
-    pub georef: Option<&'a Georef>,
-    /// The plan: stages and trees.
-    pub plan: Option<&'a PipelineResult>,
-    pub samples: &'a [Sample],
-    /// The telemetry CSV's column names.
-    pub columns: &'a [String],
-    pub replans: &'a [Replanned],
-    /// The scenario's obstacles (boxes, cylinders, spheres), where they are
-    /// at each time.
-    pub obstacles: &'a [MovingShape],
-    pub events: &'a [Event],
-    /// Seeds the cloud's subset.
-    pub seed: u64,
-}
-
-/// A recording that could not be written.
-#[derive(Debug, thiserror::Error)]
-pub enum RecordingError {
-    #[error("cannot write the recording {path}: {reason}")]
-    Write { path: String, reason: String },
-}
+use super::{Event, Level, MAP, Recording, RecordingError, Scan, cloud_subset, nanos};
 
 fn stamp(t: f64) -> Timestamp {
     let ns = nanos(t);
     Timestamp::new((ns / 1_000_000_000) as u32, (ns % 1_000_000_000) as u32)
-}
-
-/// Simulated seconds as log-time nanoseconds (negative or NaN: 0).
-fn nanos(t: f64) -> u64 {
-    if t.is_finite() && t > 0.0 { (t * 1e9).round() as u64 } else { 0 }
 }
 
 fn v3(p: &Point) -> Vector3 {
@@ -122,8 +34,6 @@ fn quat(q: &[f64; 4]) -> Quaternion {
 fn p3(p: &Point) -> Point3 {
     Point3 { x: p.x, y: p.y, z: p.z }
 }
-
-const MAP: &str = "map";
 
 /// A line entity of the plan: a strip through `points`, or (`pairs`) a
 /// list of segments.
@@ -165,14 +75,7 @@ fn cloud_message(r: &Recording<'_>) -> (PointCloud, Option<String>) {
     use packed_element_field::NumericType;
     let c = r.cloud;
     let n = c.points.len();
-    let picked: Vec<usize> = if n > CLOUD_POINTS {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(r.seed);
-        let mut v = rand::seq::index::sample(&mut rng, n, CLOUD_POINTS).into_vec();
-        v.sort_unstable();
-        v
-    } else {
-        (0..n).collect()
-    };
+    let (picked, note) = cloud_subset(c, r.seed);
     let intensity = c.attributes.intensity.as_ref().filter(|v| v.len() == n);
     let class = c.attributes.classification.as_ref().filter(|v| v.len() == n);
     // Each field packed after the last: its name, type and size.
@@ -202,8 +105,6 @@ fn cloud_message(r: &Recording<'_>) -> (PointCloud, Option<String>) {
             data.push(v[i]);
         }
     }
-    let note = (picked.len() < n)
-        .then(|| format!("/cloud holds a seeded uniform subset of {} of the scene's {n} points", picked.len()));
     let msg = PointCloud {
         timestamp: Some(stamp(0.0)),
         frame_id: MAP.into(),
@@ -213,6 +114,59 @@ fn cloud_message(r: &Recording<'_>) -> (PointCloud, Option<String>) {
         data: data.into(),
     };
     (msg, note)
+}
+
+/// One LiDAR scan's returns (x, y, z as float32, frame `map`).
+fn scan_message(scan: &Scan) -> PointCloud {
+    use packed_element_field::NumericType;
+    let fields = ["x", "y", "z"]
+        .iter()
+        .enumerate()
+        .map(|(i, n)| PackedElementField {
+            name: (*n).into(),
+            offset: 4 * i as u32,
+            r#type: NumericType::Float32 as i32,
+        })
+        .collect();
+    let mut data = Vec::with_capacity(scan.returns.len() * 12);
+    for p in &scan.returns {
+        for v in p {
+            data.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    PointCloud {
+        timestamp: Some(stamp(scan.t)),
+        frame_id: MAP.into(),
+        pose: Some(Pose { position: Some(Vector3::default()), orientation: Some(quat(&[0.0, 0.0, 0.0, 1.0])) }),
+        point_stride: 12,
+        fields,
+        data: data.into(),
+    }
+}
+
+/// The sensed map after a scan: one entity `sensed` of cubes (replacing
+/// the last).
+fn sensed_message(t: f64, voxels: &[[f32; 3]], edge: f64) -> SceneUpdate {
+    let color = Some(Color { r: 1.0, g: 0.3, b: 0.1, a: 0.7 });
+    let cubes = voxels
+        .iter()
+        .map(|v| CubePrimitive {
+            pose: Some(Pose {
+                position: Some(Vector3 { x: v[0] as f64, y: v[1] as f64, z: v[2] as f64 }),
+                orientation: Some(quat(&[0.0, 0.0, 0.0, 1.0])),
+            }),
+            size: Some(Vector3 { x: edge, y: edge, z: edge }),
+            color,
+        })
+        .collect();
+    let e = SceneEntity {
+        timestamp: Some(stamp(t)),
+        frame_id: MAP.into(),
+        id: "sensed".into(),
+        cubes,
+        ..Default::default()
+    };
+    SceneUpdate { deletions: Vec::new(), entities: vec![e] }
 }
 
 /// The scenario's obstacles where they are at `t`: grey where the map
@@ -305,8 +259,8 @@ fn telemetry_json(columns: &[String], row: &[f64]) -> Vec<u8> {
     out.into_bytes()
 }
 
-/// Write `r` to `path` (replacing it).
-pub fn write_mcap(r: &Recording<'_>, path: &Path) -> Result<(), RecordingError> {
+/// Write `r` to the file `path`.
+pub fn write(r: &Recording<'_>, path: &Path) -> Result<(), RecordingError> {
     let fail =
         |e: &dyn std::fmt::Display| RecordingError::Write { path: path.display().to_string(), reason: e.to_string() };
     let file = std::fs::File::create(path).map_err(|e| fail(&e))?;
@@ -314,14 +268,7 @@ pub fn write_mcap(r: &Recording<'_>, path: &Path) -> Result<(), RecordingError> 
     // never mix in.
     let ctx: Arc<Context> = Context::new();
     let mcap = McapWriter::new().context(&ctx).create(BufWriter::new(file)).map_err(|e| fail(&e))?;
-    let mut meta = BTreeMap::new();
-    let o = r.cloud.origin;
-    meta.insert("scenario".to_string(), r.scenario.clone());
-    meta.insert("frame".to_string(), "map: local, metres, x east, y north, z up".to_string());
-    meta.insert("origin".to_string(), format!("{}, {}, {}", o[0], o[1], o[2]));
-    meta.insert("units".to_string(), r.cloud.units.name());
-    meta.insert("crs".to_string(), r.georef.map_or("none".to_string(), |g| g.crs.to_string()));
-    mcap.write_metadata("bto_sim", meta).map_err(|e| fail(&e))?;
+    mcap.write_metadata("bto_sim", super::metadata(r)).map_err(|e| fail(&e))?;
 
     let cloud: Channel<PointCloud> = ChannelBuilder::new("/cloud").context(&ctx).build();
     let plan: Channel<SceneUpdate> = ChannelBuilder::new("/plan").context(&ctx).build();
@@ -337,6 +284,23 @@ pub fn write_mcap(r: &Recording<'_>, path: &Path) -> Result<(), RecordingError> 
     let gnss: Channel<LocationFix> = ChannelBuilder::new("/gnss").context(&ctx).build();
     let obstacles: Channel<SceneUpdate> = ChannelBuilder::new("/obstacles").context(&ctx).build();
     let events: Channel<Log> = ChannelBuilder::new("/events").context(&ctx).build();
+    let (lidar, sensed): (Option<Channel<PointCloud>>, Option<Channel<SceneUpdate>>) = if r.scans.is_empty() {
+        (None, None)
+    } else {
+        (
+            Some(ChannelBuilder::new("/lidar").context(&ctx).build()),
+            Some(ChannelBuilder::new("/sensed").context(&ctx).build()),
+        )
+    };
+    let log_scan = |scan: &Scan| {
+        if let Some(c) = &lidar {
+            c.log_with_time(&scan_message(scan), nanos(scan.t));
+        }
+        if let (Some(c), Some(v)) = (&sensed, &scan.sensed) {
+            c.log_with_time(&sensed_message(scan.t, v, r.sensed_voxel), nanos(scan.t));
+        }
+    };
+    let mut scans = r.scans.iter().peekable();
 
     let (points, note) = cloud_message(r);
     cloud.log_with_time(&points, 0u64);
@@ -372,6 +336,9 @@ pub fn write_mcap(r: &Recording<'_>, path: &Path) -> Result<(), RecordingError> 
         }
     };
     for (k, s) in r.samples.iter().enumerate() {
+        while let Some(scan) = scans.next_if(|sc| sc.t <= s.t) {
+            log_scan(scan);
+        }
         let at = nanos(s.t);
         while let Some((i, rp)) = replans.next_if(|(_, rp)| rp.t <= s.t) {
             let id = format!("replan_{}", i + 1);
@@ -405,23 +372,23 @@ pub fn write_mcap(r: &Recording<'_>, path: &Path) -> Result<(), RecordingError> 
             obstacles.log_with_time(&obstacles_message(r.obstacles, s.t), at);
         }
         // WGS84 fixes at a tenth of the physics rate.
-        if let Some(g) = r.georef.filter(|_| k % 24 == 0) {
-            let f = r.cloud.to_file(&s.position);
-            if let Ok((lat, lon)) = g.to_wgs84(f.x, f.y) {
-                let fix = LocationFix {
-                    timestamp: Some(stamp(s.t)),
-                    frame_id: MAP.into(),
-                    latitude: lat,
-                    longitude: lon,
-                    altitude: f.z * r.cloud.units.vertical.metres(),
-                    position_covariance: vec![0.0; 9],
-                    position_covariance_type: location_fix::PositionCovarianceType::Unknown as i32,
-                    ..Default::default()
-                };
-                gnss.log_with_time(&fix, at);
-            }
+        if k % 24 == 0
+            && let Some((lat, lon, altitude)) = super::wgs84(r, s)
+        {
+            let fix = LocationFix {
+                timestamp: Some(stamp(s.t)),
+                frame_id: MAP.into(),
+                latitude: lat,
+                longitude: lon,
+                altitude,
+                position_covariance: vec![0.0; 9],
+                position_covariance_type: location_fix::PositionCovarianceType::Unknown as i32,
+                ..Default::default()
+            };
+            gnss.log_with_time(&fix, at);
         }
     }
+    scans.for_each(log_scan);
     log_events(f64::INFINITY, &mut pending_events);
     mcap.close().map_err(|e| fail(&e))?;
     Ok(())
