@@ -191,6 +191,14 @@ pub struct GuiArgs {
     /// With --replay: which run of a campaign (default: its first failed run).
     #[arg(long, requires = "replay")]
     pub run: Option<u64>,
+    /// Record each run the app simulates as MCAP when it ends: the first
+    /// to this file (a rosbag2 folder with `--mcap-profile ros2`), later
+    /// ones beside it as `<stem>-2.mcap`, ...
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
+    /// The recording's profile: `foxglove` or `ros2`.
+    #[arg(long, value_enum, default_value = "foxglove", requires = "record")]
+    pub mcap_profile: McapProfile,
 }
 
 /// Mission export: waypoints an autopilot flies, in WGS84 (the scenario's

@@ -389,3 +389,60 @@ fn bad_recording_arguments_fail_before_running_and_leave_nothing_behind() {
     assert_eq!(left.len(), 2, "{left:?}");
     assert_eq!(std::fs::read_dir(&not_bag).unwrap().count(), 1);
 }
+
+#[test]
+fn the_window_records_each_run_it_simulates_when_it_ends() {
+    use bto_sim::app::record::{RecordPlugin, RecordTarget};
+    use bto_sim::app::sim::verdict::Verdict;
+    use bto_sim::mission::scenario::Scenario;
+    use bto_sim::report::recording::Profile;
+    let dir = tmp_dir("gui-record");
+    let scenario = Scenario::load(&root().join("assets/scenarios/delft_street_level.toml")).unwrap();
+    // The window's plugins without the window: the same record system.
+    let mut app =
+        bto_sim::app::build_app(scenario, &common::assets(), bto_sim::app::AppMode::Headless { steps_per_update: 240 });
+    app.add_plugins(RecordPlugin { path: dir.join("flight.mcap"), profile: Profile::Foxglove });
+    common::tick_until(&mut app, 20_000, |w| w.resource::<Verdict>().0.is_some());
+    app.update();
+    assert_eq!(app.world().resource::<RecordTarget>().written, 1);
+    let msgs = read_mcap(&dir.join("flight.mcap"));
+    let steps = app.world().resource::<bto_sim::app::sim::vehicle::SimState>().telemetry.len();
+    assert!(steps > 1000 && count(&msgs, "/tf") == steps, "{} transforms, {steps} steps", count(&msgs, "/tf"));
+    // The next run goes beside it.
+    app.world_mut().write_message(bto_sim::app::sim::vehicle::SimulateRequest);
+    common::tick_until(&mut app, 20_000, |w| w.resource::<RecordTarget>().written == 2);
+    assert!(dir.join("flight-2.mcap").is_file());
+}
+
+#[test]
+fn a_campaign_keeps_the_recording_of_its_worst_run_only_at_any_jobs() {
+    let scenario = root().join("assets/scenarios/delft_street_level_wind.toml");
+    let mut kept = Vec::new();
+    for jobs in ["1", "2"] {
+        let dir = tmp_dir(&format!("mcap-campaign-{jobs}"));
+        let rep = dir.join("report.json");
+        let out = bin()
+            .arg("headless")
+            .arg(&scenario)
+            .args(["--jobs", jobs, "--mcap"])
+            .arg(dir.join("rec"))
+            .arg("--report")
+            .arg(&rep)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        let runs = report(&rep)["scenarios"][0]["runs"].as_array().unwrap().clone();
+        assert_eq!(runs.len(), 10);
+        let worst = runs
+            .iter()
+            .min_by(|a, b| a["min_clearance_m"].as_f64().unwrap().total_cmp(&b["min_clearance_m"].as_f64().unwrap()))
+            .unwrap();
+        // Every run passes: the worst one's recording, and nothing else.
+        let named: Vec<&str> = runs.iter().filter_map(|r| r["mcap"].as_str()).collect();
+        assert_eq!(named, [worst["mcap"].as_str().unwrap()]);
+        let files: Vec<_> = std::fs::read_dir(dir.join("rec")).unwrap().map(|e| e.unwrap().path()).collect();
+        assert_eq!(files, [Path::new(named[0]).to_path_buf()]);
+        kept.push(std::fs::read(&files[0]).unwrap());
+    }
+    assert!(kept[0] == kept[1], "--jobs 2 recorded another worst run");
+}

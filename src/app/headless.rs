@@ -44,6 +44,11 @@ pub struct RunOptions {
     pub mcap: Option<McapTarget>,
     /// ... in this profile.
     pub mcap_profile: crate::report::recording::Profile,
+    /// Record a run that meets its expectation only if its minimum
+    /// clearance is below this (`None`: every run). A campaign keeps the
+    /// recordings of its failed runs and of its worst one, so a job skips
+    /// the passing runs that are no worse than one it recorded already.
+    pub record_passing_below: Option<f64>,
     /// The decoded clouds and built scenes every app of this run shares
     /// (all its jobs: one clone each).
     pub caches: crate::app::sim::caches::CloudCaches,
@@ -97,6 +102,9 @@ pub fn run_scenario(path: &Path, opts: &RunOptions, csv_name: &str) -> ScenarioR
 #[derive(Default)]
 pub struct Runner {
     kept: Option<(PathBuf, App)>,
+    /// The lowest minimum clearance of a passing run this job recorded, per
+    /// campaign (scenario file).
+    recorded: Option<(PathBuf, f64)>,
 }
 
 impl Runner {
@@ -121,7 +129,12 @@ impl Runner {
     ) -> ScenarioReport {
         match campaign_setup(scenario, run, runs) {
             Ok((s, campaign, drawn)) => {
-                let mut r = self.run_with(&s, path, opts, csv_name, campaign);
+                let below = self.recorded.as_ref().filter(|(p, _)| p == path).map_or(f64::INFINITY, |(_, c)| *c);
+                let opts = RunOptions { record_passing_below: Some(below), ..opts.clone() };
+                let mut r = self.run_with(&s, path, &opts, csv_name, campaign);
+                if let (true, Some(_), Some(c)) = (r.passed, &r.mcap, r.min_clearance_m) {
+                    self.recorded = Some((path.to_path_buf(), c.min(below)));
+                }
                 r.drawn = drawn;
                 r
             }
@@ -352,7 +365,9 @@ fn drive(
     if let Some(Ok(g)) = &w.resource::<PlanningScene>().ground {
         r.planning.ground = Some(crate::report::ground::GroundReport::of(g));
     }
-    if let Some(target) = &opts.mcap {
+    let min_clearance = w.resource::<SimState>().summary.min_clearance_m;
+    let wanted = !verdict.passed || opts.record_passing_below.is_none_or(|c| min_clearance < c);
+    if let Some(target) = opts.mcap.as_ref().filter(|_| wanted) {
         let profile = opts.mcap_profile;
         let file = match target {
             McapTarget::Dir(dir) => {

@@ -1,15 +1,19 @@
-//! The runner's edge towards recordings: the app's state after a run as a
+//! The app's edge towards recordings: the app's state after a run as a
 //! [`crate::report::recording::Recording`] (plain data), written as MCAP
-//! (a Foxglove file or a rosbag2 folder).
+//! (a Foxglove file or a rosbag2 folder) — by the headless runner, or in
+//! the window by [`RecordPlugin`] (`gui --record`) each time a run ends.
 
 use std::path::Path;
 
 use bevy::prelude::*;
 
+use crate::app::sets::SimSystems;
 use crate::app::sim::planning::PlanState;
+use crate::app::sim::scenario::ActiveScenario;
 use crate::app::sim::vehicle::monitor::{telemetry_header, telemetry_row};
 use crate::app::sim::vehicle::sensing::Perception;
-use crate::app::sim::vehicle::{SimState, SimStatus};
+use crate::app::sim::vehicle::{RecordScans, SimState, SimStatus};
+use crate::app::sim::verdict::Verdict;
 use crate::mission::scenario::Scenario;
 use crate::mission::verdict::{Outcome, RunVerdict};
 use crate::report::recording::{Event, Level, Profile, Recording, RecordingError, Replanned, Sample, write_recording};
@@ -111,4 +115,67 @@ fn events_of(sim: &SimState, verdict: &RunVerdict) -> Vec<Event> {
     });
     out.sort_by(|a, b| a.t.total_cmp(&b.t));
     out
+}
+
+/// `gui --record PATH`: each run the app simulates is recorded when its
+/// verdict comes, the first to `PATH`, later ones beside it as
+/// `<stem>-2.mcap`, `<stem>-3.mcap`, ... (bag folders `<stem>-2/`, ...).
+pub struct RecordPlugin {
+    pub path: std::path::PathBuf,
+    pub profile: Profile,
+}
+
+/// Where the window's runs are recorded, and how many were.
+#[derive(Resource, Debug, Clone)]
+pub struct RecordTarget {
+    pub path: std::path::PathBuf,
+    pub profile: Profile,
+    pub written: u32,
+}
+
+impl RecordTarget {
+    /// The `k`-th run's place (1-based).
+    pub fn place(&self, k: u32) -> std::path::PathBuf {
+        let first = self.profile.place_at(&self.path);
+        if k <= 1 {
+            return first;
+        }
+        let stem = first.file_stem().map_or("run".into(), |s| s.to_string_lossy().into_owned());
+        let name = match first.extension() {
+            Some(e) => format!("{stem}-{k}.{}", e.to_string_lossy()),
+            None => format!("{stem}-{k}"),
+        };
+        first.with_file_name(name)
+    }
+}
+
+impl Plugin for RecordPlugin {
+    fn build(&self, app: &mut App) {
+        app.insert_resource(RecordTarget { path: self.path.clone(), profile: self.profile, written: 0 })
+            .insert_resource(RecordScans(true))
+            .add_systems(Update, record_finished.in_set(SimSystems::Record));
+    }
+}
+
+/// When a flight's verdict comes, record it (with the world, after this
+/// frame's systems).
+fn record_finished(verdict: Res<Verdict>, sim: Res<SimState>, mut commands: Commands) {
+    if !verdict.is_changed() || sim.mission.is_none() {
+        return;
+    }
+    let Some(v) = verdict.0.clone() else { return };
+    commands.queue(move |world: &mut World| {
+        let scenario = world.resource::<ActiveScenario>().0.clone();
+        let mut target = world.resource::<RecordTarget>().clone();
+        let path = target.place(target.written + 1);
+        match record_run(world, &scenario, &v, &path, target.profile) {
+            Ok(true) => {
+                target.written += 1;
+                info!("recorded the run to {}", path.display());
+                world.insert_resource(target);
+            }
+            Ok(false) => {}
+            Err(e) => warn!("{e}"),
+        }
+    });
 }

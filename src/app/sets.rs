@@ -16,6 +16,8 @@ pub enum SimSystems {
     Simulate,
     /// Judge the run against the scenario's `[expect]` (one verdict).
     Verdict,
+    /// Record a finished run (`gui --record`).
+    Record,
     /// Turn results into things to draw.
     Present,
 }
@@ -33,6 +35,7 @@ impl Plugin for SetsPlugin {
                 SimSystems::Plan,
                 SimSystems::Simulate,
                 SimSystems::Verdict,
+                SimSystems::Record,
                 SimSystems::Present,
             )
                 .chain(),

@@ -106,6 +106,7 @@ pub fn run(args: &SpeedArgs) -> Result<ExitCode, CliError> {
         csv_dir: None,
         mcap: None,
         mcap_profile: Default::default(),
+        record_passing_below: None,
         wall_limit: Duration::from_secs(900),
         mission_dir: None,
         caches: Default::default(),

@@ -244,16 +244,15 @@ fn telemetry_schema(columns: &[String]) -> Schema {
 /// One `/telemetry` message: the CSV's row as a JSON object in its column
 /// order (a non-finite value is `null`, as JSON has no NaN).
 fn telemetry_json(columns: &[String], row: &[f64]) -> Vec<u8> {
-    let mut out = String::from("{");
+    use std::fmt::Write;
+    let mut out = String::with_capacity(24 * columns.len());
+    out.push('{');
     for (k, (c, v)) in columns.iter().zip(row).enumerate() {
         if k > 0 {
             out.push(',');
         }
-        if v.is_finite() {
-            out.push_str(&format!("\"{c}\":{v}"));
-        } else {
-            out.push_str(&format!("\"{c}\":null"));
-        }
+        // Writing into a String cannot fail.
+        let _ = if v.is_finite() { write!(out, "\"{c}\":{v}") } else { write!(out, "\"{c}\":null") };
     }
     out.push('}');
     out.into_bytes()
