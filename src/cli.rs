@@ -98,6 +98,16 @@ pub struct HeadlessArgs {
     /// `ros2 bag play`).
     #[arg(long, value_enum, default_value = "foxglove", requires = "mcap")]
     pub mcap_profile: McapProfile,
+    /// Serve the run live over the Foxglove WebSocket protocol while it
+    /// runs (Foxglove: "Open connection", ws://HOST:PORT). Without an
+    /// address, 127.0.0.1:8765 (loopback only).
+    #[arg(long, value_name = "HOST:PORT", num_args = 0..=1,
+          default_missing_value = crate::report::recording::live::DEFAULT_ADDRESS)]
+    pub foxglove: Option<String>,
+    /// With --foxglove: simulate at this many times real time, so that the
+    /// view shows the flight as it would happen (default 1).
+    #[arg(long, default_value_t = 1.0, requires = "foxglove")]
+    pub foxglove_speed: f64,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -199,6 +209,12 @@ pub struct GuiArgs {
     /// The recording's profile: `foxglove` or `ros2`.
     #[arg(long, value_enum, default_value = "foxglove", requires = "record")]
     pub mcap_profile: McapProfile,
+    /// Serve the run live over the Foxglove WebSocket protocol while it
+    /// runs (Foxglove: "Open connection", ws://HOST:PORT). Without an
+    /// address, 127.0.0.1:8765 (loopback only).
+    #[arg(long, value_name = "HOST:PORT", num_args = 0..=1,
+          default_missing_value = crate::report::recording::live::DEFAULT_ADDRESS)]
+    pub foxglove: Option<String>,
 }
 
 /// Mission export: waypoints an autopilot flies, in WGS84 (the scenario's

@@ -446,3 +446,172 @@ fn a_campaign_keeps_the_recording_of_its_worst_run_only_at_any_jobs() {
     }
     assert!(kept[0] == kept[1], "--jobs 2 recorded another worst run");
 }
+
+/// A minimal Foxglove WebSocket client (RFC 6455 framing by hand: the
+/// handshake, unmasked server frames, masked client frames).
+mod ws {
+    use std::io::{BufRead, BufReader, Read, Write};
+    use std::net::TcpStream;
+
+    pub struct Client {
+        reader: BufReader<TcpStream>,
+        stream: TcpStream,
+    }
+
+    pub enum Frame {
+        Text(String),
+        Binary(Vec<u8>),
+        Closed,
+    }
+
+    impl Client {
+        pub fn connect(port: u16) -> Option<Self> {
+            let mut stream = TcpStream::connect(("127.0.0.1", port)).ok()?;
+            let request = format!(
+                "GET / HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\
+                 Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\
+                 Sec-WebSocket-Protocol: foxglove.sdk.v1\r\n\r\n"
+            );
+            stream.write_all(request.as_bytes()).ok()?;
+            let mut reader = BufReader::new(stream.try_clone().ok()?);
+            let mut status = String::new();
+            reader.read_line(&mut status).ok()?;
+            assert!(status.contains(" 101 "), "handshake: {status}");
+            loop {
+                let mut line = String::new();
+                reader.read_line(&mut line).ok()?;
+                if line == "\r\n" {
+                    break;
+                }
+            }
+            Some(Self { reader, stream })
+        }
+
+        pub fn read(&mut self) -> Frame {
+            let mut h = [0u8; 2];
+            if self.reader.read_exact(&mut h).is_err() {
+                return Frame::Closed;
+            }
+            let mut len = (h[1] & 0x7f) as u64;
+            if len == 126 {
+                let mut b = [0u8; 2];
+                self.reader.read_exact(&mut b).unwrap();
+                len = u16::from_be_bytes(b) as u64;
+            } else if len == 127 {
+                let mut b = [0u8; 8];
+                self.reader.read_exact(&mut b).unwrap();
+                len = u64::from_be_bytes(b);
+            }
+            let mut payload = vec![0u8; len as usize];
+            if self.reader.read_exact(&mut payload).is_err() {
+                return Frame::Closed;
+            }
+            match h[0] & 0x0f {
+                1 => Frame::Text(String::from_utf8(payload).unwrap()),
+                2 => Frame::Binary(payload),
+                8 => Frame::Closed,
+                _ => self.read(),
+            }
+        }
+
+        pub fn send_text(&mut self, text: &str) {
+            let mask = [0x12u8, 0x34, 0x56, 0x78];
+            let b = text.as_bytes();
+            let mut frame = vec![0x81];
+            if b.len() < 126 {
+                frame.push(0x80 | b.len() as u8);
+            } else {
+                frame.push(0x80 | 126);
+                frame.extend_from_slice(&(b.len() as u16).to_be_bytes());
+            }
+            frame.extend_from_slice(&mask);
+            frame.extend(b.iter().enumerate().map(|(i, x)| x ^ mask[i % 4]));
+            self.stream.write_all(&frame).unwrap();
+        }
+    }
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
+
+#[test]
+fn the_live_view_serves_a_headless_run_to_a_client_that_connects_late() {
+    let port = free_port();
+    let run = bin()
+        .arg("headless")
+        .arg(root().join("assets/scenarios/delft_street_level.toml"))
+        .args(["--foxglove", &format!("127.0.0.1:{port}"), "--foxglove-speed", "10"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Connect late: the plan (and its scene) went out before.
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let mut client = None;
+    for _ in 0..400 {
+        if let Some(c) = ws::Client::connect(port) {
+            client = Some(c);
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(25));
+    }
+    let mut client = client.expect("the live view serves");
+    let mut topics = std::collections::BTreeMap::new();
+    let mut subscribed = false;
+    let mut got: std::collections::BTreeMap<String, Vec<u64>> = Default::default();
+    let mut verdict = false;
+    loop {
+        match client.read() {
+            ws::Frame::Text(t) => {
+                let v: serde_json::Value = serde_json::from_str(&t).unwrap();
+                if v["op"] == "advertise" {
+                    for c in v["channels"].as_array().unwrap() {
+                        topics.insert(c["id"].as_u64().unwrap(), c["topic"].as_str().unwrap().to_string());
+                    }
+                }
+                if !subscribed && ["/cloud", "/plan", "/tf", "/events"].iter().all(|t| topics.values().any(|x| x == t))
+                {
+                    let subs: Vec<String> =
+                        topics.keys().map(|id| format!("{{\"id\":{id},\"channelId\":{id}}}")).collect();
+                    client.send_text(&format!("{{\"op\":\"subscribe\",\"subscriptions\":[{}]}}", subs.join(",")));
+                    subscribed = true;
+                }
+            }
+            ws::Frame::Binary(b) if b[0] == 1 => {
+                let sub = u32::from_le_bytes(b[1..5].try_into().unwrap()) as u64;
+                let t = u64::from_le_bytes(b[5..13].try_into().unwrap());
+                let topic = topics[&sub].clone();
+                verdict |= topic == "/events" && b.windows(9).any(|w| w == b"verdict: ");
+                got.entry(topic).or_default().push(t);
+            }
+            ws::Frame::Binary(_) => {}
+            ws::Frame::Closed => break,
+        }
+    }
+    let out = run.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    // The scene came again for this client, which subscribed after the plan.
+    assert!(got.get("/cloud").is_some_and(|v| !v.is_empty()), "no /cloud: {:?}", got.keys());
+    assert!(got.contains_key("/plan"));
+    let tf = &got["/tf"];
+    let span = (tf[tf.len() - 1] - tf[0]) as f64 * 1e-9;
+    assert!(span > 1.0 && (tf.len() - 1) as f64 / span >= 50.0, "{} transforms over {span} s", tf.len());
+    assert!(tf.windows(2).all(|w| w[0] <= w[1]));
+    assert!(verdict, "no verdict on /events");
+}
+
+#[test]
+fn a_taken_port_is_a_one_line_error_before_anything_runs() {
+    let held = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = held.local_addr().unwrap().port();
+    let out = bin()
+        .arg("headless")
+        .arg(root().join("assets/scenarios/map1.toml"))
+        .args(["--foxglove", &format!("127.0.0.1:{port}")])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains(&format!("--foxglove 127.0.0.1:{port}: cannot serve")), "{err}");
+}

@@ -49,6 +49,10 @@ pub struct RunOptions {
     /// recordings of its failed runs and of its worst one, so a job skips
     /// the passing runs that are no worse than one it recorded already.
     pub record_passing_below: Option<f64>,
+    /// Serve each run live (`--foxglove`), paced to `live_speed` times real
+    /// time.
+    pub live: Option<std::sync::Arc<crate::report::recording::live::LiveServer>>,
+    pub live_speed: f64,
     /// The decoded clouds and built scenes every app of this run shares
     /// (all its jobs: one clone each).
     pub caches: crate::app::sim::caches::CloudCaches,
@@ -259,8 +263,12 @@ fn run_with_app(
         Default::default(),
         opts.caches.clone(),
         &opts.asset_root,
-        AppMode::Headless { steps_per_update: STEPS_PER_UPDATE },
+        // Live, a frame is a few steps: the view gets poses as they happen.
+        AppMode::Headless { steps_per_update: if opts.live.is_some() { 4 } else { STEPS_PER_UPDATE } },
     );
+    if let Some(server) = &opts.live {
+        app.add_plugins(crate::app::live::LivePlugin { server: server.clone() });
+    }
     app.insert_resource(run);
     app.insert_resource(RecordScans(opts.mcap.is_some()));
     fly(app, scenario, csv_name, report, opts, t0, keep)
@@ -334,6 +342,13 @@ fn drive(
         let running = w.resource::<SimState>().status == SimStatus::Running;
         if running && sim_started.is_none() {
             sim_started = Some(Instant::now());
+        }
+        if let (Some(started), true) = (sim_started, opts.live.is_some() && running) {
+            // Live: no faster than `live_speed` times real time.
+            let ahead = w.resource::<SimState>().time() / opts.live_speed - started.elapsed().as_secs_f64();
+            if ahead > 0.0 {
+                std::thread::sleep(Duration::from_secs_f64(ahead.min(1.0)));
+            }
         }
         if t0.elapsed() > opts.wall_limit {
             return r.error(format!("gave up after {:.0} s of wall time", opts.wall_limit.as_secs_f64()), t0);

@@ -9,6 +9,7 @@
 pub mod fixed_loop;
 pub mod frame;
 pub mod headless;
+pub mod live;
 pub mod record;
 pub mod sets;
 pub mod sim;

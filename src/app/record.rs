@@ -31,17 +31,7 @@ pub fn record_run(
     let sim = world.resource::<SimState>();
     let cloud = &o.cloud;
     let frame = cloud.frame();
-    let samples: Vec<Sample> = sim
-        .telemetry
-        .iter()
-        .map(|s| Sample {
-            t: s.t,
-            position: s.position,
-            attitude: s.attitude,
-            reference: s.reference,
-            row: telemetry_row(&frame, s).to_vec(),
-        })
-        .collect();
+    let samples: Vec<Sample> = sim.telemetry.iter().map(|s| sample(&frame, s)).collect();
     let columns = telemetry_header(&cloud.units);
     // Each trajectory that took over from the plan's.
     let replans: Vec<Replanned> = sim.course.as_ref().map_or(Vec::new(), |c| {
@@ -72,47 +62,63 @@ pub fn record_run(
     Ok(true)
 }
 
+/// A telemetry sample as a recording's step.
+pub fn sample(frame: &bto_core::cloud::Frame, s: &crate::app::sim::vehicle::TelemetrySample) -> Sample {
+    Sample {
+        t: s.t,
+        position: s.position,
+        attitude: s.attitude,
+        reference: s.reference,
+        row: telemetry_row(frame, s).to_vec(),
+    }
+}
+
+/// The text of the `k`-th replan (0-based).
+pub fn replan_text(k: usize, e: &crate::app::sim::vehicle::ReplanEvent) -> String {
+    match (&e.failure, e.path_length) {
+        (Some(f), _) => format!("replan {}: the path is blocked {:.1} m ahead; {f}", k + 1, e.conflict_distance),
+        (None, Some(l)) => {
+            format!("replan {}: the path is blocked {:.1} m ahead; a new path of {l:.1} m", k + 1, e.conflict_distance)
+        }
+        (None, None) => format!("replan {}: the path is blocked {:.1} m ahead", k + 1, e.conflict_distance),
+    }
+}
+
+/// The text of a collision.
+pub fn collision_text(c: &crate::app::sim::vehicle::Collision) -> String {
+    format!(
+        "collision ({} with {}) at [{:.2}, {:.2}, {:.2}]",
+        c.kind,
+        c.with_name(),
+        c.position[0],
+        c.position[1],
+        c.position[2]
+    )
+}
+
+/// The verdict's `/events` line.
+pub fn verdict_text(verdict: &RunVerdict) -> String {
+    let word = if verdict.passed { "PASS" } else { "FAIL" };
+    format!("verdict: {word} ({}): {}", verdict.outcome.as_str(), verdict.reason)
+}
+
 /// Replans, collisions (with what) and the verdict, in time order.
 fn events_of(sim: &SimState, verdict: &RunVerdict) -> Vec<Event> {
     let mut out = Vec::new();
     for (k, e) in sim.replans.iter().enumerate() {
-        let text = match (&e.failure, e.path_length) {
-            (Some(f), _) => format!("replan {}: the path is blocked {:.1} m ahead; {f}", k + 1, e.conflict_distance),
-            (None, Some(l)) => {
-                format!(
-                    "replan {}: the path is blocked {:.1} m ahead; a new path of {l:.1} m",
-                    k + 1,
-                    e.conflict_distance
-                )
-            }
-            (None, None) => format!("replan {}: the path is blocked {:.1} m ahead", k + 1, e.conflict_distance),
-        };
-        out.push(Event { t: e.t, level: Level::Warning, text });
+        out.push(Event { t: e.t, level: Level::Warning, text: replan_text(k, e) });
     }
     for c in &sim.collisions {
-        let text = format!(
-            "collision ({} with {}) at [{:.2}, {:.2}, {:.2}]",
-            c.kind,
-            c.with_name(),
-            c.position[0],
-            c.position[1],
-            c.position[2]
-        );
-        out.push(Event { t: c.t, level: Level::Error, text });
+        out.push(Event { t: c.t, level: Level::Error, text: collision_text(c) });
     }
     let end = sim.telemetry.last().map_or(0.0, |s| s.t);
     let level = match verdict.outcome {
         Outcome::Pass => Level::Info,
         _ => Level::Error,
     };
-    let word = if verdict.passed { "PASS" } else { "FAIL" };
     let ended = matches!(sim.status, SimStatus::Finished(_) | SimStatus::Failed(_));
     let at = if ended { end } else { 0.0 };
-    out.push(Event {
-        t: at,
-        level,
-        text: format!("verdict: {word} ({}): {}", verdict.outcome.as_str(), verdict.reason),
-    });
+    out.push(Event { t: at, level, text: verdict_text(verdict) });
     out.sort_by(|a, b| a.t.total_cmp(&b.t));
     out
 }

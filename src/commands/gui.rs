@@ -114,6 +114,7 @@ pub fn run(args: &GuiArgs) -> Result<ExitCode, CliError> {
     if let Some(p) = &args.record {
         crate::commands::plan::check_recording(p, args.mcap_profile.into())?;
     }
+    let live = args.foxglove.as_deref().map(crate::commands::headless::start_live).transpose()?;
     let (w, h) = parse_size(&args.size)?;
     if !(args.timeout.is_finite() && args.timeout > 0.0) {
         return Err(CliError::bad("--timeout must be a positive number of seconds"));
@@ -153,6 +154,9 @@ pub fn run(args: &GuiArgs) -> Result<ExitCode, CliError> {
     let view = crate::app::ViewSettings { follow: args.follow, show_solid: args.show_solid, auto_exit, camera };
     let mode = crate::app::AppMode::Window(Box::new(window), view);
     let mut app = crate::app::build_app_with(scenario, auto, &root, mode);
+    if let Some(server) = live {
+        app.add_plugins(crate::app::live::LivePlugin { server });
+    }
     if let Some(path) = &args.record {
         app.add_plugins(crate::app::record::RecordPlugin { path: path.clone(), profile: args.mcap_profile.into() });
     }

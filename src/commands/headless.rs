@@ -293,6 +293,13 @@ fn check_writable(path: &Path) -> Result<(), CliError> {
     Ok(())
 }
 
+/// Start the live view on `address`, and say where it is.
+pub fn start_live(address: &str) -> Result<std::sync::Arc<crate::report::recording::live::LiveServer>, CliError> {
+    let server = crate::report::recording::live::LiveServer::start(address).map_err(CliError::bad)?;
+    eprintln!("live view: ws://{address} (Foxglove: Open connection)");
+    Ok(server)
+}
+
 pub fn run(args: &HeadlessArgs) -> Result<ExitCode, CliError> {
     let paths = expand(&args.scenarios)?;
     if args.runs == Some(0) {
@@ -317,12 +324,18 @@ pub fn run(args: &HeadlessArgs) -> Result<ExitCode, CliError> {
     if !(args.wall_limit.is_finite() && args.wall_limit > 0.0) {
         return Err(CliError::bad("--wall-limit must be a positive number of seconds"));
     }
+    if !(args.foxglove_speed.is_finite() && args.foxglove_speed > 0.0) {
+        return Err(CliError::bad("--foxglove-speed must be a positive number"));
+    }
+    let live = args.foxglove.as_deref().map(start_live).transpose()?;
     let opts = RunOptions {
         asset_root: crate::commands::assets::asset_root(),
         csv_dir: args.csv.clone(),
         mcap: args.mcap.clone().map(crate::app::headless::McapTarget::Dir),
         mcap_profile: args.mcap_profile.into(),
         record_passing_below: None,
+        live,
+        live_speed: args.foxglove_speed,
         wall_limit: Duration::try_from_secs_f64(args.wall_limit).unwrap_or(Duration::MAX),
         mission_dir: args.mission.clone(),
         caches: Default::default(),
@@ -331,6 +344,11 @@ pub fn run(args: &HeadlessArgs) -> Result<ExitCode, CliError> {
     bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed}").expect("valid template"));
     let reports = run_all(&paths, &work, &scenarios, &opts, args.jobs.max(1), &bar, args.runs);
     bar.finish_and_clear();
+    if opts.live.is_some() {
+        // Leave the live view's clients a moment to get the last messages
+        // (the verdict) before the server stops.
+        std::thread::sleep(Duration::from_millis(500));
+    }
     if let Some(dir) = &args.plots {
         std::fs::create_dir_all(dir)
             .map_err(|e| CliError::Output { path: dir.display().to_string(), reason: e.to_string() })?;
@@ -383,6 +401,8 @@ pub fn fly(args: &crate::cli::FlyArgs) -> Result<ExitCode, CliError> {
         mcap: args.mcap.clone().map(crate::app::headless::McapTarget::File),
         mcap_profile: args.mcap_profile.into(),
         record_passing_below: None,
+        live: None,
+        live_speed: 1.0,
         wall_limit: Duration::from_secs(900),
         mission_dir: None,
         caches: Default::default(),

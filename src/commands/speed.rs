@@ -107,6 +107,8 @@ pub fn run(args: &SpeedArgs) -> Result<ExitCode, CliError> {
         mcap: None,
         mcap_profile: Default::default(),
         record_passing_below: None,
+        live: None,
+        live_speed: 1.0,
         wall_limit: Duration::from_secs(900),
         mission_dir: None,
         caches: Default::default(),

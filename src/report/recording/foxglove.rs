@@ -16,7 +16,7 @@ use foxglove::messages::{
 };
 use foxglove::{Channel, ChannelBuilder, Context, McapWriter, Schema};
 
-use super::{Event, Level, MAP, Recording, RecordingError, Scan, cloud_subset, nanos};
+use super::{Event, Level, MAP, Recording, RecordingError, Replanned, Sample, Scan, cloud_subset, nanos};
 
 fn stamp(t: f64) -> Timestamp {
     let ns = nanos(t);
@@ -71,11 +71,10 @@ fn edges(tree: &Tree) -> Vec<Point3> {
 /// The scene's points as a `foxglove.PointCloud`: x, y, z (float32), and
 /// intensity and classification where the cloud has them. `None` in the
 /// note unless a subset was taken.
-fn cloud_message(r: &Recording<'_>) -> (PointCloud, Option<String>) {
+fn cloud_message(c: &bto_core::cloud::PointCloud, seed: u64) -> (PointCloud, Option<String>) {
     use packed_element_field::NumericType;
-    let c = r.cloud;
     let n = c.points.len();
-    let (picked, note) = cloud_subset(c, r.seed);
+    let (picked, note) = cloud_subset(c, seed);
     let intensity = c.attributes.intensity.as_ref().filter(|v| v.len() == n);
     let class = c.attributes.classification.as_ref().filter(|v| v.len() == n);
     // Each field packed after the last: its name, type and size.
@@ -259,94 +258,75 @@ fn telemetry_json(columns: &[String], row: &[f64]) -> Vec<u8> {
 }
 
 /// Write `r` to the file `path`.
-pub fn write(r: &Recording<'_>, path: &Path) -> Result<(), RecordingError> {
-    let fail =
-        |e: &dyn std::fmt::Display| RecordingError::Write { path: path.display().to_string(), reason: e.to_string() };
-    let file = std::fs::File::create(path).map_err(|e| fail(&e))?;
-    // A context of its own: channels and sinks of other runs (other jobs)
-    // never mix in.
-    let ctx: Arc<Context> = Context::new();
-    let mcap = McapWriter::new().context(&ctx).create(BufWriter::new(file)).map_err(|e| fail(&e))?;
-    mcap.write_metadata("bto_sim", super::metadata(r)).map_err(|e| fail(&e))?;
+/// Every channel of the profile, on one context (a file's, or the live
+/// server's).
+pub struct Channels {
+    cloud: Channel<PointCloud>,
+    plan: Channel<SceneUpdate>,
+    tf: Channel<FrameTransforms>,
+    pose: Channel<PoseInFrame>,
+    reference: Channel<PoseInFrame>,
+    telemetry: Arc<foxglove::RawChannel>,
+    gnss: Channel<LocationFix>,
+    obstacles: Channel<SceneUpdate>,
+    events: Channel<Log>,
+    lidar: Option<Channel<PointCloud>>,
+    sensed: Option<Channel<SceneUpdate>>,
+}
 
-    let cloud: Channel<PointCloud> = ChannelBuilder::new("/cloud").context(&ctx).build();
-    let plan: Channel<SceneUpdate> = ChannelBuilder::new("/plan").context(&ctx).build();
-    let tf: Channel<FrameTransforms> = ChannelBuilder::new("/tf").context(&ctx).build();
-    let pose: Channel<PoseInFrame> = ChannelBuilder::new("/vehicle/pose").context(&ctx).build();
-    let reference: Channel<PoseInFrame> = ChannelBuilder::new("/reference/pose").context(&ctx).build();
-    let telemetry = ChannelBuilder::new("/telemetry")
-        .context(&ctx)
-        .message_encoding("json")
-        .schema(telemetry_schema(r.columns))
-        .build_raw()
-        .map_err(|e| fail(&e))?;
-    let gnss: Channel<LocationFix> = ChannelBuilder::new("/gnss").context(&ctx).build();
-    let obstacles: Channel<SceneUpdate> = ChannelBuilder::new("/obstacles").context(&ctx).build();
-    let events: Channel<Log> = ChannelBuilder::new("/events").context(&ctx).build();
-    let (lidar, sensed): (Option<Channel<PointCloud>>, Option<Channel<SceneUpdate>>) = if r.scans.is_empty() {
-        (None, None)
-    } else {
-        (
-            Some(ChannelBuilder::new("/lidar").context(&ctx).build()),
-            Some(ChannelBuilder::new("/sensed").context(&ctx).build()),
-        )
-    };
-    let log_scan = |scan: &Scan| {
-        if let Some(c) = &lidar {
-            c.log_with_time(&scan_message(scan), nanos(scan.t));
-        }
-        if let (Some(c), Some(v)) = (&sensed, &scan.sensed) {
-            c.log_with_time(&sensed_message(scan.t, v, r.sensed_voxel), nanos(scan.t));
-        }
-    };
-    let mut scans = r.scans.iter().peekable();
+impl Channels {
+    /// The channels on `ctx`; `/telemetry` with the CSV's `columns`, and
+    /// `/lidar` and `/sensed` where the vehicle `scans`.
+    pub fn new(ctx: &Arc<Context>, columns: &[String], scans: bool) -> Result<Self, foxglove::FoxgloveError> {
+        let scan_channels = scans.then(|| {
+            (ChannelBuilder::new("/lidar").context(ctx).build(), ChannelBuilder::new("/sensed").context(ctx).build())
+        });
+        let (lidar, sensed) = scan_channels.map_or((None, None), |(l, s)| (Some(l), Some(s)));
+        Ok(Self {
+            cloud: ChannelBuilder::new("/cloud").context(ctx).build(),
+            plan: ChannelBuilder::new("/plan").context(ctx).build(),
+            tf: ChannelBuilder::new("/tf").context(ctx).build(),
+            pose: ChannelBuilder::new("/vehicle/pose").context(ctx).build(),
+            reference: ChannelBuilder::new("/reference/pose").context(ctx).build(),
+            telemetry: ChannelBuilder::new("/telemetry")
+                .context(ctx)
+                .message_encoding("json")
+                .schema(telemetry_schema(columns))
+                .build_raw()?,
+            gnss: ChannelBuilder::new("/gnss").context(ctx).build(),
+            obstacles: ChannelBuilder::new("/obstacles").context(ctx).build(),
+            events: ChannelBuilder::new("/events").context(ctx).build(),
+            lidar,
+            sensed,
+        })
+    }
 
-    let (points, note) = cloud_message(r);
-    cloud.log_with_time(&points, 0u64);
-    let mut all_events: Vec<Event> = r.events.to_vec();
-    if let Some(note) = note {
-        all_events.push(Event { t: 0.0, level: Level::Info, text: note });
-    }
-    if let Some(p) = r.plan {
-        plan.log_with_time(&plan_message(p), 0u64);
-    }
-    if !r.obstacles.is_empty() {
-        obstacles.log_with_time(&obstacles_message(r.obstacles, 0.0), 0u64);
-    }
-    let moving = r.obstacles.iter().any(|o| !matches!(o.motion, Motion::Still));
-    let mut replans = r.replans.iter().enumerate().peekable();
-    all_events.sort_by(|a, b| a.t.total_cmp(&b.t));
-    let mut pending_events = all_events.iter().peekable();
-    let log_events = |until: f64, pending: &mut std::iter::Peekable<std::slice::Iter<'_, Event>>| {
-        while let Some(e) = pending.next_if(|e| e.t <= until) {
-            let level = match e.level {
-                Level::Info => log::Level::Info,
-                Level::Warning => log::Level::Warning,
-                Level::Error => log::Level::Error,
-            };
-            let msg = Log {
-                timestamp: Some(stamp(e.t)),
-                level: level as i32,
-                message: e.text.clone(),
-                name: "bto-sim".into(),
-                ..Default::default()
-            };
-            events.log_with_time(&msg, nanos(e.t));
+    /// The scene at the start: the cloud (a seeded subset beyond
+    /// [`super::CLOUD_POINTS`]: the note says so), the plan, the obstacles.
+    pub fn scene(
+        &self,
+        cloud: &bto_core::cloud::PointCloud,
+        seed: u64,
+        plan: Option<&PipelineResult>,
+        obstacles: &[MovingShape],
+    ) -> Option<String> {
+        let (points, note) = cloud_message(cloud, seed);
+        self.cloud.log_with_time(&points, 0u64);
+        if let Some(p) = plan {
+            self.plan.log_with_time(&plan_message(p), 0u64);
         }
-    };
-    for (k, s) in r.samples.iter().enumerate() {
-        while let Some(scan) = scans.next_if(|sc| sc.t <= s.t) {
-            log_scan(scan);
+        if !obstacles.is_empty() {
+            self.obstacles.log_with_time(&obstacles_message(obstacles, 0.0), 0u64);
         }
+        note
+    }
+
+    /// The `k`-th physics step: `/tf`, the poses, the telemetry row; moving
+    /// obstacles and the WGS84 fix (`fix`) at a tenth of the physics rate.
+    pub fn step(&self, k: usize, s: &Sample, columns: &[String], moving: &[MovingShape], fix: Option<(f64, f64, f64)>) {
         let at = nanos(s.t);
-        while let Some((i, rp)) = replans.next_if(|(_, rp)| rp.t <= s.t) {
-            let id = format!("replan_{}", i + 1);
-            let e = line(&id, rp.path.iter().map(p3).collect(), false, [1.0, 0.5, 0.1, 1.0], 3.0);
-            plan.log_with_time(&SceneUpdate { deletions: Vec::new(), entities: vec![e] }, nanos(rp.t));
-        }
-        log_events(s.t, &mut pending_events);
         let body = Pose { position: Some(v3(&s.position)), orientation: Some(quat(&s.attitude)) };
-        tf.log_with_time(
+        self.tf.log_with_time(
             &FrameTransforms {
                 transforms: vec![FrameTransform {
                     timestamp: Some(stamp(s.t)),
@@ -358,37 +338,108 @@ pub fn write(r: &Recording<'_>, path: &Path) -> Result<(), RecordingError> {
             },
             at,
         );
-        pose.log_with_time(&PoseInFrame { timestamp: Some(stamp(s.t)), frame_id: MAP.into(), pose: Some(body) }, at);
+        self.pose
+            .log_with_time(&PoseInFrame { timestamp: Some(stamp(s.t)), frame_id: MAP.into(), pose: Some(body) }, at);
         let ref_pose = Pose { position: Some(v3(&s.reference)), orientation: Some(quat(&[0.0, 0.0, 0.0, 1.0])) };
-        reference.log_with_time(
+        self.reference.log_with_time(
             &PoseInFrame { timestamp: Some(stamp(s.t)), frame_id: MAP.into(), pose: Some(ref_pose) },
             at,
         );
-        let json = telemetry_json(r.columns, &s.row);
-        telemetry.log_with_meta(&json, foxglove::PartialMetadata { log_time: Some(at) });
-        // Moving obstacles where they are, at a tenth of the physics rate.
-        if moving && k % 24 == 0 && k > 0 {
-            obstacles.log_with_time(&obstacles_message(r.obstacles, s.t), at);
+        let json = telemetry_json(columns, &s.row);
+        self.telemetry.log_with_meta(&json, foxglove::PartialMetadata { log_time: Some(at) });
+        if !k.is_multiple_of(24) {
+            return;
         }
-        // WGS84 fixes at a tenth of the physics rate.
-        if k % 24 == 0
-            && let Some((lat, lon, altitude)) = super::wgs84(r, s)
-        {
+        if !moving.is_empty() && k > 0 {
+            self.obstacles.log_with_time(&obstacles_message(moving, s.t), at);
+        }
+        if let Some((latitude, longitude, altitude)) = fix {
             let fix = LocationFix {
                 timestamp: Some(stamp(s.t)),
                 frame_id: MAP.into(),
-                latitude: lat,
-                longitude: lon,
+                latitude,
+                longitude,
                 altitude,
                 position_covariance: vec![0.0; 9],
                 position_covariance_type: location_fix::PositionCovarianceType::Unknown as i32,
                 ..Default::default()
             };
-            gnss.log_with_time(&fix, at);
+            self.gnss.log_with_time(&fix, at);
         }
     }
-    scans.for_each(log_scan);
-    log_events(f64::INFINITY, &mut pending_events);
+
+    /// The `i`-th replanned path (0-based), `replan_<i+1>` on `/plan`.
+    pub fn replan(&self, i: usize, rp: &Replanned) {
+        let id = format!("replan_{}", i + 1);
+        let e = line(&id, rp.path.iter().map(p3).collect(), false, [1.0, 0.5, 0.1, 1.0], 3.0);
+        self.plan.log_with_time(&SceneUpdate { deletions: Vec::new(), entities: vec![e] }, nanos(rp.t));
+    }
+
+    pub fn event(&self, e: &Event) {
+        let level = match e.level {
+            Level::Info => log::Level::Info,
+            Level::Warning => log::Level::Warning,
+            Level::Error => log::Level::Error,
+        };
+        let msg = Log {
+            timestamp: Some(stamp(e.t)),
+            level: level as i32,
+            message: e.text.clone(),
+            name: "bto-sim".into(),
+            ..Default::default()
+        };
+        self.events.log_with_time(&msg, nanos(e.t));
+    }
+
+    /// A scan's returns on `/lidar`, the sensed map (voxels of edge
+    /// `voxel`) on `/sensed` where it changed.
+    pub fn scan(&self, scan: &Scan, voxel: f64) {
+        if let Some(c) = &self.lidar {
+            c.log_with_time(&scan_message(scan), nanos(scan.t));
+        }
+        if let (Some(c), Some(v)) = (&self.sensed, &scan.sensed) {
+            c.log_with_time(&sensed_message(scan.t, v, voxel), nanos(scan.t));
+        }
+    }
+}
+
+/// Write `r` to the file `path`.
+pub fn write(r: &Recording<'_>, path: &Path) -> Result<(), RecordingError> {
+    let fail =
+        |e: &dyn std::fmt::Display| RecordingError::Write { path: path.display().to_string(), reason: e.to_string() };
+    let file = std::fs::File::create(path).map_err(|e| fail(&e))?;
+    // A context of its own: channels and sinks of other runs (other jobs)
+    // never mix in.
+    let ctx: Arc<Context> = Context::new();
+    let mcap = McapWriter::new().context(&ctx).create(BufWriter::new(file)).map_err(|e| fail(&e))?;
+    mcap.write_metadata("bto_sim", super::metadata(r)).map_err(|e| fail(&e))?;
+    let ch = Channels::new(&ctx, r.columns, !r.scans.is_empty()).map_err(|e| fail(&e))?;
+    let note = ch.scene(r.cloud, r.seed, r.plan, r.obstacles);
+    let mut all_events: Vec<Event> = r.events.to_vec();
+    if let Some(note) = note {
+        all_events.push(Event { t: 0.0, level: Level::Info, text: note });
+    }
+    all_events.sort_by(|a, b| a.t.total_cmp(&b.t));
+    let mut events = all_events.iter().peekable();
+    let mut scans = r.scans.iter().peekable();
+    let mut replans = r.replans.iter().enumerate().peekable();
+    let moving: &[MovingShape] =
+        if r.obstacles.iter().any(|o| !matches!(o.motion, Motion::Still)) { r.obstacles } else { &[] };
+    for (k, s) in r.samples.iter().enumerate() {
+        while let Some(scan) = scans.next_if(|sc| sc.t <= s.t) {
+            ch.scan(scan, r.sensed_voxel);
+        }
+        while let Some((i, rp)) = replans.next_if(|(_, rp)| rp.t <= s.t) {
+            ch.replan(i, rp);
+        }
+        while let Some(e) = events.next_if(|e| e.t <= s.t) {
+            ch.event(e);
+        }
+        let fix = if k % 24 == 0 { super::wgs84(r, s) } else { None };
+        ch.step(k, s, r.columns, moving, fix);
+    }
+    scans.for_each(|scan| ch.scan(scan, r.sensed_voxel));
+    events.for_each(|e| ch.event(e));
     mcap.close().map_err(|e| fail(&e))?;
     Ok(())
 }

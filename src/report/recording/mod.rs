@@ -14,6 +14,7 @@
 //! and every choice is seeded, so the same run gives the same bytes.
 
 pub mod foxglove;
+pub mod live;
 pub mod ros2;
 pub mod ros2_msgs;
 

@@ -55,6 +55,22 @@ pub struct Perception {
 /// beyond, in firing order).
 pub const RECORDED_RETURNS: usize = 8192;
 
+/// The sensed map's voxels' centres as a view draws them (a rover's flat
+/// map on its ground).
+pub fn sensed_voxels(m: &Mission, map: &SensedMap) -> Vec<[f32; 3]> {
+    let half = map.resolution() / 2.0;
+    map.occupied()
+        .iter()
+        .map(|c| {
+            let z = match (&m.ground, m.kind) {
+                (Some(g), VehicleKind::Rover) => g.ground_at(c.x, c.y) + half,
+                _ => c.z,
+            };
+            [c.x as f32, c.y as f32, z as f32]
+        })
+        .collect()
+}
+
 /// The scans of a run being recorded.
 #[derive(Debug, Default)]
 pub struct ScanLog {
@@ -72,18 +88,7 @@ impl ScanLog {
         let every = self.current.len().div_ceil(RECORDED_RETURNS).max(1);
         let returns = self.current.iter().step_by(every).copied().collect();
         self.current.clear();
-        let half = map.resolution() / 2.0;
-        let voxels: Vec<[f32; 3]> = map
-            .occupied()
-            .iter()
-            .map(|c| {
-                let z = match (&m.ground, m.kind) {
-                    (Some(g), VehicleKind::Rover) => g.ground_at(c.x, c.y) + half,
-                    _ => c.z,
-                };
-                [c.x as f32, c.y as f32, z as f32]
-            })
-            .collect();
+        let voxels = sensed_voxels(m, map);
         let sensed = (voxels != self.last_sensed || self.scans.is_empty()).then(|| voxels.clone());
         self.last_sensed = voxels;
         self.scans.push(crate::report::recording::Scan { t, returns, sensed });
