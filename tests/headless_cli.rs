@@ -334,3 +334,17 @@ fn speed_measures_a_flight_in_a_kept_app_and_skips_what_flies_nothing() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("bad.toml"));
 }
+
+#[test]
+fn the_window_without_a_display_is_a_clear_error_not_a_panic() {
+    let out = bin()
+        .arg("gui")
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .env_remove("WAYLAND_SOCKET")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no display") && err.contains("xvfb-run"), "{err}");
+}

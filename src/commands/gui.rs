@@ -114,7 +114,6 @@ pub fn run(args: &GuiArgs) -> Result<ExitCode, CliError> {
     if let Some(p) = &args.record {
         crate::commands::plan::check_recording(p, args.mcap_profile.into())?;
     }
-    let live = args.foxglove.as_deref().map(crate::commands::headless::start_live).transpose()?;
     let (w, h) = parse_size(&args.size)?;
     if !(args.timeout.is_finite() && args.timeout > 0.0) {
         return Err(CliError::bad("--timeout must be a positive number of seconds"));
@@ -153,6 +152,14 @@ pub fn run(args: &GuiArgs) -> Result<ExitCode, CliError> {
     };
     let view = crate::app::ViewSettings { follow: args.follow, show_solid: args.show_solid, auto_exit, camera };
     let mode = crate::app::AppMode::Window(Box::new(window), view);
+    // winit panics without a display: say so instead.
+    let no_display = |v: &str| std::env::var_os(v).is_none_or(|x| x.is_empty());
+    if cfg!(target_os = "linux") && ["DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"].iter().all(|v| no_display(v)) {
+        return Err(CliError::bad(
+            "no display: set DISPLAY or WAYLAND_DISPLAY, or run under xvfb-run (bto-sim headless needs none)",
+        ));
+    }
+    let live = args.foxglove.as_deref().map(crate::commands::headless::start_live).transpose()?;
     let mut app = crate::app::build_app_with(scenario, auto, &root, mode);
     if let Some(server) = live {
         app.add_plugins(crate::app::live::LivePlugin { server });
