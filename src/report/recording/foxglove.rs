@@ -16,7 +16,7 @@ use foxglove::messages::{
 };
 use foxglove::{Channel, ChannelBuilder, Context, McapWriter, Schema};
 
-use super::{Event, Level, MAP, Recording, RecordingError, Replanned, Sample, Scan, cloud_subset, nanos};
+use super::{Event, FieldKind, Level, MAP, Packed, Recording, RecordingError, Replanned, Sample, Scan, nanos};
 
 fn stamp(t: f64) -> Timestamp {
     let ns = nanos(t);
@@ -68,78 +68,28 @@ fn edges(tree: &Tree) -> Vec<Point3> {
     out
 }
 
-/// The scene's points as a `foxglove.PointCloud`: x, y, z (float32), and
-/// intensity and classification where the cloud has them. `None` in the
-/// note unless a subset was taken.
-fn cloud_message(c: &bto_core::cloud::PointCloud, seed: u64) -> (PointCloud, Option<String>) {
+/// Packed points as a `foxglove.PointCloud` in frame `map` at `t`.
+fn point_cloud(t: f64, p: Packed) -> PointCloud {
     use packed_element_field::NumericType;
-    let n = c.points.len();
-    let (picked, note) = cloud_subset(c, seed);
-    let intensity = c.attributes.intensity.as_ref().filter(|v| v.len() == n);
-    let class = c.attributes.classification.as_ref().filter(|v| v.len() == n);
-    // Each field packed after the last: its name, type and size.
-    let mut layout =
-        vec![("x", NumericType::Float32, 4), ("y", NumericType::Float32, 4), ("z", NumericType::Float32, 4)];
-    if intensity.is_some() {
-        layout.push(("intensity", NumericType::Uint16, 2));
-    }
-    if class.is_some() {
-        layout.push(("classification", NumericType::Uint8, 1));
-    }
-    let mut fields = Vec::new();
-    let mut stride = 0;
-    for (name, kind, size) in layout {
-        fields.push(PackedElementField { name: name.into(), offset: stride, r#type: kind as i32 });
-        stride += size;
-    }
-    let mut data = Vec::with_capacity(picked.len() * stride as usize);
-    for &i in &picked {
-        for v in c.points[i] {
-            data.extend_from_slice(&v.to_le_bytes());
-        }
-        if let Some(v) = intensity {
-            data.extend_from_slice(&v[i].to_le_bytes());
-        }
-        if let Some(v) = class {
-            data.push(v[i]);
-        }
-    }
-    let msg = PointCloud {
-        timestamp: Some(stamp(0.0)),
-        frame_id: MAP.into(),
-        pose: Some(Pose { position: Some(Vector3::default()), orientation: Some(quat(&[0.0, 0.0, 0.0, 1.0])) }),
-        point_stride: stride,
-        fields,
-        data: data.into(),
-    };
-    (msg, note)
-}
-
-/// One LiDAR scan's returns (x, y, z as float32, frame `map`).
-fn scan_message(scan: &Scan) -> PointCloud {
-    use packed_element_field::NumericType;
-    let fields = ["x", "y", "z"]
+    let fields = p
+        .fields
         .iter()
-        .enumerate()
-        .map(|(i, n)| PackedElementField {
-            name: (*n).into(),
-            offset: 4 * i as u32,
-            r#type: NumericType::Float32 as i32,
+        .map(|(name, offset, kind)| {
+            let kind = match kind {
+                FieldKind::F32 => NumericType::Float32,
+                FieldKind::U16 => NumericType::Uint16,
+                FieldKind::U8 => NumericType::Uint8,
+            };
+            PackedElementField { name: (*name).into(), offset: *offset, r#type: kind as i32 }
         })
         .collect();
-    let mut data = Vec::with_capacity(scan.returns.len() * 12);
-    for p in &scan.returns {
-        for v in p {
-            data.extend_from_slice(&v.to_le_bytes());
-        }
-    }
     PointCloud {
-        timestamp: Some(stamp(scan.t)),
+        timestamp: Some(stamp(t)),
         frame_id: MAP.into(),
         pose: Some(Pose { position: Some(Vector3::default()), orientation: Some(quat(&[0.0, 0.0, 0.0, 1.0])) }),
-        point_stride: 12,
+        point_stride: p.stride,
         fields,
-        data: data.into(),
+        data: p.data.into(),
     }
 }
 
@@ -310,8 +260,8 @@ impl Channels {
         plan: Option<&PipelineResult>,
         obstacles: &[MovingShape],
     ) -> Option<String> {
-        let (points, note) = cloud_message(cloud, seed);
-        self.cloud.log_with_time(&points, 0u64);
+        let (points, note) = super::pack_cloud(cloud, seed);
+        self.cloud.log_with_time(&point_cloud(0.0, points), 0u64);
         if let Some(p) = plan {
             self.plan.log_with_time(&plan_message(p), 0u64);
         }
@@ -395,7 +345,7 @@ impl Channels {
     /// `voxel`) on `/sensed` where it changed.
     pub fn scan(&self, scan: &Scan, voxel: f64) {
         if let Some(c) = &self.lidar {
-            c.log_with_time(&scan_message(scan), nanos(scan.t));
+            c.log_with_time(&point_cloud(scan.t, super::pack_xyz(&scan.returns)), nanos(scan.t));
         }
         if let (Some(c), Some(v)) = (&self.sensed, &scan.sensed) {
             c.log_with_time(&sensed_message(scan.t, v, voxel), nanos(scan.t));

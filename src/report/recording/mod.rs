@@ -210,6 +210,70 @@ pub fn cloud_subset(cloud: &bto_core::cloud::PointCloud, seed: u64) -> (Vec<usiz
     (v, Some(note))
 }
 
+/// A packed field's type.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FieldKind {
+    F32,
+    U16,
+    U8,
+}
+
+/// Points packed as a recording stores them, each field after the last,
+/// little-endian.
+pub struct Packed {
+    /// Name, byte offset in a point, type.
+    pub fields: Vec<(&'static str, u32, FieldKind)>,
+    /// Bytes a point.
+    pub stride: u32,
+    pub points: usize,
+    pub data: Vec<u8>,
+}
+
+/// The scene's points for `/cloud`: x, y, z (float32), and intensity
+/// (uint16) and classification (uint8) where the cloud has them; all of
+/// them or a seeded subset (with the note that says so: [`cloud_subset`]).
+pub fn pack_cloud(c: &bto_core::cloud::PointCloud, seed: u64) -> (Packed, Option<String>) {
+    let n = c.points.len();
+    let (picked, note) = cloud_subset(c, seed);
+    let intensity = c.attributes.intensity.as_ref().filter(|v| v.len() == n);
+    let class = c.attributes.classification.as_ref().filter(|v| v.len() == n);
+    let mut fields = vec![("x", 0, FieldKind::F32), ("y", 4, FieldKind::F32), ("z", 8, FieldKind::F32)];
+    let mut stride = 12;
+    if intensity.is_some() {
+        fields.push(("intensity", stride, FieldKind::U16));
+        stride += 2;
+    }
+    if class.is_some() {
+        fields.push(("classification", stride, FieldKind::U8));
+        stride += 1;
+    }
+    let mut data = Vec::with_capacity(picked.len() * stride as usize);
+    for &i in &picked {
+        for v in c.points[i] {
+            data.extend_from_slice(&v.to_le_bytes());
+        }
+        if let Some(v) = intensity {
+            data.extend_from_slice(&v[i].to_le_bytes());
+        }
+        if let Some(v) = class {
+            data.push(v[i]);
+        }
+    }
+    (Packed { fields, stride, points: picked.len(), data }, note)
+}
+
+/// Points as x, y, z (float32).
+pub fn pack_xyz(points: &[[f32; 3]]) -> Packed {
+    let mut data = Vec::with_capacity(points.len() * 12);
+    for p in points {
+        for v in p {
+            data.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    let fields = vec![("x", 0, FieldKind::F32), ("y", 4, FieldKind::F32), ("z", 8, FieldKind::F32)];
+    Packed { fields, stride: 12, points: points.len(), data }
+}
+
 /// Simulated seconds as log-time nanoseconds (negative or NaN: 0).
 pub fn nanos(t: f64) -> u64 {
     if t.is_finite() && t > 0.0 { (t * 1e9).round() as u64 } else { 0 }

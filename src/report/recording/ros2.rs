@@ -28,7 +28,7 @@ use serde::Serialize;
 use bto_core::world::{Motion, MovingShape, Shape};
 
 use super::ros2_msgs::{self as msg, Header, Marker, MarkerArray, PoseStamped, Quaternion, Time, Xyz};
-use super::{Event, Level, Recording, RecordingError, cloud_subset, nanos};
+use super::{Event, FieldKind, Level, Recording, RecordingError, nanos};
 
 /// The QoS a topic was "offered" with, as rosbag2 records it (a YAML list
 /// in a string): reliable, volatile, or for maps and plans transient local
@@ -156,8 +156,8 @@ fn record<W: Write + Seek>(r: &Recording<'_>, bag: &mut Bag<W>) -> Result<(), Fa
     };
     let events = bag.topic("/events", "rcl_interfaces/msg/Log", false)?;
 
-    let (points, note) = cloud_message(r);
-    bag.put(cloud, 0.0, &points)?;
+    let (points, note) = super::pack_cloud(r.cloud, r.seed);
+    bag.put(cloud, 0.0, &point_cloud(0.0, points))?;
     if let Some(p) = r.plan {
         for s in &p.stages {
             let k = bag.topic(&format!("/plan/{}", s.name.as_str()), "nav_msgs/msg/Path", true)?;
@@ -276,14 +276,7 @@ fn put_scan<W: Write + Seek>(
     voxel: f64,
 ) -> Result<(), Fail> {
     if let Some(k) = lidar {
-        let xyz = [("x", 0, msg::FLOAT32), ("y", 4, msg::FLOAT32), ("z", 8, msg::FLOAT32)];
-        let mut data = Vec::with_capacity(scan.returns.len() * 12);
-        for p in &scan.returns {
-            for v in p {
-                data.extend_from_slice(&v.to_le_bytes());
-            }
-        }
-        bag.put(k, scan.t, &point_cloud(scan.t, &xyz, 12, scan.returns.len(), data))?;
+        bag.put(k, scan.t, &point_cloud(scan.t, super::pack_xyz(&scan.returns)))?;
     }
     if let (Some(k), Some(voxels)) = (sensed, &scan.sensed) {
         let mut clear = Marker::new(scan.t, "sensed", 0, msg::CUBE_LIST);
@@ -297,59 +290,32 @@ fn put_scan<W: Write + Seek>(
     Ok(())
 }
 
-fn point_cloud(t: f64, fields: &[(&str, u32, u8)], step: u32, n: usize, data: Vec<u8>) -> msg::PointCloud2 {
+/// Packed points as a `sensor_msgs/PointCloud2` in frame `map` at `t`
+/// (one row).
+fn point_cloud(t: f64, p: super::Packed) -> msg::PointCloud2 {
+    let fields = p
+        .fields
+        .iter()
+        .map(|(name, offset, kind)| {
+            let datatype = match kind {
+                FieldKind::F32 => msg::FLOAT32,
+                FieldKind::U16 => msg::UINT16,
+                FieldKind::U8 => msg::UINT8,
+            };
+            msg::PointField { name: (*name).into(), offset: *offset, datatype, count: 1 }
+        })
+        .collect();
     msg::PointCloud2 {
         header: Header::map(t),
         height: 1,
-        width: n as u32,
-        fields: fields
-            .iter()
-            .map(|(name, offset, datatype)| msg::PointField {
-                name: (*name).into(),
-                offset: *offset,
-                datatype: *datatype,
-                count: 1,
-            })
-            .collect(),
+        width: p.points as u32,
+        fields,
         is_bigendian: false,
-        point_step: step,
-        row_step: step * n as u32,
-        data,
+        point_step: p.stride,
+        row_step: p.stride * p.points as u32,
+        data: p.data,
         is_dense: true,
     }
-}
-
-/// The scene's points: x, y, z (float32), and intensity (uint16) and
-/// classification (uint8) where the cloud has them.
-fn cloud_message(r: &Recording<'_>) -> (msg::PointCloud2, Option<String>) {
-    let c = r.cloud;
-    let n = c.points.len();
-    let (picked, note) = cloud_subset(c, r.seed);
-    let intensity = c.attributes.intensity.as_ref().filter(|v| v.len() == n);
-    let class = c.attributes.classification.as_ref().filter(|v| v.len() == n);
-    let mut fields = vec![("x", 0, msg::FLOAT32), ("y", 4, msg::FLOAT32), ("z", 8, msg::FLOAT32)];
-    let mut step = 12;
-    if intensity.is_some() {
-        fields.push(("intensity", step, msg::UINT16));
-        step += 2;
-    }
-    if class.is_some() {
-        fields.push(("classification", step, msg::UINT8));
-        step += 1;
-    }
-    let mut data = Vec::with_capacity(picked.len() * step as usize);
-    for &i in &picked {
-        for v in c.points[i] {
-            data.extend_from_slice(&v.to_le_bytes());
-        }
-        if let Some(v) = intensity {
-            data.extend_from_slice(&v[i].to_le_bytes());
-        }
-        if let Some(v) = class {
-            data.push(v[i]);
-        }
-    }
-    (point_cloud(0.0, &fields, step, picked.len(), data), note)
 }
 
 fn path_message(t: f64, points: &[bto_core::Point]) -> msg::Path {
