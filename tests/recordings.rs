@@ -406,7 +406,7 @@ fn the_window_records_each_run_it_simulates_when_it_ends() {
     app.update();
     assert_eq!(app.world().resource::<RecordTarget>().written, 1);
     let msgs = read_mcap(&dir.join("flight.mcap"));
-    let steps = app.world().resource::<bto_sim::app::sim::vehicle::SimState>().telemetry.len();
+    let steps = app.world().resource::<bto_sim::app::sim::vehicle::Flight>().telemetry.len();
     assert!(steps > 1000 && count(&msgs, "/tf") == steps, "{} transforms, {steps} steps", count(&msgs, "/tf"));
     // The next run goes beside it.
     app.world_mut().write_message(bto_sim::app::sim::vehicle::SimulateRequest);

@@ -15,7 +15,7 @@ use bto_core::Point;
 use bto_core::cloud::yard::{Bank, YardParams, generate_yard};
 use bto_core::vehicle::VehicleKind;
 use bto_sim::app::sim::planning::{PlanState, PlanStatus};
-use bto_sim::app::sim::vehicle::{CollisionKind, SimEnd, SimState, SimStatus};
+use bto_sim::app::sim::vehicle::{CollisionKind, Run, SimEnd, SimState, SimStatus};
 use bto_sim::app::{AppMode, build_app};
 use bto_sim::mission::scenario::Scenario;
 
@@ -46,14 +46,14 @@ fn app(scenario: Scenario) -> App {
 }
 
 /// Update until the simulation starts (the sweep is made then).
-fn run_to_start(app: &mut App) -> &SimState {
+fn run_to_start(app: &mut App) -> Run<'_> {
     for _ in 0..40_000 {
         app.update();
         let w = app.world();
         let plan = w.resource::<PlanState>();
         assert!(!matches!(plan.status, PlanStatus::Failed(_) | PlanStatus::NoPath(_)), "{:?}", plan.status);
         if w.resource::<SimState>().status != SimStatus::Idle {
-            return app.world().resource::<SimState>();
+            return Run::of(app.world());
         }
         std::thread::sleep(std::time::Duration::from_millis(2));
     }
@@ -62,8 +62,8 @@ fn run_to_start(app: &mut App) -> &SimState {
 
 /// The sweep of a rover plan: made, and clean (the chassis rides above
 /// the ground, in contact with nothing).
-fn assert_clean_sweep(sim: &SimState, what: &str) {
-    let w = sim.sweep.as_ref().unwrap_or_else(|| panic!("{what}: no sweep"));
+fn assert_clean_sweep(run: Run<'_>, what: &str) {
+    let w = run.sim.sweep.as_ref().unwrap_or_else(|| panic!("{what}: no sweep"));
     assert!(w.poses > 10, "{what}: {w:?}");
     assert!(w.contacts.is_empty(), "{what}: {:?}", w.contacts);
     // The heightfield is measured (a ride height of about 0.18 m).
@@ -75,16 +75,22 @@ fn assert_clean_sweep(sim: &SimState, what: &str) {
 fn a_yard_of_overlap_returns_grass_and_parked_cars_is_driven_without_contact() {
     let p = YardParams::default();
     let mut a = app(rover_scenario(yard_file("yard", &p), &p, [4.0, 15.0], [56.0, 15.0]));
-    let sim = common::run_to_end(&mut a, 40_000);
-    assert_eq!(sim.status, SimStatus::Finished(SimEnd::ReachedGoal), "{:?} {:?}", sim.summary, sim.collisions);
-    assert!(sim.collisions.is_empty(), "{:?}", sim.collisions);
-    assert_clean_sweep(sim, "yard");
+    let run = common::run_to_end(&mut a, 40_000);
+    assert_eq!(
+        run.sim.status,
+        SimStatus::Finished(SimEnd::ReachedGoal),
+        "{:?} {:?}",
+        run.flight.summary,
+        run.flight.collisions
+    );
+    assert!(run.flight.collisions.is_empty(), "{:?}", run.flight.collisions);
+    assert_clean_sweep(run, "yard");
     // It went round the cars, and the monitor measured to them.
-    let s = &sim.summary;
+    let s = &run.flight.summary;
     assert!(s.min_clearance_m > 0.0 && s.min_clearance_m < 1.5, "{s:?}");
-    let m = sim.mission.as_ref().unwrap();
+    let m = run.sim.mission.as_ref().unwrap();
     let cars = &p.cars;
-    let passed = sim.telemetry.iter().all(|t| {
+    let passed = run.flight.telemetry.iter().all(|t| {
         let q = m.cloud.to_file(&t.position);
         let (x, y) = (q.x - p.origin[0], q.y - p.origin[1]);
         cars.iter().all(|c| (x - c.centre[0]).abs() > c.size[0] / 2.0 || (y - c.centre[1]).abs() > c.size[1] / 2.0)
@@ -96,17 +102,23 @@ fn a_yard_of_overlap_returns_grass_and_parked_cars_is_driven_without_contact() {
 fn a_goal_at_the_foot_of_a_25_percent_bank_is_moved_off_it_and_reached() {
     let p = YardParams { cars: Vec::new(), bank: Some(Bank { x0: 40.0, x1: 46.0, grade: 0.25 }), ..Default::default() };
     let mut a = app(rover_scenario(yard_file("bank", &p), &p, [10.0, 15.0], [40.1, 15.0]));
-    let sim = common::run_to_end(&mut a, 40_000);
-    assert_eq!(sim.status, SimStatus::Finished(SimEnd::ReachedGoal), "{:?} {:?}", sim.summary, sim.collisions);
+    let run = common::run_to_end(&mut a, 40_000);
+    assert_eq!(
+        run.sim.status,
+        SimStatus::Finished(SimEnd::ReachedGoal),
+        "{:?} {:?}",
+        run.flight.summary,
+        run.flight.collisions
+    );
     let plan = a.world().resource::<PlanState>();
     let notes = &plan.outcome.as_ref().unwrap().notes;
     assert!(notes.iter().any(|n| n.contains("goal") && n.contains("moved")), "{notes:?}");
-    let sim = a.world().resource::<SimState>();
-    let m = sim.mission.as_ref().unwrap();
+    let run = Run::of(a.world());
+    let m = run.sim.mission.as_ref().unwrap();
     let g = m.ground.as_ref().unwrap();
     assert!(g.why_not_stoppable(&m.goal).is_none(), "it stops on ground it can stop on");
-    assert!(sim.collisions.is_empty());
-    assert_clean_sweep(sim, "bank");
+    assert!(run.flight.collisions.is_empty());
+    assert_clean_sweep(run, "bank");
 }
 
 #[test]
@@ -121,9 +133,9 @@ fn a_crate_the_scan_lacks_on_the_path_is_a_collision_by_its_name() {
     );
     s.obstacles = vec![toml::from_str(&toml).unwrap()];
     let mut a = app(s);
-    let sim = common::run_to_end(&mut a, 40_000);
-    assert_eq!(sim.status, SimStatus::Finished(SimEnd::Collision), "{:?}", sim.summary);
-    let c = &sim.collisions[0];
+    let run = common::run_to_end(&mut a, 40_000);
+    assert_eq!(run.sim.status, SimStatus::Finished(SimEnd::Collision), "{:?}", run.flight.summary);
+    let c = &run.flight.collisions[0];
     assert_eq!(c.with_name(), "crate", "{c:?}");
     let x = c.position[0] - o[0];
     assert!((x - 19.1).abs() < 0.8, "at the crate's face: {c:?}");
@@ -175,15 +187,15 @@ fn a_commanded_drive_through_a_parked_car_is_a_collision_with_an_obstacle_voxel(
         plan.status = PlanStatus::Done;
     }
     a.world_mut().write_message(bto_sim::app::sim::vehicle::SimulateRequest);
-    let sim = common::run_to_end(&mut a, 40_000);
-    assert_eq!(sim.status, SimStatus::Finished(SimEnd::Collision), "{:?}", sim.summary);
-    let c = &sim.collisions[0];
+    let run = common::run_to_end(&mut a, 40_000);
+    assert_eq!(run.sim.status, SimStatus::Finished(SimEnd::Collision), "{:?}", run.flight.summary);
+    let c = &run.flight.collisions[0];
     assert_eq!(c.with_name(), "obstacle voxel", "{c:?}");
     assert!(matches!(c.kind, CollisionKind::Clearance | CollisionKind::Contact));
     let x = c.position[0] - p.origin[0];
     assert!((x - (20.0 - 2.2 - 0.4)).abs() < 0.6, "at the car's rear: {c:?}");
     // The sweep saw it coming: a planning defect, named.
-    let w = sim.sweep.as_ref().unwrap();
+    let w = run.sim.sweep.as_ref().unwrap();
     assert!(w.contacts.iter().any(|k| k.with == "obstacle voxel"), "{w:?}");
 }
 
@@ -201,8 +213,8 @@ fn the_sweep_finds_no_contact_on_any_shipped_rover_scenario() {
             continue;
         }
         let mut a = app(s);
-        let sim = run_to_start(&mut a);
-        assert_clean_sweep(sim, &path.display().to_string());
+        let run = run_to_start(&mut a);
+        assert_clean_sweep(run, &path.display().to_string());
         checked += 1;
     }
     assert!(checked >= 4, "{checked} rover scenarios");
@@ -217,10 +229,10 @@ fn a_rover_too_weak_to_move_ends_stalled_not_as_a_timeout_or_collision() {
     // 0.01 N a driven wheel: 1 mm/s² for a 20 kg rover.
     s.vehicle.rover.max_engine_force = 0.01;
     let mut a = app(s);
-    let sim = common::run_to_end(&mut a, 40_000);
-    assert_eq!(sim.status, SimStatus::Finished(SimEnd::Stalled), "{:?}", sim.summary);
-    assert!(sim.collisions.is_empty());
-    let t = sim.summary.sim_time_s;
+    let run = common::run_to_end(&mut a, 40_000);
+    assert_eq!(run.sim.status, SimStatus::Finished(SimEnd::Stalled), "{:?}", run.flight.summary);
+    assert!(run.flight.collisions.is_empty());
+    let t = run.flight.summary.sim_time_s;
     assert!((bto_sim::app::sim::vehicle::STALL_S..bto_sim::app::sim::vehicle::STALL_S + 1.0).contains(&t), "{t}");
     let v = a.world().resource::<Verdict>().0.clone().expect("a verdict");
     assert_eq!(v.fail_reason, FailReason::Stalled, "{v:?}");

@@ -15,7 +15,7 @@ use crate::app::AppMode;
 use crate::app::sim::cloud::{LoadedCloud, PlanningScene};
 use crate::app::sim::planning::PlanState;
 use crate::app::sim::scenario::ActiveScenario;
-use crate::app::sim::vehicle::{CampaignRun, RecordScans, SimState, SimStatus, write_telemetry_csv};
+use crate::app::sim::vehicle::{CampaignRun, Flight, RecordScans, Run, SimState, SimStatus, write_telemetry_csv};
 use crate::app::sim::verdict::{Verdict, against_expect};
 use crate::app::wake::TaskWake;
 use crate::mission::scenario::{ExpectOutcome, FailReason, Scenario};
@@ -345,7 +345,7 @@ fn drive(
         }
         if let (Some(started), true) = (sim_started, opts.live.is_some() && running) {
             // Live: no faster than `live_speed` times real time.
-            let ahead = w.resource::<SimState>().time() / opts.live_speed - started.elapsed().as_secs_f64();
+            let ahead = w.resource::<Flight>().time() / opts.live_speed - started.elapsed().as_secs_f64();
             if ahead > 0.0 {
                 std::thread::sleep(Duration::from_secs_f64(ahead.min(1.0)));
             }
@@ -380,7 +380,7 @@ fn drive(
     if let Some(Ok(g)) = &w.resource::<PlanningScene>().ground {
         r.planning.ground = Some(crate::report::ground::GroundReport::of(g));
     }
-    let min_clearance = w.resource::<SimState>().summary.min_clearance_m;
+    let min_clearance = w.resource::<Flight>().summary.min_clearance_m;
     let wanted = !verdict.passed || opts.record_passing_below.is_none_or(|c| min_clearance < c);
     if let Some(target) = opts.mcap.as_ref().filter(|_| wanted) {
         let profile = opts.mcap_profile;
@@ -397,16 +397,16 @@ fn drive(
             Err(e) => return r.error(e.to_string(), t0),
         }
     }
-    let sim = w.resource::<SimState>();
-    if scenario.vehicle.kind == VehicleKind::None || sim.mission.is_none() {
+    let run = Run::of(w);
+    if scenario.vehicle.kind == VehicleKind::None || run.sim.mission.is_none() {
         r.reached_goal = verdict.outcome == Outcome::Pass;
         return r.with_verdict(verdict);
     }
-    fill_flight(&mut r, sim);
-    r.real_time_factor = sim_started.map(|t| sim.summary.sim_time_s / t.elapsed().as_secs_f64().max(1e-9));
+    fill_flight(&mut r, run);
+    r.real_time_factor = sim_started.map(|t| run.flight.summary.sim_time_s / t.elapsed().as_secs_f64().max(1e-9));
     if let Some(dir) = &opts.csv_dir {
         let file = dir.join(csv_name);
-        if let Err(e) = write_telemetry_csv(&file, sim) {
+        if let Err(e) = write_telemetry_csv(&file, run.sim, run.flight) {
             return r.error(format!("cannot write {}: {e}", file.display()), t0);
         }
         r.telemetry_csv = Some(file.display().to_string());
@@ -416,10 +416,11 @@ fn drive(
 
 /// The flight's numbers from the simulation: where the app's state
 /// becomes a report (the report knows nothing of the app).
-fn fill_flight(report: &mut ScenarioReport, sim: &SimState) {
-    let s = &sim.summary;
+fn fill_flight(report: &mut ScenarioReport, run: Run<'_>) {
+    let Run { sim, flight, route } = run;
+    let s = &flight.summary;
     report.reached_goal = s.reached_goal;
-    report.collisions = sim
+    report.collisions = flight
         .collisions
         .iter()
         .map(|c| CollisionReport { t: c.t, position: c.position, kind: c.kind, with: c.with_name().to_string() })
@@ -438,7 +439,7 @@ fn fill_flight(report: &mut ScenarioReport, sim: &SimState) {
             let q = m.cloud.to_file(p);
             [q.x, q.y, q.z]
         };
-        report.replans = sim
+        report.replans = route
             .replans
             .iter()
             .map(|e| crate::report::scenario::ReplanReport {
@@ -455,7 +456,7 @@ fn fill_flight(report: &mut ScenarioReport, sim: &SimState) {
             })
             .collect();
         if m.sensor.is_some() {
-            report.rays_cast = Some(sim.telemetry.iter().map(|t| t.rays as u64).sum());
+            report.rays_cast = Some(flight.telemetry.iter().map(|t| t.rays as u64).sum());
         }
         report.footprint_sweep = sim.sweep.as_deref().map(|w| crate::report::scenario::SweepReport {
             poses: w.poses,

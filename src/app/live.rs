@@ -16,7 +16,7 @@ use crate::app::sets::SimSystems;
 use crate::app::sim::planning::PlanState;
 use crate::app::sim::vehicle::monitor::telemetry_header;
 use crate::app::sim::vehicle::sensing::{Perception, sensed_voxels};
-use crate::app::sim::vehicle::{SimState, SimStatus};
+use crate::app::sim::vehicle::{Flight, Route, SimState, SimStatus};
 use crate::app::sim::verdict::Verdict;
 use crate::report::recording::live::LiveServer;
 use crate::report::recording::{Event, Level, Replanned, Scan};
@@ -65,6 +65,8 @@ fn feed(
     mut live: ResMut<LiveFeed>,
     plan: Res<PlanState>,
     sim: Res<SimState>,
+    flight: Res<Flight>,
+    route: Res<Route>,
     verdict: Res<Verdict>,
     perception: Query<&Perception>,
 ) {
@@ -75,7 +77,7 @@ fn feed(
     let frame = cloud.frame();
     let obstacles: &[MovingShape] = sim.mission.as_ref().map_or(&[], |m| &m.obstacles[..]);
     let key = (Arc::as_ptr(o) as usize, sim.mission.as_ref().map_or(0, |m| Arc::as_ptr(m) as usize));
-    let new_run = key != live.scene || sim.telemetry.len() < live.steps;
+    let new_run = key != live.scene || flight.telemetry.len() < live.steps;
     let server = live.server.clone();
     server.with(&columns, |ch| {
         if new_run || server.scene_wanted() {
@@ -89,37 +91,37 @@ fn feed(
         let moving: &[MovingShape] =
             if obstacles.iter().any(|o| !matches!(o.motion, Motion::Still)) { obstacles } else { &[] };
         let georef = crate::mission::export::georef(o.scenario.crs.as_deref(), cloud).ok();
-        for k in (live.steps.next_multiple_of(STEP_EVERY)..sim.telemetry.len()).step_by(STEP_EVERY) {
-            let s = sample(&frame, &sim.telemetry[k]);
+        for k in (live.steps.next_multiple_of(STEP_EVERY)..flight.telemetry.len()).step_by(STEP_EVERY) {
+            let s = sample(&frame, &flight.telemetry[k]);
             let fix = georef.as_ref().filter(|_| k % 24 == 0).and_then(|g| {
                 let f = cloud.to_file(&s.position);
                 g.to_wgs84(f.x, f.y).ok().map(|(lat, lon)| (lat, lon, f.z * cloud.units.vertical.metres()))
             });
             ch.step(k, &s, &columns, moving, fix);
         }
-        live.steps = sim.telemetry.len();
-        if let Some(c) = &sim.course {
+        live.steps = flight.telemetry.len();
+        if let Some(c) = &route.course {
             for (i, p) in c.pieces().iter().enumerate().skip(1 + live.replans) {
                 ch.replan(i - 1, &Replanned { t: p.t0, path: p.trajectory.points().to_vec() });
             }
             live.replans = c.pieces().len().saturating_sub(1);
         }
-        for (k, e) in sim.replans.iter().enumerate().skip(live.replan_events) {
+        for (k, e) in route.replans.iter().enumerate().skip(live.replan_events) {
             ch.event(&Event { t: e.t, level: Level::Warning, text: replan_text(k, e) });
         }
-        live.replan_events = sim.replans.len();
-        for c in sim.collisions.iter().skip(live.collisions) {
+        live.replan_events = route.replans.len();
+        for c in flight.collisions.iter().skip(live.collisions) {
             ch.event(&Event { t: c.t, level: Level::Error, text: collision_text(c) });
         }
-        live.collisions = sim.collisions.len();
+        live.collisions = flight.collisions.len();
         if verdict.is_changed()
             && let Some(v) = &verdict.0
         {
-            let t = sim.telemetry.last().map_or(0.0, |s| s.t);
+            let t = flight.telemetry.last().map_or(0.0, |s| s.t);
             let level = if v.passed { Level::Info } else { Level::Error };
             ch.event(&Event { t, level, text: verdict_text(v) });
         }
-        if let (Ok(p), Some(last)) = (perception.single(), sim.telemetry.last())
+        if let (Ok(p), Some(last)) = (perception.single(), flight.telemetry.last())
             && sim.status == SimStatus::Running
             && last.t - live.last_scan >= SCAN_EVERY_S
         {
@@ -133,7 +135,7 @@ fn feed(
             live.sensed = p.map.len();
         }
     });
-    if let Some(last) = sim.telemetry.last() {
+    if let Some(last) = flight.telemetry.last() {
         server.time(last.t);
     }
 }

@@ -12,7 +12,7 @@ use crate::app::sim::planning::PlanState;
 use crate::app::sim::scenario::ActiveScenario;
 use crate::app::sim::vehicle::monitor::{telemetry_header, telemetry_row};
 use crate::app::sim::vehicle::sensing::Perception;
-use crate::app::sim::vehicle::{RecordScans, SimState, SimStatus};
+use crate::app::sim::vehicle::{RecordScans, Run, SimState, SimStatus};
 use crate::app::sim::verdict::Verdict;
 use crate::mission::scenario::Scenario;
 use crate::mission::verdict::{Outcome, RunVerdict};
@@ -28,17 +28,17 @@ pub fn record_run(
     profile: Profile,
 ) -> Result<bool, RecordingError> {
     let Some(o) = &world.resource::<PlanState>().outcome else { return Ok(false) };
-    let sim = world.resource::<SimState>();
+    let run = Run::of(world);
     let cloud = &o.cloud;
     let frame = cloud.frame();
-    let samples: Vec<Sample> = sim.telemetry.iter().map(|s| sample(&frame, s)).collect();
+    let samples: Vec<Sample> = run.flight.telemetry.iter().map(|s| sample(&frame, s)).collect();
     let columns = telemetry_header(&cloud.units);
     // Each trajectory that took over from the plan's.
-    let replans: Vec<Replanned> = sim.course.as_ref().map_or(Vec::new(), |c| {
+    let replans: Vec<Replanned> = run.route.course.as_ref().map_or(Vec::new(), |c| {
         c.pieces().iter().skip(1).map(|p| Replanned { t: p.t0, path: p.trajectory.points().to_vec() }).collect()
     });
-    let events = events_of(sim, verdict);
-    let obstacles = sim.mission.as_ref().map_or(Vec::new(), |m| m.obstacles.to_vec());
+    let events = events_of(run, verdict);
+    let obstacles = run.sim.mission.as_ref().map_or(Vec::new(), |m| m.obstacles.to_vec());
     let georef = crate::mission::export::georef(scenario.crs.as_deref(), cloud).ok();
     // The sensor's scans, where it kept them.
     let perception = world.try_query::<&Perception>().and_then(|mut q| q.iter(world).next());
@@ -103,15 +103,16 @@ pub fn verdict_text(verdict: &RunVerdict) -> String {
 }
 
 /// Replans, collisions (with what) and the verdict, in time order.
-fn events_of(sim: &SimState, verdict: &RunVerdict) -> Vec<Event> {
+fn events_of(run: Run<'_>, verdict: &RunVerdict) -> Vec<Event> {
+    let Run { sim, flight, route } = run;
     let mut out = Vec::new();
-    for (k, e) in sim.replans.iter().enumerate() {
+    for (k, e) in route.replans.iter().enumerate() {
         out.push(Event { t: e.t, level: Level::Warning, text: replan_text(k, e) });
     }
-    for c in &sim.collisions {
+    for c in &flight.collisions {
         out.push(Event { t: c.t, level: Level::Error, text: collision_text(c) });
     }
-    let end = sim.telemetry.last().map_or(0.0, |s| s.t);
+    let end = flight.telemetry.last().map_or(0.0, |s| s.t);
     let level = match verdict.outcome {
         Outcome::Pass => Level::Info,
         _ => Level::Error,

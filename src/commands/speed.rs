@@ -14,7 +14,7 @@ use bto_core::vehicle::VehicleKind;
 use bto_core::vehicle::clearance::{NearPoints, air_clearance, air_clearance_near};
 
 use crate::app::headless::{Outcome, RunOptions, Runner};
-use crate::app::sim::vehicle::{PHYSICS_HZ, SimState, SimStatus, VehicleSet};
+use crate::app::sim::vehicle::{Flight, PHYSICS_HZ, SimState, SimStatus, VehicleSet};
 use crate::cli::{CliError, SpeedArgs};
 use crate::mission::scenario::Scenario;
 
@@ -182,10 +182,11 @@ fn measure(path: &Path, opts: &RunOptions, runs: usize) -> Result<Measured, Spee
     let app = runner.app_mut().ok_or(SpeedError::NoApp)?;
     let t = app.world().get_resource::<StepTimes>().cloned().ok_or(SpeedError::NoApp)?;
     let sim = app.world().resource::<SimState>();
+    let flight = app.world().resource::<Flight>();
     let n = t.steps.max(1) as f64;
     let us = |d: Duration| d.as_secs_f64() * 1e6 / n;
     let clearance_us = sim.mission.as_ref().filter(|m| m.kind == VehicleKind::Quadrotor).map(|m| {
-        let positions: Vec<_> = sim.telemetry.iter().map(|s| s.position).collect();
+        let positions: Vec<_> = flight.telemetry.iter().map(|s| s.position).collect();
         let cap = crate::app::sim::vehicle::clearance::CLEARANCE_CAP;
         let mut near = NearPoints::default();
         let t0 = Instant::now();

@@ -8,7 +8,7 @@ use bevy::prelude::*;
 
 use bto_sim::app::sim::cloud::{CloudStatus, LoadedCloud, PlacementProblem, PlanningScene};
 use bto_sim::app::sim::planning::{PlanState, PlanStatus};
-use bto_sim::app::sim::vehicle::{SimState, SimStatus};
+use bto_sim::app::sim::vehicle::{Run, SimState, SimStatus};
 use bto_sim::mission::scenario::Scenario;
 
 /// The repository root.
@@ -106,8 +106,8 @@ pub fn assert_same_lengths(cli: &[f64], app: &[f64], what: &str) {
     }
 }
 
-/// Update until the simulation ends (or `frames` run out); returns the state.
-pub fn run_to_end(app: &mut App, frames: usize) -> &SimState {
+/// Update until the simulation ends (or `frames` run out); returns the run.
+pub fn run_to_end(app: &mut App, frames: usize) -> Run<'_> {
     for _ in 0..frames {
         app.update();
         let w = app.world();
@@ -117,7 +117,7 @@ pub fn run_to_end(app: &mut App, frames: usize) -> &SimState {
         let sim = w.resource::<SimState>();
         assert!(!matches!(sim.status, SimStatus::Failed(_)), "{:?}", sim.status);
         if sim.finished() {
-            return app.world().resource::<SimState>();
+            return Run::of(app.world());
         }
         if sim.status != SimStatus::Running {
             std::thread::sleep(std::time::Duration::from_millis(2));

@@ -10,7 +10,7 @@ use crate::app::sets::SimSystems;
 use crate::app::sim::cloud::CloudStatus;
 use crate::app::sim::planning::{PlanState, PlanStatus};
 use crate::app::sim::scenario::ActiveScenario;
-use crate::app::sim::vehicle::{SimEnd, SimState, SimStatus};
+use crate::app::sim::vehicle::{Flight, Route, Run, SimEnd, SimState, SimStatus};
 use crate::mission::scenario::{FailReason, Scenario};
 pub use crate::mission::verdict::{Outcome, RunVerdict, against_expect};
 
@@ -20,7 +20,8 @@ pub use crate::mission::verdict::{Outcome, RunVerdict, against_expect};
 pub struct Verdict(pub Option<RunVerdict>);
 
 /// What the app's state says of the run: `None` while it goes on.
-pub fn decide(scenario: &Scenario, cloud: &CloudStatus, plan: &PlanState, sim: &SimState) -> Option<RunVerdict> {
+pub fn decide(scenario: &Scenario, cloud: &CloudStatus, plan: &PlanState, run: &Run<'_>) -> Option<RunVerdict> {
+    let Run { sim, flight, route } = *run;
     if let CloudStatus::Failed(msg) = cloud {
         return Some(RunVerdict::error(msg.clone()));
     }
@@ -53,11 +54,11 @@ pub fn decide(scenario: &Scenario, cloud: &CloudStatus, plan: &PlanState, sim: &
         PlanStatus::Done => {}
         _ => return None,
     }
-    let s = &sim.summary;
+    let s = &flight.summary;
     let happened = match &sim.status {
         SimStatus::Failed(err) => return Some(RunVerdict::error(err.to_string())),
         SimStatus::Finished(SimEnd::Collision) => {
-            let c = sim.collisions.first()?;
+            let c = flight.collisions.first()?;
             Err((
                 FailReason::Collision,
                 format!(
@@ -95,22 +96,22 @@ pub fn decide(scenario: &Scenario, cloud: &CloudStatus, plan: &PlanState, sim: &
                 s.final_distance_to_goal_m
             ),
         )),
-        SimStatus::Finished(SimEnd::ReachedGoal) if e.min_replans.is_some_and(|n| (sim.replans.len() as u32) < n) => {
+        SimStatus::Finished(SimEnd::ReachedGoal) if e.min_replans.is_some_and(|n| (route.replans.len() as u32) < n) => {
             Err((
                 FailReason::Replans,
                 format!(
                     "reached the goal after {} replans, fewer than expect.min_replans = {}",
-                    sim.replans.len(),
+                    route.replans.len(),
                     e.min_replans.unwrap_or(0)
                 ),
             ))
         }
-        SimStatus::Finished(SimEnd::ReachedGoal) if e.max_replans.is_some_and(|n| (sim.replans.len() as u32) > n) => {
+        SimStatus::Finished(SimEnd::ReachedGoal) if e.max_replans.is_some_and(|n| (route.replans.len() as u32) > n) => {
             Err((
                 FailReason::Replans,
                 format!(
                     "reached the goal after {} replans, more than expect.max_replans = {}",
-                    sim.replans.len(),
+                    route.replans.len(),
                     e.max_replans.unwrap_or(0)
                 ),
             ))
@@ -125,7 +126,7 @@ pub fn decide(scenario: &Scenario, cloud: &CloudStatus, plan: &PlanState, sim: &
             s.final_distance_to_goal_m,
             s.min_clearance_m,
             s.max_tracking_error_m,
-            match sim.replans.len() {
+            match route.replans.len() {
                 0 => String::new(),
                 1 => "; 1 replan".into(),
                 n => format!("; {n} replans"),
@@ -141,20 +142,17 @@ fn judge_run(
     cloud: Res<CloudStatus>,
     plan: Res<PlanState>,
     sim: Res<SimState>,
+    flight: Res<Flight>,
+    route: Res<Route>,
     mut verdict: ResMut<Verdict>,
-    mut seen: Local<Option<(SimStatus, usize)>>,
 ) {
-    // The simulation's part of the verdict changes with its status or its
-    // run (a new mission), or with anything once it is not running: not
-    // with each physics step's telemetry.
-    let run = (sim.status.clone(), sim.mission.as_ref().map_or(0, |m| std::sync::Arc::as_ptr(m) as usize));
-    let sim_moved = seen.as_ref() != Some(&run) || (sim.is_changed() && sim.status != SimStatus::Running);
-    // Nothing it depends on changed: the verdict stands (no work per frame).
-    if !(scenario.is_changed() || cloud.is_changed() || plan.is_changed() || sim_moved) {
+    // The simulation's part of the verdict changes with the run's state (a
+    // new run, its end), not with each physics step's record: `SimState`
+    // changes only then.
+    if !(scenario.is_changed() || cloud.is_changed() || plan.is_changed() || sim.is_changed()) {
         return;
     }
-    *seen = Some(run);
-    let v = decide(&scenario, &cloud, &plan, &sim);
+    let v = decide(&scenario, &cloud, &plan, &Run { sim: &sim, flight: &flight, route: &route });
     // Written only when it changes: readers react through change detection.
     if verdict.0 != v {
         verdict.0 = v;

@@ -9,7 +9,7 @@ use bevy_egui::{EguiContexts, EguiPrimaryContextPass, egui};
 
 use crate::app::frame::to_bevy;
 use crate::app::sets::SimSystems;
-use crate::app::sim::vehicle::SimState;
+use crate::app::sim::vehicle::{Flight, SimState};
 
 /// The run being replayed: what the report said of it.
 #[derive(Resource, Debug, Clone)]
@@ -34,20 +34,21 @@ impl Plugin for ReplayPlugin {
 }
 
 /// The telemetry sample at `t` (the last one at or before it).
-fn sample_at(sim: &SimState, t: f64) -> Option<&crate::app::sim::vehicle::TelemetrySample> {
-    let k = sim.telemetry.partition_point(|s| s.t <= t);
-    sim.telemetry.get(k.saturating_sub(1))
+fn sample_at(flight: &Flight, t: f64) -> Option<&crate::app::sim::vehicle::TelemetrySample> {
+    let k = flight.telemetry.partition_point(|s| s.t <= t);
+    flight.telemetry.get(k.saturating_sub(1))
 }
 
 fn timeline(
     mut contexts: EguiContexts,
     mut replay: ResMut<Replay>,
     sim: Res<SimState>,
+    flight: Res<Flight>,
     verdict: Res<crate::app::sim::verdict::Verdict>,
     mut time: ResMut<Time<Virtual>>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
-    let end = sim.telemetry.last().map_or(0.0, |s| s.t);
+    let end = flight.telemetry.last().map_or(0.0, |s| s.t);
     egui::Window::new("Replay").anchor(egui::Align2::RIGHT_TOP, [-8.0, 8.0]).default_width(380.0).show(ctx, |ui| {
         ui.label(egui::RichText::new(&replay.label).strong());
         let colour = if replay.recorded_passed { egui::Color32::LIGHT_GREEN } else { egui::Color32::from_rgb(255, 120, 110) };
@@ -85,13 +86,13 @@ fn timeline(
                 }
             }
         });
-        if let Some(s) = sample_at(&sim, t) {
+        if let Some(s) = sample_at(&flight, t) {
             ui.label(format!(
                 "t {:.2} s · speed {:.1} m/s · tracking error {:.2} m · clearance {:.2} m · wind ({:.1}, {:.1}, {:.1}) m/s",
                 s.t, s.speed, s.tracking_error, s.clearance, s.air.x, s.air.y, s.air.z
             ));
         }
-        for c in &sim.collisions {
+        for c in &flight.collisions {
             if ui.link(format!("collision at t = {:.2} s with {}", c.t, c.with_name())).clicked() {
                 replay.cursor = Some(c.t);
             }
@@ -101,9 +102,9 @@ fn timeline(
 }
 
 /// The cursor's position, the wind there, and every collision.
-fn draw_cursor(replay: Res<Replay>, sim: Res<SimState>, mut gizmos: Gizmos) {
-    let end = sim.telemetry.last().map_or(0.0, |s| s.t);
-    if let Some(s) = sample_at(&sim, replay.cursor.unwrap_or(end)) {
+fn draw_cursor(replay: Res<Replay>, sim: Res<SimState>, flight: Res<Flight>, mut gizmos: Gizmos) {
+    let end = flight.telemetry.last().map_or(0.0, |s| s.t);
+    if let Some(s) = sample_at(&flight, replay.cursor.unwrap_or(end)) {
         let at = to_bevy(&s.position);
         gizmos.sphere(Isometry3d::from_translation(at), 0.6, Color::srgb(0.2, 1.0, 1.0));
         // The wind: 1 m of arrow per m/s.
@@ -113,7 +114,7 @@ fn draw_cursor(replay: Res<Replay>, sim: Res<SimState>, mut gizmos: Gizmos) {
         }
     }
     if let Some(m) = &sim.mission {
-        for c in &sim.collisions {
+        for c in &flight.collisions {
             let p = m.cloud.to_local(&bto_core::Point::from(c.position));
             gizmos.sphere(Isometry3d::from_translation(to_bevy(&p)), 0.8, Color::srgb(1.0, 0.1, 0.1));
         }

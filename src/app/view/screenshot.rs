@@ -90,6 +90,7 @@ fn drive(
     mut p: ResMut<Progress>,
     capturing: Query<(), With<Capturing>>,
     sim: Option<Res<crate::app::sim::vehicle::SimState>>,
+    flight: Option<Res<crate::app::sim::vehicle::Flight>>,
     mut exit: MessageWriter<AppExit>,
 ) {
     let started = *p.started.get_or_insert_with(Instant::now);
@@ -100,7 +101,8 @@ fn drive(
     // Optionally wait until the simulation has flown this long.
     if let Some(t) = auto.after_sim_seconds
         && !timed_out
-        && sim.as_ref().is_some_and(|s| !s.finished() && s.time() < t)
+        && sim.as_ref().is_some_and(|s| !s.finished())
+        && flight.as_ref().is_some_and(|f| f.time() < t)
     {
         return;
     }

@@ -12,7 +12,7 @@ use bto_core::world::Shape;
 use crate::app::frame::to_bevy;
 use crate::app::sets::SimSystems;
 use crate::app::sim::vehicle::sensing::{Perception, RETURN_AGE};
-use crate::app::sim::vehicle::{SimState, VehicleBody};
+use crate::app::sim::vehicle::{Flight, Route, SimState, VehicleBody};
 use crate::app::view::viz::Layers;
 
 /// At most this many returns are drawn each frame.
@@ -85,6 +85,7 @@ fn spawn_obstacle_views(
 
 fn move_obstacle_views(
     sim: Res<SimState>,
+    flight: Res<Flight>,
     layers: Res<Layers>,
     perception: Query<&Perception, With<VehicleBody>>,
     mut q: Query<(&ObstacleView, &mut Transform, &mut Visibility)>,
@@ -93,7 +94,7 @@ fn move_obstacle_views(
     let seen = perception.single().ok().map(|p| &p.seen);
     for (v, mut tf, mut vis) in &mut q {
         let Some(o) = m.obstacles.get(v.0) else { continue };
-        let at = to_bevy(&o.at(sim.time()).center());
+        let at = to_bevy(&o.at(flight.time()).center());
         if tf.translation != at {
             tf.translation = at;
         }
@@ -108,7 +109,7 @@ fn move_obstacle_views(
 
 /// The last second of returns: fresh ones bright yellow, fading to red.
 fn draw_returns(
-    sim: Res<SimState>,
+    flight: Res<Flight>,
     layers: Res<Layers>,
     perception: Query<&Perception, With<VehicleBody>>,
     mut gizmos: Gizmos,
@@ -117,7 +118,7 @@ fn draw_returns(
         return;
     }
     let Ok(p) = perception.single() else { return };
-    let now = sim.time() as f32;
+    let now = flight.time() as f32;
     let stride = p.returns.len().div_ceil(DRAWN_RETURNS).max(1);
     for (q, t) in p.returns.iter().step_by(stride) {
         let age = ((now - t) / RETURN_AGE).clamp(0.0, 1.0);
@@ -130,7 +131,7 @@ fn draw_returns(
     let r = p.map.resolution() as f32;
     let mut voxels: Vec<bto_core::Point> = p.map.occupied_unordered().collect();
     if voxels.len() > DRAWN_VOXELS {
-        let at = sim.telemetry.last().map_or(bto_core::Point::zeros(), |s| s.position);
+        let at = flight.telemetry.last().map_or(bto_core::Point::zeros(), |s| s.position);
         let d = |c: &bto_core::Point| (c - at).norm_squared();
         voxels.select_nth_unstable_by(DRAWN_VOXELS, |a, b| d(a).total_cmp(&d(b)));
         voxels.truncate(DRAWN_VOXELS);
@@ -142,8 +143,8 @@ fn draw_returns(
 
 /// Every trajectory of the course: the replaced ones faded, the one
 /// followed now bright.
-fn draw_course(sim: Res<SimState>, layers: Res<Layers>, mut gizmos: Gizmos) {
-    let Some(c) = &sim.course else { return };
+fn draw_course(route: Res<Route>, layers: Res<Layers>, mut gizmos: Gizmos) {
+    let Some(c) = &route.course else { return };
     if !layers.replans || c.pieces().len() < 2 {
         return;
     }

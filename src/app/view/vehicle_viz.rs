@@ -11,7 +11,7 @@ use bto_core::vehicle::VehicleKind;
 use crate::app::frame::to_bevy;
 use crate::app::sets::SimSystems;
 use crate::app::sim::vehicle::brain::{QuadBrain, RoverBrain};
-use crate::app::sim::vehicle::{Mission, SimState, VehicleBody};
+use crate::app::sim::vehicle::{Flight, Mission, SimState, VehicleBody};
 use crate::app::view::camera::OrbitCamera;
 
 /// Follow the vehicle with the camera (optionally from a fixed yaw,
@@ -212,21 +212,22 @@ fn roll_wheels(
 
 fn draw_trail(
     sim: Res<SimState>,
+    flight: Res<Flight>,
     trail: Query<&Gizmo, With<Trail>>,
     mut assets: ResMut<Assets<GizmoAsset>>,
     mut drawn: Local<(std::sync::Weak<Mission>, usize)>,
 ) {
     // The run (its mission) and how much of it is on screen.
     let run = sim.mission.as_ref().map_or_else(std::sync::Weak::new, std::sync::Arc::downgrade);
-    if drawn.0.ptr_eq(&run) && drawn.1 == sim.telemetry.len() {
+    if drawn.0.ptr_eq(&run) && drawn.1 == flight.telemetry.len() {
         return;
     }
-    *drawn = (run, sim.telemetry.len());
+    *drawn = (run, flight.telemetry.len());
     let Ok(g) = trail.single() else { return };
     let Some(mut a) = assets.get_mut(&g.handle) else { return };
     let mut asset = GizmoAsset::new();
     // Every 8th step (30 Hz) is plenty for a line.
-    let pts: Vec<Vec3> = sim.telemetry.iter().step_by(8).map(|s| to_bevy(&s.position)).collect();
+    let pts: Vec<Vec3> = flight.telemetry.iter().step_by(8).map(|s| to_bevy(&s.position)).collect();
     if pts.len() >= 2 {
         asset.linestrip(pts, Color::srgb(1.0, 0.55, 0.1));
     }

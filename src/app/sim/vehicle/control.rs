@@ -21,8 +21,8 @@ use super::obstacles::spawn_scenario_obstacles;
 use super::replanning::Replanner;
 use super::sensing::Perception;
 use super::state::{
-    CampaignRun, Mission, MissionError, PHYSICS_HZ, RecordScans, ResetSimulation, SimEntity, SimState, SimStatus,
-    SimulateRequest, VehicleBody,
+    CampaignRun, Flight, Mission, MissionError, PHYSICS_HZ, RecordScans, ResetSimulation, Route, SimEntity, SimState,
+    SimStatus, SimulateRequest, VehicleBody,
 };
 use crate::app::frame::{from_bevy_quat, from_bevy_vec, to_bevy, to_bevy_quat, to_bevy_vec};
 use crate::app::sim::planning::{PlanOutcome, PlanState, PlanStatus};
@@ -73,6 +73,8 @@ pub fn start_or_reset(
     run: Res<CampaignRun>,
     record: Res<RecordScans>,
     mut sim: ResMut<SimState>,
+    mut flight: ResMut<Flight>,
+    mut route: ResMut<Route>,
     mut world: ResMut<StaticWorld>,
     old: Query<Entity, With<SimEntity>>,
     physics: Query<(Entity, &RapierContextSimulation)>,
@@ -87,6 +89,8 @@ pub fn start_or_reset(
     }
     fresh_physics(&mut commands, &physics);
     *sim = SimState { plan: plan.outcome.clone(), ..Default::default() };
+    *flight = Flight::default();
+    *route = Route::default();
     if !start {
         return;
     }
@@ -100,7 +104,7 @@ pub fn start_or_reset(
             if let (Some(body), Some(p)) = (body, Perception::new(&m, grid, record.0)) {
                 commands.entity(body).insert((p, Replanner::default()));
             }
-            sim.course = Some(bto_core::vehicle::replan::Course::new(m.trajectory.clone()));
+            route.course = Some(bto_core::vehicle::replan::Course::new(m.trajectory.clone()));
             info!(
                 "simulating a {} along {:.1} m, {:.1} s at up to {:.1} m/s",
                 m.kind.name(),
@@ -282,6 +286,8 @@ pub fn quad_state(t: &Transform, v: &Velocity) -> QuadState {
 /// without its system that looks for changed components every step).
 pub fn quad_control(
     sim: Res<SimState>,
+    flight: Res<Flight>,
+    route: Res<Route>,
     mut context: WriteRapierContext,
     mut q: Query<(&Transform, &Velocity, &mut QuadBrain, &RapierRigidBodyHandle)>,
 ) {
@@ -291,13 +297,13 @@ pub fn quad_control(
     let dt = 1.0 / PHYSICS_HZ;
     for (t, v, mut brain, handle) in &mut q {
         let state = quad_state(t, v);
-        let reference = match &sim.course {
-            Some(c) => c.sample(sim.time()),
-            None => m.trajectory.sample(sim.time()),
+        let reference = match &route.course {
+            Some(c) => c.sample(flight.time()),
+            None => m.trajectory.sample(flight.time()),
         };
         // The controller reads the estimate; the physics is the truth's.
         let seen = match brain.estimator.as_mut() {
-            Some(e) => e.estimate(&state, sim.time(), dt),
+            Some(e) => e.estimate(&state, flight.time(), dt),
             None => state,
         };
         let cmd = brain.controller.update(&seen, &reference);
@@ -308,7 +314,7 @@ pub fn quad_control(
         brain.motors.step(&cmd.rotor_speeds, &params, dt);
         if let Some(w) = brain.wind.as_mut() {
             let height = state.position.z - m.scene.surface.ground_at(state.position.x, state.position.y);
-            brain.air = w.step(sim.time(), height, &state.velocity, dt);
+            brain.air = w.step(flight.time(), height, &state.velocity, dt);
         }
         let (f, tau) = world_forces(&params, &brain.actual_mixer, &state, &brain.motors.speed, &brain.air);
         if let Some(rb) = ctx.rigidbody_set.bodies.get_mut(handle.0) {
@@ -321,11 +327,11 @@ pub fn quad_control(
 }
 
 /// Pure pursuit and PI speed control (by progress along the path).
-pub fn rover_steer(sim: Res<SimState>, mut q: Query<(&Transform, &Velocity, &mut RoverBrain)>) {
+pub fn rover_steer(sim: Res<SimState>, route: Res<Route>, mut q: Query<(&Transform, &Velocity, &mut RoverBrain)>) {
     let Some(m) = &sim.mission else { return };
     let dt = 1.0 / PHYSICS_HZ;
     let p = &m.vehicle.rover;
-    let Some(course) = &sim.course else { return };
+    let Some(course) = &route.course else { return };
     let piece = course.current();
     let trajectory = &piece.trajectory;
     for (t, v, mut brain) in &mut q {

@@ -70,6 +70,8 @@ impl Plugin for VehiclePlugin {
         app.add_message::<SimulateRequest>()
             .add_message::<ResetSimulation>()
             .init_resource::<SimState>()
+            .init_resource::<Flight>()
+            .init_resource::<Route>()
             .init_resource::<CampaignRun>()
             .init_resource::<RecordScans>()
             .init_resource::<colliders::StaticWorld>()

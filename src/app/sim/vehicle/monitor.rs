@@ -16,7 +16,8 @@ use super::brain::{QuadBrain, RoverBrain};
 use super::clearance::{CLEARANCE_CAP, footprint_shape_distance};
 use super::sensing::Perception;
 use super::state::{
-    Collision, CollisionKind, Mission, Obstacle, SimEnd, SimState, SimStatus, TelemetrySample, VehicleBody,
+    Collision, CollisionKind, Flight, Mission, Obstacle, Route, SimEnd, SimState, SimStatus, TelemetrySample,
+    VehicleBody,
 };
 use crate::app::frame::from_bevy_vec;
 
@@ -165,6 +166,8 @@ pub fn telemetry_row(frame: &bto_core::cloud::Frame, s: &TelemetrySample) -> [f6
 /// its time in scheduling alone).
 pub fn monitor(
     mut sim: ResMut<SimState>,
+    mut flight: ResMut<Flight>,
+    route: Res<Route>,
     vehicles: VehicleQuery,
     mut watch: Query<&mut MonitorState, With<VehicleBody>>,
     obstacles: Query<&Obstacle>,
@@ -177,10 +180,10 @@ pub fn monitor(
     }
     let Some(m) = sim.mission.clone() else { return };
     let Ok(mut w) = watch.single_mut() else { return };
-    record_telemetry(&mut sim, &mut w, &m, &vehicles);
-    detect_collisions(&mut sim, &w, &m, &vehicles, &obstacles, &events);
+    record_telemetry(&mut flight, &route, &mut w, &m, &vehicles);
+    detect_collisions(&mut flight, &w, &m, &vehicles, &obstacles, &events);
     let progress = vehicles.single().ok().and_then(|(.., rover, _)| rover).map(|r| r.progress);
-    check_end(&mut sim, &mut w, &m, progress);
+    check_end(&mut sim, &mut flight, &route, &mut w, &m, progress);
 }
 
 /// A rover that gains less than this along its path...
@@ -190,9 +193,9 @@ pub const STALL_S: f64 = 10.0;
 
 /// Has the rover, at `progress` along its path, stalled? Keeps the last
 /// time it made headway in `w.headway`; a wait for a replan is headway.
-fn stalled(sim: &SimState, w: &mut MonitorState, progress: f64) -> bool {
-    let t = sim.time();
-    let waiting = sim.course.as_ref().is_some_and(|c| c.current().brake.is_some());
+fn stalled(flight: &Flight, route: &Route, w: &mut MonitorState, progress: f64) -> bool {
+    let t = flight.time();
+    let waiting = route.course.as_ref().is_some_and(|c| c.current().brake.is_some());
     match w.headway {
         Some((t0, s)) if !waiting && progress < s + STALL_PROGRESS_M => t - t0 >= STALL_S,
         _ => {
@@ -204,10 +207,10 @@ fn stalled(sim: &SimState, w: &mut MonitorState, progress: f64) -> bool {
 
 /// One telemetry sample (position, velocity, the reference, tracking
 /// error, clearance, commands) and the run's statistics.
-fn record_telemetry(sim: &mut SimState, w: &mut MonitorState, m: &Mission, vehicles: &VehicleQuery) {
+fn record_telemetry(flight: &mut Flight, route: &Route, w: &mut MonitorState, m: &Mission, vehicles: &VehicleQuery) {
     let Ok((_, t, v, quad, rover, perception)) = vehicles.single() else { return };
-    sim.steps += 1;
-    let time = sim.time();
+    flight.steps += 1;
+    let time = flight.time();
     let position = from_bevy_vec(t.translation);
     let velocity = from_bevy_vec(v.linear);
     let forward = from_bevy_vec(t.rotation * Vec3::X);
@@ -226,7 +229,7 @@ fn record_telemetry(sim: &mut SimState, w: &mut MonitorState, m: &Mission, vehic
             (Point::new(q[0], q[1], z), d, clearance)
         }
         _ => {
-            let r = sim.course.as_ref().map_or_else(|| m.trajectory.sample(time), |c| c.sample(time)).position;
+            let r = route.course.as_ref().map_or_else(|| m.trajectory.sample(time), |c| c.sample(time)).position;
             let clearance = air_clearance_near(&m.scene, &mut w.near, &position, CLEARANCE_CAP);
             (r, (position - r).norm(), clearance)
         }
@@ -254,10 +257,10 @@ fn record_telemetry(sim: &mut SimState, w: &mut MonitorState, m: &Mission, vehic
         sensed_voxels: perception.map_or(0, |p| p.map.len() as u32),
         unknown_distance,
     };
-    let prev = sim.telemetry.last().map(|s| s.position);
-    sim.telemetry.push(sample);
-    let steps = sim.steps as f64;
-    let s = &mut sim.summary;
+    let prev = flight.telemetry.last().map(|s| s.position);
+    flight.telemetry.push(sample);
+    let steps = flight.steps as f64;
+    let s = &mut flight.summary;
     if let Some(p) = prev {
         s.distance_m += (position - p).norm();
     } else {
@@ -279,14 +282,14 @@ fn record_telemetry(sim: &mut SimState, w: &mut MonitorState, m: &Mission, vehic
 /// Collisions this step: rapier contacts of the vehicle with an obstacle
 /// collider, or a clearance below the vehicle's size (file coordinates).
 fn detect_collisions(
-    sim: &mut SimState,
+    flight: &mut Flight,
     w: &MonitorState,
     m: &Mission,
     vehicles: &VehicleQuery,
     obstacles: &Query<&Obstacle>,
     events: &[CollisionEvent],
 ) {
-    let Some(last) = sim.telemetry.last().copied() else { return };
+    let Some(last) = flight.telemetry.last().copied() else { return };
     let Ok((me, ..)) = vehicles.single() else { return };
     let touched: Option<Obstacle> = events.iter().find_map(|e| match e {
         CollisionEvent::Started(a, b, _) if *a == me => obstacles.get(*b).ok().copied(),
@@ -296,7 +299,7 @@ fn detect_collisions(
     let q = m.cloud.to_file(&last.position);
     let position = [q.x, q.y, q.z];
     if let Some(o) = touched {
-        sim.collisions.push(Collision { t: last.t, position, kind: CollisionKind::Contact, with: o.name(m) });
+        flight.collisions.push(Collision { t: last.t, position, kind: CollisionKind::Contact, with: o.name(m) });
     }
     if m.too_near(last.clearance) {
         // Too near: a scenario obstacle by name when it is the nearest, else
@@ -306,34 +309,41 @@ fn detect_collisions(
             (None, Some(k)) => k.name().into(),
             (None, None) => "obstacle".into(),
         };
-        sim.collisions.push(Collision { t: last.t, position, kind: CollisionKind::Clearance, with });
+        flight.collisions.push(Collision { t: last.t, position, kind: CollisionKind::Clearance, with });
     }
-    sim.summary.collisions = sim.collisions.len();
+    flight.summary.collisions = flight.collisions.len();
 }
 
 /// The end of a run: a collision, the goal reached (at rest, after the
 /// trajectory's time for flyers), the simulated time limit, or a rover
 /// that made no headway for [`STALL_S`].
-fn check_end(sim: &mut SimState, w: &mut MonitorState, m: &Mission, rover_progress: Option<f64>) {
-    let Some(last) = sim.telemetry.last().copied() else { return };
+fn check_end(
+    sim: &mut ResMut<SimState>,
+    flight: &mut Flight,
+    route: &Route,
+    w: &mut MonitorState,
+    m: &Mission,
+    rover_progress: Option<f64>,
+) {
+    let Some(last) = flight.telemetry.last().copied() else { return };
     let (time, position, velocity) = (last.t, last.position, last.velocity);
     let tol = m.expect.goal_tolerance;
     let at_goal = match m.kind {
         VehicleKind::Rover => (position - m.goal).xy().norm() <= tol && velocity.norm() < 0.1,
         _ => {
-            let end = sim.course.as_ref().map_or(m.trajectory.duration(), |c| c.end_time());
+            let end = route.course.as_ref().map_or(m.trajectory.duration(), |c| c.end_time());
             time >= end && (position - m.goal).norm() <= tol && velocity.norm() < 0.25
         }
     };
-    let end = if !sim.collisions.is_empty() {
+    let end = if !flight.collisions.is_empty() {
         Some(SimEnd::Collision)
     } else if at_goal {
-        sim.summary.reached_goal = true;
-        sim.summary.time_to_goal_s = Some(time);
+        flight.summary.reached_goal = true;
+        flight.summary.time_to_goal_s = Some(time);
         Some(SimEnd::ReachedGoal)
     } else if time >= m.expect.sim_time_limit {
         Some(SimEnd::Timeout)
-    } else if rover_progress.is_some_and(|s| stalled(sim, w, s)) {
+    } else if rover_progress.is_some_and(|s| stalled(flight, route, w, s)) {
         Some(SimEnd::Stalled)
     } else {
         None
@@ -347,12 +357,12 @@ fn check_end(sim: &mut SimState, w: &mut MonitorState, m: &Mission, rover_progre
 /// Telemetry as CSV: positions (`x,y,z`, `ref_x,ref_y,ref_z`) in file
 /// coordinates and units, velocities, clearance and tracking error in
 /// metres (per second), then the vehicle's commands.
-pub fn write_telemetry_csv(path: &std::path::Path, sim: &SimState) -> Result<(), csv::Error> {
+pub fn write_telemetry_csv(path: &std::path::Path, sim: &SimState, flight: &Flight) -> Result<(), csv::Error> {
     let frame = sim.mission.as_ref().map_or(bto_core::cloud::Frame::from([0.0; 3]), |m| m.cloud.frame());
     let units = sim.mission.as_ref().map_or(bto_core::cloud::Units::METRES, |m| m.cloud.units);
     let mut w = csv::Writer::from_path(path)?;
     w.write_record(telemetry_header(&units))?;
-    for s in &sim.telemetry {
+    for s in &flight.telemetry {
         let row = telemetry_row(&frame, s);
         w.write_record(row.iter().map(|x| format!("{x:.4}")))?;
     }

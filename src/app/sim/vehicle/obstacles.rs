@@ -8,7 +8,7 @@ use bevy_rapier3d::prelude::*;
 
 use bto_core::world::Shape;
 
-use super::state::{Mission, Obstacle, PHYSICS_HZ, SimEntity, SimState, SimStatus};
+use super::state::{Flight, Mission, Obstacle, PHYSICS_HZ, SimEntity, SimState, SimStatus};
 use crate::app::frame::to_bevy;
 
 /// A moving obstacle's body (which of the mission's obstacles it is).
@@ -43,12 +43,16 @@ pub fn spawn_scenario_obstacles(commands: &mut Commands, m: &Mission) {
 /// end of the step (rapier moves kinematic bodies there during the step).
 /// Its global transform too: the fixed step propagates no transforms
 /// (obstacles have no parents), and rapier reads kinematic targets from it.
-pub fn move_obstacles(sim: Res<SimState>, mut q: Query<(&MovingObstacle, &mut Transform, &mut GlobalTransform)>) {
+pub fn move_obstacles(
+    sim: Res<SimState>,
+    flight: Res<Flight>,
+    mut q: Query<(&MovingObstacle, &mut Transform, &mut GlobalTransform)>,
+) {
     if sim.status != SimStatus::Running {
         return;
     }
     let Some(m) = &sim.mission else { return };
-    let t = sim.time() + 1.0 / PHYSICS_HZ;
+    let t = flight.time() + 1.0 / PHYSICS_HZ;
     for (o, mut tf, mut global) in &mut q {
         if let Some(ob) = m.obstacles.get(o.0) {
             tf.translation = to_bevy(&ob.at(t).center());

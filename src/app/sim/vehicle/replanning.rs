@@ -24,7 +24,7 @@ use bto_core::{Control, Pipeline, PipelineResult, Point, StageName, StopReason};
 
 use super::brain::RoverBrain;
 use super::sensing::Perception;
-use super::state::{Mission, PHYSICS_HZ, ReplanEvent, SimEnd, SimState, SimStatus, VehicleBody};
+use super::state::{Flight, Mission, PHYSICS_HZ, ReplanEvent, Route, SimEnd, SimState, SimStatus, VehicleBody};
 use crate::app::frame::from_bevy_vec;
 
 /// Whether replans wait for their planner (headless, deterministic) or
@@ -65,7 +65,7 @@ pub struct Pending {
     /// When the new trajectory takes over (a physics step), s.
     pub apply_at: f64,
     task: Task<Replanned>,
-    /// Its entry in `SimState::replans`.
+    /// Its entry in `Route::replans`.
     event: usize,
     conflict: Conflict,
 }
@@ -94,6 +94,8 @@ const RETRY_S: f64 = 1.0;
 /// every second until `block_wait_s` has passed.
 pub fn replan(
     mut sim: ResMut<SimState>,
+    flight: Res<Flight>,
+    mut route: ResMut<Route>,
     wait: Res<ReplanWait>,
     mut q: Query<(&Transform, &mut Perception, &mut Replanner, Option<&RoverBrain>), With<VehicleBody>>,
 ) {
@@ -103,14 +105,17 @@ pub fn replan(
     let Some(m) = sim.mission.clone() else { return };
     let Ok((tf, mut perception, mut replanner, rover)) = q.single_mut() else { return };
     let replanner = &mut *replanner;
-    let now = sim.time();
-    if replanner.pending.is_some() {
-        collect(&mut sim, &m, replanner, wait.0, now);
+    let now = flight.time();
+    if let Some(p) = &replanner.pending {
+        // Nothing changes (the route and the run untouched) until its time.
+        if now + 0.5 / PHYSICS_HZ >= p.apply_at {
+            collect(&mut sim, &mut route, &m, replanner, wait.0, now);
+        }
         return;
     }
     let scanned = std::mem::take(&mut perception.scan_ended);
-    let Some(conflict) = conflict_ahead(&sim, &m, replanner, &perception, rover, scanned, now) else { return };
-    let taken = sim.replans.iter().filter(|e| e.applied_at.is_some()).count() as u32;
+    let Some(conflict) = conflict_ahead(&route, &m, replanner, &perception, rover, scanned, now) else { return };
+    let taken = route.replans.iter().filter(|e| e.applied_at.is_some()).count() as u32;
     if taken >= m.replan.max_replans {
         let msg = format!(
             "the way to the goal stayed blocked after {taken} replans (replan.max_replans): a sensed obstacle {:.1} m ahead",
@@ -120,33 +125,37 @@ pub fn replan(
         return;
     }
     let position = from_bevy_vec(tf.translation);
-    start(&mut sim, &m, replanner, &perception, rover, position, conflict, wait.0, now);
+    start(&mut route, &m, replanner, &perception, rover, position, conflict, wait.0, now);
 }
 
 /// The pending replan, once its time has come: it takes over, or (late,
 /// in the window) the vehicle brakes and asks again after the next scan.
-fn collect(sim: &mut SimState, m: &Mission, replanner: &mut Replanner, wait: bool, now: f64) {
+fn collect(
+    sim: &mut ResMut<SimState>,
+    route: &mut Route,
+    m: &Mission,
+    replanner: &mut Replanner,
+    wait: bool,
+    now: f64,
+) {
     let Some(p) = replanner.pending.as_mut() else { return };
-    if now + 0.5 / PHYSICS_HZ < p.apply_at {
-        return;
-    }
     let done = if wait { Some(block_on(&mut p.task)) } else { check_ready(&mut p.task) };
     let p = replanner.pending.take().expect("checked above");
     let Some(r) = done else {
-        if let Some(c) = sim.course.as_mut() {
+        if let Some(c) = route.course.as_mut() {
             c.brake(now, m.limits.max_accel);
         }
-        let e = &mut sim.replans[p.event];
+        let e = &mut route.replans[p.event];
         e.failure = Some("stale: the planner took longer than replan.latency_s".into());
         return;
     };
-    take_over(sim, m, replanner, p, r, now);
+    take_over(sim, route, m, replanner, p, r, now);
 }
 
 /// Where the path ahead first runs into what was sensed (after a scan), or,
 /// holding at rest, the conflict it holds for, now and then.
 fn conflict_ahead(
-    sim: &SimState,
+    route: &Route,
     m: &Mission,
     replanner: &Replanner,
     perception: &Perception,
@@ -162,7 +171,7 @@ fn conflict_ahead(
     }
     // The path ahead, against the sensed layer (the prior map does not
     // change, and the course was planned on it).
-    let course = sim.course.as_ref()?;
+    let course = route.course.as_ref()?;
     let distance = m.replan.lookahead(course.sample(now).speed);
     let ahead: Vec<Point> = match rover {
         Some(r) => {
@@ -179,7 +188,7 @@ fn conflict_ahead(
 /// the vehicle will be when the replan's latency has passed.
 #[allow(clippy::too_many_arguments)]
 fn start(
-    sim: &mut SimState,
+    route: &mut Route,
     m: &Arc<Mission>,
     replanner: &mut Replanner,
     perception: &Perception,
@@ -192,15 +201,15 @@ fn start(
     let flat = m.kind == VehicleKind::Rover;
     let braked = replanner.holding.is_some() || conflict.distance < m.replan.brake_distance_m;
     let apply_at = ((now + m.replan.latency_s) * PHYSICS_HZ).ceil() / PHYSICS_HZ;
-    let Some(course) = sim.course.as_mut() else { return };
+    let Some(course) = route.course.as_mut() else { return };
     if braked {
         course.brake(now, m.limits.max_accel);
     }
     let predicted = course.sample(apply_at);
     let map = perception.map.clone();
-    let k = sim.replans.len();
+    let k = route.replans.len();
     let task = spawn_replan(m, map, predicted, position, rover.map(|r| r.speed_now), k as u64, !wait, flat);
-    sim.replans.push(ReplanEvent {
+    route.replans.push(ReplanEvent {
         t: now,
         position,
         conflict: conflict_point(&conflict, flat, m),
@@ -237,8 +246,16 @@ fn end_blocked(sim: &mut SimState, msg: String) {
     sim.status = SimStatus::Finished(SimEnd::Blocked);
 }
 
-fn take_over(sim: &mut SimState, m: &Mission, replanner: &mut Replanner, p: Pending, r: Replanned, now: f64) {
-    let e = &mut sim.replans[p.event];
+fn take_over(
+    sim: &mut ResMut<SimState>,
+    route: &mut Route,
+    m: &Mission,
+    replanner: &mut Replanner,
+    p: Pending,
+    r: Replanned,
+    now: f64,
+) {
+    let e = &mut route.replans[p.event];
     e.iterations = r.iterations;
     e.planning_ms = r.ms;
     match r.trajectory {
@@ -247,7 +264,7 @@ fn take_over(sim: &mut SimState, m: &Mission, replanner: &mut Replanner, p: Pend
             e.applied_at = Some(p.apply_at);
             info!("replan {}: a new path of {:.1} m takes over at t = {:.2} s", p.event + 1, t.length(), p.apply_at);
             replanner.holding = None;
-            if let Some(c) = sim.course.as_mut() {
+            if let Some(c) = route.course.as_mut() {
                 c.take_over(p.apply_at, t);
             }
         }
@@ -262,7 +279,7 @@ fn take_over(sim: &mut SimState, m: &Mission, replanner: &mut Replanner, p: Pend
             }
             warn!("replan {} found no way: {} (holding)", p.event + 1, refused.message);
             // Hold: brake to rest along the path; try again in a while.
-            if let Some(c) = sim.course.as_mut() {
+            if let Some(c) = route.course.as_mut() {
                 c.brake(now, m.limits.max_accel);
             }
         }

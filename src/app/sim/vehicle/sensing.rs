@@ -20,7 +20,7 @@ use bto_core::world::SensedMap;
 use bto_core::world::raygrid::RayGrid;
 use bto_core::world::sensed::segment_meets_box;
 
-use super::state::{Mission, Obstacle, PHYSICS_HZ, SimState, SimStatus, VehicleBody};
+use super::state::{Flight, Mission, Obstacle, PHYSICS_HZ, SimState, SimStatus, VehicleBody};
 use crate::app::frame::from_bevy_vec;
 
 /// Returns kept for drawing, at most.
@@ -131,6 +131,7 @@ fn sensor_to_body(v: &Point) -> Vec3 {
 /// After each physics step: cast this step's rays and update the map.
 pub fn scan(
     sim: Res<SimState>,
+    flight: Res<Flight>,
     context: ReadRapierContext,
     obstacles: Query<&Obstacle>,
     mut q: Query<(Entity, &Transform, &mut Perception), With<VehicleBody>>,
@@ -140,7 +141,7 @@ pub fn scan(
     }
     let Some(m) = &sim.mission else { return };
     let Ok(ctx) = context.single() else { return };
-    let now = (sim.steps + 1) as f64 / PHYSICS_HZ;
+    let now = (flight.steps + 1) as f64 / PHYSICS_HZ;
     for (me, tf, mut p) in &mut q {
         let p = &mut *p;
         p.scratch.clear();

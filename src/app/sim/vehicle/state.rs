@@ -157,23 +157,16 @@ pub struct CampaignRun {
     pub vehicle: Option<crate::mission::scenario::VehicleConfig>,
 }
 
-/// The simulation's state, telemetry and verdict (read by the UI and the
-/// headless runner).
+/// The run: what it flies and how it stands. Changes when a run starts,
+/// ends or is reset (so its change detection means something): the
+/// per-step record is [`Flight`], the course and the replans [`Route`].
 #[derive(Resource, Default)]
 pub struct SimState {
     pub status: SimStatus,
     pub mission: Option<Arc<Mission>>,
-    /// Physics steps taken.
-    pub steps: u64,
-    pub telemetry: Vec<TelemetrySample>,
-    pub collisions: Vec<Collision>,
-    pub summary: SimSummary,
     /// The plan this simulation flies, or the one it was reset on (a new
     /// plan is a different one: it starts a new run).
     pub plan: Option<Arc<crate::app::sim::planning::PlanOutcome>>,
-    /// What the vehicle follows: the plan's trajectory and each replan's.
-    pub course: Option<bto_core::vehicle::replan::Course>,
-    pub replans: Vec<ReplanEvent>,
     /// Why the run ended blocked.
     pub blocked: Option<String>,
     /// The planning sweep of a rover's plan through the physics world.
@@ -181,11 +174,49 @@ pub struct SimState {
 }
 
 impl SimState {
+    pub fn finished(&self) -> bool {
+        matches!(self.status, SimStatus::Finished(_) | SimStatus::Failed(_))
+    }
+}
+
+/// What the run has flown: written every physics step (by the monitor).
+#[derive(Resource, Default)]
+pub struct Flight {
+    /// Physics steps taken.
+    pub steps: u64,
+    pub telemetry: Vec<TelemetrySample>,
+    pub collisions: Vec<Collision>,
+    pub summary: SimSummary,
+}
+
+impl Flight {
+    /// Simulated time, s.
     pub fn time(&self) -> f64 {
         self.steps as f64 / PHYSICS_HZ
     }
-    pub fn finished(&self) -> bool {
-        matches!(self.status, SimStatus::Finished(_) | SimStatus::Failed(_))
+}
+
+/// What the vehicle follows (the plan's trajectory, then each replan's)
+/// and every replan asked for: written only when a replan is asked for,
+/// answered or takes over.
+#[derive(Resource, Default)]
+pub struct Route {
+    pub course: Option<bto_core::vehicle::replan::Course>,
+    pub replans: Vec<ReplanEvent>,
+}
+
+/// A run as its readers see it (the verdict, the report, a recording):
+/// its state, its record, its route.
+#[derive(Clone, Copy)]
+pub struct Run<'a> {
+    pub sim: &'a SimState,
+    pub flight: &'a Flight,
+    pub route: &'a Route,
+}
+
+impl<'a> Run<'a> {
+    pub fn of(world: &'a World) -> Self {
+        Self { sim: world.resource(), flight: world.resource(), route: world.resource() }
     }
 }
 

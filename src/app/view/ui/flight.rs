@@ -8,7 +8,7 @@ use bto_core::vehicle::VehicleKind;
 
 use crate::app::sim::editor::{self, CheckState, EditorRequest, EditorState, PlaceMode};
 use crate::app::sim::planning::{CancelPlan, LiveTrees, PlanRequest, PlanState, PlanStatus};
-use crate::app::sim::vehicle::{ResetSimulation, SimState, SimulateRequest};
+use crate::app::sim::vehicle::{ResetSimulation, Route, Run, SimulateRequest};
 use crate::app::view::camera::FrameCloud;
 use crate::mission::scenario::{ExpectOutcome, Scenario};
 
@@ -58,7 +58,7 @@ pub(super) fn limits_section(ui: &mut egui::Ui, sc: &mut Scenario) {
 pub(super) fn vehicle_section(
     ui: &mut egui::Ui,
     sc: &mut Scenario,
-    sim: &SimState,
+    run: Run<'_>,
     plan_stale: bool,
     time: &mut Time<Virtual>,
     actions: &mut Actions,
@@ -87,15 +87,16 @@ pub(super) fn vehicle_section(
             }
         }
     });
+    let Run { sim, flight, .. } = run;
     ui.label(sim.status.label());
     if plan_stale && sim.mission.is_some() {
         ui.colored_label(egui::Color32::YELLOW, "this run flies a plan of older settings (stale)");
     }
     if sim.mission.is_some() {
-        let s = &sim.summary;
+        let s = &flight.summary;
         ui.label(format!(
             "t = {:.1} s · flown {:.1} m · {:.1} m to the goal",
-            sim.time(),
+            flight.time(),
             s.distance_m,
             s.final_distance_to_goal_m
         ));
@@ -103,7 +104,7 @@ pub(super) fn vehicle_section(
             "tracking error max {:.2} m (rms {:.2}) · min clearance {:.2} m",
             s.max_tracking_error_m, s.rms_tracking_error_m, s.min_clearance_m
         ));
-        if let Some(c) = sim.collisions.first() {
+        if let Some(c) = flight.collisions.first() {
             ui.colored_label(
                 RED,
                 format!(
@@ -239,7 +240,7 @@ pub(super) fn check_section(ui: &mut egui::Ui, ed: &EditorState, tx: &mut Messag
 
 /// The LiDAR, the replanning settings, and the scenario's obstacles
 /// (added, placed by clicking the cloud, edited, removed).
-pub(super) fn sensing_section(ui: &mut egui::Ui, sc: &mut Scenario, ed: &mut EditorState, sim: &SimState) {
+pub(super) fn sensing_section(ui: &mut egui::Ui, sc: &mut Scenario, ed: &mut EditorState, route: &Route) {
     use crate::mission::scenario::{ObstacleConfig, ObstacleShape};
     use bto_core::vehicle::lidar::{SensorConfig, SensorKind};
     let mut on = sc.sensor.is_some();
@@ -292,8 +293,8 @@ pub(super) fn sensing_section(ui: &mut egui::Ui, sc: &mut Scenario, ed: &mut Edi
             ui.end_row();
         });
     }
-    if !sim.replans.is_empty() {
-        ui.label(format!("{} replans this run", sim.replans.len()));
+    if !route.replans.is_empty() {
+        ui.label(format!("{} replans this run", route.replans.len()));
     }
     ui.separator();
     let mut remove = None;

@@ -11,7 +11,7 @@ use crate::app::sim::cloud::{AutoMission, Clouds};
 use crate::app::sim::editor::{self, EditorState};
 use crate::app::sim::planning::{LiveTrees, PlanState, PlanStatus};
 use crate::app::sim::scenario::ActiveScenario;
-use crate::app::sim::vehicle::SimState;
+use crate::app::sim::vehicle::{Flight, Route, Run, SimState};
 use crate::app::view::viz::Layers;
 use crate::mission::scenario::Scenario;
 
@@ -33,6 +33,8 @@ pub(super) struct PanelState<'w> {
     trees: Res<'w, LiveTrees>,
     verdict: Res<'w, crate::app::sim::verdict::Verdict>,
     sim: Res<'w, SimState>,
+    flight: Res<'w, Flight>,
+    route: Res<'w, Route>,
     layers: ResMut<'w, Layers>,
     time: ResMut<'w, Time<Virtual>>,
 }
@@ -69,7 +71,23 @@ fn section(ui: &mut egui::Ui, title: &str, open: bool, body: &mut dyn FnMut(&mut
 /// Every section in order, over the draft `sc`; a valid draft that differs
 /// replaces the scenario, an invalid one shows its error.
 fn sections(ui: &mut egui::Ui, st: &mut PanelState, sc: &mut Scenario, actions: &mut Actions) {
-    let PanelState { scenario, ed, clouds, auto, progress, plan, stale, trees, sim, verdict, layers, time } = st;
+    let PanelState {
+        scenario,
+        ed,
+        clouds,
+        auto,
+        progress,
+        plan,
+        stale,
+        trees,
+        sim,
+        flight,
+        route,
+        verdict,
+        layers,
+        time,
+    } = st;
+    let run = Run { sim, flight, route };
     let dirty = ed.is_dirty(scenario);
     let plan_stale = stale.0;
     section(ui, if dirty { "Files •" } else { "Files" }, true, &mut |ui| {
@@ -89,7 +107,7 @@ fn sections(ui: &mut egui::Ui, st: &mut PanelState, sc: &mut Scenario, actions: 
         }
     });
     section(ui, "Vehicle and simulation", true, &mut |ui| {
-        vehicle_section(ui, sc, sim, plan_stale, time, actions);
+        vehicle_section(ui, sc, run, plan_stale, time, actions);
         verdict_line(ui, verdict);
     });
     if sc.vehicle.kind == VehicleKind::Rover {
@@ -97,7 +115,7 @@ fn sections(ui: &mut egui::Ui, st: &mut PanelState, sc: &mut Scenario, actions: 
     }
     if !sc.is_map2d() {
         let open = sc.sensor.is_some() || !sc.obstacles.is_empty();
-        section(ui, "Sensor, obstacles and replanning", open, &mut |ui| sensing_section(ui, sc, ed, sim));
+        section(ui, "Sensor, obstacles and replanning", open, &mut |ui| sensing_section(ui, sc, ed, run.route));
     }
     section(ui, "Planner", false, &mut |ui| search_section(ui, sc, clouds));
     section(ui, "Scene", false, &mut |ui| scene_section(ui, sc, clouds));
@@ -109,6 +127,6 @@ fn sections(ui: &mut egui::Ui, st: &mut PanelState, sc: &mut Scenario, actions: 
             }
         }
     }
-    section(ui, "Plots", true, &mut |ui| plots_section(ui, plan, sim));
+    section(ui, "Plots", true, &mut |ui| plots_section(ui, plan, run.flight));
     section(ui, "Layers", false, &mut |ui| layers_section(ui, layers));
 }

@@ -8,12 +8,12 @@ use bto_core::StageName;
 
 use crate::app::sim::editor::{self};
 use crate::app::sim::planning::PlanState;
-use crate::app::sim::vehicle::SimState;
+use crate::app::sim::vehicle::Flight;
 use crate::app::view::viz::Layers;
 
 use super::widgets::*;
 
-pub(super) fn plots_section(ui: &mut egui::Ui, plan: &PlanState, sim: &SimState) {
+pub(super) fn plots_section(ui: &mut egui::Ui, plan: &PlanState, flight: &Flight) {
     let Some(o) = &plan.outcome else { return };
     egui::CollapsingHeader::new("plot: length per stage").show(ui, |ui| {
         let bars: Vec<Bar> = o
@@ -47,13 +47,13 @@ pub(super) fn plots_section(ui: &mut egui::Ui, plan: &PlanState, sim: &SimState)
                 }
             });
     });
-    if sim.telemetry.is_empty() {
+    if flight.telemetry.is_empty() {
         return;
     }
     egui::CollapsingHeader::new("plot: speed, tracking error, clearance").default_open(true).show(ui, |ui| {
-        let every = (sim.telemetry.len() / 1500).max(1);
+        let every = (flight.telemetry.len() / 1500).max(1);
         let series = |f: &dyn Fn(&crate::app::sim::vehicle::TelemetrySample) -> f64| -> Vec<[f64; 2]> {
-            sim.telemetry.iter().step_by(every).map(|s| [s.t, f(s)]).collect()
+            flight.telemetry.iter().step_by(every).map(|s| [s.t, f(s)]).collect()
         };
         Plot::new("sim").height(140.0).legend(Legend::default()).x_axis_label("t (s)").show(ui, |pu| {
             pu.line(Line::new("speed (m/s)", series(&|s| s.velocity.norm())));
