@@ -1,5 +1,5 @@
 //! A LiDAR's static world as an occupancy grid that rays march through
-//! (two-level DDA: blocks of 8³ cells, empty blocks skipped), built from
+//! (two-level DDA: flat blocks of 8 × 8 × 2 cells, empty blocks skipped), built from
 //! the same terrain, building columns and point voxels as the physics
 //! colliders. Casting a ray here costs a fraction of a rapier ray cast
 //! against a voxel collider (BENCHMARKS.md); the moving and unknown
@@ -18,8 +18,12 @@ pub enum CellKind {
     Building = 3,
 }
 
-const B: i32 = 8;
-const BLOCK: usize = (B * B * B) as usize;
+/// A block's size in cells along x, y and z (powers of two). Blocks are
+/// flat: the ground's shell fills a thin layer of them, and the nearly
+/// level rays that fly above it cross empty blocks 8 cells at a time
+/// instead of walking every cell of a block that holds a bit of ground.
+const BS: [i32; 3] = [8, 8, 2];
+const BLOCK: usize = (BS[0] * BS[1] * BS[2]) as usize;
 /// The ground is a shell this thick below the surface, m (rays come from above).
 const GROUND_SHELL: f64 = 0.6;
 
@@ -29,10 +33,18 @@ pub struct RayGrid {
     /// Lowest corner, m (local frame).
     origin: Point,
     cell: f64,
+    /// `1 / cell`, and per axis `1 / (cell × block size)`: the march
+    /// multiplies where it would divide.
+    inv_cell: f64,
+    inv_block: [f64; 3],
     /// Size in blocks.
     nb: [i32; 3],
     /// Per block: 0 (empty) or 1 + its index in `data`.
     blocks: Vec<u32>,
+    /// A bit per block, set where it holds anything: what a ray checks
+    /// first (a city's block index is megabytes, its bits fit in the
+    /// cache, and most blocks a ray crosses are empty).
+    occupied: Vec<u64>,
     data: Vec<[u8; BLOCK]>,
 }
 
@@ -43,14 +55,24 @@ impl RayGrid {
     pub fn new(min: Point, max: Point, cell: f64) -> Self {
         let origin = min.map(|v| (v / cell).floor() * cell);
         let n = (max - origin).map(|v| ((v / cell).ceil() as i32).max(1));
-        let nb = [(n.x + B - 1) / B, (n.y + B - 1) / B, (n.z + B - 1) / B];
+        let nb = [(n.x + BS[0] - 1) / BS[0], (n.y + BS[1] - 1) / BS[1], (n.z + BS[2] - 1) / BS[2]];
         let total = nb[0] as usize * nb[1] as usize * nb[2] as usize;
-        Self { origin, cell, nb, blocks: vec![0; total], data: Vec::new() }
+        let inv_block = [1.0 / (cell * BS[0] as f64), 1.0 / (cell * BS[1] as f64), 1.0 / (cell * BS[2] as f64)];
+        Self {
+            origin,
+            cell,
+            inv_cell: 1.0 / cell,
+            inv_block,
+            nb,
+            blocks: vec![0; total],
+            occupied: vec![0; total.div_ceil(64)],
+            data: Vec::new(),
+        }
     }
 
     /// Bytes held (blocks and their index).
     pub fn memory(&self) -> usize {
-        self.blocks.len() * 4 + self.data.len() * BLOCK
+        self.blocks.len() * 4 + self.occupied.len() * 8 + self.data.len() * BLOCK
     }
 
     fn cell_of(&self, p: &Point) -> [i32; 3] {
@@ -64,14 +86,15 @@ impl RayGrid {
     }
 
     fn local(c: [i32; 3]) -> usize {
-        // B is a power of two: `& (B − 1)` is `rem_euclid(B)`.
-        let l = [c[0] & (B - 1), c[1] & (B - 1), c[2] & (B - 1)];
-        ((l[2] * B + l[1]) * B + l[0]) as usize
+        // Block sizes are powers of two: `& (n − 1)` is `rem_euclid(n)`.
+        let l = [c[0] & (BS[0] - 1), c[1] & (BS[1] - 1), c[2] & (BS[2] - 1)];
+        ((l[2] * BS[1] + l[1]) * BS[0] + l[0]) as usize
     }
 
     /// What cell `c` holds (empty outside the grid).
     pub fn kind(&self, c: [i32; 3]) -> CellKind {
-        let Some(bi) = self.block_index([c[0].div_euclid(B), c[1].div_euclid(B), c[2].div_euclid(B)]) else {
+        let Some(bi) = self.block_index([c[0].div_euclid(BS[0]), c[1].div_euclid(BS[1]), c[2].div_euclid(BS[2])])
+        else {
             return CellKind::Empty;
         };
         match self.blocks[bi] {
@@ -88,12 +111,14 @@ impl RayGrid {
     /// Mark cell `c` (a later kind over an earlier one only if it is not
     /// empty); cells outside the grid are ignored.
     pub fn set(&mut self, c: [i32; 3], kind: CellKind) {
-        let Some(bi) = self.block_index([c[0].div_euclid(B), c[1].div_euclid(B), c[2].div_euclid(B)]) else {
+        let Some(bi) = self.block_index([c[0].div_euclid(BS[0]), c[1].div_euclid(BS[1]), c[2].div_euclid(BS[2])])
+        else {
             return;
         };
         if self.blocks[bi] == 0 {
             self.data.push([0; BLOCK]);
             self.blocks[bi] = self.data.len() as u32;
+            self.occupied[bi / 64] |= 1 << (bi % 64);
         }
         let slot = &mut self.data[self.blocks[bi] as usize - 1][Self::local(c)];
         if *slot == 0 {
@@ -119,7 +144,7 @@ impl RayGrid {
     /// The ground as a shell under `ground(x, y)`, sampled every `step`
     /// metres over the grid's footprint.
     pub fn fill_ground(&mut self, ground: impl Fn(f64, f64) -> f64, step: f64) {
-        let n = [self.nb[0] * B, self.nb[1] * B];
+        let n = [self.nb[0] * BS[0], self.nb[1] * BS[1]];
         let step = step.max(self.cell);
         let (w, h) = (n[0] as f64 * self.cell, n[1] as f64 * self.cell);
         let mut y = self.origin.y + step / 2.0;
@@ -145,22 +170,19 @@ impl RayGrid {
     /// direction `dir`, within `max` metres: its distance (where the ray
     /// enters the cell) and kind.
     pub fn cast(&self, origin: &Point, dir: &Point, max: f64) -> Option<(f64, CellKind)> {
-        // Clip to the grid.
-        let size = Point::new(
-            (self.nb[0] * B) as f64 * self.cell,
-            (self.nb[1] * B) as f64 * self.cell,
-            (self.nb[2] * B) as f64 * self.cell,
-        );
         let o = origin - self.origin;
+        let inv = dir.map(|v| if v.abs() < 1e-12 { f64::INFINITY } else { 1.0 / v });
+        // Clip to the grid.
         let (mut t0, mut t1) = (0.0f64, max);
         for i in 0..3 {
+            let size = (self.nb[i] * BS[i]) as f64 * self.cell;
             if dir[i].abs() < 1e-12 {
-                if o[i] < 0.0 || o[i] > size[i] {
+                if o[i] < 0.0 || o[i] > size {
                     return None;
                 }
                 continue;
             }
-            let (mut a, mut b) = (-o[i] / dir[i], (size[i] - o[i]) / dir[i]);
+            let (mut a, mut b) = (-o[i] * inv[i], (size - o[i]) * inv[i]);
             if a > b {
                 std::mem::swap(&mut a, &mut b);
             }
@@ -170,15 +192,14 @@ impl RayGrid {
         if t0 >= t1 {
             return None;
         }
-        self.march(&o, dir, t0, t1)
+        self.march(&o, dir, &inv, t0, t1)
     }
 
     /// A two-level DDA from `t0` to `t1` (grid coordinates): block by
-    /// block, and cell by cell inside the blocks that hold anything.
-    fn march(&self, o: &Point, d: &Point, t0: f64, t1: f64) -> Option<(f64, CellKind)> {
+    /// block, and cell by cell inside the blocks that hold anything. The
+    /// axes are scalars and the block's index moves by a stride.
+    fn march(&self, o: &Point, d: &Point, inv: &Point, t0: f64, t1: f64) -> Option<(f64, CellKind)> {
         let cell = self.cell;
-        let bsize = cell * B as f64;
-        let inv = d.map(|v| if v.abs() < 1e-12 { f64::INFINITY } else { 1.0 / v });
         let sign = |v: f64| {
             if v > 1e-12 {
                 1
@@ -191,46 +212,69 @@ impl RayGrid {
         let step = [sign(d.x), sign(d.y), sign(d.z)];
         // The block where the ray enters the grid.
         let p = o + d * t0;
-        let mut b = [0i32; 3];
-        let mut t_max = [f64::INFINITY; 3];
-        let mut t_delta = [f64::INFINITY; 3];
-        for i in 0..3 {
-            b[i] = floor_i32(p[i] / bsize).clamp(0, self.nb[i] - 1);
-            if step[i] != 0 {
-                t_max[i] = ((b[i] + i32::from(step[i] > 0)) as f64 * bsize - o[i]) * inv[i];
-                t_delta[i] = bsize * inv[i].abs();
+        let strides = [1isize, self.nb[0] as isize, self.nb[0] as isize * self.nb[1] as isize];
+        let axis = |i: usize| {
+            let bsize = cell * BS[i] as f64;
+            let b = floor_i32(p[i] * self.inv_block[i]).clamp(0, self.nb[i] - 1);
+            match step[i] {
+                0 => (b, f64::INFINITY, f64::INFINITY, 0isize, 0i32),
+                s => {
+                    let next = ((b + i32::from(s > 0)) as f64 * bsize - o[i]) * inv[i];
+                    let left = if s > 0 { self.nb[i] - 1 - b } else { b };
+                    (b, next, bsize * inv[i].abs(), strides[i] * s as isize, left)
+                }
             }
-        }
+        };
+        let (bx, mut tx, dx, sx, mut nx) = axis(0);
+        let (by, mut ty, dy, sy, mut ny) = axis(1);
+        let (bz, mut tz, dz, sz, mut nz) = axis(2);
+        let mut b = [bx, by, bz];
+        let mut bi = bz as isize * strides[2] + by as isize * strides[1] + bx as isize;
         let mut t = t0;
         loop {
-            let i = if t_max[0] <= t_max[1] && t_max[0] <= t_max[2] {
-                0
-            } else if t_max[1] <= t_max[2] {
-                1
-            } else {
-                2
-            };
-            let exit = t_max[i].min(t1);
-            let bi = (b[2] as usize * self.nb[1] as usize + b[1] as usize) * self.nb[0] as usize + b[0] as usize;
-            let k = self.blocks[bi];
-            if k != 0
-                && let Some(hit) = self.march_block(&self.data[k as usize - 1], b, o, d, &inv, &step, t, exit)
+            let exit = tx.min(ty).min(tz).min(t1);
+            let k = bi as usize;
+            if self.occupied[k / 64] & (1 << (k % 64)) != 0
+                && let Some(hit) =
+                    self.march_block(&self.data[self.blocks[k] as usize - 1], b, o, d, inv, &step, t, exit)
             {
                 return Some(hit);
             }
-            if t_max[i] >= t1 {
-                return None;
+            if tx <= ty && tx <= tz {
+                if tx >= t1 || nx == 0 {
+                    return None;
+                }
+                t = tx;
+                tx += dx;
+                bi += sx;
+                b[0] += step[0];
+                nx -= 1;
+            } else if ty <= tz {
+                if ty >= t1 || ny == 0 {
+                    return None;
+                }
+                t = ty;
+                ty += dy;
+                bi += sy;
+                b[1] += step[1];
+                ny -= 1;
+            } else {
+                if tz >= t1 || nz == 0 {
+                    return None;
+                }
+                t = tz;
+                tz += dz;
+                bi += sz;
+                b[2] += step[2];
+                nz -= 1;
             }
-            t = t_max[i];
-            b[i] += step[i];
-            if b[i] < 0 || b[i] >= self.nb[i] {
-                return None;
-            }
-            t_max[i] += t_delta[i];
         }
     }
 
-    /// The cells of block `b` from `t` to `exit`.
+    /// The cells of block `b` from `t` to `exit`. The axes are unrolled
+    /// into scalars (no indexed arrays in the loop) and the cell's index
+    /// moves by a stride; a count per axis says when the ray leaves the
+    /// block. Visits the same cells in the same order as a textbook DDA.
     #[allow(clippy::too_many_arguments)]
     fn march_block(
         &self,
@@ -245,20 +289,39 @@ impl RayGrid {
     ) -> Option<(f64, CellKind)> {
         let cell = self.cell;
         let p = o + d * t;
-        let mut c = [0i32; 3];
-        let mut t_max = [f64::INFINITY; 3];
-        let mut t_delta = [f64::INFINITY; 3];
-        for i in 0..3 {
-            let lo = b[i] * B;
-            c[i] = floor_i32(p[i] / cell).clamp(lo, lo + B - 1);
-            if step[i] != 0 {
-                t_max[i] = ((c[i] + i32::from(step[i] > 0)) as f64 * cell - o[i]) * inv[i];
-                t_delta[i] = cell * inv[i].abs();
+        // Per axis: the next boundary's t, the t between boundaries, the
+        // index stride, and the cells left before the block's face.
+        #[inline(always)]
+        #[allow(clippy::too_many_arguments)]
+        fn axis(
+            i: usize,
+            b: [i32; 3],
+            p: &Point,
+            o: &Point,
+            inv: &Point,
+            step: &[i32; 3],
+            cell: f64,
+            inv_cell: f64,
+        ) -> Axis {
+            let lo = b[i] * BS[i];
+            let c = floor_i32(p[i] * inv_cell).clamp(lo, lo + BS[i] - 1);
+            let stride = [1, BS[0], BS[0] * BS[1]][i] as isize;
+            match step[i] {
+                0 => (c, f64::INFINITY, f64::INFINITY, 0isize, 0i32),
+                s => {
+                    let next = ((c + i32::from(s > 0)) as f64 * cell - o[i]) * inv[i];
+                    let left = if s > 0 { lo + BS[i] - 1 - c } else { c - lo };
+                    (c, next, cell * inv[i].abs(), stride * s as isize, left)
+                }
             }
         }
+        let (cx, mut tx, dx, sx, mut nx) = axis(0, b, &p, o, inv, step, cell, self.inv_cell);
+        let (cy, mut ty, dy, sy, mut ny) = axis(1, b, &p, o, inv, step, cell, self.inv_cell);
+        let (cz, mut tz, dz, sz, mut nz) = axis(2, b, &p, o, inv, step, cell, self.inv_cell);
+        let mut idx = Self::local([cx, cy, cz]) as isize;
         let mut enter = t;
         loop {
-            let v = data[Self::local(c)];
+            let v = data[idx as usize];
             if v != 0 {
                 let kind = match v {
                     1 => CellKind::Points,
@@ -267,26 +330,38 @@ impl RayGrid {
                 };
                 return Some((enter, kind));
             }
-            let i = if t_max[0] <= t_max[1] && t_max[0] <= t_max[2] {
-                0
-            } else if t_max[1] <= t_max[2] {
-                1
+            if tx <= ty && tx <= tz {
+                if tx >= exit || nx == 0 {
+                    return None;
+                }
+                enter = tx;
+                tx += dx;
+                idx += sx;
+                nx -= 1;
+            } else if ty <= tz {
+                if ty >= exit || ny == 0 {
+                    return None;
+                }
+                enter = ty;
+                ty += dy;
+                idx += sy;
+                ny -= 1;
             } else {
-                2
-            };
-            enter = t_max[i];
-            if enter >= exit {
-                return None;
+                if tz >= exit || nz == 0 {
+                    return None;
+                }
+                enter = tz;
+                tz += dz;
+                idx += sz;
+                nz -= 1;
             }
-            c[i] += step[i];
-            let lo = b[i] * B;
-            if c[i] < lo || c[i] >= lo + B {
-                return None;
-            }
-            t_max[i] += t_delta[i];
         }
     }
 }
+
+/// A block's axis for the cell march: the cell, the next boundary's t,
+/// the t between boundaries, the index stride, the cells left.
+type Axis = (i32, f64, f64, isize, i32);
 
 /// `x.floor() as i32` without a call into libm.
 fn floor_i32(x: f64) -> i32 {
