@@ -589,7 +589,11 @@ fn the_live_view_serves_a_headless_run_to_a_client_that_connects_late() {
         }
     }
     let out = run.wait_with_output().unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    // Nothing the server logged as an error (such as the simulated clock
+    // sent without the time capability).
+    assert!(!err.contains("ERROR"), "{err}");
     // The scene came again for this client, which subscribed after the plan.
     assert!(got.get("/cloud").is_some_and(|v| !v.is_empty()), "no /cloud: {:?}", got.keys());
     assert!(got.contains_key("/plan"));

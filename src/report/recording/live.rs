@@ -78,6 +78,8 @@ impl LiveServer {
         let handle = WebSocketServer::new()
             .name("bto-sim")
             .listener(wanted.clone())
+            // The clients' clock is the simulation's (`time`).
+            .capabilities([foxglove::websocket::Capability::Time])
             .bind(host, port)
             .context(&ctx)
             .message_backlog_size(BACKLOG)
