@@ -560,6 +560,7 @@ fn the_live_view_serves_a_headless_run_to_a_client_that_connects_late() {
     let mut subscribed = false;
     let mut got: std::collections::BTreeMap<String, Vec<u64>> = Default::default();
     let mut verdict = false;
+    let mut clock = Vec::new();
     loop {
         match client.read() {
             ws::Frame::Text(t) => {
@@ -584,6 +585,7 @@ fn the_live_view_serves_a_headless_run_to_a_client_that_connects_late() {
                 verdict |= topic == "/events" && b.windows(9).any(|w| w == b"verdict: ");
                 got.entry(topic).or_default().push(t);
             }
+            ws::Frame::Binary(b) if b[0] == 2 => clock.push(u64::from_le_bytes(b[1..9].try_into().unwrap())),
             ws::Frame::Binary(_) => {}
             ws::Frame::Closed => break,
         }
@@ -591,9 +593,9 @@ fn the_live_view_serves_a_headless_run_to_a_client_that_connects_late() {
     let out = run.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{err}");
-    // Nothing the server logged as an error (such as the simulated clock
-    // sent without the time capability).
-    assert!(!err.contains("ERROR"), "{err}");
+    // The simulated clock came too (the server must advertise its time
+    // capability for that), rising.
+    assert!(clock.len() > 10 && clock.windows(2).all(|w| w[0] <= w[1]), "{} clock messages", clock.len());
     // The scene came again for this client, which subscribed after the plan.
     assert!(got.get("/cloud").is_some_and(|v| !v.is_empty()), "no /cloud: {:?}", got.keys());
     assert!(got.contains_key("/plan"));
