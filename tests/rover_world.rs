@@ -71,18 +71,18 @@ fn assert_clean_sweep(run: Run<'_>, what: &str) {
     assert!(w.min_footprint_clearance_m > 0.0 && w.min_clearance_m > 0.0, "{what}: {w:?}");
 }
 
+/// The run reached the goal (its summary and collisions otherwise).
+fn assert_reached(run: Run<'_>) {
+    let end = SimStatus::Finished(SimEnd::ReachedGoal);
+    assert_eq!(run.sim.status, end, "{:?} {:?}", run.flight.summary, run.flight.collisions);
+}
+
 #[test]
 fn a_yard_of_overlap_returns_grass_and_parked_cars_is_driven_without_contact() {
     let p = YardParams::default();
     let mut a = app(rover_scenario(yard_file("yard", &p), &p, [4.0, 15.0], [56.0, 15.0]));
     let run = common::run_to_end(&mut a, 40_000);
-    assert_eq!(
-        run.sim.status,
-        SimStatus::Finished(SimEnd::ReachedGoal),
-        "{:?} {:?}",
-        run.flight.summary,
-        run.flight.collisions
-    );
+    assert_reached(run);
     assert!(run.flight.collisions.is_empty(), "{:?}", run.flight.collisions);
     assert_clean_sweep(run, "yard");
     // It went round the cars, and the monitor measured to them.
@@ -103,13 +103,7 @@ fn a_goal_at_the_foot_of_a_25_percent_bank_is_moved_off_it_and_reached() {
     let p = YardParams { cars: Vec::new(), bank: Some(Bank { x0: 40.0, x1: 46.0, grade: 0.25 }), ..Default::default() };
     let mut a = app(rover_scenario(yard_file("bank", &p), &p, [10.0, 15.0], [40.1, 15.0]));
     let run = common::run_to_end(&mut a, 40_000);
-    assert_eq!(
-        run.sim.status,
-        SimStatus::Finished(SimEnd::ReachedGoal),
-        "{:?} {:?}",
-        run.flight.summary,
-        run.flight.collisions
-    );
+    assert_reached(run);
     let plan = a.world().resource::<PlanState>();
     let notes = &plan.outcome.as_ref().unwrap().notes;
     assert!(notes.iter().any(|n| n.contains("goal") && n.contains("moved")), "{notes:?}");
