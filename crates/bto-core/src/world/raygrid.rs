@@ -46,6 +46,11 @@ pub struct RayGrid {
     /// cache, and most blocks a ray crosses are empty).
     occupied: Vec<u64>,
     data: Vec<[u8; BLOCK]>,
+    /// Per block, the Chebyshev distance in blocks to the nearest one that
+    /// holds anything (0 for those; 255 at most), made at the first cast:
+    /// a ray in an empty block at distance `k` leaves the empty box of
+    /// blocks `k − 1` around it in one jump.
+    distance: std::sync::OnceLock<Vec<u8>>,
 }
 
 impl RayGrid {
@@ -67,6 +72,7 @@ impl RayGrid {
             blocks: vec![0; total],
             occupied: vec![0; total.div_ceil(64)],
             data: Vec::new(),
+            distance: std::sync::OnceLock::new(),
         }
     }
 
@@ -119,6 +125,7 @@ impl RayGrid {
             self.data.push([0; BLOCK]);
             self.blocks[bi] = self.data.len() as u32;
             self.occupied[bi / 64] |= 1 << (bi % 64);
+            self.distance = std::sync::OnceLock::new();
         }
         let slot = &mut self.data[self.blocks[bi] as usize - 1][Self::local(c)];
         if *slot == 0 {
@@ -166,6 +173,47 @@ impl RayGrid {
         }
     }
 
+    fn is_occupied(&self, bi: usize) -> bool {
+        self.occupied[bi / 64] & (1 << (bi % 64)) != 0
+    }
+
+    /// The blocks' distances (see `distance`): a breadth-first search
+    /// from every occupied block over the 26 neighbours, which gives the
+    /// Chebyshev distance exactly.
+    fn distances(&self) -> &[u8] {
+        self.distance.get_or_init(|| {
+            let n = self.blocks.len();
+            let mut d = vec![u8::MAX; n];
+            let mut queue = std::collections::VecDeque::new();
+            for (bi, v) in d.iter_mut().enumerate() {
+                if self.is_occupied(bi) {
+                    *v = 0;
+                    queue.push_back(bi);
+                }
+            }
+            let [nx, ny, nz] = self.nb.map(|v| v as usize);
+            while let Some(bi) = queue.pop_front() {
+                let next = d[bi].saturating_add(1);
+                if next == u8::MAX {
+                    continue;
+                }
+                let (x, y, z) = (bi % nx, (bi / nx) % ny, bi / (nx * ny));
+                for zz in z.saturating_sub(1)..(z + 2).min(nz) {
+                    for yy in y.saturating_sub(1)..(y + 2).min(ny) {
+                        for xx in x.saturating_sub(1)..(x + 2).min(nx) {
+                            let k = (zz * ny + yy) * nx + xx;
+                            if d[k] > next {
+                                d[k] = next;
+                                queue.push_back(k);
+                            }
+                        }
+                    }
+                }
+            }
+            d
+        })
+    }
+
     /// The first occupied cell along the ray from `origin` in the unit
     /// direction `dir`, within `max` metres: its distance (where the ray
     /// enters the cell) and kind.
@@ -210,35 +258,78 @@ impl RayGrid {
             }
         };
         let step = [sign(d.x), sign(d.y), sign(d.z)];
-        // The block where the ray enters the grid.
-        let p = o + d * t0;
+        let dist = self.distances();
+        let bsize = [cell * BS[0] as f64, cell * BS[1] as f64, cell * BS[2] as f64];
         let strides = [1isize, self.nb[0] as isize, self.nb[0] as isize * self.nb[1] as isize];
-        let axis = |i: usize| {
-            let bsize = cell * BS[i] as f64;
-            let b = floor_i32(p[i] * self.inv_block[i]).clamp(0, self.nb[i] - 1);
-            match step[i] {
-                0 => (b, f64::INFINITY, f64::INFINITY, 0isize, 0i32),
-                s => {
-                    let next = ((b + i32::from(s > 0)) as f64 * bsize - o[i]) * inv[i];
-                    let left = if s > 0 { self.nb[i] - 1 - b } else { b };
-                    (b, next, bsize * inv[i].abs(), strides[i] * s as isize, left)
-                }
+        let delta = |i: usize| if step[i] == 0 { f64::INFINITY } else { bsize[i] * inv[i].abs() };
+        let (dx, dy, dz) = (delta(0), delta(1), delta(2));
+        let (sx, sy, sz) =
+            (strides[0] * step[0] as isize, strides[1] * step[1] as isize, strides[2] * step[2] as isize);
+        // Per axis from block `b`: the next boundary's t and the blocks
+        // left before the grid's face.
+        let from = |i: usize, b: i32| match step[i] {
+            0 => (f64::INFINITY, 0i32),
+            s => {
+                let next = ((b + i32::from(s > 0)) as f64 * bsize[i] - o[i]) * inv[i];
+                (next, if s > 0 { self.nb[i] - 1 - b } else { b })
             }
         };
-        let (bx, mut tx, dx, sx, mut nx) = axis(0);
-        let (by, mut ty, dy, sy, mut ny) = axis(1);
-        let (bz, mut tz, dz, sz, mut nz) = axis(2);
-        let mut b = [bx, by, bz];
-        let mut bi = bz as isize * strides[2] + by as isize * strides[1] + bx as isize;
+        // The block where the ray enters the grid.
+        let p = o + d * t0;
+        let mut b = [0i32; 3];
+        for i in 0..3 {
+            b[i] = floor_i32(p[i] * self.inv_block[i]).clamp(0, self.nb[i] - 1);
+        }
+        let ((mut tx, mut nx), (mut ty, mut ny), (mut tz, mut nz)) = (from(0, b[0]), from(1, b[1]), from(2, b[2]));
+        let mut bi = b[2] as isize * strides[2] + b[1] as isize * strides[1] + b[0] as isize;
         let mut t = t0;
         loop {
-            let exit = tx.min(ty).min(tz).min(t1);
             let k = bi as usize;
-            if self.occupied[k / 64] & (1 << (k % 64)) != 0
-                && let Some(hit) =
+            if self.is_occupied(k) {
+                let exit = tx.min(ty).min(tz).min(t1);
+                if let Some(hit) =
                     self.march_block(&self.data[self.blocks[k] as usize - 1], b, o, d, inv, &step, t, exit)
-            {
-                return Some(hit);
+                {
+                    return Some(hit);
+                }
+            } else if dist[k] >= 2 {
+                // The box of blocks `r` around this one is empty: leave it
+                // in one jump, on the face the ray crosses first.
+                let r = dist[k] as i32 - 1;
+                let face = |i: usize| match step[i] {
+                    0 => f64::INFINITY,
+                    s if s > 0 => ((b[i] + r + 1) as f64 * bsize[i] - o[i]) * inv[i],
+                    _ => ((b[i] - r) as f64 * bsize[i] - o[i]) * inv[i],
+                };
+                let f = [face(0), face(1), face(2)];
+                let te = f[0].min(f[1]).min(f[2]);
+                if te >= t1 {
+                    return None;
+                }
+                let leave = if f[0] == te {
+                    0
+                } else if f[1] == te {
+                    1
+                } else {
+                    2
+                };
+                let p = o + d * te;
+                for i in 0..3 {
+                    b[i] = if i == leave {
+                        b[i] + step[i] * (r + 1)
+                    } else {
+                        let lo = (b[i] - r).max(0);
+                        let hi = (b[i] + r).min(self.nb[i] - 1);
+                        floor_i32(p[i] * self.inv_block[i]).clamp(lo, hi)
+                    };
+                    if b[i] < 0 || b[i] >= self.nb[i] {
+                        return None;
+                    }
+                }
+                t = te;
+                ((tx, nx), (ty, ny), (tz, nz)) = (from(0, b[0]), from(1, b[1]), from(2, b[2]));
+                bi = b[2] as isize * strides[2] + b[1] as isize * strides[1] + b[0] as isize;
+                continue;
             }
             if tx <= ty && tx <= tz {
                 if tx >= t1 || nx == 0 {
@@ -425,5 +516,41 @@ mod tests {
                 (a, b) => panic!("cast {a:?} vs marched {b:?} from {o:?} along {d:?}"),
             }
         }
+    }
+
+    #[test]
+    fn jumps_through_empty_space_miss_nothing() {
+        // A sparse world: a few voxels far apart, so rays leave big empty
+        // boxes in one jump; every cast against marching in small steps.
+        use rand::Rng;
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(5);
+        let mut g = RayGrid::new(Point::new(-100.0, -100.0, 0.0), Point::new(100.0, 100.0, 60.0), 0.5);
+        for _ in 0..150 {
+            let c =
+                Point::new(rng.random_range(-90.0..90.0), rng.random_range(-90.0..90.0), rng.random_range(2.0..55.0));
+            g.fill_box(&c, &(c + Point::repeat(rng.random_range(0.5..6.0))), CellKind::Points);
+        }
+        let mut hits = 0;
+        for _ in 0..3000 {
+            let o =
+                Point::new(rng.random_range(-90.0..90.0), rng.random_range(-90.0..90.0), rng.random_range(1.0..59.0));
+            let d = Point::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            if d.norm() < 1e-3 || g.kind(g.cell_of(&o)) != CellKind::Empty {
+                continue;
+            }
+            let d = d.normalize();
+            let fine =
+                (0..12000).map(|k| k as f64 * 0.01).find(|t| g.kind(g.cell_of(&(o + d * *t))) != CellKind::Empty);
+            match (g.cast(&o, &d, 120.0), fine) {
+                (None, None) => {}
+                (Some((t, _)), Some(u)) => {
+                    hits += 1;
+                    assert!((t - u).abs() < 0.02, "cast {t} vs marched {u}");
+                }
+                (a, b) => panic!("cast {a:?} vs marched {b:?} from {o:?} along {d:?}"),
+            }
+        }
+        assert!(hits > 150, "{hits} hits: the test must cast rays that hit");
+        assert!(g.distances().iter().any(|&k| k >= 10), "and rays that jump far");
     }
 }
