@@ -42,6 +42,10 @@ pub struct LiveFeed {
     collisions: usize,
     last_scan: f64,
     sensed: usize,
+    /// The scene's telemetry columns and coordinate system, made once a
+    /// run (not every frame).
+    columns: Vec<String>,
+    georef: Option<bto_core::geo::Georef>,
 }
 
 impl Plugin for LivePlugin {
@@ -55,6 +59,8 @@ impl Plugin for LivePlugin {
             collisions: 0,
             last_scan: f64::NEG_INFINITY,
             sensed: usize::MAX,
+            columns: Vec::new(),
+            georef: None,
         })
         .add_systems(Update, feed.in_set(SimSystems::Record));
     }
@@ -73,12 +79,16 @@ fn feed(
     let Some(o) = &plan.outcome else { return };
     let live = &mut *live;
     let cloud = &o.cloud;
-    let columns = telemetry_header(&cloud.units);
     let frame = cloud.frame();
     let obstacles: &[MovingShape] = sim.mission.as_ref().map_or(&[], |m| &m.obstacles[..]);
     let key = (Arc::as_ptr(o) as usize, sim.mission.as_ref().map_or(0, |m| Arc::as_ptr(m) as usize));
     let new_run = key != live.scene || flight.telemetry.len() < live.steps;
+    if new_run {
+        live.columns = telemetry_header(&cloud.units);
+        live.georef = crate::mission::export::georef(o.scenario.crs.as_deref(), cloud).ok();
+    }
     let server = live.server.clone();
+    let columns = std::mem::take(&mut live.columns);
     server.with(&columns, |ch| {
         if new_run || server.scene_wanted() {
             ch.scene(cloud, o.scenario.params.seed, Some(&o.result), obstacles);
@@ -90,10 +100,10 @@ fn feed(
         }
         let moving: &[MovingShape] =
             if obstacles.iter().any(|o| !matches!(o.motion, Motion::Still)) { obstacles } else { &[] };
-        let georef = crate::mission::export::georef(o.scenario.crs.as_deref(), cloud).ok();
+        let georef = live.georef.as_ref();
         for k in (live.steps.next_multiple_of(STEP_EVERY)..flight.telemetry.len()).step_by(STEP_EVERY) {
             let s = sample(&frame, &flight.telemetry[k]);
-            let fix = georef.as_ref().filter(|_| k % 24 == 0).and_then(|g| {
+            let fix = georef.filter(|_| k % 24 == 0).and_then(|g| {
                 let f = cloud.to_file(&s.position);
                 g.to_wgs84(f.x, f.y).ok().map(|(lat, lon)| (lat, lon, f.z * cloud.units.vertical.metres()))
             });
@@ -135,6 +145,7 @@ fn feed(
             live.sensed = p.map.len();
         }
     });
+    live.columns = columns;
     if let Some(last) = flight.telemetry.last() {
         server.time(last.t);
     }
