@@ -94,11 +94,6 @@ impl LiveServer {
         }))
     }
 
-    /// Clients connected now.
-    pub fn clients(&self) -> usize {
-        self.handle.lock().ok().and_then(|h| h.as_ref().map(|h| h.client_count())).unwrap_or(0)
-    }
-
     /// Run `f` on the channels for telemetry `columns` (made, or made
     /// again when the columns change with another cloud's units).
     pub fn with(&self, columns: &[String], f: impl FnOnce(&Channels)) {

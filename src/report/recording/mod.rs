@@ -128,13 +128,6 @@ pub enum Profile {
 }
 
 impl Profile {
-    pub fn name(self) -> &'static str {
-        match self {
-            Profile::Foxglove => "foxglove",
-            Profile::Ros2 => "ros2",
-        }
-    }
-
     /// Where a recording named `stem` goes in the folder `dir`: a file
     /// `<stem>.mcap`, or a bag folder `<stem>/`.
     pub fn place_in(self, dir: &Path, stem: &str) -> PathBuf {
