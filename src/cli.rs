@@ -527,10 +527,10 @@ pub struct PlanArgs {
     /// default limits, to this CSV file.
     #[arg(long)]
     pub trajectory_csv: Option<PathBuf>,
-    /// COPC clouds without --region: the corridor is the start-goal
-    /// rectangle grown by this many metres (default: 100 m or 30 % of the
-    /// start-goal distance, whichever is larger). Without a path inside it,
-    /// the margin is tripled and the plan retried once.
+    /// COPC clouds without --region: read the corridor of every point
+    /// within this many metres of the start-goal line (default: 4 % of the
+    /// start-goal distance, at least 80 m). Without a path inside it, the
+    /// margin is tripled and the plan retried once.
     #[arg(long)]
     pub corridor_margin: Option<f64>,
     #[command(flatten)]

@@ -303,6 +303,19 @@ fn plan_on_a_large_copc_city_reads_only_the_corridor() {
     assert!(total > 600_000, "a large city: {total}");
     assert!((decoded as f64) < 0.25 * total as f64, "decoded {decoded} of {total}");
     assert!(r["points_in_region"].as_u64().unwrap() <= decoded);
+    // An oriented corridor around the line, and the plan inside it.
+    let c = &r["corridor"];
+    let radius = c["radius"].as_f64().unwrap();
+    assert_eq!(radius, 80.0, "the default floor for a short mission: {c}");
+    let (a, b) = (c["from"].as_array().unwrap(), c["to"].as_array().unwrap());
+    let (a, b) = ([a[0].as_f64().unwrap(), a[1].as_f64().unwrap()], [b[0].as_f64().unwrap(), b[1].as_f64().unwrap()]);
+    let corridor = bto_core::cloud::copc::Corridor { a, b, radius };
+    for stage in v["stages"].as_array().unwrap() {
+        for p in stage["points"].as_array().unwrap() {
+            let q = [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()];
+            assert!(corridor.contains(q), "{} leaves the corridor at {q:?}", stage["name"]);
+        }
+    }
     assert!(v["notes"].as_array().unwrap().iter().any(|n| n.as_str().unwrap().contains(&format!("of {total} points"))));
     // A corridor too narrow to pass the tower under a 40 m ceiling: the
     // plan widens it once and succeeds.

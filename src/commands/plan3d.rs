@@ -44,14 +44,7 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
         let (mut report, result, scene, ground) = plan_once(args, &scenario, &loaded.cloud)?;
         if let (Some(r), Some(s)) = (region, loaded.copc) {
             report.notes.extend(loaded.copc_note(r));
-            report.copc_read = Some(crate::report::CopcReadReport {
-                region: [r.min[0], r.min[1], r.max[0], r.max[1]],
-                points_total: s.points_total,
-                points_decoded: s.points_decoded,
-                points_in_region: s.points_kept,
-                nodes_total: s.nodes_total,
-                nodes_read: s.nodes_read,
-            });
+            report.copc_read = Some(crate::report::CopcReadReport::of(r, &s));
         }
         report.notes.extend(widened.take());
         report.notes.extend(loaded.notes.iter().cloned());
@@ -67,35 +60,30 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
 }
 
 /// The regions to read, in order: `--region`, else for COPC clouds the
-/// start-goal corridor and, if that has no path, a corridor three times
-/// as wide; else the whole cloud.
+/// corridor around the start-goal line and, if that has no path, one
+/// three times as wide; else the whole cloud.
 fn regions_to_try(args: &PlanArgs, start: &Point, goal: &Point) -> Result<Vec<Option<Region>>, CliError> {
     if let Some(choice) = cloud::parse_region(args.cloud_opts.region.as_deref())? {
+        if args.corridor_margin.is_some() {
+            return Err(CliError::bad("--corridor-margin and --region: give one or the other"));
+        }
         return Ok(vec![choice]);
     }
+    if let Some(m) = args.corridor_margin
+        && !(m.is_finite() && m > 0.0)
+    {
+        return Err(CliError::bad(format!("--corridor-margin must be positive, got {m}")));
+    }
     let files = bto_core::cloud::expand_cloud_paths(&args.map).map_err(CliError::bad)?;
-    let mut any_copc = false;
-    for f in &files {
-        any_copc |= bto_core::cloud::copc::is_copc_file(f).map_err(CliError::bad)?;
+    let units = args.cloud_opts.units_override()?;
+    let regions = crate::mission::corridor::regions_to_read(&files, &units, start, goal, None, args.corridor_margin)
+        .map_err(CliError::bad)?;
+    if regions == [None] && args.corridor_margin.is_some() {
+        return Err(CliError::bad(
+            "--corridor-margin applies to COPC clouds whose footprint holds the start and the goal",
+        ));
     }
-    if !any_copc {
-        if args.corridor_margin.is_some() {
-            return Err(CliError::bad("--corridor-margin applies to COPC clouds only"));
-        }
-        return Ok(vec![None]);
-    }
-    // The corridor is in file coordinates; its margin is metres.
-    let units =
-        bto_core::cloud::tiles::units_of_files(&files, &args.cloud_opts.units_override()?).map_err(CliError::bad)?;
-    let per_metre = 1.0 / units.horizontal.metres();
-    let d = ((goal.x - start.x).powi(2) + (goal.y - start.y).powi(2)).sqrt() / per_metre;
-    let margin = args.corridor_margin.unwrap_or((0.3 * d).max(100.0));
-    if !(margin.is_finite() && margin > 0.0) {
-        return Err(CliError::bad(format!("--corridor-margin must be positive, got {margin}")));
-    }
-    let margin = margin * per_metre;
-    let around = |m: f64| Some(Region::around([start.x, start.y], [goal.x, goal.y], m));
-    Ok(vec![around(margin), around(3.0 * margin)])
+    Ok(regions)
 }
 
 /// One plan on a loaded cloud: the report, the result and the scene.

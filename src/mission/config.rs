@@ -386,6 +386,10 @@ pub enum SettingError {
     NoIterations,
     #[error("params.crop: the minimum corner must lie below the maximum corner")]
     CropCorners,
+    #[error("region {0:?}: expected [x0, y0, x1, y1] with x0 < x1 and y0 < y1, all finite")]
+    Region([f64; 4]),
+    #[error("region and corridor_width both given: a scenario reads a rectangle or a corridor, not both")]
+    RegionAndCorridor,
     #[error("params.outliers: expected [k, std_factor] with a whole k ≥ 1 and a positive factor, got [{k}, {factor}]")]
     Outliers { k: f64, factor: f64 },
     #[error("{table}.{error}")]

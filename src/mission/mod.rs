@@ -3,6 +3,7 @@
 //! line (whose flags fill the same model) and the app. No Bevy systems here.
 
 pub mod config;
+pub mod corridor;
 pub mod export;
 pub mod plan;
 pub mod scenario;

@@ -33,6 +33,16 @@ pub struct Scenario {
     /// in the file's units; every length, speed and limit is metres.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub units: Option<String>,
+    /// Read only this rectangle of the cloud, `[x0, y0, x1, y1]` in file
+    /// coordinates (COPC files decode only the octree nodes that meet it;
+    /// other files are read whole and cut).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub region: Option<[f64; 4]>,
+    /// COPC clouds without a `region`: the width (m) of the corridor read
+    /// around the start–goal line (default: 8 % of the distance, at least
+    /// 160 m; tripled and planned again once when no path lies inside).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub corridor_width: Option<f64>,
     /// Start and goal in the cloud's file coordinates; 2D maps take `[x, y]`.
     #[serde(deserialize_with = "point_2_or_3")]
     pub start: [f64; 3],
@@ -181,6 +191,8 @@ impl Scenario {
             cloud: PathBuf::from("clouds/delft_ahn3_1.laz"),
             tiles: Vec::new(),
             units: None,
+            region: None,
+            corridor_width: None,
             start: [84958.0, 447619.0, 4.5],
             goal: [84960.0, 447520.0, 4.5],
             planner: PlannerChoice::Bto,
@@ -297,6 +309,19 @@ impl Scenario {
         }
         if self.units.is_some() && self.is_map2d() {
             return Err(E::MapUnits);
+        }
+        if let Some([x0, y0, x1, y1]) = self.region
+            && !([x0, y0, x1, y1].iter().all(|v| v.is_finite()) && x0 < x1 && y0 < y1)
+        {
+            return Err(E::Region([x0, y0, x1, y1]));
+        }
+        if let Some(w) = self.corridor_width
+            && !(w.is_finite() && w > 0.0)
+        {
+            return Err(E::NotPositive { key: "corridor_width", value: w });
+        }
+        if self.region.is_some() && self.corridor_width.is_some() {
+            return Err(E::RegionAndCorridor);
         }
         if !self.tiles.is_empty() && self.is_map2d() {
             return Err(E::MapTiles);

@@ -80,15 +80,41 @@ impl UnitsReport {
     }
 }
 
-#[derive(Debug, Serialize)]
+/// What a read of part of a COPC cloud decoded.
+#[derive(Debug, Clone, Serialize)]
 pub struct CopcReadReport {
-    /// x0,y0,x1,y1 in file coordinates.
+    /// x0,y0,x1,y1 in file coordinates (a corridor's bounding rectangle).
     pub region: [f64; 4],
+    /// The corridor read, when it was one (file coordinates; the radius
+    /// in file units).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub corridor: Option<CorridorReport>,
     pub points_total: u64,
     pub points_decoded: u64,
     pub points_in_region: u64,
     pub nodes_total: usize,
     pub nodes_read: usize,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct CorridorReport {
+    pub from: [f64; 2],
+    pub to: [f64; 2],
+    pub radius: f64,
+}
+
+impl CopcReadReport {
+    pub fn of(r: &bto_core::cloud::copc::Region, s: &bto_core::cloud::copc::CopcStats) -> Self {
+        Self {
+            region: [r.min[0], r.min[1], r.max[0], r.max[1]],
+            corridor: r.corridor.map(|c| CorridorReport { from: c.a, to: c.b, radius: c.radius }),
+            points_total: s.points_total,
+            points_decoded: s.points_decoded,
+            points_in_region: s.points_kept,
+            nodes_total: s.nodes_total,
+            nodes_read: s.nodes_read,
+        }
+    }
 }
 
 #[derive(Debug, Serialize)]

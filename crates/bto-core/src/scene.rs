@@ -244,7 +244,7 @@ pub fn build_scene(cloud: &PointCloud, opts: &SceneOptions) -> Result<Scene, Sce
         top = top.min(z);
     }
     let bounds = Aabb { min: b.min, max: [b.max[0], b.max[1], top] };
-    let world = CloudWorld::new(index, &surface, safe, bounds, mode);
+    let world = CloudWorld::new(index, &surface, safe, bounds, mode).keeping_in(local_corridor(cloud));
     Ok(Scene {
         world,
         density,
@@ -254,6 +254,21 @@ pub fn build_scene(cloud: &PointCloud, opts: &SceneOptions) -> Result<Scene, Sce
         safe,
         timings: SceneTimings { kd_tree_ms, analysis_ms, surface_ms },
         notes,
+    })
+}
+
+/// The corridor a cloud was read by, in its local frame (metres).
+pub fn local_corridor(cloud: &PointCloud) -> Option<crate::cloud::copc::Corridor> {
+    let c = cloud.region?.corridor?;
+    let f = cloud.frame();
+    let local = |q: [f64; 2]| {
+        let l = f.to_local([q[0], q[1], cloud.origin[2]]);
+        [l[0], l[1]]
+    };
+    Some(crate::cloud::copc::Corridor {
+        a: local(c.a),
+        b: local(c.b),
+        radius: c.radius * cloud.units.horizontal.metres(),
     })
 }
 

@@ -136,3 +136,65 @@ fn colours_survive_and_bad_copc_files_are_errors() {
     assert!(Region::new([1.0, 0.0], [0.0, 1.0]).is_err());
     assert!(Region::new([0.0, f64::NAN], [1.0, 1.0]).is_err());
 }
+
+/// A corridor read keeps the points within its radius of the line, decodes
+/// less than the rectangle around it, and the world built from it is free
+/// only inside: the plan stays there, and nothing starts outside.
+#[test]
+fn a_corridor_read_plans_inside_the_corridor_only() {
+    use bto_core::scene::{SceneOptions, build_scene};
+    use bto_core::world::Invalid;
+    use bto_core::{CollisionWorld, Control, Pipeline, PipelineParams, PlanParams};
+    let p = CityParams { size: [420.0, 420.0], spacing: 1.0, seed: 9, facade_spacing: None, ..Default::default() };
+    let (cloud, _) = generate(&p);
+    let path = tmp("corridor.copc.laz");
+    write_copc(&path, &cloud, &CopcWriteOptions { offset: Some(cloud.origin), ..Default::default() }).unwrap();
+    let (whole, _) = read_copc(&path, None, None).unwrap();
+    let o = whole.origin;
+    // A diagonal, south-west to north-east, 40 m either side.
+    let (a, b) = ([o[0] + 30.0, o[1] + 30.0], [o[0] + 390.0, o[1] + 390.0]);
+    let corridor = Region::corridor(a, b, 40.0).unwrap();
+    let (part, stats) = read_copc(&path, Some(&corridor), None).unwrap();
+    let (rect, rect_stats) = read_copc(&path, Some(&Region::around(a, b, 40.0)), None).unwrap();
+    assert_eq!(part.region, Some(corridor));
+    let inside =
+        whole.points.iter().filter(|q| corridor.contains(f64::from(q[0]) + o[0], f64::from(q[1]) + o[1])).count();
+    assert_eq!(part.len(), inside);
+    assert!(stats.points_decoded < rect_stats.points_decoded, "{stats:?} vs {rect_stats:?}");
+    assert!(stats.nodes_read < rect_stats.nodes_read);
+    assert!(part.len() * 2 < rect.len(), "a diagonal band is well under half its rectangle");
+
+    let scene = build_scene(&part, &SceneOptions::default()).unwrap();
+    let w = &scene.world;
+    let keep = w.keep_in().expect("a corridor cloud keeps plans inside");
+    assert!((keep.radius - 40.0).abs() < 1e-9);
+    let at = |x: f64, y: f64, z: f64| part.to_local(&bto_core::Point::new(o[0] + x, o[1] + y, z));
+    // A corner of the bounding rectangle: inside the planning box, outside
+    // the corridor, and no points there (nothing was read).
+    let corner = at(380.0, 40.0, 40.0);
+    assert!(w.bounds().contains(&corner));
+    assert!(matches!(w.why_invalid(&corner), Some(Invalid::OutsideCorridor { .. })), "{:?}", w.why_invalid(&corner));
+    assert!(!w.is_free(&corner));
+    // A segment from the line out of the band stops at its edge.
+    let (on, off) = (at(200.0, 200.0, 45.0), at(260.0, 140.0, 45.0));
+    assert!(w.is_free(&on), "{:?}", w.why_invalid(&on));
+    let t = w.first_hit(&on, &off).expect("it leaves the corridor");
+    let edge = on + (off - on) * t;
+    assert!((keep.distance([edge.x, edge.y]) - 40.0).abs() < 1e-6, "stops at the edge: t {t}");
+    assert!(w.segments_free(&[on, off]) == vec![false]);
+
+    let (start, goal) = (at(40.0, 40.0, 45.0), at(380.0, 380.0, 45.0));
+    assert_eq!(w.why_invalid(&start), None);
+    let params = PipelineParams {
+        plan: PlanParams::for_step(scene.step),
+        smooth: bto_core::smooth::SmoothParams::for_safe_distance(scene.safe),
+        seed: 3,
+        ..Default::default()
+    };
+    let r = Pipeline::run(w, start, goal, &params, &Control::default()).unwrap();
+    assert!(r.success());
+    for s in &r.stages {
+        let worst = s.points.iter().map(|q| keep.distance([q.x, q.y])).fold(0.0, f64::max);
+        assert!(worst <= 40.0, "stage {:?} leaves the corridor by {:.2} m", s.name, worst - 40.0);
+    }
+}

@@ -362,7 +362,14 @@ impl Columns {
             rgb: self.rgb,
             return_number: Some(self.ret),
         };
-        PointCloud { origin, points: self.points, attributes, units: file.units, projection: file.projection }
+        PointCloud {
+            origin,
+            points: self.points,
+            attributes,
+            units: file.units,
+            projection: file.projection,
+            region: None,
+        }
     }
 }
 

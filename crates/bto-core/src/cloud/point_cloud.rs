@@ -65,6 +65,10 @@ pub struct PointCloud {
     pub units: Units,
     /// The file's coordinate-system records (kept when writing).
     pub projection: Projection,
+    /// The part of its source this cloud holds (file coordinates), when
+    /// it was read by region (a COPC corridor): the world built from it
+    /// keeps plans inside, for nothing beyond was loaded. `None`: all of it.
+    pub region: Option<super::copc::Region>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -156,13 +160,20 @@ impl PointCloud {
             return Err(CloudError::Extent { path: path.into(), index: i as u64 });
         }
         let points = raw.iter().map(|p| local(p).map(|d| d as f32)).collect();
-        Ok(Self { origin: frame.origin, points, attributes, units, projection: Projection::default() })
+        Ok(Self { origin: frame.origin, points, attributes, units, projection: Projection::default(), region: None })
     }
 
     /// A cloud in the frame of `like` (origin, units, coordinate system)
     /// holding these local points and attributes.
     pub fn like(like: &PointCloud, points: Vec<[f32; 3]>, attributes: Attributes) -> Self {
-        Self { origin: like.origin, points, attributes, units: like.units, projection: like.projection.clone() }
+        Self {
+            origin: like.origin,
+            points,
+            attributes,
+            units: like.units,
+            projection: like.projection.clone(),
+            region: like.region,
+        }
     }
 
     /// The file-to-local conversion.
@@ -197,6 +208,7 @@ impl PointCloud {
     pub fn expressed_in(mut self, units: Units, projection: Projection) -> Self {
         let (old, new) = (self.units.scale(), units.scale());
         self.origin = [0, 1, 2].map(|k| self.origin[k] * old[k] / new[k]);
+        self.region = self.region.map(|r| r.scaled(old[0] / new[0]));
         self.units = units;
         self.projection = projection;
         self

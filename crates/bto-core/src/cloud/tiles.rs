@@ -116,7 +116,7 @@ pub fn load_tiles_in(
         // The region in this file's units (the same grid in another unit).
         let scaled = region.map(|r| {
             let s = metres[0] / metres[k];
-            Region { min: r.min.map(|v| v * s), max: r.max.map(|v| v * s) }
+            r.scaled(s)
         });
         let part = match scaled.as_ref() {
             Some(r) if copc[k] => match read_copc_in(f, Some(r), units, Some(&cb)) {
@@ -172,6 +172,7 @@ pub fn crop_to_region(mut cloud: PointCloud, region: &Region) -> Option<PointClo
     let mut k = keep.iter();
     cloud.points.retain(|_| *k.next().expect("one flag per point"));
     cloud.attributes.retain_indices(&keep);
+    cloud.region = Some(*region);
     (!cloud.points.is_empty()).then_some(cloud)
 }
 
@@ -233,7 +234,9 @@ pub fn merge(parts: &[&PointCloud]) -> Result<PointCloud, CloudError> {
             v.extend_from_slice(x);
         }
     }
-    Ok(PointCloud { origin, points, attributes, units: first.units, projection })
+    // Tiles read by region were all read by the same one (in the first's units).
+    let region = first.region;
+    Ok(PointCloud { origin, points, attributes, units: first.units, projection, region })
 }
 
 /// The units the first of `files` is read in (what the merged scene's

@@ -6,6 +6,7 @@ use serde::Serialize;
 
 use super::collision::{CollisionWorld, Invalid};
 use super::surface::{ColumnGrid, SurfaceModel};
+use crate::cloud::copc::Corridor;
 use crate::geom::{Aabb, Point};
 use crate::kd::KdIndex;
 
@@ -41,13 +42,51 @@ pub struct CloudWorld {
     bounds: Aabb,
     columns: ColumnGrid,
     mode: ObstacleMode,
+    /// The loaded corridor (local frame) when the cloud is a corridor of
+    /// a larger one: nothing beyond it was read, so nothing beyond is free.
+    keep_in: Option<Corridor>,
 }
 
 impl CloudWorld {
     /// `bounds` is the planning volume in the local frame.
     pub fn new(index: KdIndex, surface: &SurfaceModel, safe: f64, bounds: Aabb, mode: ObstacleMode) -> Self {
         let columns = ColumnGrid::new(surface, safe, mode == ObstacleMode::Solid);
-        Self { index, safe, tol: TRACE_TOLERANCE * safe, bounds, columns, mode }
+        Self { index, safe, tol: TRACE_TOLERANCE * safe, bounds, columns, mode, keep_in: None }
+    }
+
+    /// The same world, free only inside `corridor` (local frame, metres).
+    pub fn keeping_in(mut self, corridor: Option<Corridor>) -> Self {
+        self.keep_in = corridor;
+        self
+    }
+
+    /// The corridor plans must stay in, if the cloud is only a corridor.
+    pub fn keep_in(&self) -> Option<&Corridor> {
+        self.keep_in.as_ref()
+    }
+
+    fn inside(&self, p: &Point) -> bool {
+        self.keep_in.as_ref().is_none_or(|c| c.contains([p.x, p.y]))
+    }
+
+    /// Where the segment leaves the corridor: `None` when it stays inside
+    /// (the corridor is convex: both ends inside suffices), 0 when `a` is
+    /// outside, else the last parameter found inside by bisection.
+    fn corridor_exit(&self, a: &Point, b: &Point) -> Option<f64> {
+        let c = self.keep_in.as_ref()?;
+        if !c.contains([a.x, a.y]) {
+            return Some(0.0);
+        }
+        if c.contains([b.x, b.y]) {
+            return None;
+        }
+        let (mut lo, mut hi) = (0.0, 1.0);
+        for _ in 0..48 {
+            let t = 0.5 * (lo + hi);
+            let p = a + (b - a) * t;
+            if c.contains([p.x, p.y]) { lo = t } else { hi = t }
+        }
+        Some(lo)
     }
 
     pub fn safe_distance(&self) -> f64 {
@@ -155,7 +194,11 @@ impl CollisionWorld for CloudWorld {
     }
 
     fn is_free(&self, p: &Point) -> bool {
-        crate::geom::is_finite(p) && self.bounds.contains(p) && self.columns.is_free(p) && self.points_clear(p)
+        crate::geom::is_finite(p)
+            && self.bounds.contains(p)
+            && self.inside(p)
+            && self.columns.is_free(p)
+            && self.points_clear(p)
     }
 
     /// A segment is free only if both endpoints are: the tracing tolerance
@@ -166,6 +209,11 @@ impl CollisionWorld for CloudWorld {
     fn first_hit(&self, a: &Point, b: &Point) -> Option<f64> {
         if !(self.bounds.contains(a) && self.bounds.contains(b)) {
             return Some(0.0);
+        }
+        if let Some(t) = self.corridor_exit(a, b) {
+            // Obstacles before the corridor's edge come first.
+            let cut = a + (b - a) * t;
+            return Some(if t > 0.0 { self.first_hit(a, &cut).map_or(t, |h| h * t) } else { 0.0 });
         }
         // The walk may only touch b's column at a cell boundary: test it.
         let c = self.columns.first_hit(a, b).or_else(|| (!self.columns.is_free(b)).then_some(1.0));
@@ -194,6 +242,8 @@ impl CollisionWorld for CloudWorld {
             let len = (b - a).norm();
             let cheap = self.bounds.contains(a)
                 && self.bounds.contains(b)
+                && self.inside(a)
+                && self.inside(b)
                 && self.columns.first_hit(a, b).is_none()
                 && self.columns.is_free(b);
             if cheap {
@@ -223,6 +273,9 @@ impl CollisionWorld for CloudWorld {
         }
         if !self.bounds.contains(p) {
             return Some(Invalid::OutsideCloud);
+        }
+        if let Some(c) = self.keep_in.as_ref().filter(|c| !c.contains([p.x, p.y])) {
+            return Some(Invalid::OutsideCorridor { distance: c.distance([p.x, p.y]), radius: c.radius });
         }
         let top = self.columns.top_at(p.x, p.y);
         if p.z < top {

@@ -19,6 +19,12 @@ pub enum Invalid {
     OutsideCloud,
     #[error("is inside an obstacle")]
     InsideObstacle,
+    /// Outside the corridor of the cloud that was read (a COPC corridor):
+    /// nothing is known there.
+    #[error(
+        "is {distance:.1} m from the mission's line, outside the corridor of the cloud that was read (radius {radius:.1} m); widen it or give a region"
+    )]
+    OutsideCorridor { distance: f64, radius: f64 },
     /// `top`: the column's top in the local frame, safe distance included.
     #[error("is inside a solid building column (top {top:.2} m in the local frame, safe distance included)")]
     InsideBuilding { top: f64 },
@@ -45,7 +51,13 @@ pub enum Invalid {
 impl Invalid {
     /// Outside the volume planned in (rather than blocked inside it).
     pub fn is_outside(&self) -> bool {
-        matches!(self, Invalid::OutsideVolume { .. } | Invalid::OutsideCloud | Invalid::OffGround)
+        matches!(
+            self,
+            Invalid::OutsideVolume { .. }
+                | Invalid::OutsideCloud
+                | Invalid::OffGround
+                | Invalid::OutsideCorridor { .. }
+        )
     }
 }
 

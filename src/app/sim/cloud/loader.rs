@@ -46,6 +46,7 @@ pub fn map_cloud(grid: &GridWorld) -> PointCloud {
         attributes: bto_core::cloud::Attributes { classification: class, ..Default::default() },
         units: bto_core::cloud::Units::METRES,
         projection: Default::default(),
+        region: None,
     }
 }
 
