@@ -173,7 +173,10 @@ fn bad_cloud_input_exits_2_with_a_message() {
         (vec!["analyze", p, "--region", "1,2,3"], "region"),
         (vec!["analyze", p, "--region", "5,0,1,1"], "x0 < x1"),
         (vec!["analyze", p, "--region", "0,0,1,1"], "no point lies in the region"),
-        (vec!["plan", "--map", p, "--start", &fine, "--goal", &fine, "--corridor-margin", "10"], "COPC clouds only"),
+        (
+            vec!["plan", "--map", p, "--start", &fine, "--goal", &fine, "--corridor-margin", "10"],
+            "applies to COPC clouds",
+        ),
     ];
     for (args, needle) in cases {
         let mut args = args.clone();
@@ -555,4 +558,73 @@ fn the_rovers_ground_from_the_command_line_analyze_plot_snap_and_unreachable() {
     assert!(notes.iter().any(|n| n.starts_with("the rover's goal") && n.contains("moved")), "{notes:?}");
     let gx = v["goal"][0].as_f64().unwrap();
     assert!(gx > origin[0] + 55.0, "moved into the road: {gx}");
+}
+
+/// A scenario on a COPC city in the headless runner reads the corridor
+/// as `plan` does (its report has the same `copc_read`), flies inside it,
+/// and a corridor that holds no path is widened and planned again.
+#[test]
+fn a_headless_scenario_on_copc_reads_the_corridor_and_widens_it() {
+    let (path, layout) = city("headless.copc.laz", &["--size", "800,800", "--spacing", "1.2"]);
+    let t = tower(&layout);
+    let ym = (t.y[0] + t.y[1]) / 2.0 + t.origin[1];
+    let (x0, x1) = (t.origin[0] + t.x[0] - 6.0, t.origin[0] + t.x[1] + 6.0);
+    let dir = common::tmp_dir("headless_copc");
+    let scenario = |name: &str, extra: &str| {
+        let text = format!(
+            "cloud = '{}'\nstart = [{x0}, {ym}, 15]\ngoal = [{x1}, {ym}, 15]\n{extra}[params]\nmax_altitude = 40\nmax_iters = 20000\n[vehicle]\nkind = 'quadrotor'\n",
+            path.display()
+        );
+        let p = dir.join(format!("{name}.toml"));
+        std::fs::write(&p, text).unwrap();
+        let rep = p.with_extension("json");
+        let csv = dir.join(format!("csv_{name}"));
+        let out = bin().arg("headless").arg(&p).arg("--report").arg(&rep).arg("--csv").arg(&csv).output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        json(&rep)["scenarios"][0].clone()
+    };
+    // Default corridor: the floor radius around a short mission.
+    let s = scenario("default", "");
+    let r = &s["copc_read"];
+    let (total, decoded) = (r["points_total"].as_u64().unwrap(), r["points_decoded"].as_u64().unwrap());
+    assert!((decoded as f64) < 0.3 * total as f64, "decoded {decoded} of {total}");
+    assert_eq!(r["corridor"]["radius"].as_f64().unwrap(), 80.0);
+    assert!(r["points_in_region"].as_u64().unwrap() <= decoded && r["nodes_read"].as_u64() < r["nodes_total"].as_u64());
+    let corridor = |r: &serde_json::Value| {
+        let c = &r["corridor"];
+        let p = |k: &str| [c[k][0].as_f64().unwrap(), c[k][1].as_f64().unwrap()];
+        bto_core::cloud::copc::Corridor { a: p("from"), b: p("to"), radius: c["radius"].as_f64().unwrap() }
+    };
+    assert_eq!(corridor(r).a, [x0, ym]);
+    // Too narrow to pass the tower under the 40 m ceiling: widened once
+    // (three times as wide), and the flight stays inside the wider one.
+    let s = scenario("narrow", "corridor_width = 30\n");
+    let r = &s["copc_read"];
+    let wide = corridor(r);
+    assert_eq!(wide.radius, 45.0, "{r}");
+    let notes = s["planning"]["notes"].as_array().unwrap();
+    assert!(notes.iter().any(|n| n.as_str().unwrap().contains("widened")), "{notes:?}");
+    assert_eq!(s["reached_goal"], true);
+    let telemetry = std::fs::read_to_string(s["telemetry_csv"].as_str().unwrap()).unwrap();
+    let mut off_line: f64 = 0.0;
+    for row in telemetry.lines().skip(1) {
+        let v: Vec<f64> = row.split(',').take(3).map(|x| x.parse().unwrap()).collect();
+        assert!(wide.contains([v[1], v[2]]), "the flight leaves the corridor at {v:?}");
+        off_line = off_line.max(wide.distance([v[1], v[2]]));
+    }
+    assert!(off_line > 15.0, "it went around the tower, beyond the first corridor: {off_line:.1} m");
+    // A region and a corridor width together are refused.
+    let p = dir.join("both.toml");
+    std::fs::write(
+        &p,
+        format!("cloud = '{}'\nstart = [{x0}, {ym}, 15]\ngoal = [{x1}, {ym}, 15]\nregion = [0, 0, 1, 1]\ncorridor_width = 40\n", path.display()),
+    )
+    .unwrap();
+    let out = bin().arg("headless").arg(&p).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("corridor_width"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }

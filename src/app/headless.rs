@@ -364,10 +364,13 @@ fn drive(
         return r.error(verdict.reason, t0);
     }
     let w = app.world();
-    r.units = w.resource::<LoadedCloud>().cloud.as_ref().map(|c| crate::report::UnitsReport::of(&c.units));
+    let loaded = w.resource::<LoadedCloud>();
+    r.units = loaded.cloud.as_ref().map(|c| crate::report::UnitsReport::of(&c.units));
+    r.copc_read = loaded.read.as_ref().and_then(|read| read.report());
+    let read_notes = loaded.read.as_ref().map(|read| read.notes()).unwrap_or_default();
     if let Some(o) = &w.resource::<PlanState>().outcome {
         r.planning = PlanningReport::of(&o.result);
-        r.planning.notes = o.notes.clone();
+        r.planning.notes = read_notes.into_iter().chain(o.notes.iter().cloned()).collect();
         if let Some(dir) = opts.mission_dir.as_ref().filter(|_| o.result.success() && scenario.mission.is_none()) {
             let file = dir.join(Path::new(csv_name).with_extension("plan"));
             let ground = o.ground.as_deref();

@@ -73,16 +73,7 @@ pub struct Loaded {
 impl Loaded {
     /// One line on what a region read of COPC files decoded.
     pub fn copc_note(&self, region: &Region) -> Option<String> {
-        let s = self.copc?;
-        Some(format!(
-            "COPC: decoded {} of {} points ({:.1} %) in {} of {} octree nodes; {} lie in the region {region}",
-            s.points_decoded,
-            s.points_total,
-            100.0 * s.decoded_fraction(),
-            s.nodes_read,
-            s.nodes_total,
-            s.points_kept
-        ))
+        Some(crate::report::copc_note(self.copc.as_ref()?, region))
     }
 }
 

@@ -81,13 +81,13 @@ impl UnitsReport {
 }
 
 /// What a read of part of a COPC cloud decoded.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct CopcReadReport {
     /// x0,y0,x1,y1 in file coordinates (a corridor's bounding rectangle).
     pub region: [f64; 4],
     /// The corridor read, when it was one (file coordinates; the radius
     /// in file units).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub corridor: Option<CorridorReport>,
     pub points_total: u64,
     pub points_decoded: u64,
@@ -96,11 +96,24 @@ pub struct CopcReadReport {
     pub nodes_read: usize,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct CorridorReport {
     pub from: [f64; 2],
     pub to: [f64; 2],
     pub radius: f64,
+}
+
+/// One line on what a region read of COPC files decoded.
+pub fn copc_note(s: &bto_core::cloud::copc::CopcStats, region: &bto_core::cloud::copc::Region) -> String {
+    format!(
+        "COPC: decoded {} of {} points ({:.1} %) in {} of {} octree nodes; {} lie in the region {region}",
+        s.points_decoded,
+        s.points_total,
+        100.0 * s.decoded_fraction(),
+        s.nodes_read,
+        s.nodes_total,
+        s.points_kept
+    )
 }
 
 impl CopcReadReport {

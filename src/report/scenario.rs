@@ -147,6 +147,10 @@ pub struct ScenarioReport {
     /// A rover's planning sweep (absent for other vehicles).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub footprint_sweep: Option<SweepReport>,
+    /// What was read of a COPC cloud, when only a corridor or a region was
+    /// (as `plan --json` has it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub copc_read: Option<super::CopcReadReport>,
 }
 
 /// One replan: positions in file coordinates, distances in metres.
@@ -207,6 +211,7 @@ impl ScenarioReport {
             replans: Vec::new(),
             rays_cast: None,
             footprint_sweep: None,
+            copc_read: None,
         }
     }
 

@@ -16,7 +16,7 @@ use bto_core::world::GroundGrid;
 use bto_core::{Control, PipelineResult, Point, StopReason, Tree};
 
 use crate::app::sets::SimSystems;
-use crate::app::sim::cloud::{LoadedCloud, PlanningScene, SceneReady};
+use crate::app::sim::cloud::{LoadedCloud, PlanningScene, SceneReady, WidenCorridor};
 use crate::app::sim::scenario::ActiveScenario;
 use crate::app::wake::TaskWake;
 pub use crate::mission::plan::{FailureKind, PlanFailure};
@@ -323,7 +323,13 @@ fn start_job(
     jobs.job = Some(Job { scenario, task, cancel, live, scene, cloud, start, goal, started: Instant::now() });
 }
 
-fn poll_job(mut state: ResMut<PlanState>, mut jobs: ResMut<PlanJobs>, mut trees: ResMut<LiveTrees>) {
+fn poll_job(
+    mut state: ResMut<PlanState>,
+    mut jobs: ResMut<PlanJobs>,
+    mut trees: ResMut<LiveTrees>,
+    loaded: Res<LoadedCloud>,
+    mut widen: MessageWriter<WidenCorridor>,
+) {
     // Finished cancelled jobs are simply dropped.
     jobs.draining.retain_mut(|j| check_ready(&mut j.task).is_none());
     let Some(job) = jobs.job.as_mut() else { return };
@@ -355,6 +361,15 @@ fn poll_job(mut state: ResMut<PlanState>, mut jobs: ResMut<PlanJobs>, mut trees:
                 StopReason::Cancelled => PlanStatus::Cancelled,
                 other => PlanStatus::NoPath(other),
             };
+            // No path inside the corridor read: plan again in the wider
+            // one once it is read (the same request, still queued).
+            let current = loaded.cloud.is_some() && loaded.read.as_ref().is_some_and(|r| r.wider.is_some());
+            if matches!(status, PlanStatus::NoPath(_)) && current {
+                widen.write(WidenCorridor);
+                jobs.pending = true;
+                *state = PlanState { status: PlanStatus::Queued, outcome: None };
+                return;
+            }
             let elapsed = job.started.elapsed();
             log_finished(&status, &result, elapsed);
             let outcome = Arc::new(PlanOutcome {

@@ -15,33 +15,119 @@ use super::loader::*;
 use super::state::*;
 use crate::app::sim::scenario::ActiveScenario;
 use crate::app::wake::TaskWake;
+use crate::mission::corridor;
+use bto_core::cloud::copc::Region;
 
+/// Ask for the scenario's cloud: the whole files as assets, or, for COPC
+/// files (or a scenario's `region`), only the part the mission needs, read
+/// from disk on the compute pool. A cloud already loaded (or loading) that
+/// still holds the start and goal is kept.
 pub(super) fn request_cloud(
     scenario: Res<ActiveScenario>,
     root: Option<Res<AssetRoot>>,
-    mut loaded: ResMut<LoadedCloud>,
-    mut planning: ResMut<PlanningScene>,
-    mut status: ResMut<CloudStatus>,
-    mut jobs: ResMut<CloudJobs>,
     server: Res<AssetServer>,
+    mut l: Loads,
 ) {
     let files = scenario.cloud_files();
     // Scenarios are validated before they reach the app.
     let units = crate::mission::settings::units(&scenario).unwrap_or_default();
-    if loaded.path.as_ref() == Some(&files) && loaded.units == units {
+    let root = root.map(|r| r.0.clone()).unwrap_or_else(|| PathBuf::from("assets"));
+    let on_disk: Vec<PathBuf> = files.iter().map(|f| file_on_disk(f, &root)).collect();
+    let asked = (scenario.region, scenario.corridor_width);
+    let (start, goal) = (scenario.start_point(), scenario.goal_point());
+    let regions = if scenario.is_map2d() {
+        vec![None]
+    } else {
+        // A file that cannot be looked at is loaded as an asset, which says why.
+        corridor::regions_to_read(&on_disk, &units, &start, &goal, asked.0, asked.1.map(|w| w / 2.0))
+            .unwrap_or_else(|_| vec![None])
+    };
+    let same_files = l.loaded.path.as_ref() == Some(&files) && l.loaded.units == units;
+    if same_files {
+        let holds = |r: &Region| r.contains(start.x, start.y) && r.contains(goal.x, goal.y);
+        match (&l.loaded.read, &regions[0]) {
+            (None, None) => return,
+            (Some(r), Some(_)) if r.asked == asked && holds(&r.region) => return,
+            _ => {}
+        }
+    }
+    if let Some(region) = regions[0] {
+        let read =
+            RegionRead { region, asked, wider: regions.get(1).copied().flatten(), stats: None, widened_from: vec![] };
+        spawn_region_read(files, on_disk, units, read, &mut l);
         return;
     }
-    let root = root.map(|r| r.0.clone()).unwrap_or_else(|| PathBuf::from("assets"));
     for f in &files {
         info!("loading cloud {}", f.display());
     }
-    *jobs = CloudJobs {
+    *l.jobs = CloudJobs {
         handles: files.iter().map(|f| server.load::<CloudAsset>(asset_path_for(f, &root))).collect(),
         ..default()
     };
-    *loaded = LoadedCloud { path: Some(files), units, cloud: None, grid: None };
-    *planning = PlanningScene::default();
-    *status = CloudStatus::Loading;
+    *l.loaded = LoadedCloud { path: Some(files), units, cloud: None, grid: None, read: None };
+    *l.planning = PlanningScene::default();
+    *l.status = CloudStatus::Loading;
+}
+
+/// What starting a load writes, and the progress and wake it reports to.
+#[derive(bevy::ecs::system::SystemParam)]
+pub(super) struct Loads<'w> {
+    loaded: ResMut<'w, LoadedCloud>,
+    planning: ResMut<'w, PlanningScene>,
+    status: ResMut<'w, CloudStatus>,
+    jobs: ResMut<'w, CloudJobs>,
+    progress: Res<'w, LoadProgress>,
+    wake: Res<'w, TaskWake>,
+}
+
+/// Read `read.region` of the files on the compute pool.
+fn spawn_region_read(
+    files: Vec<PathBuf>,
+    on_disk: Vec<PathBuf>,
+    units: bto_core::cloud::UnitsOverride,
+    read: RegionRead,
+    l: &mut Loads<'_>,
+) {
+    let name = files.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(" + ");
+    info!("loading {} of cloud {name}", read.region);
+    let (progress, done, region) = (l.progress.clone(), l.wake.on_drop(), read.region);
+    let task_units = units;
+    let task = AsyncComputeTaskPool::get().spawn(async move {
+        let _done = done;
+        let fraction = progress.start(&name);
+        let report = |f: f64| fraction.store((f.clamp(0.0, 1.0) * 1000.0) as u32, std::sync::atomic::Ordering::Relaxed);
+        let r = tiles::load_tiles_in(&on_disk, Some(&region), &task_units, Some(&report));
+        progress.finish(&name);
+        r
+    });
+    *l.jobs = CloudJobs { region_read: Some(task), ..default() };
+    *l.loaded = LoadedCloud { path: Some(files), units, cloud: None, grid: None, read: Some(read) };
+    *l.planning = PlanningScene::default();
+    *l.status = CloudStatus::Loading;
+}
+
+/// No path inside the corridor: read the wider one (the planner plans again
+/// when its scene is ready).
+pub(super) fn widen_corridor(
+    mut asks: MessageReader<WidenCorridor>,
+    scenario: Res<ActiveScenario>,
+    root: Option<Res<AssetRoot>>,
+    mut l: Loads,
+) {
+    if asks.read().count() == 0 {
+        return;
+    }
+    let Some(read) = l.loaded.read.clone() else { return };
+    let Some(wider) = read.wider else { return };
+    let root = root.map(|r| r.0.clone()).unwrap_or_else(|| PathBuf::from("assets"));
+    let files = scenario.cloud_files();
+    let on_disk = files.iter().map(|f| file_on_disk(f, &root)).collect();
+    let mut widened_from = read.widened_from.clone();
+    widened_from.push(read.region);
+    info!("no path inside the corridor {}: widening it to {wider}", read.region);
+    let next = RegionRead { region: wider, wider: None, stats: None, widened_from, ..read };
+    let units = l.loaded.units;
+    spawn_region_read(files, on_disk, units, next, &mut l);
 }
 
 pub(super) fn watch_cloud(
@@ -59,6 +145,26 @@ pub(super) fn watch_cloud(
         }
     }
     if *status != CloudStatus::Loading {
+        return;
+    }
+    if let Some(task) = jobs.region_read.as_mut() {
+        let Some(result) = check_ready(task) else { return };
+        jobs.region_read = None;
+        match result {
+            Ok(t) => {
+                for n in &t.notes {
+                    info!("{n}");
+                }
+                if let Some(r) = loaded.read.as_mut() {
+                    r.stats = t.copc;
+                }
+                if let Some(r) = loaded.read.as_ref() {
+                    r.notes().iter().for_each(|n| info!("{n}"));
+                }
+                arrive(&mut loaded, &mut status, Arc::new(t.cloud), None);
+            }
+            Err(e) => failed(&mut status, e.to_string()),
+        }
         return;
     }
     if let Some(task) = jobs.merge.as_mut() {

@@ -141,14 +141,14 @@ impl AssetLoader for CloudLoader {
 pub struct LoadProgress(Arc<Mutex<HashMap<String, Arc<AtomicU32>>>>);
 
 impl LoadProgress {
-    fn start(&self, name: &str) -> Arc<AtomicU32> {
+    pub(super) fn start(&self, name: &str) -> Arc<AtomicU32> {
         let p = Arc::new(AtomicU32::new(0));
         if let Ok(mut m) = self.0.lock() {
             m.insert(name.to_string(), p.clone());
         }
         p
     }
-    fn finish(&self, name: &str) {
+    pub(super) fn finish(&self, name: &str) {
         if let Ok(mut m) = self.0.lock() {
             m.remove(name);
         }
@@ -176,6 +176,11 @@ pub fn asset_path_for(path: &Path, asset_root: &Path) -> String {
         return rel.to_string_lossy().replace('\\', "/");
     }
     format!("fs://{}", abs.to_string_lossy().trim_start_matches('/'))
+}
+
+/// The file on disk an asset path made by [`asset_path_for`] reads.
+pub fn file_on_disk(path: &Path, asset_root: &Path) -> PathBuf {
+    if path.is_relative() && !path.starts_with("..") { asset_root.join(path) } else { path.to_path_buf() }
 }
 
 /// The asset root the app was configured with (for [`asset_path_for`]).

@@ -18,7 +18,8 @@ pub use loader::{
 pub use placement::{AutoMission, PlacementProblem, placement_problem};
 pub use scene::SCENE_SETTLE;
 pub use state::{
-    CloudJobs, CloudStatus, Clouds, LoadedCloud, PlanningScene, SceneBuildError, SceneBuildStarted, SceneReady,
+    CloudJobs, CloudStatus, Clouds, LoadedCloud, PlanningScene, RegionRead, SceneBuildError, SceneBuildStarted,
+    SceneReady, WidenCorridor,
 };
 
 use bevy::prelude::*;
@@ -27,7 +28,7 @@ use crate::app::sets::SimSystems;
 use crate::app::sim::caches::CloudCaches;
 use crate::app::sim::scenario::ActiveScenario;
 use crate::app::wake::TaskWake;
-use load::{request_cloud, watch_cloud};
+use load::{request_cloud, watch_cloud, widen_corridor};
 use placement::apply_default_mission;
 use scene::{poll_scene, request_scene};
 
@@ -48,11 +49,13 @@ impl Plugin for CloudPlugin {
             .init_resource::<AutoMission>()
             .add_message::<SceneBuildStarted>()
             .add_message::<SceneReady>()
+            .add_message::<WidenCorridor>()
             .add_systems(
                 Update,
                 (
                     // Only when what it compares changed (not every frame).
                     request_cloud.run_if(resource_changed::<ActiveScenario>.or_eager(resource_changed::<LoadedCloud>)),
+                    widen_corridor,
                     watch_cloud,
                     request_scene,
                     poll_scene,

@@ -7,6 +7,7 @@ use std::sync::Arc;
 use bevy::prelude::*;
 use bevy::tasks::Task;
 
+use bto_core::cloud::copc::{CopcStats, Region};
 use bto_core::cloud::{CloudError, PointCloud};
 use bto_core::scene::Scene;
 use bto_core::world::GridWorld;
@@ -51,6 +52,43 @@ pub struct LoadedCloud {
     pub cloud: Option<Arc<PointCloud>>,
     /// A 2D map's occupancy grid (the planner's world for maps).
     pub grid: Option<Arc<GridWorld>>,
+    /// The part of the files read (a COPC corridor, a scenario's
+    /// `region`), what choosing it depended on, and the wider corridor to
+    /// read when no path lies inside this one.
+    pub read: Option<RegionRead>,
+}
+
+/// A cloud read by region.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RegionRead {
+    pub region: Region,
+    /// The scenario's `region` and `corridor_width` it was chosen from.
+    pub asked: (Option<[f64; 4]>, Option<f64>),
+    /// The corridor to read next when no path lies inside this one.
+    pub wider: Option<Region>,
+    /// What the COPC reads decoded (`None` until the cloud arrives, or for
+    /// files that are not COPC).
+    pub stats: Option<CopcStats>,
+    /// Corridors tried before, without a path (for the report's notes).
+    pub widened_from: Vec<Region>,
+}
+
+impl RegionRead {
+    /// The report's `copc_read`, once the cloud is read.
+    pub fn report(&self) -> Option<crate::report::CopcReadReport> {
+        Some(crate::report::CopcReadReport::of(&self.region, self.stats.as_ref()?))
+    }
+
+    /// What the user should know: what was decoded, and any widening.
+    pub fn notes(&self) -> Vec<String> {
+        let mut notes: Vec<String> = self
+            .widened_from
+            .iter()
+            .map(|r| format!("no path inside the corridor {r}: widened to {}", self.region))
+            .collect();
+        notes.extend(self.stats.as_ref().map(|s| crate::report::copc_note(s, &self.region)));
+        notes
+    }
 }
 
 /// The collision scene to plan in. Written only when a scene is dropped
@@ -85,6 +123,8 @@ pub struct CloudJobs {
     pub(super) pending: Option<(SceneKey, std::time::Instant)>,
     pub(super) task: Option<SceneTask>,
     pub(super) merge: Option<Task<Result<PointCloud, CloudError>>>,
+    /// A read by region (files on disk, COPC nodes by corridor).
+    pub(super) region_read: Option<Task<Result<bto_core::cloud::tiles::LoadedTiles, CloudError>>>,
 }
 
 /// Builds the scene from the (filtered) cloud.
@@ -102,6 +142,11 @@ pub enum SceneBuildError {
 /// settings).
 #[derive(Message, Debug, Clone)]
 pub struct SceneBuildStarted;
+
+/// Sent by planning when no path lies inside the corridor read: read the
+/// wider one, if there is one.
+#[derive(Message, Debug, Clone)]
+pub struct WidenCorridor;
 
 /// Sent when a scene is ready to plan in.
 #[derive(Message, Debug, Clone)]
