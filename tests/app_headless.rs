@@ -325,3 +325,69 @@ fn an_ambiguity_in_update_is_caught() {
 fn an_ambiguity_in_fixed_update_is_caught() {
     with_ambiguity(FixedUpdate);
 }
+
+/// A COPC city in the app: the corridor is read first and planned in; the
+/// display then reads the rest of the file at a coarse level of detail,
+/// without the corridor's points, in the same frame. Moving the start
+/// inside the corridor keeps it; moving it out reads a new one.
+#[test]
+fn the_app_reads_a_copc_corridor_first_and_the_surroundings_for_display() {
+    use bto_core::cloud::city::{CityParams, generate};
+    use bto_core::cloud::copc::{CopcWriteOptions, write_copc};
+    use bto_sim::app::view::surroundings::{DISPLAY_POINTS, Surroundings, SurroundingsPlugin};
+    let p = CityParams { size: [700.0, 700.0], spacing: 0.8, seed: 4, facade_spacing: None, ..Default::default() };
+    let (city, _) = generate(&p);
+    let path = tmp("app_city.copc.laz");
+    write_copc(&path, &city, &CopcWriteOptions { offset: Some(city.origin), ..Default::default() }).unwrap();
+    let o = city.origin;
+    let scenario = Scenario {
+        cloud: path.clone(),
+        start: [o[0] + 40.0, o[1] + 40.0, 45.0],
+        goal: [o[0] + 640.0, o[1] + 640.0, 45.0],
+        plan_on_load: true,
+        params: ScenarioParams::default(),
+        crs: None,
+        ..Scenario::default_delft()
+    };
+    let mut app = app_with(scenario.clone());
+    app.add_plugins(SurroundingsPlugin);
+    tick_until(&mut app, 20_000, |w| w.resource::<PlanState>().outcome.is_some());
+    let w = app.world();
+    assert_eq!(w.resource::<PlanState>().status, PlanStatus::Done);
+    let loaded = w.resource::<LoadedCloud>();
+    let read = loaded.read.clone().expect("read by corridor");
+    let corridor = read.region.corridor.unwrap();
+    assert_eq!(corridor.radius, 80.0);
+    let part = loaded.cloud.clone().unwrap();
+    assert!(part.len() < city.len() / 2, "{} of {}", part.len(), city.len());
+    assert!(read.stats.unwrap().points_decoded < city.len() as u64);
+    let o2 = w.resource::<PlanState>().outcome.clone().unwrap();
+    for q in &o2.result.stage(StageName::Smoothed).unwrap().points {
+        let f = part.to_file(q);
+        assert!(corridor.contains([f.x, f.y]), "the plan leaves the corridor at {f:?}");
+    }
+    tick_until(&mut app, 20_000, |w| w.resource::<Surroundings>().cloud.is_some());
+    let around = app.world().resource::<Surroundings>().cloud.clone().unwrap();
+    assert!(around.len() as u64 <= DISPLAY_POINTS && !around.is_empty());
+    assert_eq!(around.origin, part.origin, "one frame for both");
+    let f = around.frame();
+    assert!(
+        around
+            .points
+            .iter()
+            .all(|q| !read.region.contains(f.to_file(q.map(f64::from))[0], f.to_file(q.map(f64::from))[1]))
+    );
+    let (a, b) = (around.local_bounds(), city.local_bounds());
+    assert!(a.max[0] - a.min[0] > 0.9 * (b.max[0] - b.min[0]), "it surrounds: {a:?} in {b:?}");
+    // The start moved along the line, inside the corridor: nothing reloads.
+    app.world_mut().resource_mut::<ActiveScenario>().start = [o[0] + 100.0, o[1] + 100.0, 45.0];
+    app.update();
+    assert_eq!(app.world().resource::<LoadedCloud>().read.as_ref().map(|r| r.region), Some(read.region));
+    assert_eq!(*app.world().resource::<CloudStatus>(), CloudStatus::Ready);
+    // Out of it: a new corridor around the new line.
+    app.world_mut().resource_mut::<ActiveScenario>().start = [o[0] + 640.0, o[1] + 40.0, 45.0];
+    app.update();
+    let now = app.world().resource::<LoadedCloud>().read.clone().unwrap();
+    assert_eq!(now.region.corridor.unwrap().a, [o[0] + 640.0, o[1] + 40.0]);
+    tick_until(&mut app, 20_000, cloud_ready);
+}

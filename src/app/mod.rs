@@ -60,6 +60,7 @@ impl PluginGroup for VisualPlugins {
         PluginGroupBuilder::start::<Self>()
             .add(view::points::PointsPlugin)
             .add(view::viz::VizPlugin { show_solid: v.show_solid })
+            .add(view::surroundings::SurroundingsPlugin)
             .add(view::ground_viz::GroundOverlayPlugin)
             .add(view::replay::ReplayPlugin)
             .add(view::vehicle_viz::VehicleVizPlugin { follow: v.follow, view: v.camera })

@@ -198,3 +198,37 @@ fn a_corridor_read_plans_inside_the_corridor_only() {
         assert!(worst <= 40.0, "stage {:?} leaves the corridor by {:.2} m", s.name, worst - 40.0);
     }
 }
+
+/// A display copy of a whole file: the top levels of the octree within a
+/// point budget, in the frame of every other read, spread over the whole
+/// footprint.
+#[test]
+fn a_level_of_detail_read_keeps_to_its_budget_and_the_frame() {
+    use bto_core::cloud::copc::read_copc_lod;
+    let p = CityParams { size: [400.0, 400.0], spacing: 0.5, seed: 2, facade_spacing: None, ..Default::default() };
+    let (cloud, _) = generate(&p);
+    let path = tmp("lod.copc.laz");
+    write_copc(&path, &cloud, &CopcWriteOptions { offset: Some(cloud.origin), ..Default::default() }).unwrap();
+    let (whole, _) = read_copc(&path, None, None).unwrap();
+    let units = Default::default();
+    let budget = whole.len() as u64 / 5;
+    let (lod, stats, level) = read_copc_lod(&path, budget, &units, None).unwrap();
+    assert!(level >= 1, "more than the root fits a fifth of the points");
+    assert!(lod.len() as u64 <= budget && lod.len() > whole.len() / 20, "{} of {budget}", lod.len());
+    assert_eq!(stats.points_decoded, lod.len() as u64);
+    assert_eq!(lod.origin, whole.origin);
+    let all: std::collections::HashSet<[u32; 3]> = whole.points.iter().map(|q| q.map(f32::to_bits)).collect();
+    assert!(lod.points.iter().all(|q| all.contains(&q.map(f32::to_bits))), "a subset of the points, same frame");
+    // It covers the whole footprint, not one corner.
+    let (a, b) = (whole.local_bounds(), lod.local_bounds());
+    for k in 0..2 {
+        assert!(b.min[k] - a.min[k] < 10.0 && a.max[k] - b.max[k] < 10.0, "axis {k}: {b:?} within {a:?}");
+    }
+    // A deeper budget reads more; an unbounded one reads everything; a
+    // tiny one still reads the root.
+    let (more, _, deeper) = read_copc_lod(&path, budget * 4, &units, None).unwrap();
+    assert!(deeper > level && more.len() > lod.len());
+    assert_eq!(read_copc_lod(&path, u64::MAX, &units, None).unwrap().0.len(), whole.len());
+    let (root, _, zero) = read_copc_lod(&path, 1, &units, None).unwrap();
+    assert!(zero == 0 && !root.is_empty());
+}

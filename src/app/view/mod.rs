@@ -8,6 +8,7 @@ pub mod points;
 pub mod replay;
 pub mod screenshot;
 pub mod sensing_viz;
+pub mod surroundings;
 pub mod ui;
 pub mod vehicle_viz;
 pub mod viz;

@@ -14,6 +14,7 @@ use crate::app::sim::editor::StalePlan;
 use crate::app::sim::planning::{LiveTrees, PlanState, TreeView};
 use crate::app::sim::scenario::ActiveScenario;
 use crate::app::view::points::{ColorMode, PointMaterial, choose_level, point_chunks};
+use crate::app::view::surroundings::Surroundings;
 
 /// What is shown.
 #[derive(Resource, Debug, Clone)]
@@ -184,9 +185,11 @@ fn spawn_static(
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn draw_cloud(
     mut commands: Commands,
     loaded: Res<LoadedCloud>,
+    surroundings: Option<Res<Surroundings>>,
     layers: Res<Layers>,
     mut drawn: ResMut<Drawn>,
     old: Query<Entity, With<CloudChunk>>,
@@ -202,7 +205,8 @@ fn draw_cloud(
     {
         m.settings.x = layers.point_size;
     }
-    if !loaded.is_changed() && drawn.color_mode == layers.color_mode {
+    let around_changed = surroundings.as_ref().is_some_and(|s| s.is_changed());
+    if !loaded.is_changed() && !around_changed && drawn.color_mode == layers.color_mode {
         return;
     }
     for e in &old {
@@ -210,7 +214,9 @@ fn draw_cloud(
     }
     drawn.color_mode = layers.color_mode;
     let Some(cloud) = loaded.cloud.as_ref() else { return };
-    for c in point_chunks(cloud, layers.color_mode) {
+    // The corridor's cloud, and its surroundings when read (one frame).
+    let around = surroundings.as_ref().and_then(|s| s.cloud.as_ref()).filter(|a| a.origin == cloud.origin);
+    for c in std::iter::once(cloud).chain(around).flat_map(|c| point_chunks(c, layers.color_mode)) {
         let lod = CloudChunk { level: c.level, levels: c.levels, full: c.full, center: c.center, radius: c.radius };
         let vis = if c.level == 0 { Visibility::Inherited } else { Visibility::Hidden };
         commands.spawn((lod, Mesh3d(meshes.add(c.mesh)), MeshMaterial3d(material.clone()), Transform::default(), vis));

@@ -334,7 +334,53 @@ pub fn read_copc_in(
         let mut f = std::fs::File::open(path).map_err(|source| CloudError::Io { path: name.clone(), source })?;
         super::las_io::file_units(&super::las_io::read_vlrs(&mut f, &name)?, units)
     };
-    super::las_io::guarded(&name, || read_copc_guarded(path, &name, region, file, progress))
+    super::las_io::guarded(&name, || read_copc_guarded(path, &name, Pick::Region(region), file, progress))
+}
+
+/// A coarse copy of a whole COPC file for display: the octree's levels
+/// from the root down, as deep as keeps the points at or under
+/// `max_points` (at least the root). In the same local frame as any other
+/// read of the file. Returns the cloud, what was decoded, and the
+/// deepest level read.
+pub fn read_copc_lod(
+    path: &Path,
+    max_points: u64,
+    units: &UnitsOverride,
+    progress: Option<ProgressFn<'_>>,
+) -> Result<(PointCloud, CopcStats, u32), CloudError> {
+    let name = path.display().to_string();
+    let file = {
+        let mut f = std::fs::File::open(path).map_err(|source| CloudError::Io { path: name.clone(), source })?;
+        super::las_io::file_units(&super::las_io::read_vlrs(&mut f, &name)?, units)
+    };
+    let reader = open_reader(path, &name)?;
+    let mut per_level: Vec<u64> = Vec::new();
+    for e in reader.hierarchy_entries().filter(|e| e.point_count > 0) {
+        let l = e.key.l.max(0) as usize;
+        if per_level.len() <= l {
+            per_level.resize(l + 1, 0);
+        }
+        per_level[l] += e.point_count as u64;
+    }
+    drop(reader);
+    let mut level = 0u32;
+    let mut sum = per_level.first().copied().unwrap_or(0);
+    while (level as usize + 1) < per_level.len() && sum + per_level[level as usize + 1] <= max_points {
+        level += 1;
+        sum += per_level[level as usize];
+    }
+    let (cloud, stats) =
+        super::las_io::guarded(&name, || read_copc_guarded(path, &name, Pick::Levels(level), file, progress))?;
+    Ok((cloud, stats, level))
+}
+
+/// Which nodes a read decodes (and of their points, which it keeps).
+#[derive(Clone, Copy)]
+enum Pick<'a> {
+    /// The nodes that meet the region (all without one), the points inside.
+    Region(Option<&'a Region>),
+    /// Every node down to this level, every point.
+    Levels(u32),
 }
 
 fn open_reader(path: &Path, name: &str) -> Result<CopcReader<'static, BufReader<std::fs::File>>, CloudError> {
@@ -346,7 +392,7 @@ fn open_reader(path: &Path, name: &str) -> Result<CopcReader<'static, BufReader<
 fn read_copc_guarded(
     path: &Path,
     name: &str,
-    region: Option<&Region>,
+    pick: Pick<'_>,
     file: FileUnits,
     progress: Option<ProgressFn<'_>>,
 ) -> Result<(PointCloud, CopcStats), CloudError> {
@@ -371,8 +417,14 @@ fn read_copc_guarded(
             )));
         }
     }
-    if let Some(r) = region {
-        entries.retain(|e| r.meets(&e.key.bounds(&info)));
+    let region = match pick {
+        Pick::Region(r) => r,
+        Pick::Levels(_) => None,
+    };
+    match pick {
+        Pick::Region(Some(r)) => entries.retain(|e| r.meets(&e.key.bounds(&info))),
+        Pick::Levels(l) => entries.retain(|e| e.key.l as u32 <= l),
+        Pick::Region(None) => {}
     }
     entries.sort_by_key(|e| e.offset);
     stats.nodes_read = entries.len();
