@@ -40,7 +40,7 @@ fn canonical(c: &PointCloud) -> Vec<([u32; 3], u8, u16)> {
 fn convert(src: &std::path::Path, cloud: &PointCloud, out: &str) -> std::path::PathBuf {
     let (scale, offset) = source_quantization(src).unwrap().expect("a LAS source has a scale");
     let path = tmp(out);
-    let opts = CopcWriteOptions { scale, offset: Some(offset), wkt: None };
+    let opts = CopcWriteOptions { scale, offset: Some(offset), ..Default::default() };
     let w = write_copc(&path, cloud, &opts).unwrap();
     assert_eq!(w.points, cloud.len() as u64);
     assert!(w.nodes > 8 && w.depth >= 2, "a real octree: {w:?}");
@@ -231,4 +231,35 @@ fn a_level_of_detail_read_keeps_to_its_budget_and_the_frame() {
     assert_eq!(read_copc_lod(&path, u64::MAX, &units, None).unwrap().0.len(), whole.len());
     let (root, _, zero) = read_copc_lod(&path, 1, &units, None).unwrap();
     assert!(zero == 0 && !root.is_empty());
+}
+
+/// Written column by column (files beside the output, as a cloud too
+/// large to sort in memory is), the file holds the same points, reads
+/// by region the same way, and leaves no column files behind.
+#[test]
+fn a_copc_written_by_columns_holds_the_same_cloud() {
+    let (src, cloud) = city_las("copc_columns.las");
+    let (scale, offset) = source_quantization(&src).unwrap().unwrap();
+    let dir = tmp("columns");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("columns.copc.laz");
+    let opts = CopcWriteOptions { scale, offset: Some(offset), column_points: 3_000, ..Default::default() };
+    let w = write_copc(&path, &cloud, &opts).unwrap();
+    assert_eq!(w.points, cloud.len() as u64);
+    let left: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left, vec![std::ffi::OsString::from("columns.copc.laz")], "the column files are gone");
+    let (whole, stats) = read_copc(&path, None, None).unwrap();
+    assert_eq!(canonical(&whole), canonical(&cloud));
+    assert_eq!(stats.points_decoded, cloud.len() as u64);
+    let mut r = las::CopcReader::from_path(&path).unwrap();
+    assert_eq!(r.query(las::LodSelection::All, las::BoundsSelection::All).unwrap().len(), cloud.len());
+    // The top levels are gathered from every column: the root spans the city.
+    let root = r.hierarchy_entry(&las::copc::VoxelKey::ROOT).unwrap();
+    assert!(root.point_count > 100);
+    let o = whole.origin;
+    let region = Region::new([o[0] + 20.0005, o[1] + 30.0005], [o[0] + 75.0005, o[1] + 64.0005]).unwrap();
+    let (part, _) = read_copc(&path, Some(&region), None).unwrap();
+    let inside =
+        whole.points.iter().filter(|p| region.contains(f64::from(p[0]) + o[0], f64::from(p[1]) + o[1])).count();
+    assert_eq!(part.len(), inside);
 }

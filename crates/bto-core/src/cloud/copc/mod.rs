@@ -17,25 +17,18 @@
 //! a subtree of at most 30 000 points is one leaf, and 14 levels below the
 //! root (1 mm cells on a 2 km cube) a node keeps all that is left.
 
-use std::io::{BufReader, BufWriter, Read, Seek, SeekFrom, Write};
+use std::io::BufReader;
 use std::path::Path;
 
-use las::copc::{CopcInfoVlr, Entry, VoxelKey};
-use las::{Builder, CopcReader, Transform, Vector};
+use las::CopcReader;
+use las::copc::{CopcInfoVlr, Entry};
 
 use super::las_io::{Columns, FileUnits};
 use super::point_cloud::{CloudError, PointCloud, ProgressFn};
 use super::units::{Frame, UnitsOverride};
 
-/// Cells per node axis (2⁷).
-const GRID_BITS: u32 = 7;
-/// Levels below the root.
-const MAX_DEPTH: u32 = 14;
-/// Morton bits per axis: the cells of the deepest level.
-const BITS: u32 = GRID_BITS + MAX_DEPTH;
-/// A subtree of at most this many points is one leaf node: every node
-/// costs a decoder set-up, which dominates on small nodes.
-const LEAF_POINTS: usize = 30_000;
+mod write;
+pub use write::{COLUMN_POINTS, CopcSpec, CopcStream, CopcWriteOptions, CopcWritten, StreamPoint, write_copc};
 
 /// The part of a cloud to read, in file coordinates (x, y; all heights):
 /// a rectangle, or a corridor (a capsule: every point within `radius` of
@@ -501,311 +494,6 @@ fn read_copc_guarded(
     Ok((cloud, stats))
 }
 
-/// How a COPC file is written.
-#[derive(Debug, Clone)]
-pub struct CopcWriteOptions {
-    /// Scale per axis: with an `offset` (a source's own quantisation) in
-    /// file units; without, in metres (1 mm by default), converted to the
-    /// cloud's units.
-    pub scale: [f64; 3],
-    /// Offset per axis; the cloud's origin if `None`.
-    pub offset: Option<[f64; 3]>,
-    /// A WKT coordinate system to store (LAS 1.4 point formats 6–10 carry
-    /// coordinate systems as WKT only).
-    pub wkt: Option<Vec<u8>>,
-}
-
-impl Default for CopcWriteOptions {
-    fn default() -> Self {
-        Self { scale: [0.001; 3], offset: None, wkt: None }
-    }
-}
-
-/// What was written.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct CopcWritten {
-    pub points: u64,
-    pub nodes: usize,
-    /// Deepest level used (root = 0).
-    pub depth: u32,
-}
-
-/// A point's cell at the deepest level, as a Morton code (x bit first).
-fn morton(cell: [u32; 3]) -> u64 {
-    let mut code = 0u64;
-    for b in (0..BITS).rev() {
-        for c in cell {
-            code = (code << 1) | u64::from((c >> b) & 1);
-        }
-    }
-    code
-}
-
-/// The node key at `level` holding the deepest-level Morton `code`.
-fn key_at(code: u64, level: u32) -> VoxelKey {
-    let prefix = code >> (3 * (BITS - level));
-    let mut xyz = [0i32; 3];
-    for b in 0..level {
-        let bits = prefix >> (3 * b);
-        for (k, v) in xyz.iter_mut().enumerate() {
-            *v |= (((bits >> (2 - k)) & 1) as i32) << b;
-        }
-    }
-    VoxelKey { l: level as i32, x: xyz[0], y: xyz[1], z: xyz[2] }
-}
-
-/// Split `sorted` (Morton codes with point indices, ascending) into octree
-/// nodes: this node keeps the first point of each of its 128³ cells, the
-/// rest go to the children. Pushes (key, point indices) in depth-first
-/// order.
-fn build_nodes(sorted: &mut [(u64, u32)], level: u32, out: &mut Vec<(VoxelKey, Vec<u32>)>) {
-    let Some(&(first, _)) = sorted.first() else { return };
-    let key = key_at(first, level);
-    if level == MAX_DEPTH || (level > 0 && sorted.len() <= LEAF_POINTS) {
-        out.push((key, sorted.iter().map(|&(_, i)| i).collect()));
-        return;
-    }
-    let cell_shift = 3 * (BITS - level - GRID_BITS);
-    let mut mine = Vec::new();
-    let mut rest = 0;
-    let mut last_cell = None;
-    for i in 0..sorted.len() {
-        let (code, idx) = sorted[i];
-        let cell = code >> cell_shift;
-        if last_cell != Some(cell) {
-            last_cell = Some(cell);
-            mine.push(idx);
-        } else {
-            sorted[rest] = sorted[i];
-            rest += 1;
-        }
-    }
-    out.push((key, mine));
-    let rest = &mut sorted[..rest];
-    let child_shift = 3 * (BITS - level - 1);
-    let mut start = 0;
-    while start < rest.len() {
-        let child = rest[start].0 >> child_shift;
-        let end = start + rest[start..].partition_point(|&(c, _)| c >> child_shift == child);
-        build_nodes(&mut rest[start..end], level + 1, out);
-        start = end;
-    }
-}
-
-/// Write `cloud` as a COPC file (LAS 1.4, point format 6, or 7 with RGB).
-pub fn write_copc(path: &Path, cloud: &PointCloud, opts: &CopcWriteOptions) -> Result<CopcWritten, CloudError> {
-    let name = path.display().to_string();
-    let werr = |reason: String| CloudError::Write { path: name.clone(), reason };
-    if cloud.is_empty() {
-        return Err(CloudError::Empty { path: name.clone() });
-    }
-    if let Some(a) = opts.scale.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
-        return Err(werr(format!("invalid scale {a}")));
-    }
-    let metres = cloud.units.scale();
-    let scale = if opts.offset.is_some() { opts.scale } else { [0, 1, 2].map(|k| opts.scale[k] / metres[k]) };
-    let bounds = cloud.file_bounds();
-    let center = [0, 1, 2].map(|k| 0.5 * (bounds.min[k] + bounds.max[k]));
-    let extent = (0..3).map(|k| bounds.max[k] - bounds.min[k]).fold(0.0, f64::max);
-    // Half the cube's side, a little more than the cloud's so that the
-    // largest coordinate still falls in a cell.
-    let halfsize = 0.5 * extent * (1.0 + 1e-9) + scale.iter().copied().fold(0.0, f64::max);
-    let cube_min = center.map(|c| c - halfsize);
-    let cells = f64::from(1u32 << BITS);
-    let frame = cloud.frame();
-    let mut sorted: Vec<(u64, u32)> = Vec::with_capacity(cloud.len());
-    for (i, p) in cloud.points.iter().enumerate() {
-        let cell = [0, 1, 2].map(|k| {
-            let f = (frame.to_file(p.map(f64::from))[k] - cube_min[k]) / (2.0 * halfsize);
-            ((f * cells) as i64).clamp(0, (1i64 << BITS) - 1) as u32
-        });
-        sorted.push((morton(cell), i as u32));
-    }
-    sorted.sort_unstable();
-    let mut nodes = Vec::new();
-    build_nodes(&mut sorted, 0, &mut nodes);
-    drop(sorted);
-    let depth = nodes.iter().map(|(k, _)| k.l as u32).max().unwrap_or(0);
-
-    // Header and VLRs: COPC info first (the spec fixes its place), LASzip, WKT.
-    let rgb = cloud.attributes.rgb.as_ref();
-    let mut format = las::point::Format::new(if rgb.is_some() { 7 } else { 6 }).map_err(|e| werr(e.to_string()))?;
-    format.is_compressed = true;
-    let offset = opts.offset.unwrap_or(cloud.origin);
-    // The coordinate system as WKT (LAS 1.4 point formats 6-10 carry no
-    // GeoTIFF keys): the source's, else one stating only the units, so that
-    // a cloud in feet is never read back as metres.
-    let wkt: Option<Vec<u8>> = opts
-        .wkt
-        .clone()
-        .or_else(|| cloud.projection.record(super::projection::Projection::WKT).map(<[u8]>::to_vec))
-        .or_else(|| {
-            (!cloud.units.is_metres()).then(|| {
-                let name = super::crs::crs_of_projection(&cloud.projection).map_or_else(|| "unknown".into(), |c| c.0);
-                super::projection::Projection::from_wkt(&super::wkt::local_wkt_for(&cloud.units, &name)).records[0]
-                    .1
-                    .clone()
-            })
-        });
-    let transforms = Vector {
-        x: Transform { scale: scale[0], offset: offset[0] },
-        y: Transform { scale: scale[1], offset: offset[1] },
-        z: Transform { scale: scale[2], offset: offset[2] },
-    };
-    let laz_vlr = laz::LazVlrBuilder::default()
-        .with_point_format(format.to_u8().map_err(|e| werr(e.to_string()))? & 0x3f, 0)
-        .map_err(|e| werr(e.to_string()))?
-        .with_variable_chunk_size()
-        .build();
-    let mut laz_bytes = Vec::new();
-    laz_vlr.write_to(&mut laz_bytes).map_err(|e| werr(e.to_string()))?;
-    let spacing = 2.0 * halfsize / f64::from(1u32 << GRID_BITS);
-    // The COPC info payload (160 bytes; las's CopcInfoVlr cannot be built
-    // outside the crate): centre, half size, spacing, root hierarchy page
-    // offset and size, GPS time range, 11 reserved words.
-    let info_bytes = |hier_offset: u64, hier_size: u64| {
-        let mut d = Vec::with_capacity(160);
-        for v in [center[0], center[1], center[2], halfsize, spacing] {
-            d.extend_from_slice(&v.to_le_bytes());
-        }
-        d.extend_from_slice(&hier_offset.to_le_bytes());
-        d.extend_from_slice(&hier_size.to_le_bytes());
-        d.extend_from_slice(&[0u8; 16 + 88]);
-        d
-    };
-    let vlrs = |data: Vec<u8>| -> Result<Vec<las::Vlr>, CloudError> {
-        let mut v = vec![
-            las::Vlr {
-                user_id: las::copc::USER_ID.into(),
-                record_id: CopcInfoVlr::RECORD_ID,
-                description: "COPC info".into(),
-                data,
-            },
-            las::Vlr {
-                user_id: laz::LazVlr::USER_ID.into(),
-                record_id: laz::LazVlr::RECORD_ID,
-                description: laz::LazVlr::DESCRIPTION.into(),
-                data: laz_bytes.clone(),
-            },
-        ];
-        if let Some(wkt) = &wkt {
-            v.push(las::Vlr {
-                user_id: "LASF_Projection".into(),
-                record_id: 2112,
-                description: "WKT".into(),
-                data: wkt.clone(),
-            });
-        }
-        Ok(v)
-    };
-    let mut builder = Builder::from((1, 4));
-    builder.point_format = format;
-    builder.transforms = transforms;
-    builder.generating_software = "bto-sim".into();
-    builder.has_wkt_crs = true;
-    builder.vlrs = vlrs(info_bytes(0, 0))?;
-    let mut header = builder.into_header().map_err(|e| werr(e.to_string()))?;
-    let data_start = u64::from(header.clone().into_raw().map_err(|e| werr(e.to_string()))?.offset_to_point_data);
-
-    let file = std::fs::OpenOptions::new()
-        .read(true)
-        .write(true)
-        .create(true)
-        .truncate(true)
-        .open(path)
-        .map_err(|e| werr(e.to_string()))?;
-    let mut out = BufWriter::with_capacity(1 << 20, file);
-    let io = |e: std::io::Error| werr(e.to_string());
-    header.write_to(&mut out).map_err(|e| werr(e.to_string()))?;
-    let pos = out.stream_position().map_err(io)?;
-    if pos != data_start {
-        return Err(werr(format!("header and VLRs took {pos} bytes, expected {data_start}")));
-    }
-
-    // One chunk per node.
-    let builder = las::PointDataBuilder::new().with_format(format).with_transforms(transforms);
-    let a = &cloud.attributes;
-    let mut chunk_ends = Vec::with_capacity(nodes.len());
-    {
-        let mut comp = laz::LasZipCompressor::new(&mut out, laz_vlr.clone()).map_err(|e| werr(e.to_string()))?;
-        for (n, (_, idx)) in nodes.iter().enumerate() {
-            let pts = idx.iter().map(|&i| {
-                let i = i as usize;
-                let [x, y, z] = frame.to_file(cloud.points[i].map(f64::from));
-                let r = a.return_number.as_ref().map_or(1, |v| v[i]).clamp(1, 15);
-                las::Point {
-                    x,
-                    y,
-                    z,
-                    intensity: a.intensity.as_ref().map_or(0, |v| v[i]),
-                    return_number: r,
-                    number_of_returns: r,
-                    classification: las::point::Classification::new(a.classification.as_ref().map_or(1, |v| v[i]))
-                        .unwrap_or(las::point::Classification::Unclassified),
-                    gps_time: Some(0.0),
-                    color: rgb.map(|c| las::Color::new(c[i][0], c[i][1], c[i][2])),
-                    ..Default::default()
-                }
-            });
-            let data = builder.clone().build_from_points(pts).map_err(|e| werr(e.to_string()))?;
-            header.add_point_data(&data);
-            comp.compress_many(data.raw_bytes()).map_err(io)?;
-            if n + 1 < nodes.len() {
-                comp.finish_current_chunk().map_err(io)?;
-                chunk_ends.push(comp.get_mut().stream_position().map_err(io)?);
-            }
-        }
-        comp.done().map_err(io)?;
-    }
-    let mut file = out.into_inner().map_err(|e| werr(e.to_string()))?;
-    // The last chunk ends where the chunk table starts (its offset leads the point data).
-    file.seek(SeekFrom::Start(data_start)).map_err(io)?;
-    let mut table = [0u8; 8];
-    file.read_exact(&mut table).map_err(io)?;
-    chunk_ends.push(u64::from_le_bytes(table));
-
-    // The hierarchy: one page, every node.
-    let mut page = Vec::with_capacity(32 * nodes.len());
-    let mut start = data_start + 8;
-    for ((key, idx), end) in nodes.iter().zip(&chunk_ends) {
-        for v in [key.l, key.x, key.y, key.z] {
-            page.extend_from_slice(&v.to_le_bytes());
-        }
-        page.extend_from_slice(&start.to_le_bytes());
-        page.extend_from_slice(&i32::try_from(end - start).map_err(|e| werr(e.to_string()))?.to_le_bytes());
-        page.extend_from_slice(&i32::try_from(idx.len()).map_err(|e| werr(e.to_string()))?.to_le_bytes());
-        start = *end;
-    }
-    let evlr_start = file.seek(SeekFrom::End(0)).map_err(io)?;
-    let evlr = las::Vlr {
-        user_id: las::copc::USER_ID.into(),
-        record_id: 1000,
-        description: "EPT hierarchy".into(),
-        data: page,
-    };
-    let mut w = BufWriter::new(&mut file);
-    evlr.clone().into_raw(true).and_then(|v| v.write_to(&mut w)).map_err(|e| werr(e.to_string()))?;
-    w.flush().map_err(io)?;
-    drop(w);
-    let info = info_bytes(evlr_start + 60, evlr.data.len() as u64);
-
-    // Rewrite the header (counts, bounds, EVLR) and the COPC info.
-    let mut raw = header.clone().into_raw().map_err(|e| werr(e.to_string()))?;
-    raw.evlr = Some(las::raw::header::Evlr { start_of_first_evlr: evlr_start, number_of_evlrs: 1 });
-    // LAS 1.4: the legacy 32-bit counts must be zero for point formats 6-10
-    // (the 64-bit ones hold the counts).
-    raw.number_of_point_records = 0;
-    raw.number_of_points_by_return = [0; 5];
-    file.seek(SeekFrom::Start(0)).map_err(io)?;
-    let mut w = BufWriter::new(&mut file);
-    raw.write_to(&mut w).map_err(|e| werr(e.to_string()))?;
-    for v in vlrs(info)? {
-        v.into_raw(false).and_then(|v| v.write_to(&mut w)).map_err(|e| werr(e.to_string()))?;
-    }
-    w.flush().map_err(io)?;
-    Ok(CopcWritten { points: cloud.len() as u64, nodes: nodes.len(), depth })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -818,8 +506,8 @@ mod tests {
         assert!(!c.contains(100.0, 0.0), "the bounding rectangle's corner is outside");
         assert!(c.contains(-7.0, -7.0) && !c.contains(-8.0, -8.0), "round ends");
         let b = |x0: f64, y0: f64, x1: f64, y1: f64| las::Bounds {
-            min: Vector { x: x0, y: y0, z: 0.0 },
-            max: Vector { x: x1, y: y1, z: 1.0 },
+            min: las::Vector { x: x0, y: y0, z: 0.0 },
+            max: las::Vector { x: x1, y: y1, z: 1.0 },
         };
         // Crossed by the segment; beside it within and beyond the radius.
         assert!(c.meets(&b(40.0, 40.0, 45.0, 60.0)));
@@ -846,38 +534,5 @@ mod tests {
         assert!((c.area() - (20.0 * 100.0 * 2f64.sqrt() + std::f64::consts::PI * 100.0)).abs() < 1e-6);
         let s = c.scaled(2.0);
         assert!(s.contains(100.0, 100.0) && !s.contains(120.0, 80.0));
-    }
-
-    #[test]
-    fn morton_keys_round_trip() {
-        let cell = [0b1011u32 << (BITS - 4), 0b0110 << (BITS - 4), 0b1110 << (BITS - 4)];
-        let code = morton(cell);
-        let k = key_at(code, 4);
-        assert_eq!((k.l, k.x, k.y, k.z), (4, 0b1011, 0b0110, 0b1110));
-        assert_eq!(key_at(code, 0), VoxelKey::ROOT);
-        let k1 = key_at(code, 1);
-        assert_eq!((k1.x, k1.y, k1.z), (1, 0, 1));
-    }
-
-    #[test]
-    fn a_node_keeps_one_point_per_cell_and_passes_the_rest_down() {
-        // Three points in one deepest cell region of the root's first cell,
-        // one far away: the root keeps two (one per occupied cell).
-        let same = morton([0, 0, 0]);
-        let far = morton([(1 << BITS) - 1; 3]);
-        let mut v = vec![(same, 0), (same + 1, 1), (same + 2, 2), (far, 3)];
-        let mut out = Vec::new();
-        build_nodes(&mut v, 0, &mut out);
-        assert_eq!(out[0].0, VoxelKey::ROOT);
-        assert_eq!(out[0].1, vec![0, 3]);
-        let total: usize = out.iter().map(|(_, i)| i.len()).sum();
-        assert_eq!(total, 4);
-        // Every point sits in a node whose cube holds it.
-        for (key, idx) in &out {
-            for &i in idx {
-                let code = [same, same + 1, same + 2, far][i as usize];
-                assert_eq!(key_at(code, key.l as u32), *key);
-            }
-        }
     }
 }
