@@ -238,7 +238,7 @@ impl CopcStream {
             );
         }
         let mut q = [0i32; 3];
-        for k in 0..3 {
+        for (k, qk) in q.iter_mut().enumerate() {
             let v = ((p.xyz[k] - self.spec.offset[k]) / self.spec.scale[k]).round();
             if !(v >= f64::from(i32::MIN) && v <= f64::from(i32::MAX)) {
                 return Err(self.werr(format!(
@@ -246,7 +246,7 @@ impl CopcStream {
                     p.xyz[k], self.spec.scale[k], self.spec.offset[k]
                 )));
             }
-            q[k] = v as i32;
+            *qk = v as i32;
         }
         let rec =
             Rec { q, intensity: p.intensity, class: p.classification, ret: p.return_number.clamp(1, 15), rgb: p.rgb };
