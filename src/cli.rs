@@ -528,7 +528,7 @@ pub struct PlanArgs {
     #[arg(long)]
     pub trajectory_csv: Option<PathBuf>,
     /// COPC clouds without --region: read the corridor of every point
-    /// within this many metres of the start-goal line (default: 4 % of the
+    /// within this many metres of the start-goal line (default: 3 % of the
     /// start-goal distance, at least 80 m). Without a path inside it, the
     /// margin is tripled and the plan retried once.
     #[arg(long)]

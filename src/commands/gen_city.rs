@@ -2,7 +2,8 @@
 
 use std::process::ExitCode;
 
-use bto_core::cloud::city::{CityParams, generate, spacing_for_points};
+use bto_core::cloud::city::{CityParams, generate, generate_in_strips, spacing_for_points, strip_bounds};
+use bto_core::cloud::copc::{COLUMN_POINTS, CopcSpec, CopcStream, StreamPoint};
 
 use crate::cli::{CliError, GenCityArgs};
 use crate::commands::cloud::parse_numbers;
@@ -41,8 +42,11 @@ pub fn run(args: &GenCityArgs) -> Result<ExitCode, CliError> {
         p.facade_spacing = Some(p.spacing);
     }
     let kind = crate::commands::convert::output_kind(&args.out, args.copc)?;
-    let (mut cloud, layout) = generate(&p);
     let o = crate::cli::parse_units(args.units.as_deref())?;
+    if kind == crate::commands::convert::OutputKind::Copc && o.is_empty() {
+        return stream_copc(args, &p);
+    }
+    let (mut cloud, layout) = generate(&p);
     if !o.is_empty() {
         use bto_core::cloud::{Projection, UnitSource};
         let source = if args.wkt { UnitSource::Wkt } else { UnitSource::GeotiffKey };
@@ -75,6 +79,67 @@ pub fn run(args: &GenCityArgs) -> Result<ExitCode, CliError> {
         if args.facades { "with facades" } else { "hollow buildings" },
         origin,
         cloud.units.name()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A city in metres as COPC, generated strip by strip into the COPC
+/// stream: memory stays that of one strip, one octree column and the
+/// octree's top levels, whatever the size.
+fn stream_copc(args: &GenCityArgs, p: &CityParams) -> Result<ExitCode, CliError> {
+    let (min, max) = strip_bounds(p);
+    let facade = if p.facade_spacing.is_some() { 1.6 } else { 1.0 };
+    let expected = ((max[0] - min[0]) * (max[1] - min[1]) * facade / (p.spacing * p.spacing)) as u64;
+    let spec = CopcSpec {
+        min,
+        max,
+        scale: [0.001; 3],
+        offset: p.origin,
+        wkt: None,
+        rgb: false,
+        expected_points: expected,
+        column_points: COLUMN_POINTS,
+    };
+    // Written aside and moved into place when complete.
+    let file = args.out.file_name().map_or("city".into(), |f| f.to_string_lossy().into_owned());
+    let aside = args.out.with_file_name(format!(".{file}.partial"));
+    let mut stream = CopcStream::create(&aside, spec).map_err(CliError::bad)?;
+    let mut strips = 0;
+    let layout = generate_in_strips(p, |xyz, class| {
+        strips += 1;
+        xyz.iter().zip(class).try_for_each(|(q, c)| {
+            stream.push(&StreamPoint { xyz: *q, intensity: 1000, classification: *c, return_number: 1, rgb: [0; 3] })
+        })
+    });
+    let layout = match layout.and_then(|l| stream.finish().map(|w| (l, w))) {
+        Ok(done) => done,
+        Err(e) => {
+            let _ = std::fs::remove_file(&aside);
+            return Err(CliError::bad(e));
+        }
+    };
+    let (layout, written) = layout;
+    std::fs::rename(&aside, &args.out)
+        .map_err(|e| CliError::Output { path: args.out.display().to_string(), reason: e.to_string() })?;
+    if let Some(path) = &args.layout {
+        let file_layout = serde_json::json!({
+            "origin": p.origin,
+            "units": bto_core::cloud::Units::METRES,
+            "frame": "local metres: file = origin + local / metres per file unit",
+            "layout": layout,
+        });
+        std::fs::write(path, serde_json::to_string_pretty(&file_layout).map_err(|e| CliError::bad(e.to_string()))?)
+            .map_err(|e| CliError::Output { path: path.display().to_string(), reason: e.to_string() })?;
+    }
+    println!(
+        "wrote {} points to {} (COPC, {} octree nodes, {} levels, generated in {strips} strips; spacing {:.3} m, {}, origin {:?}, units metre)",
+        written.points,
+        args.out.display(),
+        written.nodes,
+        written.depth + 1,
+        p.spacing,
+        if args.facades { "with facades" } else { "hollow buildings" },
+        p.origin,
     );
     Ok(ExitCode::SUCCESS)
 }

@@ -11,7 +11,7 @@ use bto_core::cloud::UnitsOverride;
 use bto_core::cloud::copc::Region;
 
 /// The corridor's radius: this share of the start–goal distance…
-pub const SHARE: f64 = 0.04;
+pub const SHARE: f64 = 0.03;
 /// …but at least this (m).
 pub const FLOOR_M: f64 = 80.0;
 /// A corridor without a path is widened by this factor, once.

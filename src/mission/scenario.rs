@@ -39,7 +39,7 @@ pub struct Scenario {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub region: Option<[f64; 4]>,
     /// COPC clouds without a `region`: the width (m) of the corridor read
-    /// around the start–goal line (default: 8 % of the distance, at least
+    /// around the start–goal line (default: 6 % of the distance, at least
     /// 160 m; tripled and planned again once when no path lies inside).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub corridor_width: Option<f64>,

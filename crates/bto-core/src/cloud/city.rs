@@ -154,8 +154,22 @@ impl Sampler {
     }
 }
 
-/// Generate the city: the cloud (classified) and where its features are.
-pub fn generate(p: &CityParams) -> (PointCloud, CityLayout) {
+/// Where the generator puts its features (its own frame: x, y from 0,
+/// ground at 0), and the random stream after drawing them.
+struct Plan {
+    size: [f64; 2],
+    nbx: usize,
+    nby: usize,
+    buildings: Vec<Building>,
+    decks: Vec<Building>,
+    park_blocks: Vec<([f64; 2], [f64; 2])>,
+    tower: Building,
+    narrow: ([f64; 2], [f64; 2]),
+    tunnel: ([f64; 2], [f64; 2], f64),
+    courtyard: Option<([f64; 2], [f64; 2])>,
+}
+
+fn lay_out(p: &CityParams) -> (Plan, ChaCha8Rng) {
     let nbx = (((p.size[0] - STREET) / PITCH).floor() as usize).max(3);
     let nby = (((p.size[1] - STREET) / PITCH).floor() as usize).max(3);
     let size = [p.size[0].max(nbx as f64 * PITCH + STREET), p.size[1].max(nby as f64 * PITCH + STREET)];
@@ -220,20 +234,57 @@ pub fn generate(p: &CityParams) -> (PointCloud, CityLayout) {
             }
         }
     }
+    let plan = Plan { size, nbx, nby, buildings, decks, park_blocks, tower, narrow, tunnel, courtyard };
+    (plan, rng)
+}
+
+/// Within a block or its pavement (everywhere when there are no kerbs).
+fn on_pavement(p: &CityParams, x: f64, y: f64) -> bool {
+    let near = |v: f64| {
+        let r = (v - STREET).rem_euclid(PITCH);
+        !(BLOCK + PAVEMENT..=PITCH - PAVEMENT).contains(&r)
+    };
+    p.kerb_height > 0.0 && near(x) && near(y)
+}
+
+/// Ground heights for the samples of one ground tile: raised on
+/// pavements, with noise.
+fn lay_ground(p: &CityParams, s: &mut Sampler, start: usize, covered: impl Fn(f64, f64) -> bool) {
+    let mut k = start;
+    while k < s.xyz.len() {
+        let [x, y, _] = s.xyz[k];
+        if covered(x, y) {
+            s.xyz.swap_remove(k);
+            s.class.swap_remove(k);
+        } else {
+            let noise =
+                if p.ground_noise > 0.0 { p.ground_noise * crate::stats::standard_normal(&mut s.rng) } else { 0.0 };
+            s.xyz[k][2] = if on_pavement(p, x, y) { p.kerb_height } else { 0.0 } + noise;
+            k += 1;
+        }
+    }
+}
+
+/// Side of the ground tiles, m.
+const GROUND_TILE: f64 = 4.0;
+
+/// The trees of a park block.
+fn park_trees(lo: [f64; 2], hi: [f64; 2]) -> impl Iterator<Item = [f64; 2]> {
+    (0..3)
+        .flat_map(move |a| (0..3).map(move |b| [lo[0] + 8.0 + a as f64 * 12.0, lo[1] + 8.0 + b as f64 * 12.0]))
+        .filter(move |at| (hi[0] - at[0]) > 4.0 && (hi[1] - at[1]) > 4.0)
+}
+
+/// Generate the city: the cloud (classified) and where its features are.
+pub fn generate(p: &CityParams) -> (PointCloud, CityLayout) {
+    let (plan, rng) = lay_out(p);
+    let Plan { size, buildings, decks, park_blocks, tower, narrow, tunnel, courtyard, .. } = plan;
     let mut s = Sampler { rng, xyz: Vec::new(), class: Vec::new() };
     // Ground, except under roofs and decks (airborne LiDAR cannot see there).
     let covered = |x: f64, y: f64| {
         buildings.iter().chain(&decks).any(|b| x >= b.min[0] && x < b.max[0] && y >= b.min[1] && y < b.max[1])
     };
-    // Within a block or its pavement (everywhere when there are no kerbs).
-    let pavement = |x: f64, y: f64| {
-        let near = |v: f64| {
-            let r = (v - STREET).rem_euclid(PITCH);
-            !(BLOCK + PAVEMENT..=PITCH - PAVEMENT).contains(&r)
-        };
-        p.kerb_height > 0.0 && near(x) && near(y)
-    };
-    let tile = 4.0;
+    let tile = GROUND_TILE;
     let (ntx, nty) = ((size[0] / tile).ceil() as usize, (size[1] / tile).ceil() as usize);
     for i in 0..ntx {
         for j in 0..nty {
@@ -242,22 +293,7 @@ pub fn generate(p: &CityParams) -> (PointCloud, CityLayout) {
             let start = s.xyz.len();
             s.rect(Point::new(x0, y0, 0.0), Point::new(tw, 0.0, 0.0), Point::new(0.0, th, 0.0), p.spacing, 2);
             // Drop the samples that fall under a roof; raise the pavements.
-            let mut k = start;
-            while k < s.xyz.len() {
-                let [x, y, _] = s.xyz[k];
-                if covered(x, y) {
-                    s.xyz.swap_remove(k);
-                    s.class.swap_remove(k);
-                } else {
-                    let noise = if p.ground_noise > 0.0 {
-                        p.ground_noise * crate::stats::standard_normal(&mut s.rng)
-                    } else {
-                        0.0
-                    };
-                    s.xyz[k][2] = if pavement(x, y) { p.kerb_height } else { 0.0 } + noise;
-                    k += 1;
-                }
-            }
+            lay_ground(p, &mut s, start, covered);
         }
     }
     for b in &buildings {
@@ -273,13 +309,8 @@ pub fn generate(p: &CityParams) -> (PointCloud, CityLayout) {
     }
     let mut trees = Vec::new();
     for (lo, hi) in &park_blocks {
-        for a in 0..3 {
-            for b in 0..3 {
-                let at = [lo[0] + 8.0 + a as f64 * 12.0, lo[1] + 8.0 + b as f64 * 12.0];
-                if (hi[0] - at[0]) > 4.0 && (hi[1] - at[1]) > 4.0 {
-                    trees.push(s.tree(at, p.spacing));
-                }
-            }
+        for at in park_trees(*lo, *hi) {
+            trees.push(s.tree(at, p.spacing));
         }
     }
     let n = s.xyz.len();
@@ -324,4 +355,98 @@ pub fn spacing_for_points(params: &CityParams, n: usize) -> f64 {
     let area = params.size[0] * params.size[1];
     let facade_factor = if params.facade_spacing.is_some() { 1.6 } else { 1.0 };
     (area * facade_factor / n.max(1) as f64).sqrt()
+}
+
+/// The city generated strip by strip (rows of blocks, south to north),
+/// each strip handed to `sink` as file coordinates and classes and then
+/// dropped: a city of hundreds of millions of points in the memory of one
+/// strip. The layout is [`generate`]'s; the sampling differs (each strip
+/// draws from its own stream of the seed, so that strips are independent
+/// of each other). Returns the layout in the generator's frame (file =
+/// `params.origin` + local).
+pub fn generate_in_strips<E>(
+    p: &CityParams,
+    mut sink: impl FnMut(&[[f64; 3]], &[u8]) -> Result<(), E>,
+) -> Result<CityLayout, E> {
+    let (plan, _) = lay_out(p);
+    // Which buildings and decks stand on each block (each on one).
+    let block_of = |x: f64, y: f64| -> Option<usize> {
+        let (i, j) = (((x - STREET) / PITCH).floor(), ((y - STREET) / PITCH).floor());
+        let inside = i >= 0.0 && j >= 0.0 && (i as usize) < plan.nbx && (j as usize) < plan.nby;
+        inside.then(|| j as usize * plan.nbx + i as usize)
+    };
+    let mut on_block: Vec<Vec<Building>> = vec![Vec::new(); plan.nbx * plan.nby];
+    for b in plan.buildings.iter().chain(&plan.decks) {
+        if let Some(k) = block_of(b.min[0], b.min[1]) {
+            on_block[k].push(*b);
+        }
+    }
+    let covered = |x: f64, y: f64| {
+        block_of(x, y)
+            .is_some_and(|k| on_block[k].iter().any(|b| x >= b.min[0] && x < b.max[0] && y >= b.min[1] && y < b.max[1]))
+    };
+    let strip_of = |y: f64| ((y / PITCH).floor().max(0.0)) as usize;
+    let tiles_per_strip = (PITCH / GROUND_TILE).round() as usize;
+    let (ntx, nty) = ((plan.size[0] / GROUND_TILE).ceil() as usize, (plan.size[1] / GROUND_TILE).ceil() as usize);
+    let strips = nty.div_ceil(tiles_per_strip).max(plan.nby);
+    let mut trees = Vec::new();
+    let mut file = Vec::new();
+    for k in 0..strips {
+        let mut rng = ChaCha8Rng::seed_from_u64(p.seed);
+        rng.set_stream(k as u64 + 1);
+        let mut s = Sampler { rng, xyz: Vec::new(), class: Vec::new() };
+        for j in k * tiles_per_strip..((k + 1) * tiles_per_strip).min(nty) {
+            for i in 0..ntx {
+                let (x0, y0) = (i as f64 * GROUND_TILE, j as f64 * GROUND_TILE);
+                let (tw, th) = ((plan.size[0] - x0).min(GROUND_TILE), (plan.size[1] - y0).min(GROUND_TILE));
+                let start = s.xyz.len();
+                s.rect(Point::new(x0, y0, 0.0), Point::new(tw, 0.0, 0.0), Point::new(0.0, th, 0.0), p.spacing, 2);
+                lay_ground(p, &mut s, start, covered);
+            }
+        }
+        for b in plan.buildings.iter().filter(|b| strip_of(b.min[1]) == k) {
+            s.roof(b, p.spacing, 6);
+            if let Some(fs) = p.facade_spacing {
+                s.walls(b, 0.0, fs, 6);
+            }
+        }
+        for d in plan.decks.iter().filter(|d| strip_of(d.min[1]) == k) {
+            s.roof(&Building { height: d.height + 1.0, ..*d }, p.spacing, 17);
+            s.roof(d, p.spacing, 17);
+        }
+        for (lo, hi) in plan.park_blocks.iter().filter(|(lo, _)| strip_of(lo[1]) == k) {
+            for at in park_trees(*lo, *hi) {
+                trees.push(s.tree(at, p.spacing));
+            }
+        }
+        file.clear();
+        file.extend(s.xyz.iter().map(|q| [q[0] + p.origin[0], q[1] + p.origin[1], q[2] + p.origin[2]]));
+        sink(&file, &s.class)?;
+    }
+    Ok(CityLayout {
+        buildings: plan.buildings,
+        tower: plan.tower,
+        narrow_street: plan.narrow,
+        tunnel: plan.tunnel,
+        trees,
+        courtyard: plan.courtyard,
+    })
+}
+
+/// A box holding every point [`generate_in_strips`] makes for `p` (file
+/// coordinates): the footprint, and from below the lowest ground (ten
+/// noise deviations) to above the highest roof or crown.
+pub fn strip_bounds(p: &CityParams) -> ([f64; 3], [f64; 3]) {
+    let (plan, _) = lay_out(p);
+    let top = plan
+        .buildings
+        .iter()
+        .map(|b| b.height)
+        .chain(plan.decks.iter().map(|d| d.height + 1.0))
+        .chain([10.0, p.kerb_height])
+        .fold(0.0, f64::max);
+    let low = -10.0 * p.ground_noise - 0.01;
+    let high = top + 10.0 * p.ground_noise + 0.01;
+    let o = p.origin;
+    ([o[0], o[1], o[2] + low], [o[0] + plan.size[0], o[1] + plan.size[1], o[2] + high])
 }
