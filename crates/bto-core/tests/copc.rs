@@ -263,3 +263,92 @@ fn a_copc_written_by_columns_holds_the_same_cloud() {
         whole.points.iter().filter(|p| region.contains(f64::from(p[0]) + o[0], f64::from(p[1]) + o[1])).count();
     assert_eq!(part.len(), inside);
 }
+
+/// The city generated strip by strip: the layout of the city generated at
+/// once, about as many points, every point inside the announced box, and
+/// the same points for the same seed; written as a COPC stream, it reads
+/// back as pushed.
+#[test]
+fn a_city_in_strips_is_the_city_with_its_own_sampling() {
+    use bto_core::cloud::city::{generate_in_strips, strip_bounds};
+    use bto_core::cloud::copc::{CopcSpec, CopcStream, StreamPoint};
+    let p = CityParams {
+        size: [330.0, 250.0],
+        spacing: 0.6,
+        seed: 8,
+        ground_noise: 0.05,
+        kerb_height: 0.12,
+        courtyard: true,
+        ..Default::default()
+    };
+    let (whole, layout) = generate(&p);
+    let (min, max) = strip_bounds(&p);
+    let collect = || {
+        let mut pts: Vec<([f64; 3], u8)> = Vec::new();
+        let mut strips = 0;
+        let l = generate_in_strips(&p, |xyz, class| -> Result<(), ()> {
+            strips += 1;
+            pts.extend(xyz.iter().copied().zip(class.iter().copied()));
+            Ok(())
+        })
+        .unwrap();
+        (pts, l, strips)
+    };
+    let (pts, streamed, strips) = collect();
+    assert!(strips >= 4, "{strips} strips");
+    assert_eq!(streamed.buildings.len(), layout.buildings.len());
+    assert_eq!(streamed.trees.len(), layout.trees.len());
+    let shift = [p.origin[0] - whole.origin[0], p.origin[1] - whole.origin[1]];
+    let dz = p.origin[2] - whole.origin[2];
+    for (a, b) in streamed.buildings.iter().zip(&layout.buildings) {
+        assert!((a.min[0] + shift[0] - b.min[0]).abs() < 1e-9 && (a.min[1] + shift[1] - b.min[1]).abs() < 1e-9);
+        assert!((a.height + dz - b.height).abs() < 1e-9);
+    }
+    let ratio = pts.len() as f64 / whole.len() as f64;
+    assert!((0.99..1.01).contains(&ratio), "{} vs {} points", pts.len(), whole.len());
+    assert!(pts.iter().all(|(q, _)| (0..3).all(|k| q[k] >= min[k] && q[k] <= max[k])));
+    let classes: std::collections::BTreeSet<u8> = pts.iter().map(|(_, c)| *c).collect();
+    assert_eq!(classes, [1, 2, 6, 17].into_iter().collect());
+    // No ground under a roof, as in the city generated at once.
+    let tower = &streamed.tower;
+    let under = pts.iter().filter(|(q, c)| {
+        let (x, y) = (q[0] - p.origin[0], q[1] - p.origin[1]);
+        *c == 2 && x > tower.min[0] && x < tower.max[0] && y > tower.min[1] && y < tower.max[1]
+    });
+    assert_eq!(under.count(), 0);
+    assert_eq!(collect().0, pts, "the same seed, the same points");
+    // Through the COPC stream (by columns).
+    let path = tmp("strips.copc.laz");
+    let spec = CopcSpec {
+        min,
+        max,
+        scale: [0.001; 3],
+        offset: p.origin,
+        wkt: None,
+        rgb: false,
+        expected_points: pts.len() as u64,
+        column_points: 20_000,
+    };
+    let mut s = CopcStream::create(&path, spec).unwrap();
+    for (q, c) in &pts {
+        s.push(&StreamPoint { xyz: *q, intensity: 1000, classification: *c, return_number: 1, rgb: [0; 3] }).unwrap();
+    }
+    // A point outside the announced box is an error, not a wrong file.
+    let outside = StreamPoint {
+        xyz: [max[0] + 1.0, min[1], min[2]],
+        intensity: 0,
+        classification: 2,
+        return_number: 1,
+        rgb: [0; 3],
+    };
+    assert!(s.push(&outside).is_err());
+    assert_eq!(s.finish().unwrap().points, pts.len() as u64);
+    let (back, _) = read_copc(&path, None, None).unwrap();
+    let key = |q: [f64; 3]| q.map(|v| (v * 1000.0).round() as i64);
+    let mut a: Vec<_> = pts.iter().map(|(q, _)| key(*q)).collect();
+    let f = back.frame();
+    let mut b: Vec<_> = back.points.iter().map(|q| key(f.to_file(q.map(f64::from)))).collect();
+    a.sort_unstable();
+    b.sort_unstable();
+    assert_eq!(a, b);
+}
