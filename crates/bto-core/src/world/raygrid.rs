@@ -46,6 +46,11 @@ pub struct RayGrid {
     /// cache, and most blocks a ray crosses are empty).
     occupied: Vec<u64>,
     data: Vec<[u8; BLOCK]>,
+    /// Per block in `data`: the box of its occupied cells (lowest and
+    /// highest cell per axis, within the block): a ray that misses it
+    /// crosses the block without a cell march, and one that meets it
+    /// starts marching where it enters it.
+    boxes: Vec<[[u8; 3]; 2]>,
     /// Per block, the Chebyshev distance in blocks to the nearest one that
     /// holds anything (0 for those; 255 at most), made at the first cast:
     /// a ray in an empty block at distance `k` leaves the empty box of
@@ -72,6 +77,7 @@ impl RayGrid {
             blocks: vec![0; total],
             occupied: vec![0; total.div_ceil(64)],
             data: Vec::new(),
+            boxes: Vec::new(),
             distance: std::sync::OnceLock::new(),
         }
     }
@@ -123,13 +129,21 @@ impl RayGrid {
         };
         if self.blocks[bi] == 0 {
             self.data.push([0; BLOCK]);
+            self.boxes.push([[u8::MAX; 3], [0; 3]]);
             self.blocks[bi] = self.data.len() as u32;
             self.occupied[bi / 64] |= 1 << (bi % 64);
             self.distance = std::sync::OnceLock::new();
         }
-        let slot = &mut self.data[self.blocks[bi] as usize - 1][Self::local(c)];
+        let k = self.blocks[bi] as usize - 1;
+        let slot = &mut self.data[k][Self::local(c)];
         if *slot == 0 {
             *slot = kind as u8;
+        }
+        let l = [c[0] & (BS[0] - 1), c[1] & (BS[1] - 1), c[2] & (BS[2] - 1)].map(|v| v as u8);
+        let [lo, hi] = &mut self.boxes[k];
+        for i in 0..3 {
+            lo[i] = lo[i].min(l[i]);
+            hi[i] = hi[i].max(l[i]);
         }
     }
 
@@ -287,8 +301,23 @@ impl RayGrid {
             let k = bi as usize;
             if self.is_occupied(k) {
                 let exit = tx.min(ty).min(tz).min(t1);
-                if let Some(hit) =
-                    self.march_block(&self.data[self.blocks[k] as usize - 1], b, o, d, inv, &step, t, exit)
+                let slot = self.blocks[k] as usize - 1;
+                // The part of the ray inside the box of the block's occupied cells.
+                let [lo, hi] = self.boxes[slot];
+                let (mut e0, mut e1) = (t, exit);
+                for i in 0..3 {
+                    if step[i] == 0 {
+                        continue;
+                    }
+                    let base = b[i] * BS[i];
+                    let (a, z) = ((base + lo[i] as i32) as f64 * cell, (base + hi[i] as i32 + 1) as f64 * cell);
+                    let (u, v) = ((a - o[i]) * inv[i], (z - o[i]) * inv[i]);
+                    let (u, v) = if u < v { (u, v) } else { (v, u) };
+                    e0 = e0.max(u);
+                    e1 = e1.min(v);
+                }
+                if e0 < e1
+                    && let Some(hit) = self.march_block(&self.data[slot], b, o, d, inv, &step, e0, e1)
                 {
                     return Some(hit);
                 }

@@ -127,13 +127,17 @@ impl SensedMap {
     /// explains passes `hit = false` (it still clears the way to it).
     pub fn integrate(&mut self, origin: &Point, end: &Point, hit: bool) {
         let last = self.cell(end);
-        if !self.voxels.is_empty() && self.ray_meets_span(origin, end) {
+        // Only the part of the ray within a voxel of the cells ever
+        // occupied can pass an occupied voxel.
+        let span = self.span_box(self.res).and_then(|(min, max)| segment_box_range(origin, end, &min, &max));
+        if let (false, Some((s0, s1))) = (self.voxels.is_empty(), span) {
             let res = self.res;
             let chunk = res * CHUNK as f64;
             let mut passed = Vec::new();
-            traverse(origin, end, chunk, |k, t0, t1| {
+            let (from, to) = (origin + (end - origin) * s0, origin + (end - origin) * s1);
+            traverse(&from, &to, chunk, |k, t0, t1| {
                 if self.chunks.contains_key(&k) {
-                    let (a, b) = (origin + (end - origin) * t0, origin + (end - origin) * t1);
+                    let (a, b) = (from + (to - from) * t0, from + (to - from) * t1);
                     traverse(&a, &b, res, |c, _, _| {
                         if c != last && self.voxels.contains_key(&c) {
                             passed.push(c);
@@ -151,11 +155,6 @@ impl SensedMap {
         if hit {
             self.add(last);
         }
-    }
-
-    /// The segment comes within a voxel of the cells ever occupied.
-    fn ray_meets_span(&self, a: &Point, b: &Point) -> bool {
-        self.span_box(self.res).is_some_and(|(min, max)| segment_meets_box(a, b, &min, &max))
     }
 
     /// The box of every cell ever occupied, widened by `pad` metres.
@@ -233,14 +232,15 @@ impl CollisionWorld for SensedMap {
     }
 }
 
-/// Slab test: the segment `a → b` meets the box.
-pub fn segment_meets_box(a: &Point, b: &Point, min: &Point, max: &Point) -> bool {
+/// Slab test: the fractions of the segment `a → b` within the box, if it
+/// meets it.
+pub fn segment_box_range(a: &Point, b: &Point, min: &Point, max: &Point) -> Option<(f64, f64)> {
     let (mut t0, mut t1) = (0.0f64, 1.0f64);
     for i in 0..3 {
         let d = b[i] - a[i];
         if d.abs() < 1e-15 {
             if a[i] < min[i] || a[i] > max[i] {
-                return false;
+                return None;
             }
             continue;
         }
@@ -251,10 +251,15 @@ pub fn segment_meets_box(a: &Point, b: &Point, min: &Point, max: &Point) -> bool
         t0 = t0.max(u);
         t1 = t1.min(v);
         if t0 > t1 {
-            return false;
+            return None;
         }
     }
-    true
+    Some((t0, t1))
+}
+
+/// Slab test: the segment `a → b` meets the box.
+pub fn segment_meets_box(a: &Point, b: &Point, min: &Point, max: &Point) -> bool {
+    segment_box_range(a, b, min, max).is_some()
 }
 
 /// The cells of edge `size` that the segment `a → b` passes through, in
