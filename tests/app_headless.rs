@@ -349,7 +349,12 @@ fn the_app_reads_a_copc_corridor_first_and_the_surroundings_for_display() {
         crs: None,
         ..Scenario::default_delft()
     };
-    let mut app = app_with(scenario.clone());
+    let caches = bto_sim::app::sim::caches::CloudCaches::default();
+    let mut scenario_planned = scenario.clone();
+    scenario_planned.simulate_on_plan = false;
+    let mode = AppMode::Headless { steps_per_update: 1 };
+    let mut app =
+        bto_sim::app::build_app_in(scenario_planned.clone(), Default::default(), caches.clone(), &assets(), mode);
     app.add_plugins(SurroundingsPlugin);
     tick_until(&mut app, 20_000, |w| w.resource::<PlanState>().outcome.is_some());
     let w = app.world();
@@ -366,6 +371,15 @@ fn the_app_reads_a_copc_corridor_first_and_the_surroundings_for_display() {
         let f = part.to_file(q);
         assert!(corridor.contains([f.x, f.y]), "the plan leaves the corridor at {f:?}");
     }
+    // Another app with the same caches (a campaign's next run) reads the
+    // corridor once: the very same cloud, and the same report.
+    let mode = AppMode::Headless { steps_per_update: 1 };
+    let mut again = bto_sim::app::build_app_in(scenario_planned, Default::default(), caches, &assets(), mode);
+    tick_until(&mut again, 20_000, cloud_ready);
+    let second = again.world().resource::<LoadedCloud>();
+    assert!(std::sync::Arc::ptr_eq(second.cloud.as_ref().unwrap(), &part), "read once");
+    assert_eq!(second.read.as_ref().unwrap().stats, read.stats);
+    drop(again);
     tick_until(&mut app, 20_000, |w| w.resource::<Surroundings>().cloud.is_some());
     let around = app.world().resource::<Surroundings>().cloud.clone().unwrap();
     assert!(around.len() as u64 <= DISPLAY_POINTS && !around.is_empty());

@@ -39,10 +39,15 @@ pub type BuiltScene = (Arc<Scene>, Arc<PointCloud>, GroundResult);
 /// Entries kept in order of use, the last used last.
 type Kept<K, V> = Arc<Mutex<Vec<(K, V)>>>;
 
+/// A cloud read by region, and what its COPC reads decoded.
+pub type RegionCloud = (Arc<PointCloud>, Option<bto_core::cloud::copc::CopcStats>);
+
 /// The shared caches (cheap to clone: one allocation behind).
 #[derive(Resource, Clone, Default)]
 pub struct CloudCaches {
     decoded: Kept<DecodedKey, Arc<PointCloud>>,
+    /// Clouds read by region from files on disk (COPC corridors).
+    regions: Kept<DecodedKey, RegionCloud>,
     built: Kept<SceneCacheKey, BuiltScene>,
 }
 
@@ -64,26 +69,40 @@ impl CloudCaches {
 
     /// A decoded cloud, moved to the back (the last to go).
     pub fn decoded(&self, key: &DecodedKey) -> Option<Arc<PointCloud>> {
-        let mut kept = self.decoded.lock().ok()?;
-        let i = kept.iter().position(|(k, _)| k == key)?;
-        let hit = kept.remove(i);
-        let cloud = hit.1.clone();
-        kept.push(hit);
-        Some(cloud)
+        take(&self.decoded, key)
     }
 
     pub fn keep_decoded(&self, key: DecodedKey, cloud: Arc<PointCloud>) {
-        let Ok(mut kept) = self.decoded.lock() else { return };
-        kept.retain(|(k, _)| *k != key);
-        if cloud.len() > DECODED_POINTS {
-            return;
+        keep(&self.decoded, key, cloud, |c| c.len());
+    }
+
+    /// The key of a region read: the files (names, lengths and times
+    /// changed), the region and the units asked for.
+    pub fn region_key(
+        files: &[std::path::PathBuf],
+        region: &impl std::fmt::Debug,
+        units: &impl std::fmt::Debug,
+    ) -> DecodedKey {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        let mut len = 0usize;
+        for f in files {
+            let m = std::fs::metadata(f).ok();
+            len += m.as_ref().map_or(0, |m| m.len() as usize);
+            m.and_then(|m| m.modified().ok()).hash(&mut h);
         }
-        while kept.len() >= DECODED_KEPT
-            || kept.iter().map(|(_, c)| c.len()).sum::<usize>() + cloud.len() > DECODED_POINTS
-        {
-            kept.remove(0);
-        }
-        kept.push((key, cloud));
+        format!("{region:?} {units:?}").hash(&mut h);
+        let names = files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(" + ");
+        (names, len, h.finish())
+    }
+
+    /// A cloud read by region, moved to the back.
+    pub fn region_read(&self, key: &DecodedKey) -> Option<RegionCloud> {
+        take(&self.regions, key)
+    }
+
+    pub fn keep_region_read(&self, key: DecodedKey, read: RegionCloud) {
+        keep(&self.regions, key, read, |r| r.0.len());
     }
 
     fn same(a: &SceneCacheKey, b: &SceneCacheKey) -> bool {
@@ -106,4 +125,30 @@ impl CloudCaches {
         }
         kept.push((key, built));
     }
+}
+
+/// The entry for `key`, moved to the back (the last to go).
+fn take<K: PartialEq, V: Clone>(kept: &Kept<K, V>, key: &K) -> Option<V> {
+    let mut kept = kept.lock().ok()?;
+    let i = kept.iter().position(|(k, _)| k == key)?;
+    let hit = kept.remove(i);
+    let v = hit.1.clone();
+    kept.push(hit);
+    Some(v)
+}
+
+/// Keep `v` under `key`, dropping the oldest entries beyond
+/// [`DECODED_KEPT`] entries or [`DECODED_POINTS`] points in all (`points`
+/// counts an entry's).
+fn keep<K: PartialEq, V>(kept: &Kept<K, V>, key: K, v: V, points: impl Fn(&V) -> usize) {
+    let Ok(mut kept) = kept.lock() else { return };
+    kept.retain(|(k, _)| *k != key);
+    if points(&v) > DECODED_POINTS {
+        return;
+    }
+    while kept.len() >= DECODED_KEPT || kept.iter().map(|(_, c)| points(c)).sum::<usize>() + points(&v) > DECODED_POINTS
+    {
+        kept.remove(0);
+    }
+    kept.push((key, v));
 }

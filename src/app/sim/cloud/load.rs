@@ -13,6 +13,7 @@ use bto_core::world::GridWorld;
 
 use super::loader::*;
 use super::state::*;
+use crate::app::sim::caches::CloudCaches;
 use crate::app::sim::scenario::ActiveScenario;
 use crate::app::wake::TaskWake;
 use crate::mission::corridor;
@@ -72,6 +73,7 @@ pub(super) fn request_cloud(
 /// What starting a load writes, and the progress and wake it reports to.
 #[derive(bevy::ecs::system::SystemParam)]
 pub(super) struct Loads<'w> {
+    caches: Res<'w, CloudCaches>,
     loaded: ResMut<'w, LoadedCloud>,
     planning: ResMut<'w, PlanningScene>,
     status: ResMut<'w, CloudStatus>,
@@ -91,14 +93,25 @@ fn spawn_region_read(
     let name = files.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(" + ");
     info!("loading {} of cloud {name}", read.region);
     let (progress, done, region) = (l.progress.clone(), l.wake.on_drop(), read.region);
-    let task_units = units;
+    let (task_units, caches) = (units, l.caches.clone());
     let task = AsyncComputeTaskPool::get().spawn(async move {
         let _done = done;
+        // A campaign's runs (and a suite's scenarios) on one corridor read it once.
+        let key = CloudCaches::region_key(&on_disk, &region, &task_units);
+        if let Some((cloud, copc)) = caches.region_read(&key) {
+            return Ok(RegionLoaded { cloud, copc });
+        }
         let fraction = progress.start(&name);
         let report = |f: f64| fraction.store((f.clamp(0.0, 1.0) * 1000.0) as u32, std::sync::atomic::Ordering::Relaxed);
         let r = tiles::load_tiles_in(&on_disk, Some(&region), &task_units, Some(&report));
         progress.finish(&name);
-        r
+        let t = r?;
+        for n in &t.notes {
+            info!("{n}");
+        }
+        let loaded = RegionLoaded { cloud: Arc::new(t.cloud), copc: t.copc };
+        caches.keep_region_read(key, (loaded.cloud.clone(), loaded.copc));
+        Ok(loaded)
     });
     *l.jobs = CloudJobs { region_read: Some(task), ..default() };
     *l.loaded = LoadedCloud { path: Some(files), units, cloud: None, grid: None, read: Some(read) };
@@ -152,16 +165,13 @@ pub(super) fn watch_cloud(
         jobs.region_read = None;
         match result {
             Ok(t) => {
-                for n in &t.notes {
-                    info!("{n}");
-                }
                 if let Some(r) = loaded.read.as_mut() {
                     r.stats = t.copc;
                 }
                 if let Some(r) = loaded.read.as_ref() {
                     r.notes().iter().for_each(|n| info!("{n}"));
                 }
-                arrive(&mut loaded, &mut status, Arc::new(t.cloud), None);
+                arrive(&mut loaded, &mut status, t.cloud, None);
             }
             Err(e) => failed(&mut status, e.to_string()),
         }

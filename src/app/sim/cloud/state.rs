@@ -124,7 +124,13 @@ pub struct CloudJobs {
     pub(super) task: Option<SceneTask>,
     pub(super) merge: Option<Task<Result<PointCloud, CloudError>>>,
     /// A read by region (files on disk, COPC nodes by corridor).
-    pub(super) region_read: Option<Task<Result<bto_core::cloud::tiles::LoadedTiles, CloudError>>>,
+    pub(super) region_read: Option<Task<Result<RegionLoaded, CloudError>>>,
+}
+
+/// What a read by region gives.
+pub(super) struct RegionLoaded {
+    pub cloud: Arc<PointCloud>,
+    pub copc: Option<CopcStats>,
 }
 
 /// Builds the scene from the (filtered) cloud.
