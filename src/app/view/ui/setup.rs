@@ -116,6 +116,22 @@ pub(super) fn cloud_section(
             });
         });
     }
+    if let Some(read) = &clouds.loaded.read {
+        // Only part of the file was read: say which, and what it cost.
+        let unit = clouds.loaded.cloud.as_ref().map_or("m", |c| c.units.symbol());
+        let what = match (read.region.corridor, read.stats) {
+            (Some(c), Some(s)) => format!(
+                "read: the corridor within {:.0} {unit} of the start-goal line ({:.1} % of the file decoded)",
+                c.radius,
+                100.0 * s.decoded_fraction()
+            ),
+            (Some(c), None) => format!("read: the corridor within {:.0} {unit} of the start-goal line", c.radius),
+            (None, _) => format!("read: the region {}", read.region),
+        };
+        ui.label(what).on_hover_text(
+            "planning sees only what was read; the rest of the file is drawn coarser around it, for display",
+        );
+    }
     ui.add(egui::Slider::new(&mut layers.point_size, 1.0..=8.0).text("point size (px)"));
     if let Some(note) = &auto.note {
         ui.label(note);
