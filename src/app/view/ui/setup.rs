@@ -118,7 +118,7 @@ pub(super) fn cloud_section(
     }
     if let Some(read) = &clouds.loaded.read {
         // Only part of the file was read: say which, and what it cost.
-        let unit = clouds.loaded.cloud.as_ref().map_or("m", |c| c.units.symbol());
+        let unit = clouds.loaded.cloud.as_ref().map_or_else(|| "m".to_string(), |c| c.units.symbol());
         let what = match (read.region.corridor, read.stats) {
             (Some(c), Some(s)) => format!(
                 "read: the corridor within {:.0} {unit} of the start-goal line ({:.1} % of the file decoded)",
