@@ -27,12 +27,14 @@ pub fn default_radius(distance_m: f64) -> f64 {
 pub enum CorridorError {
     #[error("{0}")]
     Cloud(#[from] bto_core::cloud::CloudError),
+    #[error("{0}")]
+    Region(#[from] bto_core::cloud::region::RegionError),
     #[error("the corridor width must be a positive number of metres, got {0}")]
     Width(f64),
     #[error("corridor_width and region both given: a scenario reads one or the other")]
     Both,
     #[error("region [{x0}, {y0}, {x1}, {y1}]: expected finite x0 < x1 and y0 < y1")]
-    Region { x0: f64, y0: f64, x1: f64, y1: f64 },
+    Rectangle { x0: f64, y0: f64, x1: f64, y1: f64 },
 }
 
 /// What to read, in the order to try: `region` alone if given; else, when
@@ -53,7 +55,7 @@ pub fn regions_to_read(
         return Err(CorridorError::Both);
     }
     if let Some([x0, y0, x1, y1]) = region {
-        return Ok(vec![Some(Region::new([x0, y0], [x1, y1]).map_err(|_| CorridorError::Region {
+        return Ok(vec![Some(Region::new([x0, y0], [x1, y1]).map_err(|_| CorridorError::Rectangle {
             x0,
             y0,
             x1,

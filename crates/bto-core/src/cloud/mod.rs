@@ -20,6 +20,7 @@ mod las_io;
 mod ply_io;
 mod point_cloud;
 mod projection;
+pub mod region;
 pub mod tiles;
 pub mod units;
 pub mod wkt;

@@ -68,7 +68,7 @@ pub struct PointCloud {
     /// The part of its source this cloud holds (file coordinates), when
     /// it was read by region (a COPC corridor): the world built from it
     /// keeps plans inside, for nothing beyond was loaded. `None`: all of it.
-    pub region: Option<super::copc::Region>,
+    pub region: Option<super::region::Region>,
 }
 
 #[derive(Debug, thiserror::Error)]
