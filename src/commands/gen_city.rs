@@ -3,7 +3,7 @@
 use std::process::ExitCode;
 
 use bto_core::cloud::city::{CityParams, generate, generate_in_strips, spacing_for_points, strip_bounds};
-use bto_core::cloud::copc::{COLUMN_POINTS, CopcSpec, CopcStream, StreamPoint};
+use bto_core::cloud::copc::{CopcSpec, CopcStream, StreamPoint};
 
 use crate::cli::{CliError, GenCityArgs};
 use crate::commands::cloud::parse_numbers;
@@ -62,14 +62,7 @@ pub fn run(args: &GenCityArgs) -> Result<ExitCode, CliError> {
     let origin = cloud.origin;
     let what = crate::commands::convert::write_cloud(&args.out, &cloud, kind, &Default::default())?;
     if let Some(path) = &args.layout {
-        let file_layout = serde_json::json!({
-            "origin": origin,
-            "units": cloud.units,
-            "frame": "local metres: file = origin + local / metres per file unit",
-            "layout": layout,
-        });
-        std::fs::write(path, serde_json::to_string_pretty(&file_layout).map_err(|e| CliError::bad(e.to_string()))?)
-            .map_err(|e| CliError::Output { path: path.display().to_string(), reason: e.to_string() })?;
+        write_layout(path, origin, &cloud.units, &layout)?;
     }
     println!(
         "wrote {} points to {} ({what}; spacing {:.3} m, {}, origin {:?}, units {})",
@@ -90,16 +83,7 @@ fn stream_copc(args: &GenCityArgs, p: &CityParams) -> Result<ExitCode, CliError>
     let (min, max) = strip_bounds(p);
     let facade = if p.facade_spacing.is_some() { 1.6 } else { 1.0 };
     let expected = ((max[0] - min[0]) * (max[1] - min[1]) * facade / (p.spacing * p.spacing)) as u64;
-    let spec = CopcSpec {
-        min,
-        max,
-        scale: [0.001; 3],
-        offset: p.origin,
-        wkt: None,
-        rgb: false,
-        expected_points: expected,
-        column_points: COLUMN_POINTS,
-    };
+    let spec = CopcSpec::metric(min, max, p.origin, expected);
     // Written aside and moved into place when complete.
     let file = args.out.file_name().map_or("city".into(), |f| f.to_string_lossy().into_owned());
     let aside = args.out.with_file_name(format!(".{file}.partial"));
@@ -122,14 +106,7 @@ fn stream_copc(args: &GenCityArgs, p: &CityParams) -> Result<ExitCode, CliError>
     std::fs::rename(&aside, &args.out)
         .map_err(|e| CliError::Output { path: args.out.display().to_string(), reason: e.to_string() })?;
     if let Some(path) = &args.layout {
-        let file_layout = serde_json::json!({
-            "origin": p.origin,
-            "units": bto_core::cloud::Units::METRES,
-            "frame": "local metres: file = origin + local / metres per file unit",
-            "layout": layout,
-        });
-        std::fs::write(path, serde_json::to_string_pretty(&file_layout).map_err(|e| CliError::bad(e.to_string()))?)
-            .map_err(|e| CliError::Output { path: path.display().to_string(), reason: e.to_string() })?;
+        write_layout(path, p.origin, &bto_core::cloud::Units::METRES, &layout)?;
     }
     println!(
         "wrote {} points to {} (COPC, {} octree nodes, {} levels, generated in {strips} strips; spacing {:.3} m, {}, origin {:?}, units metre)",
@@ -142,4 +119,21 @@ fn stream_copc(args: &GenCityArgs, p: &CityParams) -> Result<ExitCode, CliError>
         p.origin,
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// `--layout`: where the features are, and the frame they are given in.
+fn write_layout(
+    path: &std::path::Path,
+    origin: [f64; 3],
+    units: &bto_core::cloud::Units,
+    layout: &bto_core::cloud::city::CityLayout,
+) -> Result<(), CliError> {
+    let file_layout = serde_json::json!({
+        "origin": origin,
+        "units": units,
+        "frame": "local metres: file = origin + local / metres per file unit",
+        "layout": layout,
+    });
+    std::fs::write(path, serde_json::to_string_pretty(&file_layout).map_err(|e| CliError::bad(e.to_string()))?)
+        .map_err(|e| CliError::Output { path: path.display().to_string(), reason: e.to_string() })
 }

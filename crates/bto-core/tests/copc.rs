@@ -319,16 +319,7 @@ fn a_city_in_strips_is_the_city_with_its_own_sampling() {
     assert_eq!(collect().0, pts, "the same seed, the same points");
     // Through the COPC stream (by columns).
     let path = tmp("strips.copc.laz");
-    let spec = CopcSpec {
-        min,
-        max,
-        scale: [0.001; 3],
-        offset: p.origin,
-        wkt: None,
-        rgb: false,
-        expected_points: pts.len() as u64,
-        column_points: 20_000,
-    };
+    let spec = CopcSpec { column_points: 20_000, ..CopcSpec::metric(min, max, p.origin, pts.len() as u64) };
     let mut s = CopcStream::create(&path, spec).unwrap();
     for (q, c) in &pts {
         s.push(&StreamPoint { xyz: *q, intensity: 1000, classification: *c, return_number: 1, rgb: [0; 3] }).unwrap();

@@ -71,20 +71,8 @@ fn request_surroundings(
     let done = wake.on_drop();
     s.task = Some(AsyncComputeTaskPool::get().spawn(async move {
         let _done = done;
-        let (mut cloud, _, level) = read_copc_lod(&path, DISPLAY_POINTS, &units, None)?;
-        let f = cloud.frame();
-        let outside: Vec<bool> = cloud
-            .points
-            .iter()
-            .map(|p| {
-                let q = f.to_file(p.map(f64::from));
-                !region.contains(q[0], q[1])
-            })
-            .collect();
-        let mut keep = outside.iter();
-        cloud.points.retain(|_| *keep.next().expect("one flag per point"));
-        cloud.attributes.retain_indices(&outside);
-        Ok((cloud, level))
+        let (cloud, _, level) = read_copc_lod(&path, DISPLAY_POINTS, &units, None)?;
+        Ok((bto_core::cloud::tiles::keep_by_region(cloud, &region, false), level))
     }));
 }
 

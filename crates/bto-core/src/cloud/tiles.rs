@@ -159,21 +159,28 @@ pub fn load_tiles_in(
 }
 
 /// The points of `cloud` inside `region` (file coordinates); `None` if there are none.
-pub fn crop_to_region(mut cloud: PointCloud, region: &Region) -> Option<PointCloud> {
+pub fn crop_to_region(cloud: PointCloud, region: &Region) -> Option<PointCloud> {
+    let mut cloud = keep_by_region(cloud, region, true);
+    cloud.region = Some(*region);
+    (!cloud.points.is_empty()).then_some(cloud)
+}
+
+/// The points of `cloud` inside `region` (file coordinates), or with
+/// `inside = false` those outside it.
+pub fn keep_by_region(mut cloud: PointCloud, region: &Region, inside: bool) -> PointCloud {
     let f = cloud.frame();
     let keep: Vec<bool> = cloud
         .points
         .iter()
         .map(|p| {
             let q = f.to_file(p.map(f64::from));
-            region.contains(q[0], q[1])
+            region.contains(q[0], q[1]) == inside
         })
         .collect();
     let mut k = keep.iter();
     cloud.points.retain(|_| *k.next().expect("one flag per point"));
     cloud.attributes.retain_indices(&keep);
-    cloud.region = Some(*region);
-    (!cloud.points.is_empty()).then_some(cloud)
+    cloud
 }
 
 /// Merge clouds given in their own local frames into one (a single copy

@@ -72,15 +72,19 @@ pub(crate) fn is_copc_vlrs(vlrs: &[super::las_io::RawVlr]) -> bool {
     vlrs.first().is_some_and(|v| v.user == las::copc::USER_ID && v.record_id == CopcInfoVlr::RECORD_ID)
 }
 
-/// A LAS/LAZ file's x, y bounds from its header: `[x0, y0, x1, y1]`.
-pub fn footprint(path: &Path) -> Result<[f64; 4], CloudError> {
+/// A LAS/LAZ file's header.
+fn read_header(path: &Path) -> Result<las::Header, CloudError> {
     let name = path.display().to_string();
     let file = std::fs::File::open(path).map_err(|source| CloudError::Io { path: name.clone(), source })?;
-    let h = super::las_io::guarded(&name, || {
+    super::las_io::guarded(&name, || {
         las::Header::new(BufReader::new(file))
             .map_err(|e| CloudError::Las { path: name.clone(), reason: e.to_string() })
-    })?;
-    let b = h.bounds();
+    })
+}
+
+/// A LAS/LAZ file's x, y bounds from its header: `[x0, y0, x1, y1]`.
+pub fn footprint(path: &Path) -> Result<[f64; 4], CloudError> {
+    let b = read_header(path)?.bounds();
     Ok([b.min.x, b.min.y, b.max.x, b.max.y])
 }
 
@@ -94,12 +98,7 @@ pub fn source_quantization(path: &Path) -> Result<Option<Quantization>, CloudErr
     if ext != "laz" && ext != "las" {
         return Ok(None);
     }
-    let name = path.display().to_string();
-    let file = std::fs::File::open(path).map_err(|source| CloudError::Io { path: name.clone(), source })?;
-    let header = super::las_io::guarded(&name, || {
-        las::Header::new(BufReader::new(file))
-            .map_err(|e| CloudError::Las { path: name.clone(), reason: e.to_string() })
-    })?;
+    let header = read_header(path)?;
     let t = header.transforms();
     Ok(Some(([t.x.scale, t.y.scale, t.z.scale], [t.x.offset, t.y.offset, t.z.offset])))
 }

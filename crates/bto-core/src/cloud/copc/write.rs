@@ -97,6 +97,23 @@ pub struct CopcSpec {
     pub column_points: u64,
 }
 
+impl CopcSpec {
+    /// Points in metres at 1 mm (file = `offset` + local), no colours, no
+    /// coordinate system.
+    pub fn metric(min: [f64; 3], max: [f64; 3], offset: [f64; 3], expected_points: u64) -> Self {
+        Self {
+            min,
+            max,
+            scale: [0.001; 3],
+            offset,
+            wkt: None,
+            rgb: false,
+            expected_points,
+            column_points: COLUMN_POINTS,
+        }
+    }
+}
+
 /// One point to write: file coordinates and attributes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StreamPoint {
