@@ -37,6 +37,34 @@ pub enum CorridorError {
     Rectangle { x0: f64, y0: f64, x1: f64, y1: f64 },
 }
 
+/// What choosing a corridor needs to know of the files (read once, not
+/// at every move of a start or goal): the footprint of the COPC files
+/// among them (x0, y0, x1, y1 in the first file's units) and the metres
+/// in one of the first file's horizontal units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CopcFiles {
+    pub footprint: [f64; 4],
+    pub metres: f64,
+}
+
+/// The facts [`regions_for`] needs, from the files' headers; `None` when
+/// no file is COPC.
+pub fn copc_files(files: &[PathBuf], units: &UnitsOverride) -> Result<Option<CopcFiles>, CorridorError> {
+    let mut footprint: Option<[f64; 4]> = None;
+    for f in files {
+        if bto_core::cloud::copc::is_copc_file(f)? {
+            let b = bto_core::cloud::copc::footprint(f)?;
+            footprint = Some(match footprint {
+                Some(a) => [a[0].min(b[0]), a[1].min(b[1]), a[2].max(b[2]), a[3].max(b[3])],
+                None => b,
+            });
+        }
+    }
+    let Some(footprint) = footprint else { return Ok(None) };
+    let metres = bto_core::cloud::tiles::units_of_files(files, units)?.horizontal.metres();
+    Ok(Some(CopcFiles { footprint, metres }))
+}
+
 /// What to read, in the order to try: `region` alone if given; else, when
 /// some file is COPC and start and goal lie inside the files' footprint,
 /// the corridor of `radius_m` (default [`default_radius`]) and then one
@@ -46,6 +74,18 @@ pub enum CorridorError {
 pub fn regions_to_read(
     files: &[PathBuf],
     units: &UnitsOverride,
+    start: &Point,
+    goal: &Point,
+    region: Option<[f64; 4]>,
+    radius_m: Option<f64>,
+) -> Result<Vec<Option<Region>>, CorridorError> {
+    let copc = if region.is_some() { None } else { copc_files(files, units)? };
+    regions_for(copc.as_ref(), start, goal, region, radius_m)
+}
+
+/// [`regions_to_read`] from the files' facts.
+pub fn regions_for(
+    copc: Option<&CopcFiles>,
     start: &Point,
     goal: &Point,
     region: Option<[f64; 4]>,
@@ -67,26 +107,12 @@ pub fn regions_to_read(
     {
         return Err(CorridorError::Width(2.0 * r));
     }
-    let mut footprint: Option<[f64; 4]> = None;
-    let mut any_copc = false;
-    for f in files {
-        if bto_core::cloud::copc::is_copc_file(f)? {
-            any_copc = true;
-            let b = bto_core::cloud::copc::footprint(f)?;
-            footprint = Some(match footprint {
-                Some(a) => [a[0].min(b[0]), a[1].min(b[1]), a[2].max(b[2]), a[3].max(b[3])],
-                None => b,
-            });
-        }
-    }
     let inside = |p: &Point, b: [f64; 4]| b[0] <= p.x && p.x <= b[2] && b[1] <= p.y && p.y <= b[3];
-    match footprint {
-        Some(b) if any_copc && inside(start, b) && inside(goal, b) => {}
+    let Some(copc) = copc.filter(|c| inside(start, c.footprint) && inside(goal, c.footprint)) else {
         // Not COPC, or a mission outside the files (judged on the whole cloud).
-        _ => return Ok(vec![None]),
-    }
-    let units = bto_core::cloud::tiles::units_of_files(files, units)?;
-    let per_metre = 1.0 / units.horizontal.metres();
+        return Ok(vec![None]);
+    };
+    let per_metre = 1.0 / copc.metres;
     let d = ((goal.x - start.x).powi(2) + (goal.y - start.y).powi(2)).sqrt() / per_metre;
     let r = radius_m.unwrap_or_else(|| default_radius(d)) * per_metre;
     let (a, b) = ([start.x, start.y], [goal.x, goal.y]);

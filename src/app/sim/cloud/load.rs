@@ -27,6 +27,7 @@ pub(super) fn request_cloud(
     scenario: Res<ActiveScenario>,
     root: Option<Res<AssetRoot>>,
     server: Res<AssetServer>,
+    mut facts: Local<Option<FileFacts>>,
     mut l: Loads,
 ) {
     let files = scenario.cloud_files();
@@ -39,9 +40,15 @@ pub(super) fn request_cloud(
     let regions = if scenario.is_map2d() {
         vec![None]
     } else {
-        // A file that cannot be looked at is loaded as an asset, which says why.
-        corridor::regions_to_read(&on_disk, &units, &start, &goal, asked.0, asked.1.map(|w| w / 2.0))
-            .unwrap_or_else(|_| vec![None])
+        // The files' headers are read once for these files and units, not
+        // at every move of the start or goal. A file that cannot be looked
+        // at is loaded as an asset, which says why.
+        if facts.as_ref().is_none_or(|f| f.files != on_disk || f.units != units) {
+            let copc = corridor::copc_files(&on_disk, &units).ok().flatten();
+            *facts = Some(FileFacts { files: on_disk.clone(), units, copc });
+        }
+        let copc = facts.as_ref().and_then(|f| f.copc.as_ref());
+        corridor::regions_for(copc, &start, &goal, asked.0, asked.1.map(|w| w / 2.0)).unwrap_or_else(|_| vec![None])
     };
     let same_files = l.loaded.path.as_ref() == Some(&files) && l.loaded.units == units;
     if same_files {
@@ -68,6 +75,13 @@ pub(super) fn request_cloud(
     *l.loaded = LoadedCloud { path: Some(files), units, cloud: None, grid: None, read: None };
     *l.planning = PlanningScene::default();
     *l.status = CloudStatus::Loading;
+}
+
+/// What the cloud's files say about reading them by corridor.
+pub(super) struct FileFacts {
+    files: Vec<PathBuf>,
+    units: bto_core::cloud::UnitsOverride,
+    copc: Option<corridor::CopcFiles>,
 }
 
 /// What starting a load writes, and the progress and wake it reports to.
