@@ -51,7 +51,7 @@ pub fn run(args: &PlanArgs) -> Result<ExitCode, CliError> {
         if !report.success && k + 1 < regions.len() {
             let (r, next) = (region.expect("a corridor"), regions[k + 1].expect("a corridor"));
             eprintln!("no path inside the corridor {r}; widening it to {next} and planning again");
-            widened = Some(format!("no path inside the corridor {r}: widened to {next}"));
+            widened = Some(crate::report::widened_note(&r, &next));
             continue;
         }
         return finish_outputs(args, &scenario, &loaded.cloud, report, &result, &scene, ground.as_deref());

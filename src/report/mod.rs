@@ -103,6 +103,11 @@ pub struct CorridorReport {
     pub radius: f64,
 }
 
+/// One line on a corridor widened because no path lay inside it.
+pub fn widened_note(from: &bto_core::cloud::copc::Region, to: &bto_core::cloud::copc::Region) -> String {
+    format!("no path inside the corridor {from}: widened to {to}")
+}
+
 /// One line on what a region read of COPC files decoded.
 pub fn copc_note(s: &bto_core::cloud::copc::CopcStats, region: &bto_core::cloud::copc::Region) -> String {
     format!(

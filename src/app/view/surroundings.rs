@@ -14,7 +14,7 @@ use bto_core::cloud::copc::read_copc_lod;
 use bto_core::cloud::{CloudError, PointCloud};
 
 use crate::app::sets::SimSystems;
-use crate::app::sim::cloud::{AssetRoot, LoadedCloud, SceneReady, file_on_disk};
+use crate::app::sim::cloud::{AssetRoot, LoadedCloud, SceneReady, files_on_disk};
 use crate::app::wake::TaskWake;
 
 /// At most this many points of the surroundings are read and drawn (about
@@ -27,8 +27,6 @@ pub struct Surroundings {
     /// The coarse copy, without the points inside the corridor (the
     /// loaded cloud draws those at full density).
     pub cloud: Option<Arc<PointCloud>>,
-    /// The octree levels it holds (root = 0).
-    pub level: u32,
     /// The file and corridor it was read for.
     read_for: Option<(PathBuf, bto_core::cloud::copc::Region)>,
     task: Option<Task<Result<(PointCloud, u32), CloudError>>>,
@@ -56,9 +54,8 @@ fn request_surroundings(
         return;
     }
     let wanted = match (&loaded.read, loaded.path.as_deref()) {
-        (Some(read), Some([one])) if read.stats.is_some() => {
-            let root = root.map(|r| r.0.clone()).unwrap_or_else(|| PathBuf::from("assets"));
-            Some((file_on_disk(one, &root), read.region))
+        (Some(read), Some(one @ [_])) if read.stats.is_some() => {
+            files_on_disk(one, root.as_deref()).pop().map(|path| (path, read.region))
         }
         _ => None,
     };
@@ -84,7 +81,6 @@ fn poll_surroundings(mut s: ResMut<Surroundings>) {
         Ok((cloud, level)) => {
             info!("surroundings for display: {} points, octree levels 0-{level}", cloud.len());
             s.cloud = Some(Arc::new(cloud));
-            s.level = level;
         }
         // Only the display lacks them: say so, and go on.
         Err(e) => warn!("cannot read the cloud's surroundings for display: {e}"),

@@ -33,8 +33,7 @@ pub(super) fn request_cloud(
     let files = scenario.cloud_files();
     // Scenarios are validated before they reach the app.
     let units = crate::mission::settings::units(&scenario).unwrap_or_default();
-    let root = root.map(|r| r.0.clone()).unwrap_or_else(|| PathBuf::from("assets"));
-    let on_disk: Vec<PathBuf> = files.iter().map(|f| file_on_disk(f, &root)).collect();
+    let on_disk = files_on_disk(&files, root.as_deref());
     let asked = (scenario.region, scenario.corridor_width);
     let (start, goal) = (scenario.start_point(), scenario.goal_point());
     let regions = if scenario.is_map2d() {
@@ -68,6 +67,7 @@ pub(super) fn request_cloud(
     for f in &files {
         info!("loading cloud {}", f.display());
     }
+    let root = root.map_or_else(|| PathBuf::from("assets"), |r| r.0.clone());
     *l.jobs = CloudJobs {
         handles: files.iter().map(|f| server.load::<CloudAsset>(asset_path_for(f, &root))).collect(),
         ..default()
@@ -146,9 +146,8 @@ pub(super) fn widen_corridor(
     }
     let Some(read) = l.loaded.read.clone() else { return };
     let Some(wider) = read.wider else { return };
-    let root = root.map(|r| r.0.clone()).unwrap_or_else(|| PathBuf::from("assets"));
     let files = scenario.cloud_files();
-    let on_disk = files.iter().map(|f| file_on_disk(f, &root)).collect();
+    let on_disk = files_on_disk(&files, root.as_deref());
     let mut widened_from = read.widened_from.clone();
     widened_from.push(read.region);
     info!("no path inside the corridor {}: widening it to {wider}", read.region);

@@ -183,6 +183,13 @@ pub fn file_on_disk(path: &Path, asset_root: &Path) -> PathBuf {
     if path.is_relative() && !path.starts_with("..") { asset_root.join(path) } else { path.to_path_buf() }
 }
 
+/// The files on disk of a scenario's cloud files, under the app's asset
+/// root (`assets` when it has none).
+pub fn files_on_disk(files: &[PathBuf], root: Option<&AssetRoot>) -> Vec<PathBuf> {
+    let root = root.map_or_else(|| PathBuf::from("assets"), |r| r.0.clone());
+    files.iter().map(|f| file_on_disk(f, &root)).collect()
+}
+
 /// The asset root the app was configured with (for [`asset_path_for`]).
 #[derive(Resource, Clone, Debug)]
 pub struct AssetRoot(pub PathBuf);

@@ -13,7 +13,7 @@ mod state;
 
 pub use loader::{
     AssetRoot, CloudAsset, CloudLoadError, CloudLoader, LoadProgress, asset_path_for, file_name_of, file_on_disk,
-    load_failure_message, map_cloud,
+    files_on_disk, load_failure_message, map_cloud,
 };
 pub use placement::{AutoMission, PlacementProblem, placement_problem};
 pub use scene::SCENE_SETTLE;

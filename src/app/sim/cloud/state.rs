@@ -81,11 +81,8 @@ impl RegionRead {
 
     /// What the user should know: what was decoded, and any widening.
     pub fn notes(&self) -> Vec<String> {
-        let mut notes: Vec<String> = self
-            .widened_from
-            .iter()
-            .map(|r| format!("no path inside the corridor {r}: widened to {}", self.region))
-            .collect();
+        let mut notes: Vec<String> =
+            self.widened_from.iter().map(|r| crate::report::widened_note(r, &self.region)).collect();
         notes.extend(self.stats.as_ref().map(|s| crate::report::copc_note(s, &self.region)));
         notes
     }
