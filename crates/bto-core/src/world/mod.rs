@@ -4,6 +4,7 @@
 //! so they run unchanged on a 2D occupancy grid, a 3D point cloud, or a
 //! point cloud with solid building columns.
 
+pub mod caster;
 mod cloud_world;
 mod collision;
 pub mod footprint;

@@ -17,8 +17,8 @@ use bto_core::Point;
 use bto_core::vehicle::VehicleKind;
 use bto_core::vehicle::lidar::{Lidar, Ray};
 use bto_core::world::SensedMap;
+use bto_core::world::caster::GridCaster;
 use bto_core::world::raygrid::RayGrid;
-use bto_core::world::sensed::segment_meets_box;
 
 use super::state::{Flight, Mission, Obstacle, PHYSICS_HZ, SimState, SimStatus, VehicleBody};
 use crate::app::frame::from_bevy_vec;
@@ -46,7 +46,8 @@ pub struct Perception {
     /// Which of the scenario's obstacles a ray has hit.
     pub seen: Vec<bool>,
     scratch: Vec<Ray>,
-    grid: Option<std::sync::Arc<RayGrid>>,
+    /// The static world's grid, cast on by this thread and a helper.
+    caster: Option<GridCaster>,
     /// Every scan, for a recording (`None`: not recording).
     pub log: Option<ScanLog>,
 }
@@ -116,7 +117,7 @@ impl Perception {
             scan_ended: false,
             seen: vec![false; m.obstacles.len()],
             scratch: Vec::new(),
-            grid,
+            caster: grid.map(|g| GridCaster::new(g, true)),
             log: record.then(ScanLog::default),
         })
     }
@@ -159,16 +160,16 @@ pub fn scan(
 /// (none: the static world).
 type Hit = Option<(f32, Option<usize>)>;
 
-/// Cast every ray in one scoped query pipeline: the static world on the
-/// sensor's grid (in parallel on the compute pool), rapier for the
-/// scenario's obstacles (only the rays that meet an obstacle's box), or,
-/// without a grid, rapier for all.
+/// Cast every ray: the static world on the sensor's grid (with the test
+/// of which rays meet an obstacle's box, on this thread and a helper),
+/// then rapier for the scenario's obstacles (only the rays that meet an
+/// obstacle's box); without a grid, rapier for all.
 #[allow(clippy::too_many_arguments)]
 fn cast(
     ctx: &RapierContext<'_>,
     me: Entity,
     m: &Mission,
-    p: &Perception,
+    p: &mut Perception,
     obstacles: &Query<&Obstacle>,
     origin: Vec3,
     dirs: &[Vec3],
@@ -182,25 +183,28 @@ fn cast(
         Ok(Obstacle::Scenario(i)) => Some(*i),
         _ => None,
     };
-    match &p.grid {
-        Some(g) => {
-            let fixed = cast_on_grid(g, &origin_local, dirs, params.range);
+    match &mut p.caster {
+        Some(caster) => {
+            let pad = Point::repeat(0.1);
+            let boxes: Vec<(Point, Point)> = m
+                .obstacles
+                .iter()
+                .map(|o| {
+                    let b = o.at(now).aabb();
+                    (b.min() - pad, b.max() + pad)
+                })
+                .collect();
+            let local: Vec<Point> = dirs.iter().map(|d| from_bevy_vec(*d)).collect();
+            let fixed = caster.cast(&origin_local, &local, params.range, &boxes);
             let only = |e: Entity| scenario_obstacle(e).is_some();
             let filter = QueryFilter::default().exclude_rigid_body(me).exclude_sensors().predicate(&only);
-            let boxes: Vec<_> = m.obstacles.iter().map(|o| o.at(now).aabb()).collect();
-            let pad = Point::repeat(0.1);
             ctx.with_query_pipeline(filter, |qp| {
                 for (dir, fixed) in dirs.iter().zip(fixed) {
-                    let dir = *dir;
-                    let reach = fixed.unwrap_or(range);
-                    let end = origin_local + from_bevy_vec(dir) * reach as f64;
-                    let near = boxes
-                        .iter()
-                        .any(|b| segment_meets_box(&origin_local, &end, &(b.min() - pad), &(b.max() + pad)));
-                    let moving = if near { qp.cast_ray(origin, dir, reach, true) } else { None };
+                    let reach = fixed.hit.unwrap_or(range);
+                    let moving = if fixed.near_box { qp.cast_ray(origin, *dir, reach, true) } else { None };
                     hits.push(match moving {
                         Some((e, t)) => Some((t, scenario_obstacle(e))),
-                        None => fixed.map(|t| (t, None)),
+                        None => fixed.hit.map(|t| (t, None)),
                     });
                 }
             });
@@ -267,21 +271,6 @@ fn record(p: &mut Perception, m: &Mission, hits: Vec<Hit>, dirs: &[Vec3], origin
     if let Some(log) = p.log.as_mut().filter(|_| p.scan_ended) {
         log.close(now, m, &p.map);
     }
-}
-
-/// The static world's hit distance along each direction (Bevy axes),
-/// chunks of rays on the compute pool's threads and this one.
-fn cast_on_grid(g: &RayGrid, origin: &Point, dirs: &[Vec3], range: f64) -> Vec<Option<f32>> {
-    let one = |d: &Vec3| g.cast(origin, &from_bevy_vec(*d), range).map(|(t, _)| t as f32);
-    let pool = bevy::tasks::ComputeTaskPool::try_get().filter(|p| p.thread_num() > 0 && dirs.len() >= 512);
-    let Some(pool) = pool else { return dirs.iter().map(one).collect() };
-    let chunk = dirs.len().div_ceil(pool.thread_num() + 1);
-    let parts: Vec<Vec<Option<f32>>> = pool.scope(|s| {
-        for c in dirs.chunks(chunk) {
-            s.spawn(async move { c.iter().map(one).collect() });
-        }
-    });
-    parts.concat()
 }
 
 /// A rover's map is the plane of its ground grid: a return blocks when it

@@ -1,0 +1,331 @@
+//! A LiDAR step's rays cast on a [`RayGrid`] by this thread and a helper
+//! thread together. A step is about a thousand rays and a tenth of a
+//! millisecond of work: waking a pooled thread that sleeps costs as much
+//! (measured: the compute pool gained nothing), so the helper spins a
+//! while after each batch and sleeps only when no batch comes. The rays
+//! are handed out in chunks that whichever thread is free takes, so a
+//! helper that is late (asleep, or its core busy with another job) costs
+//! nothing: this thread casts its share too. Every ray's result depends
+//! on that ray alone, so the results are the same whoever casts them.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, RwLock};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use super::raygrid::RayGrid;
+use super::sensed::segment_meets_box;
+use crate::geom::Point;
+
+/// Rays a thread takes at a time.
+const CHUNK: usize = 64;
+/// Fewer rays than this are cast on this thread alone.
+const MIN_SHARED: usize = 2 * CHUNK;
+/// How long the helper waits for the next batch before it sleeps.
+const SPIN: Duration = Duration::from_micros(300);
+
+/// Casters with a helper alive in the process: a helper helps only while
+/// its caster is the only one (side-by-side jobs already use the other
+/// cores).
+static ALIVE: AtomicUsize = AtomicUsize::new(0);
+
+/// One ray's result: the static world's hit distance, and whether the
+/// ray, up to that hit (or its range), meets one of the batch's boxes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cast {
+    pub hit: Option<f32>,
+    pub near_box: bool,
+}
+
+/// A step's rays, cast by this thread and, where the machine has a core
+/// to spare, a helper.
+pub struct GridCaster {
+    shared: Arc<Shared>,
+    helper: Option<JoinHandle<()>>,
+    epoch: u32,
+}
+
+impl std::fmt::Debug for GridCaster {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GridCaster").field("helper", &self.helper.is_some()).finish()
+    }
+}
+
+struct Shared {
+    grid: Arc<RayGrid>,
+    batch: RwLock<Batch>,
+    /// The batch's number (high 32 bits) and the next chunk to take.
+    claim: AtomicU64,
+    /// Chunks the helper has finished in this batch, and in all.
+    helped: AtomicUsize,
+    helped_total: AtomicUsize,
+    parked: AtomicBool,
+    stop: AtomicBool,
+}
+
+#[derive(Default)]
+struct Batch {
+    origin: Point,
+    range: f64,
+    dirs: Vec<Point>,
+    boxes: Vec<(Point, Point)>,
+    /// Per ray: 0 before it is cast; else bit 32 set, bit 33 for a hit, bit
+    /// 34 for a box met, the hit's f32 bits below.
+    out: Vec<AtomicU64>,
+}
+
+const DONE: u64 = 1 << 32;
+const HIT: u64 = 1 << 33;
+const NEAR: u64 = 1 << 34;
+
+impl GridCaster {
+    /// A caster on `grid`, with a helper thread when the machine has more
+    /// than one core (`helper = false`: never).
+    pub fn new(grid: Arc<RayGrid>, helper: bool) -> Self {
+        let shared = Arc::new(Shared {
+            grid,
+            batch: RwLock::new(Batch::default()),
+            claim: AtomicU64::new(0),
+            helped: AtomicUsize::new(0),
+            helped_total: AtomicUsize::new(0),
+            parked: AtomicBool::new(false),
+            stop: AtomicBool::new(false),
+        });
+        let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+        let helper = (helper && cores > 1)
+            .then(|| {
+                let s = shared.clone();
+                std::thread::Builder::new().name("lidar helper".into()).spawn(move || help(&s)).ok()
+            })
+            .flatten();
+        if helper.is_some() {
+            ALIVE.fetch_add(1, Ordering::SeqCst);
+        }
+        Self { shared, helper, epoch: 0 }
+    }
+
+    pub fn grid(&self) -> &Arc<RayGrid> {
+        &self.shared.grid
+    }
+
+    /// Whether a helper thread runs, and how many chunks of rays it has
+    /// cast.
+    pub fn helped(&self) -> Option<usize> {
+        self.helper.as_ref().map(|_| self.shared.helped_total.load(Ordering::Relaxed))
+    }
+
+    /// Every ray from `origin` along the unit `dirs`, within `range`:
+    /// what it hits in the grid, and whether it meets one of `boxes`
+    /// (`(min, max)`) before that.
+    pub fn cast(&mut self, origin: &Point, dirs: &[Point], range: f64, boxes: &[(Point, Point)]) -> Vec<Cast> {
+        let s = &*self.shared;
+        {
+            let mut b = s.batch.write().unwrap_or_else(|e| e.into_inner());
+            b.origin = *origin;
+            b.range = range;
+            b.dirs.clear();
+            b.dirs.extend_from_slice(dirs);
+            b.boxes.clear();
+            b.boxes.extend_from_slice(boxes);
+            b.out.resize_with(dirs.len(), || AtomicU64::new(0));
+            for o in &b.out {
+                o.store(0, Ordering::Relaxed);
+            }
+        }
+        self.epoch = self.epoch.wrapping_add(1);
+        let chunks = dirs.len().div_ceil(CHUNK);
+        let shared_now = self.helper.is_some() && dirs.len() >= MIN_SHARED && ALIVE.load(Ordering::Relaxed) == 1;
+        s.helped.store(0, Ordering::SeqCst);
+        // A batch the helper is not to take starts with every chunk taken.
+        let first = if shared_now { 0 } else { chunks as u64 };
+        s.claim.store(((self.epoch as u64) << 32) | first, Ordering::SeqCst);
+        if shared_now
+            && s.parked.load(Ordering::SeqCst)
+            && let Some(h) = &self.helper
+        {
+            h.thread().unpark();
+        }
+        let b = s.batch.read().unwrap_or_else(|e| e.into_inner());
+        let mut mine = 0;
+        if shared_now {
+            while let Some(c) = s.take(self.epoch, chunks) {
+                s.run(&b, c);
+                mine += 1;
+            }
+            while mine + s.helped.load(Ordering::Acquire) < chunks {
+                std::hint::spin_loop();
+            }
+        } else {
+            for c in 0..chunks {
+                s.run(&b, c);
+            }
+        }
+        b.out
+            .iter()
+            .map(|o| {
+                let v = o.load(Ordering::Relaxed);
+                debug_assert!(v & DONE != 0, "every ray is cast");
+                Cast { hit: (v & HIT != 0).then(|| f32::from_bits(v as u32)), near_box: v & NEAR != 0 }
+            })
+            .collect()
+    }
+}
+
+impl Drop for GridCaster {
+    fn drop(&mut self) {
+        self.shared.stop.store(true, Ordering::SeqCst);
+        if let Some(h) = self.helper.take() {
+            ALIVE.fetch_sub(1, Ordering::SeqCst);
+            h.thread().unpark();
+            let _ = h.join();
+        }
+    }
+}
+
+impl Shared {
+    /// The next chunk of batch `epoch`, if one is left.
+    fn take(&self, epoch: u32, chunks: usize) -> Option<usize> {
+        let mut c = self.claim.load(Ordering::Acquire);
+        loop {
+            let next = (c & 0xffff_ffff) as usize;
+            if (c >> 32) as u32 != epoch || next >= chunks {
+                return None;
+            }
+            match self.claim.compare_exchange_weak(c, c + 1, Ordering::AcqRel, Ordering::Acquire) {
+                Ok(_) => return Some(next),
+                Err(now) => c = now,
+            }
+        }
+    }
+
+    fn run(&self, b: &Batch, chunk: usize) {
+        let range = b.range;
+        let lo = chunk * CHUNK;
+        let hi = (lo + CHUNK).min(b.dirs.len());
+        for (d, out) in b.dirs[lo..hi].iter().zip(&b.out[lo..hi]) {
+            let hit = self.grid.cast(&b.origin, d, range).map(|(t, _)| t as f32);
+            let reach = hit.unwrap_or(range as f32);
+            let end = b.origin + d * reach as f64;
+            let near = b.boxes.iter().any(|(lo, hi)| segment_meets_box(&b.origin, &end, lo, hi));
+            let v = DONE | hit.map_or(0, |t| HIT | t.to_bits() as u64) | if near { NEAR } else { 0 };
+            out.store(v, Ordering::Relaxed);
+        }
+    }
+}
+
+/// The helper: waits for a batch (spinning, then asleep), takes chunks
+/// until none is left, says how many it finished.
+fn help(s: &Shared) {
+    let mut seen = 0u32;
+    loop {
+        let since = Instant::now();
+        let mut spins = 0u32;
+        let epoch = loop {
+            if s.stop.load(Ordering::Acquire) {
+                return;
+            }
+            let e = (s.claim.load(Ordering::Acquire) >> 32) as u32;
+            if e != seen {
+                break e;
+            }
+            spins += 1;
+            if spins % 128 != 0 {
+                std::hint::spin_loop();
+                continue;
+            }
+            if since.elapsed() < SPIN {
+                std::thread::yield_now();
+                continue;
+            }
+            // Asleep until the next batch (or the caster's end) unparks it.
+            s.parked.store(true, Ordering::SeqCst);
+            let e = (s.claim.load(Ordering::SeqCst) >> 32) as u32;
+            if e == seen && !s.stop.load(Ordering::SeqCst) {
+                std::thread::park();
+            }
+            s.parked.store(false, Ordering::SeqCst);
+        };
+        seen = epoch;
+        let b = s.batch.read().unwrap_or_else(|e| e.into_inner());
+        let chunks = b.dirs.len().div_ceil(CHUNK);
+        while let Some(c) = s.take(epoch, chunks) {
+            s.run(&b, c);
+            s.helped_total.fetch_add(1, Ordering::Relaxed);
+            s.helped.fetch_add(1, Ordering::Release);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::raygrid::CellKind;
+    use rand::Rng;
+
+    fn world() -> Arc<RayGrid> {
+        let mut g = RayGrid::new(Point::new(-60.0, -60.0, -3.0), Point::new(60.0, 60.0, 30.0), 0.5);
+        g.fill_ground(|x, y| 0.02 * x + (y / 20.0).sin(), 0.5);
+        g.fill_box(&Point::new(10.0, -8.0, 0.0), &Point::new(22.0, 4.0, 15.0), CellKind::Building);
+        g.fill_box(&Point::new(-30.0, 20.0, 0.0), &Point::new(-20.0, 35.0, 25.0), CellKind::Building);
+        Arc::new(g)
+    }
+
+    fn rays(rng: &mut impl Rng, n: usize) -> Vec<Point> {
+        (0..n)
+            .map(|_| {
+                Point::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..0.5))
+                    .normalize()
+            })
+            .collect()
+    }
+
+    /// With and without the helper, in batches of every size, the results
+    /// are each ray's own cast and box test, in order; a helper asleep
+    /// between far-apart batches is woken (or done without); a dropped
+    /// caster's helper ends. (One test: a helper helps only while its
+    /// caster is the only one with a helper.)
+    #[test]
+    fn a_batch_is_every_ray_cast_alone_in_order() {
+        let g = world();
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(9);
+        let boxes = vec![(Point::new(-5.0, 5.0, 0.0), Point::new(-2.0, 9.0, 4.0))];
+        let mut helped = GridCaster::new(g.clone(), true);
+        let mut alone = GridCaster::new(g.clone(), false);
+        assert_eq!(alone.helped(), None);
+        let mut near = 0;
+        let check = |c: &mut GridCaster, n: usize, rng: &mut rand_chacha::ChaCha8Rng| {
+            let o = Point::new(rng.random_range(-40.0..40.0), rng.random_range(-40.0..40.0), 8.0);
+            let dirs = rays(rng, n);
+            let want: Vec<Cast> = dirs
+                .iter()
+                .map(|d| {
+                    let hit = g.cast(&o, d, 80.0).map(|(t, _)| t as f32);
+                    let end = o + d * hit.unwrap_or(80.0) as f64;
+                    let near_box = boxes.iter().any(|(a, b)| segment_meets_box(&o, &end, a, b));
+                    Cast { hit, near_box }
+                })
+                .collect();
+            assert_eq!(c.cast(&o, &dirs, 80.0, &boxes), want, "{n} rays");
+            want.iter().filter(|c| c.near_box).count()
+        };
+        for n in [0, 1, 63, 64, 65, 127, 128, 129, 1365, 3000] {
+            for _ in 0..3 {
+                near += check(&mut helped, n, &mut rng);
+                near += check(&mut alone, n, &mut rng);
+            }
+        }
+        assert!(near > 10, "the test's rays must meet the box: {near}");
+        for _ in 0..4 {
+            std::thread::sleep(SPIN * 3);
+            check(&mut helped, 500, &mut rng);
+        }
+        if helped.helped().is_some() {
+            // Over many large batches the helper, spinning or woken, takes some.
+            for _ in 0..200 {
+                check(&mut helped, 3000, &mut rng);
+            }
+            assert!(helped.helped() > Some(0), "the helper never cast a ray");
+        }
+        drop(helped);
+    }
+}
