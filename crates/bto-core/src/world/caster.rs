@@ -56,8 +56,7 @@ struct Shared {
     batch: RwLock<Batch>,
     /// The batch's number (high 32 bits) and the next chunk to take.
     claim: AtomicU64,
-    /// Chunks the helper has finished in this batch, and in all.
-    helped: AtomicUsize,
+    /// Chunks the helper has cast, in all.
     helped_total: AtomicUsize,
     parked: AtomicBool,
     stop: AtomicBool,
@@ -69,12 +68,13 @@ struct Batch {
     range: f64,
     dirs: Vec<Point>,
     boxes: Vec<(Point, Point)>,
-    /// Per ray: 0 before it is cast; else bit 32 set, bit 33 for a hit, bit
-    /// 34 for a box met, the hit's f32 bits below.
+    /// Per ray: bit 33 for a hit, bit 34 for a box met, the hit's f32
+    /// bits below.
     out: Vec<AtomicU64>,
+    /// Per chunk: cast (its results stored).
+    done: Vec<AtomicBool>,
 }
 
-const DONE: u64 = 1 << 32;
 const HIT: u64 = 1 << 33;
 const NEAR: u64 = 1 << 34;
 
@@ -86,7 +86,6 @@ impl GridCaster {
             grid,
             batch: RwLock::new(Batch::default()),
             claim: AtomicU64::new(0),
-            helped: AtomicUsize::new(0),
             helped_total: AtomicUsize::new(0),
             parked: AtomicBool::new(false),
             stop: AtomicBool::new(false),
@@ -118,7 +117,24 @@ impl GridCaster {
     /// what it hits in the grid, and whether it meets one of `boxes`
     /// (`(min, max)`) before that.
     pub fn cast(&mut self, origin: &Point, dirs: &[Point], range: f64, boxes: &[(Point, Point)]) -> Vec<Cast> {
+        let mut out = Vec::with_capacity(dirs.len());
+        self.cast_each(origin, dirs, range, boxes, |_, c| out.push(c));
+        out
+    }
+
+    /// The same casts, each handed to `each` on this thread in the rays'
+    /// order as soon as it and those before it are cast: this thread
+    /// works on the results while the helper casts the rays after them.
+    pub fn cast_each(
+        &mut self,
+        origin: &Point,
+        dirs: &[Point],
+        range: f64,
+        boxes: &[(Point, Point)],
+        mut each: impl FnMut(usize, Cast),
+    ) {
         let s = &*self.shared;
+        let chunks = dirs.len().div_ceil(CHUNK);
         {
             let mut b = s.batch.write().unwrap_or_else(|e| e.into_inner());
             b.origin = *origin;
@@ -128,14 +144,13 @@ impl GridCaster {
             b.boxes.clear();
             b.boxes.extend_from_slice(boxes);
             b.out.resize_with(dirs.len(), || AtomicU64::new(0));
-            for o in &b.out {
-                o.store(0, Ordering::Relaxed);
+            b.done.resize_with(chunks, || AtomicBool::new(false));
+            for d in &b.done {
+                d.store(false, Ordering::Relaxed);
             }
         }
         self.epoch = self.epoch.wrapping_add(1);
-        let chunks = dirs.len().div_ceil(CHUNK);
         let shared_now = self.helper.is_some() && dirs.len() >= MIN_SHARED && ALIVE.load(Ordering::Relaxed) == 1;
-        s.helped.store(0, Ordering::SeqCst);
         // A batch the helper is not to take starts with every chunk taken.
         let first = if shared_now { 0 } else { chunks as u64 };
         s.claim.store(((self.epoch as u64) << 32) | first, Ordering::SeqCst);
@@ -146,28 +161,34 @@ impl GridCaster {
             h.thread().unpark();
         }
         let b = s.batch.read().unwrap_or_else(|e| e.into_inner());
-        let mut mine = 0;
-        if shared_now {
-            while let Some(c) = s.take(self.epoch, chunks) {
-                s.run(&b, c);
-                mine += 1;
+        let hand_over = |c: usize, each: &mut dyn FnMut(usize, Cast)| {
+            let lo = c * CHUNK;
+            for (k, o) in b.out[lo..(lo + CHUNK).min(dirs.len())].iter().enumerate() {
+                let v = o.load(Ordering::Relaxed);
+                each(lo + k, Cast { hit: (v & HIT != 0).then(|| f32::from_bits(v as u32)), near_box: v & NEAR != 0 });
             }
-            while mine + s.helped.load(Ordering::Acquire) < chunks {
-                std::hint::spin_loop();
-            }
-        } else {
+        };
+        if !shared_now {
             for c in 0..chunks {
                 s.run(&b, c);
+                hand_over(c, &mut each);
+            }
+            return;
+        }
+        // Hand over every chunk that is cast, in order; while the next is
+        // not, cast one that nobody has taken (or wait for the helper's).
+        let mut next = 0;
+        while next < chunks {
+            if b.done[next].load(Ordering::Acquire) {
+                hand_over(next, &mut each);
+                next += 1;
+            } else if let Some(c) = s.take(self.epoch, chunks) {
+                s.run(&b, c);
+                b.done[c].store(true, Ordering::Release);
+            } else {
+                std::hint::spin_loop();
             }
         }
-        b.out
-            .iter()
-            .map(|o| {
-                let v = o.load(Ordering::Relaxed);
-                debug_assert!(v & DONE != 0, "every ray is cast");
-                Cast { hit: (v & HIT != 0).then(|| f32::from_bits(v as u32)), near_box: v & NEAR != 0 }
-            })
-            .collect()
     }
 }
 
@@ -207,7 +228,7 @@ impl Shared {
             let reach = hit.unwrap_or(range as f32);
             let end = b.origin + d * reach as f64;
             let near = b.boxes.iter().any(|(lo, hi)| segment_meets_box(&b.origin, &end, lo, hi));
-            let v = DONE | hit.map_or(0, |t| HIT | t.to_bits() as u64) | if near { NEAR } else { 0 };
+            let v = hit.map_or(0, |t| HIT | t.to_bits() as u64) | if near { NEAR } else { 0 };
             out.store(v, Ordering::Relaxed);
         }
     }
@@ -251,7 +272,7 @@ fn help(s: &Shared) {
         while let Some(c) = s.take(epoch, chunks) {
             s.run(&b, c);
             s.helped_total.fetch_add(1, Ordering::Relaxed);
-            s.helped.fetch_add(1, Ordering::Release);
+            b.done[c].store(true, Ordering::Release);
         }
     }
 }
@@ -306,6 +327,9 @@ mod tests {
                 })
                 .collect();
             assert_eq!(c.cast(&o, &dirs, 80.0, &boxes), want, "{n} rays");
+            let mut order = Vec::new();
+            c.cast_each(&o, &dirs, 80.0, &boxes, |k, cast| order.push((k, cast)));
+            assert!(order.iter().enumerate().all(|(i, (k, cast))| i == *k && *cast == want[i]), "{n} rays in order");
             want.iter().filter(|c| c.near_box).count()
         };
         for n in [0, 1, 63, 64, 65, 127, 128, 129, 1365, 3000] {

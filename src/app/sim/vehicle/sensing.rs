@@ -151,8 +151,7 @@ pub fn scan(
         let origin = tf.translation + tf.rotation * sensor_to_body(&Point::new(o[0], o[1], o[2]));
         // Each ray in the world (Bevy axes), from the pose of this step.
         let dirs: Vec<Vec3> = p.scratch.iter().map(|r| tf.rotation * sensor_to_body(&r.direction)).collect();
-        let hits = cast(&ctx, me, m, p, &obstacles, origin, &dirs, now);
-        record(p, m, hits, &dirs, &from_bevy_vec(origin), now);
+        cast_and_record(&ctx, me, m, p, &obstacles, origin, &dirs, now);
     }
 }
 
@@ -160,12 +159,13 @@ pub fn scan(
 /// (none: the static world).
 type Hit = Option<(f32, Option<usize>)>;
 
-/// Cast every ray: the static world on the sensor's grid (with the test
-/// of which rays meet an obstacle's box, on this thread and a helper),
-/// then rapier for the scenario's obstacles (only the rays that meet an
-/// obstacle's box); without a grid, rapier for all.
+/// Cast every ray and record it, in firing order: the static world on the
+/// sensor's grid (with the test of which rays meet an obstacle's box, on
+/// this thread and a helper), rapier for the scenario's obstacles (only
+/// the rays that meet an obstacle's box), each ray recorded as soon as
+/// it and those before it are cast; without a grid, rapier for all.
 #[allow(clippy::too_many_arguments)]
-fn cast(
+fn cast_and_record(
     ctx: &RapierContext<'_>,
     me: Entity,
     m: &Mission,
@@ -174,16 +174,19 @@ fn cast(
     origin: Vec3,
     dirs: &[Vec3],
     now: f64,
-) -> Vec<Hit> {
+) {
     let params = p.lidar.params;
     let range = params.range as f32;
     let origin_local = from_bevy_vec(origin);
-    let mut hits: Vec<Hit> = Vec::with_capacity(dirs.len());
+    let local: Vec<Point> = dirs.iter().map(|d| from_bevy_vec(*d)).collect();
     let scenario_obstacle = |e: Entity| match obstacles.get(e) {
         Ok(Obstacle::Scenario(i)) => Some(*i),
         _ => None,
     };
-    match &mut p.caster {
+    p.rays = dirs.len() as u32;
+    p.hits = 0;
+    let mut caster = p.caster.take();
+    match &mut caster {
         Some(caster) => {
             let pad = Point::repeat(0.1);
             let boxes: Vec<(Point, Point)> = m
@@ -194,74 +197,77 @@ fn cast(
                     (b.min() - pad, b.max() + pad)
                 })
                 .collect();
-            let local: Vec<Point> = dirs.iter().map(|d| from_bevy_vec(*d)).collect();
-            let fixed = caster.cast(&origin_local, &local, params.range, &boxes);
             let only = |e: Entity| scenario_obstacle(e).is_some();
             let filter = QueryFilter::default().exclude_rigid_body(me).exclude_sensors().predicate(&only);
             ctx.with_query_pipeline(filter, |qp| {
-                for (dir, fixed) in dirs.iter().zip(fixed) {
+                caster.cast_each(&origin_local, &local, params.range, &boxes, |k, fixed| {
                     let reach = fixed.hit.unwrap_or(range);
-                    let moving = if fixed.near_box { qp.cast_ray(origin, *dir, reach, true) } else { None };
-                    hits.push(match moving {
+                    let moving = if fixed.near_box { qp.cast_ray(origin, dirs[k], reach, true) } else { None };
+                    let hit = match moving {
                         Some((e, t)) => Some((t, scenario_obstacle(e))),
                         None => fixed.hit.map(|t| (t, None)),
-                    });
-                }
+                    };
+                    record(p, m, hit, &local[k], &origin_local, now);
+                });
             });
         }
         None => {
             ctx.with_query_pipeline(QueryFilter::default().exclude_rigid_body(me).exclude_sensors(), |qp| {
-                for dir in dirs {
-                    hits.push(qp.cast_ray(origin, *dir, range, true).map(|(e, t)| (t, scenario_obstacle(e))));
+                for (dir, d) in dirs.iter().zip(&local) {
+                    let hit = qp.cast_ray(origin, *dir, range, true).map(|(e, t)| (t, scenario_obstacle(e)));
+                    record(p, m, hit, d, &origin_local, now);
                 }
             });
         }
     }
-    hits
+    p.caster = caster;
+    end_step(p, m, now);
 }
 
-/// The scan's measurements (noise and dropouts drawn in firing order):
-/// returns kept for display, the sensed map updated (a hit marks, a ray
-/// that found nothing in range clears), the scan counted.
-fn record(p: &mut Perception, m: &Mission, hits: Vec<Hit>, dirs: &[Vec3], origin: &Point, now: f64) {
+/// One ray's measurement (noise and dropout drawn in firing order): the
+/// return kept for display, the sensed map updated (a hit marks, a ray
+/// that found nothing in range clears).
+fn record(p: &mut Perception, m: &Mission, hit: Hit, dir: &Point, origin: &Point, now: f64) {
     let range = p.lidar.params.range;
-    p.rays = hits.len() as u32;
-    p.hits = 0;
     let t = now as f32;
     let rover = m.kind == VehicleKind::Rover;
-    for (k, hit) in hits.into_iter().enumerate() {
-        let dir = from_bevy_vec(dirs[k]);
-        let measured = p.lidar.measure(hit.map(|h| h.0 as f64));
-        let which = hit.and_then(|h| h.1);
-        let new = which.is_some_and(|i| m.obstacles.get(i).is_some_and(|o| !o.known));
-        match measured {
-            Some(r) => {
-                let end = origin + dir * r;
-                p.hits += 1;
-                if let Some(seen) = which.and_then(|i| p.seen.get_mut(i)) {
-                    *seen = true;
-                }
-                if p.returns.len() >= KEPT_RETURNS {
-                    p.returns.pop_front();
-                }
-                p.returns.push_back((end, t));
-                if let Some(log) = &mut p.log {
-                    log.current.push([end.x as f32, end.y as f32, end.z as f32]);
-                }
-                if rover {
-                    integrate_flat(m, &mut p.map, origin, &end, new);
-                } else {
-                    p.map.integrate(origin, &end, new);
-                }
+    let dir = *dir;
+    let measured = p.lidar.measure(hit.map(|h| h.0 as f64));
+    let which = hit.and_then(|h| h.1);
+    let new = which.is_some_and(|i| m.obstacles.get(i).is_some_and(|o| !o.known));
+    match measured {
+        Some(r) => {
+            let end = origin + dir * r;
+            p.hits += 1;
+            if let Some(seen) = which.and_then(|i| p.seen.get_mut(i)) {
+                *seen = true;
             }
-            // Nothing within range: the whole ray is free (a lost return
-            // says nothing).
-            None if hit.is_none() && !rover => {
-                p.map.integrate(origin, &(origin + dir * range), false);
+            if p.returns.len() >= KEPT_RETURNS {
+                p.returns.pop_front();
             }
-            None => {}
+            p.returns.push_back((end, t));
+            if let Some(log) = &mut p.log {
+                log.current.push([end.x as f32, end.y as f32, end.z as f32]);
+            }
+            if rover {
+                integrate_flat(m, &mut p.map, origin, &end, new);
+            } else {
+                p.map.integrate(origin, &end, new);
+            }
         }
+        // Nothing within range: the whole ray is free (a lost return
+        // says nothing).
+        None if hit.is_none() && !rover => {
+            p.map.integrate(origin, &(origin + dir * range), false);
+        }
+        None => {}
     }
+}
+
+/// The step's end: old returns forgotten, the scan counted (and logged
+/// when it ended).
+fn end_step(p: &mut Perception, m: &Mission, now: f64) {
+    let t = now as f32;
     while p.returns.front().is_some_and(|(_, at)| t - at > RETURN_AGE) {
         p.returns.pop_front();
     }
