@@ -92,6 +92,14 @@ pub fn floor_i64(x: f64) -> i64 {
     if (t as f64) > x { t.saturating_sub(1) } else { t }
 }
 
+/// `x.floor() as i32`, the same way (same result for every input, NaN → 0,
+/// saturating).
+#[inline]
+pub fn floor_i32(x: f64) -> i32 {
+    let t = x as i32;
+    if (t as f64) > x { t.saturating_sub(1) } else { t }
+}
+
 /// True when every coordinate is finite.
 pub fn is_finite(p: &Point) -> bool {
     p.iter().all(|v| v.is_finite())

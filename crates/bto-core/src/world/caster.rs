@@ -14,7 +14,8 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use super::raygrid::RayGrid;
-use super::sensed::segment_meets_box;
+use super::sensed::clearly_apart;
+use super::shapes::Shape;
 use crate::geom::Point;
 
 /// Rays a thread takes at a time.
@@ -30,11 +31,12 @@ const SPIN: Duration = Duration::from_micros(300);
 static ALIVE: AtomicUsize = AtomicUsize::new(0);
 
 /// One ray's result: the static world's hit distance, and whether the
-/// ray, up to that hit (or its range), meets one of the batch's boxes.
+/// ray, up to that hit (or its range), may pass within the batch's pad
+/// of one of its shapes ([`Shape::segment_may_meet`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cast {
     pub hit: Option<f32>,
-    pub near_box: bool,
+    pub near: bool,
 }
 
 /// A step's rays, cast by this thread and, where the machine has a core
@@ -67,7 +69,11 @@ struct Batch {
     origin: Point,
     range: f64,
     dirs: Vec<Point>,
+    shapes: Vec<Shape>,
+    /// The box around each shape grown by the pad (a ray clear of it by
+    /// comparisons alone needs no closer test).
     boxes: Vec<(Point, Point)>,
+    pad: f64,
     /// Per ray: bit 33 for a hit, bit 34 for a box met, the hit's f32
     /// bits below.
     out: Vec<AtomicU64>,
@@ -114,11 +120,11 @@ impl GridCaster {
     }
 
     /// Every ray from `origin` along the unit `dirs`, within `range`:
-    /// what it hits in the grid, and whether it meets one of `boxes`
-    /// (`(min, max)`) before that.
-    pub fn cast(&mut self, origin: &Point, dirs: &[Point], range: f64, boxes: &[(Point, Point)]) -> Vec<Cast> {
+    /// what it hits in the grid, and whether it may pass within `pad` of
+    /// one of `shapes` before that.
+    pub fn cast(&mut self, origin: &Point, dirs: &[Point], range: f64, shapes: &[Shape], pad: f64) -> Vec<Cast> {
         let mut out = Vec::with_capacity(dirs.len());
-        self.cast_each(origin, dirs, range, boxes, |_, c| out.push(c));
+        self.cast_each(origin, dirs, range, shapes, pad, |_, c| out.push(c));
         out
     }
 
@@ -130,7 +136,8 @@ impl GridCaster {
         origin: &Point,
         dirs: &[Point],
         range: f64,
-        boxes: &[(Point, Point)],
+        shapes: &[Shape],
+        pad: f64,
         mut each: impl FnMut(usize, Cast),
     ) {
         let s = &*self.shared;
@@ -141,8 +148,14 @@ impl GridCaster {
             b.range = range;
             b.dirs.clear();
             b.dirs.extend_from_slice(dirs);
+            b.shapes.clear();
+            b.shapes.extend_from_slice(shapes);
             b.boxes.clear();
-            b.boxes.extend_from_slice(boxes);
+            b.boxes.extend(shapes.iter().map(|s| {
+                let a = s.grown(pad).aabb();
+                (a.min(), a.max())
+            }));
+            b.pad = pad;
             b.out.resize_with(dirs.len(), || AtomicU64::new(0));
             b.done.resize_with(chunks, || AtomicBool::new(false));
             for d in &b.done {
@@ -165,7 +178,7 @@ impl GridCaster {
             let lo = c * CHUNK;
             for (k, o) in b.out[lo..(lo + CHUNK).min(dirs.len())].iter().enumerate() {
                 let v = o.load(Ordering::Relaxed);
-                each(lo + k, Cast { hit: (v & HIT != 0).then(|| f32::from_bits(v as u32)), near_box: v & NEAR != 0 });
+                each(lo + k, Cast { hit: (v & HIT != 0).then(|| f32::from_bits(v as u32)), near: v & NEAR != 0 });
             }
         };
         if !shared_now {
@@ -227,7 +240,9 @@ impl Shared {
             let hit = self.grid.cast(&b.origin, d, range).map(|(t, _)| t as f32);
             let reach = hit.unwrap_or(range as f32);
             let end = b.origin + d * reach as f64;
-            let near = b.boxes.iter().any(|(lo, hi)| segment_meets_box(&b.origin, &end, lo, hi));
+            let near = b.shapes.iter().zip(&b.boxes).any(|(s, (lo, hi))| {
+                !clearly_apart(&b.origin, &end, lo, hi) && s.segment_may_meet(&b.origin, &end, b.pad)
+            });
             let v = hit.map_or(0, |t| HIT | t.to_bits() as u64) | if near { NEAR } else { 0 };
             out.store(v, Ordering::Relaxed);
         }
@@ -309,7 +324,10 @@ mod tests {
     fn a_batch_is_every_ray_cast_alone_in_order() {
         let g = world();
         let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(9);
-        let boxes = vec![(Point::new(-5.0, 5.0, 0.0), Point::new(-2.0, 9.0, 4.0))];
+        let shapes = vec![
+            Shape::Box { center: Point::new(-3.0, 7.0, 2.0), half: Point::new(2.0, 1.0, 2.0), yaw: 0.7 },
+            Shape::Cylinder { center: Point::new(5.0, -5.0, 5.0), radius: 1.0, half_height: 5.0 },
+        ];
         let mut helped = GridCaster::new(g.clone(), true);
         let mut alone = GridCaster::new(g.clone(), false);
         assert_eq!(alone.helped(), None);
@@ -322,15 +340,19 @@ mod tests {
                 .map(|d| {
                     let hit = g.cast(&o, d, 80.0).map(|(t, _)| t as f32);
                     let end = o + d * hit.unwrap_or(80.0) as f64;
-                    let near_box = boxes.iter().any(|(a, b)| segment_meets_box(&o, &end, a, b));
-                    Cast { hit, near_box }
+                    let near = shapes.iter().any(|s| s.segment_may_meet(&o, &end, 0.1));
+                    Cast { hit, near }
                 })
                 .collect();
-            assert_eq!(c.cast(&o, &dirs, 80.0, &boxes), want, "{n} rays");
+            let got = c.cast(&o, &dirs, 80.0, &shapes, 0.1);
+            assert_eq!(got.len(), want.len());
+            if let Some(k) = (0..n).find(|&k| got[k] != want[k]) {
+                panic!("{n} rays: ray {k} along {:?} from {o:?}: {:?}, alone {:?}", dirs[k], got[k], want[k]);
+            }
             let mut order = Vec::new();
-            c.cast_each(&o, &dirs, 80.0, &boxes, |k, cast| order.push((k, cast)));
+            c.cast_each(&o, &dirs, 80.0, &shapes, 0.1, |k, cast| order.push((k, cast)));
             assert!(order.iter().enumerate().all(|(i, (k, cast))| i == *k && *cast == want[i]), "{n} rays in order");
-            want.iter().filter(|c| c.near_box).count()
+            want.iter().filter(|c| c.near).count()
         };
         for n in [0, 1, 63, 64, 65, 127, 128, 129, 1365, 3000] {
             for _ in 0..3 {
@@ -338,7 +360,7 @@ mod tests {
                 near += check(&mut alone, n, &mut rng);
             }
         }
-        assert!(near > 10, "the test's rays must meet the box: {near}");
+        assert!(near > 10, "the test's rays must pass near the shapes: {near}");
         for _ in 0..4 {
             std::thread::sleep(SPIN * 3);
             check(&mut helped, 500, &mut rng);

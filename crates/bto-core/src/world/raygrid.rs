@@ -5,7 +5,7 @@
 //! against a voxel collider (BENCHMARKS.md); the moving and unknown
 //! obstacles stay in rapier.
 
-use crate::geom::Point;
+use crate::geom::{Point, floor_i32};
 
 /// What a cell holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -483,12 +483,6 @@ impl RayGrid {
 /// the t between boundaries, the index stride, the cells left.
 type Axis = (i32, f64, f64, isize, i32);
 
-/// `x.floor() as i32` without a call into libm.
-fn floor_i32(x: f64) -> i32 {
-    let f = x as i32;
-    if (f as f64) > x { f - 1 } else { f }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -665,7 +659,7 @@ mod speed {
                 );
                 for b in dirs.chunks(1365) {
                     n += b.len();
-                    c.cast(&o, b, 100.0, &[]);
+                    c.cast(&o, b, 100.0, &[], 0.0);
                 }
             }
             let ns = t.elapsed().as_nanos() as f64 / n as f64;

@@ -6,10 +6,12 @@
 use std::collections::HashMap;
 
 use super::collision::{CollisionWorld, sphere_trace};
-use crate::geom::{Aabb, Point};
+use crate::geom::{Aabb, Point, floor_i32};
 
 type Cell = [i32; 3];
 type Map<V> = HashMap<Cell, V, foldhash::fast::FixedState>;
+/// A chunk's voxels, a bit each.
+type Mask = [u64; (CHUNK * CHUNK * CHUNK / 64) as usize];
 
 /// A return adds this much evidence to its voxel...
 const HIT: u8 = 2;
@@ -31,10 +33,12 @@ pub struct SensedMap {
     safe: f64,
     bounds: Aabb,
     voxels: Map<u8>,
-    /// Occupied voxels per chunk.
-    chunks: Map<u32>,
-    /// Cells spanned by every voxel ever occupied (a quick reject; grows only).
+    /// Per chunk with an occupied voxel: which (a bit per voxel).
+    chunks: Map<Mask>,
+    /// Cells spanned by every voxel ever occupied (a quick reject; grows
+    /// only), and that box widened by a voxel, m.
     span: Option<(Cell, Cell)>,
+    span_padded: Option<(Point, Point)>,
 }
 
 impl SensedMap {
@@ -49,6 +53,7 @@ impl SensedMap {
             voxels: Map::with_hasher(foldhash::fast::FixedState::with_seed(0)),
             chunks: Map::with_hasher(foldhash::fast::FixedState::with_seed(0)),
             span: None,
+            span_padded: None,
         }
     }
 
@@ -67,11 +72,18 @@ impl SensedMap {
     }
 
     fn cell(&self, p: &Point) -> Cell {
-        [(p.x / self.res).floor() as i32, (p.y / self.res).floor() as i32, (p.z / self.res).floor() as i32]
+        [floor_i32(p.x / self.res), floor_i32(p.y / self.res), floor_i32(p.z / self.res)]
     }
 
     fn chunk(c: &Cell) -> Cell {
         [c[0].div_euclid(CHUNK), c[1].div_euclid(CHUNK), c[2].div_euclid(CHUNK)]
+    }
+
+    /// The voxel's bit in its chunk's mask: the word and the bit.
+    fn bit(c: &Cell) -> (usize, u64) {
+        let l = |v: i32| v.rem_euclid(CHUNK) as usize;
+        let k = (l(c[2]) * CHUNK as usize + l(c[1])) * CHUNK as usize + l(c[0]);
+        (k / 64, 1 << (k % 64))
     }
 
     /// The centres of the occupied voxels, in a fixed order.
@@ -93,8 +105,11 @@ impl SensedMap {
 
     fn add(&mut self, c: Cell) {
         let e = self.voxels.entry(c).or_insert(0);
-        if *e == 0 {
-            *self.chunks.entry(Self::chunk(&c)).or_insert(0) += 1;
+        let fresh = *e == 0;
+        *e = (*e + HIT).min(MAX_EVIDENCE);
+        if fresh {
+            let (w, b) = Self::bit(&c);
+            self.chunks.entry(Self::chunk(&c)).or_insert([0; 8])[w] |= b;
             self.span = Some(match self.span {
                 None => (c, c),
                 Some((lo, hi)) => (
@@ -102,8 +117,8 @@ impl SensedMap {
                     [hi[0].max(c[0]), hi[1].max(c[1]), hi[2].max(c[2])],
                 ),
             });
+            self.span_padded = self.span_box(self.res);
         }
-        *e = (*e + HIT).min(MAX_EVIDENCE);
     }
 
     fn pass(&mut self, c: &Cell) {
@@ -112,9 +127,10 @@ impl SensedMap {
         if *e == 0 {
             self.voxels.remove(c);
             let k = Self::chunk(c);
-            if let Some(n) = self.chunks.get_mut(&k) {
-                *n -= 1;
-                if *n == 0 {
+            if let Some(m) = self.chunks.get_mut(&k) {
+                let (w, b) = Self::bit(c);
+                m[w] &= !b;
+                if m.iter().all(|&w| w == 0) {
                     self.chunks.remove(&k);
                 }
             }
@@ -128,18 +144,30 @@ impl SensedMap {
     pub fn integrate(&mut self, origin: &Point, end: &Point, hit: bool) {
         let last = self.cell(end);
         // Only the part of the ray within a voxel of the cells ever
-        // occupied can pass an occupied voxel.
-        let span = self.span_box(self.res).and_then(|(min, max)| segment_box_range(origin, end, &min, &max));
-        if let (false, Some((s0, s1))) = (self.voxels.is_empty(), span) {
+        // occupied can pass an occupied voxel (most rays are clear of that
+        // box by comparisons alone).
+        let span = self
+            .span_padded
+            .filter(|(min, max)| !self.voxels.is_empty() && !clearly_apart(origin, end, min, max))
+            .and_then(|(min, max)| segment_box_range(origin, end, &min, &max));
+        if let Some((s0, s1)) = span {
             let res = self.res;
             let chunk = res * CHUNK as f64;
             let mut passed = Vec::new();
             let (from, to) = (origin + (end - origin) * s0, origin + (end - origin) * s1);
             traverse(&from, &to, chunk, |k, t0, t1| {
-                if self.chunks.contains_key(&k) {
+                if let Some(mask) = self.chunks.get(&k) {
                     let (a, b) = (from + (to - from) * t0, from + (to - from) * t1);
                     traverse(&a, &b, res, |c, _, _| {
-                        if c != last && self.voxels.contains_key(&c) {
+                        // A cell just past the chunk's face (rounding) is
+                        // looked up in the map itself.
+                        let occupied = if Self::chunk(&c) == k {
+                            let (w, bit) = Self::bit(&c);
+                            mask[w] & bit != 0
+                        } else {
+                            self.voxels.contains_key(&c)
+                        };
+                        if c != last && occupied {
                             passed.push(c);
                         }
                         true
@@ -257,6 +285,14 @@ pub fn segment_box_range(a: &Point, b: &Point, min: &Point, max: &Point) -> Opti
     Some((t0, t1))
 }
 
+/// Whether the segment `a → b` lies clear of the box on one axis, by more
+/// than rounding: [`segment_box_range`] would find nothing either.
+#[inline]
+pub fn clearly_apart(a: &Point, b: &Point, min: &Point, max: &Point) -> bool {
+    const MARGIN: f64 = 1e-6;
+    (0..3).any(|i| a[i].max(b[i]) < min[i] - MARGIN || a[i].min(b[i]) > max[i] + MARGIN)
+}
+
 /// Slab test: the segment `a → b` meets the box.
 pub fn segment_meets_box(a: &Point, b: &Point, min: &Point, max: &Point) -> bool {
     segment_box_range(a, b, min, max).is_some()
@@ -267,8 +303,8 @@ pub fn segment_meets_box(a: &Point, b: &Point, min: &Point, max: &Point) -> bool
 /// enters and leaves the cell, while `visit` returns true.
 pub fn traverse(a: &Point, b: &Point, size: f64, mut visit: impl FnMut(Cell, f64, f64) -> bool) {
     let d = b - a;
-    let mut c = [(a.x / size).floor() as i32, (a.y / size).floor() as i32, (a.z / size).floor() as i32];
-    let end = [(b.x / size).floor() as i32, (b.y / size).floor() as i32, (b.z / size).floor() as i32];
+    let mut c = [floor_i32(a.x / size), floor_i32(a.y / size), floor_i32(a.z / size)];
+    let end = [floor_i32(b.x / size), floor_i32(b.y / size), floor_i32(b.z / size)];
     let mut step = [0i32; 3];
     let mut t_max = [f64::INFINITY; 3];
     let mut t_delta = [f64::INFINITY; 3];

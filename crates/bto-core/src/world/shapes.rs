@@ -68,6 +68,58 @@ impl Shape {
         }
     }
 
+    /// Whether the segment `a → b` may pass within `pad` of the solid: it
+    /// meets the solid grown by `pad` (a box by `pad` along each of its
+    /// axes, a cylinder by `pad` in radius and height, a sphere in
+    /// radius). Never false where the segment comes within `pad`; a
+    /// sensor's quick test before an exact ray cast.
+    pub fn segment_may_meet(&self, a: &Point, b: &Point, pad: f64) -> bool {
+        match *self {
+            Shape::Sphere { center, radius } => {
+                let d = b - a;
+                let len2 = d.norm_squared();
+                let t = if len2 > 0.0 { ((center - a).dot(&d) / len2).clamp(0.0, 1.0) } else { 0.0 };
+                (a + d * t - center).norm() <= radius + pad
+            }
+            Shape::Cylinder { center, radius, half_height } => {
+                let h = half_height + pad;
+                let lo = Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY, center.z - h);
+                let hi = Point::new(f64::INFINITY, f64::INFINITY, center.z + h);
+                let Some((t0, t1)) = super::sensed::segment_box_range(a, b, &lo, &hi) else { return false };
+                // The part within the height, against the axis in plan.
+                let (p, q) = ((a + (b - a) * t0).xy(), (a + (b - a) * t1).xy());
+                let c = center.xy();
+                let d = q - p;
+                let len2 = d.norm_squared();
+                let t = if len2 > 0.0 { ((c - p).dot(&d) / len2).clamp(0.0, 1.0) } else { 0.0 };
+                (p + d * t - c).norm() <= radius + pad
+            }
+            Shape::Box { center, half, yaw } => {
+                let (s, c) = yaw.sin_cos();
+                let local = |p: &Point| {
+                    let d = p - center;
+                    Point::new(c * d.x + s * d.y, -s * d.x + c * d.y, d.z)
+                };
+                let g = half + Point::repeat(pad);
+                super::sensed::segment_meets_box(&local(a), &local(b), &-g, &g)
+            }
+        }
+    }
+
+    /// The solid grown by `pad` as [`Shape::segment_may_meet`] grows it.
+    pub fn grown(&self, pad: f64) -> Shape {
+        let mut s = *self;
+        match &mut s {
+            Shape::Box { half, .. } => *half += Point::repeat(pad),
+            Shape::Cylinder { radius, half_height, .. } => {
+                *radius += pad;
+                *half_height += pad;
+            }
+            Shape::Sphere { radius, .. } => *radius += pad,
+        }
+        s
+    }
+
     /// An axis-aligned box around the solid.
     pub fn aabb(&self) -> Aabb {
         let (c, e) = match *self {
@@ -257,6 +309,43 @@ mod tests {
         let s = Shape::Sphere { center: Point::new(1.0, 1.0, 1.0), radius: 1.0 };
         assert!((s.distance(&Point::new(1.0, 1.0, 4.0)) - 2.0).abs() < 1e-12);
         assert!(r.aabb().contains(&Point::new(0.9, 1.9, 2.9)));
+    }
+
+    /// The quick segment test against sampling the segment finely: true
+    /// wherever a sample comes within the pad, and false where the
+    /// segment stays beyond the pad grown by the box corners' √3.
+    #[test]
+    fn segment_tests_keep_every_near_segment_and_drop_far_ones() {
+        use rand::Rng;
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(2);
+        let shapes = [
+            Shape::Box { center: Point::new(1.0, -2.0, 3.0), half: Point::new(6.0, 0.6, 0.75), yaw: 2.2 },
+            Shape::Cylinder { center: Point::new(-3.0, 1.0, 2.0), radius: 0.5, half_height: 10.0 },
+            Shape::Sphere { center: Point::new(2.0, 4.0, 0.0), radius: 1.5 },
+        ];
+        let pad = 0.1;
+        let (mut near, mut far) = (0, 0);
+        for _ in 0..20_000 {
+            let a =
+                Point::new(rng.random_range(-12.0..12.0), rng.random_range(-12.0..12.0), rng.random_range(-8.0..14.0));
+            let b =
+                a + Point::new(rng.random_range(-9.0..9.0), rng.random_range(-9.0..9.0), rng.random_range(-6.0..6.0));
+            for s in &shapes {
+                let closest =
+                    (0..=2000).map(|k| s.distance(&(a + (b - a) * (k as f64 / 2000.0)))).fold(f64::MAX, f64::min);
+                let may = s.segment_may_meet(&a, &b, pad);
+                let g = s.grown(pad).aabb();
+                assert!(!may || !super::super::sensed::clearly_apart(&a, &b, &g.min(), &g.max()), "{s:?} grown");
+                if closest <= pad {
+                    near += 1;
+                    assert!(may, "{s:?}: {a:?} → {b:?} comes within {closest}");
+                } else if closest > pad * 3f64.sqrt() + 0.02 {
+                    far += 1;
+                    assert!(!may, "{s:?}: {a:?} → {b:?} stays {closest} away");
+                }
+            }
+        }
+        assert!(near > 500 && far > 10_000, "{near} near, {far} far");
     }
 
     #[test]

@@ -160,9 +160,9 @@ pub fn scan(
 type Hit = Option<(f32, Option<usize>)>;
 
 /// Cast every ray and record it, in firing order: the static world on the
-/// sensor's grid (with the test of which rays meet an obstacle's box, on
+/// sensor's grid (with the test of which rays pass near an obstacle, on
 /// this thread and a helper), rapier for the scenario's obstacles (only
-/// the rays that meet an obstacle's box), each ray recorded as soon as
+/// the rays that pass near one), each ray recorded as soon as
 /// it and those before it are cast; without a grid, rapier for all.
 #[allow(clippy::too_many_arguments)]
 fn cast_and_record(
@@ -188,21 +188,14 @@ fn cast_and_record(
     let mut caster = p.caster.take();
     match &mut caster {
         Some(caster) => {
-            let pad = Point::repeat(0.1);
-            let boxes: Vec<(Point, Point)> = m
-                .obstacles
-                .iter()
-                .map(|o| {
-                    let b = o.at(now).aabb();
-                    (b.min() - pad, b.max() + pad)
-                })
-                .collect();
+            // Where each obstacle is now (0.1 m for a step's motion and rounding).
+            let shapes: Vec<_> = m.obstacles.iter().map(|o| o.at(now)).collect();
             let only = |e: Entity| scenario_obstacle(e).is_some();
             let filter = QueryFilter::default().exclude_rigid_body(me).exclude_sensors().predicate(&only);
             ctx.with_query_pipeline(filter, |qp| {
-                caster.cast_each(&origin_local, &local, params.range, &boxes, |k, fixed| {
+                caster.cast_each(&origin_local, &local, params.range, &shapes, 0.1, |k, fixed| {
                     let reach = fixed.hit.unwrap_or(range);
-                    let moving = if fixed.near_box { qp.cast_ray(origin, dirs[k], reach, true) } else { None };
+                    let moving = if fixed.near { qp.cast_ray(origin, dirs[k], reach, true) } else { None };
                     let hit = match moving {
                         Some((e, t)) => Some((t, scenario_obstacle(e))),
                         None => fixed.hit.map(|t| (t, None)),
