@@ -27,6 +27,26 @@ const BLOCK: usize = (BS[0] * BS[1] * BS[2]) as usize;
 /// The ground is a shell this thick below the surface, m (rays come from above).
 const GROUND_SHELL: f64 = 0.6;
 
+/// Radii of the column boxes, in blocks.
+const LEVELS: [i32; 7] = [1, 2, 4, 8, 16, 32, 64];
+
+/// Two kinds of empty box that a ray in an empty block leaves in one jump.
+#[derive(Debug, Clone)]
+struct Skip {
+    /// Per block, the Chebyshev distance in blocks to the nearest one that
+    /// holds anything (0 for those; 255 at most): a block at distance `k`
+    /// is the centre of an empty cube of blocks `k − 1` around it.
+    dist: Vec<u8>,
+    /// Per column of blocks (x, y) and radius `LEVELS[l]`: the highest
+    /// block that holds anything among the columns within that radius
+    /// (Chebyshev, in x and y), −1 for none. Everything above it in that
+    /// square is empty, up to the sky: over open ground or roofs the box
+    /// is wide and tall, where the cube is as thin as the height above
+    /// the ground, so a ray flying low over a street leaves it in one jump
+    /// where it would step block by block.
+    tops: Vec<[i16; LEVELS.len()]>,
+}
+
 /// The occupancy grid.
 #[derive(Debug, Clone)]
 pub struct RayGrid {
@@ -51,11 +71,8 @@ pub struct RayGrid {
     /// crosses the block without a cell march, and one that meets it
     /// starts marching where it enters it.
     boxes: Vec<[[u8; 3]; 2]>,
-    /// Per block, the Chebyshev distance in blocks to the nearest one that
-    /// holds anything (0 for those; 255 at most), made at the first cast:
-    /// a ray in an empty block at distance `k` leaves the empty box of
-    /// blocks `k − 1` around it in one jump.
-    distance: std::sync::OnceLock<Vec<u8>>,
+    /// The empty space around each block, made at the first cast.
+    skip: std::sync::OnceLock<Skip>,
 }
 
 impl RayGrid {
@@ -78,7 +95,7 @@ impl RayGrid {
             occupied: vec![0; total.div_ceil(64)],
             data: Vec::new(),
             boxes: Vec::new(),
-            distance: std::sync::OnceLock::new(),
+            skip: std::sync::OnceLock::new(),
         }
     }
 
@@ -132,7 +149,7 @@ impl RayGrid {
             self.boxes.push([[u8::MAX; 3], [0; 3]]);
             self.blocks[bi] = self.data.len() as u32;
             self.occupied[bi / 64] |= 1 << (bi % 64);
-            self.distance = std::sync::OnceLock::new();
+            self.skip = std::sync::OnceLock::new();
         }
         let k = self.blocks[bi] as usize - 1;
         let slot = &mut self.data[k][Self::local(c)];
@@ -191,41 +208,91 @@ impl RayGrid {
         self.occupied[bi / 64] & (1 << (bi % 64)) != 0
     }
 
-    /// The blocks' distances (see `distance`): a breadth-first search
-    /// from every occupied block over the 26 neighbours, which gives the
-    /// Chebyshev distance exactly.
-    fn distances(&self) -> &[u8] {
-        self.distance.get_or_init(|| {
-            let n = self.blocks.len();
-            let mut d = vec![u8::MAX; n];
-            let mut queue = std::collections::VecDeque::new();
-            for (bi, v) in d.iter_mut().enumerate() {
-                if self.is_occupied(bi) {
-                    *v = 0;
-                    queue.push_back(bi);
-                }
+    /// The blocks' distances (a breadth-first search from every occupied
+    /// block over the 26 neighbours, which gives the Chebyshev distance
+    /// exactly) and the columns' tops (see [`Skip`]).
+    fn skip(&self) -> &Skip {
+        self.skip.get_or_init(|| Skip { dist: self.distances(), tops: self.tops() })
+    }
+
+    fn distances(&self) -> Vec<u8> {
+        let n = self.blocks.len();
+        let mut d = vec![u8::MAX; n];
+        let mut queue = std::collections::VecDeque::new();
+        for (bi, v) in d.iter_mut().enumerate() {
+            if self.is_occupied(bi) {
+                *v = 0;
+                queue.push_back(bi);
             }
-            let [nx, ny, nz] = self.nb.map(|v| v as usize);
-            while let Some(bi) = queue.pop_front() {
-                let next = d[bi].saturating_add(1);
-                if next == u8::MAX {
-                    continue;
-                }
-                let (x, y, z) = (bi % nx, (bi / nx) % ny, bi / (nx * ny));
-                for zz in z.saturating_sub(1)..(z + 2).min(nz) {
-                    for yy in y.saturating_sub(1)..(y + 2).min(ny) {
-                        for xx in x.saturating_sub(1)..(x + 2).min(nx) {
-                            let k = (zz * ny + yy) * nx + xx;
-                            if d[k] > next {
-                                d[k] = next;
-                                queue.push_back(k);
-                            }
+        }
+        let [nx, ny, nz] = self.nb.map(|v| v as usize);
+        while let Some(bi) = queue.pop_front() {
+            let next = d[bi].saturating_add(1);
+            if next == u8::MAX {
+                continue;
+            }
+            let (x, y, z) = (bi % nx, (bi / nx) % ny, bi / (nx * ny));
+            for zz in z.saturating_sub(1)..(z + 2).min(nz) {
+                for yy in y.saturating_sub(1)..(y + 2).min(ny) {
+                    for xx in x.saturating_sub(1)..(x + 2).min(nx) {
+                        let k = (zz * ny + yy) * nx + xx;
+                        if d[k] > next {
+                            d[k] = next;
+                            queue.push_back(k);
                         }
                     }
                 }
             }
-            d
-        })
+        }
+        d
+    }
+
+    /// Each column's highest occupied block, then the highest within each
+    /// radius: the square of radius 2R is the four squares of radius R
+    /// centred R away diagonally (centres clamped to the grid, which
+    /// still covers the part of the square inside it).
+    fn tops(&self) -> Vec<[i16; LEVELS.len()]> {
+        let [nx, ny, nz] = self.nb;
+        let column = nx as usize * ny as usize;
+        let mut top = vec![-1i16; column];
+        for z in 0..nz {
+            for (c, t) in top.iter_mut().enumerate() {
+                if self.is_occupied(z as usize * column + c) {
+                    *t = z as i16;
+                }
+            }
+        }
+        let at = |x: i32, y: i32| (y.clamp(0, ny - 1) * nx + x.clamp(0, nx - 1)) as usize;
+        let mut out = vec![[-1i16; LEVELS.len()]; column];
+        let mut prev = vec![-1i16; column];
+        for (l, &r) in LEVELS.iter().enumerate() {
+            let mut level = vec![-1i16; column];
+            for y in 0..ny {
+                for x in 0..nx {
+                    level[at(x, y)] = if l == 0 {
+                        // Radius 1: the 3 × 3 columns.
+                        let mut m = -1;
+                        for dy in -1..=1 {
+                            for dx in -1..=1 {
+                                m = m.max(top[at(x + dx, y + dy)]);
+                            }
+                        }
+                        m
+                    } else {
+                        let h = r / 2;
+                        prev[at(x - h, y - h)]
+                            .max(prev[at(x + h, y - h)])
+                            .max(prev[at(x - h, y + h)])
+                            .max(prev[at(x + h, y + h)])
+                    };
+                }
+            }
+            for (o, v) in out.iter_mut().zip(&level) {
+                o[l] = *v;
+            }
+            prev = level;
+        }
+        out
     }
 
     /// The first occupied cell along the ray from `origin` in the unit
@@ -272,7 +339,8 @@ impl RayGrid {
             }
         };
         let step = [sign(d.x), sign(d.y), sign(d.z)];
-        let dist = self.distances();
+        let skip = self.skip();
+        let dist = &skip.dist;
         let bsize = [cell * BS[0] as f64, cell * BS[1] as f64, cell * BS[2] as f64];
         let strides = [1isize, self.nb[0] as isize, self.nb[0] as isize * self.nb[1] as isize];
         let delta = |i: usize| if step[i] == 0 { f64::INFINITY } else { bsize[i] * inv[i].abs() };
@@ -321,44 +389,69 @@ impl RayGrid {
                 {
                     return Some(hit);
                 }
-            } else if dist[k] >= 2 {
-                // The box of blocks `r` around this one is empty: leave it
-                // in one jump, on the face the ray crosses first.
-                let r = dist[k] as i32 - 1;
-                let face = |i: usize| match step[i] {
-                    0 => f64::INFINITY,
-                    s if s > 0 => ((b[i] + r + 1) as f64 * bsize[i] - o[i]) * inv[i],
-                    _ => ((b[i] - r) as f64 * bsize[i] - o[i]) * inv[i],
-                };
-                let f = [face(0), face(1), face(2)];
-                let te = f[0].min(f[1]).min(f[2]);
-                if te >= t1 {
-                    return None;
-                }
-                let leave = if f[0] == te {
-                    0
-                } else if f[1] == te {
-                    1
-                } else {
-                    2
-                };
-                let p = o + d * te;
-                for i in 0..3 {
-                    b[i] = if i == leave {
-                        b[i] + step[i] * (r + 1)
-                    } else {
-                        let lo = (b[i] - r).max(0);
-                        let hi = (b[i] + r).min(self.nb[i] - 1);
-                        floor_i32(p[i] * self.inv_block[i]).clamp(lo, hi)
+            } else {
+                // Empty: the farther exit of two empty boxes around this
+                // block, the cube and the column box, if either is wider
+                // than the block.
+                let mut best: Option<(f64, [i32; 3], [i32; 3])> = None;
+                let mut consider = |lo: [i32; 3], hi: [i32; 3]| {
+                    let face = |i: usize| match step[i] {
+                        0 => f64::INFINITY,
+                        s if s > 0 => ((hi[i] + 1) as f64 * bsize[i] - o[i]) * inv[i],
+                        _ => (lo[i] as f64 * bsize[i] - o[i]) * inv[i],
                     };
-                    if b[i] < 0 || b[i] >= self.nb[i] {
+                    let te = face(0).min(face(1)).min(face(2));
+                    if best.is_none_or(|(t, _, _)| te > t) {
+                        best = Some((te, lo, hi));
+                    }
+                };
+                if dist[k] >= 2 {
+                    let r = dist[k] as i32 - 1;
+                    consider([b[0] - r, b[1] - r, b[2] - r], [b[0] + r, b[1] + r, b[2] + r]);
+                }
+                let tops = &skip.tops[(b[1] * self.nb[0] + b[0]) as usize];
+                let n = tops.iter().take_while(|&&h| (h as i32) < b[2]).count();
+                if n > 0 {
+                    let r = LEVELS[n - 1];
+                    consider([b[0] - r, b[1] - r, tops[n - 1] as i32 + 1], [b[0] + r, b[1] + r, self.nb[2] - 1]);
+                }
+                if let Some((te, lo, hi)) = best {
+                    if te >= t1 {
                         return None;
                     }
+                    // Leave on the face the ray crosses first (x, then y, on
+                    // ties), into the block beyond it; along the other axes,
+                    // the block of the exit point, kept in the box.
+                    let face = |i: usize| match step[i] {
+                        0 => f64::INFINITY,
+                        s if s > 0 => ((hi[i] + 1) as f64 * bsize[i] - o[i]) * inv[i],
+                        _ => (lo[i] as f64 * bsize[i] - o[i]) * inv[i],
+                    };
+                    let leave = if face(0) == te {
+                        0
+                    } else if face(1) == te {
+                        1
+                    } else {
+                        2
+                    };
+                    let p = o + d * te;
+                    for i in 0..3 {
+                        b[i] = if i == leave {
+                            if step[i] > 0 { hi[i] + 1 } else { lo[i] - 1 }
+                        } else {
+                            let lo = lo[i].max(0);
+                            let hi = hi[i].min(self.nb[i] - 1);
+                            floor_i32(p[i] * self.inv_block[i]).clamp(lo, hi)
+                        };
+                        if b[i] < 0 || b[i] >= self.nb[i] {
+                            return None;
+                        }
+                    }
+                    t = te;
+                    ((tx, nx), (ty, ny), (tz, nz)) = (from(0, b[0]), from(1, b[1]), from(2, b[2]));
+                    bi = b[2] as isize * strides[2] + b[1] as isize * strides[1] + b[0] as isize;
+                    continue;
                 }
-                t = te;
-                ((tx, nx), (ty, ny), (tz, nz)) = (from(0, b[0]), from(1, b[1]), from(2, b[2]));
-                bi = b[2] as isize * strides[2] + b[1] as isize * strides[1] + b[0] as isize;
-                continue;
             }
             if tx <= ty && tx <= tz {
                 if tx >= t1 || nx == 0 {
@@ -574,7 +667,7 @@ mod tests {
             }
         }
         assert!(hits > 150, "{hits} hits: the test must cast rays that hit");
-        assert!(g.distances().iter().any(|&k| k >= 10), "and rays that jump far");
+        assert!(g.skip().dist.iter().any(|&k| k >= 10), "and rays that jump far");
     }
 }
 
@@ -648,6 +741,22 @@ mod speed {
             }
             let ns = t.elapsed().as_nanos() as f64 / n as f64;
             eprintln!("{name}: {ns:.1} ns a ray, {:.0} % hit", 100.0 * hits as f64 / n as f64);
+            for range in [0.01, 5.0, 20.0, 50.0] {
+                let t = std::time::Instant::now();
+                let mut n = 0;
+                for k in 0..20 {
+                    let o = Point::new(
+                        -20.0 + k as f64 * 2.0,
+                        3.0,
+                        h + (3.0f64 / 40.0).sin() + 0.01 * (-20.0 + k as f64 * 2.0),
+                    );
+                    for d in &dirs {
+                        n += 1;
+                        std::hint::black_box(g.cast(&o, d, range));
+                    }
+                }
+                eprintln!("  range {range}: {:.1} ns", t.elapsed().as_nanos() as f64 / n as f64);
+            }
             let mut c = crate::world::caster::GridCaster::new(std::sync::Arc::new(g.clone()), true);
             let t = std::time::Instant::now();
             let mut n = 0;

@@ -39,6 +39,58 @@ pub struct SensedMap {
     /// only), and that box widened by a voxel, m.
     span: Option<(Cell, Cell)>,
     span_padded: Option<(Point, Point)>,
+    /// A bit per chunk over a box of chunks round the span, set where the
+    /// chunk holds a voxel: what a ray asks of every chunk it crosses,
+    /// without hashing (none while the box would be too big).
+    dense: Option<ChunkBits>,
+}
+
+/// Chunks whose bits are kept, at most (2 MiB of bits).
+const DENSE_CHUNKS: i64 = 1 << 24;
+
+#[derive(Debug, Clone)]
+struct ChunkBits {
+    lo: Cell,
+    n: [i32; 3],
+    bits: Vec<u64>,
+}
+
+impl ChunkBits {
+    /// A box of chunks round `lo..=hi` (chunks), a margin on every side so
+    /// that a growing span seldom needs a new one; none when too big.
+    fn around(lo: Cell, hi: Cell) -> Option<Self> {
+        let margin = |a: i32, b: i32| ((b - a + 1) / 2).max(4);
+        let lo2: Cell = std::array::from_fn(|i| lo[i].saturating_sub(margin(lo[i], hi[i])));
+        let hi2: Cell = std::array::from_fn(|i| hi[i].saturating_add(margin(lo[i], hi[i])));
+        let n: [i32; 3] = std::array::from_fn(|i| hi2[i] - lo2[i] + 1);
+        let total = n.iter().map(|&v| v as i64).product::<i64>();
+        (total <= DENSE_CHUNKS).then(|| Self { lo: lo2, n, bits: vec![0; (total as usize).div_ceil(64)] })
+    }
+
+    fn index(&self, k: &Cell) -> Option<usize> {
+        let r: [i32; 3] = std::array::from_fn(|i| k[i].wrapping_sub(self.lo[i]));
+        (0..3)
+            .all(|i| r[i] >= 0 && r[i] < self.n[i])
+            .then(|| (r[2] as usize * self.n[1] as usize + r[1] as usize) * self.n[0] as usize + r[0] as usize)
+    }
+
+    fn covers(&self, k: &Cell) -> bool {
+        self.index(k).is_some()
+    }
+
+    fn get(&self, k: &Cell) -> bool {
+        self.index(k).is_some_and(|i| self.bits[i / 64] & (1 << (i % 64)) != 0)
+    }
+
+    fn put(&mut self, k: &Cell, on: bool) {
+        if let Some(i) = self.index(k) {
+            if on {
+                self.bits[i / 64] |= 1 << (i % 64);
+            } else {
+                self.bits[i / 64] &= !(1 << (i % 64));
+            }
+        }
+    }
 }
 
 impl SensedMap {
@@ -54,6 +106,7 @@ impl SensedMap {
             chunks: Map::with_hasher(foldhash::fast::FixedState::with_seed(0)),
             span: None,
             span_padded: None,
+            dense: None,
         }
     }
 
@@ -109,7 +162,8 @@ impl SensedMap {
         *e = (*e + HIT).min(MAX_EVIDENCE);
         if fresh {
             let (w, b) = Self::bit(&c);
-            self.chunks.entry(Self::chunk(&c)).or_insert([0; 8])[w] |= b;
+            let k = Self::chunk(&c);
+            self.chunks.entry(k).or_insert([0; 8])[w] |= b;
             self.span = Some(match self.span {
                 None => (c, c),
                 Some((lo, hi)) => (
@@ -118,6 +172,12 @@ impl SensedMap {
                 ),
             });
             self.span_padded = self.span_box(self.res);
+            if !self.dense.as_ref().is_some_and(|d| d.covers(&k)) {
+                self.rebuild_dense();
+            }
+            if let Some(d) = &mut self.dense {
+                d.put(&k, true);
+            }
         }
     }
 
@@ -132,8 +192,37 @@ impl SensedMap {
                 m[w] &= !b;
                 if m.iter().all(|&w| w == 0) {
                     self.chunks.remove(&k);
+                    if let Some(d) = &mut self.dense {
+                        d.put(&k, false);
+                    }
                 }
             }
+        }
+    }
+
+    /// The chunks' bits over the span (with every voxel's chunk and the
+    /// padded span's), or none where that is too big.
+    fn rebuild_dense(&mut self) {
+        let Some((lo, hi)) = self.span else {
+            self.dense = None;
+            return;
+        };
+        let (lo, hi) = (Self::chunk(&lo), Self::chunk(&hi));
+        self.dense = ChunkBits::around([lo[0] - 1, lo[1] - 1, lo[2] - 1], [hi[0] + 1, hi[1] + 1, hi[2] + 1]);
+        if let Some(d) = &mut self.dense {
+            for k in self.chunks.keys() {
+                d.put(k, true);
+            }
+        }
+    }
+
+    /// Whether chunk `k` holds an occupied voxel.
+    fn chunk_occupied(&self, k: &Cell) -> bool {
+        match &self.dense {
+            // The bits cover the span padded by a chunk, and rays are
+            // clipped to the span padded by a voxel.
+            Some(d) if d.covers(k) => d.get(k),
+            _ => self.chunks.contains_key(k),
         }
     }
 
@@ -156,7 +245,7 @@ impl SensedMap {
             let mut passed = Vec::new();
             let (from, to) = (origin + (end - origin) * s0, origin + (end - origin) * s1);
             traverse(&from, &to, chunk, |k, t0, t1| {
-                if let Some(mask) = self.chunks.get(&k) {
+                if let Some(mask) = self.chunk_occupied(&k).then(|| &self.chunks[&k]) {
                     let (a, b) = (from + (to - from) * t0, from + (to - from) * t1);
                     traverse(&a, &b, res, |c, _, _| {
                         // A cell just past the chunk's face (rounding) is
@@ -358,6 +447,41 @@ mod tests {
                 Point::new(d.x.max(0.0), d.y.max(0.0), d.z.max(0.0)).norm()
             })
             .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The chunks' bits say what the chunks' map says, as voxels come and
+    /// go over a span that grows (and once too wide for bits).
+    #[test]
+    fn chunk_bits_follow_the_voxels() {
+        use rand::Rng;
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(8);
+        let mut m = map();
+        for round in 0..3000 {
+            let spread = if round < 2500 { 20.0 } else { 2.0e4 };
+            let p = Point::new(
+                rng.random_range(-spread..spread),
+                rng.random_range(-spread..spread),
+                rng.random_range(-10.0..10.0),
+            );
+            let o = p + Point::new(rng.random_range(-9.0..9.0), rng.random_range(-9.0..9.0), 3.0);
+            m.integrate(&o, &p, rng.random_bool(0.6));
+            if round % 100 == 0 {
+                for _ in 0..200 {
+                    let c = m.cell(&Point::new(
+                        rng.random_range(-25.0..25.0),
+                        rng.random_range(-25.0..25.0),
+                        rng.random_range(-12.0..12.0),
+                    ));
+                    let k = SensedMap::chunk(&c);
+                    assert_eq!(m.chunk_occupied(&k), m.chunks.contains_key(&k), "chunk {k:?} at round {round}");
+                }
+                for k in m.chunks.keys() {
+                    assert!(m.chunk_occupied(k));
+                }
+            }
+        }
+        assert!(m.len() > 100, "{} voxels", m.len());
+        assert!(m.dense.is_none(), "the wide span has no bits");
     }
 
     #[test]
