@@ -231,7 +231,6 @@ impl SensedMap {
     /// map lacks and its voxel gains evidence. A return the prior map
     /// explains passes `hit = false` (it still clears the way to it).
     pub fn integrate(&mut self, origin: &Point, end: &Point, hit: bool) {
-        let last = self.cell(end);
         // Only the part of the ray within a voxel of the cells ever
         // occupied can pass an occupied voxel (most rays are clear of that
         // box by comparisons alone).
@@ -240,6 +239,7 @@ impl SensedMap {
             .filter(|(min, max)| !self.voxels.is_empty() && !clearly_apart(origin, end, min, max))
             .and_then(|(min, max)| segment_box_range(origin, end, &min, &max));
         if let Some((s0, s1)) = span {
+            let last = self.cell(end);
             let res = self.res;
             let chunk = res * CHUNK as f64;
             let mut passed = Vec::new();
@@ -270,7 +270,7 @@ impl SensedMap {
             }
         }
         if hit {
-            self.add(last);
+            self.add(self.cell(end));
         }
     }
 
