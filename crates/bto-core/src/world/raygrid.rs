@@ -394,26 +394,20 @@ impl RayGrid {
                 // block, the cube and the column box, if either is wider
                 // than the block.
                 let mut best: Option<(f64, [i32; 3], [i32; 3])> = None;
-                let mut consider = |lo: [i32; 3], hi: [i32; 3]| {
-                    let face = |i: usize| match step[i] {
-                        0 => f64::INFINITY,
-                        s if s > 0 => ((hi[i] + 1) as f64 * bsize[i] - o[i]) * inv[i],
-                        _ => (lo[i] as f64 * bsize[i] - o[i]) * inv[i],
-                    };
-                    let te = face(0).min(face(1)).min(face(2));
-                    if best.is_none_or(|(t, _, _)| te > t) {
-                        best = Some((te, lo, hi));
-                    }
-                };
                 if dist[k] >= 2 {
                     let r = dist[k] as i32 - 1;
-                    consider([b[0] - r, b[1] - r, b[2] - r], [b[0] + r, b[1] + r, b[2] + r]);
+                    let (lo, hi) = ([b[0] - r, b[1] - r, b[2] - r], [b[0] + r, b[1] + r, b[2] + r]);
+                    best = Some((box_exit(&lo, &hi, &step, &bsize, o, inv), lo, hi));
                 }
                 let tops = &skip.tops[(b[1] * self.nb[0] + b[0]) as usize];
                 let n = tops.iter().take_while(|&&h| (h as i32) < b[2]).count();
                 if n > 0 {
                     let r = LEVELS[n - 1];
-                    consider([b[0] - r, b[1] - r, tops[n - 1] as i32 + 1], [b[0] + r, b[1] + r, self.nb[2] - 1]);
+                    let (lo, hi) = ([b[0] - r, b[1] - r, tops[n - 1] as i32 + 1], [b[0] + r, b[1] + r, self.nb[2] - 1]);
+                    let te = box_exit(&lo, &hi, &step, &bsize, o, inv);
+                    if best.is_none_or(|(t, _, _)| te > t) {
+                        best = Some((te, lo, hi));
+                    }
                 }
                 if let Some((te, lo, hi)) = best {
                     if te >= t1 {
@@ -422,11 +416,7 @@ impl RayGrid {
                     // Leave on the face the ray crosses first (x, then y, on
                     // ties), into the block beyond it; along the other axes,
                     // the block of the exit point, kept in the box.
-                    let face = |i: usize| match step[i] {
-                        0 => f64::INFINITY,
-                        s if s > 0 => ((hi[i] + 1) as f64 * bsize[i] - o[i]) * inv[i],
-                        _ => (lo[i] as f64 * bsize[i] - o[i]) * inv[i],
-                    };
+                    let face = |i: usize| face_exit(i, &lo, &hi, &step, &bsize, o, inv);
                     let leave = if face(0) == te {
                         0
                     } else if face(1) == te {
@@ -570,6 +560,25 @@ impl RayGrid {
             }
         }
     }
+}
+
+/// Where a ray from `o` (blocks `bsize`, inverse direction `inv`, signs
+/// `step`) leaves the box of blocks `lo..=hi` along axis `i`.
+#[inline(always)]
+fn face_exit(i: usize, lo: &[i32; 3], hi: &[i32; 3], step: &[i32; 3], bsize: &[f64; 3], o: &Point, inv: &Point) -> f64 {
+    match step[i] {
+        0 => f64::INFINITY,
+        s if s > 0 => ((hi[i] + 1) as f64 * bsize[i] - o[i]) * inv[i],
+        _ => (lo[i] as f64 * bsize[i] - o[i]) * inv[i],
+    }
+}
+
+/// Where the ray leaves the box: the first of its faces it crosses.
+#[inline(always)]
+fn box_exit(lo: &[i32; 3], hi: &[i32; 3], step: &[i32; 3], bsize: &[f64; 3], o: &Point, inv: &Point) -> f64 {
+    face_exit(0, lo, hi, step, bsize, o, inv)
+        .min(face_exit(1, lo, hi, step, bsize, o, inv))
+        .min(face_exit(2, lo, hi, step, bsize, o, inv))
 }
 
 /// A block's axis for the cell march: the cell, the next boundary's t,
