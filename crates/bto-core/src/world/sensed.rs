@@ -33,8 +33,8 @@ pub struct SensedMap {
     safe: f64,
     bounds: Aabb,
     voxels: Map<u8>,
-    /// Per chunk with an occupied voxel: which (a bit per voxel).
-    chunks: Map<Mask>,
+    /// Per chunk with an occupied voxel: which.
+    chunks: Map<ChunkVoxels>,
     /// Cells spanned by every voxel ever occupied (a quick reject; grows
     /// only), and that box widened by a voxel, m.
     span: Option<(Cell, Cell)>,
@@ -43,6 +43,45 @@ pub struct SensedMap {
     /// chunk holds a voxel: what a ray asks of every chunk it crosses,
     /// without hashing (none while the box would be too big).
     dense: Option<ChunkBits>,
+}
+
+/// A chunk's occupied voxels: a bit each, and the box of their cells (a
+/// ray clear of that box by comparisons alone passes none of them).
+#[derive(Debug, Clone)]
+struct ChunkVoxels {
+    mask: Mask,
+    lo: Cell,
+    hi: Cell,
+}
+
+impl ChunkVoxels {
+    fn new(c: Cell) -> Self {
+        Self { mask: [0; 8], lo: c, hi: c }
+    }
+
+    /// The box again from the bits (after a voxel went).
+    fn rebox(&mut self, chunk: &Cell) {
+        let mut first = true;
+        for (w, &word) in self.mask.iter().enumerate() {
+            let mut bits = word;
+            while bits != 0 {
+                let k = w * 64 + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let n = CHUNK as usize;
+                let c: Cell = [
+                    chunk[0] * CHUNK + (k % n) as i32,
+                    chunk[1] * CHUNK + ((k / n) % n) as i32,
+                    chunk[2] * CHUNK + (k / (n * n)) as i32,
+                ];
+                if first {
+                    (self.lo, self.hi, first) = (c, c, false);
+                } else {
+                    self.lo = std::array::from_fn(|i| self.lo[i].min(c[i]));
+                    self.hi = std::array::from_fn(|i| self.hi[i].max(c[i]));
+                }
+            }
+        }
+    }
 }
 
 /// Chunks whose bits are kept, at most (2 MiB of bits).
@@ -163,7 +202,10 @@ impl SensedMap {
         if fresh {
             let (w, b) = Self::bit(&c);
             let k = Self::chunk(&c);
-            self.chunks.entry(k).or_insert([0; 8])[w] |= b;
+            let v = self.chunks.entry(k).or_insert_with(|| ChunkVoxels::new(c));
+            v.mask[w] |= b;
+            v.lo = std::array::from_fn(|i| v.lo[i].min(c[i]));
+            v.hi = std::array::from_fn(|i| v.hi[i].max(c[i]));
             self.span = Some(match self.span {
                 None => (c, c),
                 Some((lo, hi)) => (
@@ -187,14 +229,16 @@ impl SensedMap {
         if *e == 0 {
             self.voxels.remove(c);
             let k = Self::chunk(c);
-            if let Some(m) = self.chunks.get_mut(&k) {
+            if let Some(v) = self.chunks.get_mut(&k) {
                 let (w, b) = Self::bit(c);
-                m[w] &= !b;
-                if m.iter().all(|&w| w == 0) {
+                v.mask[w] &= !b;
+                if v.mask.iter().all(|&w| w == 0) {
                     self.chunks.remove(&k);
                     if let Some(d) = &mut self.dense {
                         d.put(&k, false);
                     }
+                } else {
+                    v.rebox(&k);
                 }
             }
         }
@@ -245,8 +289,14 @@ impl SensedMap {
             let mut passed = Vec::new();
             let (from, to) = (origin + (end - origin) * s0, origin + (end - origin) * s1);
             traverse(&from, &to, chunk, |k, t0, t1| {
-                if let Some(mask) = self.chunk_occupied(&k).then(|| &self.chunks[&k]) {
+                if let Some(v) = self.chunk_occupied(&k).then(|| &self.chunks[&k]) {
                     let (a, b) = (from + (to - from) * t0, from + (to - from) * t1);
+                    let lo = Point::new(v.lo[0] as f64, v.lo[1] as f64, v.lo[2] as f64) * res;
+                    let hi = Point::new((v.hi[0] + 1) as f64, (v.hi[1] + 1) as f64, (v.hi[2] + 1) as f64) * res;
+                    if clearly_apart(&a, &b, &lo, &hi) {
+                        return true;
+                    }
+                    let mask = &v.mask;
                     traverse(&a, &b, res, |c, _, _| {
                         // A cell just past the chunk's face (rounding) is
                         // looked up in the map itself.
@@ -449,8 +499,9 @@ mod tests {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// The chunks' bits say what the chunks' map says, as voxels come and
-    /// go over a span that grows (and once too wide for bits).
+    /// The chunks' bits say what the chunks' map says, and each chunk's box
+    /// is its voxels', as voxels come and go over a span that grows (and
+    /// once too wide for bits).
     #[test]
     fn chunk_bits_follow_the_voxels() {
         use rand::Rng;
@@ -475,8 +526,13 @@ mod tests {
                     let k = SensedMap::chunk(&c);
                     assert_eq!(m.chunk_occupied(&k), m.chunks.contains_key(&k), "chunk {k:?} at round {round}");
                 }
-                for k in m.chunks.keys() {
+                for (k, v) in &m.chunks {
                     assert!(m.chunk_occupied(k));
+                    // Each chunk's box is its voxels' box.
+                    let cells: Vec<&Cell> = m.voxels.keys().filter(|c| SensedMap::chunk(c) == *k).collect();
+                    let lo: Cell = std::array::from_fn(|i| cells.iter().map(|c| c[i]).min().unwrap());
+                    let hi: Cell = std::array::from_fn(|i| cells.iter().map(|c| c[i]).max().unwrap());
+                    assert_eq!((v.lo, v.hi), (lo, hi), "chunk {k:?}");
                 }
             }
         }
