@@ -643,6 +643,56 @@ mod tests {
         }
     }
 
+    /// A city on rolling ground, with trees of voxels: rays from a rover's
+    /// and a drone's heights (where the column boxes carry rays down to
+    /// the ground and over roofs) against marching in small steps.
+    #[test]
+    fn rays_over_a_rolling_city_agree_with_marching() {
+        use rand::Rng;
+        let g = super::speed::city();
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(12);
+        let ground = |x: f64, y: f64| 0.01 * x + (y / 40.0).sin();
+        let (mut hits, mut n) = (0, 0);
+        while n < 3000 {
+            let (x, y) = (rng.random_range(-150.0..150.0), rng.random_range(-150.0..150.0));
+            let h = if n % 2 == 0 { rng.random_range(0.7..2.0) } else { rng.random_range(8.0..50.0) };
+            let o = Point::new(x, y, ground(x, y) + h);
+            let d = Point::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-0.5..0.3));
+            if d.norm() < 1e-3 || g.kind(g.cell_of(&o)) != CellKind::Empty {
+                continue;
+            }
+            n += 1;
+            let d = d.normalize();
+            let fine = (0..8000).map(|k| k as f64 * 0.01).find(|t| g.kind(g.cell_of(&(o + d * *t))) != CellKind::Empty);
+            // A hit that small steps do not see must be where the ray grazes
+            // an occupied cell (an edge or a corner of it).
+            let grazes = |t: f64| near_occupied(&g, &(o + d * (t + 1e-6)), 1e-3);
+            match (g.cast(&o, &d, 80.0), fine) {
+                (None, None) => {}
+                (Some((t, _)), Some(u)) if (t - u).abs() < 0.02 => hits += 1,
+                (Some((t, _)), Some(u)) if t < u && grazes(t) => hits += 1,
+                (Some((t, _)), None) if grazes(t) => hits += 1,
+                (a, b) => panic!("cast {a:?} vs marched {b:?} from {o:?} along {d:?}"),
+            }
+        }
+        assert!(hits > 1500, "{hits} hits");
+    }
+
+    /// Whether an occupied cell lies within `tol` of `p`.
+    fn near_occupied(g: &RayGrid, p: &Point, tol: f64) -> bool {
+        let c = g.cell_of(p);
+        (-1..=1).any(|dz| {
+            (-1..=1).any(|dy| {
+                (-1..=1).any(|dx| {
+                    let n = [c[0] + dx, c[1] + dy, c[2] + dz];
+                    let lo = g.origin + Point::new(n[0] as f64, n[1] as f64, n[2] as f64) * g.cell;
+                    let gap = (0..3).map(|i| (lo[i] - p[i]).max(p[i] - lo[i] - g.cell).max(0.0)).fold(0.0, f64::max);
+                    g.kind(n) != CellKind::Empty && gap <= tol
+                })
+            })
+        })
+    }
+
     #[test]
     fn jumps_through_empty_space_miss_nothing() {
         // A sparse world: a few voxels far apart, so rays leave big empty
@@ -681,7 +731,7 @@ mod tests {
 }
 
 #[cfg(test)]
-mod speed {
+pub(crate) mod speed {
     use super::*;
     use rand::Rng;
 
