@@ -164,14 +164,15 @@ impl GridCaster {
         }
         self.epoch = self.epoch.wrapping_add(1);
         let shared_now = self.helper.is_some() && dirs.len() >= MIN_SHARED && ALIVE.load(Ordering::Relaxed) == 1;
-        // A batch the helper is not to take starts with every chunk taken.
-        let first = if shared_now { 0 } else { chunks as u64 };
-        s.claim.store(((self.epoch as u64) << 32) | first, Ordering::SeqCst);
-        if shared_now
-            && s.parked.load(Ordering::SeqCst)
-            && let Some(h) = &self.helper
-        {
-            h.thread().unpark();
+        // Only a batch to share is shown to the helper (one that is not
+        // leaves it alone, to sleep once its spin is over).
+        if shared_now {
+            s.claim.store((self.epoch as u64) << 32, Ordering::SeqCst);
+            if s.parked.load(Ordering::SeqCst)
+                && let Some(h) = &self.helper
+            {
+                h.thread().unpark();
+            }
         }
         let b = s.batch.read().unwrap_or_else(|e| e.into_inner());
         let hand_over = |c: usize, each: &mut dyn FnMut(usize, Cast)| {
