@@ -304,37 +304,118 @@ impl Lidar {
         }
     }
 
-    /// A standard normal draw: Box–Muller, both values of each pair used.
-    fn normal(&mut self) -> f64 {
-        if let Some(z) = self.spare.take() {
-            return z;
-        }
-        let u1: f64 = 1.0 - self.rng.random::<f64>();
-        let u2: f64 = self.rng.random::<f64>();
-        let r = (-2.0 * u1.ln()).sqrt();
-        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
-        self.spare = Some(r * s);
-        r * c
+    /// One ray's draws, in the order `measure` makes them.
+    fn draw(&mut self) -> Draw {
+        draw(&self.params, &mut self.rng, &mut self.spare)
     }
 
     /// What the sensor reports for a true range: `None` when the return is
     /// lost (dropout) or out of range, else the range with its noise.
     /// Call once per ray, in firing order (the draws are seeded).
     pub fn measure(&mut self, true_range: Option<f64>) -> Option<f64> {
-        let p = self.params;
-        let dropped = p.dropout > 0.0 && self.rng.random::<f64>() < p.dropout;
-        let noise = if p.range_noise > 0.0 { p.range_noise * self.normal() } else { 0.0 };
+        let d = self.draw();
+        self.params.apply(d, true_range)
+    }
+
+    /// The draws of the next `n` rays, to be made elsewhere (another
+    /// thread, while the rays are cast): the sensor's random state goes
+    /// with them and comes back with [`Lidar::end_draws`].
+    pub fn start_draws(&mut self, n: usize) -> Draws {
+        Draws { params: self.params, rng: self.rng.clone(), spare: self.spare, n, out: Vec::with_capacity(n) }
+    }
+
+    /// The state after the draws (made now if they were not): the sensor
+    /// goes on as if it had measured those rays one by one.
+    pub fn end_draws(&mut self, mut d: Draws) -> Vec<Draw> {
+        d.make();
+        self.rng = d.rng;
+        self.spare = d.spare;
+        d.out
+    }
+}
+
+/// One ray's draws: whether its return is lost, and its range noise, m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Draw {
+    pub dropped: bool,
+    pub noise: f64,
+}
+
+/// A batch of rays' draws with the sensor's random state (see
+/// [`Lidar::start_draws`]).
+#[derive(Debug, Clone)]
+pub struct Draws {
+    params: SensorParams,
+    rng: ChaCha8Rng,
+    spare: Option<f64>,
+    n: usize,
+    pub out: Vec<Draw>,
+}
+
+impl Draws {
+    /// Make the draws (once).
+    pub fn make(&mut self) {
+        while self.out.len() < self.n {
+            let d = draw(&self.params, &mut self.rng, &mut self.spare);
+            self.out.push(d);
+        }
+    }
+}
+
+impl SensorParams {
+    /// The report for a true range with a ray's draws (see [`Lidar::measure`]).
+    pub fn apply(&self, d: Draw, true_range: Option<f64>) -> Option<f64> {
         let r = true_range?;
-        if dropped || r < p.min_range || r > p.range {
+        if d.dropped || r < self.min_range || r > self.range {
             return None;
         }
-        Some((r + noise).max(p.min_range))
+        Some((r + d.noise).max(self.min_range))
     }
+}
+
+/// A ray's draws: the dropout's (only with a dropout), then the noise's
+/// normal (only with noise).
+fn draw(p: &SensorParams, rng: &mut ChaCha8Rng, spare: &mut Option<f64>) -> Draw {
+    let dropped = p.dropout > 0.0 && rng.random::<f64>() < p.dropout;
+    let noise = if p.range_noise > 0.0 { p.range_noise * normal(rng, spare) } else { 0.0 };
+    Draw { dropped, noise }
+}
+
+/// A standard normal draw: Box–Muller, both values of each pair used.
+fn normal(rng: &mut ChaCha8Rng, spare: &mut Option<f64>) -> f64 {
+    if let Some(z) = spare.take() {
+        return z;
+    }
+    let u1: f64 = 1.0 - rng.random::<f64>();
+    let u2: f64 = rng.random::<f64>();
+    let r = (-2.0 * u1.ln()).sqrt();
+    let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
+    *spare = Some(r * s);
+    r * c
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Draws made in a batch, applied ray by ray, and the sensor after
+    /// them, are those of measuring one by one (with dropout and noise).
+    #[test]
+    fn batched_draws_are_the_measures_one_by_one() {
+        let cfg = SensorConfig { dropout: Some(0.1), ..Default::default() };
+        let p = cfg.resolve().unwrap();
+        let (mut a, mut b) = (Lidar::new(p, 4, 2), Lidar::new(p, 4, 2));
+        for n in [1, 7, 1365, 2, 0, 333] {
+            let one: Vec<_> = (0..n).map(|k| a.measure(Some(5.0 + k as f64 * 0.01))).collect();
+            let d = b.start_draws(n);
+            let draws = b.end_draws(d);
+            let batch: Vec<_> =
+                draws.iter().enumerate().map(|(k, d)| p.apply(*d, Some(5.0 + k as f64 * 0.01))).collect();
+            assert_eq!(one, batch, "{n} rays");
+        }
+        assert_eq!(a.measure(Some(3.0)), b.measure(Some(3.0)), "and the sensors go on alike");
+        assert!(a.measure(None).is_none());
+    }
 
     fn spinning() -> SensorParams {
         SensorConfig::default().resolve().unwrap()

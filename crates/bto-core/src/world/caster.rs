@@ -8,8 +8,9 @@
 //! nothing: this thread casts its share too. Every ray's result depends
 //! on that ray alone, so the results are the same whoever casts them.
 
+use std::any::Any;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
-use std::sync::{Arc, RwLock};
+use std::sync::{Arc, Mutex, RwLock};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -29,6 +30,36 @@ const SPIN: Duration = Duration::from_micros(300);
 /// its caster is the only one (side-by-side jobs already use the other
 /// cores).
 static ALIVE: AtomicUsize = AtomicUsize::new(0);
+
+/// Work that goes with a batch and that the helper does first, while
+/// this thread casts (a sensor's noise draws), handed back with the casts.
+pub trait SideJob: Send + 'static {
+    fn run(&mut self);
+}
+
+impl SideJob for () {
+    fn run(&mut self) {}
+}
+
+impl SideJob for crate::vehicle::lidar::Draws {
+    fn run(&mut self) {
+        self.make();
+    }
+}
+
+trait AnyJob: Send {
+    fn run(&mut self);
+    fn into_any(self: Box<Self>) -> Box<dyn Any>;
+}
+
+impl<J: SideJob> AnyJob for J {
+    fn run(&mut self) {
+        SideJob::run(self);
+    }
+    fn into_any(self: Box<Self>) -> Box<dyn Any> {
+        self
+    }
+}
 
 /// One ray's result: the static world's hit distance, and whether the
 /// ray, up to that hit (or its range), may pass within the batch's pad
@@ -62,6 +93,9 @@ struct Shared {
     helped_total: AtomicUsize,
     parked: AtomicBool,
     stop: AtomicBool,
+    /// The batch's side job, and whether it is done.
+    side: Mutex<Option<Box<dyn AnyJob>>>,
+    side_done: AtomicBool,
 }
 
 #[derive(Default)]
@@ -95,6 +129,8 @@ impl GridCaster {
             helped_total: AtomicUsize::new(0),
             parked: AtomicBool::new(false),
             stop: AtomicBool::new(false),
+            side: Mutex::new(None),
+            side_done: AtomicBool::new(false),
         });
         let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
         let helper = (helper && cores > 1)
@@ -124,22 +160,27 @@ impl GridCaster {
     /// one of `shapes` before that.
     pub fn cast(&mut self, origin: &Point, dirs: &[Point], range: f64, shapes: &[Shape], pad: f64) -> Vec<Cast> {
         let mut out = Vec::with_capacity(dirs.len());
-        self.cast_each(origin, dirs, range, shapes, pad, |_, c| out.push(c));
+        self.cast_each(origin, dirs, range, shapes, pad, (), |_, c, _| out.push(c));
         out
     }
 
     /// The same casts, each handed to `each` on this thread in the rays'
     /// order as soon as it and those before it are cast: this thread
     /// works on the results while the helper casts the rays after them.
-    pub fn cast_each(
+    /// `job` is done before the first cast is handed over (by the helper
+    /// as it starts, else here), handed to `each` with every cast and
+    /// given back.
+    #[allow(clippy::too_many_arguments)]
+    pub fn cast_each<J: SideJob>(
         &mut self,
         origin: &Point,
         dirs: &[Point],
         range: f64,
         shapes: &[Shape],
         pad: f64,
-        mut each: impl FnMut(usize, Cast),
-    ) {
+        job: J,
+        mut each: impl FnMut(usize, Cast, &J),
+    ) -> J {
         let s = &*self.shared;
         let chunks = dirs.len().div_ceil(CHUNK);
         {
@@ -166,6 +207,13 @@ impl GridCaster {
         let shared_now = self.helper.is_some() && dirs.len() >= MIN_SHARED && ALIVE.load(Ordering::Relaxed) == 1;
         // Only a batch to share is shown to the helper (one that is not
         // leaves it alone, to sleep once its spin is over).
+        let job = if shared_now {
+            s.side_done.store(false, Ordering::SeqCst);
+            *s.side.lock().unwrap_or_else(|e| e.into_inner()) = Some(Box::new(job));
+            None
+        } else {
+            Some(job)
+        };
         if shared_now {
             s.claim.store((self.epoch as u64) << 32, Ordering::SeqCst);
             if s.parked.load(Ordering::SeqCst)
@@ -175,34 +223,51 @@ impl GridCaster {
             }
         }
         let b = s.batch.read().unwrap_or_else(|e| e.into_inner());
-        let hand_over = |c: usize, each: &mut dyn FnMut(usize, Cast)| {
+        let hand_over = |c: usize, job: &J, each: &mut dyn FnMut(usize, Cast, &J)| {
             let lo = c * CHUNK;
             for (k, o) in b.out[lo..(lo + CHUNK).min(dirs.len())].iter().enumerate() {
                 let v = o.load(Ordering::Relaxed);
-                each(lo + k, Cast { hit: (v & HIT != 0).then(|| f32::from_bits(v as u32)), near: v & NEAR != 0 });
+                each(lo + k, Cast { hit: (v & HIT != 0).then(|| f32::from_bits(v as u32)), near: v & NEAR != 0 }, job);
             }
         };
-        if !shared_now {
+        if let Some(mut job) = job {
+            job.run();
             for c in 0..chunks {
                 s.run(&b, c);
-                hand_over(c, &mut each);
+                hand_over(c, &job, &mut each);
             }
-            return;
+            return job;
         }
         // Hand over every chunk that is cast, in order; while the next is
         // not, cast one that nobody has taken (or wait for the helper's).
         let mut next = 0;
-        while next < chunks {
-            if b.done[next].load(Ordering::Acquire) {
-                hand_over(next, &mut each);
+        let mut job: Option<J> = None;
+        while next < chunks || job.is_none() {
+            if job.is_none() && s.side_done.load(Ordering::Acquire) {
+                let taken = s.side.lock().unwrap_or_else(|e| e.into_inner()).take();
+                job = taken.and_then(|j| j.into_any().downcast::<J>().ok()).map(|j| *j);
+                assert!(job.is_some(), "the side job comes back");
+            } else if let Some(j) = job.as_ref().filter(|_| b.done[next].load(Ordering::Acquire)) {
+                hand_over(next, j, &mut each);
                 next += 1;
             } else if let Some(c) = s.take(self.epoch, chunks) {
                 s.run(&b, c);
                 b.done[c].store(true, Ordering::Release);
+            } else if job.is_none() {
+                // Nothing left to cast and the side job not done: do it
+                // here unless the helper is at it.
+                if let Ok(mut g) = s.side.try_lock()
+                    && !s.side_done.load(Ordering::Acquire)
+                    && let Some(j) = g.as_mut()
+                {
+                    j.run();
+                    s.side_done.store(true, Ordering::Release);
+                }
             } else {
                 std::hint::spin_loop();
             }
         }
+        job.expect("taken above")
     }
 }
 
@@ -284,6 +349,14 @@ fn help(s: &Shared) {
         };
         seen = epoch;
         let b = s.batch.read().unwrap_or_else(|e| e.into_inner());
+        // The side job first: this thread hands nothing over before it.
+        if let Ok(mut g) = s.side.try_lock()
+            && !s.side_done.load(Ordering::Acquire)
+            && let Some(j) = g.as_mut()
+        {
+            j.run();
+            s.side_done.store(true, Ordering::Release);
+        }
         let chunks = b.dirs.len().div_ceil(CHUNK);
         while let Some(c) = s.take(epoch, chunks) {
             s.run(&b, c);
@@ -350,8 +423,20 @@ mod tests {
             if let Some(k) = (0..n).find(|&k| got[k] != want[k]) {
                 panic!("{n} rays: ray {k} along {:?} from {o:?}: {:?}, alone {:?}", dirs[k], got[k], want[k]);
             }
+            // A side job (counting its runs) is done once, before any cast is
+            // handed over, and comes back.
+            struct Runs(u32);
+            impl SideJob for Runs {
+                fn run(&mut self) {
+                    self.0 += 1;
+                }
+            }
             let mut order = Vec::new();
-            c.cast_each(&o, &dirs, 80.0, &shapes, 0.1, |k, cast| order.push((k, cast)));
+            let job = c.cast_each(&o, &dirs, 80.0, &shapes, 0.1, Runs(0), |k, cast, job| {
+                assert_eq!(job.0, 1, "the side job is done first");
+                order.push((k, cast))
+            });
+            assert_eq!(job.0, 1, "{n} rays: the side job runs once");
             assert!(order.iter().enumerate().all(|(i, (k, cast))| i == *k && *cast == want[i]), "{n} rays in order");
             want.iter().filter(|c| c.near).count()
         };

@@ -192,23 +192,28 @@ fn cast_and_record(
             let shapes: Vec<_> = m.obstacles.iter().map(|o| o.at(now)).collect();
             let only = |e: Entity| scenario_obstacle(e).is_some();
             let filter = QueryFilter::default().exclude_rigid_body(me).exclude_sensors().predicate(&only);
-            ctx.with_query_pipeline(filter, |qp| {
-                caster.cast_each(&origin_local, &local, params.range, &shapes, 0.1, |k, fixed| {
+            // The noise draws are made by the helper while the rays are cast.
+            let draws = p.lidar.start_draws(dirs.len());
+            let draws = ctx.with_query_pipeline(filter, |qp| {
+                caster.cast_each(&origin_local, &local, params.range, &shapes, 0.1, draws, |k, fixed, draws| {
                     let reach = fixed.hit.unwrap_or(range);
                     let moving = if fixed.near { qp.cast_ray(origin, dirs[k], reach, true) } else { None };
                     let hit = match moving {
                         Some((e, t)) => Some((t, scenario_obstacle(e))),
                         None => fixed.hit.map(|t| (t, None)),
                     };
-                    record(p, m, hit, &local[k], &origin_local, now);
-                });
+                    let measured = params.apply(draws.out[k], hit.map(|h| h.0 as f64));
+                    record(p, m, hit, measured, &local[k], &origin_local, now);
+                })
             });
+            p.lidar.end_draws(draws);
         }
         None => {
             ctx.with_query_pipeline(QueryFilter::default().exclude_rigid_body(me).exclude_sensors(), |qp| {
                 for (dir, d) in dirs.iter().zip(&local) {
                     let hit = qp.cast_ray(origin, *dir, range, true).map(|(e, t)| (t, scenario_obstacle(e)));
-                    record(p, m, hit, d, &origin_local, now);
+                    let measured = p.lidar.measure(hit.map(|h| h.0 as f64));
+                    record(p, m, hit, measured, d, &origin_local, now);
                 }
             });
         }
@@ -217,15 +222,14 @@ fn cast_and_record(
     end_step(p, m, now);
 }
 
-/// One ray's measurement (noise and dropout drawn in firing order): the
-/// return kept for display, the sensed map updated (a hit marks, a ray
-/// that found nothing in range clears).
-fn record(p: &mut Perception, m: &Mission, hit: Hit, dir: &Point, origin: &Point, now: f64) {
+/// One ray's measurement (its noise and dropout drawn in firing order):
+/// the return kept for display, the sensed map updated (a hit marks, a
+/// ray that found nothing in range clears).
+fn record(p: &mut Perception, m: &Mission, hit: Hit, measured: Option<f64>, dir: &Point, origin: &Point, now: f64) {
     let range = p.lidar.params.range;
     let t = now as f32;
     let rover = m.kind == VehicleKind::Rover;
     let dir = *dir;
-    let measured = p.lidar.measure(hit.map(|h| h.0 as f64));
     let which = hit.and_then(|h| h.1);
     let new = which.is_some_and(|i| m.obstacles.get(i).is_some_and(|o| !o.known));
     match measured {
