@@ -331,7 +331,7 @@ fn help(s: &Shared) {
                 break e;
             }
             spins += 1;
-            if spins % 128 != 0 {
+            if !spins.is_multiple_of(128) {
                 std::hint::spin_loop();
                 continue;
             }
