@@ -362,6 +362,14 @@ impl Draws {
     }
 }
 
+/// The draws are a ray batch's side job: the caster's helper makes them
+/// while the rays are cast.
+impl crate::world::caster::SideJob for Draws {
+    fn run(&mut self) {
+        self.make();
+    }
+}
+
 impl SensorParams {
     /// The report for a true range with a ray's draws (see [`Lidar::measure`]).
     pub fn apply(&self, d: Draw, true_range: Option<f64>) -> Option<f64> {

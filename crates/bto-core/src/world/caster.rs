@@ -41,12 +41,6 @@ impl SideJob for () {
     fn run(&mut self) {}
 }
 
-impl SideJob for crate::vehicle::lidar::Draws {
-    fn run(&mut self) {
-        self.make();
-    }
-}
-
 trait AnyJob: Send {
     fn run(&mut self);
     fn into_any(self: Box<Self>) -> Box<dyn Any>;
