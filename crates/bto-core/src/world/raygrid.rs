@@ -204,6 +204,41 @@ impl RayGrid {
         }
     }
 
+    /// A generated world for tests and benchmarks: 400 m square of
+    /// rolling ground (`0.01 x + sin(y / 40)`), 120 buildings 6–45 m high
+    /// (none within 25 m of the centre) and 400 trees of 0.5 m voxels,
+    /// in cells of 0.5 m; the same for the same seed.
+    pub fn generated_city(seed: u64) -> Self {
+        use rand::Rng;
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed);
+        let mut g = RayGrid::new(Point::new(-200.0, -200.0, -5.0), Point::new(200.0, 200.0, 60.0), 0.5);
+        for _ in 0..120 {
+            let c = Point::new(rng.random_range(-190.0..190.0), rng.random_range(-190.0..190.0), 0.0);
+            let (w, d, h) = (rng.random_range(8.0..30.0), rng.random_range(8.0..30.0), rng.random_range(6.0..45.0));
+            if c.x.abs() < 25.0 && c.y.abs() < 25.0 {
+                continue;
+            }
+            g.fill_box(&Point::new(c.x, c.y, -1.0), &Point::new(c.x + w, c.y + d, h), CellKind::Building);
+        }
+        for _ in 0..400 {
+            let c = Point::new(
+                rng.random_range(-190.0..190.0),
+                rng.random_range(-190.0..190.0),
+                rng.random_range(3.0..8.0),
+            );
+            for _ in 0..20 {
+                let p = c + Point::new(
+                    rng.random_range(-2.0..2.0),
+                    rng.random_range(-2.0..2.0),
+                    rng.random_range(-2.0..2.0),
+                );
+                g.fill_box(&p, &(p + Point::repeat(0.5)), CellKind::Points);
+            }
+        }
+        g.fill_ground(|x, y| 0.01 * x + (y / 40.0).sin(), 0.5);
+        g
+    }
+
     fn is_occupied(&self, bi: usize) -> bool {
         self.occupied[bi / 64] & (1 << (bi % 64)) != 0
     }
@@ -649,7 +684,7 @@ mod tests {
     #[test]
     fn rays_over_a_rolling_city_agree_with_marching() {
         use rand::Rng;
-        let g = super::speed::city();
+        let g = RayGrid::generated_city(11);
         let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(12);
         let ground = |x: f64, y: f64| 0.01 * x + (y / 40.0).sin();
         let (mut hits, mut n) = (0, 0);
@@ -727,111 +762,5 @@ mod tests {
         }
         assert!(hits > 150, "{hits} hits: the test must cast rays that hit");
         assert!(g.skip().dist.iter().any(|&k| k >= 10), "and rays that jump far");
-    }
-}
-
-#[cfg(test)]
-pub(crate) mod speed {
-    use super::*;
-    use rand::Rng;
-
-    pub fn city() -> RayGrid {
-        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(11);
-        let mut g = RayGrid::new(Point::new(-200.0, -200.0, -5.0), Point::new(200.0, 200.0, 60.0), 0.5);
-        for _ in 0..120 {
-            let c = Point::new(rng.random_range(-190.0..190.0), rng.random_range(-190.0..190.0), 0.0);
-            let (w, d, h) = (rng.random_range(8.0..30.0), rng.random_range(8.0..30.0), rng.random_range(6.0..45.0));
-            if c.x.abs() < 25.0 && c.y.abs() < 25.0 {
-                continue;
-            }
-            g.fill_box(&Point::new(c.x, c.y, -1.0), &Point::new(c.x + w, c.y + d, h), CellKind::Building);
-        }
-        for _ in 0..400 {
-            let c = Point::new(
-                rng.random_range(-190.0..190.0),
-                rng.random_range(-190.0..190.0),
-                rng.random_range(3.0..8.0),
-            );
-            for _ in 0..20 {
-                let p = c + Point::new(
-                    rng.random_range(-2.0..2.0),
-                    rng.random_range(-2.0..2.0),
-                    rng.random_range(-2.0..2.0),
-                );
-                g.fill_box(&p, &(p + Point::repeat(0.5)), CellKind::Points);
-            }
-        }
-        g.fill_ground(|x, y| 0.01 * x + (y / 40.0).sin(), 0.5);
-        g
-    }
-
-    pub fn rays() -> Vec<Point> {
-        let mut out = Vec::new();
-        for j in 0..1024 {
-            let (sa, ca) = (std::f64::consts::TAU * j as f64 / 1024.0).sin_cos();
-            for i in 0..32 {
-                let (se, ce) = (-22.5f64 + 45.0 * i as f64 / 31.0).to_radians().sin_cos();
-                out.push(Point::new(ce * ca, ce * sa, se));
-            }
-        }
-        out
-    }
-
-    #[test]
-    #[ignore]
-    fn cast_speed() {
-        let g = city();
-        let dirs = rays();
-        g.cast(&Point::new(0.0, 0.0, 10.0), &Point::x(), 10.0);
-        for (name, h) in [("drone 12 m", 12.0), ("rover 1 m", 1.0)] {
-            let mut n = 0usize;
-            let mut hits = 0usize;
-            let t = std::time::Instant::now();
-            for k in 0..20 {
-                let o = Point::new(
-                    -20.0 + k as f64 * 2.0,
-                    3.0,
-                    h + (3.0f64 / 40.0).sin() + 0.01 * (-20.0 + k as f64 * 2.0),
-                );
-                for d in &dirs {
-                    n += 1;
-                    hits += g.cast(&o, d, 100.0).is_some() as usize;
-                }
-            }
-            let ns = t.elapsed().as_nanos() as f64 / n as f64;
-            eprintln!("{name}: {ns:.1} ns a ray, {:.0} % hit", 100.0 * hits as f64 / n as f64);
-            for range in [0.01, 5.0, 20.0, 50.0] {
-                let t = std::time::Instant::now();
-                let mut n = 0;
-                for k in 0..20 {
-                    let o = Point::new(
-                        -20.0 + k as f64 * 2.0,
-                        3.0,
-                        h + (3.0f64 / 40.0).sin() + 0.01 * (-20.0 + k as f64 * 2.0),
-                    );
-                    for d in &dirs {
-                        n += 1;
-                        std::hint::black_box(g.cast(&o, d, range));
-                    }
-                }
-                eprintln!("  range {range}: {:.1} ns", t.elapsed().as_nanos() as f64 / n as f64);
-            }
-            let mut c = crate::world::caster::GridCaster::new(std::sync::Arc::new(g.clone()), true);
-            let t = std::time::Instant::now();
-            let mut n = 0;
-            for k in 0..20 {
-                let o = Point::new(
-                    -20.0 + k as f64 * 2.0,
-                    3.0,
-                    h + (3.0f64 / 40.0).sin() + 0.01 * (-20.0 + k as f64 * 2.0),
-                );
-                for b in dirs.chunks(1365) {
-                    n += b.len();
-                    c.cast(&o, b, 100.0, &[], 0.0);
-                }
-            }
-            let ns = t.elapsed().as_nanos() as f64 / n as f64;
-            eprintln!("{name}: caster {ns:.1} ns a ray, helper took {:?} chunks", c.helped());
-        }
     }
 }
