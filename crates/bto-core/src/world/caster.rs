@@ -102,8 +102,8 @@ struct Batch {
     /// comparisons alone needs no closer test).
     boxes: Vec<(Point, Point)>,
     pad: f64,
-    /// Per ray: bit 33 for a hit, bit 34 for a box met, the hit's f32
-    /// bits below.
+    /// Per ray: bit 33 for a hit, bit 34 for a shape passed near, the
+    /// hit's f32 bits below.
     out: Vec<AtomicU64>,
     /// Per chunk: cast (its results stored).
     done: Vec<AtomicBool>,
@@ -137,10 +137,6 @@ impl GridCaster {
             ALIVE.fetch_add(1, Ordering::SeqCst);
         }
         Self { shared, helper, epoch: 0 }
-    }
-
-    pub fn grid(&self) -> &Arc<RayGrid> {
-        &self.shared.grid
     }
 
     /// Whether a helper thread runs, and how many chunks of rays it has
@@ -247,17 +243,21 @@ impl GridCaster {
             } else if let Some(c) = s.take(self.epoch, chunks) {
                 s.run(&b, c);
                 b.done[c].store(true, Ordering::Release);
-            } else if job.is_none() {
+            } else if job.is_none()
+                && let Ok(mut g) = s.side.try_lock()
+            {
                 // Nothing left to cast and the side job not done: do it
                 // here unless the helper is at it.
-                if let Ok(mut g) = s.side.try_lock()
-                    && !s.side_done.load(Ordering::Acquire)
+                if !s.side_done.load(Ordering::Acquire)
                     && let Some(j) = g.as_mut()
                 {
                     j.run();
                     s.side_done.store(true, Ordering::Release);
                 }
             } else {
+                // The helper has a chunk (or the side job) in hand. A helper
+                // that died with it (a panic) would leave this waiting.
+                assert!(!self.helper.as_ref().is_some_and(|h| h.is_finished()), "the LiDAR helper thread stopped");
                 std::hint::spin_loop();
             }
         }

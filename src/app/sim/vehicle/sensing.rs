@@ -222,9 +222,9 @@ fn cast_and_record(
     end_step(p, m, now);
 }
 
-/// One ray's measurement (its noise and dropout drawn in firing order):
-/// the return kept for display, the sensed map updated (a hit marks, a
-/// ray that found nothing in range clears).
+/// One ray's measurement (`measured`: its report, the noise and dropout
+/// drawn in firing order): the return kept for display, the sensed map
+/// updated (a hit marks, a ray that found nothing in range clears).
 fn record(p: &mut Perception, m: &Mission, hit: Hit, measured: Option<f64>, dir: &Point, origin: &Point, now: f64) {
     let range = p.lidar.params.range;
     let t = now as f32;
