@@ -45,6 +45,9 @@ struct Skip {
     /// the ground, so a ray flying low over a street leaves it in one jump
     /// where it would step block by block.
     tops: Vec<[i16; LEVELS.len()]>,
+    /// Per block in `data`: the box of its occupied cells in metres from
+    /// the grid's corner, lowest then highest (`boxes` worked out once).
+    bounds: Vec<[f64; 6]>,
 }
 
 /// The occupancy grid.
@@ -247,7 +250,26 @@ impl RayGrid {
     /// block over the 26 neighbours, which gives the Chebyshev distance
     /// exactly) and the columns' tops (see [`Skip`]).
     fn skip(&self) -> &Skip {
-        self.skip.get_or_init(|| Skip { dist: self.distances(), tops: self.tops() })
+        self.skip.get_or_init(|| Skip { dist: self.distances(), tops: self.tops(), bounds: self.bounds() })
+    }
+
+    fn bounds(&self) -> Vec<[f64; 6]> {
+        let mut out = vec![[0.0; 6]; self.data.len()];
+        for (bi, &k) in self.blocks.iter().enumerate() {
+            if k == 0 {
+                continue;
+            }
+            let [nx, ny] = [self.nb[0] as usize, self.nb[1] as usize];
+            let b = [(bi % nx) as i32, ((bi / nx) % ny) as i32, (bi / (nx * ny)) as i32];
+            let [lo, hi] = self.boxes[k as usize - 1];
+            let m = &mut out[k as usize - 1];
+            for i in 0..3 {
+                let base = b[i] * BS[i];
+                m[i] = (base + lo[i] as i32) as f64 * self.cell;
+                m[i + 3] = (base + hi[i] as i32 + 1) as f64 * self.cell;
+            }
+        }
+        out
     }
 
     fn distances(&self) -> Vec<u8> {
@@ -406,14 +428,13 @@ impl RayGrid {
                 let exit = tx.min(ty).min(tz).min(t1);
                 let slot = self.blocks[k] as usize - 1;
                 // The part of the ray inside the box of the block's occupied cells.
-                let [lo, hi] = self.boxes[slot];
+                let m = &skip.bounds[slot];
                 let (mut e0, mut e1) = (t, exit);
                 for i in 0..3 {
                     if step[i] == 0 {
                         continue;
                     }
-                    let base = b[i] * BS[i];
-                    let (a, z) = ((base + lo[i] as i32) as f64 * cell, (base + hi[i] as i32 + 1) as f64 * cell);
+                    let (a, z) = (m[i], m[i + 3]);
                     let (u, v) = ((a - o[i]) * inv[i], (z - o[i]) * inv[i]);
                     let (u, v) = if u < v { (u, v) } else { (v, u) };
                     e0 = e0.max(u);
