@@ -30,7 +30,9 @@ const GROUND_SHELL: f64 = 0.6;
 /// Radii of the column boxes, in blocks.
 const LEVELS: [i32; 7] = [1, 2, 4, 8, 16, 32, 64];
 
-/// Two kinds of empty box that a ray in an empty block leaves in one jump.
+/// What the march reads besides the cells, made at the first cast: two
+/// kinds of empty box that a ray in an empty block leaves in one jump,
+/// and the occupied blocks' boxes in metres.
 #[derive(Debug, Clone)]
 struct Skip {
     /// Per block, the Chebyshev distance in blocks to the nearest one that
@@ -74,7 +76,8 @@ pub struct RayGrid {
     /// crosses the block without a cell march, and one that meets it
     /// starts marching where it enters it.
     boxes: Vec<[[u8; 3]; 2]>,
-    /// The empty space around each block, made at the first cast.
+    /// The empty space around each block and the occupied boxes in
+    /// metres, made at the first cast (and again after a `set`).
     skip: std::sync::OnceLock<Skip>,
 }
 
@@ -248,18 +251,19 @@ impl RayGrid {
 
     /// The blocks' distances (a breadth-first search from every occupied
     /// block over the 26 neighbours, which gives the Chebyshev distance
-    /// exactly) and the columns' tops (see [`Skip`]).
+    /// exactly), the columns' tops and the occupied boxes' bounds (see
+    /// [`Skip`]).
     fn skip(&self) -> &Skip {
         self.skip.get_or_init(|| Skip { dist: self.distances(), tops: self.tops(), bounds: self.bounds() })
     }
 
     fn bounds(&self) -> Vec<[f64; 6]> {
         let mut out = vec![[0.0; 6]; self.data.len()];
+        let [nx, ny] = [self.nb[0] as usize, self.nb[1] as usize];
         for (bi, &k) in self.blocks.iter().enumerate() {
             if k == 0 {
                 continue;
             }
-            let [nx, ny] = [self.nb[0] as usize, self.nb[1] as usize];
             let b = [(bi % nx) as i32, ((bi / nx) % ny) as i32, (bi / (nx * ny)) as i32];
             let [lo, hi] = self.boxes[k as usize - 1];
             let m = &mut out[k as usize - 1];

@@ -56,7 +56,7 @@ struct ChunkVoxels {
 
 impl ChunkVoxels {
     fn new(c: Cell) -> Self {
-        Self { mask: [0; 8], lo: c, hi: c }
+        Self { mask: Mask::default(), lo: c, hi: c }
     }
 
     /// The box again from the bits (after a voxel went).
@@ -204,6 +204,7 @@ impl SensedMap {
             let k = Self::chunk(&c);
             let v = self.chunks.entry(k).or_insert_with(|| ChunkVoxels::new(c));
             v.mask[w] |= b;
+            // (A new chunk's box is its first voxel already.)
             v.lo = std::array::from_fn(|i| v.lo[i].min(c[i]));
             v.hi = std::array::from_fn(|i| v.hi[i].max(c[i]));
             self.span = Some(match self.span {
