@@ -5,7 +5,7 @@
 //! against a voxel collider (BENCHMARKS.md); the moving and unknown
 //! obstacles stay in rapier.
 
-use crate::geom::{Point, floor_i32};
+use crate::geom::Point;
 
 /// What a cell holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -360,6 +360,11 @@ impl RayGrid {
     /// direction `dir`, within `max` metres: its distance (where the ray
     /// enters the cell) and kind.
     pub fn cast(&self, origin: &Point, dir: &Point, max: f64) -> Option<(f64, CellKind)> {
+        // The march compares without the handling of NaN: a ray that is
+        // not a ray meets nothing.
+        if !(origin.iter().chain(dir.iter()).all(|v| v.is_finite()) && max >= 0.0) {
+            return None;
+        }
         let o = origin - self.origin;
         let inv = dir.map(|v| if v.abs() < 1e-12 { f64::INFINITY } else { 1.0 / v });
         // Clip to the grid.
@@ -421,7 +426,7 @@ impl RayGrid {
         let p = o + d * t0;
         let mut b = [0i32; 3];
         for i in 0..3 {
-            b[i] = floor_i32(p[i] * self.inv_block[i]).clamp(0, self.nb[i] - 1);
+            b[i] = floor(p[i] * self.inv_block[i]).clamp(0, self.nb[i] - 1);
         }
         let ((mut tx, mut nx), (mut ty, mut ny), (mut tz, mut nz)) = (from(0, b[0]), from(1, b[1]), from(2, b[2]));
         let mut bi = b[2] as isize * strides[2] + b[1] as isize * strides[1] + b[0] as isize;
@@ -429,7 +434,7 @@ impl RayGrid {
         loop {
             let k = bi as usize;
             if self.is_occupied(k) {
-                let exit = tx.min(ty).min(tz).min(t1);
+                let exit = fmin(fmin(tx, ty), fmin(tz, t1));
                 let slot = self.blocks[k] as usize - 1;
                 // The part of the ray inside the box of the block's occupied cells.
                 let m = &skip.bounds[slot];
@@ -441,8 +446,8 @@ impl RayGrid {
                     let (a, z) = (m[i], m[i + 3]);
                     let (u, v) = ((a - o[i]) * inv[i], (z - o[i]) * inv[i]);
                     let (u, v) = if u < v { (u, v) } else { (v, u) };
-                    e0 = e0.max(u);
-                    e1 = e1.min(v);
+                    e0 = fmax(e0, u);
+                    e1 = fmin(e1, v);
                 }
                 if e0 < e1
                     && let Some(hit) = self.march_block(&self.data[slot], b, o, d, inv, &step, e0, e1)
@@ -491,7 +496,7 @@ impl RayGrid {
                         } else {
                             let lo = lo[i].max(0);
                             let hi = hi[i].min(self.nb[i] - 1);
-                            floor_i32(p[i] * self.inv_block[i]).clamp(lo, hi)
+                            floor(p[i] * self.inv_block[i]).clamp(lo, hi)
                         };
                         if b[i] < 0 || b[i] >= self.nb[i] {
                             return None;
@@ -567,7 +572,7 @@ impl RayGrid {
             inv_cell: f64,
         ) -> Axis {
             let lo = b[i] * BS[i];
-            let c = floor_i32(p[i] * inv_cell).clamp(lo, lo + BS[i] - 1);
+            let c = floor(p[i] * inv_cell).clamp(lo, lo + BS[i] - 1);
             let stride = [1, BS[0], BS[0] * BS[1]][i] as isize;
             match step[i] {
                 0 => (c, f64::INFINITY, f64::INFINITY, 0isize, 0i32),
@@ -636,9 +641,32 @@ fn face_exit(i: usize, lo: &[i32; 3], hi: &[i32; 3], step: &[i32; 3], bsize: &[f
 /// Where the ray leaves the box: the first of its faces it crosses.
 #[inline(always)]
 fn box_exit(lo: &[i32; 3], hi: &[i32; 3], step: &[i32; 3], bsize: &[f64; 3], o: &Point, inv: &Point) -> f64 {
-    face_exit(0, lo, hi, step, bsize, o, inv)
-        .min(face_exit(1, lo, hi, step, bsize, o, inv))
-        .min(face_exit(2, lo, hi, step, bsize, o, inv))
+    let f = |i: usize| face_exit(i, lo, hi, step, bsize, o, inv);
+    fmin(fmin(f(0), f(1)), f(2))
+}
+
+/// The smaller of two numbers that are not NaN (one instruction, where
+/// `f64::min` adds the handling of NaN).
+#[inline(always)]
+fn fmin(a: f64, b: f64) -> f64 {
+    if a < b { a } else { b }
+}
+
+/// The larger of two numbers that are not NaN.
+#[inline(always)]
+fn fmax(a: f64, b: f64) -> f64 {
+    if a > b { a } else { b }
+}
+
+/// `⌊x⌋` for the march's coordinates, in blocks or cells (|x| < 2³¹):
+/// x rounded to the nearest integer by adding 1.5 × 2⁵², read from the
+/// sum's low bits, and one less where that rounded up. A few instructions
+/// without branches, where a checked `as i32` saturates; outside that
+/// range the result is unspecified (the callers clamp it into the grid).
+#[inline(always)]
+fn floor(x: f64) -> i32 {
+    let r = (x + 6_755_399_441_055_744.0).to_bits() as i32;
+    r - i32::from(r as f64 > x)
 }
 
 /// A block's axis for the cell march: the cell, the next boundary's t,
@@ -657,6 +685,43 @@ mod tests {
         // A voxel of points at (−10, 0, 3).
         g.fill_box(&Point::new(-10.0, 0.0, 3.0), &Point::new(-9.75, 0.25, 3.25), CellKind::Points);
         g
+    }
+
+    #[test]
+    fn rays_that_are_not_rays_meet_nothing() {
+        let g = grid();
+        let o = Point::new(0.0, 0.0, 3.1);
+        for (o, d, max) in [
+            (o, Point::new(f64::NAN, 0.0, -1.0), 100.0),
+            (o, Point::new(1.0, f64::INFINITY, 0.0), 100.0),
+            (Point::new(f64::NAN, 0.0, 3.0), Point::x(), 100.0),
+            (o, Point::x(), f64::NAN),
+        ] {
+            assert_eq!(g.cast(&o, &d, max), None);
+        }
+    }
+
+    #[test]
+    fn the_march_floor_is_floor() {
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(9);
+        let mut values = vec![0.0, -0.0, 0.5, -0.5, 1.5, -1.5, 2.5, -2.5, 1e-12, -1e-12, 7.0, -7.0];
+        for k in [1.0, 1e3, 1e6, 1e9, 2.0e9] {
+            for _ in 0..2000 {
+                use rand::Rng;
+                values.push(rng.random_range(-k..k));
+            }
+        }
+        for i in -3000..3000 {
+            let v = i as f64 / 4.0;
+            values.extend([v, v.next_up(), v.next_down()]);
+        }
+        for x in values {
+            assert_eq!(floor(x), x.floor() as i32, "{x}");
+        }
+        // Outside its range: any number, and no panic.
+        for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e300, -1e300] {
+            let _ = floor(x);
+        }
     }
 
     #[test]
