@@ -105,9 +105,14 @@ impl RayGrid {
         }
     }
 
-    /// Bytes held (blocks and their index).
+    /// Bytes held: the blocks, their index and boxes, and the tables of
+    /// empty space the first cast makes ([`Skip`]), counted before they
+    /// are made.
     pub fn memory(&self) -> usize {
-        self.blocks.len() * 4 + self.occupied.len() * 8 + self.data.len() * BLOCK
+        let columns = self.nb[0] as usize * self.nb[1] as usize;
+        let grid = self.blocks.len() * 4 + self.occupied.len() * 8 + self.data.len() * (BLOCK + 6);
+        let skip = self.blocks.len() + columns * 2 * LEVELS.len() + self.data.len() * 48;
+        grid + skip
     }
 
     fn cell_of(&self, p: &Point) -> [i32; 3] {
@@ -685,6 +690,21 @@ mod tests {
         // A voxel of points at (−10, 0, 3).
         g.fill_box(&Point::new(-10.0, 0.0, 3.0), &Point::new(-9.75, 0.25, 3.25), CellKind::Points);
         g
+    }
+
+    #[test]
+    fn the_memory_counts_what_the_march_reads() {
+        let g = grid();
+        let before = g.memory();
+        g.cast(&Point::new(0.0, 0.0, 3.1), &Point::x(), 100.0);
+        let s = g.skip();
+        let tables = s.dist.len() + std::mem::size_of_val(&s.tops[..]) + std::mem::size_of_val(&s.bounds[..]);
+        let held = g.blocks.len() * 4
+            + g.occupied.len() * 8
+            + std::mem::size_of_val(&g.data[..])
+            + std::mem::size_of_val(&g.boxes[..]);
+        assert_eq!(before, held + tables);
+        assert_eq!(g.memory(), before);
     }
 
     #[test]
