@@ -50,6 +50,10 @@ struct Skip {
     /// Per block in `data`: the box of its occupied cells in metres from
     /// the grid's corner, lowest then highest (`boxes` worked out once).
     bounds: Vec<[f64; 6]>,
+    /// Per block in `data`: the kind of every cell in its box where they
+    /// are all of one kind (a ray that meets the box hits where it
+    /// enters it), else 0.
+    full: Vec<u8>,
 }
 
 /// The occupancy grid.
@@ -111,7 +115,7 @@ impl RayGrid {
     pub fn memory(&self) -> usize {
         let columns = self.nb[0] as usize * self.nb[1] as usize;
         let grid = self.blocks.len() * 4 + self.occupied.len() * 8 + self.data.len() * (BLOCK + 6);
-        let skip = self.blocks.len() + columns * 2 * LEVELS.len() + self.data.len() * 48;
+        let skip = self.blocks.len() + columns * 2 * LEVELS.len() + self.data.len() * (48 + 1);
         grid + skip
     }
 
@@ -259,7 +263,42 @@ impl RayGrid {
     /// exactly), the columns' tops and the occupied boxes' bounds (see
     /// [`Skip`]).
     fn skip(&self) -> &Skip {
-        self.skip.get_or_init(|| Skip { dist: self.distances(), tops: self.tops(), bounds: self.bounds() })
+        self.skip.get_or_init(|| Skip {
+            dist: self.distances(),
+            tops: self.tops(),
+            bounds: self.bounds(),
+            full: self.full(),
+        })
+    }
+
+    /// The kind of a cell's value that is not 0.
+    fn kind_of(v: u8) -> CellKind {
+        match v {
+            1 => CellKind::Points,
+            2 => CellKind::Ground,
+            _ => CellKind::Building,
+        }
+    }
+
+    /// Per block in `data`, the one kind of all the cells in its box, or
+    /// 0 where they differ or some are empty (see [`Skip::full`]).
+    fn full(&self) -> Vec<u8> {
+        self.data
+            .iter()
+            .zip(&self.boxes)
+            .map(|(cells, [lo, hi])| {
+                let first = cells[Self::local([lo[0] as i32, lo[1] as i32, lo[2] as i32])];
+                let mut uniform = true;
+                for z in lo[2]..=hi[2] {
+                    for y in lo[1]..=hi[1] {
+                        for x in lo[0]..=hi[0] {
+                            uniform &= cells[Self::local([x as i32, y as i32, z as i32])] == first;
+                        }
+                    }
+                }
+                if uniform { first } else { 0 }
+            })
+            .collect()
     }
 
     fn bounds(&self) -> Vec<[f64; 6]> {
@@ -454,6 +493,9 @@ impl RayGrid {
                     e0 = fmax(e0, u);
                     e1 = fmin(e1, v);
                 }
+                if e0 < e1 && skip.full[slot] != 0 {
+                    return Some((e0, Self::kind_of(skip.full[slot])));
+                }
                 if e0 < e1
                     && let Some(hit) = self.march_block(&self.data[slot], b, o, d, inv, &step, e0, e1)
                 {
@@ -596,12 +638,7 @@ impl RayGrid {
         loop {
             let v = data[idx as usize];
             if v != 0 {
-                let kind = match v {
-                    1 => CellKind::Points,
-                    2 => CellKind::Ground,
-                    _ => CellKind::Building,
-                };
-                return Some((enter, kind));
+                return Some((enter, Self::kind_of(v)));
             }
             if tx <= ty && tx <= tz {
                 if tx >= exit || nx == 0 {
@@ -698,7 +735,8 @@ mod tests {
         let before = g.memory();
         g.cast(&Point::new(0.0, 0.0, 3.1), &Point::x(), 100.0);
         let s = g.skip();
-        let tables = s.dist.len() + std::mem::size_of_val(&s.tops[..]) + std::mem::size_of_val(&s.bounds[..]);
+        let tables =
+            s.dist.len() + std::mem::size_of_val(&s.tops[..]) + std::mem::size_of_val(&s.bounds[..]) + s.full.len();
         let held = g.blocks.len() * 4
             + g.occupied.len() * 8
             + std::mem::size_of_val(&g.data[..])
@@ -821,6 +859,10 @@ mod tests {
             }
         }
         assert!(hits > 1500, "{hits} hits");
+        // Those rays met blocks whose box is full (buildings) and blocks
+        // whose box is not (ground on a slope, trees).
+        let full = &g.skip().full;
+        assert!(full.contains(&(CellKind::Building as u8)) && full.contains(&0));
     }
 
     /// Whether an occupied cell lies within `tol` of `p`.
