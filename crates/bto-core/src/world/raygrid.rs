@@ -113,9 +113,16 @@ impl RayGrid {
     /// empty space the first cast makes ([`Skip`]), counted before they
     /// are made.
     pub fn memory(&self) -> usize {
+        use std::mem::size_of;
         let columns = self.nb[0] as usize * self.nb[1] as usize;
-        let grid = self.blocks.len() * 4 + self.occupied.len() * 8 + self.data.len() * (BLOCK + 6);
-        let skip = self.blocks.len() + columns * 2 * LEVELS.len() + self.data.len() * (48 + 1);
+        let grid = self.blocks.len() * size_of::<u32>()
+            + self.occupied.len() * size_of::<u64>()
+            + self.data.len() * (BLOCK + size_of::<[[u8; 3]; 2]>());
+        // Per block a distance; per column its tops; per occupied block
+        // its bounds and whether it is full.
+        let skip = self.blocks.len()
+            + columns * size_of::<[i16; LEVELS.len()]>()
+            + self.data.len() * (size_of::<[f64; 6]>() + 1);
         grid + skip
     }
 
@@ -260,8 +267,8 @@ impl RayGrid {
 
     /// The blocks' distances (a breadth-first search from every occupied
     /// block over the 26 neighbours, which gives the Chebyshev distance
-    /// exactly), the columns' tops and the occupied boxes' bounds (see
-    /// [`Skip`]).
+    /// exactly), the columns' tops, the occupied boxes' bounds and which
+    /// of those boxes are full (see [`Skip`]).
     fn skip(&self) -> &Skip {
         self.skip.get_or_init(|| Skip {
             dist: self.distances(),
@@ -287,15 +294,10 @@ impl RayGrid {
             .iter()
             .zip(&self.boxes)
             .map(|(cells, [lo, hi])| {
-                let first = cells[Self::local([lo[0] as i32, lo[1] as i32, lo[2] as i32])];
-                let mut uniform = true;
-                for z in lo[2]..=hi[2] {
-                    for y in lo[1]..=hi[1] {
-                        for x in lo[0]..=hi[0] {
-                            uniform &= cells[Self::local([x as i32, y as i32, z as i32])] == first;
-                        }
-                    }
-                }
+                let at = |x: u8, y: u8, z: u8| cells[Self::local([x as i32, y as i32, z as i32])];
+                let first = at(lo[0], lo[1], lo[2]);
+                let uniform =
+                    (lo[2]..=hi[2]).all(|z| (lo[1]..=hi[1]).all(|y| (lo[0]..=hi[0]).all(|x| at(x, y, z) == first)));
                 if uniform { first } else { 0 }
             })
             .collect()
