@@ -32,7 +32,7 @@ const LEVELS: [i32; 7] = [1, 2, 4, 8, 16, 32, 64];
 
 /// What the march reads besides the cells, made at the first cast: two
 /// kinds of empty box that a ray in an empty block leaves in one jump,
-/// and the occupied blocks' boxes in metres.
+/// and the occupied blocks' boxes in metres, with which of them are full.
 #[derive(Debug, Clone)]
 struct Skip {
     /// Per block, the Chebyshev distance in blocks to the nearest one that
@@ -151,10 +151,8 @@ impl RayGrid {
         match self.blocks[bi] {
             0 => CellKind::Empty,
             k => match self.data[k as usize - 1][Self::local(c)] {
-                1 => CellKind::Points,
-                2 => CellKind::Ground,
-                3 => CellKind::Building,
-                _ => CellKind::Empty,
+                0 => CellKind::Empty,
+                v => Self::kind_of(v),
             },
         }
     }
@@ -278,7 +276,8 @@ impl RayGrid {
         })
     }
 
-    /// The kind of a cell's value that is not 0.
+    /// The kind of a cell's value that is not 0 (cells hold only the
+    /// kinds' values, [`RayGrid::set`]).
     fn kind_of(v: u8) -> CellKind {
         match v {
             1 => CellKind::Points,
