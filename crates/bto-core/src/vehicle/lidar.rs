@@ -238,6 +238,27 @@ pub struct Ray {
 /// 1/g and 1/g² for the plastic number g (Roberts' R2 sequence).
 const R2: [f64; 2] = [0.754_877_666_246_692_8, 0.569_840_290_998_053_3];
 
+/// How many rays a Mid-360 has fired before `t`.
+fn mid360_end(p: &SensorParams, t: f64) -> u64 {
+    (t * p.points_per_second).ceil().max(0.0) as u64
+}
+
+/// A Mid-360's ray `k` (a function of `k` alone: made ahead or now, it is
+/// the same ray).
+fn mid360_ray(p: &SensorParams, k: u64) -> Ray {
+    let [lo, hi] = p.vertical_fov_deg;
+    let (s0, s1) = (lo.to_radians().sin(), hi.to_radians().sin());
+    // x − trunc(x) for these x (at least 0.5, below 2⁶⁴), without the call.
+    let fract = |x: f64| x - (x as u64) as f64;
+    let u = fract(0.5 + k as f64 * R2[0]);
+    let v = fract(0.5 + k as f64 * R2[1]);
+    // Uniform in the sine of the elevation: equal area per ray.
+    let se = s0 + (s1 - s0) * v;
+    let ce = (1.0 - se * se).max(0.0).sqrt();
+    let (sa, ca) = (std::f64::consts::TAU * u).sin_cos();
+    Ray { t: k as f64 / p.points_per_second, direction: Point::new(ce * ca, ce * sa, se) }
+}
+
 /// A firing sensor: its pattern and its seeded noise.
 #[derive(Debug, Clone)]
 pub struct Lidar {
@@ -250,13 +271,26 @@ pub struct Lidar {
     columns: Vec<(f64, f64)>,
     /// The second normal of the last Box–Muller pair.
     spare: Option<f64>,
+    /// Mid-360: rays made ahead of their firing, from ray `ahead_from` on
+    /// (see [`Lidar::start_draws_ahead`]).
+    ahead: Vec<Ray>,
+    ahead_from: u64,
 }
 
 impl Lidar {
     pub fn new(params: SensorParams, seed: u64, stream: u64) -> Self {
         let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed ^ 0x6c69_6461_725f_7365);
         rng.set_stream(stream);
-        Self { params, fired: 0, rng, beams: Vec::new(), columns: Vec::new(), spare: None }
+        Self {
+            params,
+            fired: 0,
+            rng,
+            beams: Vec::new(),
+            columns: Vec::new(),
+            spare: None,
+            ahead: Vec::new(),
+            ahead_from: 0,
+        }
     }
 
     /// The scan (revolution or frame) that time `t` falls in.
@@ -287,17 +321,16 @@ impl Lidar {
                 self.fired = self.fired.max(end);
             }
             SensorKind::Mid360 => {
-                let end = (t * p.points_per_second).ceil().max(0.0) as u64;
-                let [lo, hi] = p.vertical_fov_deg;
-                let (s0, s1) = (lo.to_radians().sin(), hi.to_radians().sin());
+                let end = mid360_end(&p, t);
+                // The rays made ahead (by the last batch's side job) that
+                // fire now, then any others.
+                let ahead = self.ahead_from..self.ahead_from + self.ahead.len() as u64;
                 for k in self.fired..end {
-                    let u = (0.5 + k as f64 * R2[0]).fract();
-                    let v = (0.5 + k as f64 * R2[1]).fract();
-                    // Uniform in the sine of the elevation: equal area per ray.
-                    let se = s0 + (s1 - s0) * v;
-                    let ce = (1.0 - se * se).max(0.0).sqrt();
-                    let (sa, ca) = (std::f64::consts::TAU * u).sin_cos();
-                    out.push(Ray { t: k as f64 / p.points_per_second, direction: Point::new(ce * ca, ce * sa, se) });
+                    out.push(if ahead.contains(&k) {
+                        self.ahead[(k - ahead.start) as usize]
+                    } else {
+                        mid360_ray(&p, k)
+                    });
                 }
                 self.fired = self.fired.max(end);
             }
@@ -321,7 +354,33 @@ impl Lidar {
     /// thread, while the rays are cast): the sensor's random state goes
     /// with them and comes back with [`Lidar::end_draws`].
     pub fn start_draws(&mut self, n: usize) -> Draws {
-        Draws { params: self.params, rng: self.rng.clone(), spare: self.spare, n, out: Vec::with_capacity(n) }
+        Draws {
+            params: self.params,
+            rng: self.rng.clone(),
+            spare: self.spare,
+            n,
+            out: Vec::with_capacity(n),
+            ahead: 0..0,
+            // The allocation of the last rays made ahead, kept.
+            rays: {
+                let mut v = std::mem::take(&mut self.ahead);
+                v.clear();
+                v
+            },
+        }
+    }
+
+    /// The same draws, and with them the rays a Mid-360 fires before
+    /// `next` (the next step's time), made where the draws are: the next
+    /// [`Lidar::fire_until`] takes them instead of making them (the same
+    /// rays either way). A spinning head's rays come from tables and need
+    /// no making.
+    pub fn start_draws_ahead(&mut self, n: usize, next: f64) -> Draws {
+        let mut d = self.start_draws(n);
+        if self.params.kind == SensorKind::Mid360 {
+            d.ahead = self.fired..mid360_end(&self.params, next).max(self.fired);
+        }
+        d
     }
 
     /// The state after the draws (made now if they were not): the sensor
@@ -330,6 +389,8 @@ impl Lidar {
         d.make();
         self.rng = d.rng;
         self.spare = d.spare;
+        self.ahead_from = d.ahead.start;
+        self.ahead = d.rays;
         d.out
     }
 }
@@ -350,14 +411,20 @@ pub struct Draws {
     spare: Option<f64>,
     n: usize,
     pub out: Vec<Draw>,
+    /// The rays to make ahead (Mid-360), and those made.
+    ahead: std::ops::Range<u64>,
+    rays: Vec<Ray>,
 }
 
 impl Draws {
-    /// Make the draws (once).
+    /// Make the draws and the rays ahead (once).
     pub fn make(&mut self) {
         while self.out.len() < self.n {
             let d = draw(&self.params, &mut self.rng, &mut self.spare);
             self.out.push(d);
+        }
+        if self.rays.is_empty() {
+            self.rays.extend(self.ahead.clone().map(|k| mid360_ray(&self.params, k)));
         }
     }
 }
@@ -454,6 +521,39 @@ mod tests {
         l.fire_until(0.1 + 1.0 / 10240.0, &mut more);
         assert_eq!(more.len(), 32);
         assert!((az(&more[0])).abs() < 1e-9);
+    }
+
+    /// Rays made ahead by the draws' side job, for a next step that comes
+    /// when foretold, later or earlier, are the rays fired without it, and
+    /// the draws are the same.
+    #[test]
+    fn rays_made_ahead_are_the_rays_fired() {
+        for kind in [SensorKind::Mid360, SensorKind::Spinning] {
+            let p = SensorConfig { kind, dropout: Some(0.1), ..Default::default() }.resolve().unwrap();
+            let (mut plain, mut ahead) = (Lidar::new(p, 3, 1), Lidar::new(p, 3, 1));
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            let mut t = 0.0;
+            for step in 0..60 {
+                // Mostly 1/240 s; some steps longer or shorter than foretold.
+                let dt = match step % 7 {
+                    3 => 2.5 / 240.0,
+                    5 => 0.4 / 240.0,
+                    _ => 1.0 / 240.0,
+                };
+                t += dt;
+                a.clear();
+                b.clear();
+                plain.fire_until(t, &mut a);
+                ahead.fire_until(t, &mut b);
+                assert_eq!(a, b, "{kind:?} step {step}");
+                let d = plain.start_draws(a.len());
+                let da = plain.end_draws(d);
+                let d = ahead.start_draws_ahead(b.len(), t + 1.0 / 240.0);
+                let db = ahead.end_draws(d);
+                assert_eq!(da, db);
+            }
+            assert!(!a.is_empty());
+        }
     }
 
     #[test]

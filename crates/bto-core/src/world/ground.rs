@@ -643,7 +643,9 @@ impl GroundGrid {
     pub fn ground_at(&self, x: f64, y: f64) -> f64 {
         let fx = ((x - self.origin[0]) / self.cell - 0.5).clamp(0.0, (self.nx - 1) as f64);
         let fy = ((y - self.origin[1]) / self.cell - 0.5).clamp(0.0, (self.ny - 1) as f64);
-        let (x0, y0) = (fx.floor() as usize, fy.floor() as usize);
+        // Both are at least 0: the cast truncates as `floor` would, without
+        // its call.
+        let (x0, y0) = (fx as usize, fy as usize);
         let (x1, y1) = ((x0 + 1).min(self.nx - 1), (y0 + 1).min(self.ny - 1));
         let (u, v) = (fx - x0 as f64, fy - y0 as f64);
         let g = |x: usize, y: usize| self.ground[y * self.nx + x] as f64;

@@ -259,6 +259,7 @@ impl RayGrid {
         g
     }
 
+    #[inline(always)]
     fn is_occupied(&self, bi: usize) -> bool {
         self.occupied[bi / 64] & (1 << (bi % 64)) != 0
     }
@@ -278,6 +279,7 @@ impl RayGrid {
 
     /// The kind of a cell's value that is not 0 (cells hold only the
     /// kinds' values, [`RayGrid::set`]).
+    #[inline(always)]
     fn kind_of(v: u8) -> CellKind {
         match v {
             1 => CellKind::Points,
@@ -404,10 +406,34 @@ impl RayGrid {
     /// The first occupied cell along the ray from `origin` in the unit
     /// direction `dir`, within `max` metres: its distance (where the ray
     /// enters the cell) and kind.
+    ///
+    /// On an x86-64 CPU with AVX2 and BMI (most since 2013) the march is
+    /// the same code compiled for those instructions, chosen at run time;
+    /// both do the same operations on the same numbers, so they give the
+    /// same results (tested).
     pub fn cast(&self, origin: &Point, dir: &Point, max: f64) -> Option<(f64, CellKind)> {
+        #[cfg(target_arch = "x86_64")]
+        if has_v3() {
+            // SAFETY: the CPU has the instructions `cast_v3` is compiled for.
+            return unsafe { self.cast_v3(origin, dir, max) };
+        }
+        self.cast_any(origin, dir, max)
+    }
+
+    /// [`RayGrid::cast`] compiled for AVX2 and BMI.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx,avx2,bmi1,bmi2,lzcnt,popcnt,sse3,ssse3,sse4.1,sse4.2")]
+    unsafe fn cast_v3(&self, origin: &Point, dir: &Point, max: f64) -> Option<(f64, CellKind)> {
+        self.cast_any(origin, dir, max)
+    }
+
+    /// [`RayGrid::cast`] for any CPU (inlined into `cast_v3`).
+    #[inline(always)]
+    fn cast_any(&self, origin: &Point, dir: &Point, max: f64) -> Option<(f64, CellKind)> {
         // The march compares without the handling of NaN: a ray that is
         // not a ray meets nothing.
-        if !(origin.iter().chain(dir.iter()).all(|v| v.is_finite()) && max >= 0.0) {
+        let finite = |p: &Point| p.x.is_finite() && p.y.is_finite() && p.z.is_finite();
+        if !(finite(origin) && finite(dir) && max >= 0.0) {
             return None;
         }
         let o = origin - self.origin;
@@ -438,6 +464,7 @@ impl RayGrid {
     /// A two-level DDA from `t0` to `t1` (grid coordinates): block by
     /// block, and cell by cell inside the blocks that hold anything. The
     /// axes are scalars and the block's index moves by a stride.
+    #[inline(always)]
     fn march(&self, o: &Point, d: &Point, inv: &Point, t0: f64, t1: f64) -> Option<(f64, CellKind)> {
         let cell = self.cell;
         let sign = |v: f64| {
@@ -592,6 +619,7 @@ impl RayGrid {
     /// moves by a stride; a count per axis says when the ray leaves the
     /// block. Visits the same cells in the same order as a textbook DDA.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn march_block(
         &self,
         data: &[u8; BLOCK],
@@ -712,6 +740,27 @@ fn floor(x: f64) -> i32 {
     r - i32::from(r as f64 > x)
 }
 
+/// Whether this CPU has what [`RayGrid::cast_v3`] is compiled for
+/// (asked once).
+#[cfg(target_arch = "x86_64")]
+fn has_v3() -> bool {
+    use std::sync::atomic::{AtomicU8, Ordering};
+    static HAS: AtomicU8 = AtomicU8::new(0);
+    match HAS.load(Ordering::Relaxed) {
+        0 => {
+            let has = std::is_x86_feature_detected!("avx2")
+                && std::is_x86_feature_detected!("bmi1")
+                && std::is_x86_feature_detected!("bmi2")
+                && std::is_x86_feature_detected!("lzcnt")
+                && std::is_x86_feature_detected!("popcnt")
+                && std::is_x86_feature_detected!("sse4.2");
+            HAS.store(1 + u8::from(has), Ordering::Relaxed);
+            has
+        }
+        v => v == 2,
+    }
+}
+
 /// A block's axis for the cell march: the cell, the next boundary's t,
 /// the t between boundaries, the index stride, the cells left.
 type Axis = (i32, f64, f64, isize, i32);
@@ -744,6 +793,35 @@ mod tests {
             + std::mem::size_of_val(&g.boxes[..]);
         assert_eq!(before, held + tables);
         assert_eq!(g.memory(), before);
+    }
+
+    /// The march compiled for AVX2 gives what the march for any CPU gives,
+    /// to the bit, on rays in every direction through a generated city.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn both_builds_of_the_march_agree() {
+        use rand::Rng;
+        if !has_v3() {
+            return;
+        }
+        let g = RayGrid::generated_city(5);
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(2);
+        let mut hits = 0;
+        for _ in 0..20_000 {
+            let o = Point::new(
+                rng.random_range(-150.0..150.0),
+                rng.random_range(-150.0..150.0),
+                rng.random_range(1.0..50.0),
+            );
+            let d = Point::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            let d = d.normalize();
+            let any = g.cast_any(&o, &d, 120.0);
+            // SAFETY: has_v3 said the CPU has the instructions.
+            let v3 = unsafe { g.cast_v3(&o, &d, 120.0) };
+            assert_eq!(any.map(|(t, k)| (t.to_bits(), k)), v3.map(|(t, k)| (t.to_bits(), k)), "{o:?} {d:?}");
+            hits += usize::from(any.is_some());
+        }
+        assert!(hits > 5_000, "{hits} hits");
     }
 
     #[test]

@@ -193,7 +193,9 @@ fn cast_and_record(
             let only = |e: Entity| scenario_obstacle(e).is_some();
             let filter = QueryFilter::default().exclude_rigid_body(me).exclude_sensors().predicate(&only);
             // The noise draws are made by the helper while the rays are cast.
-            let draws = p.lidar.start_draws(dirs.len());
+            // With them, the rays of the next step (a Mid-360 makes each).
+            let next = now + 1.0 / PHYSICS_HZ;
+            let draws = p.lidar.start_draws_ahead(dirs.len(), next);
             let draws = ctx.with_query_pipeline(filter, |qp| {
                 caster.cast_each(&origin_local, &local, params.range, &shapes, 0.1, draws, |k, fixed, draws| {
                     let reach = fixed.hit.unwrap_or(range);
