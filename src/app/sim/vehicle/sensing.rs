@@ -46,6 +46,10 @@ pub struct Perception {
     /// Which of the scenario's obstacles a ray has hit.
     pub seen: Vec<bool>,
     scratch: Vec<Ray>,
+    /// This step's ray directions in Bevy's axes and in the local frame
+    /// (kept between steps: no allocation per step).
+    world_dirs: Vec<Vec3>,
+    local_dirs: Vec<Point>,
     /// The static world's grid, cast on by this thread and a helper.
     caster: Option<GridCaster>,
     /// Every scan, for a recording (`None`: not recording).
@@ -117,6 +121,8 @@ impl Perception {
             scan_ended: false,
             seen: vec![false; m.obstacles.len()],
             scratch: Vec::new(),
+            world_dirs: Vec::new(),
+            local_dirs: Vec::new(),
             caster: grid.map(|g| GridCaster::new(g, true)),
             log: record.then(ScanLog::default),
         })
@@ -150,8 +156,11 @@ pub fn scan(
         let o = p.lidar.params.offset;
         let origin = tf.translation + tf.rotation * sensor_to_body(&Point::new(o[0], o[1], o[2]));
         // Each ray in the world (Bevy axes), from the pose of this step.
-        let dirs: Vec<Vec3> = p.scratch.iter().map(|r| tf.rotation * sensor_to_body(&r.direction)).collect();
+        let mut dirs = std::mem::take(&mut p.world_dirs);
+        dirs.clear();
+        dirs.extend(p.scratch.iter().map(|r| tf.rotation * sensor_to_body(&r.direction)));
         cast_and_record(&ctx, me, m, p, &obstacles, origin, &dirs, now);
+        p.world_dirs = dirs;
     }
 }
 
@@ -178,7 +187,9 @@ fn cast_and_record(
     let params = p.lidar.params;
     let range = params.range as f32;
     let origin_local = from_bevy_vec(origin);
-    let local: Vec<Point> = dirs.iter().map(|d| from_bevy_vec(*d)).collect();
+    let mut local = std::mem::take(&mut p.local_dirs);
+    local.clear();
+    local.extend(dirs.iter().map(|d| from_bevy_vec(*d)));
     let scenario_obstacle = |e: Entity| match obstacles.get(e) {
         Ok(Obstacle::Scenario(i)) => Some(*i),
         _ => None,
@@ -221,6 +232,7 @@ fn cast_and_record(
         }
     }
     p.caster = caster;
+    p.local_dirs = local;
     end_step(p, m, now);
 }
 
