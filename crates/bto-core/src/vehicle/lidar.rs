@@ -551,6 +551,8 @@ mod tests {
                 let d = ahead.start_draws_ahead(b.len(), t + 1.0 / 240.0);
                 let db = ahead.end_draws(d);
                 assert_eq!(da, db);
+                // A Mid-360 has its next step's rays made (a spinning head none).
+                assert_eq!(ahead.ahead.is_empty(), kind == SensorKind::Spinning, "{kind:?} step {step}");
             }
             assert!(!a.is_empty());
         }
