@@ -3,8 +3,10 @@
 
 use rand::Rng;
 
-/// A standard normal draw (Box–Muller): the one normal sampler of the
-/// core (wind, estimation noise, distributions, the generated city).
+/// A standard normal draw (Box–Muller): the core's normal sampler (wind,
+/// estimation noise, distributions, the generated city), except the
+/// LiDAR's range noise, which draws hundreds of thousands a simulated
+/// second and takes rand_distr's ziggurat (a third of the time).
 pub fn standard_normal(rng: &mut impl Rng) -> f64 {
     let u1: f64 = rng.random_range(f64::MIN_POSITIVE..1.0);
     let u2: f64 = rng.random();

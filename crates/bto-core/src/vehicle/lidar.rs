@@ -269,8 +269,6 @@ pub struct Lidar {
     /// Spinning: each beam's and each column's (sin, cos).
     beams: Vec<(f64, f64)>,
     columns: Vec<(f64, f64)>,
-    /// The second normal of the last Box–Muller pair.
-    spare: Option<f64>,
     /// Mid-360: rays made ahead of their firing, from ray `ahead_from` on
     /// (see [`Lidar::start_draws_ahead`]).
     ahead: Vec<Ray>,
@@ -281,16 +279,7 @@ impl Lidar {
     pub fn new(params: SensorParams, seed: u64, stream: u64) -> Self {
         let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed ^ 0x6c69_6461_725f_7365);
         rng.set_stream(stream);
-        Self {
-            params,
-            fired: 0,
-            rng,
-            beams: Vec::new(),
-            columns: Vec::new(),
-            spare: None,
-            ahead: Vec::new(),
-            ahead_from: 0,
-        }
+        Self { params, fired: 0, rng, beams: Vec::new(), columns: Vec::new(), ahead: Vec::new(), ahead_from: 0 }
     }
 
     /// The scan (revolution or frame) that time `t` falls in.
@@ -339,7 +328,7 @@ impl Lidar {
 
     /// One ray's draws, in the order `measure` makes them.
     fn draw(&mut self) -> Draw {
-        draw(&self.params, &mut self.rng, &mut self.spare)
+        draw(&self.params, &mut self.rng)
     }
 
     /// What the sensor reports for a true range: `None` when the return is
@@ -357,7 +346,6 @@ impl Lidar {
         Draws {
             params: self.params,
             rng: self.rng.clone(),
-            spare: self.spare,
             n,
             out: Vec::with_capacity(n),
             ahead: 0..0,
@@ -388,7 +376,6 @@ impl Lidar {
     pub fn end_draws(&mut self, mut d: Draws) -> Vec<Draw> {
         d.make();
         self.rng = d.rng;
-        self.spare = d.spare;
         self.ahead_from = d.ahead.start;
         self.ahead = d.rays;
         d.out
@@ -408,7 +395,6 @@ pub struct Draw {
 pub struct Draws {
     params: SensorParams,
     rng: ChaCha8Rng,
-    spare: Option<f64>,
     n: usize,
     pub out: Vec<Draw>,
     /// The rays to make ahead (Mid-360), and those made.
@@ -420,7 +406,7 @@ impl Draws {
     /// Make the draws and the rays ahead (once).
     pub fn make(&mut self) {
         while self.out.len() < self.n {
-            let d = draw(&self.params, &mut self.rng, &mut self.spare);
+            let d = draw(&self.params, &mut self.rng);
             self.out.push(d);
         }
         if self.rays.is_empty() {
@@ -449,24 +435,13 @@ impl SensorParams {
 }
 
 /// A ray's draws: the dropout's (only with a dropout), then the noise's
-/// normal (only with noise).
-fn draw(p: &SensorParams, rng: &mut ChaCha8Rng, spare: &mut Option<f64>) -> Draw {
+/// standard normal (only with noise), by the ziggurat method (a third of
+/// the time of Box–Muller's logarithm, root and sine per pair of rays).
+fn draw(p: &SensorParams, rng: &mut ChaCha8Rng) -> Draw {
     let dropped = p.dropout > 0.0 && rng.random::<f64>() < p.dropout;
-    let noise = if p.range_noise > 0.0 { p.range_noise * normal(rng, spare) } else { 0.0 };
+    let noise =
+        if p.range_noise > 0.0 { p.range_noise * rng.sample::<f64, _>(rand_distr::StandardNormal) } else { 0.0 };
     Draw { dropped, noise }
-}
-
-/// A standard normal draw: Box–Muller, both values of each pair used.
-fn normal(rng: &mut ChaCha8Rng, spare: &mut Option<f64>) -> f64 {
-    if let Some(z) = spare.take() {
-        return z;
-    }
-    let u1: f64 = 1.0 - rng.random::<f64>();
-    let u2: f64 = rng.random::<f64>();
-    let r = (-2.0 * u1.ln()).sqrt();
-    let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
-    *spare = Some(r * s);
-    r * c
 }
 
 #[cfg(test)]
@@ -595,6 +570,11 @@ mod tests {
         let sd = (got.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / got.len() as f64).sqrt();
         assert!((mean - 20.0).abs() < 0.001, "mean {mean}");
         assert!((sd - 0.05).abs() < 0.001, "σ {sd}");
+        // A normal's shape: the shares within one, two and three σ.
+        for (k, share) in [(1.0, 0.6827), (2.0, 0.9545), (3.0, 0.9973)] {
+            let within = got.iter().filter(|r| (*r - 20.0).abs() < k * 0.05).count() as f64 / got.len() as f64;
+            assert!((within - share).abs() < 0.004, "{within} within {k} σ");
+        }
         // Range limits.
         assert_eq!(l.measure(Some(150.0)), None);
         assert_eq!(l.measure(Some(0.1)), None);
