@@ -61,7 +61,7 @@ fn caster_steps_two_threads(bencher: Bencher, height: f64) {
     let mut caster = GridCaster::new(city().clone(), true);
     bencher.counter(ItemsCount::new(dirs.len())).bench_local(|| {
         for step in dirs.chunks(1365) {
-            divan::black_box(caster.cast(&o, step, 100.0, &[], 0.0));
+            divan::black_box(caster.cast(&o, step, 100.0, &[]));
         }
     });
 }

@@ -55,13 +55,13 @@ impl<J: SideJob> AnyJob for J {
     }
 }
 
-/// One ray's result: the static world's hit distance, and whether the
-/// ray, up to that hit (or its range), may pass within the batch's pad
-/// of one of its shapes ([`Shape::segment_may_meet`]).
+/// One ray's result: the static world's hit distance, and the nearest of
+/// the batch's shapes that the ray meets no farther than that hit (or
+/// its range): the distance and which shape ([`Shape::ray_hit`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cast {
     pub hit: Option<f32>,
-    pub near: bool,
+    pub shape: Option<(f32, usize)>,
 }
 
 /// A step's rays, cast by this thread and, where the machine has a core
@@ -98,19 +98,19 @@ struct Batch {
     range: f64,
     dirs: Vec<Point>,
     shapes: Vec<Shape>,
-    /// The box around each shape grown by the pad (a ray clear of it by
-    /// comparisons alone needs no closer test).
+    /// The box around each shape (a ray clear of it by comparisons alone
+    /// needs no closer test).
     boxes: Vec<(Point, Point)>,
-    pad: f64,
-    /// Per ray: bit 33 for a hit, bit 34 for a shape passed near, the
-    /// hit's f32 bits below.
+    /// Per ray: bit 33 for a hit, the hit's f32 bits below; and 0 for no
+    /// shape met, else 1 + the shape's index above its distance's f32
+    /// bits.
     out: Vec<AtomicU64>,
+    met: Vec<AtomicU64>,
     /// Per chunk: cast (its results stored).
     done: Vec<AtomicBool>,
 }
 
 const HIT: u64 = 1 << 33;
-const NEAR: u64 = 1 << 34;
 
 impl GridCaster {
     /// A caster on `grid`, with a helper thread when the machine has more
@@ -146,11 +146,11 @@ impl GridCaster {
     }
 
     /// Every ray from `origin` along the unit `dirs`, within `range`:
-    /// what it hits in the grid, and whether it may pass within `pad` of
-    /// one of `shapes` before that.
-    pub fn cast(&mut self, origin: &Point, dirs: &[Point], range: f64, shapes: &[Shape], pad: f64) -> Vec<Cast> {
+    /// what it hits in the grid, and which of `shapes` it meets first
+    /// before that.
+    pub fn cast(&mut self, origin: &Point, dirs: &[Point], range: f64, shapes: &[Shape]) -> Vec<Cast> {
         let mut out = Vec::with_capacity(dirs.len());
-        self.cast_each(origin, dirs, range, shapes, pad, (), |_, c, _| out.push(c));
+        self.cast_each(origin, dirs, range, shapes, (), |_, c, _| out.push(c));
         out
     }
 
@@ -160,14 +160,12 @@ impl GridCaster {
     /// `job` is done before the first cast is handed over (by the helper
     /// as it starts, else here), handed to `each` with every cast and
     /// given back.
-    #[allow(clippy::too_many_arguments)]
     pub fn cast_each<J: SideJob>(
         &mut self,
         origin: &Point,
         dirs: &[Point],
         range: f64,
         shapes: &[Shape],
-        pad: f64,
         job: J,
         mut each: impl FnMut(usize, Cast, &J),
     ) -> J {
@@ -183,11 +181,11 @@ impl GridCaster {
             b.shapes.extend_from_slice(shapes);
             b.boxes.clear();
             b.boxes.extend(shapes.iter().map(|s| {
-                let a = s.grown(pad).aabb();
+                let a = s.aabb();
                 (a.min(), a.max())
             }));
-            b.pad = pad;
             b.out.resize_with(dirs.len(), || AtomicU64::new(0));
+            b.met.resize_with(dirs.len(), || AtomicU64::new(0));
             b.done.resize_with(chunks, || AtomicBool::new(false));
             for d in &b.done {
                 d.store(false, Ordering::Relaxed);
@@ -215,9 +213,12 @@ impl GridCaster {
         let b = s.batch.read().unwrap_or_else(|e| e.into_inner());
         let hand_over = |c: usize, job: &J, each: &mut dyn FnMut(usize, Cast, &J)| {
             let lo = c * CHUNK;
-            for (k, o) in b.out[lo..(lo + CHUNK).min(dirs.len())].iter().enumerate() {
-                let v = o.load(Ordering::Relaxed);
-                each(lo + k, Cast { hit: (v & HIT != 0).then(|| f32::from_bits(v as u32)), near: v & NEAR != 0 }, job);
+            let hi = (lo + CHUNK).min(dirs.len());
+            for (k, (o, m)) in b.out[lo..hi].iter().zip(&b.met[lo..hi]).enumerate() {
+                let (v, m) = (o.load(Ordering::Relaxed), m.load(Ordering::Relaxed));
+                let hit = (v & HIT != 0).then(|| f32::from_bits(v as u32));
+                let shape = (m != 0).then(|| (f32::from_bits(m as u32), (m >> 32) as usize - 1));
+                each(lo + k, Cast { hit, shape }, job);
             }
         };
         if let Some(mut job) = job {
@@ -296,15 +297,25 @@ impl Shared {
         let range = b.range;
         let lo = chunk * CHUNK;
         let hi = (lo + CHUNK).min(b.dirs.len());
-        for (d, out) in b.dirs[lo..hi].iter().zip(&b.out[lo..hi]) {
+        for ((d, out), met) in b.dirs[lo..hi].iter().zip(&b.out[lo..hi]).zip(&b.met[lo..hi]) {
             let hit = self.grid.cast(&b.origin, d, range).map(|(t, _)| t as f32);
             let reach = hit.unwrap_or(range as f32);
             let end = b.origin + d * reach as f64;
-            let near = b.shapes.iter().zip(&b.boxes).any(|(s, (lo, hi))| {
-                !clearly_apart(&b.origin, &end, lo, hi) && s.segment_may_meet(&b.origin, &end, b.pad)
-            });
-            let v = hit.map_or(0, |t| HIT | t.to_bits() as u64) | if near { NEAR } else { 0 };
-            out.store(v, Ordering::Relaxed);
+            // The nearest shape within reach (the first of equals).
+            let mut first: Option<(f32, usize)> = None;
+            for (i, (s, (lo, hi))) in b.shapes.iter().zip(&b.boxes).enumerate() {
+                if clearly_apart(&b.origin, &end, lo, hi) {
+                    continue;
+                }
+                if let Some(t) = s.ray_hit(&b.origin, d, reach as f64).map(|t| t as f32)
+                    && t <= reach
+                    && first.is_none_or(|(f, _)| t < f)
+                {
+                    first = Some((t, i));
+                }
+            }
+            out.store(hit.map_or(0, |t| HIT | t.to_bits() as u64), Ordering::Relaxed);
+            met.store(first.map_or(0, |(t, i)| ((i as u64 + 1) << 32) | t.to_bits() as u64), Ordering::Relaxed);
         }
     }
 }
@@ -399,7 +410,7 @@ mod tests {
         let mut helped = GridCaster::new(g.clone(), true);
         let mut alone = GridCaster::new(g.clone(), false);
         assert_eq!(alone.helped(), None);
-        let mut near = 0;
+        let mut met = 0;
         let check = |c: &mut GridCaster, n: usize, rng: &mut rand_chacha::ChaCha8Rng| {
             let o = Point::new(rng.random_range(-40.0..40.0), rng.random_range(-40.0..40.0), 8.0);
             let dirs = rays(rng, n);
@@ -407,12 +418,20 @@ mod tests {
                 .iter()
                 .map(|d| {
                     let hit = g.cast(&o, d, 80.0).map(|(t, _)| t as f32);
-                    let end = o + d * hit.unwrap_or(80.0) as f64;
-                    let near = shapes.iter().any(|s| s.segment_may_meet(&o, &end, 0.1));
-                    Cast { hit, near }
+                    let reach = hit.unwrap_or(80.0);
+                    let mut shape: Option<(f32, usize)> = None;
+                    for (i, s) in shapes.iter().enumerate() {
+                        if let Some(t) = s.ray_hit(&o, d, reach as f64).map(|t| t as f32)
+                            && t <= reach
+                            && shape.is_none_or(|(f, _)| t < f)
+                        {
+                            shape = Some((t, i));
+                        }
+                    }
+                    Cast { hit, shape }
                 })
                 .collect();
-            let got = c.cast(&o, &dirs, 80.0, &shapes, 0.1);
+            let got = c.cast(&o, &dirs, 80.0, &shapes);
             assert_eq!(got.len(), want.len());
             if let Some(k) = (0..n).find(|&k| got[k] != want[k]) {
                 panic!("{n} rays: ray {k} along {:?} from {o:?}: {:?}, alone {:?}", dirs[k], got[k], want[k]);
@@ -426,21 +445,21 @@ mod tests {
                 }
             }
             let mut order = Vec::new();
-            let job = c.cast_each(&o, &dirs, 80.0, &shapes, 0.1, Runs(0), |k, cast, job| {
+            let job = c.cast_each(&o, &dirs, 80.0, &shapes, Runs(0), |k, cast, job| {
                 assert_eq!(job.0, 1, "the side job is done first");
                 order.push((k, cast))
             });
             assert_eq!(job.0, 1, "{n} rays: the side job runs once");
             assert!(order.iter().enumerate().all(|(i, (k, cast))| i == *k && *cast == want[i]), "{n} rays in order");
-            want.iter().filter(|c| c.near).count()
+            want.iter().filter(|c| c.shape.is_some()).count()
         };
         for n in [0, 1, 63, 64, 65, 127, 128, 129, 1365, 3000] {
             for _ in 0..3 {
-                near += check(&mut helped, n, &mut rng);
-                near += check(&mut alone, n, &mut rng);
+                met += check(&mut helped, n, &mut rng);
+                met += check(&mut alone, n, &mut rng);
             }
         }
-        assert!(near > 10, "the test's rays must pass near the shapes: {near}");
+        assert!(met > 10, "the test's rays must meet the shapes: {met}");
         for _ in 0..4 {
             std::thread::sleep(SPIN * 3);
             check(&mut helped, 500, &mut rng);

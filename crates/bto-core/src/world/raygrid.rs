@@ -2,8 +2,8 @@
 //! (two-level DDA: flat blocks of 8 × 8 × 2 cells, empty blocks skipped), built from
 //! the same terrain, building columns and point voxels as the physics
 //! colliders. Casting a ray here costs a fraction of a rapier ray cast
-//! against a voxel collider (BENCHMARKS.md); the moving and unknown
-//! obstacles stay in rapier.
+//! against a voxel collider (BENCHMARKS.md); the scenario's obstacles
+//! (moving or unknown) are met as their shapes ([`super::Shape::ray_hit`]).
 
 use crate::geom::Point;
 

@@ -68,56 +68,62 @@ impl Shape {
         }
     }
 
-    /// Whether the segment `a → b` may pass within `pad` of the solid: it
-    /// meets the solid grown by `pad` (a box by `pad` along each of its
-    /// axes, a cylinder by `pad` in radius and height, a sphere in
-    /// radius). Never false where the segment comes within `pad`; a
-    /// sensor's quick test before an exact ray cast.
-    pub fn segment_may_meet(&self, a: &Point, b: &Point, pad: f64) -> bool {
-        match *self {
-            Shape::Sphere { center, radius } => {
-                let d = b - a;
-                let len2 = d.norm_squared();
-                let t = if len2 > 0.0 { ((center - a).dot(&d) / len2).clamp(0.0, 1.0) } else { 0.0 };
-                (a + d * t - center).norm() <= radius + pad
+    /// Where the ray from `o` along the unit `d` first meets the solid
+    /// within `max` metres: its distance (0 from inside), or none. Exact
+    /// (slabs and quadratics): the physics collider of the same shape
+    /// answers the same, to its f32 rounding (tested in the app).
+    pub fn ray_hit(&self, o: &Point, d: &Point, max: f64) -> Option<f64> {
+        let m = o - self.center();
+        let (t0, t1) = match *self {
+            Shape::Sphere { radius, .. } => {
+                let b = m.dot(d);
+                let disc = b * b - (m.norm_squared() - radius * radius);
+                if disc < 0.0 {
+                    return None;
+                }
+                let s = disc.sqrt();
+                (-b - s, -b + s)
             }
-            Shape::Cylinder { center, radius, half_height } => {
-                let h = half_height + pad;
-                let lo = Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY, center.z - h);
-                let hi = Point::new(f64::INFINITY, f64::INFINITY, center.z + h);
-                let Some((t0, t1)) = super::sensed::segment_box_range(a, b, &lo, &hi) else { return false };
-                // The part within the height, against the axis in plan.
-                let (p, q) = ((a + (b - a) * t0).xy(), (a + (b - a) * t1).xy());
-                let c = center.xy();
-                let d = q - p;
-                let len2 = d.norm_squared();
-                let t = if len2 > 0.0 { ((c - p).dot(&d) / len2).clamp(0.0, 1.0) } else { 0.0 };
-                (p + d * t - c).norm() <= radius + pad
-            }
-            Shape::Box { center, half, yaw } => {
-                let (s, c) = yaw.sin_cos();
-                let local = |p: &Point| {
-                    let d = p - center;
-                    Point::new(c * d.x + s * d.y, -s * d.x + c * d.y, d.z)
-                };
-                let g = half + Point::repeat(pad);
-                super::sensed::segment_meets_box(&local(a), &local(b), &-g, &g)
-            }
-        }
-    }
-
-    /// The solid grown by `pad` as [`Shape::segment_may_meet`] grows it.
-    pub fn grown(&self, pad: f64) -> Shape {
-        let mut s = *self;
-        match &mut s {
-            Shape::Box { half, .. } => *half += Point::repeat(pad),
             Shape::Cylinder { radius, half_height, .. } => {
-                *radius += pad;
-                *half_height += pad;
+                let (mut t0, mut t1) = slab(m.z, d.z, half_height)?;
+                let a = d.x * d.x + d.y * d.y;
+                let c = m.x * m.x + m.y * m.y - radius * radius;
+                if a < 1e-24 {
+                    // Along the axis: inside the circle or never.
+                    if c > 0.0 {
+                        return None;
+                    }
+                } else {
+                    let b = m.x * d.x + m.y * d.y;
+                    let disc = b * b - a * c;
+                    if disc < 0.0 {
+                        return None;
+                    }
+                    let s = disc.sqrt();
+                    t0 = t0.max((-b - s) / a);
+                    t1 = t1.min((-b + s) / a);
+                }
+                (t0, t1)
             }
-            Shape::Sphere { radius, .. } => *radius += pad,
+            Shape::Box { half, yaw, .. } => {
+                // Into the box's frame (rotate by −yaw).
+                let (s, c) = yaw.sin_cos();
+                let local = |v: &Point| Point::new(c * v.x + s * v.y, -s * v.x + c * v.y, v.z);
+                let (lo, ld) = (local(&m), local(d));
+                let (mut t0, mut t1) = (f64::NEG_INFINITY, f64::INFINITY);
+                for i in 0..3 {
+                    let (a, b) = slab(lo[i], ld[i], half[i])?;
+                    t0 = t0.max(a);
+                    t1 = t1.min(b);
+                }
+                (t0, t1)
+            }
+        };
+        if !(t0 <= t1 && t1 >= 0.0) {
+            return None;
         }
-        s
+        let t = t0.max(0.0);
+        (t <= max).then_some(t)
     }
 
     /// An axis-aligned box around the solid.
@@ -134,6 +140,16 @@ impl Shape {
         };
         Aabb::new(c - e, c + e)
     }
+}
+
+/// The part of a line `o + t d` (one coordinate of it) within `[−h, h]`:
+/// all of it, none, or from one t to another.
+fn slab(o: f64, d: f64, h: f64) -> Option<(f64, f64)> {
+    if d.abs() < 1e-12 {
+        return (o.abs() <= h).then_some((f64::NEG_INFINITY, f64::INFINITY));
+    }
+    let (a, b) = ((-h - o) / d, (h - o) / d);
+    Some(if a < b { (a, b) } else { (b, a) })
 }
 
 /// How an obstacle moves (local frame; times in seconds of the run).
@@ -311,41 +327,57 @@ mod tests {
         assert!(r.aabb().contains(&Point::new(0.9, 1.9, 2.9)));
     }
 
-    /// The quick segment test against sampling the segment finely: true
-    /// wherever a sample comes within the pad, and false where the
-    /// segment stays beyond the pad grown by the box corners' √3.
+    /// A ray's first meeting with each solid against sampling the ray every
+    /// centimetre: the hit lies on the solid and no sample before it is
+    /// inside; a miss has no sample inside (from within: 0).
     #[test]
-    fn segment_tests_keep_every_near_segment_and_drop_far_ones() {
+    fn rays_meet_each_solid_where_sampling_finds_it() {
         use rand::Rng;
-        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(2);
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(5);
         let shapes = [
             Shape::Box { center: Point::new(1.0, -2.0, 3.0), half: Point::new(6.0, 0.6, 0.75), yaw: 2.2 },
             Shape::Cylinder { center: Point::new(-3.0, 1.0, 2.0), radius: 0.5, half_height: 10.0 },
             Shape::Sphere { center: Point::new(2.0, 4.0, 0.0), radius: 1.5 },
         ];
-        let pad = 0.1;
-        let (mut near, mut far) = (0, 0);
-        for _ in 0..20_000 {
-            let a =
-                Point::new(rng.random_range(-12.0..12.0), rng.random_range(-12.0..12.0), rng.random_range(-8.0..14.0));
-            let b =
-                a + Point::new(rng.random_range(-9.0..9.0), rng.random_range(-9.0..9.0), rng.random_range(-6.0..6.0));
+        let max = 25.0;
+        let (mut hits, mut inside) = (0, 0);
+        for k in 0..3000 {
+            let o =
+                Point::new(rng.random_range(-10.0..10.0), rng.random_range(-10.0..10.0), rng.random_range(-6.0..12.0));
+            // Some rays straight up or down, along the cylinder's axis.
+            let d = if k % 50 == 0 {
+                Point::new(0.0, 0.0, if k % 100 == 0 { 1.0 } else { -1.0 })
+            } else {
+                Point::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))
+                    .normalize()
+            };
             for s in &shapes {
-                let closest =
-                    (0..=2000).map(|k| s.distance(&(a + (b - a) * (k as f64 / 2000.0)))).fold(f64::MAX, f64::min);
-                let may = s.segment_may_meet(&a, &b, pad);
-                let g = s.grown(pad).aabb();
-                assert!(!may || !super::super::sensed::clearly_apart(&a, &b, &g.min(), &g.max()), "{s:?} grown");
-                if closest <= pad {
-                    near += 1;
-                    assert!(may, "{s:?}: {a:?} → {b:?} comes within {closest}");
-                } else if closest > pad * 3f64.sqrt() + 0.02 {
-                    far += 1;
-                    assert!(!may, "{s:?}: {a:?} → {b:?} stays {closest} away");
+                // Half the rays aimed near the solid.
+                let d = if k % 2 == 1 {
+                    let j = Point::new(
+                        rng.random_range(-2.0..2.0),
+                        rng.random_range(-2.0..2.0),
+                        rng.random_range(-2.0..2.0),
+                    );
+                    (s.center() + j - o).normalize()
+                } else {
+                    d
+                };
+                let first =
+                    (0..=(max * 100.0) as usize).map(|i| i as f64 / 100.0).find(|&t| s.distance(&(o + d * t)) == 0.0);
+                match s.ray_hit(&o, &d, max) {
+                    Some(t) => {
+                        hits += 1;
+                        inside += usize::from(t == 0.0);
+                        assert!((0.0..=max).contains(&t), "{s:?} {o:?} {d:?}: {t}");
+                        assert!(s.distance(&(o + d * t)) < 1e-9, "{s:?} {o:?} {d:?}: {t} is not on it");
+                        assert!(first.is_none_or(|f| f >= t - 1e-9), "{s:?} {o:?} {d:?}: {t}, inside at {first:?}");
+                    }
+                    None => assert!(first.is_none(), "{s:?} {o:?} {d:?}: missed, inside at {first:?}"),
                 }
             }
         }
-        assert!(near > 500 && far > 10_000, "{near} near, {far} far");
+        assert!(hits > 2000 && inside > 10, "{hits} hits, {inside} from inside");
     }
 
     #[test]

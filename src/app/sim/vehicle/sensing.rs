@@ -169,10 +169,9 @@ pub fn scan(
 type Hit = Option<(f32, Option<usize>)>;
 
 /// Cast every ray and record it, in firing order: the static world on the
-/// sensor's grid (with the test of which rays pass near an obstacle, on
-/// this thread and a helper), rapier for the scenario's obstacles (only
-/// the rays that pass near one), each ray recorded as soon as
-/// it and those before it are cast; without a grid, rapier for all.
+/// sensor's grid and the scenario's obstacles as their shapes, on this
+/// thread and a helper, each ray recorded as soon as it and those before
+/// it are cast; without a grid, rapier for all.
 #[allow(clippy::too_many_arguments)]
 fn cast_and_record(
     ctx: &RapierContext<'_>,
@@ -199,25 +198,21 @@ fn cast_and_record(
     let mut caster = p.caster.take();
     match &mut caster {
         Some(caster) => {
-            // Where each obstacle is now (0.1 m for a step's motion and rounding).
+            // Where each obstacle is now: the rays meet them exactly, on this
+            // thread and the helper, as rapier's colliders of the same shapes
+            // would.
             let shapes: Vec<_> = m.obstacles.iter().map(|o| o.at(now)).collect();
-            let only = |e: Entity| scenario_obstacle(e).is_some();
-            let filter = QueryFilter::default().exclude_rigid_body(me).exclude_sensors().predicate(&only);
             // The noise draws are made by the helper while the rays are cast.
             // With them, the rays of the next step (a Mid-360 makes each).
             let next = now + 1.0 / PHYSICS_HZ;
             let draws = p.lidar.start_draws_ahead(dirs.len(), next);
-            let draws = ctx.with_query_pipeline(filter, |qp| {
-                caster.cast_each(&origin_local, &local, params.range, &shapes, 0.1, draws, |k, fixed, draws| {
-                    let reach = fixed.hit.unwrap_or(range);
-                    let moving = if fixed.near { qp.cast_ray(origin, dirs[k], reach, true) } else { None };
-                    let hit = match moving {
-                        Some((e, t)) => Some((t, scenario_obstacle(e))),
-                        None => fixed.hit.map(|t| (t, None)),
-                    };
-                    let measured = params.apply(draws.out[k], hit.map(|h| h.0 as f64));
-                    record(p, m, hit, measured, &local[k], &origin_local, now);
-                })
+            let draws = caster.cast_each(&origin_local, &local, params.range, &shapes, draws, |k, cast, draws| {
+                let hit = match cast.shape {
+                    Some((t, i)) => Some((t, Some(i))),
+                    None => cast.hit.map(|t| (t, None)),
+                };
+                let measured = params.apply(draws.out[k], hit.map(|h| h.0 as f64));
+                record(p, m, hit, measured, &local[k], &origin_local, now);
             });
             p.lidar.end_draws(draws);
         }
