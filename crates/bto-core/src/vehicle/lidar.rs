@@ -273,30 +273,13 @@ pub struct Lidar {
     /// (see [`Lidar::start_draws_ahead`]).
     ahead: Vec<Ray>,
     ahead_from: u64,
-    /// Draws made ahead (by the last step's side job), in order: the
-    /// random state above is the state after them, and the next rays'
-    /// draws are taken from here first.
-    made: std::collections::VecDeque<Draw>,
-    /// Whether draws are out being made ([`Lidar::start_draws`]): none
-    /// may be taken until they are back.
-    out: bool,
 }
 
 impl Lidar {
     pub fn new(params: SensorParams, seed: u64, stream: u64) -> Self {
         let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed ^ 0x6c69_6461_725f_7365);
         rng.set_stream(stream);
-        Self {
-            params,
-            fired: 0,
-            rng,
-            beams: Vec::new(),
-            columns: Vec::new(),
-            ahead: Vec::new(),
-            ahead_from: 0,
-            made: Default::default(),
-            out: false,
-        }
+        Self { params, fired: 0, rng, beams: Vec::new(), columns: Vec::new(), ahead: Vec::new(), ahead_from: 0 }
     }
 
     /// The scan (revolution or frame) that time `t` falls in.
@@ -343,24 +326,9 @@ impl Lidar {
         }
     }
 
-    /// One ray's draws, in the order `measure` makes them: one made ahead,
-    /// else made now.
+    /// One ray's draws, in the order `measure` makes them.
     fn draw(&mut self) -> Draw {
-        assert!(!self.out, "draws taken while others are out being made");
-        self.made.pop_front().unwrap_or_else(|| draw(&self.params, &mut self.rng))
-    }
-
-    /// The draws of the next `n` rays, into `out` (cleared first): those
-    /// made ahead, then any more made now. The same draws as measuring the
-    /// rays one by one.
-    pub fn take_draws(&mut self, n: usize, out: &mut Vec<Draw>) {
-        assert!(!self.out, "draws taken while others are out being made");
-        out.clear();
-        let ready = n.min(self.made.len());
-        out.extend(self.made.drain(..ready));
-        while out.len() < n {
-            out.push(draw(&self.params, &mut self.rng));
-        }
+        draw(&self.params, &mut self.rng)
     }
 
     /// What the sensor reports for a true range: `None` when the return is
@@ -371,13 +339,10 @@ impl Lidar {
         self.params.apply(d, true_range)
     }
 
-    /// The draws of `n` rays after those already made, to be made
-    /// elsewhere (another thread, while rays are cast): the sensor's
-    /// random state goes with them and comes back with
-    /// [`Lidar::end_draws`], which keeps them for the rays that follow.
+    /// The draws of the next `n` rays, to be made elsewhere (another
+    /// thread, while the rays are cast): the sensor's random state goes
+    /// with them and comes back with [`Lidar::end_draws`].
     pub fn start_draws(&mut self, n: usize) -> Draws {
-        assert!(!self.out, "draws started while others are out being made");
-        self.out = true;
         Draws {
             params: self.params,
             rng: self.rng.clone(),
@@ -393,30 +358,27 @@ impl Lidar {
         }
     }
 
-    /// Draws for the next step, made elsewhere while this step's rays are
-    /// cast and after: enough that `n` (the next step's rays, about this
-    /// step's count) are made, and with them the rays a Mid-360 fires
-    /// before `next` (the next step's time): the next
+    /// The same draws, and with them the rays a Mid-360 fires before
+    /// `next` (the next step's time), made where the draws are: the next
     /// [`Lidar::fire_until`] takes them instead of making them (the same
     /// rays either way). A spinning head's rays come from tables and need
     /// no making.
     pub fn start_draws_ahead(&mut self, n: usize, next: f64) -> Draws {
-        let mut d = self.start_draws(n.saturating_sub(self.made.len()));
+        let mut d = self.start_draws(n);
         if self.params.kind == SensorKind::Mid360 {
             d.ahead = self.fired..mid360_end(&self.params, next).max(self.fired);
         }
         d
     }
 
-    /// The draws made (now, if they were not), kept for the next rays: the
-    /// sensor goes on as if it had measured the rays one by one.
-    pub fn end_draws(&mut self, mut d: Draws) {
+    /// The state after the draws (made now if they were not): the sensor
+    /// goes on as if it had measured those rays one by one.
+    pub fn end_draws(&mut self, mut d: Draws) -> Vec<Draw> {
         d.make();
         self.rng = d.rng;
         self.ahead_from = d.ahead.start;
         self.ahead = d.rays;
-        self.made.extend(d.out.drain(..));
-        self.out = false;
+        d.out
     }
 }
 
@@ -440,40 +402,24 @@ pub struct Draws {
     rays: Vec<Ray>,
 }
 
-/// Draws (or rays ahead) made in one piece of the side job: well under
-/// a microsecond.
-const PIECE: usize = 96;
-
 impl Draws {
-    /// Make the draws and the rays ahead that are left.
+    /// Make the draws and the rays ahead (once).
     pub fn make(&mut self) {
-        while !self.piece() {}
-    }
-
-    /// Make the next few draws, then the next few rays ahead: whether all
-    /// are made.
-    fn piece(&mut self) -> bool {
-        if self.out.len() < self.n {
-            let upto = (self.out.len() + PIECE).min(self.n);
-            while self.out.len() < upto {
-                let d = draw(&self.params, &mut self.rng);
-                self.out.push(d);
-            }
-            return false;
+        while self.out.len() < self.n {
+            let d = draw(&self.params, &mut self.rng);
+            self.out.push(d);
         }
-        let (made, all) = (self.rays.len() as u64, self.ahead.end - self.ahead.start);
-        let upto = (made + PIECE as u64).min(all);
-        let from = self.ahead.start;
-        self.rays.extend((from + made..from + upto).map(|k| mid360_ray(&self.params, k)));
-        upto == all
+        if self.rays.is_empty() {
+            self.rays.extend(self.ahead.clone().map(|k| mid360_ray(&self.params, k)));
+        }
     }
 }
 
-/// The draws are a side job of the caster's threads: made a piece at a
-/// time while the rays are cast and between steps.
+/// The draws are a ray batch's side job: the caster's helper makes them
+/// while the rays are cast.
 impl crate::world::caster::SideJob for Draws {
-    fn piece(&mut self) -> bool {
-        Draws::piece(self)
+    fn run(&mut self) {
+        self.make();
     }
 }
 
@@ -509,21 +455,16 @@ mod tests {
         let cfg = SensorConfig { dropout: Some(0.1), ..Default::default() };
         let p = cfg.resolve().unwrap();
         let (mut a, mut b) = (Lidar::new(p, 4, 2), Lidar::new(p, 4, 2));
-        let mut draws = Vec::new();
-        for (n, made) in [(1, 0), (7, 9), (1365, 1365), (2, 1400), (0, 3), (333, 0), (40, 0)] {
-            let d = b.start_draws_ahead(made, 0.0);
-            b.end_draws(d);
+        for n in [1, 7, 1365, 2, 0, 333] {
             let one: Vec<_> = (0..n).map(|k| a.measure(Some(5.0 + k as f64 * 0.01))).collect();
-            b.take_draws(n, &mut draws);
+            let d = b.start_draws(n);
+            let draws = b.end_draws(d);
             let batch: Vec<_> =
                 draws.iter().enumerate().map(|(k, d)| p.apply(*d, Some(5.0 + k as f64 * 0.01))).collect();
-            assert_eq!(one, batch, "{n} rays, {made} made ahead");
+            assert_eq!(one, batch, "{n} rays");
         }
-        let d = b.start_draws_ahead(5, 0.0);
-        b.end_draws(d);
         assert_eq!(a.measure(Some(3.0)), b.measure(Some(3.0)), "and the sensors go on alike");
-        assert!(a.measure(None).is_none() && b.measure(None).is_none());
-        assert_eq!(a.measure(Some(4.0)), b.measure(Some(4.0)));
+        assert!(a.measure(None).is_none());
     }
 
     fn spinning() -> SensorParams {
@@ -580,11 +521,10 @@ mod tests {
                 plain.fire_until(t, &mut a);
                 ahead.fire_until(t, &mut b);
                 assert_eq!(a, b, "{kind:?} step {step}");
-                let (mut da, mut db) = (Vec::new(), Vec::new());
-                plain.take_draws(a.len(), &mut da);
-                ahead.take_draws(b.len(), &mut db);
+                let d = plain.start_draws(a.len());
+                let da = plain.end_draws(d);
                 let d = ahead.start_draws_ahead(b.len(), t + 1.0 / 240.0);
-                ahead.end_draws(d);
+                let db = ahead.end_draws(d);
                 assert_eq!(da, db);
                 // A Mid-360 has its next step's rays made (a spinning head none).
                 assert_eq!(ahead.ahead.is_empty(), kind == SensorKind::Spinning, "{kind:?} step {step}");

@@ -31,24 +31,24 @@ const SPIN: Duration = Duration::from_micros(300);
 /// cores).
 static ALIVE: AtomicUsize = AtomicUsize::new(0);
 
-/// Work for later that needs no cast (a sensor's noise draws for the
-/// next step), done a piece at a time in order: by the helper once it
-/// has no ray of the batch left to cast, on into the time between
-/// batches (when it would wait), else by this thread when it is
-/// claimed ([`GridCaster::start_side`], [`GridCaster::finish_side`]).
-pub trait SideJob: Send + Sync + 'static {
-    /// Do the next piece; whether the job is done.
-    fn piece(&mut self) -> bool;
+/// Work that goes with a batch and that the helper does first, while
+/// this thread casts (a sensor's noise draws), handed back with the casts.
+pub trait SideJob: Send + 'static {
+    fn run(&mut self);
 }
 
-trait AnyJob: Send + Sync {
-    fn piece(&mut self) -> bool;
+impl SideJob for () {
+    fn run(&mut self) {}
+}
+
+trait AnyJob: Send {
+    fn run(&mut self);
     fn into_any(self: Box<Self>) -> Box<dyn Any>;
 }
 
 impl<J: SideJob> AnyJob for J {
-    fn piece(&mut self) -> bool {
-        SideJob::piece(self)
+    fn run(&mut self) {
+        SideJob::run(self);
     }
     fn into_any(self: Box<Self>) -> Box<dyn Any> {
         self
@@ -70,8 +70,6 @@ pub struct GridCaster {
     shared: Arc<Shared>,
     helper: Option<JoinHandle<()>>,
     epoch: u32,
-    /// A side job kept here (no helper to give it to), done when claimed.
-    side_here: Option<Box<dyn AnyJob>>,
 }
 
 impl std::fmt::Debug for GridCaster {
@@ -89,7 +87,7 @@ struct Shared {
     helped_total: AtomicUsize,
     parked: AtomicBool,
     stop: AtomicBool,
-    /// The side job given to the helper, and whether it is done.
+    /// The batch's side job, and whether it is done.
     side: Mutex<Option<Box<dyn AnyJob>>>,
     side_done: AtomicBool,
 }
@@ -126,7 +124,7 @@ impl GridCaster {
             parked: AtomicBool::new(false),
             stop: AtomicBool::new(false),
             side: Mutex::new(None),
-            side_done: AtomicBool::new(true),
+            side_done: AtomicBool::new(false),
         });
         let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
         let helper = (helper && cores > 1)
@@ -138,7 +136,7 @@ impl GridCaster {
         if helper.is_some() {
             ALIVE.fetch_add(1, Ordering::SeqCst);
         }
-        Self { shared, helper, epoch: 0, side_here: None }
+        Self { shared, helper, epoch: 0 }
     }
 
     /// Whether a helper thread runs, and how many chunks of rays it has
@@ -152,76 +150,25 @@ impl GridCaster {
     /// before that.
     pub fn cast(&mut self, origin: &Point, dirs: &[Point], range: f64, shapes: &[Shape]) -> Vec<Cast> {
         let mut out = Vec::with_capacity(dirs.len());
-        self.cast_each(origin, dirs, range, shapes, |_, c| out.push(c));
+        self.cast_each(origin, dirs, range, shapes, (), |_, c, _| out.push(c));
         out
-    }
-
-    /// Hand `job` over to be done while this thread is busy: to the
-    /// helper where one helps (it works on it when it has no ray to cast,
-    /// after a batch and on until the next), else kept for
-    /// [`GridCaster::finish_side`]. One job at a time: claim one before
-    /// handing over the next.
-    pub fn start_side<J: SideJob>(&mut self, job: J) {
-        let s = &*self.shared;
-        let mut g = s.side.lock().unwrap_or_else(|e| e.into_inner());
-        assert!(g.is_none() && self.side_here.is_none(), "a side job handed over and not claimed");
-        if self.helper.is_some() && ALIVE.load(Ordering::Relaxed) == 1 {
-            s.side_done.store(false, Ordering::SeqCst);
-            *g = Some(Box::new(job));
-            drop(g);
-            if s.parked.load(Ordering::SeqCst)
-                && let Some(h) = &self.helper
-            {
-                h.thread().unpark();
-            }
-        } else {
-            self.side_here = Some(Box::new(job));
-        }
-    }
-
-    /// The side job handed over, done: what the helper has not done of it
-    /// is done here (waiting only while the helper is at a piece). None
-    /// without one, or one of another type.
-    pub fn finish_side<J: SideJob>(&mut self) -> Option<J> {
-        let job = match self.side_here.take() {
-            Some(mut j) => {
-                while !j.piece() {}
-                j
-            }
-            None => {
-                let s = &*self.shared;
-                loop {
-                    let Ok(mut g) = s.side.try_lock() else {
-                        // The helper is at a piece.
-                        assert!(
-                            !self.helper.as_ref().is_some_and(|h| h.is_finished()),
-                            "the LiDAR helper thread stopped"
-                        );
-                        std::hint::spin_loop();
-                        continue;
-                    };
-                    let mut j = g.take()?;
-                    if !s.side_done.swap(true, Ordering::AcqRel) {
-                        while !j.piece() {}
-                    }
-                    break j;
-                }
-            }
-        };
-        job.into_any().downcast::<J>().ok().map(|j| *j)
     }
 
     /// The same casts, each handed to `each` on this thread in the rays'
     /// order as soon as it and those before it are cast: this thread
     /// works on the results while the helper casts the rays after them.
-    pub fn cast_each(
+    /// `job` is done before the first cast is handed over (by the helper
+    /// as it starts, else here), handed to `each` with every cast and
+    /// given back.
+    pub fn cast_each<J: SideJob>(
         &mut self,
         origin: &Point,
         dirs: &[Point],
         range: f64,
         shapes: &[Shape],
-        mut each: impl FnMut(usize, Cast),
-    ) {
+        job: J,
+        mut each: impl FnMut(usize, Cast, &J),
+    ) -> J {
         let s = &*self.shared;
         let chunks = dirs.len().div_ceil(CHUNK);
         {
@@ -248,6 +195,13 @@ impl GridCaster {
         let shared_now = self.helper.is_some() && dirs.len() >= MIN_SHARED && ALIVE.load(Ordering::Relaxed) == 1;
         // Only a batch to share is shown to the helper (one that is not
         // leaves it alone, to sleep once its spin is over).
+        let job = if shared_now {
+            s.side_done.store(false, Ordering::SeqCst);
+            *s.side.lock().unwrap_or_else(|e| e.into_inner()) = Some(Box::new(job));
+            None
+        } else {
+            Some(job)
+        };
         if shared_now {
             s.claim.store((self.epoch as u64) << 32, Ordering::SeqCst);
             if s.parked.load(Ordering::SeqCst)
@@ -257,40 +211,58 @@ impl GridCaster {
             }
         }
         let b = s.batch.read().unwrap_or_else(|e| e.into_inner());
-        let hand_over = |c: usize, each: &mut dyn FnMut(usize, Cast)| {
+        let hand_over = |c: usize, job: &J, each: &mut dyn FnMut(usize, Cast, &J)| {
             let lo = c * CHUNK;
             let hi = (lo + CHUNK).min(dirs.len());
             for (k, (o, m)) in b.out[lo..hi].iter().zip(&b.met[lo..hi]).enumerate() {
                 let (v, m) = (o.load(Ordering::Relaxed), m.load(Ordering::Relaxed));
                 let hit = (v & HIT != 0).then(|| f32::from_bits(v as u32));
                 let shape = (m != 0).then(|| (f32::from_bits(m as u32), (m >> 32) as usize - 1));
-                each(lo + k, Cast { hit, shape });
+                each(lo + k, Cast { hit, shape }, job);
             }
         };
-        if !shared_now {
+        if let Some(mut job) = job {
+            job.run();
             for c in 0..chunks {
                 s.run(&b, c);
-                hand_over(c, &mut each);
+                hand_over(c, &job, &mut each);
             }
-            return;
+            return job;
         }
         // Hand over every chunk that is cast, in order; while the next is
         // not, cast one that nobody has taken (or wait for the helper's).
         let mut next = 0;
-        while next < chunks {
-            if b.done[next].load(Ordering::Acquire) {
-                hand_over(next, &mut each);
+        let mut job: Option<J> = None;
+        while next < chunks || job.is_none() {
+            if job.is_none() && s.side_done.load(Ordering::Acquire) {
+                let taken = s.side.lock().unwrap_or_else(|e| e.into_inner()).take();
+                job = taken.and_then(|j| j.into_any().downcast::<J>().ok()).map(|j| *j);
+                assert!(job.is_some(), "the side job comes back");
+            } else if let Some(j) = job.as_ref().filter(|_| b.done[next].load(Ordering::Acquire)) {
+                hand_over(next, j, &mut each);
                 next += 1;
             } else if let Some(c) = s.take(self.epoch, chunks) {
                 s.run(&b, c);
                 b.done[c].store(true, Ordering::Release);
+            } else if job.is_none()
+                && let Ok(mut g) = s.side.try_lock()
+            {
+                // Nothing left to cast and the side job not done: do it
+                // here unless the helper is at it.
+                if !s.side_done.load(Ordering::Acquire)
+                    && let Some(j) = g.as_mut()
+                {
+                    j.run();
+                    s.side_done.store(true, Ordering::Release);
+                }
             } else {
-                // The helper has the chunk in hand. A helper that died with
-                // it (a panic) would leave this waiting.
+                // The helper has a chunk (or the side job) in hand. A helper
+                // that died with it (a panic) would leave this waiting.
                 assert!(!self.helper.as_ref().is_some_and(|h| h.is_finished()), "the LiDAR helper thread stopped");
                 std::hint::spin_loop();
             }
         }
+        job.expect("taken above")
     }
 }
 
@@ -306,18 +278,6 @@ impl Drop for GridCaster {
 }
 
 impl Shared {
-    /// The side job's next piece, unless this caster's thread has it (or
-    /// it is done).
-    fn side_piece(&self) {
-        let Ok(mut g) = self.side.try_lock() else { return };
-        if self.side_done.load(Ordering::Acquire) {
-            return;
-        }
-        if g.as_mut().is_none_or(|j| j.piece()) {
-            self.side_done.store(true, Ordering::Release);
-        }
-    }
-
     /// The next chunk of batch `epoch`, if one is left.
     fn take(&self, epoch: u32, chunks: usize) -> Option<usize> {
         let mut c = self.claim.load(Ordering::Acquire);
@@ -375,11 +335,6 @@ fn help(s: &Shared) {
             if e != seen {
                 break e;
             }
-            // Between batches: the side job's pieces, if there is one.
-            if !s.side_done.load(Ordering::Acquire) {
-                s.side_piece();
-                continue;
-            }
             spins += 1;
             if !spins.is_multiple_of(128) {
                 std::hint::spin_loop();
@@ -392,13 +347,21 @@ fn help(s: &Shared) {
             // Asleep until the next batch (or the caster's end) unparks it.
             s.parked.store(true, Ordering::SeqCst);
             let e = (s.claim.load(Ordering::SeqCst) >> 32) as u32;
-            if e == seen && !s.stop.load(Ordering::SeqCst) && s.side_done.load(Ordering::SeqCst) {
+            if e == seen && !s.stop.load(Ordering::SeqCst) {
                 std::thread::park();
             }
             s.parked.store(false, Ordering::SeqCst);
         };
         seen = epoch;
         let b = s.batch.read().unwrap_or_else(|e| e.into_inner());
+        // The side job first: this thread hands nothing over before it.
+        if let Ok(mut g) = s.side.try_lock()
+            && !s.side_done.load(Ordering::Acquire)
+            && let Some(j) = g.as_mut()
+        {
+            j.run();
+            s.side_done.store(true, Ordering::Release);
+        }
         let chunks = b.dirs.len().div_ceil(CHUNK);
         while let Some(c) = s.take(epoch, chunks) {
             s.run(&b, c);
@@ -473,27 +436,20 @@ mod tests {
             if let Some(k) = (0..n).find(|&k| got[k] != want[k]) {
                 panic!("{n} rays: ray {k} along {:?} from {o:?}: {:?}, alone {:?}", dirs[k], got[k], want[k]);
             }
-            // A side job (its pieces counted) handed over before the batch
-            // is done, once, whether the helper or this thread does it, and
-            // comes back when claimed.
+            // A side job (counting its runs) is done once, before any cast is
+            // handed over, and comes back.
             struct Runs(u32);
             impl SideJob for Runs {
-                fn piece(&mut self) -> bool {
+                fn run(&mut self) {
                     self.0 += 1;
-                    self.0 == 40
                 }
             }
-            assert!(c.finish_side::<Runs>().is_none(), "no side job");
-            c.start_side(Runs(0));
             let mut order = Vec::new();
-            c.cast_each(&o, &dirs, 80.0, &shapes, |k, cast| order.push((k, cast)));
-            if n % 2 == 1 {
-                // Claimed later, after the helper had time for it.
-                std::thread::sleep(Duration::from_micros(200));
-            }
-            let job = c.finish_side::<Runs>().expect("the side job comes back");
-            assert_eq!(job.0, 40, "{n} rays: the side job is done once");
-            assert!(c.finish_side::<Runs>().is_none(), "and only once");
+            let job = c.cast_each(&o, &dirs, 80.0, &shapes, Runs(0), |k, cast, job| {
+                assert_eq!(job.0, 1, "the side job is done first");
+                order.push((k, cast))
+            });
+            assert_eq!(job.0, 1, "{n} rays: the side job runs once");
             assert!(order.iter().enumerate().all(|(i, (k, cast))| i == *k && *cast == want[i]), "{n} rays in order");
             want.iter().filter(|c| c.shape.is_some()).count()
         };

@@ -15,7 +15,7 @@ use bevy_rapier3d::prelude::*;
 
 use bto_core::Point;
 use bto_core::vehicle::VehicleKind;
-use bto_core::vehicle::lidar::{Draw, Draws, Lidar, Ray};
+use bto_core::vehicle::lidar::{Lidar, Ray};
 use bto_core::world::SensedMap;
 use bto_core::world::caster::GridCaster;
 use bto_core::world::raygrid::RayGrid;
@@ -50,8 +50,6 @@ pub struct Perception {
     /// (kept between steps: no allocation per step).
     world_dirs: Vec<Vec3>,
     local_dirs: Vec<Point>,
-    /// This step's noise draws (kept between steps like the directions).
-    draws: Vec<Draw>,
     /// The static world's grid, cast on by this thread and a helper.
     caster: Option<GridCaster>,
     /// Every scan, for a recording (`None`: not recording).
@@ -125,7 +123,6 @@ impl Perception {
             scratch: Vec::new(),
             world_dirs: Vec::new(),
             local_dirs: Vec::new(),
-            draws: Vec::new(),
             caster: grid.map(|g| GridCaster::new(g, true)),
             log: record.then(ScanLog::default),
         })
@@ -154,11 +151,6 @@ pub fn scan(
     let now = (flight.steps + 1) as f64 / PHYSICS_HZ;
     for (me, tf, mut p) in &mut q {
         let p = &mut *p;
-        // The draws (and a Mid-360's rays) made for this step during the
-        // last one and since.
-        if let Some(made) = p.caster.as_mut().and_then(|c| c.finish_side::<Draws>()) {
-            p.lidar.end_draws(made);
-        }
         p.scratch.clear();
         p.lidar.fire_until(now, &mut p.scratch);
         let o = p.lidar.params.offset;
@@ -210,23 +202,19 @@ fn cast_and_record(
             // thread and the helper, as rapier's colliders of the same shapes
             // would.
             let shapes: Vec<_> = m.obstacles.iter().map(|o| o.at(now)).collect();
-            // This step's noise draws (made during the last step, else now);
-            // the next step's, and its rays (a Mid-360 makes each), made by
-            // the helper once it has no ray of this step left to cast, and
-            // on between the steps, where it would wait.
-            let mut draws = std::mem::take(&mut p.draws);
-            p.lidar.take_draws(dirs.len(), &mut draws);
+            // The noise draws are made by the helper while the rays are cast.
+            // With them, the rays of the next step (a Mid-360 makes each).
             let next = now + 1.0 / PHYSICS_HZ;
-            caster.start_side(p.lidar.start_draws_ahead(dirs.len(), next));
-            caster.cast_each(&origin_local, &local, params.range, &shapes, |k, cast| {
+            let draws = p.lidar.start_draws_ahead(dirs.len(), next);
+            let draws = caster.cast_each(&origin_local, &local, params.range, &shapes, draws, |k, cast, draws| {
                 let hit = match cast.shape {
                     Some((t, i)) => Some((t, Some(i))),
                     None => cast.hit.map(|t| (t, None)),
                 };
-                let measured = params.apply(draws[k], hit.map(|h| h.0 as f64));
+                let measured = params.apply(draws.out[k], hit.map(|h| h.0 as f64));
                 record(p, m, hit, measured, &local[k], &origin_local, now);
             });
-            p.draws = draws;
+            p.lidar.end_draws(draws);
         }
         None => {
             ctx.with_query_pipeline(QueryFilter::default().exclude_rigid_body(me).exclude_sensors(), |qp| {
