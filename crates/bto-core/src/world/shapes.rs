@@ -54,10 +54,7 @@ impl Shape {
                 radial.hypot(vertical)
             }
             Shape::Box { center, half, yaw } => {
-                let d = p - center;
-                let (s, c) = yaw.sin_cos();
-                // Into the box's frame (rotate by −yaw).
-                let local = Point::new(c * d.x + s * d.y, -s * d.x + c * d.y, d.z);
+                let local = box_frame(yaw)(&(p - center));
                 let out = Point::new(
                     (local.x.abs() - half.x).max(0.0),
                     (local.y.abs() - half.y).max(0.0),
@@ -71,7 +68,8 @@ impl Shape {
     /// Where the ray from `o` along the unit `d` first meets the solid
     /// within `max` metres: its distance (0 from inside), or none. Exact
     /// (slabs and quadratics): the physics collider of the same shape
-    /// answers the same, to its f32 rounding (tested in the app).
+    /// answers the same within millimetres (rapier casts on a cylinder by
+    /// GJK; tested in the app).
     pub fn ray_hit(&self, o: &Point, d: &Point, max: f64) -> Option<f64> {
         let m = o - self.center();
         let (t0, t1) = match *self {
@@ -106,9 +104,7 @@ impl Shape {
                 (t0, t1)
             }
             Shape::Box { half, yaw, .. } => {
-                // Into the box's frame (rotate by −yaw).
-                let (s, c) = yaw.sin_cos();
-                let local = |v: &Point| Point::new(c * v.x + s * v.y, -s * v.x + c * v.y, v.z);
+                let local = box_frame(yaw);
                 let (lo, ld) = (local(&m), local(d));
                 let (mut t0, mut t1) = (f64::NEG_INFINITY, f64::INFINITY);
                 for i in 0..3 {
@@ -140,6 +136,13 @@ impl Shape {
         };
         Aabb::new(c - e, c + e)
     }
+}
+
+/// Vectors (from a box's centre) into the frame of a box turned by `yaw`
+/// about z: rotated by −yaw.
+fn box_frame(yaw: f64) -> impl Fn(&Point) -> Point {
+    let (s, c) = yaw.sin_cos();
+    move |v| Point::new(c * v.x + s * v.y, -s * v.x + c * v.y, v.z)
 }
 
 /// The part of a line `o + t d` (one coordinate of it) within `[−h, h]`:
