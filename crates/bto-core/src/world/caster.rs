@@ -14,7 +14,7 @@ use std::sync::{Arc, Mutex, RwLock};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use super::raygrid::RayGrid;
+use super::raygrid::{RayGrid, Skyline};
 use super::sensed::clearly_apart;
 use super::shapes::Shape;
 use crate::geom::Point;
@@ -23,6 +23,8 @@ use crate::geom::Point;
 const CHUNK: usize = 64;
 /// Fewer rays than this are cast on this thread alone.
 const MIN_SHARED: usize = 2 * CHUNK;
+/// Batches cast without a skyline after one that cleared little.
+const SKY_REST: u32 = 16;
 /// How long the helper waits for the next batch before it sleeps.
 const SPIN: Duration = Duration::from_micros(300);
 
@@ -70,6 +72,8 @@ pub struct GridCaster {
     shared: Arc<Shared>,
     helper: Option<JoinHandle<()>>,
     epoch: u32,
+    /// Batches left to cast without a skyline.
+    sky_rest: u32,
 }
 
 impl std::fmt::Debug for GridCaster {
@@ -90,6 +94,14 @@ struct Shared {
     /// The batch's side job, and whether it is done.
     side: Mutex<Option<Box<dyn AnyJob>>>,
     side_done: AtomicBool,
+    /// The batch's skyline (made by the helper first), and whether it is
+    /// made: chunks cast before then march every ray, with the same
+    /// results.
+    sky: RwLock<Skyline>,
+    sky_ready: AtomicBool,
+    /// The batch's rays that met its skyline, and those it cleared (high
+    /// 32 bits).
+    sky_count: AtomicU64,
 }
 
 #[derive(Default)]
@@ -108,6 +120,8 @@ struct Batch {
     met: Vec<AtomicU64>,
     /// Per chunk: cast (its results stored).
     done: Vec<AtomicBool>,
+    /// Whether to make a skyline for the batch.
+    sky: bool,
 }
 
 const HIT: u64 = 1 << 33;
@@ -125,6 +139,9 @@ impl GridCaster {
             stop: AtomicBool::new(false),
             side: Mutex::new(None),
             side_done: AtomicBool::new(false),
+            sky: RwLock::new(Skyline::default()),
+            sky_ready: AtomicBool::new(false),
+            sky_count: AtomicU64::new(0),
         });
         let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
         let helper = (helper && cores > 1)
@@ -136,7 +153,7 @@ impl GridCaster {
         if helper.is_some() {
             ALIVE.fetch_add(1, Ordering::SeqCst);
         }
-        Self { shared, helper, epoch: 0 }
+        Self { shared, helper, epoch: 0, sky_rest: 0 }
     }
 
     /// Whether a helper thread runs, and how many chunks of rays it has
@@ -171,6 +188,17 @@ impl GridCaster {
     ) -> J {
         let s = &*self.shared;
         let chunks = dirs.len().div_ceil(CHUNK);
+        // A skyline that cleared less than a tenth of the rays (a flight
+        // down a street, whose rays meet walls) is left off for a while:
+        // making it cost more than the marches it saved. (A ray's result
+        // is the same either way.)
+        let count = s.sky_count.swap(0, Ordering::Relaxed);
+        let (met, cleared) = (count & 0xffff_ffff, count >> 32);
+        if met > 0 && cleared * 10 < met {
+            self.sky_rest = SKY_REST;
+        }
+        let sky = self.sky_rest == 0;
+        self.sky_rest = self.sky_rest.saturating_sub(1);
         {
             let mut b = s.batch.write().unwrap_or_else(|e| e.into_inner());
             b.origin = *origin;
@@ -190,6 +218,8 @@ impl GridCaster {
             for d in &b.done {
                 d.store(false, Ordering::Relaxed);
             }
+            s.sky_ready.store(false, Ordering::SeqCst);
+            b.sky = sky;
         }
         self.epoch = self.epoch.wrapping_add(1);
         let shared_now = self.helper.is_some() && dirs.len() >= MIN_SHARED && ALIVE.load(Ordering::Relaxed) == 1;
@@ -222,6 +252,7 @@ impl GridCaster {
             }
         };
         if let Some(mut job) = job {
+            s.make_sky(&b);
             job.run();
             for c in 0..chunks {
                 s.run(&b, c);
@@ -293,12 +324,32 @@ impl Shared {
         }
     }
 
+    /// The batch's skyline, unless it is made (or being made).
+    fn make_sky(&self, b: &Batch) {
+        if b.sky
+            && !self.sky_ready.load(Ordering::Acquire)
+            && let Ok(mut sky) = self.sky.try_write()
+        {
+            self.grid.skyline(&mut sky, &b.origin, b.range, &b.dirs);
+            drop(sky);
+            self.sky_ready.store(true, Ordering::Release);
+        }
+    }
+
     fn run(&self, b: &Batch, chunk: usize) {
         let range = b.range;
         let lo = chunk * CHUNK;
         let hi = (lo + CHUNK).min(b.dirs.len());
+        let sky = self.sky_ready.load(Ordering::Acquire).then(|| self.sky.read().unwrap_or_else(|e| e.into_inner()));
+        let sky = sky.as_deref();
+        let mut cleared = 0u64;
         for ((d, out), met) in b.dirs[lo..hi].iter().zip(&b.out[lo..hi]).zip(&b.met[lo..hi]) {
-            let hit = self.grid.cast(&b.origin, d, range).map(|(t, _)| t as f32);
+            let hit = if sky.is_some_and(|s| s.clear(d)) {
+                cleared += 1;
+                None
+            } else {
+                self.grid.cast(&b.origin, d, range).map(|(t, _)| t as f32)
+            };
             let reach = hit.unwrap_or(range as f32);
             let end = b.origin + d * reach as f64;
             // The nearest shape within reach (the first of equals).
@@ -316,6 +367,9 @@ impl Shared {
             }
             out.store(hit.map_or(0, |t| HIT | t.to_bits() as u64), Ordering::Relaxed);
             met.store(first.map_or(0, |(t, i)| ((i as u64 + 1) << 32) | t.to_bits() as u64), Ordering::Relaxed);
+        }
+        if sky.is_some() {
+            self.sky_count.fetch_add((cleared << 32) | (hi - lo) as u64, Ordering::Relaxed);
         }
     }
 }
@@ -354,7 +408,9 @@ fn help(s: &Shared) {
         };
         seen = epoch;
         let b = s.batch.read().unwrap_or_else(|e| e.into_inner());
-        // The side job first: this thread hands nothing over before it.
+        // The skyline first (every chunk after it is cast faster), then the
+        // side job (this thread hands nothing over before it).
+        s.make_sky(&b);
         if let Ok(mut g) = s.side.try_lock()
             && !s.side_done.load(Ordering::Acquire)
             && let Some(j) = g.as_mut()
@@ -385,11 +441,19 @@ mod tests {
         Arc::new(g)
     }
 
-    fn rays(rng: &mut impl Rng, n: usize) -> Vec<Point> {
+    /// `n` rays all round, or (every other batch) in a wedge of azimuth,
+    /// a spinning LiDAR's step, that gets a skyline.
+    fn rays(rng: &mut impl Rng, n: usize, wedge: bool) -> Vec<Point> {
+        let mid = rng.random_range(0.0..std::f64::consts::TAU);
         (0..n)
             .map(|_| {
-                Point::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..0.5))
-                    .normalize()
+                if wedge {
+                    let (a, e) = (mid + rng.random_range(-0.15..0.15), rng.random_range(-0.5..0.8f64));
+                    Point::new(a.cos() * e.cos(), a.sin() * e.cos(), e.sin())
+                } else {
+                    Point::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..0.5))
+                        .normalize()
+                }
             })
             .collect()
     }
@@ -413,7 +477,8 @@ mod tests {
         let mut met = 0;
         let check = |c: &mut GridCaster, n: usize, rng: &mut rand_chacha::ChaCha8Rng| {
             let o = Point::new(rng.random_range(-40.0..40.0), rng.random_range(-40.0..40.0), 8.0);
-            let dirs = rays(rng, n);
+            let wedge = rng.random_bool(0.5);
+            let dirs = rays(rng, n, wedge);
             let want: Vec<Cast> = dirs
                 .iter()
                 .map(|d| {

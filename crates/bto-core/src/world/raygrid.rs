@@ -54,6 +54,10 @@ struct Skip {
     /// are all of one kind (a ray that meets the box hits where it
     /// enters it), else 0.
     full: Vec<u8>,
+    /// Per column of blocks (x, y): the top of its highest occupied cell
+    /// in metres from the grid's corner (`f64::MIN` for none), what a
+    /// [`Skyline`] is made of.
+    heights: Vec<f64>,
 }
 
 /// The occupancy grid.
@@ -274,7 +278,127 @@ impl RayGrid {
             tops: self.tops(),
             bounds: self.bounds(),
             full: self.full(),
+            heights: self.heights(),
         })
+    }
+
+    /// Per column of blocks, the top of its highest occupied cell, m.
+    fn heights(&self) -> Vec<f64> {
+        let [nx, ny, nz] = self.nb.map(|v| v as usize);
+        let column = nx * ny;
+        let mut out = vec![f64::MIN; column];
+        for (c, h) in out.iter_mut().enumerate() {
+            if let Some(z) = (0..nz).rev().find(|&z| self.is_occupied(z * column + c)) {
+                let top = self.boxes[self.blocks[z * column + c] as usize - 1][1][2] as usize;
+                *h = (z * BS[2] as usize + top + 1) as f64 * self.cell;
+            }
+        }
+        out
+    }
+
+    /// The skyline of a batch of rays from `origin` within `range` along
+    /// the unit `dirs` ([`Skyline`]): every column of blocks that rays in
+    /// the batch's bins of azimuth can reach, as the steepest slope from
+    /// the origin to a point no higher than its top, over the azimuths it
+    /// spans; the blocks of the origin's column and its neighbours one by
+    /// one, each as the box of its occupied cells (those columns' tops may
+    /// lie above the origin but beside it). A batch spread over more than
+    /// a quarter turn (a Mid-360's) gets none: there the skyline cost more
+    /// than the marches it saved (BENCHMARKS.md).
+    pub fn skyline(&self, sky: &mut Skyline, origin: &Point, range: f64, dirs: &[Point]) {
+        let skip = self.skip();
+        let o = origin - self.origin;
+        if sky.slope.len() != SKY_BINS {
+            sky.slope = vec![f64::INFINITY; SKY_BINS];
+        }
+        // The bins the last batch marked are "not known" again.
+        let (start, len) = std::mem::take(&mut sky.marked);
+        for i in 0..len {
+            sky.slope[(start + i) % SKY_BINS] = f64::INFINITY;
+        }
+        if !(o.iter().all(|v| v.is_finite()) && range.is_finite() && range > 0.0) {
+            return;
+        }
+        // The bins the rays fall in (every fourth ray's: a ray in a bin left
+        // out is marched), and the shortest run of them round the circle.
+        let mut used = [0u64; SKY_BINS / 64];
+        for d in dirs.iter().step_by(4) {
+            if d.x * d.x + d.y * d.y > 1e-12 {
+                let b = sky_bin(pseudo_angle(d.x, d.y));
+                used[b / 64] |= 1 << (b % 64);
+            }
+        }
+        let Some((start, len)) = needed_bins(&used).filter(|&(_, len)| len <= SKY_BINS / 4) else { return };
+        sky.marked = (start, len);
+        for i in 0..len {
+            sky.slope[(start + i) % SKY_BINS] = f64::MIN;
+        }
+        // Where rays in those bins can reach, seen from above: a sector, its
+        // box and the two lines that bound it (from the lower edge of the
+        // bin before the run to the upper edge of the bin after it).
+        let edge = |b: usize| {
+            let p = (b % SKY_BINS) as f64 * 4.0 / SKY_BINS as f64;
+            let f = p.fract();
+            let (x, y) = match p as u32 {
+                0 => (1.0 - f, f),
+                1 => (-f, 1.0 - f),
+                2 => (f - 1.0, -f),
+                _ => (f, f - 1.0),
+            };
+            let n = (x * x + y * y).sqrt();
+            (x / n, y / n)
+        };
+        let (ua, ub) = (edge(start + SKY_BINS - 1), edge(start + len + 1));
+        let (mut x0, mut x1, mut y0, mut y1) = (o.x, o.x, o.y, o.y);
+        let mut take = |(x, y): (f64, f64)| {
+            let (x, y) = (o.x + x * range, o.y + y * range);
+            (x0, x1, y0, y1) = (fmin(x0, x), fmax(x1, x), fmin(y0, y), fmax(y1, y));
+        };
+        take(ua);
+        take(ub);
+        // An axis inside the sector is where it reaches farthest that way.
+        for (q, axis) in [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)].into_iter().enumerate() {
+            if (q * SKY_BINS / 4 + 2 * SKY_BINS - start) % SKY_BINS <= len {
+                take(axis);
+            }
+        }
+        // Inside: to the left of the first edge, to the right of the second.
+        let sides = [(-ua.1, ua.0), (ub.1, -ub.0)];
+        let (bx, by) = (self.cell * BS[0] as f64, self.cell * BS[1] as f64);
+        let span = |a: f64, b: f64, size: f64, n: i32| {
+            let lo = ((a / size).floor() as i64 - 1).clamp(0, n as i64 - 1) as i32;
+            let hi = ((b / size).floor() as i64 + 1).clamp(0, n as i64 - 1) as i32;
+            lo..=hi
+        };
+        let nx = self.nb[0];
+        let column = nx as usize * self.nb[1] as usize;
+        let (ox, oy) = ((o.x / bx).floor(), (o.y / by).floor());
+        let bins = (start, len);
+        for cy in span(y0, y1, by, self.nb[1]) {
+            for cx in span(x0, x1, bx, nx) {
+                let c = (cy * nx + cx) as usize;
+                let h = skip.heights[c];
+                if h == f64::MIN {
+                    continue;
+                }
+                // Wholly outside one of the sector's sides.
+                let (dx, dy) = ((cx as f64 + 0.5) * bx - o.x, (cy as f64 + 0.5) * by - o.y);
+                if sides.iter().any(|(nx, ny)| nx * dx + ny * dy + 0.5 * (bx * nx.abs() + by * ny.abs()) < 0.0) {
+                    continue;
+                }
+                if (cx as f64 - ox).abs() <= 1.0 && (cy as f64 - oy).abs() <= 1.0 {
+                    for z in 0..self.nb[2] as usize {
+                        if self.is_occupied(z * column + c) {
+                            let m = &skip.bounds[self.blocks[z * column + c] as usize - 1];
+                            sky_mark(&mut sky.slope, bins, &o, range, [m[0], m[3], m[1], m[4]], m[5]);
+                        }
+                    }
+                } else {
+                    let r = [cx as f64 * bx, (cx + 1) as f64 * bx, cy as f64 * by, (cy + 1) as f64 * by];
+                    sky_mark(&mut sky.slope, bins, &o, range, r, h);
+                }
+            }
+        }
     }
 
     /// The kind of a cell's value that is not 0 (cells hold only the
@@ -709,6 +833,142 @@ fn face_exit(i: usize, lo: &[i32; 3], hi: &[i32; 3], step: &[i32; 3], bsize: &[f
     }
 }
 
+/// Bins of azimuth in a [`Skyline`].
+const SKY_BINS: usize = 1024;
+
+/// What a batch of rays from one origin cannot meet, worked out once for
+/// the batch ([`RayGrid::skyline`]): per bin of azimuth around the
+/// origin, the steepest slope (rise over horizontal run) from it to a
+/// point of an occupied cell within range. A ray steeper than that in
+/// its bin passes above everything it could reach: it meets nothing and
+/// needs no march. (The march would find nothing either, so a ray's
+/// result is the same with a skyline or without: tested.)
+#[derive(Debug, Clone, Default)]
+pub struct Skyline {
+    /// Per bin: the slope, a little steeper (rounding); infinite for the
+    /// bins outside the batch's (nothing known).
+    slope: Vec<f64>,
+    /// The run of bins marked: the first and how many.
+    marked: (usize, usize),
+}
+
+impl Skyline {
+    /// Whether the ray along the unit `d` from the skyline's origin surely
+    /// meets nothing (false where that is not known: a ray straight up or
+    /// down, a bin outside the batch's, no skyline made).
+    #[inline(always)]
+    pub fn clear(&self, d: &Point) -> bool {
+        let run2 = d.x * d.x + d.y * d.y;
+        if !(self.marked.1 > 0 && run2 > 1e-12 && d.z.is_finite()) {
+            return false;
+        }
+        // `d.z / √run2 > k`, without the root and the division.
+        let k = self.slope[sky_bin(pseudo_angle(d.x, d.y))];
+        let (z2, k2) = (d.z * d.z, k * k * run2);
+        if k >= 0.0 { d.z > 0.0 && z2 > k2 } else { d.z >= 0.0 || z2 < k2 }
+    }
+}
+
+/// An angle's stand-in that grows with it, in [0, 4) from the +x axis
+/// counterclockwise, a quarter turn per unit and exact at the axes: one
+/// division where `atan2` costs tens of instructions.
+#[inline(always)]
+fn pseudo_angle(x: f64, y: f64) -> f64 {
+    if y >= 0.0 {
+        if x >= 0.0 { y / (x + y) } else { 1.0 - x / (y - x) }
+    } else if x < 0.0 {
+        2.0 - y / (-x - y)
+    } else {
+        3.0 + x / (x - y)
+    }
+}
+
+#[inline(always)]
+fn sky_bin(p: f64) -> usize {
+    ((p * (SKY_BINS / 4) as f64) as usize).min(SKY_BINS - 1)
+}
+
+/// What occupied cells within `[x0, x1] × [y0, y1]` no higher than `top`
+/// hide from `o`: the steepest slope to one of their points within
+/// `range`, marked over their azimuths in the bins `start..start + len`
+/// (round the circle).
+fn sky_mark(
+    sky: &mut [f64],
+    (start, len): (usize, usize),
+    o: &Point,
+    range: f64,
+    [ax, zx, ay, zy]: [f64; 4],
+    top: f64,
+) {
+    let (nx, ny) = (fmax(fmax(ax - o.x, o.x - zx), 0.0), fmax(fmax(ay - o.y, o.y - zy), 0.0));
+    let near = (nx * nx + ny * ny).sqrt();
+    if near > range {
+        return;
+    }
+    let (fx, fy) = (fmax(o.x - ax, zx - o.x), fmax(o.y - ay, zy - o.y));
+    let far = fmin((fx * fx + fy * fy).sqrt(), range);
+    let rise = top - o.z;
+    // Above the origin the nearest point is the steepest, below it the
+    // farthest (a little steeper: rounding).
+    let slope = if rise > 0.0 { if near > 1e-9 { rise / near } else { f64::INFINITY } } else { rise / far };
+    let slope = slope + 1e-9 * (1.0 + slope.abs());
+    // The bins from `a` to `b` and one more on each side (rounding; round
+    // past the +x axis too), those of them in the batch's run.
+    let mut mark = |a: usize, b: usize| {
+        let first = (a + 2 * SKY_BINS - 1 - start) % SKY_BINS;
+        let end = first + b - a + 3;
+        for i in (first..end.min(len)).chain(0..end.saturating_sub(SKY_BINS).min(len)) {
+            let s = &mut sky[(start + i) % SKY_BINS];
+            *s = fmax(*s, slope);
+        }
+    };
+    if near <= 1e-6 {
+        // The origin is over (or at) the box: every azimuth.
+        mark(1, SKY_BINS - 2);
+        return;
+    }
+    let corners = [
+        pseudo_angle(ax - o.x, ay - o.y),
+        pseudo_angle(zx - o.x, ay - o.y),
+        pseudo_angle(ax - o.x, zy - o.y),
+        pseudo_angle(zx - o.x, zy - o.y),
+    ];
+    let lo = corners.iter().copied().fold(f64::INFINITY, fmin);
+    let hi = corners.iter().copied().fold(f64::NEG_INFINITY, fmax);
+    if hi - lo <= 2.0 {
+        mark(sky_bin(lo), sky_bin(hi));
+    } else {
+        // Across the +x axis (a box seen from outside spans less than half
+        // a turn): from the corners near 4 round to those near 0.
+        let wrap_lo = corners.iter().copied().filter(|&c| c > 2.0).fold(f64::INFINITY, fmin);
+        let wrap_hi = corners.iter().copied().filter(|&c| c <= 2.0).fold(f64::NEG_INFINITY, fmax);
+        mark(sky_bin(wrap_lo), SKY_BINS - 1);
+        mark(0, sky_bin(wrap_hi));
+    }
+}
+
+/// The shortest run of bins round the circle that holds every bin set in
+/// `used`: its first bin and length (none for no bin).
+fn needed_bins(used: &[u64; SKY_BINS / 64]) -> Option<(usize, usize)> {
+    let set = |b: usize| used[b / 64] & (1 << (b % 64)) != 0;
+    let first = (0..SKY_BINS).find(|&b| set(b))?;
+    // What is left out is the widest gap between set bins (the one round
+    // the circle from the last to the first among them).
+    let (mut prev, mut gap, mut after) = (first, 0, first);
+    for b in first + 1..SKY_BINS {
+        if set(b) {
+            if b - prev - 1 > gap {
+                (gap, after) = (b - prev - 1, b);
+            }
+            prev = b;
+        }
+    }
+    if SKY_BINS - 1 - prev + first >= gap {
+        return Some((first, prev - first + 1));
+    }
+    Some((after, SKY_BINS - gap))
+}
+
 /// The smaller of two numbers that are not NaN (one instruction, where
 /// `f64::min` adds the handling of NaN).
 #[inline(always)]
@@ -986,5 +1246,87 @@ mod tests {
         }
         assert!(hits > 150, "{hits} hits: the test must cast rays that hit");
         assert!(g.skip().dist.iter().any(|&k| k >= 10), "and rays that jump far");
+    }
+
+    /// Batches of rays from one origin in a wedge of azimuth (a spinning
+    /// LiDAR's step): a ray the skyline clears is one the march finds
+    /// nothing for, from rovers', drones' and roof-top heights, over a
+    /// city and over towers of voxels that stand beside the origin. One
+    /// skyline serves every batch in turn; wedges wider than a quarter
+    /// turn get none.
+    #[test]
+    fn a_skyline_clears_only_rays_that_meet_nothing() {
+        use rand::Rng;
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(31);
+        let city = RayGrid::generated_city(21);
+        let mut towers = RayGrid::new(Point::new(-60.0, -60.0, 0.0), Point::new(60.0, 60.0, 40.0), 0.5);
+        towers.fill_box(&Point::new(-60.0, -60.0, 0.0), &Point::new(60.0, 60.0, 0.5), CellKind::Ground);
+        for _ in 0..60 {
+            let c = Point::new(rng.random_range(-55.0..55.0), rng.random_range(-55.0..55.0), 0.0);
+            let h = rng.random_range(1.0..38.0);
+            towers.fill_box(&c, &(c + Point::new(0.5, 0.5, h)), CellKind::Points);
+        }
+        let mut sky = Skyline::default();
+        let (mut cleared, mut missed, mut wide) = (0, 0, 0);
+        for batch in 0..400 {
+            let g = if batch % 2 == 0 { &city } else { &towers };
+            let (x, y) = (rng.random_range(-50.0..50.0), rng.random_range(-50.0..50.0));
+            let o = Point::new(x, y, [1.5, 8.0, 25.0, 45.0][batch / 2 % 4] + rng.random_range(0.0..3.0));
+            if g.kind(g.cell_of(&o)) != CellKind::Empty {
+                continue;
+            }
+            let (mid, span) = (rng.random_range(0.0..std::f64::consts::TAU), rng.random_range(0.01..2.5));
+            let range = rng.random_range(20.0..110.0);
+            let dirs: Vec<Point> = (0..300)
+                .map(|_| {
+                    let (a, e) = (mid + rng.random_range(-0.5..0.5) * span, rng.random_range(-0.6..1.2f64));
+                    Point::new(a.cos() * e.cos(), a.sin() * e.cos(), e.sin())
+                })
+                .collect();
+            g.skyline(&mut sky, &o, range, &dirs);
+            for d in &dirs {
+                let hit = g.cast(&o, d, range);
+                if sky.clear(d) {
+                    assert_eq!(hit, None, "batch {batch}: cleared a ray that hits, from {o:?} along {d:?}");
+                    cleared += 1;
+                    // (Its bins come from every fourth ray: a wedge a little
+                    // wider than a quarter turn may have them within one.)
+                    wide += usize::from(span > 1.9);
+                }
+                missed += usize::from(hit.is_none());
+            }
+        }
+        // It must clear most of the rays that meet nothing, else it is no use.
+        assert!(missed > 20_000 && cleared * 2 > missed, "{cleared} cleared of {missed} that meet nothing");
+        assert_eq!(wide, 0, "a wedge wider than a quarter turn gets no skyline");
+    }
+
+    #[test]
+    fn bins_and_angles() {
+        // The angle's stand-in grows with the angle, exact at the axes.
+        let mut last = -1.0;
+        for k in 0..4000 {
+            let a = k as f64 * std::f64::consts::TAU / 4000.0;
+            let p = pseudo_angle(a.cos(), a.sin());
+            assert!(p > last && p < 4.0, "at {a}: {p} after {last}");
+            last = p;
+        }
+        for (q, (x, y)) in [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)].into_iter().enumerate() {
+            assert_eq!(pseudo_angle(x, y), q as f64);
+        }
+        // The shortest run round the circle that holds the set bins.
+        let run = |bins: &[usize]| {
+            let mut used = [0u64; SKY_BINS / 64];
+            for &b in bins {
+                used[b / 64] |= 1 << (b % 64);
+            }
+            needed_bins(&used)
+        };
+        assert_eq!(run(&[]), None);
+        assert_eq!(run(&[5]), Some((5, 1)));
+        assert_eq!(run(&[10, 11, 40]), Some((10, 31)));
+        assert_eq!(run(&[0, SKY_BINS - 1]), Some((SKY_BINS - 1, 2)));
+        assert_eq!(run(&[3, SKY_BINS - 20, SKY_BINS - 2]), Some((SKY_BINS - 20, 24)));
+        assert_eq!(run(&[0, 300, 600, 900]), Some((300, 725)));
     }
 }
