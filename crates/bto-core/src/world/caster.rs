@@ -111,8 +111,9 @@ struct Batch {
     dirs: Vec<Point>,
     shapes: Vec<Shape>,
     /// The box around each shape (a ray clear of it by comparisons alone
-    /// needs no closer test).
+    /// needs no closer test), and its turn ([`Shape::turn`]).
     boxes: Vec<(Point, Point)>,
+    turns: Vec<(f64, f64)>,
     /// Per ray: bit 33 for a hit, the hit's f32 bits below; and 0 for no
     /// shape met, else 1 + the shape's index above its distance's f32
     /// bits.
@@ -212,6 +213,8 @@ impl GridCaster {
                 let a = s.aabb();
                 (a.min(), a.max())
             }));
+            b.turns.clear();
+            b.turns.extend(shapes.iter().map(Shape::turn));
             b.out.resize_with(dirs.len(), || AtomicU64::new(0));
             b.met.resize_with(dirs.len(), || AtomicU64::new(0));
             b.done.resize_with(chunks, || AtomicBool::new(false));
@@ -354,11 +357,11 @@ impl Shared {
             let end = b.origin + d * reach as f64;
             // The nearest shape within reach (the first of equals).
             let mut first: Option<(f32, usize)> = None;
-            for (i, (s, (lo, hi))) in b.shapes.iter().zip(&b.boxes).enumerate() {
+            for (i, ((s, (lo, hi)), turn)) in b.shapes.iter().zip(&b.boxes).zip(&b.turns).enumerate() {
                 if clearly_apart(&b.origin, &end, lo, hi) {
                     continue;
                 }
-                if let Some(t) = s.ray_hit(&b.origin, d, reach as f64).map(|t| t as f32)
+                if let Some(t) = s.ray_hit_turned(&b.origin, d, reach as f64, *turn).map(|t| t as f32)
                     && t <= reach
                     && first.is_none_or(|(f, _)| t < f)
                 {

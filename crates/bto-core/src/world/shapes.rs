@@ -71,6 +71,20 @@ impl Shape {
     /// answers the same within millimetres (rapier casts on a cylinder by
     /// GJK; tested in the app).
     pub fn ray_hit(&self, o: &Point, d: &Point, max: f64) -> Option<f64> {
+        self.ray_hit_turned(o, d, max, self.turn())
+    }
+
+    /// A box's yaw as its sine and cosine (0 and 1 for the other shapes):
+    /// what [`Shape::ray_hit_turned`] takes, worked out once for many rays.
+    pub fn turn(&self) -> (f64, f64) {
+        match *self {
+            Shape::Box { yaw, .. } => yaw.sin_cos(),
+            _ => (0.0, 1.0),
+        }
+    }
+
+    /// [`Shape::ray_hit`] with the shape's [`Shape::turn`] given.
+    pub fn ray_hit_turned(&self, o: &Point, d: &Point, max: f64, (s, c): (f64, f64)) -> Option<f64> {
         let m = o - self.center();
         let (t0, t1) = match *self {
             Shape::Sphere { radius, .. } => {
@@ -103,8 +117,8 @@ impl Shape {
                 }
                 (t0, t1)
             }
-            Shape::Box { half, yaw, .. } => {
-                let local = box_frame(yaw);
+            Shape::Box { half, .. } => {
+                let local = |v: &Point| Point::new(c * v.x + s * v.y, -s * v.x + c * v.y, v.z);
                 let (lo, ld) = (local(&m), local(d));
                 let (mut t0, mut t1) = (f64::NEG_INFINITY, f64::INFINITY);
                 for i in 0..3 {
