@@ -7,6 +7,9 @@
 //! helper that is late (asleep, or its core busy with another job) costs
 //! nothing: this thread casts its share too. Every ray's result depends
 //! on that ray alone, so the results are the same whoever casts them.
+//! The helper first makes the batch's [`Skyline`], which spares the rays
+//! that pass above everything their march; chunks cast before it is
+//! made march every ray, to the same results.
 
 use std::any::Any;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};

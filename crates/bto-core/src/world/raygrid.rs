@@ -4,6 +4,8 @@
 //! colliders. Casting a ray here costs a fraction of a rapier ray cast
 //! against a voxel collider (BENCHMARKS.md); the scenario's obstacles
 //! (moving or unknown) are met as their shapes ([`super::Shape::ray_hit`]).
+//! A batch of rays from one origin may first get a [`Skyline`]: the rays
+//! it clears pass above everything and need no march.
 
 use crate::geom::Point;
 
