@@ -124,10 +124,10 @@ impl RayGrid {
         let grid = self.blocks.len() * size_of::<u32>()
             + self.occupied.len() * size_of::<u64>()
             + self.data.len() * (BLOCK + size_of::<[[u8; 3]; 2]>());
-        // Per block a distance; per column its tops; per occupied block
-        // its bounds and whether it is full.
+        // Per block a distance; per column its tops and its height; per
+        // occupied block its bounds and whether it is full.
         let skip = self.blocks.len()
-            + columns * size_of::<[i16; LEVELS.len()]>()
+            + columns * (size_of::<[i16; LEVELS.len()]>() + size_of::<f64>())
             + self.data.len() * (size_of::<[f64; 6]>() + 1);
         grid + skip
     }
@@ -275,27 +275,47 @@ impl RayGrid {
     /// exactly), the columns' tops, the occupied boxes' bounds and which
     /// of those boxes are full (see [`Skip`]).
     fn skip(&self) -> &Skip {
-        self.skip.get_or_init(|| Skip {
-            dist: self.distances(),
-            tops: self.tops(),
-            bounds: self.bounds(),
-            full: self.full(),
-            heights: self.heights(),
+        self.skip.get_or_init(|| {
+            let top = self.column_tops();
+            Skip {
+                dist: self.distances(),
+                tops: self.tops(&top),
+                bounds: self.bounds(),
+                full: self.full(),
+                heights: self.heights(&top),
+            }
         })
     }
 
-    /// Per column of blocks, the top of its highest occupied cell, m.
-    fn heights(&self) -> Vec<f64> {
-        let [nx, ny, nz] = self.nb.map(|v| v as usize);
-        let column = nx * ny;
-        let mut out = vec![f64::MIN; column];
-        for (c, h) in out.iter_mut().enumerate() {
-            if let Some(z) = (0..nz).rev().find(|&z| self.is_occupied(z * column + c)) {
-                let top = self.boxes[self.blocks[z * column + c] as usize - 1][1][2] as usize;
-                *h = (z * BS[2] as usize + top + 1) as f64 * self.cell;
+    /// Each column's highest occupied block (−1 for none).
+    fn column_tops(&self) -> Vec<i16> {
+        let [nx, ny, nz] = self.nb;
+        let column = nx as usize * ny as usize;
+        let mut top = vec![-1i16; column];
+        for z in 0..nz {
+            for (c, t) in top.iter_mut().enumerate() {
+                if self.is_occupied(z as usize * column + c) {
+                    *t = z as i16;
+                }
             }
         }
-        out
+        top
+    }
+
+    /// Per column of blocks, the top of its highest occupied cell, m.
+    fn heights(&self, top: &[i16]) -> Vec<f64> {
+        let column = top.len();
+        top.iter()
+            .enumerate()
+            .map(|(c, &z)| match z {
+                -1 => f64::MIN,
+                z => {
+                    let k = z as usize * column + c;
+                    let cell = self.boxes[self.blocks[k] as usize - 1][1][2] as usize;
+                    (z as usize * BS[2] as usize + cell + 1) as f64 * self.cell
+                }
+            })
+            .collect()
     }
 
     /// The skyline of a batch of rays from `origin` within `range` along
@@ -481,21 +501,13 @@ impl RayGrid {
         d
     }
 
-    /// Each column's highest occupied block, then the highest within each
-    /// radius: the square of radius 2R is the four squares of radius R
-    /// centred R away diagonally (centres clamped to the grid, which
-    /// still covers the part of the square inside it).
-    fn tops(&self) -> Vec<[i16; LEVELS.len()]> {
-        let [nx, ny, nz] = self.nb;
-        let column = nx as usize * ny as usize;
-        let mut top = vec![-1i16; column];
-        for z in 0..nz {
-            for (c, t) in top.iter_mut().enumerate() {
-                if self.is_occupied(z as usize * column + c) {
-                    *t = z as i16;
-                }
-            }
-        }
+    /// From each column's highest occupied block (`top`), the highest
+    /// within each radius: the square of radius 2R is the four squares of
+    /// radius R centred R away diagonally (centres clamped to the grid,
+    /// which still covers the part of the square inside it).
+    fn tops(&self, top: &[i16]) -> Vec<[i16; LEVELS.len()]> {
+        let [nx, ny] = [self.nb[0], self.nb[1]];
+        let column = top.len();
         let at = |x: i32, y: i32| (y.clamp(0, ny - 1) * nx + x.clamp(0, nx - 1)) as usize;
         let mut out = vec![[-1i16; LEVELS.len()]; column];
         let mut prev = vec![-1i16; column];
@@ -1040,8 +1052,11 @@ mod tests {
         let before = g.memory();
         g.cast(&Point::new(0.0, 0.0, 3.1), &Point::x(), 100.0);
         let s = g.skip();
-        let tables =
-            s.dist.len() + std::mem::size_of_val(&s.tops[..]) + std::mem::size_of_val(&s.bounds[..]) + s.full.len();
+        let tables = s.dist.len()
+            + std::mem::size_of_val(&s.tops[..])
+            + std::mem::size_of_val(&s.bounds[..])
+            + s.full.len()
+            + std::mem::size_of_val(&s.heights[..]);
         let held = g.blocks.len() * 4
             + g.occupied.len() * 8
             + std::mem::size_of_val(&g.data[..])

@@ -54,7 +54,7 @@ impl Shape {
                 radial.hypot(vertical)
             }
             Shape::Box { center, half, yaw } => {
-                let local = box_frame(yaw)(&(p - center));
+                let local = box_frame(yaw.sin_cos())(&(p - center));
                 let out = Point::new(
                     (local.x.abs() - half.x).max(0.0),
                     (local.y.abs() - half.y).max(0.0),
@@ -118,7 +118,7 @@ impl Shape {
                 (t0, t1)
             }
             Shape::Box { half, .. } => {
-                let local = |v: &Point| Point::new(c * v.x + s * v.y, -s * v.x + c * v.y, v.z);
+                let local = box_frame((s, c));
                 let (lo, ld) = (local(&m), local(d));
                 let (mut t0, mut t1) = (f64::NEG_INFINITY, f64::INFINITY);
                 for i in 0..3 {
@@ -152,10 +152,9 @@ impl Shape {
     }
 }
 
-/// Vectors (from a box's centre) into the frame of a box turned by `yaw`
-/// about z: rotated by −yaw.
-fn box_frame(yaw: f64) -> impl Fn(&Point) -> Point {
-    let (s, c) = yaw.sin_cos();
+/// Vectors (from a box's centre) into the frame of a box turned about z
+/// by the yaw whose sine and cosine are given: rotated by −yaw.
+fn box_frame((s, c): (f64, f64)) -> impl Fn(&Point) -> Point {
     move |v| Point::new(c * v.x + s * v.y, -s * v.x + c * v.y, v.z)
 }
 
