@@ -192,7 +192,7 @@ impl GridCaster {
     ) -> J {
         let s = &*self.shared;
         let chunks = dirs.len().div_ceil(CHUNK);
-        // A skyline that cleared less than a tenth of the rays (a flight
+        // A skyline that cleared less than a tenth of the rays (a rover's
         // down a street, whose rays meet walls) is left off for a while:
         // making it cost more than the marches it saved. (A ray's result
         // is the same either way.)
