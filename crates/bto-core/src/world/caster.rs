@@ -447,8 +447,8 @@ mod tests {
         Arc::new(g)
     }
 
-    /// `n` rays all round, or (every other batch) in a wedge of azimuth,
-    /// a spinning LiDAR's step, that gets a skyline.
+    /// `n` rays all round, or (`wedge`) in a wedge of azimuth, a spinning
+    /// LiDAR's step, that gets a skyline.
     fn rays(rng: &mut impl Rng, n: usize, wedge: bool) -> Vec<Point> {
         let mid = rng.random_range(0.0..std::f64::consts::TAU);
         (0..n)

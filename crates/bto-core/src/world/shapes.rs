@@ -53,8 +53,8 @@ impl Shape {
                 let vertical = (d.z.abs() - half_height).max(0.0);
                 radial.hypot(vertical)
             }
-            Shape::Box { center, half, yaw } => {
-                let local = box_frame(yaw.sin_cos())(&(p - center));
+            Shape::Box { center, half, .. } => {
+                let local = box_frame(self.turn())(&(p - center));
                 let out = Point::new(
                     (local.x.abs() - half.x).max(0.0),
                     (local.y.abs() - half.y).max(0.0),
@@ -141,8 +141,8 @@ impl Shape {
         let (c, e) = match *self {
             Shape::Sphere { center, radius } => (center, Point::repeat(radius)),
             Shape::Cylinder { center, radius, half_height } => (center, Point::new(radius, radius, half_height)),
-            Shape::Box { center, half, yaw } => {
-                let (s, c) = yaw.sin_cos();
+            Shape::Box { center, half, .. } => {
+                let (s, c) = self.turn();
                 let ex = (c * half.x).abs() + (s * half.y).abs();
                 let ey = (s * half.x).abs() + (c * half.y).abs();
                 (center, Point::new(ex, ey, half.z))
