@@ -43,6 +43,24 @@ pub struct SensedMap {
     /// chunk holds a voxel: what a ray asks of every chunk it crosses,
     /// without hashing (none while the box would be too big).
     dense: Option<ChunkBits>,
+    /// The occupied chunks one by one while they are few, remade when a
+    /// chunk's voxels change (`None`: to be remade).
+    few: Option<FewChunks>,
+}
+
+/// While at most this many chunks hold a voxel, a ray is tried against
+/// each chunk's box ([`FewChunks`]) rather than walked chunk by chunk.
+const FEW_CHUNKS: usize = 32;
+
+/// The occupied chunks (at most [`FEW_CHUNKS`]): each one's key, bits and
+/// box of voxels in metres, and the box round them all (what a ray is
+/// tried against first). Unlike the span, it shrinks as voxels go: the
+/// cells a moving obstacle has left need no look.
+#[derive(Debug, Clone, Default)]
+struct FewChunks {
+    chunks: Vec<(Cell, Mask, Point, Point)>,
+    min: Point,
+    max: Point,
 }
 
 /// A chunk's occupied voxels: a bit each, and the box of their cells (a
@@ -146,6 +164,7 @@ impl SensedMap {
             span: None,
             span_padded: None,
             dense: None,
+            few: None,
         }
     }
 
@@ -200,6 +219,7 @@ impl SensedMap {
         let fresh = *e == 0;
         *e = (*e + HIT).min(MAX_EVIDENCE);
         if fresh {
+            self.few = None;
             let (w, b) = Self::bit(&c);
             let k = Self::chunk(&c);
             let v = self.chunks.entry(k).or_insert_with(|| ChunkVoxels::new(c));
@@ -228,6 +248,7 @@ impl SensedMap {
         let Some(e) = self.voxels.get_mut(c) else { return };
         *e = e.saturating_sub(PASS);
         if *e == 0 {
+            self.few = None;
             self.voxels.remove(c);
             let k = Self::chunk(c);
             if let Some(v) = self.chunks.get_mut(&k) {
@@ -276,46 +297,14 @@ impl SensedMap {
     /// map lacks and its voxel gains evidence. A return the prior map
     /// explains passes `hit = false` (it still clears the way to it).
     pub fn integrate(&mut self, origin: &Point, end: &Point, hit: bool) {
-        // Only the part of the ray within a voxel of the cells ever
-        // occupied can pass an occupied voxel (most rays are clear of that
-        // box by comparisons alone).
-        let span = self
-            .span_padded
-            .filter(|(min, max)| !self.voxels.is_empty() && !clearly_apart(origin, end, min, max))
-            .and_then(|(min, max)| segment_box_range(origin, end, &min, &max));
-        if let Some((s0, s1)) = span {
-            let last = self.cell(end);
-            let res = self.res;
-            let chunk = res * CHUNK as f64;
-            let mut passed = Vec::new();
-            let (from, to) = (origin + (end - origin) * s0, origin + (end - origin) * s1);
-            traverse(&from, &to, chunk, |k, t0, t1| {
-                if let Some(v) = self.chunk_occupied(&k).then(|| &self.chunks[&k]) {
-                    let (a, b) = (from + (to - from) * t0, from + (to - from) * t1);
-                    let lo = Point::new(v.lo[0] as f64, v.lo[1] as f64, v.lo[2] as f64) * res;
-                    let hi = Point::new((v.hi[0] + 1) as f64, (v.hi[1] + 1) as f64, (v.hi[2] + 1) as f64) * res;
-                    if clearly_apart(&a, &b, &lo, &hi) {
-                        return true;
-                    }
-                    let mask = &v.mask;
-                    traverse(&a, &b, res, |c, _, _| {
-                        // A cell just past the chunk's face (rounding) is
-                        // looked up in the map itself.
-                        let occupied = if Self::chunk(&c) == k {
-                            let (w, bit) = Self::bit(&c);
-                            mask[w] & bit != 0
-                        } else {
-                            self.voxels.contains_key(&c)
-                        };
-                        if c != last && occupied {
-                            passed.push(c);
-                        }
-                        true
-                    });
-                }
-                true
-            });
-            passed.dedup();
+        if !self.voxels.is_empty() {
+            if self.few.is_none() && self.chunks.len() <= FEW_CHUNKS {
+                self.few = Some(self.few_chunks());
+            }
+            let passed = match &self.few {
+                Some(few) => self.passed_few(few, origin, end),
+                None => self.passed_walking(origin, end),
+            };
             for c in &passed {
                 self.pass(c);
             }
@@ -323,6 +312,105 @@ impl SensedMap {
         if hit {
             self.add(self.cell(end));
         }
+    }
+
+    /// The occupied chunks one by one (see [`FewChunks`]).
+    fn few_chunks(&self) -> FewChunks {
+        let res = self.res;
+        let corner = |c: &Cell| Point::new(c[0] as f64, c[1] as f64, c[2] as f64) * res;
+        let chunks: Vec<_> = self
+            .chunks
+            .iter()
+            .map(|(k, v)| (*k, v.mask, corner(&v.lo), corner(&[v.hi[0] + 1, v.hi[1] + 1, v.hi[2] + 1])))
+            .collect();
+        let (mut min, mut max) = (Point::repeat(f64::INFINITY), Point::repeat(f64::NEG_INFINITY));
+        for (_, _, lo, hi) in &chunks {
+            min = min.inf(lo);
+            max = max.sup(hi);
+        }
+        FewChunks { chunks, min, max }
+    }
+
+    /// The occupied voxels that the ray `origin → end` passes through
+    /// before `end`'s voxel, in no set order and each once: the ray tried
+    /// against every occupied chunk's box and walked cell by cell through
+    /// those it meets.
+    fn passed_few(&self, few: &FewChunks, origin: &Point, end: &Point) -> Vec<Cell> {
+        let mut passed = Vec::new();
+        if few.chunks.is_empty() || clearly_apart(origin, end, &few.min, &few.max) {
+            return passed;
+        }
+        let last = self.cell(end);
+        for (k, mask, lo, hi) in &few.chunks {
+            if clearly_apart(origin, end, lo, hi) {
+                continue;
+            }
+            let Some((s0, s1)) = segment_box_range(origin, end, lo, hi) else { continue };
+            let (a, b) = (origin + (end - origin) * s0, origin + (end - origin) * s1);
+            // Cells of other chunks (just past the box's face, by rounding)
+            // are their own chunk's to find.
+            traverse(&a, &b, self.res, |c, _, _| {
+                if Self::chunk(&c) == *k && c != last {
+                    let (w, bit) = Self::bit(&c);
+                    if mask[w] & bit != 0 {
+                        passed.push(c);
+                    }
+                }
+                true
+            });
+        }
+        if few.chunks.len() > 1 {
+            passed.sort_unstable();
+            passed.dedup();
+        }
+        passed
+    }
+
+    /// The same voxels, the ray walked chunk by chunk through the span of
+    /// every voxel ever occupied (for maps of many chunks), in the ray's
+    /// order.
+    fn passed_walking(&self, origin: &Point, end: &Point) -> Vec<Cell> {
+        let mut passed = Vec::new();
+        // Only the part of the ray within a voxel of the cells ever
+        // occupied can pass an occupied voxel (most rays are clear of that
+        // box by comparisons alone).
+        let span = self
+            .span_padded
+            .filter(|(min, max)| !clearly_apart(origin, end, min, max))
+            .and_then(|(min, max)| segment_box_range(origin, end, &min, &max));
+        let Some((s0, s1)) = span else { return passed };
+        let last = self.cell(end);
+        let res = self.res;
+        let chunk = res * CHUNK as f64;
+        let (from, to) = (origin + (end - origin) * s0, origin + (end - origin) * s1);
+        traverse(&from, &to, chunk, |k, t0, t1| {
+            if let Some(v) = self.chunk_occupied(&k).then(|| &self.chunks[&k]) {
+                let (a, b) = (from + (to - from) * t0, from + (to - from) * t1);
+                let lo = Point::new(v.lo[0] as f64, v.lo[1] as f64, v.lo[2] as f64) * res;
+                let hi = Point::new((v.hi[0] + 1) as f64, (v.hi[1] + 1) as f64, (v.hi[2] + 1) as f64) * res;
+                if clearly_apart(&a, &b, &lo, &hi) {
+                    return true;
+                }
+                let mask = &v.mask;
+                traverse(&a, &b, res, |c, _, _| {
+                    // A cell just past the chunk's face (rounding) is
+                    // looked up in the map itself.
+                    let occupied = if Self::chunk(&c) == k {
+                        let (w, bit) = Self::bit(&c);
+                        mask[w] & bit != 0
+                    } else {
+                        self.voxels.contains_key(&c)
+                    };
+                    if c != last && occupied {
+                        passed.push(c);
+                    }
+                    true
+                });
+            }
+            true
+        });
+        passed.dedup();
+        passed
     }
 
     /// The box of every cell ever occupied, widened by `pad` metres.
@@ -539,6 +627,70 @@ mod tests {
         }
         assert!(m.len() > 100, "{} voxels", m.len());
         assert!(m.dense.is_none(), "the wide span has no bits");
+    }
+
+    /// A ray tried against each of a few chunks passes the voxels that
+    /// walking it chunk by chunk passes, for rays through, beside and
+    /// ending in a few clusters of voxels (one chunk, several, and more
+    /// than are tried one by one).
+    #[test]
+    fn few_chunks_pass_what_the_walk_passes() {
+        use rand::Rng;
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(3);
+        for clusters in [1, 3, 12, 60] {
+            let mut m = map();
+            let centres: Vec<Point> = (0..clusters)
+                .map(|_| {
+                    Point::new(
+                        rng.random_range(-40.0..40.0),
+                        rng.random_range(-40.0..40.0),
+                        rng.random_range(-5.0..5.0),
+                    )
+                })
+                .collect();
+            for c in &centres {
+                for _ in 0..40 {
+                    let p = c + Point::new(
+                        rng.random_range(-2.0..2.0),
+                        rng.random_range(-2.0..2.0),
+                        rng.random_range(-1.5..1.5),
+                    );
+                    m.add(m.cell(&p));
+                }
+            }
+            let few = m.few_chunks();
+            assert_eq!(few.chunks.len(), m.chunks.len());
+            let mut met = 0;
+            for k in 0..4000 {
+                let o = Point::new(
+                    rng.random_range(-50.0..50.0),
+                    rng.random_range(-50.0..50.0),
+                    rng.random_range(-8.0..8.0),
+                );
+                // Half the rays end in a cluster.
+                let e = if k % 2 == 0 {
+                    centres[k % clusters]
+                        + Point::new(
+                            rng.random_range(-2.0..2.0),
+                            rng.random_range(-2.0..2.0),
+                            rng.random_range(-1.0..1.0),
+                        )
+                } else {
+                    Point::new(
+                        rng.random_range(-50.0..50.0),
+                        rng.random_range(-50.0..50.0),
+                        rng.random_range(-8.0..8.0),
+                    )
+                };
+                let mut walked = m.passed_walking(&o, &e);
+                walked.sort_unstable();
+                walked.dedup();
+                let tried = m.passed_few(&few, &o, &e);
+                assert_eq!(tried, walked, "clusters {clusters}, ray {k}");
+                met += usize::from(!tried.is_empty());
+            }
+            assert!(met > 200, "{met} rays passed a voxel");
+        }
     }
 
     #[test]
