@@ -8,6 +8,7 @@ mod error;
 pub mod estimation;
 pub mod ground_plan;
 pub mod lidar;
+pub mod perception;
 pub mod quadrotor;
 pub mod replan;
 pub mod rover;

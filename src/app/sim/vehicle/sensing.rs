@@ -8,14 +8,13 @@
 //! prior map by construction, which stands for the comparison with the
 //! prior that a real system makes.
 
-use std::collections::VecDeque;
-
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
 
 use bto_core::Point;
 use bto_core::vehicle::VehicleKind;
 use bto_core::vehicle::lidar::{Lidar, Ray};
+use bto_core::vehicle::perception::{Mapping, Perceiving, RecentReturns, TrueHit, cast_on_grid};
 use bto_core::world::SensedMap;
 use bto_core::world::caster::GridCaster;
 use bto_core::world::raygrid::RayGrid;
@@ -36,7 +35,7 @@ pub struct Perception {
     /// returns in the band that blocks its ground cells.
     pub map: SensedMap,
     /// Recent returns (local frame) and when they came, for the view.
-    pub returns: VecDeque<(Point, f32)>,
+    pub returns: RecentReturns,
     /// This step: rays cast and returns.
     pub rays: u32,
     pub hits: u32,
@@ -114,7 +113,7 @@ impl Perception {
         Some(Self {
             lidar: Lidar::new(p, m.draws.0, m.draws.1),
             map: SensedMap::new(res, safe, bto_core::world::CollisionWorld::bounds(&m.scene.world)),
-            returns: VecDeque::new(),
+            returns: RecentReturns::new(KEPT_RETURNS),
             rays: 0,
             hits: 0,
             scan: 0,
@@ -164,13 +163,9 @@ pub fn scan(
     }
 }
 
-/// A ray's hit: the distance, and which of the scenario's obstacles it hit
-/// (none: the static world).
-type Hit = Option<(f32, Option<usize>)>;
-
-/// Cast every ray and record it, in firing order: the static world on the
-/// sensor's grid and the scenario's obstacles as their shapes, on this
-/// thread and a helper, each ray recorded as soon as it and those before
+/// Cast every ray and take it in, in firing order: the static world on
+/// the sensor's grid and the scenario's obstacles as their shapes, on this
+/// thread and a helper, each ray taken in as soon as it and those before
 /// it are cast; without a grid, rapier for all.
 #[allow(clippy::too_many_arguments)]
 fn cast_and_record(
@@ -183,8 +178,7 @@ fn cast_and_record(
     dirs: &[Vec3],
     now: f64,
 ) {
-    let params = p.lidar.params;
-    let range = params.range as f32;
+    let range = p.lidar.params.range;
     let origin_local = from_bevy_vec(origin);
     let mut local = std::mem::take(&mut p.local_dirs);
     local.clear();
@@ -194,107 +188,60 @@ fn cast_and_record(
         _ => None,
     };
     p.rays = dirs.len() as u32;
-    p.hits = 0;
+    let mapping = match (m.kind, &m.ground) {
+        (VehicleKind::Rover, Some(g)) => Mapping::Flat(g),
+        (VehicleKind::Rover, None) => Mapping::Unmapped,
+        _ => Mapping::Volume,
+    };
     let mut caster = p.caster.take();
+    let mut into = Perceiving {
+        map: &mut p.map,
+        mapping,
+        obstacles: &m.obstacles,
+        seen: &mut p.seen,
+        returns: &mut p.returns,
+        log: p.log.as_mut().map(|l| &mut l.current),
+        origin: origin_local,
+        range,
+        t: now as f32,
+        hits: 0,
+    };
     match &mut caster {
         Some(caster) => {
             // Where each obstacle is now: the rays meet them exactly, on this
             // thread and the helper, as rapier's colliders of the same shapes
-            // would.
+            // would. The noise draws are made by the helper while the rays
+            // are cast; with them, the rays of the next step (a Mid-360
+            // makes each).
             let shapes: Vec<_> = m.obstacles.iter().map(|o| o.at(now)).collect();
-            // The noise draws are made by the helper while the rays are cast.
-            // With them, the rays of the next step (a Mid-360 makes each).
-            let next = now + 1.0 / PHYSICS_HZ;
-            let draws = p.lidar.start_draws_ahead(dirs.len(), next);
-            let draws = caster.cast_each(&origin_local, &local, params.range, &shapes, draws, |k, cast, draws| {
-                let hit = match cast.shape {
-                    Some((t, i)) => Some((t, Some(i))),
-                    None => cast.hit.map(|t| (t, None)),
-                };
-                let measured = params.apply(draws.out[k], hit.map(|h| h.0 as f64));
-                record(p, m, hit, measured, &local[k], &origin_local, now);
-            });
-            p.lidar.end_draws(draws);
+            cast_on_grid(caster, &mut p.lidar, &mut into, &local, &shapes, now + 1.0 / PHYSICS_HZ);
         }
         None => {
             ctx.with_query_pipeline(QueryFilter::default().exclude_rigid_body(me).exclude_sensors(), |qp| {
                 for (dir, d) in dirs.iter().zip(&local) {
-                    let hit = qp.cast_ray(origin, *dir, range, true).map(|(e, t)| (t, scenario_obstacle(e)));
+                    let hit: TrueHit =
+                        qp.cast_ray(origin, *dir, range as f32, true).map(|(e, t)| (t, scenario_obstacle(e)));
                     let measured = p.lidar.measure(hit.map(|h| h.0 as f64));
-                    record(p, m, hit, measured, d, &origin_local, now);
+                    into.ray(d, hit, measured);
                 }
             });
         }
     }
+    p.hits = into.hits;
     p.caster = caster;
     p.local_dirs = local;
     end_step(p, m, now);
-}
-
-/// One ray's measurement (`measured`: its report, the noise and dropout
-/// drawn in firing order): the return kept for display, the sensed map
-/// updated (a hit marks, a ray that found nothing in range clears).
-fn record(p: &mut Perception, m: &Mission, hit: Hit, measured: Option<f64>, dir: &Point, origin: &Point, now: f64) {
-    let range = p.lidar.params.range;
-    let t = now as f32;
-    let rover = m.kind == VehicleKind::Rover;
-    let dir = *dir;
-    let which = hit.and_then(|h| h.1);
-    let new = which.is_some_and(|i| m.obstacles.get(i).is_some_and(|o| !o.known));
-    match measured {
-        Some(r) => {
-            let end = origin + dir * r;
-            p.hits += 1;
-            if let Some(seen) = which.and_then(|i| p.seen.get_mut(i)) {
-                *seen = true;
-            }
-            if p.returns.len() >= KEPT_RETURNS {
-                p.returns.pop_front();
-            }
-            p.returns.push_back((end, t));
-            if let Some(log) = &mut p.log {
-                log.current.push([end.x as f32, end.y as f32, end.z as f32]);
-            }
-            if rover {
-                integrate_flat(m, &mut p.map, origin, &end, new);
-            } else {
-                p.map.integrate(origin, &end, new);
-            }
-        }
-        // Nothing within range: the whole ray is free (a lost return
-        // says nothing).
-        None if hit.is_none() && !rover => {
-            p.map.integrate(origin, &(origin + dir * range), false);
-        }
-        None => {}
-    }
 }
 
 /// The step's end: old returns forgotten, the scan counted (and logged
 /// when it ended).
 fn end_step(p: &mut Perception, m: &Mission, now: f64) {
     let t = now as f32;
-    while p.returns.front().is_some_and(|(_, at)| t - at > RETURN_AGE) {
-        p.returns.pop_front();
-    }
+    p.returns.forget_older(t, RETURN_AGE);
     let scan = p.lidar.scan_index(now);
     p.scan_ended = scan != p.scan;
     p.scan = scan;
     if let Some(log) = p.log.as_mut().filter(|_| p.scan_ended) {
         log.close(now, m, &p.map);
     }
-}
-
-/// A rover's map is the plane of its ground grid: a return blocks when it
-/// lies between the step it climbs and its height above the ground; a ray
-/// that ends no higher than that band clears the cells it crossed.
-fn integrate_flat(m: &Mission, map: &mut SensedMap, origin: &Point, end: &Point, new: bool) {
-    let Some(g) = &m.ground else { return };
-    let (lo, hi) = g.obstacle_band();
-    let h = end.z - g.ground_at(end.x, end.y);
-    if h > hi {
-        return;
-    }
-    let flat = |p: &Point| Point::new(p.x, p.y, 0.5 * map.resolution());
-    map.integrate(&flat(origin), &flat(end), new && h > lo);
 }
