@@ -17,7 +17,7 @@ use std::sync::{Arc, Mutex, RwLock};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use super::raygrid::{RayGrid, Skyline};
+use super::raygrid::{RayGrid, Skyline, with_v3};
 use super::sensed::clearly_apart;
 use super::shapes::Shape;
 use crate::geom::Point;
@@ -342,7 +342,15 @@ impl Shared {
         }
     }
 
+    /// Casts chunk `chunk` of the batch and stores its results.
     fn run(&self, b: &Batch, chunk: usize) {
+        // The whole loop in the build for AVX2 where the CPU has it: the
+        // march, the skyline's test and the shapes' inlined into it.
+        with_v3(|| self.run_any(b, chunk));
+    }
+
+    #[inline(always)]
+    fn run_any(&self, b: &Batch, chunk: usize) {
         let range = b.range;
         let lo = chunk * CHUNK;
         let hi = (lo + CHUNK).min(b.dirs.len());
@@ -354,7 +362,7 @@ impl Shared {
                 cleared += 1;
                 None
             } else {
-                self.grid.cast(&b.origin, d, range).map(|(t, _)| t as f32)
+                self.grid.cast_any(&b.origin, d, range).map(|(t, _)| t as f32)
             };
             let reach = hit.unwrap_or(range as f32);
             let end = b.origin + d * reach as f64;

@@ -550,24 +550,12 @@ impl RayGrid {
     /// both do the same operations on the same numbers, so they give the
     /// same results (tested).
     pub fn cast(&self, origin: &Point, dir: &Point, max: f64) -> Option<(f64, CellKind)> {
-        #[cfg(target_arch = "x86_64")]
-        if has_v3() {
-            // SAFETY: the CPU has the instructions `cast_v3` is compiled for.
-            return unsafe { self.cast_v3(origin, dir, max) };
-        }
-        self.cast_any(origin, dir, max)
+        with_v3(|| self.cast_any(origin, dir, max))
     }
 
-    /// [`RayGrid::cast`] compiled for AVX2 and BMI.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx,avx2,bmi1,bmi2,lzcnt,popcnt,sse3,ssse3,sse4.1,sse4.2")]
-    unsafe fn cast_v3(&self, origin: &Point, dir: &Point, max: f64) -> Option<(f64, CellKind)> {
-        self.cast_any(origin, dir, max)
-    }
-
-    /// [`RayGrid::cast`] for any CPU (inlined into `cast_v3`).
+    /// [`RayGrid::cast`] for any CPU (inlined into [`with_v3`]'s callers).
     #[inline(always)]
-    fn cast_any(&self, origin: &Point, dir: &Point, max: f64) -> Option<(f64, CellKind)> {
+    pub(crate) fn cast_any(&self, origin: &Point, dir: &Point, max: f64) -> Option<(f64, CellKind)> {
         // The march compares without the handling of NaN: a ray that is
         // not a ray meets nothing.
         let finite = |p: &Point| p.x.is_finite() && p.y.is_finite() && p.z.is_finite();
@@ -1007,9 +995,27 @@ fn floor(x: f64) -> i32 {
     r - i32::from(r as f64 > x)
 }
 
-/// Whether this CPU has what [`RayGrid::cast_v3`] is compiled for
+/// Whether this CPU has what [`with_v3`] compiles for
 /// (asked once).
 #[cfg(target_arch = "x86_64")]
+/// `f()`, compiled a second time for AVX2 and BMI (most x86-64 CPUs since
+/// 2013) and run so where the CPU has them: the march inlined into it does
+/// the same operations on the same numbers either way (no fused multiply
+/// and add unless asked), so it gives the same results (tested).
+#[inline(always)]
+pub(crate) fn with_v3<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    if has_v3() {
+        #[target_feature(enable = "avx,avx2,bmi1,bmi2,lzcnt,popcnt,sse3,ssse3,sse4.1,sse4.2")]
+        fn v3<R>(f: impl FnOnce() -> R) -> R {
+            f()
+        }
+        // SAFETY: the CPU has the instructions `v3` is compiled for.
+        return unsafe { v3(f) };
+    }
+    f()
+}
+
 fn has_v3() -> bool {
     use std::sync::atomic::{AtomicU8, Ordering};
     static HAS: AtomicU8 = AtomicU8::new(0);
@@ -1086,8 +1092,8 @@ mod tests {
             let d = Point::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
             let d = d.normalize();
             let any = g.cast_any(&o, &d, 120.0);
-            // SAFETY: has_v3 said the CPU has the instructions.
-            let v3 = unsafe { g.cast_v3(&o, &d, 120.0) };
+            // With the instructions, `cast` runs the build for them.
+            let v3 = g.cast(&o, &d, 120.0);
             assert_eq!(any.map(|(t, k)| (t.to_bits(), k)), v3.map(|(t, k)| (t.to_bits(), k)), "{o:?} {d:?}");
             hits += usize::from(any.is_some());
         }
