@@ -20,7 +20,7 @@ use bto_core::world::caster::GridCaster;
 use bto_core::world::raygrid::RayGrid;
 
 use super::state::{Flight, Mission, Obstacle, PHYSICS_HZ, SimState, SimStatus, VehicleBody};
-use crate::app::frame::from_bevy_vec;
+use crate::app::frame::{from_bevy_vec, to_bevy_vec};
 
 /// Returns kept for drawing, at most.
 const KEPT_RETURNS: usize = 60_000;
@@ -45,10 +45,9 @@ pub struct Perception {
     /// Which of the scenario's obstacles a ray has hit.
     pub seen: Vec<bool>,
     scratch: Vec<Ray>,
-    /// This step's ray directions in Bevy's axes and in the local frame
-    /// (kept between steps: no allocation per step).
-    world_dirs: Vec<Vec3>,
-    local_dirs: Vec<Point>,
+    /// This step's ray directions in the local frame (kept between steps:
+    /// no allocation per step).
+    dirs: Vec<Point>,
     /// The static world's grid, cast on by this thread and a helper.
     caster: Option<GridCaster>,
     /// Every scan, for a recording (`None`: not recording).
@@ -120,8 +119,7 @@ impl Perception {
             scan_ended: false,
             seen: vec![false; m.obstacles.len()],
             scratch: Vec::new(),
-            world_dirs: Vec::new(),
-            local_dirs: Vec::new(),
+            dirs: Vec::new(),
             caster: grid.map(|g| GridCaster::new(g, true)),
             log: record.then(ScanLog::default),
         })
@@ -154,12 +152,13 @@ pub fn scan(
         p.lidar.fire_until(now, &mut p.scratch);
         let o = p.lidar.params.offset;
         let origin = tf.translation + tf.rotation * sensor_to_body(&Point::new(o[0], o[1], o[2]));
-        // Each ray in the world (Bevy axes), from the pose of this step.
-        let mut dirs = std::mem::take(&mut p.world_dirs);
+        // Each ray in the world (the local frame), from the pose of this
+        // step.
+        let mut dirs = std::mem::take(&mut p.dirs);
         dirs.clear();
-        dirs.extend(p.scratch.iter().map(|r| tf.rotation * sensor_to_body(&r.direction)));
+        dirs.extend(p.scratch.iter().map(|r| from_bevy_vec(tf.rotation * sensor_to_body(&r.direction))));
         cast_and_record(&ctx, me, m, p, &obstacles, origin, &dirs, now);
-        p.world_dirs = dirs;
+        p.dirs = dirs;
     }
 }
 
@@ -175,14 +174,11 @@ fn cast_and_record(
     p: &mut Perception,
     obstacles: &Query<&Obstacle>,
     origin: Vec3,
-    dirs: &[Vec3],
+    dirs: &[Point],
     now: f64,
 ) {
     let range = p.lidar.params.range;
     let origin_local = from_bevy_vec(origin);
-    let mut local = std::mem::take(&mut p.local_dirs);
-    local.clear();
-    local.extend(dirs.iter().map(|d| from_bevy_vec(*d)));
     let scenario_obstacle = |e: Entity| match obstacles.get(e) {
         Ok(Obstacle::Scenario(i)) => Some(*i),
         _ => None,
@@ -214,13 +210,14 @@ fn cast_and_record(
             // are cast; with them, the rays of the next step (a Mid-360
             // makes each).
             let shapes: Vec<_> = m.obstacles.iter().map(|o| o.at(now)).collect();
-            cast_on_grid(caster, &mut p.lidar, &mut into, &local, &shapes, now + 1.0 / PHYSICS_HZ);
+            cast_on_grid(caster, &mut p.lidar, &mut into, dirs, &shapes, now + 1.0 / PHYSICS_HZ);
         }
         None => {
             ctx.with_query_pipeline(QueryFilter::default().exclude_rigid_body(me).exclude_sensors(), |qp| {
-                for (dir, d) in dirs.iter().zip(&local) {
+                for d in dirs {
+                    // Back in Bevy's axes: exact (a swap and a sign).
                     let hit: TrueHit =
-                        qp.cast_ray(origin, *dir, range as f32, true).map(|(e, t)| (t, scenario_obstacle(e)));
+                        qp.cast_ray(origin, to_bevy_vec(d), range as f32, true).map(|(e, t)| (t, scenario_obstacle(e)));
                     let measured = p.lidar.measure(hit.map(|h| h.0 as f64));
                     into.ray(d, hit, measured);
                 }
@@ -229,7 +226,6 @@ fn cast_and_record(
     }
     p.hits = into.hits;
     p.caster = caster;
-    p.local_dirs = local;
     end_step(p, m, now);
 }
 
