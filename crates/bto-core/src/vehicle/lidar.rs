@@ -273,13 +273,28 @@ pub struct Lidar {
     /// (see [`Lidar::start_draws_ahead`]).
     ahead: Vec<Ray>,
     ahead_from: u64,
+    /// Draws made ahead of their rays ([`Lidar::lend_draws`]): the next
+    /// rays take them first.
+    spare: Vec<Draw>,
+    /// Whether the random state is lent out.
+    lent: bool,
 }
 
 impl Lidar {
     pub fn new(params: SensorParams, seed: u64, stream: u64) -> Self {
         let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed ^ 0x6c69_6461_725f_7365);
         rng.set_stream(stream);
-        Self { params, fired: 0, rng, beams: Vec::new(), columns: Vec::new(), ahead: Vec::new(), ahead_from: 0 }
+        Self {
+            params,
+            fired: 0,
+            rng,
+            beams: Vec::new(),
+            columns: Vec::new(),
+            ahead: Vec::new(),
+            ahead_from: 0,
+            spare: Vec::new(),
+            lent: false,
+        }
     }
 
     /// The scan (revolution or frame) that time `t` falls in.
@@ -326,8 +341,13 @@ impl Lidar {
         }
     }
 
-    /// One ray's draws, in the order `measure` makes them.
+    /// One ray's draws, in the order `measure` makes them (those made
+    /// ahead first).
     fn draw(&mut self) -> Draw {
+        assert!(!self.lent, "the LiDAR's lent draws come back before it draws");
+        if !self.spare.is_empty() {
+            return self.spare.remove(0);
+        }
         draw(&self.params, &mut self.rng)
     }
 
@@ -343,11 +363,14 @@ impl Lidar {
     /// thread, while the rays are cast): the sensor's random state goes
     /// with them and comes back with [`Lidar::end_draws`].
     pub fn start_draws(&mut self, n: usize) -> Draws {
+        assert!(!self.lent, "the LiDAR's lent draws come back before it draws");
+        let mut out = std::mem::take(&mut self.spare);
+        out.reserve(n.saturating_sub(out.len()));
         Draws {
             params: self.params,
             rng: self.rng.clone(),
             n,
-            out: Vec::with_capacity(n),
+            out,
             ahead: 0..0,
             // The allocation of the last rays made ahead, kept.
             rays: {
@@ -378,7 +401,28 @@ impl Lidar {
         self.rng = d.rng;
         self.ahead_from = d.ahead.start;
         self.ahead = d.rays;
+        self.spare = d.out.split_off(d.n);
         d.out
+    }
+
+    /// The draws of the `k` rays after those already made, to be made
+    /// elsewhere before they are wanted (by the caster's helper between
+    /// two steps): the sensor's random state goes with them, and the
+    /// sensor draws nothing until [`Lidar::take_back`] brings them (made
+    /// or not). They are the same draws as if made one by one.
+    pub fn lend_draws(&mut self, k: usize) -> Draws {
+        assert!(!self.lent, "the LiDAR's draws are lent once at a time");
+        self.lent = true;
+        let out = std::mem::take(&mut self.spare);
+        Draws { params: self.params, rng: self.rng.clone(), n: out.len() + k, out, ahead: 0..0, rays: Vec::new() }
+    }
+
+    /// The lent draws back: those made are the next rays'.
+    pub fn take_back(&mut self, d: Draws) {
+        assert!(self.lent, "only lent draws come back");
+        self.lent = false;
+        self.rng = d.rng;
+        self.spare = d.out;
     }
 }
 
@@ -465,6 +509,42 @@ mod tests {
         }
         assert_eq!(a.measure(Some(3.0)), b.measure(Some(3.0)), "and the sensors go on alike");
         assert!(a.measure(None).is_none());
+    }
+
+    /// Draws lent ahead (made, not made, or more or fewer than the next
+    /// step takes) leave the stream as measuring one by one makes it.
+    #[test]
+    fn lent_draws_are_the_measures_one_by_one() {
+        let cfg = SensorConfig { dropout: Some(0.2), ..Default::default() };
+        let p = cfg.resolve().unwrap();
+        let (mut a, mut b) = (Lidar::new(p, 9, 1), Lidar::new(p, 9, 1));
+        for (step, (n, lend, made)) in
+            [(10, 10, true), (12, 4, true), (3, 20, false), (5, 20, true), (0, 7, true), (40, 1, false), (1, 0, true)]
+                .into_iter()
+                .enumerate()
+        {
+            let one: Vec<_> = (0..n).map(|k| a.measure(Some(5.0 + k as f64))).collect();
+            let d = b.start_draws(n);
+            let draws = b.end_draws(d);
+            let batch: Vec<_> = draws.iter().enumerate().map(|(k, d)| p.apply(*d, Some(5.0 + k as f64))).collect();
+            assert_eq!(one, batch, "step {step}");
+            let mut later = b.lend_draws(lend);
+            if made {
+                crate::world::caster::SideJob::run(&mut later);
+            }
+            b.take_back(later);
+        }
+        // One by one after a lending, too.
+        assert_eq!(a.measure(Some(3.0)), b.measure(Some(3.0)));
+        assert_eq!(a.measure(Some(4.0)), b.measure(Some(4.0)));
+    }
+
+    #[test]
+    #[should_panic(expected = "lent draws come back")]
+    fn a_sensor_whose_draws_are_lent_does_not_draw() {
+        let mut l = Lidar::new(spinning(), 1, 0);
+        let _lent = l.lend_draws(4);
+        l.measure(Some(1.0));
     }
 
     fn spinning() -> SensorParams {

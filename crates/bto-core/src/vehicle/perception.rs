@@ -7,7 +7,7 @@
 
 use std::collections::VecDeque;
 
-use super::lidar::Lidar;
+use super::lidar::{Draws, Lidar};
 use crate::geom::Point;
 use crate::world::caster::GridCaster;
 use crate::world::{GroundGrid, MovingShape, SensedMap, Shape};
@@ -147,7 +147,9 @@ fn integrate_flat(g: &GroundGrid, map: &mut SensedMap, origin: &Point, end: &Poi
 /// grid with `shapes` (the scenario's obstacles where they are now, in
 /// the order of `into.obstacles`) and taken in ray by ray while the
 /// caster's helper casts the rest. The sensor's draws for them (and the
-/// rays it fires at `next`, a Mid-360's) are made alongside.
+/// rays it fires at `next`, a Mid-360's) are made alongside, those the
+/// helper made ahead between the steps first; once the step is cast, the
+/// helper is lent as many draws again for the next.
 pub fn cast_on_grid(
     caster: &mut GridCaster,
     lidar: &mut Lidar,
@@ -156,6 +158,9 @@ pub fn cast_on_grid(
     shapes: &[Shape],
     next: f64,
 ) {
+    if let Some(lent) = caster.take_idle::<Draws>() {
+        lidar.take_back(lent);
+    }
     let params = lidar.params;
     let draws = lidar.start_draws_ahead(dirs.len(), next);
     let origin = into.origin;
@@ -168,6 +173,9 @@ pub fn cast_on_grid(
         into.ray(&dirs[k], hit, measured);
     });
     lidar.end_draws(draws);
+    if caster.helped().is_some() {
+        caster.post_idle(lidar.lend_draws(dirs.len()));
+    }
 }
 
 #[cfg(test)]

@@ -105,6 +105,10 @@ struct Shared {
     /// The batch's rays that met its skyline, and those it cleared (high
     /// 32 bits).
     sky_count: AtomicU64,
+    /// Work for the helper between batches ([`GridCaster::post_idle`]),
+    /// and whether it waits to be done.
+    idle: Mutex<Option<Box<dyn AnyJob>>>,
+    idle_posted: AtomicBool,
 }
 
 #[derive(Default)]
@@ -146,6 +150,8 @@ impl GridCaster {
             sky: RwLock::new(Skyline::default()),
             sky_ready: AtomicBool::new(false),
             sky_count: AtomicU64::new(0),
+            idle: Mutex::new(None),
+            idle_posted: AtomicBool::new(false),
         });
         let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
         let helper = (helper && cores > 1)
@@ -164,6 +170,25 @@ impl GridCaster {
     /// cast.
     pub fn helped(&self) -> Option<usize> {
         self.helper.as_ref().map(|_| self.shared.helped_total.load(Ordering::Relaxed))
+    }
+
+    /// Hands `job` to the helper to do while it waits for the next batch
+    /// (what this thread does between batches needs no help); it comes
+    /// back with [`GridCaster::take_idle`], done or not. One at a time: a
+    /// job already posted is dropped.
+    pub fn post_idle<J: SideJob>(&mut self, job: J) {
+        let s = &*self.shared;
+        *s.idle.lock().unwrap_or_else(|e| e.into_inner()) = Some(Box::new(job));
+        s.idle_posted.store(self.helper.is_some(), Ordering::Release);
+    }
+
+    /// The job given to [`GridCaster::post_idle`], done by the helper or
+    /// not (waits while the helper is at it).
+    pub fn take_idle<J: SideJob>(&mut self) -> Option<J> {
+        let s = &*self.shared;
+        s.idle_posted.store(false, Ordering::Release);
+        let job = s.idle.lock().unwrap_or_else(|e| e.into_inner()).take()?;
+        job.into_any().downcast::<J>().ok().map(|j| *j)
     }
 
     /// Every ray from `origin` along the unit `dirs`, within `range`:
@@ -330,6 +355,17 @@ impl Shared {
         }
     }
 
+    /// The job posted for the time between batches, unless it is taken
+    /// back.
+    fn do_idle(&self) {
+        if let Ok(mut g) = self.idle.try_lock()
+            && self.idle_posted.swap(false, Ordering::AcqRel)
+            && let Some(j) = g.as_mut()
+        {
+            j.run();
+        }
+    }
+
     /// The batch's skyline, unless it is made (or being made).
     fn make_sky(&self, b: &Batch) {
         if b.sky
@@ -402,6 +438,9 @@ fn help(s: &Shared) {
             let e = (s.claim.load(Ordering::Acquire) >> 32) as u32;
             if e != seen {
                 break e;
+            }
+            if s.idle_posted.load(Ordering::Acquire) {
+                s.do_idle();
             }
             spins += 1;
             if !spins.is_multiple_of(128) {
@@ -477,6 +516,52 @@ mod tests {
     /// between far-apart batches is woken (or done without); a dropped
     /// caster's helper ends. (One test: a helper helps only while its
     /// caster is the only one with a helper.)
+    /// A job that counts its runs.
+    struct Count(Arc<AtomicUsize>);
+
+    impl SideJob for Count {
+        fn run(&mut self) {
+            self.0.fetch_add(1, Ordering::SeqCst);
+        }
+    }
+
+    /// A job posted for the time between batches is done by the helper
+    /// once (and comes back done); without a helper it comes back not
+    /// done; a job taken back before the helper got to it is not done
+    /// after.
+    #[test]
+    fn the_helper_does_the_idle_job_once() {
+        let runs = Arc::new(AtomicUsize::new(0));
+        let mut c = GridCaster::new(world(), true);
+        if c.helped().is_some() {
+            c.post_idle(Count(runs.clone()));
+            let t = Instant::now();
+            while runs.load(Ordering::SeqCst) == 0 && t.elapsed() < Duration::from_secs(10) {
+                std::thread::yield_now();
+            }
+            std::thread::sleep(Duration::from_millis(5));
+            assert!(c.take_idle::<Count>().is_some());
+            assert_eq!(runs.load(Ordering::SeqCst), 1, "done once by the helper");
+        }
+        let mut alone = GridCaster::new(world(), false);
+        let r2 = Arc::new(AtomicUsize::new(0));
+        alone.post_idle(Count(r2.clone()));
+        std::thread::sleep(Duration::from_millis(5));
+        assert!(alone.take_idle::<Count>().is_some());
+        assert!(alone.take_idle::<Count>().is_none(), "taken once");
+        assert_eq!(r2.load(Ordering::SeqCst), 0);
+        // Taken back at once, then a batch: the job is not run after.
+        let r3 = Arc::new(AtomicUsize::new(0));
+        c.post_idle(Count(r3.clone()));
+        let taken = c.take_idle::<Count>();
+        assert!(taken.is_some());
+        let done_then = r3.load(Ordering::SeqCst);
+        let dirs = vec![Point::x(); 300];
+        c.cast(&Point::new(0.0, 0.0, 10.0), &dirs, 50.0, &[]);
+        std::thread::sleep(Duration::from_millis(5));
+        assert_eq!(r3.load(Ordering::SeqCst), done_then);
+    }
+
     #[test]
     fn a_batch_is_every_ray_cast_alone_in_order() {
         let g = world();
