@@ -340,12 +340,15 @@ impl SensedMap {
         if few.chunks.is_empty() || clearly_apart(origin, end, &few.min, &few.max) {
             return passed;
         }
-        let last = self.cell(end);
+        // The end's voxel, worked out for the first chunk that the ray
+        // meets (most rays in the box meet none).
+        let mut last = None;
         for (k, mask, lo, hi) in &few.chunks {
             if clearly_apart(origin, end, lo, hi) {
                 continue;
             }
             let Some((s0, s1)) = segment_box_range(origin, end, lo, hi) else { continue };
+            let last = *last.get_or_insert_with(|| self.cell(end));
             let (a, b) = (origin + (end - origin) * s0, origin + (end - origin) * s1);
             // Cells of other chunks (just past the box's face, by rounding)
             // are their own chunk's to find.
