@@ -243,11 +243,16 @@ fn mid360_end(p: &SensorParams, t: f64) -> u64 {
     (t * p.points_per_second).ceil().max(0.0) as u64
 }
 
-/// A Mid-360's ray `k` (a function of `k` alone: made ahead or now, it is
-/// the same ray).
-fn mid360_ray(p: &SensorParams, k: u64) -> Ray {
+/// The sines of a Mid-360's lowest and highest elevation (what
+/// [`mid360_ray`] spreads its rays between).
+fn mid360_sines(p: &SensorParams) -> (f64, f64) {
     let [lo, hi] = p.vertical_fov_deg;
-    let (s0, s1) = (lo.to_radians().sin(), hi.to_radians().sin());
+    (lo.to_radians().sin(), hi.to_radians().sin())
+}
+
+/// A Mid-360's ray `k` (a function of `k` alone: made ahead or now, it is
+/// the same ray), given [`mid360_sines`].
+fn mid360_ray(p: &SensorParams, (s0, s1): (f64, f64), k: u64) -> Ray {
     // x − trunc(x) for these x (at least 0.5, below 2⁶⁴), without the call.
     let fract = |x: f64| x - (x as u64) as f64;
     let u = fract(0.5 + k as f64 * R2[0]);
@@ -329,11 +334,12 @@ impl Lidar {
                 // The rays made ahead (by the last batch's side job) that
                 // fire now, then any others.
                 let ahead = self.ahead_from..self.ahead_from + self.ahead.len() as u64;
+                let sines = mid360_sines(&p);
                 for k in self.fired..end {
                     out.push(if ahead.contains(&k) {
                         self.ahead[(k - ahead.start) as usize]
                     } else {
-                        mid360_ray(&p, k)
+                        mid360_ray(&p, sines, k)
                     });
                 }
                 self.fired = self.fired.max(end);
@@ -454,7 +460,8 @@ impl Draws {
             self.out.push(d);
         }
         if self.rays.is_empty() {
-            self.rays.extend(self.ahead.clone().map(|k| mid360_ray(&self.params, k)));
+            let sines = mid360_sines(&self.params);
+            self.rays.extend(self.ahead.clone().map(|k| mid360_ray(&self.params, sines, k)));
         }
     }
 }
