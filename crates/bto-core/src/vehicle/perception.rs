@@ -134,13 +134,28 @@ impl Perceiving<'_> {
 
 /// A rover's flat map (see [`Mapping::Flat`]).
 fn integrate_flat(g: &GroundGrid, map: &mut SensedMap, origin: &Point, end: &Point, new: bool) {
+    // Far (1 µm) beyond the rounding of the ground's interpolation.
+    const MARGIN: f64 = 1e-6;
     let (lo, hi) = g.obstacle_band();
-    let h = end.z - g.ground_at(end.x, end.y);
-    if h > hi {
+    // The bounds on the ground below the return settle most rays without
+    // its height (the heights are megabytes; their bounds stay in the
+    // cache): a return above the band wherever the ground is, or one that
+    // the map lacks no reason to mark and below the band wherever it is.
+    let (below, above) = g.ground_bounds_at(end.x, end.y);
+    if end.z - hi > above + MARGIN {
         return;
     }
+    let blocks = if new || end.z - hi >= below - MARGIN {
+        let h = end.z - g.ground_at(end.x, end.y);
+        if h > hi {
+            return;
+        }
+        new && h > lo
+    } else {
+        false
+    };
     let flat = |p: &Point| Point::new(p.x, p.y, 0.5 * map.resolution());
-    map.integrate(&flat(origin), &flat(end), new && h > lo);
+    map.integrate(&flat(origin), &flat(end), blocks);
 }
 
 /// The step's rays along the unit `dirs` from `into.origin`, cast on the

@@ -218,6 +218,32 @@ pub struct GroundGrid {
     /// What became of each class's returns (a classified cloud), by class.
     pub classes: Vec<ClassRoles>,
     pub stats: GroundStats,
+    /// Per tile of [`TILE`] × [`TILE`] cells: the lowest and highest
+    /// ground of its cells and of the row and column past it (all that
+    /// [`GroundGrid::ground_at`] reads for a point in the tile).
+    tiles: Vec<[f32; 2]>,
+}
+
+/// The edge of a tile of [`GroundGrid::ground_bounds_at`], in cells.
+const TILE: usize = 8;
+
+/// The lowest and highest ground per tile (see [`GroundGrid::tiles`]).
+fn ground_tiles(ground: &[f32], nx: usize, ny: usize) -> Vec<[f32; 2]> {
+    let (tx, ty) = (nx.div_ceil(TILE), ny.div_ceil(TILE));
+    let mut tiles = vec![[f32::INFINITY, f32::NEG_INFINITY]; tx * ty];
+    for j in 0..ty {
+        for i in 0..tx {
+            let t = &mut tiles[j * tx + i];
+            for y in j * TILE..((j + 1) * TILE + 1).min(ny) {
+                for x in i * TILE..((i + 1) * TILE + 1).min(nx) {
+                    let g = ground[y * nx + x];
+                    t[0] = t[0].min(g);
+                    t[1] = t[1].max(g);
+                }
+            }
+        }
+    }
+    tiles
 }
 
 impl GroundGrid {
@@ -337,7 +363,6 @@ impl GroundGrid {
             cell: p.cell,
             nx,
             ny,
-            ground: t.ground,
             blocked,
             reason,
             step: t.step,
@@ -354,6 +379,8 @@ impl GroundGrid {
             stop_radius: p.footprint * std::f64::consts::FRAC_1_SQRT_2,
             classes,
             stats,
+            tiles: ground_tiles(&t.ground, nx, ny),
+            ground: t.ground,
         })
     }
 
@@ -639,10 +666,29 @@ impl GroundGrid {
         Point::new((p.x - self.origin[0]) / self.cell, (p.y - self.origin[1]) / self.cell, 0.0)
     }
 
-    /// Ground height at `(x, y)`, bilinear between cell centres.
-    pub fn ground_at(&self, x: f64, y: f64) -> f64 {
+    /// Where [`GroundGrid::ground_at`] interpolates for `(x, y)`: the
+    /// fractional cell, clamped to the grid.
+    #[inline]
+    fn ground_fraction(&self, x: f64, y: f64) -> (f64, f64) {
         let fx = ((x - self.origin[0]) / self.cell - 0.5).clamp(0.0, (self.nx - 1) as f64);
         let fy = ((y - self.origin[1]) / self.cell - 0.5).clamp(0.0, (self.ny - 1) as f64);
+        (fx, fy)
+    }
+
+    /// Bounds on [`GroundGrid::ground_at`] at `(x, y)`, lowest and highest,
+    /// from a table a 64th of the grid's size (so it stays in the cache
+    /// where the heights do not): the heights it interpolates lie in them,
+    /// and its result within rounding (far below a micrometre).
+    pub fn ground_bounds_at(&self, x: f64, y: f64) -> (f64, f64) {
+        let (fx, fy) = self.ground_fraction(x, y);
+        let (i, j) = (fx as usize / TILE, fy as usize / TILE);
+        let [lo, hi] = self.tiles[j * self.nx.div_ceil(TILE) + i];
+        (lo as f64, hi as f64)
+    }
+
+    /// Ground height at `(x, y)`, bilinear between cell centres.
+    pub fn ground_at(&self, x: f64, y: f64) -> f64 {
+        let (fx, fy) = self.ground_fraction(x, y);
         // Both are at least 0: the cast truncates as `floor` would, without
         // its call.
         let (x0, y0) = (fx as usize, fy as usize);
@@ -999,6 +1045,35 @@ mod tests {
                 assert!(t0.elapsed().as_secs_f64() < 5.0);
             }
         }
+    }
+
+    /// The tiles' bounds hold the interpolated ground everywhere (inside
+    /// the grid, on its edges and beyond, where it is clamped), and are
+    /// tight enough to tell: on rolling ground most points' bounds are
+    /// within a few centimetres.
+    #[test]
+    fn ground_bounds_hold_the_ground() {
+        use rand::Rng;
+        let mut pts = Vec::new();
+        for i in 0..150 {
+            for j in 0..110 {
+                let (x, y) = (i as f64 * 0.25, j as f64 * 0.25);
+                pts.push([x, y, 0.8 * (x / 5.0).sin() + 0.5 * (y / 3.0).cos() + 0.05 * x]);
+            }
+        }
+        let cloud =
+            PointCloud::from_file_coords("rolling", pts.iter().copied(), pts.len(), Default::default()).unwrap();
+        let g = grid(&cloud);
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(4);
+        let mut tight = 0;
+        for _ in 0..20_000 {
+            let (x, y) = (rng.random_range(-5.0..45.0), rng.random_range(-5.0..35.0));
+            let h = g.ground_at(x, y);
+            let (lo, hi) = g.ground_bounds_at(x, y);
+            assert!(lo - 1e-9 <= h && h <= hi + 1e-9, "{h} outside {lo}..{hi} at ({x}, {y})");
+            tight += usize::from(hi - lo < 0.5);
+        }
+        assert!(tight > 15_000, "{tight} tight bounds");
     }
 
     fn grid(cloud: &PointCloud) -> GroundGrid {
