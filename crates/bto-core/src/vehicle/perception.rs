@@ -197,7 +197,7 @@ pub fn cast_on_grid(
 mod tests {
     use super::*;
     use crate::geom::Aabb;
-    use crate::world::{GroundParams, Motion, SurfaceModel, SurfaceParams};
+    use crate::world::Motion;
 
     fn obstacles() -> Vec<MovingShape> {
         let b = |name: &str, known| MovingShape {
@@ -308,18 +308,7 @@ mod tests {
         let cloud =
             crate::cloud::PointCloud::from_file_coords("plane", pts.iter().copied(), pts.len(), Default::default())
                 .unwrap();
-        let surface = SurfaceModel::build(&cloud, &SurfaceParams::for_safe_distance(1.0)).unwrap();
-        let params = GroundParams {
-            cell: 0.25,
-            step_height: 0.09,
-            vehicle_height: 0.6,
-            max_slope_deg: 15.0,
-            inflate: 0.4,
-            max_gap: 3.0,
-            footprint: 0.6,
-            stop_slope_deg: 10.0,
-        };
-        let g = GroundGrid::build(&cloud, &surface, &params).unwrap();
+        let g = crate::world::ground::tests::grid(&cloud);
         let (lo, hi) = g.obstacle_band();
         let obs = obstacles();
         let mut p = parts();

@@ -967,7 +967,7 @@ impl NearCells {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::world::surface::SurfaceParams;
 
@@ -1076,7 +1076,9 @@ mod tests {
         assert!(tight > 15_000, "{tight} tight bounds");
     }
 
-    fn grid(cloud: &PointCloud) -> GroundGrid {
+    /// A small rover's ground grid of `cloud` (for tests here and
+    /// elsewhere in the crate).
+    pub(crate) fn grid(cloud: &PointCloud) -> GroundGrid {
         let surface = SurfaceModel::build(cloud, &SurfaceParams::for_safe_distance(1.0)).unwrap();
         let p = GroundParams {
             cell: 0.25,
