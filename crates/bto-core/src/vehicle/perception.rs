@@ -308,7 +308,7 @@ mod tests {
         let cloud =
             crate::cloud::PointCloud::from_file_coords("plane", pts.iter().copied(), pts.len(), Default::default())
                 .unwrap();
-        let g = crate::world::ground::tests::grid(&cloud);
+        let g = crate::world::ground::test_grid(&cloud);
         let (lo, hi) = g.obstacle_band();
         let obs = obstacles();
         let mut p = parts();

@@ -966,10 +966,27 @@ impl NearCells {
     }
 }
 
+/// A small rover's ground grid of `cloud`, for tests here and elsewhere in
+/// the crate.
 #[cfg(test)]
-pub(crate) mod tests {
+pub(crate) fn test_grid(cloud: &PointCloud) -> GroundGrid {
+    let surface = SurfaceModel::build(cloud, &super::surface::SurfaceParams::for_safe_distance(1.0)).unwrap();
+    let p = GroundParams {
+        cell: 0.25,
+        step_height: 0.09,
+        vehicle_height: 0.6,
+        max_slope_deg: 15.0,
+        inflate: 0.4,
+        max_gap: 3.0,
+        footprint: 0.6,
+        stop_slope_deg: 10.0,
+    };
+    GroundGrid::build(cloud, &surface, &p).unwrap()
+}
+
+#[cfg(test)]
+mod tests {
     use super::*;
-    use crate::world::surface::SurfaceParams;
 
     /// A flat 40 × 20 m yard with a 1 m wall across x = 20 (gap at y > 14),
     /// a pond (class 9) and a hole without points.
@@ -1076,21 +1093,8 @@ pub(crate) mod tests {
         assert!(tight > 15_000, "{tight} tight bounds");
     }
 
-    /// A small rover's ground grid of `cloud` (for tests here and
-    /// elsewhere in the crate).
-    pub(crate) fn grid(cloud: &PointCloud) -> GroundGrid {
-        let surface = SurfaceModel::build(cloud, &SurfaceParams::for_safe_distance(1.0)).unwrap();
-        let p = GroundParams {
-            cell: 0.25,
-            step_height: 0.09,
-            vehicle_height: 0.6,
-            max_slope_deg: 15.0,
-            inflate: 0.4,
-            max_gap: 3.0,
-            footprint: 0.6,
-            stop_slope_deg: 10.0,
-        };
-        GroundGrid::build(cloud, &surface, &p).unwrap()
+    fn grid(cloud: &PointCloud) -> GroundGrid {
+        super::test_grid(cloud)
     }
 
     #[test]
