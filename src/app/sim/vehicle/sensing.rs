@@ -1,10 +1,12 @@
 //! The vehicle's LiDAR: after each physics step, the rays of that step's
-//! slice of the scan are cast in rapier against every collider (terrain,
-//! buildings, the cloud's voxels, the scenario's obstacles) from the pose
-//! the vehicle has then, so a moving vehicle's scan is distorted as a real
-//! one is. Returns that the prior map lacks (from an obstacle that is not
-//! `known`) go into the sensed map; every ray clears the voxels it passes
-//! through. A return from the prior's own colliders is explained by the
+//! slice of the scan are cast from the pose the vehicle has then, so a
+//! moving vehicle's scan is distorted as a real one is: on an occupancy
+//! grid of the same colliders (terrain, buildings, the cloud's voxels)
+//! with the scenario's obstacles met as their shapes, or (`cast =
+//! "rapier"`) in rapier against every collider. What the rays tell is
+//! taken in by `bto_core::vehicle::perception`: returns that the prior
+//! map lacks (from an obstacle that is not `known`) go into the sensed
+//! map; every ray clears the voxels it passes through. A return from the prior's own colliders is explained by the
 //! prior map by construction, which stands for the comparison with the
 //! prior that a real system makes.
 
