@@ -56,7 +56,7 @@ const FEW_CHUNKS: usize = 32;
 /// box of voxels in metres, and the box round them all (what a ray is
 /// tried against first). Unlike the span, it shrinks as voxels go: the
 /// cells a moving obstacle has left need no look.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 struct FewChunks {
     chunks: Vec<(Cell, Mask, Point, Point)>,
     min: Point,
@@ -75,6 +75,11 @@ struct ChunkVoxels {
 impl ChunkVoxels {
     fn new(c: Cell) -> Self {
         Self { mask: Mask::default(), lo: c, hi: c }
+    }
+
+    /// The box of its voxels in metres (voxels of edge `res`).
+    fn bounds(&self, res: f64) -> (Point, Point) {
+        cells_box(&self.lo, &self.hi, res)
     }
 
     /// The box again from the bits (after a voxel went).
@@ -100,6 +105,13 @@ impl ChunkVoxels {
             }
         }
     }
+}
+
+/// The box in metres of the cells `lo..=hi` (of edge `res`): lowest and
+/// highest corner.
+fn cells_box(lo: &Cell, hi: &Cell, res: f64) -> (Point, Point) {
+    let corner = |c: [i32; 3]| Point::new(c[0] as f64, c[1] as f64, c[2] as f64) * res;
+    (corner(*lo), corner([hi[0] + 1, hi[1] + 1, hi[2] + 1]))
 }
 
 /// Chunks whose bits are kept, at most (2 MiB of bits).
@@ -316,12 +328,13 @@ impl SensedMap {
 
     /// The occupied chunks one by one (see [`FewChunks`]).
     fn few_chunks(&self) -> FewChunks {
-        let res = self.res;
-        let corner = |c: &Cell| Point::new(c[0] as f64, c[1] as f64, c[2] as f64) * res;
         let chunks: Vec<_> = self
             .chunks
             .iter()
-            .map(|(k, v)| (*k, v.mask, corner(&v.lo), corner(&[v.hi[0] + 1, v.hi[1] + 1, v.hi[2] + 1])))
+            .map(|(k, v)| {
+                let (lo, hi) = v.bounds(self.res);
+                (*k, v.mask, lo, hi)
+            })
             .collect();
         let (mut min, mut max) = (Point::repeat(f64::INFINITY), Point::repeat(f64::NEG_INFINITY));
         for (_, _, lo, hi) in &chunks {
@@ -389,8 +402,7 @@ impl SensedMap {
         traverse(&from, &to, chunk, |k, t0, t1| {
             if let Some(v) = self.chunk_occupied(&k).then(|| &self.chunks[&k]) {
                 let (a, b) = (from + (to - from) * t0, from + (to - from) * t1);
-                let lo = Point::new(v.lo[0] as f64, v.lo[1] as f64, v.lo[2] as f64) * res;
-                let hi = Point::new((v.hi[0] + 1) as f64, (v.hi[1] + 1) as f64, (v.hi[2] + 1) as f64) * res;
+                let (lo, hi) = v.bounds(res);
                 if clearly_apart(&a, &b, &lo, &hi) {
                     return true;
                 }
@@ -419,11 +431,8 @@ impl SensedMap {
     /// The box of every cell ever occupied, widened by `pad` metres.
     fn span_box(&self, pad: f64) -> Option<(Point, Point)> {
         let (lo, hi) = self.span?;
-        let r = self.res;
-        let min = Point::new(lo[0] as f64 * r, lo[1] as f64 * r, lo[2] as f64 * r) - Point::repeat(pad);
-        let max =
-            Point::new((hi[0] + 1) as f64 * r, (hi[1] + 1) as f64 * r, (hi[2] + 1) as f64 * r) + Point::repeat(pad);
-        Some((min, max))
+        let (min, max) = cells_box(&lo, &hi, self.res);
+        Some((min - Point::repeat(pad), max + Point::repeat(pad)))
     }
 
     /// Distance from `p` to the nearest occupied voxel's cube, looking at

@@ -6,9 +6,10 @@
 //! "rapier"`) in rapier against every collider. What the rays tell is
 //! taken in by `bto_core::vehicle::perception`: returns that the prior
 //! map lacks (from an obstacle that is not `known`) go into the sensed
-//! map; every ray clears the voxels it passes through. A return from the prior's own colliders is explained by the
-//! prior map by construction, which stands for the comparison with the
-//! prior that a real system makes.
+//! map; every ray clears the voxels it passes through. A return from the
+//! prior's own colliders is explained by the prior map by construction,
+//! which stands for the comparison with the prior that a real system
+//! makes.
 
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
