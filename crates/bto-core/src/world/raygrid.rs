@@ -1,5 +1,7 @@
 //! A LiDAR's static world as an occupancy grid that rays march through
-//! (two-level DDA: flat blocks of 8 × 8 × 2 cells, empty blocks skipped), built from
+//! (flat blocks of 8 × 8 × 2 cells; a ray walks the columns of blocks
+//! seen from above, and looks into a column only where it passes below
+//! the column's highest cell), built from
 //! the same terrain, building columns and point voxels as the physics
 //! colliders. Casting a ray here costs a fraction of a rapier ray cast
 //! against a voxel collider (BENCHMARKS.md); the scenario's obstacles
@@ -29,26 +31,14 @@ const BLOCK: usize = (BS[0] * BS[1] * BS[2]) as usize;
 /// The ground is a shell this thick below the surface, m (rays come from above).
 const GROUND_SHELL: f64 = 0.6;
 
-/// Radii of the column boxes, in blocks.
-const LEVELS: [i32; 7] = [1, 2, 4, 8, 16, 32, 64];
-
-/// What the march reads besides the cells, made at the first cast: two
-/// kinds of empty box that a ray in an empty block leaves in one jump,
-/// and the occupied blocks' boxes in metres, with which of them are full.
+/// What the march reads besides the cells, made at the first cast: each
+/// column's top, and the occupied blocks' boxes in metres, with which of
+/// them are full.
 #[derive(Debug, Clone)]
 struct Skip {
-    /// Per block, the Chebyshev distance in blocks to the nearest one that
-    /// holds anything (0 for those; 255 at most): a block at distance `k`
-    /// is the centre of an empty cube of blocks `k − 1` around it.
-    dist: Vec<u8>,
-    /// Per column of blocks (x, y) and radius `LEVELS[l]`: the highest
-    /// block that holds anything among the columns within that radius
-    /// (Chebyshev, in x and y), −1 for none. Everything above it in that
-    /// square is empty, up to the sky: over open ground or roofs the box
-    /// is wide and tall, where the cube is as thin as the height above
-    /// the ground, so a ray flying low over a street leaves it in one jump
-    /// where it would step block by block.
-    tops: Vec<[i16; LEVELS.len()]>,
+    /// Per column of blocks (x, y), its top: a ray that stays above it
+    /// crosses the column without looking into it.
+    columns: Vec<Column>,
     /// Per block in `data`: the box of its occupied cells in metres from
     /// the grid's corner, lowest then highest (`boxes` worked out once).
     bounds: Vec<[f64; 6]>,
@@ -56,10 +46,16 @@ struct Skip {
     /// are all of one kind (a ray that meets the box hits where it
     /// enters it), else 0.
     full: Vec<u8>,
-    /// Per column of blocks (x, y): the top of its highest occupied cell
-    /// in metres from the grid's corner (`f64::MIN` for none), what a
-    /// [`Skyline`] is made of.
-    heights: Vec<f64>,
+}
+
+/// A column of blocks seen from above.
+#[derive(Debug, Clone, Copy)]
+struct Column {
+    /// The top of its highest occupied cell in metres from the grid's
+    /// corner (`f64::MIN` for none), what a [`Skyline`] is made of.
+    height: f64,
+    /// Its highest block that holds anything (−1 for none).
+    top: i32,
 }
 
 /// The occupancy grid.
@@ -124,11 +120,9 @@ impl RayGrid {
         let grid = self.blocks.len() * size_of::<u32>()
             + self.occupied.len() * size_of::<u64>()
             + self.data.len() * (BLOCK + size_of::<[[u8; 3]; 2]>());
-        // Per block a distance; per column its tops and its height; per
-        // occupied block its bounds and whether it is full.
-        let skip = self.blocks.len()
-            + columns * (size_of::<[i16; LEVELS.len()]>() + size_of::<f64>())
-            + self.data.len() * (size_of::<[f64; 6]>() + 1);
+        // Per column its top; per occupied block its bounds and whether
+        // it is full.
+        let skip = columns * size_of::<Column>() + self.data.len() * (size_of::<[f64; 6]>() + 1);
         grid + skip
     }
 
@@ -270,21 +264,10 @@ impl RayGrid {
         self.occupied[bi / 64] & (1 << (bi % 64)) != 0
     }
 
-    /// The blocks' distances (a breadth-first search from every occupied
-    /// block over the 26 neighbours, which gives the Chebyshev distance
-    /// exactly), the columns' tops, the occupied boxes' bounds and which
-    /// of those boxes are full (see [`Skip`]).
+    /// The columns' tops, the occupied boxes' bounds and which of those
+    /// boxes are full (see [`Skip`]).
     fn skip(&self) -> &Skip {
-        self.skip.get_or_init(|| {
-            let top = self.column_tops();
-            Skip {
-                dist: self.distances(),
-                tops: self.tops(&top),
-                bounds: self.bounds(),
-                full: self.full(),
-                heights: self.heights(&top),
-            }
-        })
+        self.skip.get_or_init(|| Skip { columns: self.columns(), bounds: self.bounds(), full: self.full() })
     }
 
     /// Each column's highest occupied block (−1 for none).
@@ -302,17 +285,20 @@ impl RayGrid {
         top
     }
 
-    /// Per column of blocks, the top of its highest occupied cell, m.
-    fn heights(&self, top: &[i16]) -> Vec<f64> {
+    /// Per column of blocks, its highest occupied block and the top of
+    /// that block's highest cell, m.
+    fn columns(&self) -> Vec<Column> {
+        let top = self.column_tops();
         let column = top.len();
         top.iter()
             .enumerate()
             .map(|(c, &z)| match z {
-                -1 => f64::MIN,
+                -1 => Column { height: f64::MIN, top: -1 },
                 z => {
                     let k = z as usize * column + c;
                     let cell = self.boxes[self.blocks[k] as usize - 1][1][2] as usize;
-                    (z as usize * BS[2] as usize + cell + 1) as f64 * self.cell
+                    let height = (z as usize * BS[2] as usize + cell + 1) as f64 * self.cell;
+                    Column { height, top: z as i32 }
                 }
             })
             .collect()
@@ -399,7 +385,7 @@ impl RayGrid {
         for cy in span(y0, y1, by, self.nb[1]) {
             for cx in span(x0, x1, bx, nx) {
                 let c = (cy * nx + cx) as usize;
-                let h = skip.heights[c];
+                let h = skip.columns[c].height;
                 if h == f64::MIN {
                     continue;
                 }
@@ -469,78 +455,6 @@ impl RayGrid {
         out
     }
 
-    fn distances(&self) -> Vec<u8> {
-        let n = self.blocks.len();
-        let mut d = vec![u8::MAX; n];
-        let mut queue = std::collections::VecDeque::new();
-        for (bi, v) in d.iter_mut().enumerate() {
-            if self.is_occupied(bi) {
-                *v = 0;
-                queue.push_back(bi);
-            }
-        }
-        let [nx, ny, nz] = self.nb.map(|v| v as usize);
-        while let Some(bi) = queue.pop_front() {
-            let next = d[bi].saturating_add(1);
-            if next == u8::MAX {
-                continue;
-            }
-            let (x, y, z) = (bi % nx, (bi / nx) % ny, bi / (nx * ny));
-            for zz in z.saturating_sub(1)..(z + 2).min(nz) {
-                for yy in y.saturating_sub(1)..(y + 2).min(ny) {
-                    for xx in x.saturating_sub(1)..(x + 2).min(nx) {
-                        let k = (zz * ny + yy) * nx + xx;
-                        if d[k] > next {
-                            d[k] = next;
-                            queue.push_back(k);
-                        }
-                    }
-                }
-            }
-        }
-        d
-    }
-
-    /// From each column's highest occupied block (`top`), the highest
-    /// within each radius: the square of radius 2R is the four squares of
-    /// radius R centred R away diagonally (centres clamped to the grid,
-    /// which still covers the part of the square inside it).
-    fn tops(&self, top: &[i16]) -> Vec<[i16; LEVELS.len()]> {
-        let [nx, ny] = [self.nb[0], self.nb[1]];
-        let column = top.len();
-        let at = |x: i32, y: i32| (y.clamp(0, ny - 1) * nx + x.clamp(0, nx - 1)) as usize;
-        let mut out = vec![[-1i16; LEVELS.len()]; column];
-        let mut prev = vec![-1i16; column];
-        for (l, &r) in LEVELS.iter().enumerate() {
-            let mut level = vec![-1i16; column];
-            for y in 0..ny {
-                for x in 0..nx {
-                    level[at(x, y)] = if l == 0 {
-                        // Radius 1: the 3 × 3 columns.
-                        let mut m = -1;
-                        for dy in -1..=1 {
-                            for dx in -1..=1 {
-                                m = m.max(top[at(x + dx, y + dy)]);
-                            }
-                        }
-                        m
-                    } else {
-                        let h = r / 2;
-                        prev[at(x - h, y - h)]
-                            .max(prev[at(x + h, y - h)])
-                            .max(prev[at(x - h, y + h)])
-                            .max(prev[at(x + h, y + h)])
-                    };
-                }
-            }
-            for (o, v) in out.iter_mut().zip(&level) {
-                o[l] = *v;
-            }
-            prev = level;
-        }
-        out
-    }
-
     /// The first occupied cell along the ray from `origin` in the unit
     /// direction `dir`, within `max` metres: its distance (where the ray
     /// enters the cell) and kind.
@@ -574,12 +488,10 @@ impl RayGrid {
                 }
                 continue;
             }
-            let (mut a, mut b) = (-o[i] * inv[i], (size - o[i]) * inv[i]);
-            if a > b {
-                std::mem::swap(&mut a, &mut b);
-            }
-            t0 = t0.max(a);
-            t1 = t1.min(b);
+            let (a, b) = (-o[i] * inv[i], (size - o[i]) * inv[i]);
+            let (a, b) = if a > b { (b, a) } else { (a, b) };
+            t0 = fmax(t0, a);
+            t1 = fmin(t1, b);
         }
         if t0 >= t1 {
             return None;
@@ -587,156 +499,150 @@ impl RayGrid {
         self.march(&o, dir, &inv, t0, t1)
     }
 
-    /// A two-level DDA from `t0` to `t1` (grid coordinates): block by
-    /// block, and cell by cell inside the blocks that hold anything. The
-    /// axes are scalars and the block's index moves by a stride.
+    /// The march from `t0` to `t1` (grid coordinates): the columns of
+    /// blocks the ray crosses seen from above (a DDA in x and y), and in
+    /// each column where the ray passes below its top, the blocks it
+    /// crosses there from top to bottom or bottom to top as it goes (the
+    /// ray's height moves one way), those that hold anything cell by
+    /// cell. The first column where it meets a cell holds its first cell,
+    /// so the hit is the one a DDA through every cell finds (tested).
     #[inline(always)]
     fn march(&self, o: &Point, d: &Point, inv: &Point, t0: f64, t1: f64) -> Option<(f64, CellKind)> {
-        let cell = self.cell;
-        let sign = |v: f64| {
-            if v > 1e-12 {
-                1
-            } else if v < -1e-12 {
-                -1
-            } else {
-                0
-            }
-        };
+        let sign = |v: f64| i32::from(v > 1e-12) - i32::from(v < -1e-12);
         let step = [sign(d.x), sign(d.y), sign(d.z)];
         let skip = self.skip();
-        let dist = &skip.dist;
-        let bsize = [cell * BS[0] as f64, cell * BS[1] as f64, cell * BS[2] as f64];
-        let strides = [1isize, self.nb[0] as isize, self.nb[0] as isize * self.nb[1] as isize];
-        let delta = |i: usize| if step[i] == 0 { f64::INFINITY } else { bsize[i] * inv[i].abs() };
-        let (dx, dy, dz) = (delta(0), delta(1), delta(2));
-        let (sx, sy, sz) =
-            (strides[0] * step[0] as isize, strides[1] * step[1] as isize, strides[2] * step[2] as isize);
-        // Per axis from block `b`: the next boundary's t and the blocks
-        // left before the grid's face.
-        let from = |i: usize, b: i32| match step[i] {
-            0 => (f64::INFINITY, 0i32),
-            s => {
-                let next = ((b + i32::from(s > 0)) as f64 * bsize[i] - o[i]) * inv[i];
-                (next, if s > 0 { self.nb[i] - 1 - b } else { b })
-            }
-        };
-        // The block where the ray enters the grid.
+        let (bx, by) = (self.cell * BS[0] as f64, self.cell * BS[1] as f64);
+        let [nx, ny, _] = self.nb;
         let p = o + d * t0;
-        let mut b = [0i32; 3];
         // `max` then `min` where `clamp` would also check that its bounds
-        // are in order (they are): 2.5 % fewer instructions a ray.
-        for i in 0..3 {
-            b[i] = floor(p[i] * self.inv_block[i]).max(0).min(self.nb[i] - 1);
-        }
-        let ((mut tx, mut nx), (mut ty, mut ny), (mut tz, mut nz)) = (from(0, b[0]), from(1, b[1]), from(2, b[2]));
-        let mut bi = b[2] as isize * strides[2] + b[1] as isize * strides[1] + b[0] as isize;
+        // are in order (they are).
+        let cx = floor(p.x * self.inv_block[0]).max(0).min(nx - 1);
+        let cy = floor(p.y * self.inv_block[1]).max(0).min(ny - 1);
+        // Per axis: the next boundary's t, the t between boundaries, the
+        // column index's stride and the columns left before the grid's face.
+        let (mut tx, dx, sx, mut lx) = match step[0] {
+            0 => (f64::INFINITY, 0.0, 0isize, 0),
+            1 => (((cx + 1) as f64 * bx - o.x) * inv.x, bx * inv.x, 1, nx - 1 - cx),
+            _ => ((cx as f64 * bx - o.x) * inv.x, -bx * inv.x, -1, cx),
+        };
+        let (mut ty, dy, sy, mut ly) = match step[1] {
+            0 => (f64::INFINITY, 0.0, 0isize, 0),
+            1 => (((cy + 1) as f64 * by - o.y) * inv.y, by * inv.y, nx as isize, ny - 1 - cy),
+            _ => ((cy as f64 * by - o.y) * inv.y, -by * inv.y, -(nx as isize), cy),
+        };
+        let mut c = (cy * nx + cx) as isize;
         let mut t = t0;
+        let mut z_in = o.z + d.z * t;
         loop {
-            let k = bi as usize;
-            if self.is_occupied(k) {
-                let exit = fmin(fmin(tx, ty), fmin(tz, t1));
-                let slot = self.blocks[k] as usize - 1;
-                // The part of the ray inside the box of the block's occupied cells.
-                let m = &skip.bounds[slot];
-                let (mut e0, mut e1) = (t, exit);
-                for i in 0..3 {
-                    if step[i] == 0 {
-                        continue;
-                    }
-                    let (a, z) = (m[i], m[i + 3]);
-                    let (u, v) = ((a - o[i]) * inv[i], (z - o[i]) * inv[i]);
-                    let (u, v) = if u < v { (u, v) } else { (v, u) };
-                    e0 = fmax(e0, u);
-                    e1 = fmin(e1, v);
-                }
-                if e0 < e1 && skip.full[slot] != 0 {
-                    return Some((e0, Self::kind_of(skip.full[slot])));
-                }
-                if e0 < e1
-                    && let Some(hit) = self.march_block(&self.data[slot], b, o, d, inv, &step, e0, e1)
-                {
-                    return Some(hit);
-                }
-            } else {
-                // Empty: one empty box around this block, if one is wider
-                // than the block: the column box where there is one (it
-                // reaches up to the sky), else the cube. (Working out both
-                // exits to take the farther cost more than the jumps it
-                // saved: 10 % more instructions a ray.)
-                let tops = &skip.tops[(b[1] * self.nb[0] + b[0]) as usize];
-                let n = tops.iter().take_while(|&&h| (h as i32) < b[2]).count();
-                let r = dist[k] as i32 - 1;
-                let jump = if n > 0 {
-                    let c = LEVELS[n - 1];
-                    Some(([b[0] - c, b[1] - c, tops[n - 1] as i32 + 1], [b[0] + c, b[1] + c, self.nb[2] - 1]))
-                } else if r >= 1 {
-                    Some(([b[0] - r, b[1] - r, b[2] - r], [b[0] + r, b[1] + r, b[2] + r]))
-                } else {
-                    None
-                };
-                if let Some((lo, hi)) = jump {
-                    // Leave on the face the ray crosses first (x, then y, on
-                    // ties), into the block beyond it; along the other axes,
-                    // the block of the exit point, kept in the box.
-                    let face = |i: usize| face_exit(i, &lo, &hi, &step, &bsize, o, inv);
-                    let (fx, fy, fz) = (face(0), face(1), face(2));
-                    let (te, leave) = if fx <= fy && fx <= fz {
-                        (fx, 0)
-                    } else if fy <= fz {
-                        (fy, 1)
-                    } else {
-                        (fz, 2)
-                    };
-                    if te >= t1 {
-                        return None;
-                    }
-                    let p = o + d * te;
-                    for i in 0..3 {
-                        b[i] = if i == leave {
-                            if step[i] > 0 { hi[i] + 1 } else { lo[i] - 1 }
-                        } else {
-                            let lo = lo[i].max(0);
-                            let hi = hi[i].min(self.nb[i] - 1);
-                            floor(p[i] * self.inv_block[i]).max(lo).min(hi)
-                        };
-                        if b[i] < 0 || b[i] >= self.nb[i] {
-                            return None;
-                        }
-                    }
-                    t = te;
-                    ((tx, nx), (ty, ny), (tz, nz)) = (from(0, b[0]), from(1, b[1]), from(2, b[2]));
-                    bi = b[2] as isize * strides[2] + b[1] as isize * strides[1] + b[0] as isize;
-                    continue;
-                }
+            let out = fmin(fmin(tx, ty), t1);
+            let z_out = o.z + d.z * out;
+            // The counts keep `c` in the grid's columns.
+            let column = skip.columns[c as usize];
+            // Below the column's top somewhere in it (a margin for rounding).
+            if fmin(z_in, z_out) < column.height + 1e-9
+                && let Some(hit) = self.column(skip, c as usize, column.top, o, d, inv, &step, [t, out], [z_in, z_out])
+            {
+                return Some(hit);
             }
-            if tx <= ty && tx <= tz {
-                if tx >= t1 || nx == 0 {
+            if out >= t1 {
+                return None;
+            }
+            if tx <= ty {
+                if lx == 0 {
                     return None;
                 }
                 t = tx;
                 tx += dx;
-                bi += sx;
-                b[0] += step[0];
-                nx -= 1;
-            } else if ty <= tz {
-                if ty >= t1 || ny == 0 {
+                c += sx;
+                lx -= 1;
+            } else {
+                if ly == 0 {
                     return None;
                 }
                 t = ty;
                 ty += dy;
-                bi += sy;
-                b[1] += step[1];
-                ny -= 1;
-            } else {
-                if tz >= t1 || nz == 0 {
-                    return None;
-                }
-                t = tz;
-                tz += dz;
-                bi += sz;
-                b[2] += step[2];
-                nz -= 1;
+                c += sy;
+                ly -= 1;
             }
+            z_in = z_out;
+        }
+    }
+
+    /// The first occupied cell in column `c` (highest occupied block
+    /// `top`) along the ray from `t` to `out` (heights `z_in` to `z_out`
+    /// there): the blocks it crosses in the order it crosses them, those
+    /// that hold anything tested against the box of their cells, and
+    /// marched cell by cell where it meets a box that is not full.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn column(
+        &self,
+        skip: &Skip,
+        c: usize,
+        top: i32,
+        o: &Point,
+        d: &Point,
+        inv: &Point,
+        step: &[i32; 3],
+        [t, out]: [f64; 2],
+        [z_in, z_out]: [f64; 2],
+    ) -> Option<(f64, CellKind)> {
+        let nz = self.nb[2];
+        let columns = self.nb[0] as usize * self.nb[1] as usize;
+        let block = |z: f64| floor(z * self.inv_block[2]).max(0).min(nz - 1);
+        let (a, b) = (block(z_in), block(z_out));
+        // No block above the top holds anything.
+        let (mut z, end, stride) = if step[2] >= 0 {
+            if a > top {
+                return None;
+            }
+            // A level ray (its height moves by less than 1e-12 a metre)
+            // stays in its block.
+            (a, if step[2] == 0 { a } else { b.min(top) }, columns as isize)
+        } else {
+            // Where the ray's lowest height lies within the margin above the
+            // top, its block may be above the top block.
+            if b > top {
+                return None;
+            }
+            (a.min(top), b, -(columns as isize))
+        };
+        let mut k = (z as usize * columns + c) as isize;
+        loop {
+            if self.is_occupied(k as usize) {
+                let slot = self.blocks[k as usize] as usize - 1;
+                // The part of the ray inside the box of the block's occupied cells.
+                let m = &skip.bounds[slot];
+                let (mut e0, mut e1) = (t, out);
+                for i in 0..3 {
+                    if step[i] == 0 {
+                        // Along the box's face or outside it on this axis.
+                        if o[i] < m[i] || o[i] > m[i + 3] {
+                            e1 = f64::NEG_INFINITY;
+                        }
+                        continue;
+                    }
+                    let (u, v) = ((m[i] - o[i]) * inv[i], (m[i + 3] - o[i]) * inv[i]);
+                    let (u, v) = if u < v { (u, v) } else { (v, u) };
+                    e0 = fmax(e0, u);
+                    e1 = fmin(e1, v);
+                }
+                if e0 < e1 {
+                    if skip.full[slot] != 0 {
+                        return Some((e0, Self::kind_of(skip.full[slot])));
+                    }
+                    let nx = self.nb[0] as usize;
+                    let b = [(c % nx) as i32, (c / nx) as i32, z];
+                    if let Some(hit) = self.march_block(&self.data[slot], b, o, d, inv, step, e0, e1) {
+                        return Some(hit);
+                    }
+                }
+            }
+            if z == end {
+                return None;
+            }
+            z += step[2];
+            k += stride;
         }
     }
 
@@ -821,17 +727,6 @@ impl RayGrid {
                 nz -= 1;
             }
         }
-    }
-}
-
-/// Where a ray from `o` (blocks `bsize`, inverse direction `inv`, signs
-/// `step`) leaves the box of blocks `lo..=hi` along axis `i`.
-#[inline(always)]
-fn face_exit(i: usize, lo: &[i32; 3], hi: &[i32; 3], step: &[i32; 3], bsize: &[f64; 3], o: &Point, inv: &Point) -> f64 {
-    match step[i] {
-        0 => f64::INFINITY,
-        s if s > 0 => ((hi[i] + 1) as f64 * bsize[i] - o[i]) * inv[i],
-        _ => (lo[i] as f64 * bsize[i] - o[i]) * inv[i],
     }
 }
 
@@ -1058,11 +953,7 @@ mod tests {
         let before = g.memory();
         g.cast(&Point::new(0.0, 0.0, 3.1), &Point::x(), 100.0);
         let s = g.skip();
-        let tables = s.dist.len()
-            + std::mem::size_of_val(&s.tops[..])
-            + std::mem::size_of_val(&s.bounds[..])
-            + s.full.len()
-            + std::mem::size_of_val(&s.heights[..]);
+        let tables = std::mem::size_of_val(&s.columns[..]) + std::mem::size_of_val(&s.bounds[..]) + s.full.len();
         let held = g.blocks.len() * 4
             + g.occupied.len() * 8
             + std::mem::size_of_val(&g.data[..])
@@ -1182,8 +1073,8 @@ mod tests {
     }
 
     /// A city on rolling ground, with trees of voxels: rays from a rover's
-    /// and a drone's heights (where the column boxes carry rays down to
-    /// the ground and over roofs) against marching in small steps.
+    /// and a drone's heights (rays that graze the ground, pass under the
+    /// trees and over the roofs) against marching in small steps.
     #[test]
     fn rays_over_a_rolling_city_agree_with_marching() {
         use rand::Rng;
@@ -1236,9 +1127,10 @@ mod tests {
     }
 
     #[test]
-    fn jumps_through_empty_space_miss_nothing() {
-        // A sparse world: a few voxels far apart, so rays leave big empty
-        // boxes in one jump; every cast against marching in small steps.
+    fn rays_between_sparse_voxels_miss_nothing() {
+        // A sparse world: a few boxes of voxels far apart in the air, so
+        // rays pass below, above and beside columns' tops; every cast
+        // against marching in small steps.
         use rand::Rng;
         let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(5);
         let mut g = RayGrid::new(Point::new(-100.0, -100.0, 0.0), Point::new(100.0, 100.0, 60.0), 0.5);
@@ -1247,7 +1139,7 @@ mod tests {
                 Point::new(rng.random_range(-90.0..90.0), rng.random_range(-90.0..90.0), rng.random_range(2.0..55.0));
             g.fill_box(&c, &(c + Point::repeat(rng.random_range(0.5..6.0))), CellKind::Points);
         }
-        let mut hits = 0;
+        let (mut hits, mut far) = (0, 0);
         for _ in 0..3000 {
             let o =
                 Point::new(rng.random_range(-90.0..90.0), rng.random_range(-90.0..90.0), rng.random_range(1.0..59.0));
@@ -1262,13 +1154,14 @@ mod tests {
                 (None, None) => {}
                 (Some((t, _)), Some(u)) => {
                     hits += 1;
+                    far += usize::from(t > 40.0);
                     assert!((t - u).abs() < 0.02, "cast {t} vs marched {u}");
                 }
                 (a, b) => panic!("cast {a:?} vs marched {b:?} from {o:?} along {d:?}"),
             }
         }
         assert!(hits > 150, "{hits} hits: the test must cast rays that hit");
-        assert!(g.skip().dist.iter().any(|&k| k >= 10), "and rays that jump far");
+        assert!(far > 20, "{far} hits beyond 40 m: and rays that cross many columns first");
     }
 
     /// Batches of rays from one origin in a wedge of azimuth (a spinning
