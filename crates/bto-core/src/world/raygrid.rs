@@ -169,8 +169,10 @@ impl RayGrid {
             self.boxes.push([[u8::MAX; 3], [0; 3]]);
             self.blocks[bi] = self.data.len() as u32;
             self.occupied[bi / 64] |= 1 << (bi % 64);
-            self.skip = std::sync::OnceLock::new();
         }
+        // A cell's change may change its block's box and its column's top:
+        // the tables are made again at the next cast.
+        self.skip.take();
         let k = self.blocks[bi] as usize - 1;
         let slot = &mut self.data[k][Self::local(c)];
         if *slot == 0 {
@@ -614,19 +616,23 @@ impl RayGrid {
                 // The part of the ray inside the box of the block's occupied cells.
                 let m = &skip.bounds[slot];
                 let (mut e0, mut e1) = (t, out);
-                for i in 0..3 {
-                    if step[i] == 0 {
+                // Axis by axis, written out (a loop over the axes was not
+                // unrolled).
+                let mut slab = |lo: f64, hi: f64, o: f64, inv: f64, s: i32| {
+                    if s == 0 {
                         // Along the box's face or outside it on this axis.
-                        if o[i] < m[i] || o[i] > m[i + 3] {
+                        if o < lo || o > hi {
                             e1 = f64::NEG_INFINITY;
                         }
-                        continue;
+                    } else {
+                        let (u, v) = ((lo - o) * inv, (hi - o) * inv);
+                        e0 = fmax(e0, fmin(u, v));
+                        e1 = fmin(e1, fmax(u, v));
                     }
-                    let (u, v) = ((m[i] - o[i]) * inv[i], (m[i + 3] - o[i]) * inv[i]);
-                    let (u, v) = if u < v { (u, v) } else { (v, u) };
-                    e0 = fmax(e0, u);
-                    e1 = fmin(e1, v);
-                }
+                };
+                slab(m[0], m[3], o.x, inv.x, step[0]);
+                slab(m[1], m[4], o.y, inv.y, step[1]);
+                slab(m[2], m[5], o.z, inv.z, step[2]);
                 if e0 < e1 {
                     if skip.full[slot] != 0 {
                         return Some((e0, Self::kind_of(skip.full[slot])));
@@ -945,6 +951,23 @@ mod tests {
         // A voxel of points at (−10, 0, 3).
         g.fill_box(&Point::new(-10.0, 0.0, 3.0), &Point::new(-9.75, 0.25, 3.25), CellKind::Points);
         g
+    }
+
+    /// A cell set after a cast, in a block that already held cells, is
+    /// met by the next cast (its block's box and column's top are made
+    /// again).
+    #[test]
+    fn a_cell_set_after_a_cast_is_met() {
+        let mut g = RayGrid::new(Point::new(-10.0, -10.0, 0.0), Point::new(10.0, 10.0, 10.0), 0.5);
+        g.set([1, 2, 0], CellKind::Points);
+        // A ray along x a cell above it.
+        let (o, d) = (Point::new(-9.9, -8.75, 0.75), Point::x());
+        assert_eq!(g.cast(&o, &d, 30.0), None);
+        // In the same block as the first cell, on the ray's way.
+        g.set([6, 2, 1], CellKind::Ground);
+        let (t, kind) = g.cast(&o, &d, 30.0).expect("the new cell");
+        assert_eq!(kind, CellKind::Ground);
+        assert!((t - 2.9).abs() < 1e-9, "{t}");
     }
 
     #[test]
