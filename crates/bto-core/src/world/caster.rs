@@ -393,12 +393,13 @@ impl Shared {
         let sky = self.sky_ready.load(Ordering::Acquire).then(|| self.sky.read().unwrap_or_else(|e| e.into_inner()));
         let sky = sky.as_deref();
         let mut cleared = 0u64;
+        let from = self.grid.rays_from(&b.origin);
         for ((d, out), met) in b.dirs[lo..hi].iter().zip(&b.out[lo..hi]).zip(&b.met[lo..hi]) {
             let hit = if sky.is_some_and(|s| s.clear(d)) {
                 cleared += 1;
                 None
             } else {
-                self.grid.cast_any(&b.origin, d, range).map(|(t, _)| t as f32)
+                from.cast_any(d, range).map(|(t, _)| t as f32)
             };
             let reach = hit.unwrap_or(range as f32);
             let end = b.origin + d * reach as f64;

@@ -466,19 +466,38 @@ impl RayGrid {
     /// both do the same operations on the same numbers, so they give the
     /// same results (tested).
     pub fn cast(&self, origin: &Point, dir: &Point, max: f64) -> Option<(f64, CellKind)> {
-        with_v3(|| self.cast_any(origin, dir, max))
+        with_v3(|| self.rays_from(origin).cast_any(dir, max))
     }
 
-    /// [`RayGrid::cast`] for any CPU (inlined into [`with_v3`]'s callers).
-    #[inline(always)]
-    pub(crate) fn cast_any(&self, origin: &Point, dir: &Point, max: f64) -> Option<(f64, CellKind)> {
-        // The march compares without the handling of NaN: a ray that is
-        // not a ray meets nothing.
-        let finite = |p: &Point| p.x.is_finite() && p.y.is_finite() && p.z.is_finite();
-        if !(finite(origin) && finite(dir) && max >= 0.0) {
-            return None;
-        }
+    /// Rays from `origin` ([`RaysFrom`]).
+    pub fn rays_from(&self, origin: &Point) -> RaysFrom<'_> {
         let o = origin - self.origin;
+        let finite = o.iter().all(|v| v.is_finite());
+        let size = |i: usize| (self.nb[i] * BS[i]) as f64 * self.cell;
+        let inside = finite && (0..3).all(|i| o[i] >= 0.0 && o[i] <= size(i));
+        let (bx, by) = (self.cell * BS[0] as f64, self.cell * BS[1] as f64);
+        let cx = floor(o.x * self.inv_block[0]).max(0).min(self.nb[0] - 1);
+        let cy = floor(o.y * self.inv_block[1]).max(0).min(self.nb[1] - 1);
+        RaysFrom {
+            grid: self,
+            skip: self.skip(),
+            o: finite.then_some(o),
+            inside: inside.then(|| {
+                let faces = [
+                    cx as f64 * bx - o.x,
+                    (cx + 1) as f64 * bx - o.x,
+                    cy as f64 * by - o.y,
+                    (cy + 1) as f64 * by - o.y,
+                ];
+                let walls = [0, 1, 2].map(|i| [-o[i], size(i) - o[i]]);
+                ([cx, cy], faces, walls)
+            }),
+        }
+    }
+
+    /// A ray from `o` (from the grid's corner; finite) for any CPU.
+    #[inline(always)]
+    fn cast_from(&self, skip: &Skip, o: &Point, dir: &Point, max: f64) -> Option<(f64, CellKind)> {
         let inv = dir.map(|v| if v.abs() < 1e-12 { f64::INFINITY } else { 1.0 / v });
         // Clip to the grid.
         let (mut t0, mut t1) = (0.0f64, max);
@@ -498,7 +517,15 @@ impl RayGrid {
         if t0 >= t1 {
             return None;
         }
-        self.march(&o, dir, &inv, t0, t1)
+        let p = o + dir * t0;
+        let (bx, by) = (self.cell * BS[0] as f64, self.cell * BS[1] as f64);
+        // `max` then `min` where `clamp` would also check that its bounds
+        // are in order (they are).
+        let cx = floor(p.x * self.inv_block[0]).max(0).min(self.nb[0] - 1);
+        let cy = floor(p.y * self.inv_block[1]).max(0).min(self.nb[1] - 1);
+        let faces =
+            [cx as f64 * bx - o.x, (cx + 1) as f64 * bx - o.x, cy as f64 * by - o.y, (cy + 1) as f64 * by - o.y];
+        self.march(skip, o, dir, &inv, [t0, t1], [cx, cy], faces)
     }
 
     /// The march from `t0` to `t1` (grid coordinates): the columns of
@@ -508,29 +535,36 @@ impl RayGrid {
     /// ray's height moves one way), those that hold anything cell by
     /// cell. The first column where it meets a cell holds its first cell,
     /// so the hit is the one a DDA through every cell finds (tested).
+    ///
+    /// The ray starts in column `[cx, cy]`, `faces` away from that
+    /// column's faces (x low, x high, y low, y high, from `o`).
+    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn march(&self, o: &Point, d: &Point, inv: &Point, t0: f64, t1: f64) -> Option<(f64, CellKind)> {
+    fn march(
+        &self,
+        skip: &Skip,
+        o: &Point,
+        d: &Point,
+        inv: &Point,
+        [t0, t1]: [f64; 2],
+        [cx, cy]: [i32; 2],
+        faces: [f64; 4],
+    ) -> Option<(f64, CellKind)> {
         let sign = |v: f64| i32::from(v > 1e-12) - i32::from(v < -1e-12);
         let step = [sign(d.x), sign(d.y), sign(d.z)];
-        let skip = self.skip();
         let (bx, by) = (self.cell * BS[0] as f64, self.cell * BS[1] as f64);
         let [nx, ny, _] = self.nb;
-        let p = o + d * t0;
-        // `max` then `min` where `clamp` would also check that its bounds
-        // are in order (they are).
-        let cx = floor(p.x * self.inv_block[0]).max(0).min(nx - 1);
-        let cy = floor(p.y * self.inv_block[1]).max(0).min(ny - 1);
         // Per axis: the next boundary's t, the t between boundaries, the
         // column index's stride and the columns left before the grid's face.
         let (mut tx, dx, sx, mut lx) = match step[0] {
             0 => (f64::INFINITY, 0.0, 0isize, 0),
-            1 => (((cx + 1) as f64 * bx - o.x) * inv.x, bx * inv.x, 1, nx - 1 - cx),
-            _ => ((cx as f64 * bx - o.x) * inv.x, -bx * inv.x, -1, cx),
+            1 => (faces[1] * inv.x, bx * inv.x, 1, nx - 1 - cx),
+            _ => (faces[0] * inv.x, -bx * inv.x, -1, cx),
         };
         let (mut ty, dy, sy, mut ly) = match step[1] {
             0 => (f64::INFINITY, 0.0, 0isize, 0),
-            1 => (((cy + 1) as f64 * by - o.y) * inv.y, by * inv.y, nx as isize, ny - 1 - cy),
-            _ => ((cy as f64 * by - o.y) * inv.y, -by * inv.y, -(nx as isize), cy),
+            1 => (faces[3] * inv.y, by * inv.y, nx as isize, ny - 1 - cy),
+            _ => (faces[2] * inv.y, -by * inv.y, -(nx as isize), cy),
         };
         let mut c = (cy * nx + cx) as isize;
         let mut t = t0;
@@ -733,6 +767,52 @@ impl RayGrid {
                 nz -= 1;
             }
         }
+    }
+}
+
+/// Rays from one origin (a LiDAR step's): what they share worked out
+/// once ([`RayGrid::rays_from`]), each cast as [`RayGrid::cast`] casts it.
+#[derive(Debug, Clone, Copy)]
+pub struct RaysFrom<'a> {
+    grid: &'a RayGrid,
+    skip: &'a Skip,
+    /// The origin from the grid's corner, where it is finite (a ray from
+    /// an origin that is not meets nothing).
+    o: Option<Point>,
+    /// Where the origin is in the grid (every ray starts there): its
+    /// column, how far it is from that column's faces (x low, x high,
+    /// y low, y high) and from the grid's (per axis, low then high).
+    inside: Option<([i32; 2], [f64; 4], [[f64; 2]; 3])>,
+}
+
+impl RaysFrom<'_> {
+    /// The first occupied cell along the unit `dir` within `max` metres
+    /// ([`RayGrid::cast`]), for any CPU (inlined into [`with_v3`]'s
+    /// callers).
+    #[inline(always)]
+    pub(crate) fn cast_any(&self, dir: &Point, max: f64) -> Option<(f64, CellKind)> {
+        // The march compares without the handling of NaN: a ray that is
+        // not a ray meets nothing.
+        let Some(o) = &self.o else { return None };
+        if !(dir.x.is_finite() && dir.y.is_finite() && dir.z.is_finite() && max >= 0.0) {
+            return None;
+        }
+        let g = self.grid;
+        let Some((column, faces, walls)) = &self.inside else {
+            return g.cast_from(self.skip, o, dir, max);
+        };
+        // From the origin to where the ray leaves the grid (or its range).
+        let inv = dir.map(|v| if v.abs() < 1e-12 { f64::INFINITY } else { 1.0 / v });
+        let mut t1 = max;
+        for i in 0..3 {
+            if dir[i].abs() >= 1e-12 {
+                t1 = fmin(t1, walls[i][usize::from(dir[i] > 0.0)] * inv[i]);
+            }
+        }
+        if t1 <= 0.0 {
+            return None;
+        }
+        g.march(self.skip, o, dir, &inv, [0.0, t1], *column, *faces)
     }
 }
 
@@ -1005,10 +1085,14 @@ mod tests {
             );
             let d = Point::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
             let d = d.normalize();
-            let any = g.cast_any(&o, &d, 120.0);
+            let any = g.rays_from(&o).cast_any(&d, 120.0);
             // With the instructions, `cast` runs the build for them.
             let v3 = g.cast(&o, &d, 120.0);
-            assert_eq!(any.map(|(t, k)| (t.to_bits(), k)), v3.map(|(t, k)| (t.to_bits(), k)), "{o:?} {d:?}");
+            let bits = |c: Option<(f64, CellKind)>| c.map(|(t, k)| (t.to_bits(), k));
+            assert_eq!(bits(any), bits(v3), "{o:?} {d:?}");
+            // What the rays from one origin share, worked out once, gives
+            // what each ray's own start gives.
+            assert_eq!(bits(any), bits(g.cast_from(g.skip(), &(o - g.origin), &d, 120.0)), "{o:?} {d:?}");
             hits += usize::from(any.is_some());
         }
         assert!(hits > 5_000, "{hits} hits");
