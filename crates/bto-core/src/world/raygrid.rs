@@ -490,7 +490,7 @@ impl RayGrid {
                     (cy + 1) as f64 * by - o.y,
                 ];
                 let walls = [0, 1, 2].map(|i| [-o[i], size(i) - o[i]]);
-                ([cx, cy], faces, walls)
+                Start { column: [cx, cy], faces, walls }
             }),
         }
     }
@@ -779,10 +779,18 @@ pub struct RaysFrom<'a> {
     /// The origin from the grid's corner, where it is finite (a ray from
     /// an origin that is not meets nothing).
     o: Option<Point>,
-    /// Where the origin is in the grid (every ray starts there): its
-    /// column, how far it is from that column's faces (x low, x high,
-    /// y low, y high) and from the grid's (per axis, low then high).
-    inside: Option<([i32; 2], [f64; 4], [[f64; 2]; 3])>,
+    /// Where the origin is in the grid (every ray starts there).
+    inside: Option<Start>,
+}
+
+/// Where rays start inside the grid: the column, how far the start is
+/// from that column's faces (x low, x high, y low, y high) and from the
+/// grid's (per axis, low then high).
+#[derive(Debug, Clone, Copy)]
+struct Start {
+    column: [i32; 2],
+    faces: [f64; 4],
+    walls: [[f64; 2]; 3],
 }
 
 impl RaysFrom<'_> {
@@ -798,7 +806,7 @@ impl RaysFrom<'_> {
             return None;
         }
         let g = self.grid;
-        let Some((column, faces, walls)) = &self.inside else {
+        let Some(Start { column, faces, walls }) = &self.inside else {
             return g.cast_from(self.skip, o, dir, max);
         };
         // From the origin to where the ray leaves the grid (or its range).
