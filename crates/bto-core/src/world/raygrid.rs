@@ -572,8 +572,9 @@ impl RayGrid {
         loop {
             let out = fmin(fmin(tx, ty), t1);
             let z_out = o.z + d.z * out;
-            // The counts keep `c` in the grid's columns.
-            let column = skip.columns[c as usize];
+            // SAFETY: `c` starts in the grid's columns and moves only while
+            // the counts of columns left say it stays in them.
+            let column = unsafe { *skip.columns.get_unchecked(c as usize) };
             // Below the column's top somewhere in it (a margin for rounding).
             if fmin(z_in, z_out) < column.height + 1e-9
                 && let Some(hit) = self.column(skip, c as usize, column.top, o, d, inv, &step, [t, out], [z_in, z_out])
@@ -643,12 +644,21 @@ impl RayGrid {
             }
             (a.min(top), b, -(columns as isize))
         };
+        // The ray's height moves towards `end` (a segment whose ends the
+        // rounding turned round is empty).
+        if (end - z) * step[2] < 0 {
+            return None;
+        }
         let mut k = (z as usize * columns + c) as isize;
         loop {
-            if self.is_occupied(k as usize) {
-                let slot = self.blocks[k as usize] as usize - 1;
+            // SAFETY (the reads below): `z` runs between two levels clamped
+            // into the grid, so `k` is one of its blocks; an occupied block
+            // has a slot in `data`, and the tables (made from `data` after
+            // the last change of a cell) have one entry per slot.
+            if unsafe { *self.occupied.get_unchecked(k as usize / 64) } & (1 << (k as usize % 64)) != 0 {
+                let slot = unsafe { *self.blocks.get_unchecked(k as usize) } as usize - 1;
                 // The part of the ray inside the box of the block's occupied cells.
-                let m = &skip.bounds[slot];
+                let m = unsafe { skip.bounds.get_unchecked(slot) };
                 let (mut e0, mut e1) = (t, out);
                 // Axis by axis, written out (a loop over the axes was not
                 // unrolled).
@@ -668,12 +678,15 @@ impl RayGrid {
                 slab(m[1], m[4], o.y, inv.y, step[1]);
                 slab(m[2], m[5], o.z, inv.z, step[2]);
                 if e0 < e1 {
-                    if skip.full[slot] != 0 {
-                        return Some((e0, Self::kind_of(skip.full[slot])));
+                    let full = unsafe { *skip.full.get_unchecked(slot) };
+                    if full != 0 {
+                        return Some((e0, Self::kind_of(full)));
                     }
                     let nx = self.nb[0] as usize;
                     let b = [(c % nx) as i32, (c / nx) as i32, z];
-                    if let Some(hit) = self.march_block(&self.data[slot], b, o, d, inv, step, e0, e1) {
+                    if let Some(hit) =
+                        self.march_block(unsafe { self.data.get_unchecked(slot) }, b, o, d, inv, step, e0, e1)
+                    {
                         return Some(hit);
                     }
                 }
