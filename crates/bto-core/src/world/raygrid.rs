@@ -1133,6 +1133,58 @@ mod tests {
         }
     }
 
+    /// Rays along the axes, straight up and down, level, and from outside
+    /// the grid (where the march starts at the grid's face), against
+    /// marching in small steps, through a city.
+    #[test]
+    fn rays_along_the_axes_and_from_outside_agree_with_marching() {
+        use rand::Rng;
+        let g = RayGrid::generated_city(13);
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(14);
+        let dirs = [Point::x(), -Point::x(), Point::y(), -Point::y(), Point::z(), -Point::z()];
+        let (mut hits, mut outside) = (0, 0);
+        for n in 0..4000 {
+            let o = if n % 4 == 3 {
+                // Outside: beyond a side of the 400 m square, or above it.
+                outside += 1;
+                match n % 3 {
+                    0 => Point::new(-230.0, rng.random_range(-150.0..150.0), rng.random_range(0.5..40.0)),
+                    1 => Point::new(rng.random_range(-150.0..150.0), 230.0, rng.random_range(0.5..40.0)),
+                    _ => Point::new(rng.random_range(-150.0..150.0), rng.random_range(-150.0..150.0), 90.0),
+                }
+            } else {
+                Point::new(
+                    rng.random_range(-190.0..190.0),
+                    rng.random_range(-190.0..190.0),
+                    rng.random_range(0.5..50.0),
+                )
+            };
+            if g.kind(g.cell_of(&o)) != CellKind::Empty {
+                continue;
+            }
+            let d = if n % 2 == 0 {
+                dirs[n / 2 % 6]
+            } else {
+                // Level, or nearly along an axis.
+                let a = rng.random_range(0.0..std::f64::consts::TAU);
+                let e = if n % 4 == 1 { 0.0 } else { rng.random_range(-1e-9..1e-9) };
+                Point::new(a.cos(), a.sin(), e).normalize()
+            };
+            let max = 120.0;
+            let fine =
+                (0..12_000).map(|k| k as f64 * 0.01).find(|t| g.kind(g.cell_of(&(o + d * *t))) != CellKind::Empty);
+            let grazes = |t: f64| near_occupied(&g, &(o + d * (t + 1e-6)), 1e-3);
+            match (g.cast(&o, &d, max), fine) {
+                (None, None) => {}
+                (Some((t, _)), Some(u)) if (t - u).abs() < 0.02 => hits += 1,
+                (Some((t, _)), Some(u)) if t < u && grazes(t) => hits += 1,
+                (Some((t, _)), None) if grazes(t) => hits += 1,
+                (a, b) => panic!("cast {a:?} vs marched {b:?} from {o:?} along {d:?}"),
+            }
+        }
+        assert!(hits > 1000 && outside > 500, "{hits} hits, {outside} from outside");
+    }
+
     #[test]
     fn the_march_floor_is_floor() {
         let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(9);
