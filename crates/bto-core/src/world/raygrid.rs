@@ -473,26 +473,38 @@ impl RayGrid {
     pub fn rays_from(&self, origin: &Point) -> RaysFrom<'_> {
         let o = origin - self.origin;
         let finite = o.iter().all(|v| v.is_finite());
-        let size = |i: usize| (self.nb[i] * BS[i]) as f64 * self.cell;
-        let inside = finite && (0..3).all(|i| o[i] >= 0.0 && o[i] <= size(i));
-        let (bx, by) = (self.cell * BS[0] as f64, self.cell * BS[1] as f64);
-        let cx = floor(o.x * self.inv_block[0]).max(0).min(self.nb[0] - 1);
-        let cy = floor(o.y * self.inv_block[1]).max(0).min(self.nb[1] - 1);
+        let inside = finite && (0..3).all(|i| o[i] >= 0.0 && o[i] <= self.size(i));
         RaysFrom {
             grid: self,
             skip: self.skip(),
             o: finite.then_some(o),
             inside: inside.then(|| {
-                let faces = [
-                    cx as f64 * bx - o.x,
-                    (cx + 1) as f64 * bx - o.x,
-                    cy as f64 * by - o.y,
-                    (cy + 1) as f64 * by - o.y,
-                ];
-                let walls = [0, 1, 2].map(|i| [-o[i], size(i) - o[i]]);
-                Start { column: [cx, cy], faces, walls }
+                let (column, faces) = self.start(&o, &o);
+                let walls = [0, 1, 2].map(|i| [-o[i], self.size(i) - o[i]]);
+                Start { column, faces, walls }
             }),
         }
+    }
+
+    /// The grid's size along axis `i`, m.
+    #[inline(always)]
+    fn size(&self, i: usize) -> f64 {
+        (self.nb[i] * BS[i]) as f64 * self.cell
+    }
+
+    /// The column a ray from `o` starts in at `p` (kept in the grid), and
+    /// how far `o` is from that column's faces (x low, x high, y low,
+    /// y high).
+    #[inline(always)]
+    fn start(&self, o: &Point, p: &Point) -> ([i32; 2], [f64; 4]) {
+        let (bx, by) = (self.cell * BS[0] as f64, self.cell * BS[1] as f64);
+        // `max` then `min` where `clamp` would also check that its bounds
+        // are in order (they are).
+        let cx = floor(p.x * self.inv_block[0]).max(0).min(self.nb[0] - 1);
+        let cy = floor(p.y * self.inv_block[1]).max(0).min(self.nb[1] - 1);
+        let faces =
+            [cx as f64 * bx - o.x, (cx + 1) as f64 * bx - o.x, cy as f64 * by - o.y, (cy + 1) as f64 * by - o.y];
+        ([cx, cy], faces)
     }
 
     /// A ray from `o` (from the grid's corner; finite) for any CPU.
@@ -502,7 +514,7 @@ impl RayGrid {
         // Clip to the grid.
         let (mut t0, mut t1) = (0.0f64, max);
         for i in 0..3 {
-            let size = (self.nb[i] * BS[i]) as f64 * self.cell;
+            let size = self.size(i);
             if dir[i].abs() < 1e-12 {
                 if o[i] < 0.0 || o[i] > size {
                     return None;
@@ -517,15 +529,8 @@ impl RayGrid {
         if t0 >= t1 {
             return None;
         }
-        let p = o + dir * t0;
-        let (bx, by) = (self.cell * BS[0] as f64, self.cell * BS[1] as f64);
-        // `max` then `min` where `clamp` would also check that its bounds
-        // are in order (they are).
-        let cx = floor(p.x * self.inv_block[0]).max(0).min(self.nb[0] - 1);
-        let cy = floor(p.y * self.inv_block[1]).max(0).min(self.nb[1] - 1);
-        let faces =
-            [cx as f64 * bx - o.x, (cx + 1) as f64 * bx - o.x, cy as f64 * by - o.y, (cy + 1) as f64 * by - o.y];
-        self.march(skip, o, dir, &inv, [t0, t1], [cx, cy], faces)
+        let (column, faces) = self.start(o, &(o + dir * t0));
+        self.march(skip, o, dir, &inv, [t0, t1], column, faces)
     }
 
     /// The march from `t0` to `t1` (grid coordinates): the columns of
@@ -628,24 +633,19 @@ impl RayGrid {
         let columns = self.nb[0] as usize * self.nb[1] as usize;
         let block = |z: f64| floor(z * self.inv_block[2]).max(0).min(nz - 1);
         let (a, b) = (block(z_in), block(z_out));
-        // No block above the top holds anything.
-        let (mut z, end, stride) = if step[2] >= 0 {
-            if a > top {
-                return None;
-            }
-            // A level ray (its height moves by less than 1e-12 a metre)
-            // stays in its block.
-            (a, if step[2] == 0 { a } else { b.min(top) }, columns as isize)
+        // The blocks from `z` to `end` in the order the ray crosses them,
+        // none above the top (nothing there). A level ray (its height
+        // moves by less than 1e-12 a metre) stays in its block.
+        let (mut z, end, stride) = if step[2] > 0 {
+            (a, b.min(top), columns as isize)
+        } else if step[2] == 0 {
+            (a, a, 0)
         } else {
-            // Where the ray's lowest height lies within the margin above the
-            // top, its block may be above the top block.
-            if b > top {
-                return None;
-            }
             (a.min(top), b, -(columns as isize))
         };
-        // The ray's height moves towards `end` (a segment whose ends the
-        // rounding turned round is empty).
+        // None at all where the ray stays above the top (its lowest height
+        // may lie within the margin above it), or where the rounding
+        // turned the segment's ends round.
         if (end - z) * step[2] < 0 {
             return None;
         }
