@@ -280,7 +280,7 @@ pub struct Lidar {
     ahead_from: u64,
     /// Draws made ahead of their rays ([`Lidar::lend_draws`]): the next
     /// rays take them first.
-    spare: Vec<Draw>,
+    spare: std::collections::VecDeque<Draw>,
     /// Whether the random state is lent out.
     lent: bool,
 }
@@ -297,7 +297,7 @@ impl Lidar {
             columns: Vec::new(),
             ahead: Vec::new(),
             ahead_from: 0,
-            spare: Vec::new(),
+            spare: Default::default(),
             lent: false,
         }
     }
@@ -351,8 +351,8 @@ impl Lidar {
     /// ahead first).
     fn draw(&mut self) -> Draw {
         assert!(!self.lent, "the LiDAR's lent draws come back before it draws");
-        if !self.spare.is_empty() {
-            return self.spare.remove(0);
+        if let Some(d) = self.spare.pop_front() {
+            return d;
         }
         draw(&self.params, &mut self.rng)
     }
@@ -370,7 +370,7 @@ impl Lidar {
     /// with them and comes back with [`Lidar::end_draws`].
     pub fn start_draws(&mut self, n: usize) -> Draws {
         assert!(!self.lent, "the LiDAR's lent draws come back before it draws");
-        let mut out = std::mem::take(&mut self.spare);
+        let mut out: Vec<Draw> = std::mem::take(&mut self.spare).into();
         out.reserve(n.saturating_sub(out.len()));
         Draws {
             params: self.params,
@@ -407,7 +407,7 @@ impl Lidar {
         self.rng = d.rng;
         self.ahead_from = d.ahead.start;
         self.ahead = d.rays;
-        self.spare = d.out.split_off(d.n);
+        self.spare = d.out.split_off(d.n).into();
         d.out
     }
 
@@ -419,7 +419,7 @@ impl Lidar {
     pub fn lend_draws(&mut self, k: usize) -> Draws {
         assert!(!self.lent, "the LiDAR's draws are lent once at a time");
         self.lent = true;
-        let out = std::mem::take(&mut self.spare);
+        let out: Vec<Draw> = std::mem::take(&mut self.spare).into();
         Draws { params: self.params, rng: self.rng.clone(), n: out.len() + k, out, ahead: 0..0, rays: Vec::new() }
     }
 
@@ -428,7 +428,7 @@ impl Lidar {
         assert!(self.lent, "only lent draws come back");
         self.lent = false;
         self.rng = d.rng;
-        self.spare = d.out;
+        self.spare = d.out.into();
     }
 }
 
@@ -541,9 +541,15 @@ mod tests {
             }
             b.take_back(later);
         }
-        // One by one after a lending, too.
+        // One by one after a lending, too, those made ahead first.
         assert_eq!(a.measure(Some(3.0)), b.measure(Some(3.0)));
         assert_eq!(a.measure(Some(4.0)), b.measure(Some(4.0)));
+        let mut later = b.lend_draws(3);
+        crate::world::caster::SideJob::run(&mut later);
+        b.take_back(later);
+        for k in 0..5 {
+            assert_eq!(a.measure(Some(k as f64)), b.measure(Some(k as f64)), "ray {k} after a lending of 3");
+        }
     }
 
     #[test]

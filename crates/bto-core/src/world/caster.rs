@@ -512,11 +512,6 @@ mod tests {
             .collect()
     }
 
-    /// With and without the helper, in batches of every size, the results
-    /// are each ray's own cast and box test, in order; a helper asleep
-    /// between far-apart batches is woken (or done without); a dropped
-    /// caster's helper ends. (One test: a helper helps only while its
-    /// caster is the only one with a helper.)
     /// A job that counts its runs.
     struct Count(Arc<AtomicUsize>);
 
@@ -563,6 +558,11 @@ mod tests {
         assert_eq!(r3.load(Ordering::SeqCst), done_then);
     }
 
+    /// With and without the helper, in batches of every size, the results
+    /// are each ray's own cast and box test, in order; a helper asleep
+    /// between far-apart batches is woken (or done without); a dropped
+    /// caster's helper ends. (One test: a helper helps only while its
+    /// caster is the only one with a helper.)
     #[test]
     fn a_batch_is_every_ray_cast_alone_in_order() {
         let g = world();
